@@ -1,0 +1,1 @@
+//! The `Plant` trait, the rigid-body Stewart platform model, disturbances and integrators.

@@ -1,0 +1,1 @@
+//! Mamdani and Sugeno fuzzy inference with MATLAB semantics and `.fis` file I/O.

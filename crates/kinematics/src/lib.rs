@@ -1,0 +1,1 @@
+//! Stewart-Gough platform geometry, pose, inverse and forward kinematics, Jacobians.

@@ -1,0 +1,1 @@
+//! Config, closed-loop simulation, experiments, plots and iceoryx2 processes.

@@ -1,0 +1,1 @@
+//! Sliding mode control with fixed and fuzzy gain schedulers.

@@ -1,0 +1,1 @@
+//! Generalised pattern search over bounded integer vectors and rule-consequent tuning problems.

@@ -1,0 +1,1 @@
+//! A PD controller with gravity compensation, defined outside the workspace crates.

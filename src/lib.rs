@@ -1,0 +1,10 @@
+//! stewart: fuzzy-enhanced sliding mode control of a Stewart-Gough platform.
+//!
+//! This facade re-exports the workspace crates.
+
+pub use stewart_dynamics as dynamics;
+pub use stewart_fuzzy as fuzzy;
+pub use stewart_kinematics as kinematics;
+pub use stewart_runtime as runtime;
+pub use stewart_smc as smc;
+pub use stewart_tuning as tuning;
