@@ -2,6 +2,7 @@
 
 pub mod fis_surface;
 pub mod ipc;
+pub mod messages;
 pub mod metrics;
 pub mod plots;
 pub mod trajectory;

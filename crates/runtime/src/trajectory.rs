@@ -66,6 +66,12 @@ impl Row {
 
     /// Writes the row as one CSV line with round-trip f64 formatting.
     pub fn write_csv<W: Write>(&self, out: &mut W) -> std::io::Result<()> {
+        self.write_csv_fields(out)?;
+        writeln!(out)
+    }
+
+    /// Writes the row's fields, comma-separated, without the line end (for logs with extra columns).
+    pub fn write_csv_fields<W: Write>(&self, out: &mut W) -> std::io::Result<()> {
         write!(out, "{}", self.t)?;
         for block in [
             &self.q,
@@ -89,7 +95,7 @@ impl Row {
         for v in &self.disturbance {
             write!(out, ",{v}")?;
         }
-        writeln!(out)
+        Ok(())
     }
 }
 

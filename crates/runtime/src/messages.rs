@@ -1,0 +1,42 @@
+//! The messages exchanged between plant and controller, in process and over iceoryx2.
+//!
+//! These are the one definition of the payloads: `#[repr(C)]`, plain `f64`/`u64` fields in
+//! host byte order, so a controller written in another iceoryx2 language can take part.
+
+/// Plant → controller: the measured state at control step `seq`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct StateMsg {
+    /// Control step index k.
+    pub seq: u64,
+    /// Hash of the run's config; the controller refuses a state whose hash differs from its own.
+    pub config_hash: u64,
+    /// Time t_k, s.
+    pub t: f64,
+    /// Generalised coordinates q = [x, y, z, φ, θ, ψ].
+    pub q: [f64; 6],
+    /// Generalised velocities q̇.
+    pub qd: [f64; 6],
+    /// Leg lengths, m.
+    pub legs: [f64; 6],
+}
+
+/// Controller → plant: the command for control step `seq`, with its diagnostics.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct CommandMsg {
+    /// Control step index k this command answers.
+    pub seq: u64,
+    /// Hash of the controller's config.
+    pub config_hash: u64,
+    /// Time t_k of the state it answers, s.
+    pub t: f64,
+    /// Commanded leg forces Ĵ⁻ᵀQ before clamping, N.
+    pub tau_cmd: [f64; 6],
+    /// Sliding variable σ.
+    pub sigma: [f64; 6],
+    /// Surface slopes α.
+    pub alpha: [f64; 6],
+    /// Reaching gains Γ.
+    pub gamma: [f64; 6],
+}
