@@ -2,9 +2,13 @@
 //!
 //! These are the one definition of the payloads: `#[repr(C)]`, plain `f64`/`u64` fields in
 //! host byte order, so a controller written in another iceoryx2 language can take part.
+//! Over iceoryx2 they travel under the type names `stewart::StateMsg` and `stewart::CommandMsg`.
+
+use iceoryx2::prelude::ZeroCopySend;
 
 /// Plant → controller: the measured state at control step `seq`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("stewart::StateMsg")]
 #[repr(C)]
 pub struct StateMsg {
     /// Control step index k.
@@ -22,7 +26,8 @@ pub struct StateMsg {
 }
 
 /// Controller → plant: the command for control step `seq`, with its diagnostics.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("stewart::CommandMsg")]
 #[repr(C)]
 pub struct CommandMsg {
     /// Control step index k this command answers.
@@ -31,7 +36,9 @@ pub struct CommandMsg {
     pub config_hash: u64,
     /// Time t_k of the state it answers, s.
     pub t: f64,
-    /// Commanded leg forces Ĵ⁻ᵀQ before clamping, N.
+    /// Leg forces to apply: the controller's output after its own clamping, N.
+    pub tau: [f64; 6],
+    /// Commanded leg forces Ĵ⁻ᵀQ before clamping, N (diagnostic).
     pub tau_cmd: [f64; 6],
     /// Sliding variable σ.
     pub sigma: [f64; 6],
