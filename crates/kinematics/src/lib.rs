@@ -1,1 +1,27 @@
 //! Stewart-Gough platform geometry, pose, inverse and forward kinematics, Jacobians.
+//!
+//! Everything follows SPEC §2: q = [x, y, z, φ, θ, ψ] with the platform centre P in the
+//! fixed frame A and ZYX Euler angles, R = Rz(ψ)·Ry(θ)·Rx(φ), and the frame-A angular
+//! velocity map ω = E(η)·η̇.
+
+mod conditioning;
+mod errors;
+mod forward;
+mod geometry;
+mod jacobian;
+mod legs;
+mod pose;
+mod rotation;
+#[cfg(feature = "proptest-support")]
+pub mod strategies;
+
+pub use conditioning::{StrokeWindow, condition_number};
+pub use errors::KinematicsError;
+pub use forward::{FkOptions, FkSolution};
+pub use geometry::{ARCHITECTURE_CONDITION_LIMIT, Geometry, JointAngles};
+pub use legs::{Legs, MIN_LEG_LENGTH};
+pub use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+pub use pose::Pose;
+pub use rotation::{
+    EulerTrig, GIMBAL_TOLERANCE, euler_rate_map, euler_rate_map_dot, euler_rate_map_solve, rotation,
+};

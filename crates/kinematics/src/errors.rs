@@ -1,0 +1,136 @@
+//! Typed errors of the kinematics crate.
+
+use thiserror::Error;
+
+/// Everything that can go wrong building a geometry or solving its kinematics.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum KinematicsError {
+    /// A geometry parameter is NaN or infinite.
+    #[error("geometry field `{field}` must be finite, got {value}")]
+    NonFiniteParameter {
+        /// Name of the offending field.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A radius is zero or negative.
+    #[error("geometry field `{field}` must be positive, got {value}")]
+    NonPositiveRadius {
+        /// Name of the offending field.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A joint spacing lies outside [0, 2π/3] rad.
+    #[error("geometry field `{field}` must lie in [0, 2π/3] rad, got {value} rad")]
+    SpacingOutOfRange {
+        /// Name of the offending field.
+        field: &'static str,
+        /// The value given, rad.
+        value: f64,
+    },
+    /// θA = θB: base and platform are similar hexagons, singular in every pose.
+    #[error(
+        "architecture singularity: base_spacing ({base_spacing} rad) equals platform_spacing ({platform_spacing} rad)"
+    )]
+    ArchitectureSingular {
+        /// θA, rad.
+        base_spacing: f64,
+        /// θB, rad.
+        platform_spacing: f64,
+    },
+    /// Explicit anchors whose Jacobian is singular (condition number above the limit) at the home pose.
+    #[error(
+        "architecture singularity: the anchors give a Jacobian with condition number {condition:e} at the home pose"
+    )]
+    SingularAnchors {
+        /// 2-norm condition number of J at the home pose.
+        condition: f64,
+    },
+    /// An anchor coordinate is NaN or infinite.
+    #[error("{which} anchor {index} has a non-finite coordinate")]
+    NonFiniteAnchor {
+        /// "base" or "platform".
+        which: &'static str,
+        /// Anchor index, 1-based.
+        index: usize,
+    },
+    /// A pose or velocity component is NaN or infinite.
+    #[error("{what} component {index} is not finite ({value})")]
+    NonFinite {
+        /// What held the value ("pose", "leg lengths", "guess", ...).
+        what: &'static str,
+        /// Component index, 0-based.
+        index: usize,
+        /// The value given.
+        value: f64,
+    },
+    /// A leg has (numerically) zero length, so its direction is undefined.
+    #[error("leg {leg} has zero length ({length} m) at this pose")]
+    ZeroLengthLeg {
+        /// Leg number, 1-based.
+        leg: usize,
+        /// Its length, m.
+        length: f64,
+    },
+    /// A requested leg length is not positive.
+    #[error("leg {leg} length must be positive, got {length} m")]
+    NonPositiveLength {
+        /// Leg number, 1-based.
+        leg: usize,
+        /// The length given, m.
+        length: f64,
+    },
+    /// A leg length lies outside the stroke window.
+    #[error("leg {leg} length {length} m is outside the stroke window [{min}, {max}] m")]
+    LegOutOfRange {
+        /// Leg number, 1-based.
+        leg: usize,
+        /// Its length, m.
+        length: f64,
+        /// Window minimum, m.
+        min: f64,
+        /// Window maximum, m.
+        max: f64,
+    },
+    /// An invalid stroke window.
+    #[error("stroke window must satisfy 0 < min < max (finite), got [{min}, {max}]")]
+    InvalidStrokeWindow {
+        /// Minimum, m.
+        min: f64,
+        /// Maximum, m.
+        max: f64,
+    },
+    /// cos θ = 0: the Euler-rate map E is singular (gimbal lock).
+    #[error("Euler-angle singularity: cos(theta) = {cos_theta:e} at theta = {theta} rad")]
+    EulerSingular {
+        /// The pitch angle θ, rad.
+        theta: f64,
+        /// cos θ.
+        cos_theta: f64,
+    },
+    /// The Jacobian is singular at an iterate of forward kinematics.
+    #[error("singular Jacobian during forward kinematics at iteration {iteration}")]
+    SingularJacobian {
+        /// Iteration at which the linear solve failed.
+        iteration: usize,
+    },
+    /// Newton–Raphson did not reach the tolerance.
+    #[error(
+        "forward kinematics did not converge: residual {residual:e} m after {iterations} iterations"
+    )]
+    NotConverged {
+        /// Max-norm leg-length residual at the last iterate, m.
+        residual: f64,
+        /// Iterations performed.
+        iterations: usize,
+    },
+    /// Invalid forward-kinematics options.
+    #[error("forward kinematics option `{field}` is invalid ({value})")]
+    InvalidFkOption {
+        /// Name of the option.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+}

@@ -1,0 +1,276 @@
+//! Joint layout of the base and the platform (SPEC §2).
+
+use crate::conditioning::condition_number;
+use crate::errors::KinematicsError;
+use nalgebra::{Vector3, Vector6};
+use std::f64::consts::PI;
+
+/// Above this condition number at the home pose, explicit anchors are rejected as singular.
+pub const ARCHITECTURE_CONDITION_LIMIT: f64 = 1e8;
+
+/// Two spacings closer than this (rad) are treated as equal (θA = θB singularity).
+const SPACING_TOLERANCE: f64 = 1e-9;
+
+/// The four parameters of the semi-regular hexagon layout of SPEC §2.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointAngles {
+    /// ra, base joint radius, m.
+    pub base_radius: f64,
+    /// rb, platform joint radius, m.
+    pub platform_radius: f64,
+    /// θA, angle between the two base joints of a pair, rad.
+    pub base_spacing: f64,
+    /// θB, angle between the two platform joints of a pair, rad.
+    pub platform_spacing: f64,
+}
+
+/// The platform architecture: six base anchors aᵢ (frame A) and six platform anchors bᵢᴮ (platform frame).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Geometry {
+    base: [Vector3<f64>; 6],
+    platform: [Vector3<f64>; 6],
+    layout: Option<JointAngles>,
+}
+
+/// Joint angles λᵢ of SPEC §2: (2i−1)π/3 − θ/2 for odd i, λᵢ₋₁ + θ for even i (1-based).
+fn joint_angles(spacing: f64) -> [f64; 6] {
+    let mut lambda = [0.0; 6];
+    for pair in 0..3 {
+        let i = (2 * pair + 1) as f64; // odd 1-based index
+        lambda[2 * pair] = (2.0 * i - 1.0) * PI / 3.0 - spacing / 2.0;
+        lambda[2 * pair + 1] = lambda[2 * pair] + spacing;
+    }
+    lambda
+}
+
+fn ring(radius: f64, spacing: f64) -> [Vector3<f64>; 6] {
+    joint_angles(spacing).map(|l| Vector3::new(radius * l.cos(), radius * l.sin(), 0.0))
+}
+
+fn check_finite(field: &'static str, value: f64) -> Result<(), KinematicsError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(KinematicsError::NonFiniteParameter { field, value })
+    }
+}
+
+impl Geometry {
+    /// The semi-regular hexagon layout of SPEC §2 from (ra, rb, θA, θB); angles in rad.
+    pub fn from_radii(
+        base_radius: f64,
+        platform_radius: f64,
+        base_spacing_rad: f64,
+        platform_spacing_rad: f64,
+    ) -> Result<Self, KinematicsError> {
+        let fields = [
+            ("base_radius", base_radius),
+            ("platform_radius", platform_radius),
+            ("base_spacing", base_spacing_rad),
+            ("platform_spacing", platform_spacing_rad),
+        ];
+        for (field, value) in fields {
+            check_finite(field, value)?;
+        }
+        for (field, value) in &fields[..2] {
+            if *value <= 0.0 {
+                return Err(KinematicsError::NonPositiveRadius {
+                    field,
+                    value: *value,
+                });
+            }
+        }
+        for (field, value) in &fields[2..] {
+            if !(0.0..=2.0 * PI / 3.0).contains(value) {
+                return Err(KinematicsError::SpacingOutOfRange {
+                    field,
+                    value: *value,
+                });
+            }
+        }
+        if (base_spacing_rad - platform_spacing_rad).abs() < SPACING_TOLERANCE {
+            return Err(KinematicsError::ArchitectureSingular {
+                base_spacing: base_spacing_rad,
+                platform_spacing: platform_spacing_rad,
+            });
+        }
+        let mut geometry = Self::from_anchors(
+            ring(base_radius, base_spacing_rad),
+            ring(platform_radius, platform_spacing_rad),
+        )?;
+        geometry.layout = Some(JointAngles {
+            base_radius,
+            platform_radius,
+            base_spacing: base_spacing_rad,
+            platform_spacing: platform_spacing_rad,
+        });
+        Ok(geometry)
+    }
+
+    /// A geometry from six explicit anchor pairs: aᵢ in frame A, bᵢᴮ in the platform frame.
+    ///
+    /// Rejects non-finite coordinates and anchors whose Jacobian is singular at the home pose.
+    pub fn from_anchors(
+        base: [Vector3<f64>; 6],
+        platform: [Vector3<f64>; 6],
+    ) -> Result<Self, KinematicsError> {
+        for (which, anchors) in [("base", &base), ("platform", &platform)] {
+            if let Some(index) = anchors
+                .iter()
+                .position(|a| !a.iter().all(|c| c.is_finite()))
+            {
+                return Err(KinematicsError::NonFiniteAnchor {
+                    which,
+                    index: index + 1,
+                });
+            }
+        }
+        let geometry = Self {
+            base,
+            platform,
+            layout: None,
+        };
+        let condition = match geometry.jacobian(&geometry.home_pose()) {
+            Ok(j) => condition_number(&j),
+            Err(_) => f64::INFINITY,
+        };
+        if condition > ARCHITECTURE_CONDITION_LIMIT {
+            return Err(KinematicsError::SingularAnchors { condition });
+        }
+        Ok(geometry)
+    }
+
+    /// The paper's platform with this project's SPEC §2 [decision]: ra = 0.20 m, rb = 0.10 m, θA = 20°, θB = 100°.
+    pub fn paper() -> Self {
+        Self::from_radii(0.20, 0.10, 20f64.to_radians(), 100f64.to_radians())
+            .expect("the SPEC §2 geometry is valid")
+    }
+
+    /// Base anchors aᵢ in frame A, m.
+    pub fn base_anchors(&self) -> &[Vector3<f64>; 6] {
+        &self.base
+    }
+
+    /// Platform anchors bᵢᴮ in the platform frame, m.
+    pub fn platform_anchors(&self) -> &[Vector3<f64>; 6] {
+        &self.platform
+    }
+
+    /// The (ra, rb, θA, θB) parameters, if the geometry was built from them.
+    pub fn layout(&self) -> Option<&JointAngles> {
+        self.layout.as_ref()
+    }
+
+    /// A reference pose used to test the architecture: level, centred, at a height equal to
+    /// the largest anchor radius above the mean base-anchor plane.
+    pub fn home_pose(&self) -> Vector6<f64> {
+        let radius = self
+            .base
+            .iter()
+            .chain(self.platform.iter())
+            .map(|a| a.xy().norm())
+            .fold(0.0, f64::max);
+        let base_z = self.base.iter().map(|a| a.z).sum::<f64>() / 6.0;
+        let platform_z = self.platform.iter().map(|b| b.z).sum::<f64>() / 6.0;
+        Vector6::new(
+            0.0,
+            0.0,
+            base_z - platform_z + radius.max(1e-3),
+            0.0,
+            0.0,
+            0.0,
+        )
+    }
+}
+
+impl Default for Geometry {
+    /// The SPEC §2 geometry, [`Geometry::paper`].
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn joint_angles_follow_spec_formula() {
+        let theta = 20f64.to_radians();
+        let l = joint_angles(theta);
+        assert!((l[0] - (PI / 3.0 - theta / 2.0)).abs() < 1e-15);
+        assert!((l[1] - (PI / 3.0 + theta / 2.0)).abs() < 1e-15);
+        assert!((l[2] - (5.0 * PI / 3.0 - theta / 2.0)).abs() < 1e-15);
+        assert!((l[4] - (3.0 * PI - theta / 2.0)).abs() < 1e-15);
+        assert!((l[5] - l[4] - theta).abs() < 1e-15);
+    }
+
+    #[test]
+    fn paper_anchors_lie_on_their_circles() {
+        let g = Geometry::paper();
+        for a in g.base_anchors() {
+            assert!((a.norm() - 0.20).abs() < 1e-15 && a.z == 0.0);
+        }
+        for b in g.platform_anchors() {
+            assert!((b.norm() - 0.10).abs() < 1e-15 && b.z == 0.0);
+        }
+        assert_eq!(Geometry::default(), g);
+    }
+
+    #[test]
+    fn invalid_parameters_name_the_field() {
+        let e = Geometry::from_radii(-0.2, 0.1, 0.3, 1.0).unwrap_err();
+        assert_eq!(
+            e,
+            KinematicsError::NonPositiveRadius {
+                field: "base_radius",
+                value: -0.2
+            }
+        );
+        let e = Geometry::from_radii(0.2, f64::NAN, 0.3, 1.0).unwrap_err();
+        assert!(matches!(
+            e,
+            KinematicsError::NonFiniteParameter {
+                field: "platform_radius",
+                ..
+            }
+        ));
+        let e = Geometry::from_radii(0.2, 0.1, 0.3, 3.0).unwrap_err();
+        assert!(matches!(
+            e,
+            KinematicsError::SpacingOutOfRange {
+                field: "platform_spacing",
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn equal_spacings_are_an_architecture_singularity() {
+        let t = 20f64.to_radians();
+        assert!(matches!(
+            Geometry::from_radii(0.2, 0.1, t, t),
+            Err(KinematicsError::ArchitectureSingular { .. })
+        ));
+    }
+
+    #[test]
+    fn similar_hexagon_anchors_are_rejected_numerically() {
+        // The same similar-hexagon layout given as explicit anchors: caught by the home-pose check.
+        let t = 40f64.to_radians();
+        let e = Geometry::from_anchors(ring(0.2, t), ring(0.1, t)).unwrap_err();
+        assert!(
+            matches!(e, KinematicsError::SingularAnchors { .. }),
+            "{e:?}"
+        );
+        let mut bad = ring(0.2, t);
+        bad[3].y = f64::INFINITY;
+        assert_eq!(
+            Geometry::from_anchors(bad, ring(0.1, 1.0)).unwrap_err(),
+            KinematicsError::NonFiniteAnchor {
+                which: "base",
+                index: 4
+            }
+        );
+    }
+}
