@@ -1,0 +1,361 @@
+//! Generalised pattern search (GPS) over a bounded integer box, with the semantics of
+//! MATLAB's `patternsearch` (`PollMethod = GPSPositiveBasis2N`), as used by `tunefis`.
+//!
+//! One iteration polls the 2N points `x ± s·eᵢ` in the fixed order `+e₁ … +e_N, −e₁ … −e_N`,
+//! where the step `s = ⌊mesh⌋`. A poll point outside the bounds is skipped, never evaluated
+//! and never projected. A poll is *successful* when a point with a strictly lower cost is
+//! found: the search moves there and the mesh is multiplied by `expansion_factor`;
+//! otherwise the mesh is multiplied by `contraction_factor`. The search stops when the mesh
+//! falls below `mesh_tolerance` (1 by default: no integer step is left) or a budget is used up.
+//!
+//! Determinism: the result depends only on the options, the objective and `x0`, never on the
+//! number of rayon threads. Complete polling evaluates the whole poll set (in parallel) and
+//! takes the best point, ties broken by poll order. Opportunistic polling evaluates the poll
+//! set in batches of `batch_size` new points, in poll order, and accepts the first improving
+//! point in poll order; the batch size is an option, not the thread count. Only `max_time`
+//! makes a run depend on the machine's speed.
+
+use std::time::{Duration, Instant};
+
+use crate::bounds::{require_positive, validate_bounds, validate_start};
+use crate::errors::TuningError;
+use crate::evaluation::EvaluationCache;
+use crate::history::{IterationRecord, SearchResult, StopReason};
+use crate::optimizer::{Objective, Optimizer};
+
+/// How the poll set is evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Polling {
+    /// Evaluate every feasible poll point, move to the best (MATLAB `UseCompletePoll = true`).
+    Complete,
+    /// Stop polling at the first improving point in poll order, evaluating in batches of
+    /// `batch_size` (MATLAB's default, `UseCompletePoll = false`).
+    #[default]
+    Opportunistic,
+}
+
+/// Options of [`PatternSearch`]; build with [`PatternSearchOptions::new`] and adjust fields.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PatternSearchOptions {
+    /// Lower bounds, inclusive.
+    pub lower: Vec<i64>,
+    /// Upper bounds, inclusive.
+    pub upper: Vec<i64>,
+    /// Initial mesh size, ≥ 1. Default 1 (MATLAB's `InitialMeshSize`); the rule-consequent
+    /// problems use 2 (see [`crate::RuleConsequentProblem::search_options`]).
+    pub initial_mesh_size: i64,
+    /// Mesh multiplier after a successful poll, ≥ 1. Default 2.
+    pub expansion_factor: f64,
+    /// Mesh multiplier after a failed poll, in (0, 1). Default 0.5.
+    pub contraction_factor: f64,
+    /// Stop once the mesh is below this, ≥ 1. Default 1.
+    pub mesh_tolerance: f64,
+    /// Complete or opportunistic polling. Default opportunistic (MATLAB's default).
+    pub polling: Polling,
+    /// Opportunistic polling: new points evaluated together per batch, ≥ 1. Default 4.
+    pub batch_size: usize,
+    /// Budget of objective calls, ≥ 1 (the start point counts). Default 2000·N (MATLAB).
+    pub max_evaluations: usize,
+    /// Budget of iterations (polls). Default 100·N (MATLAB).
+    pub max_iterations: usize,
+    /// Wall-time budget, checked before each iteration and between opportunistic batches.
+    /// Default none.
+    pub max_time: Option<Duration>,
+    /// Evaluate poll points on the rayon pool. Default true. Does not change the result.
+    pub parallel: bool,
+}
+
+impl PatternSearchOptions {
+    /// Default options for the box `lower ≤ x ≤ upper` (validated by [`PatternSearch::new`]).
+    pub fn new(lower: Vec<i64>, upper: Vec<i64>) -> Self {
+        let n = lower.len().max(1);
+        Self {
+            lower,
+            upper,
+            initial_mesh_size: 1,
+            expansion_factor: 2.0,
+            contraction_factor: 0.5,
+            mesh_tolerance: 1.0,
+            polling: Polling::Opportunistic,
+            batch_size: 4,
+            max_evaluations: 2000 * n,
+            max_iterations: 100 * n,
+            max_time: None,
+            parallel: true,
+        }
+    }
+
+    /// Checks every option; the error names the offending one.
+    pub fn validate(&self) -> Result<(), TuningError> {
+        validate_bounds(&self.lower, &self.upper)?;
+        if self.initial_mesh_size < 1 {
+            return Err(TuningError::InvalidInitialMesh {
+                value: self.initial_mesh_size,
+            });
+        }
+        if !(self.expansion_factor.is_finite() && self.expansion_factor >= 1.0) {
+            return Err(TuningError::InvalidExpansionFactor {
+                value: self.expansion_factor,
+            });
+        }
+        if !(self.contraction_factor > 0.0 && self.contraction_factor < 1.0) {
+            return Err(TuningError::InvalidContractionFactor {
+                value: self.contraction_factor,
+            });
+        }
+        if !(self.mesh_tolerance.is_finite() && self.mesh_tolerance >= 1.0) {
+            return Err(TuningError::InvalidMeshTolerance {
+                value: self.mesh_tolerance,
+            });
+        }
+        require_positive("batch_size", self.batch_size)?;
+        require_positive("max_evaluations", self.max_evaluations)?;
+        Ok(())
+    }
+}
+
+/// A validated generalised pattern search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PatternSearch {
+    options: PatternSearchOptions,
+}
+
+/// The result of one poll.
+struct PollOutcome {
+    /// The accepted point and its cost, if the poll succeeded.
+    improvement: Option<(Vec<i64>, f64)>,
+    /// Whether a budget cut the poll short (then a failure does not contract the mesh).
+    truncated: bool,
+}
+
+impl PatternSearch {
+    /// Validates `options` and builds the search.
+    pub fn new(options: PatternSearchOptions) -> Result<Self, TuningError> {
+        options.validate()?;
+        Ok(Self { options })
+    }
+
+    /// The options the search was built with.
+    pub fn options(&self) -> &PatternSearchOptions {
+        &self.options
+    }
+
+    /// Minimises `objective` from `x0`; `observer` sees iteration 0 (the start) and then every
+    /// iteration. A non-finite cost counts as +∞. Points outside the bounds are never evaluated.
+    pub fn minimize<F>(
+        &self,
+        objective: F,
+        x0: &[i64],
+        observer: &mut dyn FnMut(&IterationRecord),
+    ) -> Result<SearchResult, TuningError>
+    where
+        F: Fn(&[i64]) -> f64 + Sync,
+    {
+        self.run(&objective, x0, observer)
+    }
+
+    fn run(
+        &self,
+        objective: Objective<'_>,
+        x0: &[i64],
+        observer: &mut dyn FnMut(&IterationRecord),
+    ) -> Result<SearchResult, TuningError> {
+        let o = &self.options;
+        validate_start(&o.lower, &o.upper, x0)?;
+        let started = Instant::now();
+        let out_of_time = || o.max_time.is_some_and(|limit| started.elapsed() >= limit);
+
+        let mut cache = EvaluationCache::new(objective, o.parallel);
+        let mut x = x0.to_vec();
+        let mut fx = cache.cost(&x);
+        let mut mesh = o.initial_mesh_size as f64;
+        let mut iteration = 0;
+        let mut history = Vec::new();
+        let mut record = |iteration, cache: &EvaluationCache, fx, mesh, x: &[i64]| {
+            let r = IterationRecord {
+                iteration,
+                evaluations: cache.evaluations(),
+                best_cost: fx,
+                mesh_size: mesh,
+                best_x: x.to_vec(),
+            };
+            observer(&r);
+            history.push(r);
+        };
+        record(0, &cache, fx, mesh, &x);
+
+        let stop_reason = loop {
+            if mesh < o.mesh_tolerance {
+                break StopReason::MeshBelowTolerance;
+            }
+            if iteration >= o.max_iterations {
+                break StopReason::MaxIterations;
+            }
+            if cache.evaluations() >= o.max_evaluations {
+                break StopReason::MaxEvaluations;
+            }
+            if out_of_time() {
+                break StopReason::MaxTime;
+            }
+            iteration += 1;
+            // `as` saturates, so a huge mesh gives a huge step whose points are all infeasible.
+            let step = mesh.floor() as i64;
+            let poll = self.poll_set(&x, step);
+            let outcome = match o.polling {
+                Polling::Complete => self.poll_complete(&mut cache, &poll, fx),
+                Polling::Opportunistic => {
+                    self.poll_opportunistic(&mut cache, &poll, fx, &out_of_time)
+                }
+            };
+            match outcome.improvement {
+                Some((nx, nf)) => {
+                    x = nx;
+                    fx = nf;
+                    mesh *= o.expansion_factor;
+                }
+                None if !outcome.truncated => mesh *= o.contraction_factor,
+                None => {}
+            }
+            record(iteration, &cache, fx, mesh, &x);
+        };
+
+        Ok(SearchResult {
+            best_x: x,
+            best_cost: fx,
+            evaluations: cache.evaluations(),
+            iterations: iteration,
+            stop_reason,
+            history,
+            elapsed: started.elapsed(),
+        })
+    }
+
+    /// The feasible points of the positive basis 2N scaled by `step`, in poll order
+    /// `+e₁ … +e_N, −e₁ … −e_N`; infeasible points (and overflowing ones) are left out.
+    fn poll_set(&self, x: &[i64], step: i64) -> Vec<Vec<i64>> {
+        let n = x.len();
+        let mut points = Vec::with_capacity(2 * n);
+        for direction in 0..2 * n {
+            let i = direction % n;
+            let moved = if direction < n {
+                x[i].checked_add(step)
+            } else {
+                x[i].checked_sub(step)
+            };
+            if let Some(v) =
+                moved.filter(|v| (self.options.lower[i]..=self.options.upper[i]).contains(v))
+            {
+                let mut p = x.to_vec();
+                p[i] = v;
+                points.push(p);
+            }
+        }
+        points
+    }
+
+    /// Evaluates all feasible poll points (as many new ones as the budget allows, in poll
+    /// order) and returns the best strictly improving one, the first in poll order on ties.
+    fn poll_complete(
+        &self,
+        cache: &mut EvaluationCache,
+        poll: &[Vec<i64>],
+        fx: f64,
+    ) -> PollOutcome {
+        let remaining = self.options.max_evaluations - cache.evaluations();
+        let new: Vec<Vec<i64>> = poll
+            .iter()
+            .filter(|p| !cache.contains(p))
+            .cloned()
+            .collect();
+        let truncated = new.len() > remaining;
+        cache.evaluate_new(new.into_iter().take(remaining).collect());
+        let mut best: Option<(usize, f64)> = None;
+        for (k, p) in poll.iter().enumerate() {
+            if let Some(c) = cache.get(p) {
+                if c < best.map_or(fx, |(_, b)| b) {
+                    best = Some((k, c));
+                }
+            }
+        }
+        PollOutcome {
+            improvement: best.map(|(k, c)| (poll[k].clone(), c)),
+            truncated,
+        }
+    }
+
+    /// Walks the poll set in order, evaluating batches of up to `batch_size` new points, and
+    /// returns the first strictly improving point in poll order.
+    fn poll_opportunistic(
+        &self,
+        cache: &mut EvaluationCache,
+        poll: &[Vec<i64>],
+        fx: f64,
+        out_of_time: &dyn Fn() -> bool,
+    ) -> PollOutcome {
+        let mut next = 0;
+        while next < poll.len() {
+            if next > 0 && out_of_time() {
+                return PollOutcome {
+                    improvement: None,
+                    truncated: true,
+                };
+            }
+            let remaining = self.options.max_evaluations - cache.evaluations();
+            let capacity = self.options.batch_size.min(remaining);
+            let first = next;
+            let mut new = Vec::with_capacity(capacity);
+            while next < poll.len() {
+                if !cache.contains(&poll[next]) {
+                    if new.len() == capacity {
+                        break;
+                    }
+                    new.push(poll[next].clone());
+                }
+                next += 1;
+            }
+            cache.evaluate_new(new);
+            for p in &poll[first..next] {
+                if let Some(c) = cache.get(p).filter(|&c| c < fx) {
+                    return PollOutcome {
+                        improvement: Some((p.clone(), c)),
+                        truncated: false,
+                    };
+                }
+            }
+            if next < poll.len() && capacity < self.options.batch_size {
+                // The evaluation budget stopped the batch before the poll set was exhausted.
+                return PollOutcome {
+                    improvement: None,
+                    truncated: true,
+                };
+            }
+        }
+        PollOutcome {
+            improvement: None,
+            truncated: false,
+        }
+    }
+}
+
+impl Optimizer for PatternSearch {
+    fn name(&self) -> &'static str {
+        "pattern-search"
+    }
+
+    fn lower_bounds(&self) -> &[i64] {
+        &self.options.lower
+    }
+
+    fn upper_bounds(&self) -> &[i64] {
+        &self.options.upper
+    }
+
+    fn optimize(
+        &self,
+        objective: Objective<'_>,
+        x0: &[i64],
+        observer: &mut dyn FnMut(&IterationRecord),
+    ) -> Result<SearchResult, TuningError> {
+        self.run(objective, x0, observer)
+    }
+}
