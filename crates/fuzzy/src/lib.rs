@@ -1,1 +1,36 @@
 //! Mamdani and Sugeno fuzzy inference with MATLAB semantics and `.fis` file I/O.
+//!
+//! The crate knows nothing of robots. A system is described by a plain [`FisDefinition`]
+//! (or read from a MATLAB `.fis` file) and validated into a [`Fis`], which precomputes an
+//! evaluation plan: output MFs sampled at the defuzzification points, and — when the inputs
+//! are triangle partitions and the rules plain AND rules — a grid of rule cells so that only
+//! the ≤ 2ⁿ cells of active input sets are visited. Results equal MATLAB's `evalfis` (101-point
+//! discrete centroid by default) to rounding.
+//!
+//! ```
+//! use stewart_fuzzy::{paper, Defuzz, FuzzyInferenceSystem};
+//! let gamma = paper::gamma_system(paper::GAMMA_RANGE, &paper::GAMMA_TABLE).unwrap();
+//! let mut scratch = gamma.new_scratch();
+//! let mut out = [0.0];
+//! gamma.evaluate_into(&[0.2, -0.4], &mut out, &mut scratch).unwrap();
+//! assert!(out[0] > 10.0 && out[0] < 90.0);
+//! let exact = gamma.clone().with_defuzz(Defuzz::CentroidExact).unwrap();
+//! assert!((exact.evaluate(&[0.2, -0.4]).unwrap()[0] - out[0]).abs() < 1.0);
+//! ```
+
+pub mod errors;
+mod exact_centroid;
+mod fis_file;
+mod inference;
+pub mod membership;
+pub mod operators;
+pub mod paper;
+mod system;
+#[cfg(feature = "proptest-support")]
+pub mod strategies;
+
+pub use errors::{FisFileError, FuzzyError};
+pub use inference::{FisScratch, FuzzyInferenceSystem};
+pub use membership::MembershipFunction;
+pub use operators::{AggMethod, AndMethod, Defuzz, FisKind, ImpMethod, MATLAB_POINTS, OrMethod};
+pub use system::{Connection, Fis, FisDefinition, NamedMf, Rule, Variable};

@@ -1,0 +1,470 @@
+//! Evaluation: fuzzification, rule firing, implication, aggregation and defuzzification with
+//! MATLAB semantics — a general path over all rules and the grid fast path.
+
+use crate::errors::FuzzyError;
+use crate::exact_centroid;
+use crate::operators::{AggMethod, Defuzz, FisKind, OrMethod};
+use crate::system::{Connection, Fis};
+
+/// n inputs → m outputs; the hot path writes into caller-owned outputs and does not allocate.
+pub trait FuzzyInferenceSystem: Send + Sync {
+    /// Number of inputs.
+    fn num_inputs(&self) -> usize;
+    /// Number of outputs.
+    fn num_outputs(&self) -> usize;
+    /// Evaluates the system at `inputs` into `outputs` using `scratch` (no allocation once the
+    /// scratch has been sized for this system).
+    fn evaluate_into(
+        &self,
+        inputs: &[f64],
+        outputs: &mut [f64],
+        scratch: &mut FisScratch,
+    ) -> Result<(), FuzzyError>;
+}
+
+/// Working memory of one evaluation; make it once with [`Fis::new_scratch`] and reuse it.
+#[derive(Debug, Clone, Default)]
+pub struct FisScratch {
+    /// Clamped inputs.
+    pub(crate) x: Vec<f64>,
+    /// μ of each input MF (general path), input-major with stride `max_mfs_in`.
+    pub(crate) mu: Vec<f64>,
+    /// Fired rules (index, firing strength × weight), strength > 0.
+    pub(crate) fired: Vec<(u32, f64)>,
+    /// Aggregated output samples.
+    pub(crate) agg: Vec<f64>,
+    /// Clip level per output MF.
+    pub(crate) levels: Vec<f64>,
+    /// Active (MF index, μ) per input on the grid path.
+    pub(crate) active: Vec<[(usize, f64); 2]>,
+    /// Number of active MFs per input on the grid path.
+    pub(crate) n_active: Vec<u8>,
+    /// Implied sets (MF index, negated, level) for the exact centroid.
+    pub(crate) sets: Vec<(usize, bool, f64)>,
+    /// Breakpoint buffer for the exact centroid.
+    pub(crate) pts: Vec<f64>,
+}
+
+impl FisScratch {
+    /// A scratch sized for `fis`.
+    pub fn for_system(fis: &Fis) -> Self {
+        let mut s = Self::default();
+        s.fit(fis);
+        s
+    }
+
+    /// Grows the buffers for `fis` if needed (allocates only when too small).
+    pub(crate) fn fit(&mut self, fis: &Fis) {
+        let d = &fis.def;
+        let p = &fis.plan;
+        let n = d.inputs.len();
+        let nr = d.rules.len();
+        let grow = |v: &mut Vec<f64>, len: usize| {
+            if v.len() < len {
+                v.resize(len, 0.0);
+            }
+        };
+        grow(&mut self.x, n);
+        grow(&mut self.mu, n * p.max_mfs_in);
+        grow(&mut self.agg, p.max_points);
+        grow(&mut self.levels, p.max_mfs_out);
+        if self.active.len() < n {
+            self.active.resize(n, [(0, 0.0); 2]);
+            self.n_active.resize(n, 0);
+        }
+        if self.fired.capacity() < nr {
+            self.fired.reserve(nr);
+        }
+        let sets = (2 * p.max_mfs_out).max(nr);
+        if self.sets.capacity() < sets {
+            self.sets.reserve(sets);
+        }
+        let k = 2 * p.max_mfs_out;
+        let pts = if d.aggregation == AggMethod::Max {
+            2 + k + (k + 1) * k * k.saturating_sub(1) / 2
+        } else {
+            2 + nr
+        };
+        if self.pts.capacity() < pts {
+            self.pts.reserve(pts);
+        }
+    }
+}
+
+impl Fis {
+    /// A scratch sized for this system.
+    pub fn new_scratch(&self) -> FisScratch {
+        FisScratch::for_system(self)
+    }
+
+    /// Convenience evaluation that allocates its scratch and outputs.
+    pub fn evaluate(&self, inputs: &[f64]) -> Result<Vec<f64>, FuzzyError> {
+        let mut out = vec![0.0; self.def.outputs.len()];
+        let mut scratch = self.new_scratch();
+        self.evaluate_into(inputs, &mut out, &mut scratch)?;
+        Ok(out)
+    }
+
+    fn prepare(
+        &self,
+        inputs: &[f64],
+        outputs: &[f64],
+        scratch: &mut FisScratch,
+    ) -> Result<(), FuzzyError> {
+        let n = self.def.inputs.len();
+        if inputs.len() != n {
+            return Err(FuzzyError::InputCount {
+                expected: n,
+                got: inputs.len(),
+            });
+        }
+        if outputs.len() != self.def.outputs.len() {
+            return Err(FuzzyError::OutputCount {
+                expected: self.def.outputs.len(),
+                got: outputs.len(),
+            });
+        }
+        scratch.fit(self);
+        for (i, (&v, var)) in inputs.iter().zip(&self.def.inputs).enumerate() {
+            if !v.is_finite() {
+                return Err(FuzzyError::NonFiniteInput { index: i, value: v });
+            }
+            scratch.x[i] = v.clamp(var.range.0, var.range.1);
+        }
+        Ok(())
+    }
+
+    /// Fires every rule in order (MATLAB's straightforward computation); keeps strengths > 0.
+    fn fire_all(&self, scratch: &mut FisScratch) {
+        let d = &self.def;
+        let stride = self.plan.max_mfs_in;
+        for (i, var) in d.inputs.iter().enumerate() {
+            let x = scratch.x[i];
+            for (j, m) in var.mfs.iter().enumerate() {
+                scratch.mu[i * stride + j] = m.mf.eval(x);
+            }
+        }
+        scratch.fired.clear();
+        for (ri, r) in d.rules.iter().enumerate() {
+            let and = r.connection == Connection::And;
+            // Identity elements: a don't-care antecedent is 1 under AND and 0 under OR.
+            let mut acc = if and { 1.0 } else { 0.0 };
+            for (i, &a) in r.antecedents.iter().enumerate() {
+                if a == 0 {
+                    continue;
+                }
+                let mu = scratch.mu[i * stride + (a.unsigned_abs() as usize - 1)];
+                let v = if a < 0 { 1.0 - mu } else { mu };
+                acc = if and {
+                    d.and_method.apply(acc, v)
+                } else {
+                    match d.or_method {
+                        OrMethod::Max => acc.max(v),
+                        OrMethod::Probor => acc + v - acc * v,
+                    }
+                };
+            }
+            let w = acc * r.weight;
+            if w > 0.0 {
+                scratch.fired.push((ri as u32, w));
+            }
+        }
+    }
+
+    /// Fires only the rules of the cells of active input sets (grid fast path).
+    fn fire_grid(&self, scratch: &mut FisScratch) {
+        let d = &self.def;
+        let Some(g) = &self.plan.grid else {
+            return self.fire_all(scratch);
+        };
+        let n = d.inputs.len();
+        for i in 0..n {
+            let x = scratch.x[i];
+            let part = &g.inputs[i];
+            let peaks = &part.peaks;
+            let last = peaks.len() - 1;
+            let mfs = &d.inputs[i].mfs;
+            if x < peaks[0] || last == 0 {
+                let m = part.order[0];
+                scratch.active[i][0] = (m, mfs[m].mf.eval(x));
+                scratch.n_active[i] = 1;
+            } else if x >= peaks[last] {
+                let m = part.order[last];
+                scratch.active[i][0] = (m, mfs[m].mf.eval(x));
+                scratch.n_active[i] = 1;
+            } else {
+                // peaks[s] <= x < peaks[s + 1]
+                let s = peaks.partition_point(|&p| p <= x) - 1;
+                let (m0, m1) = (part.order[s], part.order[s + 1]);
+                scratch.active[i][0] = (m0, mfs[m0].mf.eval(x));
+                scratch.active[i][1] = (m1, mfs[m1].mf.eval(x));
+                scratch.n_active[i] = 2;
+            }
+        }
+        scratch.fired.clear();
+        'combo: for combo in 0..(1usize << n) {
+            let mut cell = 0;
+            for i in 0..n {
+                let bit = (combo >> i) & 1;
+                if bit as u8 >= scratch.n_active[i] {
+                    continue 'combo;
+                }
+                cell += scratch.active[i][bit].0 * g.strides[i];
+            }
+            let (start, end) = (g.cell_start[cell] as usize, g.cell_start[cell + 1] as usize);
+            if start == end {
+                continue;
+            }
+            let mut acc = 1.0;
+            for i in 0..n {
+                let bit = (combo >> i) & 1;
+                acc = d.and_method.apply(acc, scratch.active[i][bit].1);
+            }
+            if acc > 0.0 {
+                for &ri in &g.cell_rules[start..end] {
+                    let w = acc * d.rules[ri as usize].weight;
+                    if w > 0.0 {
+                        scratch.fired.push((ri, w));
+                    }
+                }
+            }
+        }
+    }
+
+    /// Evaluates by firing every rule and aggregating over all samples: the straightforward
+    /// MATLAB computation, kept as the reference the fast path is tested against.
+    pub fn evaluate_general_into(
+        &self,
+        inputs: &[f64],
+        outputs: &mut [f64],
+        scratch: &mut FisScratch,
+    ) -> Result<(), FuzzyError> {
+        self.prepare(inputs, outputs, scratch)?;
+        self.fire_all(scratch);
+        for (j, out) in outputs.iter_mut().enumerate() {
+            *out = self.defuzzify_output(j, scratch, false);
+        }
+        Ok(())
+    }
+
+    /// The aggregated output set of output `j` at `inputs`, sampled as the defuzzifier sees it:
+    /// `(x, μ)` (for inspection and plots; allocates). Sugeno and exact-centroid systems are
+    /// sampled at 101 points.
+    pub fn aggregated_set(
+        &self,
+        inputs: &[f64],
+        j: usize,
+    ) -> Result<(Vec<f64>, Vec<f64>), FuzzyError> {
+        if j >= self.def.outputs.len() || self.def.kind != FisKind::Mamdani {
+            return Err(FuzzyError::NoSuchOutput {
+                index: j,
+                count: if self.def.kind == FisKind::Mamdani {
+                    self.def.outputs.len()
+                } else {
+                    0
+                },
+            });
+        }
+        let sys = if self.plan.max_points == 0 {
+            self.clone().with_defuzz(Defuzz::default())?
+        } else {
+            self.clone()
+        };
+        let mut scratch = sys.new_scratch();
+        let outs = vec![0.0; sys.def.outputs.len()];
+        sys.prepare(inputs, &outs, &mut scratch)?;
+        sys.fire_all(&mut scratch);
+        sys.aggregate_full(j, &mut scratch);
+        let op = &sys.plan.outputs[j];
+        Ok((op.xs.clone(), scratch.agg[..op.xs.len()].to_vec()))
+    }
+
+    /// General aggregation of output `j` over all samples into `scratch.agg`.
+    fn aggregate_full(&self, j: usize, scratch: &mut FisScratch) {
+        let d = &self.def;
+        let op = &self.plan.outputs[j];
+        let n = op.xs.len();
+        let agg = &mut scratch.agg[..n];
+        agg.fill(0.0);
+        for &(ri, w) in &scratch.fired {
+            let c = d.rules[ri as usize].consequents[j];
+            if c == 0 {
+                continue;
+            }
+            let m = c.unsigned_abs() as usize - 1;
+            let s = &op.samples[m * n..(m + 1) * n];
+            let neg = c < 0;
+            for (a, &mu) in agg.iter_mut().zip(s) {
+                let v = if neg { 1.0 - mu } else { mu };
+                *a = d.aggregation.apply(*a, d.implication.apply(w, v));
+            }
+        }
+    }
+
+    /// Defuzzified value of output `j` from the fired rules in `scratch`; `fast` combines clip
+    /// levels and visits only the support of fired sets (same result up to rounding).
+    fn defuzzify_output(&self, j: usize, scratch: &mut FisScratch, fast: bool) -> f64 {
+        let d = &self.def;
+        let var = &d.outputs[j];
+        let mid = 0.5 * (var.range.0 + var.range.1);
+        if d.kind == FisKind::Sugeno {
+            let (mut num, mut den) = (0.0, 0.0);
+            for &(ri, w) in &scratch.fired {
+                let c = d.rules[ri as usize].consequents[j];
+                if c <= 0 {
+                    continue;
+                }
+                let z = var.mfs[c as usize - 1]
+                    .mf
+                    .sugeno_value(&scratch.x[..d.inputs.len()])
+                    .unwrap_or(0.0);
+                num += w * z;
+                den += w;
+            }
+            return if den == 0.0 {
+                mid
+            } else if d.defuzz == Defuzz::WtSum {
+                num
+            } else {
+                num / den
+            };
+        }
+        if d.defuzz == Defuzz::CentroidExact {
+            return exact_centroid::centroid(self, j, scratch).unwrap_or(mid);
+        }
+        let op = &self.plan.outputs[j];
+        let n = op.xs.len();
+        let (lo, hi) = if fast && self.plan.clip_max {
+            let nm = var.mfs.len();
+            let levels = &mut scratch.levels[..nm];
+            levels.fill(0.0);
+            for &(ri, w) in &scratch.fired {
+                let c = d.rules[ri as usize].consequents[j];
+                if c > 0 {
+                    let l = &mut levels[c as usize - 1];
+                    *l = l.max(w);
+                }
+            }
+            let (mut lo, mut hi) = (n, 0);
+            for (m, &l) in levels.iter().enumerate() {
+                let (a, b) = op.support[m];
+                if l > 0.0 && a < b {
+                    lo = lo.min(a);
+                    hi = hi.max(b);
+                }
+            }
+            if lo >= hi {
+                return mid;
+            }
+            let agg = &mut scratch.agg[..n];
+            agg[lo..hi].fill(0.0);
+            for (m, &l) in levels.iter().enumerate() {
+                let (a, b) = op.support[m];
+                if l > 0.0 && a < b {
+                    let s = &op.samples[m * n + a..m * n + b];
+                    for (g, &mu) in agg[a..b].iter_mut().zip(s) {
+                        *g = g.max(l.min(mu));
+                    }
+                }
+            }
+            (lo, hi)
+        } else {
+            self.aggregate_full(j, scratch);
+            (0, n)
+        };
+        let xs = &op.xs[lo..hi];
+        let mu = &scratch.agg[lo..hi];
+        defuzz_samples(d.defuzz, xs, mu).unwrap_or(mid)
+    }
+}
+
+/// MATLAB's discrete defuzzification of samples `mu` at `xs`; None when Σμ = 0 (nothing fired).
+pub(crate) fn defuzz_samples(method: Defuzz, xs: &[f64], mu: &[f64]) -> Option<f64> {
+    match method {
+        Defuzz::Centroid { .. } => centroid_samples(xs, mu),
+        Defuzz::Bisector { .. } => {
+            let total: f64 = mu.iter().sum();
+            if total <= 0.0 {
+                return None;
+            }
+            let mut acc = 0.0;
+            for (&x, &m) in xs.iter().zip(mu) {
+                acc += m;
+                if acc >= total / 2.0 {
+                    return Some(x);
+                }
+            }
+            xs.last().copied()
+        }
+        Defuzz::Mom { .. } | Defuzz::Som { .. } | Defuzz::Lom { .. } => {
+            let max = mu.iter().copied().fold(0.0, f64::max);
+            if max <= 0.0 {
+                return None;
+            }
+            let at_max = xs.iter().zip(mu).filter(|(_, m)| **m == max).map(|(x, _)| *x);
+            match method {
+                Defuzz::Mom { .. } => {
+                    let (s, c) = at_max.fold((0.0, 0usize), |(s, c), x| (s + x, c + 1));
+                    Some(s / c as f64)
+                }
+                // MATLAB: the maximiser of smallest / largest absolute value (first on ties).
+                Defuzz::Som { .. } => at_max.reduce(|b, x| if x.abs() < b.abs() { x } else { b }),
+                _ => at_max.reduce(|b, x| if x.abs() > b.abs() { x } else { b }),
+            }
+        }
+        Defuzz::CentroidExact | Defuzz::WtAver | Defuzz::WtSum => None,
+    }
+}
+
+/// Σμx/Σμ with four interleaved accumulators (breaks the add latency chain; differs from a
+/// sequential sum only by rounding).
+#[inline]
+pub(crate) fn centroid_samples(xs: &[f64], mu: &[f64]) -> Option<f64> {
+    let mut s0 = [0.0f64; 4];
+    let mut s1 = [0.0f64; 4];
+    let xc = xs.chunks_exact(4);
+    let mc = mu.chunks_exact(4);
+    let (xr, mr) = (xc.remainder(), mc.remainder());
+    for (x, m) in xc.zip(mc) {
+        for k in 0..4 {
+            s0[k] += m[k];
+            s1[k] += m[k] * x[k];
+        }
+    }
+    for (x, m) in xr.iter().zip(mr) {
+        s0[0] += m;
+        s1[0] += m * x;
+    }
+    let den = (s0[0] + s0[1]) + (s0[2] + s0[3]);
+    let num = (s1[0] + s1[1]) + (s1[2] + s1[3]);
+    if den > 0.0 { Some(num / den) } else { None }
+}
+
+impl FuzzyInferenceSystem for Fis {
+    fn num_inputs(&self) -> usize {
+        self.def.inputs.len()
+    }
+
+    fn num_outputs(&self) -> usize {
+        self.def.outputs.len()
+    }
+
+    #[inline]
+    fn evaluate_into(
+        &self,
+        inputs: &[f64],
+        outputs: &mut [f64],
+        scratch: &mut FisScratch,
+    ) -> Result<(), FuzzyError> {
+        self.prepare(inputs, outputs, scratch)?;
+        if self.plan.grid.is_some() {
+            self.fire_grid(scratch);
+        } else {
+            self.fire_all(scratch);
+        }
+        for (j, out) in outputs.iter_mut().enumerate() {
+            *out = self.defuzzify_output(j, scratch, true);
+        }
+        Ok(())
+    }
+}
