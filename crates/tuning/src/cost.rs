@@ -44,7 +44,7 @@ impl CostWeights {
     }
 }
 
-/// Running sum J = Σ_k dt·(w_e‖e_k⊘e_scale‖² + w_ė‖ė_k⊘ė_scale‖² + w_u‖τ_k/τ_max‖²) over
+/// Running sum J = Σ_k dt·(w_e‖e_k⊘e_scale‖² + w_ė‖ė_k⊘ė_scale‖² + w_u‖τ_k⊘τ_max‖²) over
 /// the control steps of one or more runs (issue 5's cost, a rectangle-rule integral).
 ///
 /// `N` is the number of error channels and `M` the number of actuators (6 and 6 for a
@@ -56,48 +56,32 @@ pub struct QuadraticCost<const N: usize = 6, const M: usize = 6> {
     weights: CostWeights,
     inv_e_scale: [f64; N],
     inv_edot_scale: [f64; N],
-    inv_tau_max: f64,
+    inv_tau_max: [f64; M],
     total: f64,
     steps: usize,
 }
 
 impl<const N: usize, const M: usize> QuadraticCost<N, M> {
-    /// A zero accumulator; scales and `tau_max` must be finite and positive.
+    /// A zero accumulator; the scales and the per-actuator limits `tau_max` must be finite
+    /// and positive.
     pub fn new(
         weights: CostWeights,
         e_scale: [f64; N],
         edot_scale: [f64; N],
-        tau_max: f64,
+        tau_max: [f64; M],
     ) -> Result<Self, TuningError> {
         weights.validate()?;
-        let invert = |name: &'static str, scale: [f64; N]| -> Result<[f64; N], TuningError> {
-            let mut inv = [0.0; N];
-            for (index, (&value, out)) in scale.iter().zip(inv.iter_mut()).enumerate() {
-                if !(value.is_finite() && value > 0.0) {
-                    return Err(TuningError::InvalidScale { name, index, value });
-                }
-                *out = 1.0 / value;
-            }
-            Ok(inv)
-        };
-        if !(tau_max.is_finite() && tau_max > 0.0) {
-            return Err(TuningError::InvalidScale {
-                name: "tau_max",
-                index: 0,
-                value: tau_max,
-            });
-        }
         Ok(Self {
             weights,
             inv_e_scale: invert("e_scale", e_scale)?,
             inv_edot_scale: invert("edot_scale", edot_scale)?,
-            inv_tau_max: 1.0 / tau_max,
+            inv_tau_max: invert("tau_max", tau_max)?,
             total: 0.0,
             steps: 0,
         })
     }
 
-    /// The integrand w_e‖e⊘e_scale‖² + w_ė‖ė⊘ė_scale‖² + w_u‖τ/τ_max‖² of one step.
+    /// The integrand w_e‖e⊘e_scale‖² + w_ė‖ė⊘ė_scale‖² + w_u‖τ⊘τ_max‖² of one step.
     #[inline]
     pub fn integrand(&self, e: &[f64; N], edot: &[f64; N], tau: &[f64; M]) -> f64 {
         let mut se = 0.0;
@@ -109,8 +93,8 @@ impl<const N: usize, const M: usize> QuadraticCost<N, M> {
             sd += b * b;
         }
         let mut su = 0.0;
-        for &t in tau {
-            let u = t * self.inv_tau_max;
+        for (&t, &inv) in tau.iter().zip(&self.inv_tau_max) {
+            let u = t * inv;
             su += u * u;
         }
         self.weights.w_e * se + self.weights.w_edot * sd + self.weights.w_u * su
@@ -143,4 +127,16 @@ impl<const N: usize, const M: usize> QuadraticCost<N, M> {
         self.total = 0.0;
         self.steps = 0;
     }
+}
+
+/// Element-wise reciprocal of a scale vector that must be finite and positive.
+fn invert<const K: usize>(name: &'static str, scale: [f64; K]) -> Result<[f64; K], TuningError> {
+    let mut inv = [0.0; K];
+    for (index, (&value, out)) in scale.iter().zip(inv.iter_mut()).enumerate() {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(TuningError::InvalidScale { name, index, value });
+        }
+        *out = 1.0 / value;
+    }
+    Ok(inv)
 }

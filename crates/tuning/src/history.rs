@@ -67,13 +67,13 @@ pub struct SearchResult {
 }
 
 /// Writes `records` as CSV with the header `iteration,evaluations,best_cost,mesh_size`;
-/// numbers are printed in Rust's shortest round-trip form (`inf` for an infinite cost).
+/// reals are printed in Rust's shortest round-trip `Debug` form (`2.0`, `1e-20`, `inf`).
 pub fn write_history_csv<W: Write>(records: &[IterationRecord], mut out: W) -> io::Result<()> {
     writeln!(out, "iteration,evaluations,best_cost,mesh_size")?;
     for r in records {
         writeln!(
             out,
-            "{},{},{},{}",
+            "{},{},{:?},{:?}",
             r.iteration, r.evaluations, r.best_cost, r.mesh_size
         )?;
     }
