@@ -1,0 +1,106 @@
+//! Typed errors of the dynamics crate.
+
+use stewart_kinematics::KinematicsError;
+use thiserror::Error;
+
+/// Everything that can go wrong building or evaluating a plant, a disturbance or an integrator.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum DynamicsError {
+    /// A kinematic failure (zero-length leg, gimbal lock, bad geometry).
+    #[error(transparent)]
+    Kinematics(#[from] KinematicsError),
+    /// The mass is not a finite positive number.
+    #[error("plant.mass must be finite and > 0, got {mass}")]
+    InvalidMass {
+        /// The value given, kg.
+        mass: f64,
+    },
+    /// A principal moment of inertia is not finite and > 0 (the diagonal tensor is not positive definite).
+    #[error(
+        "plant.inertia[{axis}] must be finite and > 0 (principal moments of a positive-definite tensor), got {value}"
+    )]
+    NonPositiveDefiniteInertia {
+        /// Principal axis, 0-based (x, y, z of the platform frame).
+        axis: usize,
+        /// The value given, kg·m².
+        value: f64,
+    },
+    /// Gravity is not finite.
+    #[error("plant.gravity must be finite, got {gravity}")]
+    InvalidGravity {
+        /// The value given, m/s².
+        gravity: f64,
+    },
+    /// The actuator limit is NaN or not positive (+∞ means no saturation).
+    #[error("plant.force_limit must be > 0 (may be infinite), got {force_limit}")]
+    InvalidForceLimit {
+        /// The value given, N.
+        force_limit: f64,
+    },
+    /// A buffer has the wrong length.
+    #[error("{what} has length {actual}, expected {expected}")]
+    DimensionMismatch {
+        /// Which buffer ("state", "input", "derivative output", ...).
+        what: &'static str,
+        /// Required length.
+        expected: usize,
+        /// Length given.
+        actual: usize,
+    },
+    /// A state component is NaN or infinite.
+    #[error("state component {index} is not finite ({value})")]
+    NonFiniteState {
+        /// Index in the state vector.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+    /// A commanded input is NaN or infinite.
+    #[error("input component {index} is not finite ({value})")]
+    NonFiniteInput {
+        /// Index in the input vector.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+    /// The time is NaN or infinite.
+    #[error("time must be finite, got {t}")]
+    NonFiniteTime {
+        /// The value.
+        t: f64,
+    },
+    /// The computed derivative overflowed.
+    #[error("derivative component {index} is not finite ({value}) at t = {t}")]
+    NonFiniteDerivative {
+        /// Index in the derivative.
+        index: usize,
+        /// The value.
+        value: f64,
+        /// Time, s.
+        t: f64,
+    },
+    /// The integration step is not finite and > 0.
+    #[error("integration step dt must be finite and > 0, got {dt}")]
+    InvalidStep {
+        /// The value given, s.
+        dt: f64,
+    },
+    /// Zero RK4 substeps.
+    #[error("integrator substeps must be at least 1, got {substeps}")]
+    InvalidSubsteps {
+        /// The value given.
+        substeps: usize,
+    },
+    /// A disturbance term has an invalid field.
+    #[error("disturbance[{index}].{field} is invalid ({value}): {reason}")]
+    InvalidDisturbance {
+        /// Index of the term in its schedule.
+        index: usize,
+        /// Field name as in the config (`start`, `end`, `amplitude`, `period`, `duty`).
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// What is required.
+        reason: &'static str,
+    },
+}
