@@ -410,6 +410,27 @@ fn stops_on_the_evaluation_budget() {
 }
 
 #[test]
+fn a_poll_cut_short_by_the_budget_does_not_count_as_a_failure() {
+    // f = (x + 1)², x0 = 0: the poll evaluates +1 (worse), then the budget of 2 is used up
+    // before −1 (the improvement). The mesh must stay 1 (an unfinished poll proves nothing),
+    // so the stop reason is the budget, not the mesh.
+    let f = |x: &[i64]| ((x[0] + 1) as f64).powi(2);
+    for polling in [Polling::Complete, Polling::Opportunistic] {
+        let mut options = PatternSearchOptions::new(vec![-10], vec![10]);
+        options.polling = polling;
+        options.batch_size = 1;
+        options.max_evaluations = 2;
+        let r = search(options)
+            .minimize(f, &[0], &mut no_observer())
+            .unwrap();
+        assert_eq!(r.stop_reason, StopReason::MaxEvaluations, "{polling:?}");
+        assert_eq!(r.best_x, vec![0]);
+        assert_eq!(r.history.last().unwrap().mesh_size, 1.0);
+        assert_eq!(r.iterations, 1);
+    }
+}
+
+#[test]
 fn stops_on_the_iteration_budget() {
     for polling in [Polling::Complete, Polling::Opportunistic] {
         for budget in [0, 1, 4] {
