@@ -1,0 +1,310 @@
+//! The iceoryx2 side of a process: a quiet node, the per-instance services, and a [`Link`]
+//! that publishes one payload type, subscribes to the other, and waits for it.
+
+use super::errors::IpcError;
+use iceoryx2::node::NodeState;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+use std::fmt::Debug;
+use std::time::{Duration, Instant};
+
+/// How a process waits for the next message (`[runtime] wait`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WaitMode {
+    /// Block on an iceoryx2 event that the sender raises after each message.
+    Event,
+    /// Busy-poll the subscriber (lowest latency, burns a core).
+    Spin,
+}
+
+/// Event id raised after a new sample was published.
+pub const EVENT_SAMPLE: usize = 1;
+/// Event id the plant raises once it has finished its run (the controller may exit).
+pub const EVENT_FINISHED: usize = 2;
+
+/// Names of the four iceoryx2 services of one deployment instance.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ServiceNames {
+    /// Instance the names belong to.
+    pub instance: String,
+    /// Publish-subscribe service of [`crate::messages::StateMsg`] (plant → controller).
+    pub state: String,
+    /// Event service raised by the plant after each state.
+    pub state_event: String,
+    /// Publish-subscribe service of [`crate::messages::CommandMsg`] (controller → plant).
+    pub command: String,
+    /// Event service raised by the controller after each command.
+    pub command_event: String,
+}
+
+impl ServiceNames {
+    /// The service names of `instance`: `stewart/<instance>/{state,state_event,command,command_event}`.
+    pub fn new(instance: &str) -> Result<Self, IpcError> {
+        let valid = !instance.is_empty()
+            && instance.len() <= 64
+            && instance
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+        if !valid {
+            return Err(IpcError::BadInstance {
+                instance: instance.to_string(),
+            });
+        }
+        Ok(Self {
+            instance: instance.to_string(),
+            state: format!("stewart/{instance}/state"),
+            state_event: format!("stewart/{instance}/state_event"),
+            command: format!("stewart/{instance}/command"),
+            command_event: format!("stewart/{instance}/command_event"),
+        })
+    }
+}
+
+/// Silences iceoryx2 below errors (it warns when it runs without a config file);
+/// `IOX2_LOG_LEVEL` still overrides.
+pub fn quiet_iceoryx() {
+    set_log_level_from_env_or(LogLevel::Fatal);
+}
+
+/// Creates this process's iceoryx2 node; signals are left to [`super::signals`].
+pub fn create_node(name: &str) -> Result<Node<ipc::Service>, IpcError> {
+    quiet_iceoryx();
+    let node_name = NodeName::new(name).map_err(|e| IpcError::iox("node name", e))?;
+    NodeBuilder::new()
+        .name(&node_name)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| IpcError::iox("creating node", e))
+}
+
+/// Removes the stale resources of dead nodes (e.g. after `kill -9`); returns how many were removed.
+pub fn cleanup_dead_nodes(node: &Node<ipc::Service>) -> u64 {
+    node.try_cleanup_dead_nodes().cleanups
+}
+
+/// Number of iceoryx2 nodes whose process is gone but whose resources remain.
+pub fn count_dead_nodes(node: &Node<ipc::Service>) -> Result<usize, IpcError> {
+    let mut dead = 0;
+    Node::<ipc::Service>::list(node.config(), |state| {
+        if let NodeState::Dead(_) = state {
+            dead += 1;
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| IpcError::iox("listing nodes", e))?;
+    Ok(dead)
+}
+
+fn service_name(name: &str) -> Result<ServiceName, IpcError> {
+    ServiceName::new(name).map_err(|e| IpcError::iox(format!("service name {name:?}"), e))
+}
+
+/// Retries an open-or-create that races with the peer creating the same service.
+fn retry<T, E: Debug>(what: &str, mut f: impl FnMut() -> Result<T, E>) -> Result<T, IpcError> {
+    let mut last = None;
+    for _ in 0..50 {
+        match f() {
+            Ok(v) => return Ok(v),
+            Err(e) => last = Some(e),
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    Err(IpcError::iox(what, last))
+}
+
+/// Opens (or creates) the publish-subscribe service `name` of payload `T`.
+pub fn pubsub_service<T: Debug + ZeroCopySend + Copy + 'static>(
+    node: &Node<ipc::Service>,
+    name: &str,
+) -> Result<PubSubFactory<ipc::Service, T, ()>, IpcError> {
+    let sn = service_name(name)?;
+    retry(&format!("opening service {name:?}"), || {
+        node.service_builder(&sn)
+            .publish_subscribe::<T>()
+            .enable_safe_overflow(true)
+            .subscriber_max_buffer_size(8)
+            .subscriber_max_borrowed_samples(2)
+            .history_size(1)
+            .max_publishers(4)
+            .max_subscribers(4)
+            .max_nodes(8)
+            .open_or_create()
+    })
+}
+
+/// Whether a live process publishes on the publish-subscribe service `name` of `T`.
+pub fn has_live_publisher<T: Debug + ZeroCopySend + Copy + 'static>(
+    node: &Node<ipc::Service>,
+    name: &str,
+) -> Result<bool, IpcError> {
+    let sn = service_name(name)?;
+    let exists = ipc::Service::does_exist(&sn, node.config(), MessagingPattern::PublishSubscribe)
+        .map_err(|e| IpcError::iox("looking up service", e))?;
+    if !exists {
+        return Ok(false);
+    }
+    Ok(pubsub_service::<T>(node, name)?
+        .dynamic_config()
+        .number_of_publishers()
+        > 0)
+}
+
+/// One side of a connection: publishes `Tx`, receives `Rx`, and wakes on the peer's events.
+pub struct Link<
+    Tx: Debug + ZeroCopySend + Copy + 'static,
+    Rx: Debug + ZeroCopySend + Copy + 'static,
+> {
+    publisher: Publisher<ipc::Service, Tx, ()>,
+    subscriber: Subscriber<ipc::Service, Rx, ()>,
+    rx_service: PubSubFactory<ipc::Service, Rx, ()>,
+    notifier: Notifier<ipc::Service>,
+    listener: Listener<ipc::Service>,
+    wait: WaitMode,
+    finished: bool,
+    rx_name: String,
+}
+
+impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy + 'static>
+    Link<Tx, Rx>
+{
+    /// Connects to the services: publish on `tx`, raise `tx_event`, subscribe `rx`, listen `rx_event`.
+    pub fn open(
+        node: &Node<ipc::Service>,
+        tx: &str,
+        tx_event: &str,
+        rx: &str,
+        rx_event: &str,
+        wait: WaitMode,
+    ) -> Result<Self, IpcError> {
+        let tx_service = pubsub_service::<Tx>(node, tx)?;
+        let rx_service = pubsub_service::<Rx>(node, rx)?;
+        let publisher = tx_service
+            .publisher_builder()
+            .create()
+            .map_err(|e| IpcError::iox(format!("publisher on {tx:?}"), e))?;
+        let subscriber = rx_service
+            .subscriber_builder()
+            .create()
+            .map_err(|e| IpcError::iox(format!("subscriber on {rx:?}"), e))?;
+        let event = |name: &str| {
+            let sn = service_name(name)?;
+            retry(&format!("opening event {name:?}"), || {
+                node.service_builder(&sn)
+                    .event()
+                    .max_notifiers(4)
+                    .max_listeners(4)
+                    .max_nodes(8)
+                    .open_or_create()
+            })
+        };
+        let notifier = event(tx_event)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| IpcError::iox(format!("notifier on {tx_event:?}"), e))?;
+        let listener = event(rx_event)?
+            .listener_builder()
+            .create()
+            .map_err(|e| IpcError::iox(format!("listener on {rx_event:?}"), e))?;
+        Ok(Self {
+            publisher,
+            subscriber,
+            rx_service,
+            notifier,
+            listener,
+            wait,
+            finished: false,
+            rx_name: rx.to_string(),
+        })
+    }
+
+    /// Publishes `msg` (zero-copy loan) and, in event mode, wakes the peer.
+    #[inline]
+    pub fn send(&self, msg: &Tx) -> Result<(), IpcError> {
+        let sample = self
+            .publisher
+            .loan_uninit()
+            .map_err(|e| IpcError::iox("loan", e))?;
+        sample
+            .write_payload(*msg)
+            .send()
+            .map_err(|e| IpcError::iox("send", e))?;
+        if self.wait == WaitMode::Event {
+            self.notify(EVENT_SAMPLE)?;
+        }
+        Ok(())
+    }
+
+    /// Raises event `id` on this side's event service.
+    pub fn notify(&self, id: usize) -> Result<(), IpcError> {
+        self.notifier
+            .notify_with_custom_event_id(EventId::new(id))
+            .map(|_| ())
+            .map_err(|e| IpcError::iox("notify", e))
+    }
+
+    /// Takes the next received message, if any, without waiting.
+    #[inline]
+    pub fn try_recv(&self) -> Result<Option<Rx>, IpcError> {
+        match self.subscriber.receive() {
+            Ok(Some(sample)) => Ok(Some(*sample)),
+            Ok(None) => Ok(None),
+            Err(e) => Err(IpcError::iox("receive", e)),
+        }
+    }
+
+    /// Waits until a message may be there or `deadline` passes (event: block on the
+    /// listener; spin: return at once). Returns early on the peer's finished event.
+    #[inline]
+    pub fn wait_until(&mut self, deadline: Instant) -> Result<(), IpcError> {
+        match self.wait {
+            WaitMode::Spin => {
+                std::hint::spin_loop();
+                Ok(())
+            }
+            WaitMode::Event => {
+                let now = Instant::now();
+                if now >= deadline {
+                    return self.drain_events();
+                }
+                let mut finished = false;
+                self.listener
+                    .timed_wait(
+                        |ev| finished |= ev.id.as_value() == EVENT_FINISHED,
+                        deadline - now,
+                    )
+                    .map_err(|e| IpcError::iox("listener wait", e))?;
+                self.finished |= finished;
+                Ok(())
+            }
+        }
+    }
+
+    /// Collects pending events without blocking (records the peer's finished event).
+    pub fn drain_events(&mut self) -> Result<(), IpcError> {
+        let mut finished = false;
+        self.listener
+            .try_wait(|ev| finished |= ev.id.as_value() == EVENT_FINISHED)
+            .map_err(|e| IpcError::iox("listener try_wait", e))?;
+        self.finished |= finished;
+        Ok(())
+    }
+
+    /// Whether the peer announced that it finished its run.
+    pub fn peer_finished(&self) -> bool {
+        self.finished
+    }
+
+    /// Number of publishers on the receiving service (0: the peer is not there).
+    pub fn peer_publishers(&self) -> usize {
+        self.rx_service.dynamic_config().number_of_publishers()
+    }
+
+    /// Name of the service this side receives on.
+    pub fn rx_name(&self) -> &str {
+        &self.rx_name
+    }
+}
