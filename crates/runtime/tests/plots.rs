@@ -1,0 +1,256 @@
+//! Figures are produced for an experiment-like synthetic input and are valid PNGs.
+
+use std::path::{Path, PathBuf};
+
+use stewart_runtime::plots::{PlotError, PlotOptions, Quantity, plot_channel, plot_scenario};
+use stewart_runtime::trajectory::{Row, Trajectory};
+
+const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
+
+/// A 10-s, 1-ms run shaped like the paper's: a decaying start transient, a tracking
+/// ripple, a disturbance spike at 5 s, saturated forces at the start, and α/Γ that vary
+/// only when `fuzzy`.
+fn synthetic(seed: f64, fuzzy: bool) -> Trajectory {
+    let rows = (0..10_000)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            let mut r = Row {
+                t,
+                ..Row::default()
+            };
+            for i in 0..6 {
+                let amp = if i < 3 { 0.06 } else { 0.5 };
+                let phase = seed + i as f64;
+                let spike = if (5.0..5.05).contains(&t) {
+                    0.2 * amp
+                } else {
+                    0.0
+                };
+                r.e[i] = amp * (-(3.0 + seed) * t).exp() * (8.0 * t + phase).cos()
+                    + 1e-3 * amp * (40.0 * t + phase).sin()
+                    + spike;
+                r.ed[i] = -amp * 8.0 * (-(3.0 + seed) * t).exp() * (8.0 * t + phase).sin();
+                r.alpha[i] = if fuzzy {
+                    5.0 + 3.0 * (t + phase).sin()
+                } else {
+                    5.0
+                };
+                r.gamma[i] = if fuzzy {
+                    50.0 + 30.0 * (0.7 * t + phase).cos()
+                } else {
+                    50.0
+                };
+                let force = 160.0 * (-4.0 * t).exp() * (12.0 * t + phase).sin()
+                    + 5.0 * (2.0 * t + phase).sin()
+                    + if (5.0..5.05).contains(&t) { 30.0 } else { 0.0 };
+                r.tau_cmd[i] = force;
+                r.tau[i] = force.clamp(-100.0, 100.0);
+                r.legs[i] = 0.3 + 0.02 * (0.5 * std::f64::consts::PI * t + phase).sin();
+            }
+            r
+        })
+        .collect();
+    Trajectory { rows }
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("plots")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// Checks the PNG signature and the IHDR size, and that the file is not trivially small.
+fn assert_png(path: &Path, width: u32, height: u32) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(bytes[..8], PNG_SIGNATURE, "{}", path.display());
+    assert_eq!(&bytes[12..16], b"IHDR");
+    let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+    let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
+    assert_eq!((w, h), (width, height), "{}", path.display());
+    assert!(
+        bytes.len() > 20_000,
+        "{}: only {} bytes",
+        path.display(),
+        bytes.len()
+    );
+    assert_eq!(&bytes[bytes.len() - 8..bytes.len() - 4], b"IEND");
+}
+
+#[test]
+fn scenario_figures_are_written_as_pngs() {
+    let smc = synthetic(0.0, false);
+    let gamma = synthetic(0.3, true);
+    let alpha = synthetic(0.6, true);
+    let both = synthetic(0.9, true);
+    let runs = [
+        ("SMC", &smc),
+        ("Gamma", &gamma),
+        ("alpha", &alpha),
+        ("alphaGamma", &both),
+    ];
+    let dir = out_dir("scenario");
+    let files = plot_scenario(&dir, "rotational", &runs).unwrap();
+    let names: Vec<String> = files
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "tracking_error.png",
+            "tracking_error_settled.png",
+            "gamma.png",
+            "alpha.png",
+            "forces.png",
+            "legs.png",
+            "tracking_error_theta.png",
+            "tracking_error_theta_settled.png",
+        ]
+    );
+    for file in &files {
+        assert_eq!(file.parent().unwrap(), dir);
+        let (w, h) = if file.to_string_lossy().contains("tracking_error_theta") {
+            (1600, 900)
+        } else {
+            (1600, 1000)
+        };
+        assert_png(file, w, h);
+    }
+}
+
+#[test]
+fn gamma_and_alpha_figures_need_a_varying_run() {
+    let smc = synthetic(0.0, false);
+    let dir = out_dir("fixed_only");
+    let files = plot_scenario(&dir, "vertical", &[("SMC", &smc)]).unwrap();
+    assert!(
+        files
+            .iter()
+            .all(|f| !f.ends_with("gamma.png") && !f.ends_with("alpha.png"))
+    );
+    assert_eq!(files.len(), 6);
+    assert!(!dir.join("gamma.png").exists());
+}
+
+#[test]
+fn channel_figure_and_non_finite_values() {
+    let mut run = synthetic(0.2, true);
+    for k in 3000..3100 {
+        run.rows[k].e[2] = f64::NAN;
+        run.rows[k].tau[0] = f64::INFINITY;
+    }
+    let dir = out_dir("channel");
+    std::fs::create_dir_all(&dir).unwrap();
+    let options = PlotOptions::default();
+    let path = dir.join("e_z.png");
+    let written = plot_channel(
+        &path,
+        "test",
+        &[("nan", &run)],
+        Quantity::Error,
+        2,
+        &options,
+    )
+    .unwrap();
+    assert_eq!(written, path);
+    assert_png(&path, 1600, 900);
+    let forces = plot_channel(
+        &dir.join("tau_1.png"),
+        "test",
+        &[("nan", &run)],
+        Quantity::Force,
+        0,
+        &options,
+    )
+    .unwrap();
+    assert_png(&forces, 1600, 900);
+    // A time window selects rows; one that holds no rows still draws (empty axes).
+    for (name, window) in [("window.png", (2.0, 4.0)), ("outside.png", (20.0, 30.0))] {
+        let windowed = PlotOptions {
+            window: Some(window),
+            ..options
+        };
+        let path = dir.join(name);
+        plot_channel(
+            &path,
+            "test",
+            &[("nan", &run)],
+            Quantity::Gamma,
+            1,
+            &windowed,
+        )
+        .unwrap();
+        assert_png(&path, 1600, 900);
+    }
+    let bad = PlotOptions {
+        window: Some((3.0, 1.0)),
+        ..options
+    };
+    assert!(matches!(
+        plot_channel(
+            &dir.join("bad.png"),
+            "t",
+            &[("r", &run)],
+            Quantity::Leg,
+            0,
+            &bad
+        ),
+        Err(PlotError::InvalidOption {
+            option: "window",
+            ..
+        })
+    ));
+}
+
+#[test]
+fn bad_input_gives_typed_errors() {
+    let dir = out_dir("errors");
+    assert!(matches!(
+        plot_scenario(&dir, "x", &[]),
+        Err(PlotError::NoRuns)
+    ));
+    let empty = Trajectory::default();
+    match plot_scenario(&dir, "x", &[("broken", &empty)]) {
+        Err(PlotError::EmptyRun { run }) => assert_eq!(run, "broken"),
+        other => panic!("expected EmptyRun, got {other:?}"),
+    }
+    let run = synthetic(0.0, false);
+    let options = PlotOptions::default();
+    assert!(matches!(
+        plot_channel(
+            &dir.join("a.png"),
+            "x",
+            &[("r", &run)],
+            Quantity::Error,
+            6,
+            &options
+        ),
+        Err(PlotError::IndexOutOfRange { index: 6 })
+    ));
+    let tiny = PlotOptions {
+        width: 10,
+        ..options
+    };
+    assert!(matches!(
+        plot_channel(
+            &dir.join("a.png"),
+            "x",
+            &[("r", &run)],
+            Quantity::Error,
+            0,
+            &tiny
+        ),
+        Err(PlotError::InvalidOption {
+            option: "width",
+            ..
+        })
+    ));
+    // A file inside a missing directory is a drawing (I/O) error, not a panic.
+    let missing = dir.join("no/such/dir/a.png");
+    assert!(matches!(
+        plot_channel(&missing, "x", &[("r", &run)], Quantity::Error, 0, &options),
+        Err(PlotError::Drawing { .. })
+    ));
+}
