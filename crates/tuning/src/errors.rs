@@ -140,4 +140,13 @@ pub enum TuningError {
         /// The accepted spellings.
         expected: &'static str,
     },
+    /// A fuzzy system is not of the paper's 5×5 shape, so it has no rule table.
+    #[error("the {table} system is not a 5×5 rule table of the paper's shape")]
+    NotARuleTable {
+        /// Which system (`alpha` or `gamma`).
+        table: &'static str,
+    },
+    /// Building a fuzzy system from a table failed.
+    #[error(transparent)]
+    Fuzzy(#[from] stewart_fuzzy::FuzzyError),
 }

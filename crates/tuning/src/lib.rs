@@ -25,4 +25,6 @@ pub use history::{IterationRecord, SearchResult, StopReason, write_history_csv};
 pub use optimizer::{Objective, Optimizer};
 pub use pattern_search::{PatternSearch, PatternSearchOptions, Polling};
 pub use random::SplitMix64;
-pub use rule_consequents::{RuleConsequentProblem, RuleTable, RuleTables, Start, System};
+pub use rule_consequents::{
+    FuzzySystems, RuleConsequentProblem, RuleTable, RuleTables, Start, System,
+};

@@ -8,12 +8,14 @@
 
 use std::str::FromStr;
 
+use stewart_fuzzy::Fis;
+pub use stewart_fuzzy::paper::RuleTable;
+use stewart_fuzzy::paper::{
+    ALL_MEDIUM, ALPHA_TABLE, GAMMA_TABLE, alpha_system, gamma_system, rule_table,
+};
+
 use crate::errors::TuningError;
 use crate::pattern_search::PatternSearchOptions;
-
-/// A 5×5 rule table of consequent indices 1..=5 (1 = VS … 5 = VB), `[e][ė]`;
-/// the same type as `stewart_fuzzy::paper::RuleTable`.
-pub type RuleTable = [[u8; 5]; 5];
 
 /// Number of rules of one table.
 const RULES: usize = 25;
@@ -21,8 +23,6 @@ const RULES: usize = 25;
 const MIN_CONSEQUENT: i64 = 1;
 /// Largest consequent index (VB).
 const MAX_CONSEQUENT: i64 = 5;
-/// Index of the middle output set M.
-const MEDIUM: u8 = 3;
 
 /// Which fuzzy system's consequents are tuned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -128,6 +128,50 @@ pub struct RuleTables {
     pub gamma: Option<RuleTable>,
 }
 
+/// The fuzzy systems built from [`RuleTables`]; `None` where no table was given.
+#[derive(Debug, Clone)]
+pub struct FuzzySystems {
+    /// The α system (output `alpha`).
+    pub alpha: Option<Fis>,
+    /// The Γ system (output `gamma`).
+    pub gamma: Option<Fis>,
+}
+
+impl RuleTables {
+    /// Builds the paper-shaped Mamdani systems (`stewart_fuzzy::paper::{alpha_system,
+    /// gamma_system}`) with the given output ranges, e.g. `stewart_fuzzy::paper::ALPHA_RANGE`.
+    pub fn to_systems(
+        &self,
+        alpha_range: (f64, f64),
+        gamma_range: (f64, f64),
+    ) -> Result<FuzzySystems, TuningError> {
+        Ok(FuzzySystems {
+            alpha: self
+                .alpha
+                .as_ref()
+                .map(|t| alpha_system(alpha_range, t))
+                .transpose()?,
+            gamma: self
+                .gamma
+                .as_ref()
+                .map(|t| gamma_system(gamma_range, t))
+                .transpose()?,
+        })
+    }
+
+    /// Reads the tables back from paper-shaped systems (e.g. loaded from `.fis` files).
+    pub fn from_systems(alpha: Option<&Fis>, gamma: Option<&Fis>) -> Result<Self, TuningError> {
+        let read = |fis: Option<&Fis>, table: &'static str| {
+            fis.map(|f| rule_table(f).ok_or(TuningError::NotARuleTable { table }))
+                .transpose()
+        };
+        Ok(Self {
+            alpha: read(alpha, "alpha")?,
+            gamma: read(gamma, "gamma")?,
+        })
+    }
+}
+
 /// The rule-consequent tuning problem of one system: bounds 1..=5 on 25 or 50 variables,
 /// start points, and the vector ↔ table mapping.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -173,8 +217,8 @@ impl RuleConsequentProblem {
     /// The tables a start stands for (for the systems this problem tunes).
     pub fn start_tables(&self, start: Start) -> RuleTables {
         let (alpha, gamma) = match start {
-            Start::Paper => (paper::ALPHA, paper::GAMMA),
-            Start::AllMedium => ([[MEDIUM; 5]; 5], [[MEDIUM; 5]; 5]),
+            Start::Paper => (ALPHA_TABLE, GAMMA_TABLE),
+            Start::AllMedium => (ALL_MEDIUM, ALL_MEDIUM),
         };
         RuleTables {
             alpha: self.system.has_alpha().then_some(alpha),
@@ -264,27 +308,4 @@ impl RuleConsequentProblem {
         }
         Ok(x)
     }
-}
-
-/// The paper's tuned tables (SPEC §3), as consequent indices 1 = VS … 5 = VB.
-mod paper {
-    use super::RuleTable;
-
-    /// Table 2 of the paper: the α system.
-    pub(super) const ALPHA: RuleTable = [
-        [3, 1, 2, 1, 3],
-        [5, 3, 2, 3, 1],
-        [1, 4, 3, 4, 1],
-        [5, 3, 4, 3, 3],
-        [3, 1, 1, 1, 3],
-    ];
-
-    /// Table 1 of the paper: the Γ system.
-    pub(super) const GAMMA: RuleTable = [
-        [3, 1, 2, 1, 3],
-        [5, 3, 2, 3, 5],
-        [5, 4, 2, 4, 1],
-        [1, 3, 2, 3, 3],
-        [3, 3, 1, 1, 3],
-    ];
 }

@@ -247,3 +247,47 @@ fn pattern_search_recovers_a_hidden_rule_base() {
         }
     }
 }
+
+#[test]
+fn tables_agree_with_the_fuzzy_crate_and_build_its_systems() {
+    use stewart_fuzzy::paper::{ALPHA_RANGE, ALPHA_TABLE, GAMMA_RANGE, GAMMA_TABLE, rule_table};
+    use stewart_tuning::FuzzySystems;
+    assert_eq!(ALPHA_TABLE, PAPER_ALPHA);
+    assert_eq!(GAMMA_TABLE, PAPER_GAMMA);
+    let both = RuleConsequentProblem::new(System::Both);
+    let mut x = both.start(Start::Paper);
+    x[7] = 5;
+    x[40] = 1;
+    let tables = both.decode(&x).unwrap();
+    let FuzzySystems { alpha, gamma } = tables.to_systems(ALPHA_RANGE, GAMMA_RANGE).unwrap();
+    let (alpha, gamma) = (alpha.unwrap(), gamma.unwrap());
+    assert_eq!(rule_table(&alpha), tables.alpha);
+    assert_eq!(rule_table(&gamma), tables.gamma);
+    let back = RuleTables::from_systems(Some(&alpha), Some(&gamma)).unwrap();
+    assert_eq!(both.encode(&back).unwrap(), x);
+    let only_gamma = RuleTables::from_systems(None, Some(&gamma)).unwrap();
+    assert_eq!(only_gamma.alpha, None);
+    assert!(
+        RuleConsequentProblem::new(System::Gamma)
+            .encode(&only_gamma)
+            .is_ok()
+    );
+
+    let mut def = alpha.definition().clone();
+    def.rules.pop();
+    let broken = stewart_fuzzy::Fis::new(def).expect("24 rules are still a valid system");
+    assert_eq!(
+        RuleTables::from_systems(Some(&broken), None).unwrap_err(),
+        TuningError::NotARuleTable { table: "alpha" }
+    );
+    let mut bad = ALPHA_TABLE;
+    bad[0][0] = 0;
+    let bad = RuleTables {
+        alpha: Some(bad),
+        gamma: None,
+    };
+    assert!(matches!(
+        bad.to_systems(ALPHA_RANGE, GAMMA_RANGE).unwrap_err(),
+        TuningError::Fuzzy(_)
+    ));
+}
