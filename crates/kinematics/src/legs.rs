@@ -3,7 +3,7 @@
 use crate::errors::KinematicsError;
 use crate::geometry::Geometry;
 use crate::rotation::EulerTrig;
-use nalgebra::{Matrix6, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 /// Below this length (m) a leg has no defined direction.
 pub const MIN_LEG_LENGTH: f64 = 1e-12;
@@ -62,8 +62,12 @@ impl Geometry {
         q: &Vector6<f64>,
         trig: &EulerTrig,
     ) -> Result<Legs, KinematicsError> {
-        let r = trig.rotation();
-        let p = Vector3::new(q[0], q[1], q[2]);
+        self.legs_at(&Vector3::new(q[0], q[1], q[2]), &trig.rotation())
+    }
+
+    /// Inverse kinematics from the position p and the rotation matrix R (both assumed finite).
+    #[inline]
+    pub fn legs_at(&self, p: &Vector3<f64>, r: &Matrix3<f64>) -> Result<Legs, KinematicsError> {
         let mut lengths = Vector6::zeros();
         let mut units = [Vector3::zeros(); 6];
         let mut arms = [Vector3::zeros(); 6];

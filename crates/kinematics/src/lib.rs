@@ -3,6 +3,19 @@
 //! Everything follows SPEC §2: q = [x, y, z, φ, θ, ψ] with the platform centre P in the
 //! fixed frame A and ZYX Euler angles, R = Rz(ψ)·Ry(θ)·Rx(φ), and the frame-A angular
 //! velocity map ω = E(η)·η̇.
+//!
+//! ```
+//! use stewart_kinematics::{FkOptions, Geometry, Vector6, condition_number};
+//!
+//! let geometry = Geometry::paper();
+//! let q = Vector6::new(0.01, 0.0, 0.27, 0.1, 0.0, -0.2);
+//! let (legs, jacobian) = geometry.legs_and_jacobian(&q)?;
+//! assert!(condition_number(&jacobian) < 1e3);
+//! let neutral = Vector6::new(0.0, 0.0, 0.25, 0.0, 0.0, 0.0);
+//! let fk = geometry.forward(&legs.lengths, &neutral, &FkOptions::default())?;
+//! assert!((fk.q - q).amax() < 1e-10);
+//! # Ok::<(), stewart_kinematics::KinematicsError>(())
+//! ```
 
 mod conditioning;
 mod errors;
