@@ -631,8 +631,9 @@ fn draw_figure(figure: &Figure<'_>, max_points: usize) -> Result<(), PlotError> 
     let area = root
         .titled(&figure.title, (FONT, title_px).into_font())
         .map_err(|e| err(&e))?;
-    let (legend, body) = area.split_vertically(text_px * 2 + 8);
-    draw_legend(&legend, figure, text_px).map_err(|e| err(&e))?;
+    let legend = Legend::new(&area, figure, text_px).map_err(|e| err(&e))?;
+    let (legend_area, body) = area.split_vertically(legend.height());
+    legend.draw(&legend_area).map_err(|e| err(&e))?;
 
     let slices: Vec<&[Row]> = figure
         .curves
@@ -715,63 +716,112 @@ fn draw_figure(figure: &Figure<'_>, max_points: usize) -> Result<(), PlotError> 
     root.present().map_err(|e| err(&e))
 }
 
-/// Draws a centred one-line legend: a line sample and the run name per curve, plus the
-/// dashed force-limit entry when present.
-fn draw_legend<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    figure: &Figure<'_>,
-    text_px: u32,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let style =
-        TextStyle::from((FONT, text_px).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
-    let limit_label = figure.limit.map(|l| format!("±{l} N force limit"));
-    let sample = 34_i32;
-    let gap = 8_i32;
-    let spacing = 32_i32;
-    let mut entries: Vec<(&str, Option<RGBColor>)> = figure
-        .curves
-        .iter()
-        .map(|c| (c.name, Some(c.colour)))
-        .collect();
-    if let Some(label) = &limit_label {
-        entries.push((label.as_str(), None));
-    }
-    let mut widths = Vec::with_capacity(entries.len());
-    for (name, _) in &entries {
-        let (w, _) = area.estimate_text_size(name, &style)?;
-        widths.push(w as i32);
-    }
-    let total: i32 = widths.iter().map(|w| sample + gap + w).sum::<i32>()
-        + spacing * (entries.len() as i32 - 1).max(0);
-    let (width, height) = area.dim_in_pixel();
-    let mut x = ((width as i32 - total) / 2).max(4);
-    let y = height as i32 / 2;
-    for ((name, colour), w) in entries.iter().zip(widths) {
-        match colour {
-            Some(c) => area.draw(&PathElement::new(
-                vec![(x, y), (x + sample, y)],
-                c.stroke_width(3),
-            ))?,
-            None => {
-                let mut dash = x;
-                while dash < x + sample {
-                    let end = (dash + 8).min(x + sample);
-                    area.draw(&PathElement::new(
-                        vec![(dash, y), (end, y)],
-                        LIMIT_COLOUR.stroke_width(1),
-                    ))?;
-                    dash += 13;
+/// Legend geometry, px: line sample length, sample-to-text gap, entry spacing.
+const LEGEND_SAMPLE: i32 = 34;
+const LEGEND_GAP: i32 = 8;
+const LEGEND_SPACING: i32 = 32;
+
+/// A figure's legend: one entry per curve plus the dashed force-limit entry, laid out in
+/// centred lines that wrap at the figure width.
+struct Legend<'a> {
+    /// (label, colour; `None` = the dashed limit line, width of the label in px).
+    entries: Vec<(String, Option<RGBColor>, i32)>,
+    /// Entry indices per line.
+    lines: Vec<Vec<usize>>,
+    style: TextStyle<'a>,
+    line_height: u32,
+}
+
+impl<'a> Legend<'a> {
+    fn new<DB: DrawingBackend>(
+        area: &DrawingArea<DB, Shift>,
+        figure: &Figure<'_>,
+        text_px: u32,
+    ) -> Result<Self, DrawingAreaErrorKind<DB::ErrorType>> {
+        let style =
+            TextStyle::from((FONT, text_px).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+        let mut labels: Vec<(String, Option<RGBColor>)> = figure
+            .curves
+            .iter()
+            .map(|c| (c.name.to_string(), Some(c.colour)))
+            .collect();
+        if let Some(l) = figure.limit {
+            labels.push((format!("±{l} N force limit"), None));
+        }
+        let mut entries = Vec::with_capacity(labels.len());
+        for (label, colour) in labels {
+            let (w, _) = area.estimate_text_size(&label, &style)?;
+            entries.push((label, colour, w as i32));
+        }
+        let available = area.dim_in_pixel().0 as i32 - 40;
+        let mut lines: Vec<Vec<usize>> = Vec::new();
+        let mut used = 0;
+        for (k, (_, _, w)) in entries.iter().enumerate() {
+            let width = LEGEND_SAMPLE + LEGEND_GAP + w;
+            match lines.last_mut() {
+                Some(line) if used + LEGEND_SPACING + width <= available => {
+                    line.push(k);
+                    used += LEGEND_SPACING + width;
+                }
+                _ => {
+                    lines.push(vec![k]);
+                    used = width;
                 }
             }
         }
-        area.draw(&Text::new(
-            name.to_string(),
-            (x + sample + gap, y),
-            style.clone(),
-        ))?;
-        x += sample + gap + w + spacing;
+        Ok(Self {
+            entries,
+            lines,
+            style,
+            line_height: text_px * 3 / 2 + 4,
+        })
     }
-    Ok(())
+
+    /// Height the legend needs, px.
+    fn height(&self) -> u32 {
+        self.line_height * self.lines.len().max(1) as u32 + 8
+    }
+
+    /// Draws the legend centred in `area`.
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let width = area.dim_in_pixel().0 as i32;
+        for (row, line) in self.lines.iter().enumerate() {
+            let total: i32 = line
+                .iter()
+                .map(|&k| LEGEND_SAMPLE + LEGEND_GAP + self.entries[k].2)
+                .sum::<i32>()
+                + LEGEND_SPACING * (line.len() as i32 - 1);
+            let mut x = ((width - total) / 2).max(4);
+            let y = 4 + (self.line_height * row as u32 + self.line_height / 2) as i32;
+            for &k in line {
+                let (label, colour, w) = &self.entries[k];
+                let end = x + LEGEND_SAMPLE;
+                match colour {
+                    Some(c) => {
+                        area.draw(&PathElement::new(vec![(x, y), (end, y)], c.stroke_width(3)))?
+                    }
+                    None => {
+                        for dash in (x..end).step_by(13) {
+                            area.draw(&PathElement::new(
+                                vec![(dash, y), ((dash + 8).min(end), y)],
+                                LIMIT_COLOUR.stroke_width(1),
+                            ))?;
+                        }
+                    }
+                }
+                area.draw(&Text::new(
+                    label.clone(),
+                    (end + LEGEND_GAP, y),
+                    self.style.clone(),
+                ))?;
+                x = end + LEGEND_GAP + w + LEGEND_SPACING;
+            }
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]

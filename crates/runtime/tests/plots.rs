@@ -142,6 +142,23 @@ fn channel_figure_and_non_finite_values() {
         run.rows[k].tau[0] = f64::INFINITY;
     }
     let dir = out_dir("channel");
+    // Seven long-named runs wrap the legend onto a second line.
+    let many: Vec<Trajectory> = (0..7).map(|k| synthetic(0.1 * k as f64, true)).collect();
+    let names = [
+        "SMC",
+        "Gamma",
+        "alpha",
+        "alphaGamma",
+        "Gamma-tuned-with-a-much-longer-name",
+        "alpha-tuned-with-a-much-longer-name",
+        "alphaGamma-tuned-with-a-much-longer-name",
+    ];
+    let named: Vec<(&str, &Trajectory)> = names.into_iter().zip(many.iter()).collect();
+    let files = plot_scenario(&dir, "many", &named).unwrap();
+    assert_eq!(files.len(), 8);
+    for file in &files {
+        assert_eq!(&std::fs::read(file).unwrap()[..8], PNG_SIGNATURE);
+    }
     std::fs::create_dir_all(&dir).unwrap();
     let options = PlotOptions::default();
     let path = dir.join("e_z.png");
