@@ -5,6 +5,24 @@
 //! rule consequents of 5×5 fuzzy rule tables as such a vector ([`RuleConsequentProblem`]),
 //! and offers the quadratic tracking cost of the paper as an allocation-free accumulator
 //! ([`QuadraticCost`]). The closed-loop simulation that produces the cost lives elsewhere.
+//!
+//! ```
+//! use stewart_tuning::{IterationRecord, PatternSearch, RuleConsequentProblem, Start, System};
+//!
+//! // Tune the 25 Γ consequents against a stand-in cost (the runtime uses a closed-loop run).
+//! let problem = RuleConsequentProblem::new(System::Gamma);
+//! let cost = |x: &[i64]| x.iter().map(|&c| ((c - 4) * (c - 4)) as f64).sum::<f64>();
+//! let search = PatternSearch::new(problem.search_options())?;
+//! let mut rows = Vec::new();
+//! let result = search.minimize(cost, &problem.start(Start::AllMedium), &mut |r: &IterationRecord| {
+//!     rows.push((r.iteration, r.best_cost));
+//! })?;
+//! let tables = problem.decode(&result.best_x)?;
+//! assert_eq!(tables.gamma, Some([[4; 5]; 5]));
+//! assert_eq!(rows.first(), Some(&(0, 25.0)));
+//! assert_eq!(result.best_cost, 0.0);
+//! # Ok::<(), stewart_tuning::TuningError>(())
+//! ```
 
 mod annealing;
 mod bounds;
