@@ -1,1 +1,43 @@
-//! Sliding mode control with fixed and fuzzy gain schedulers.
+//! Sliding mode control with fixed and fuzzy gain schedulers (SPEC §3, paper Eqs. 19–21).
+//!
+//! A [`Controller`] turns the measured state and a [`Reference`] into leg forces; the
+//! [`SlidingMode`] controller gets its surface slopes α and reaching gains Γ from a
+//! [`GainScheduler`]: [`FixedGains`] (the conventional SMC) or [`FuzzyGains`].
+
+mod command;
+mod errors;
+mod reaching_law;
+mod scheduler;
+mod sliding_mode;
+
+pub use command::{ControlCommand, PlatformState, Reference};
+pub use errors::SmcError;
+pub use reaching_law::ReachingLaw;
+pub use scheduler::{FixedGains, FuzzyGains, FuzzyScaling, GainScheduler};
+pub use sliding_mode::{NominalModel, SlidingMode};
+
+use nalgebra::Vector6;
+
+/// A feedback controller: state and reference in, leg forces with diagnostics out.
+pub trait Controller: Send {
+    /// Computes the command for time `t` into `out`; does not allocate.
+    fn step(
+        &mut self,
+        t: f64,
+        state: &PlatformState,
+        reference: &Reference,
+        out: &mut ControlCommand,
+    ) -> Result<(), SmcError>;
+
+    /// Clears any internal state (integrators, filters) before a new run.
+    fn reset(&mut self) {}
+}
+
+/// Tracking error e = q_ref − q and its rate ė = q̇_ref − q̇ (SPEC §3).
+#[inline]
+pub fn tracking_error(
+    state: &PlatformState,
+    reference: &Reference,
+) -> (Vector6<f64>, Vector6<f64>) {
+    (reference.q - state.q, reference.qd - state.qd)
+}

@@ -1,0 +1,186 @@
+//! The sliding mode controller with model-based equivalent control (SPEC §3, paper Eqs. 19–21).
+
+use crate::{
+    ControlCommand, Controller, GainScheduler, PlatformState, ReachingLaw, Reference, SmcError,
+};
+use nalgebra::Vector6;
+use stewart_dynamics::{DisturbanceSchedule, RigidBodyParams, StewartPlatform};
+
+/// The controller's model of the plant: M̂, Ĉ, Ĝ and Ĵ.
+#[derive(Clone, Debug)]
+pub struct NominalModel {
+    platform: StewartPlatform,
+}
+
+impl NominalModel {
+    /// Uses the given platform model as it is (its disturbances are ignored).
+    pub fn new(platform: StewartPlatform) -> Self {
+        Self { platform }
+    }
+
+    /// The plant's own parameters with the mass and the inertia scaled, for robustness runs.
+    pub fn perturbed(
+        plant: &StewartPlatform,
+        mass_scale: f64,
+        inertia_scale: f64,
+    ) -> Result<Self, SmcError> {
+        for (name, s) in [("mass_scale", mass_scale), ("inertia_scale", inertia_scale)] {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(SmcError::InvalidParameter {
+                    name,
+                    reason: format!("{s} must be finite and > 0"),
+                });
+            }
+        }
+        let p = plant.params();
+        let params = RigidBodyParams {
+            mass: p.mass * mass_scale,
+            inertia: p.inertia * inertia_scale,
+            gravity: p.gravity,
+        };
+        let platform = StewartPlatform::new(
+            plant.geometry().clone(),
+            params,
+            plant.force_limit(),
+            DisturbanceSchedule::default(),
+        )?;
+        Ok(Self { platform })
+    }
+
+    /// The underlying rigid-body model.
+    pub fn platform(&self) -> &StewartPlatform {
+        &self.platform
+    }
+}
+
+/// Sliding mode control: σ = α∘e + ė, Q = M̂(q̈_ref + α∘ė + r(σ)) + Ĉq̇ + Ĝ, τ = clamp(Ĵ⁻ᵀQ).
+///
+/// On the nominal, unsaturated model this gives σ̇ = −r(σ) (paper Eqs. 19–21).
+pub struct SlidingMode {
+    model: NominalModel,
+    law: ReachingLaw,
+    scheduler: Box<dyn GainScheduler>,
+    force_limit: f64,
+    pivot_threshold: f64,
+}
+
+impl std::fmt::Debug for SlidingMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SlidingMode")
+            .field("law", &self.law)
+            .field("force_limit", &self.force_limit)
+            .finish_non_exhaustive()
+    }
+}
+
+impl SlidingMode {
+    /// Default smallest/largest LU pivot ratio of Ĵᵀ accepted before reporting a singularity.
+    pub const DEFAULT_PIVOT_THRESHOLD: f64 = 1e-9;
+
+    /// Builds the controller; `force_limit` > 0 is the clamp on each leg force, N.
+    pub fn new(
+        model: NominalModel,
+        law: ReachingLaw,
+        scheduler: Box<dyn GainScheduler>,
+        force_limit: f64,
+    ) -> Result<Self, SmcError> {
+        if !(force_limit.is_finite() && force_limit > 0.0) {
+            return Err(SmcError::InvalidParameter {
+                name: "force_limit",
+                reason: format!("{force_limit} must be finite and > 0"),
+            });
+        }
+        if let ReachingLaw::Saturation { boundary } = law
+            && !(boundary.is_finite() && boundary > 0.0)
+        {
+            return Err(SmcError::InvalidParameter {
+                name: "reaching_law.boundary",
+                reason: format!("{boundary} must be finite and > 0"),
+            });
+        }
+        Ok(Self {
+            model,
+            law,
+            scheduler,
+            force_limit,
+            pivot_threshold: Self::DEFAULT_PIVOT_THRESHOLD,
+        })
+    }
+
+    /// The reaching law in use.
+    pub fn reaching_law(&self) -> ReachingLaw {
+        self.law
+    }
+
+    /// The nominal model in use.
+    pub fn model(&self) -> &NominalModel {
+        &self.model
+    }
+
+    /// Writes σ and τ_cmd = Ĵ⁻ᵀQ, Q = M̂(q̈_ref + α∘ė + r(σ)) + Ĉq̇ + Ĝ (paper Eq. 20), into `out`.
+    fn generalised_force(
+        &self,
+        state: &PlatformState,
+        reference: &Reference,
+        out: &mut ControlCommand,
+    ) -> Result<(), SmcError> {
+        let (e, ed) = crate::tracking_error(state, reference);
+        out.sigma = out.alpha.component_mul(&e) + ed;
+        let terms = self.model.platform.terms(&state.q, &state.qd)?;
+        let r = self.law.apply(&out.gamma, &out.sigma);
+        let qdd = reference.qdd + out.alpha.component_mul(&ed) + r;
+        let q_force = terms.mass * qdd + terms.coriolis + terms.gravity;
+        // Solve Ĵᵀ τ = Q by LU with partial pivoting.
+        let lu = terms.jacobian.transpose().lu();
+        let u = lu.u();
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0_f64);
+        for i in 0..6 {
+            let p = u[(i, i)].abs();
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        let ratio = if hi > 0.0 { lo / hi } else { 0.0 };
+        if !(ratio >= self.pivot_threshold) {
+            return Err(SmcError::SingularJacobian {
+                pivot_ratio: ratio,
+                threshold: self.pivot_threshold,
+            });
+        }
+        out.tau_cmd = lu.solve(&q_force).ok_or(SmcError::SingularJacobian {
+            pivot_ratio: ratio,
+            threshold: self.pivot_threshold,
+        })?;
+        Ok(())
+    }
+}
+
+fn all_finite(v: &Vector6<f64>) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+impl Controller for SlidingMode {
+    fn step(
+        &mut self,
+        _t: f64,
+        state: &PlatformState,
+        reference: &Reference,
+        out: &mut ControlCommand,
+    ) -> Result<(), SmcError> {
+        if !(all_finite(&state.q) && all_finite(&state.qd)) {
+            return Err(SmcError::NonFinite { what: "state" });
+        }
+        if !(all_finite(&reference.q) && all_finite(&reference.qd) && all_finite(&reference.qdd)) {
+            return Err(SmcError::NonFinite { what: "reference" });
+        }
+        let (e, ed) = crate::tracking_error(state, reference);
+        self.scheduler
+            .gains(&e, &ed, &mut out.alpha, &mut out.gamma)?;
+        self.generalised_force(state, reference, out)?;
+        if !all_finite(&out.tau_cmd) {
+            return Err(SmcError::NonFinite { what: "command" });
+        }
+        let lim = self.force_limit;
+        out.tau = out.tau_cmd.map(|f| f.clamp(-lim, lim));
+        Ok(())
+    }
+}
