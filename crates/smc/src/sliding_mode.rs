@@ -140,7 +140,7 @@ impl SlidingMode {
             hi = hi.max(p);
         }
         let ratio = if hi > 0.0 { lo / hi } else { 0.0 };
-        if !(ratio >= self.pivot_threshold) {
+        if ratio.is_nan() || ratio < self.pivot_threshold {
             return Err(SmcError::SingularJacobian {
                 pivot_ratio: ratio,
                 threshold: self.pivot_threshold,
