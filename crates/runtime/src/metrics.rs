@@ -467,7 +467,7 @@ const CSV_ACTUATOR_GROUPS: [Group; 4] = [
 impl RunMetrics {
     /// The compact table cells after scenario and controller (see the table headers).
     fn compact_cells(&self) -> [String; 13] {
-        let mm = |v: f64| format!("{:.3}", v * 1e3);
+        let mm = |v: f64| significant(v * 1e3);
         let r = &self.rms_e_settled;
         let m = &self.max_e_settled;
         [
@@ -479,12 +479,26 @@ impl RunMetrics {
             mm(r[5]),
             mm(m[0].max(m[1]).max(m[2])),
             mm(m[3].max(m[4]).max(m[5])),
-            format!("{:.1}", self.isu_total),
-            format!("{:.2}", self.peak_tau_max),
+            significant(self.isu_total),
+            significant(self.peak_tau_max),
             format!("{:.2}", self.saturated_fraction_any * 100.0),
-            format!("{:.1}", self.chattering_total),
-            format!("{:.4}", self.cost),
+            significant(self.chattering_total),
+            significant(self.cost),
         ]
+    }
+}
+
+/// A table cell with four significant digits: fixed notation for magnitudes in
+/// [1e-3, 1e6), scientific otherwise (`0` stays `0`).
+fn significant(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 {
+        "0".to_string()
+    } else if (1e-3..1e6).contains(&a) {
+        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+        format!("{v:.decimals$}")
+    } else {
+        format!("{v:.3e}")
     }
 }
 
@@ -528,7 +542,8 @@ impl MetricsTable {
         )
     }
 
-    /// A compact markdown table: one line per run, errors after settle time in mm / mrad.
+    /// A compact markdown table: one line per run, errors after settle time in mm / mrad,
+    /// four significant digits.
     pub fn to_markdown(&self) -> String {
         let mut out = String::new();
         let _ = writeln!(out, "| {} |", COMPACT_HEADER.join(" | "));
@@ -670,5 +685,20 @@ impl MetricsTable {
         }
         w.flush().map_err(csv::Error::from)?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::significant;
+
+    #[test]
+    fn table_cells_keep_four_significant_digits() {
+        assert_eq!(significant(0.0), "0");
+        assert_eq!(significant(1.234567), "1.235");
+        assert_eq!(significant(-0.01234), "-0.01234");
+        assert_eq!(significant(12345.6), "12346");
+        assert_eq!(significant(2e-5), "2.000e-5");
+        assert_eq!(significant(1e6), "1.000e6");
     }
 }

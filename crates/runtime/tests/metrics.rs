@@ -399,14 +399,24 @@ fn markdown_table_has_one_line_per_run_in_mm() {
     assert!(lines[0].contains("RMS e_x [mm]") && lines[0].contains("cost J"));
     let cols = lines[0].matches('|').count();
     assert!(lines.iter().all(|l| l.matches('|').count() == cols));
-    // e_x after 1 s is 0.001·(1 + t) for t in [1, 2): RMS in mm, 3 decimals.
-    let m = &table.rows[0].2;
-    let expect = format!("{:.3}", m.rms_e_settled[0] * 1e3);
+    // e_x after 1 s is 0.001·(1 + t_k) for t_k = 1.000 … 1.999: RMS ≈ 1e-3·sqrt(19/3) m,
+    // shown in mm with four significant digits; e_ψ = 6× that, in mrad.
     let cells: Vec<&str> = lines[2].split('|').map(str::trim).collect();
     assert_eq!(cells[1], "rotational");
     assert_eq!(cells[2], "SMC");
-    assert_eq!(cells[3], expect);
+    let rms_x = ((1000..2000)
+        .map(|k| (1.0 + k as f64 * DT).powi(2))
+        .sum::<f64>()
+        / 1000.0)
+        .sqrt();
+    assert!((rms_x - (19.0f64 / 3.0).sqrt()).abs() < 1e-3);
+    assert_eq!(cells[3], format!("{rms_x:.3}"));
+    assert_eq!(cells[8], format!("{:.2}", 6.0 * rms_x));
     assert_eq!(cells[12], "60.00", "peak |τ|");
+    assert_eq!(cells[13], "0.00", "sat %");
+    // Second run: tiny ISU and zero chattering use scientific / plain zero.
+    let cells: Vec<&str> = lines[3].split('|').map(str::trim).collect();
+    assert_eq!(cells[11], "0", "ISU of a run without force");
     assert!(lines[3].contains("alphaGamma (incomplete)"));
 }
 
