@@ -9,6 +9,16 @@ use crate::inference::FisScratch;
 use crate::operators::{AggMethod, ImpMethod};
 use crate::system::Fis;
 
+/// Breakpoints needed on one interval for `s` implied sets: both ends, one kink per set, and
+/// for max-aggregation one crossing per pair on each of the ≤ s + 1 sub-intervals.
+pub(crate) fn points_capacity(s: usize, max_agg: bool) -> usize {
+    if max_agg {
+        2 + s + (s + 1) * s * s.saturating_sub(1) / 2
+    } else {
+        2 + s
+    }
+}
+
 /// Sorts a short slice in place (insertion sort; the slices here hold a handful of points).
 #[inline]
 fn sort_small(v: &mut [f64]) {
@@ -23,6 +33,96 @@ fn sort_small(v: &mut [f64]) {
     }
 }
 
+/// The implied set (line a + b·x, level l) at x.
+#[inline(always)]
+fn implied(s: &(f64, f64, f64), x: f64, imp_min: bool) -> f64 {
+    let v = s.0 + s.1 * x;
+    let v = if v > 0.0 { v } else { 0.0 };
+    if imp_min {
+        if v < s.2 { v } else { s.2 }
+    } else {
+        v * s.2
+    }
+}
+
+#[inline(always)]
+fn aggregate(sets: &[(f64, f64, f64)], x: f64, imp_min: bool, max_agg: bool) -> f64 {
+    let mut acc = 0.0f64;
+    for s in sets {
+        let v = implied(s, x, imp_min);
+        acc = if max_agg {
+            if v > acc { v } else { acc }
+        } else {
+            acc + v
+        };
+    }
+    acc
+}
+
+/// ∫μ and ∫xμ over [p, q] for the implied sets `sets` (all linear on [p, q] before clipping);
+/// `pts` must hold `points_capacity(sets.len(), max_agg)` values.
+fn integrate(
+    p: f64,
+    q: f64,
+    sets: &[(f64, f64, f64)],
+    imp_min: bool,
+    max_agg: bool,
+    pts: &mut [f64],
+) -> (f64, f64) {
+    let mut n = 0;
+    pts[n] = p;
+    n += 1;
+    if imp_min {
+        for s in sets {
+            if s.1 != 0.0 {
+                let x = (s.2 - s.0) / s.1;
+                if x > p && x < q {
+                    pts[n] = x;
+                    n += 1;
+                }
+            }
+        }
+    }
+    pts[n] = q;
+    n += 1;
+    sort_small(&mut pts[..n]);
+    if max_agg && sets.len() >= 2 {
+        let m = n;
+        for k in 0..m - 1 {
+            let (u, v) = (pts[k], pts[k + 1]);
+            for (si, s) in sets.iter().enumerate() {
+                let (su, sv) = (implied(s, u, imp_min), implied(s, v, imp_min));
+                for t in &sets[si + 1..] {
+                    let du = su - implied(t, u, imp_min);
+                    let dv = sv - implied(t, v, imp_min);
+                    if du * dv < 0.0 {
+                        let x = u + (v - u) * du / (du - dv);
+                        if x > u && x < v {
+                            pts[n] = x;
+                            n += 1;
+                        }
+                    }
+                }
+            }
+        }
+        if n > m {
+            sort_small(&mut pts[..n]);
+        }
+    }
+    let (mut area, mut moment) = (0.0, 0.0);
+    let mut u = pts[0];
+    let mut mu_u = aggregate(sets, u, imp_min, max_agg);
+    for &v in &pts[1..n] {
+        let mu_v = aggregate(sets, v, imp_min, max_agg);
+        let h = v - u;
+        area += h * (mu_u + mu_v);
+        moment += h * (u * (2.0 * mu_u + mu_v) + v * (mu_u + 2.0 * mu_v));
+        u = v;
+        mu_u = mu_v;
+    }
+    (area / 2.0, moment / 6.0)
+}
+
 /// The exact centroid of output `j` from the fired rules in `scratch`; None if μ ≡ 0.
 pub(crate) fn centroid(fis: &Fis, j: usize, scratch: &mut FisScratch) -> Option<f64> {
     let d = &fis.def;
@@ -31,6 +131,8 @@ pub(crate) fn centroid(fis: &Fis, j: usize, scratch: &mut FisScratch) -> Option<
     let max_agg = d.aggregation == AggMethod::Max;
     let imp_min = d.implication == ImpMethod::Min;
 
+    // Implied sets (MF, negated, level); with max-aggregation sets of the same shape combine
+    // into the one with the highest level.
     let sets = &mut scratch.sets;
     sets.clear();
     for &(ri, w) in &scratch.fired {
@@ -40,8 +142,9 @@ pub(crate) fn centroid(fis: &Fis, j: usize, scratch: &mut FisScratch) -> Option<
         }
         let (m, neg) = (c.unsigned_abs() as usize - 1, c < 0);
         if max_agg && let Some(s) = sets.iter_mut().find(|s| s.0 == m && s.1 == neg) {
-            // max of sets clipped/scaled from the same shape = the one with the highest level.
-            s.2 = s.2.max(w);
+            if w > s.2 {
+                s.2 = w;
+            }
             continue;
         }
         sets.push((m, neg, w));
@@ -49,85 +152,25 @@ pub(crate) fn centroid(fis: &Fis, j: usize, scratch: &mut FisScratch) -> Option<
     if sets.is_empty() {
         return None;
     }
-    let sets = &scratch.sets;
-    let pts = &mut scratch.pts;
     let (mut area, mut moment) = (0.0, 0.0);
     for (i, win) in ep.bounds.windows(2).enumerate() {
-        let (p, q) = (win[0], win[1]);
         let lines = &ep.lines[i * nm..(i + 1) * nm];
-        // The implied set s as a line a + b·x on this interval (before clipping/scaling).
-        let line = |s: &(usize, bool, f64)| {
-            let (a, b) = lines[s.0];
-            if s.1 { (1.0 - a, -b) } else { (a, b) }
-        };
-        let active = |s: &&(usize, bool, f64)| {
-            let (a, b) = line(s);
-            !(a == 0.0 && b == 0.0)
-        };
-        let g = |s: &(usize, bool, f64), x: f64| {
-            let (a, b) = line(s);
-            let v = (a + b * x).clamp(0.0, 1.0);
-            if imp_min { v.min(s.2) } else { v * s.2 }
-        };
-        let mu = |x: f64| {
-            let mut acc = 0.0f64;
-            for s in sets.iter().filter(active) {
-                let v = g(s, x);
-                acc = if max_agg { acc.max(v) } else { acc + v };
+        let local = &mut scratch.lines;
+        local.clear();
+        for &(m, neg, l) in scratch.sets.iter() {
+            let (a, b) = lines[m];
+            if neg {
+                local.push((1.0 - a, -b, l));
+            } else if a != 0.0 || b != 0.0 {
+                local.push((a, b, l));
             }
-            acc
-        };
-        let n_active = sets.iter().filter(active).count();
-        if n_active == 0 {
+        }
+        if local.is_empty() {
             continue;
         }
-        pts.clear();
-        pts.push(p);
-        pts.push(q);
-        for s in sets.iter().filter(active) {
-            let (a, b) = line(s);
-            if b != 0.0 {
-                // Where the line meets the clip level (min) or leaves [0, 1].
-                for level in [if imp_min { s.2 } else { 1.0 }, 0.0, 1.0] {
-                    let x = (level - a) / b;
-                    if x > p && x < q {
-                        pts.push(x);
-                    }
-                }
-            }
-        }
-        sort_small(pts);
-        if max_agg && n_active >= 2 {
-            let m = pts.len();
-            for k in 0..m - 1 {
-                let (u, v) = (pts[k], pts[k + 1]);
-                for (si, s) in sets.iter().enumerate().filter(|(_, s)| active(s)) {
-                    for t in sets[si + 1..].iter().filter(active) {
-                        let du = g(s, u) - g(t, u);
-                        let dv = g(s, v) - g(t, v);
-                        if du * dv < 0.0 {
-                            let x = u + (v - u) * du / (du - dv);
-                            if x > u && x < v {
-                                pts.push(x);
-                            }
-                        }
-                    }
-                }
-            }
-            if pts.len() > m {
-                sort_small(pts);
-            }
-        }
-        let mut u = pts[0];
-        let mut mu_u = mu(u);
-        for &v in &pts[1..] {
-            let mu_v = mu(v);
-            let h = v - u;
-            area += h * (mu_u + mu_v) / 2.0;
-            moment += h * (u * (2.0 * mu_u + mu_v) + v * (mu_u + 2.0 * mu_v)) / 6.0;
-            u = v;
-            mu_u = mu_v;
-        }
+        let (da, dm) = integrate(win[0], win[1], local, imp_min, max_agg, &mut scratch.pts);
+        area += da;
+        moment += dm;
     }
     (area > 0.0).then(|| moment / area)
 }

@@ -41,6 +41,8 @@ pub struct FisScratch {
     pub(crate) n_active: Vec<u8>,
     /// Implied sets (MF index, negated, level) for the exact centroid.
     pub(crate) sets: Vec<(usize, bool, f64)>,
+    /// Implied sets on one interval as (a, b, level) for the exact centroid.
+    pub(crate) lines: Vec<(f64, f64, f64)>,
     /// Breakpoint buffer for the exact centroid.
     pub(crate) pts: Vec<f64>,
 }
@@ -75,18 +77,16 @@ impl FisScratch {
         if self.fired.capacity() < nr {
             self.fired.reserve(nr);
         }
-        let sets = (2 * p.max_mfs_out).max(nr);
-        if self.sets.capacity() < sets {
-            self.sets.reserve(sets);
-        }
-        let k = 2 * p.max_mfs_out;
-        let pts = if d.aggregation == AggMethod::Max {
-            2 + k + (k + 1) * k * k.saturating_sub(1) / 2
-        } else {
-            2 + nr
-        };
-        if self.pts.capacity() < pts {
-            self.pts.reserve(pts);
+        if p.exact_sets > 0 {
+            let sets = p.exact_sets;
+            if self.sets.capacity() < sets {
+                self.sets.reserve(sets);
+            }
+            if self.lines.capacity() < sets {
+                self.lines.reserve(sets);
+            }
+            let pts = exact_centroid::points_capacity(sets, d.aggregation == AggMethod::Max);
+            grow(&mut self.pts, pts);
         }
     }
 }
@@ -342,7 +342,9 @@ impl Fis {
                 let c = d.rules[ri as usize].consequents[j];
                 if c > 0 {
                     let l = &mut levels[c as usize - 1];
-                    *l = l.max(w);
+                    if w > *l {
+                        *l = w;
+                    }
                 }
             }
             let (mut lo, mut hi) = (n, 0);
@@ -362,8 +364,10 @@ impl Fis {
                 let (a, b) = op.support[m];
                 if l > 0.0 && a < b {
                     let s = &op.samples[m * n + a..m * n + b];
+                    // Written as selects so that they compile to (vector) minpd/maxpd.
                     for (g, &mu) in agg[a..b].iter_mut().zip(s) {
-                        *g = g.max(l.min(mu));
+                        let v = if mu < l { mu } else { l };
+                        *g = if v > *g { v } else { *g };
                     }
                 }
             }

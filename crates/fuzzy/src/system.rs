@@ -196,6 +196,8 @@ pub(crate) struct Plan {
     pub max_mfs_in: usize,
     pub max_mfs_out: usize,
     pub max_points: usize,
+    /// Upper bound on the implied sets of one output for the exact centroid (0: not used).
+    pub exact_sets: usize,
 }
 
 /// A validated Mamdani or Sugeno fuzzy inference system with MATLAB semantics.
@@ -548,6 +550,15 @@ fn build_plan(def: &FisDefinition) -> Plan {
         max_mfs_in: def.inputs.iter().map(|v| v.mfs.len()).max().unwrap_or(0),
         max_mfs_out: def.outputs.iter().map(|v| v.mfs.len()).max().unwrap_or(0),
         max_points: points.unwrap_or(0),
+        exact_sets: if def.defuzz == Defuzz::CentroidExact {
+            if def.aggregation == AggMethod::Max {
+                2 * def.outputs.iter().map(|v| v.mfs.len()).max().unwrap_or(0)
+            } else {
+                def.rules.len()
+            }
+        } else {
+            0
+        },
     }
 }
 
