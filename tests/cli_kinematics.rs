@@ -1,0 +1,122 @@
+//! End-to-end runs of `stewart ik` and `stewart fk` as a user types them.
+
+use std::process::{Command, Output};
+
+fn stewart(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_stewart"))
+        .args(args)
+        .output()
+        .expect("the stewart binary runs")
+}
+
+fn stdout(out: &Output) -> String {
+    String::from_utf8(out.stdout.clone()).unwrap()
+}
+
+fn floats(value: &serde_json::Value) -> Vec<f64> {
+    value
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect()
+}
+
+#[test]
+fn ik_at_the_neutral_pose_prints_six_equal_legs() {
+    let out = stewart(&["ik", "--pose", "0,0,0.25,0,0,0"]);
+    assert!(out.status.success(), "{out:?}");
+    let text = stdout(&out);
+    let lengths: Vec<String> = text
+        .lines()
+        .filter(|l| l.starts_with(|c: char| c.is_ascii_digit()))
+        .map(|l| l.split_whitespace().nth(1).unwrap().to_string())
+        .collect();
+    assert_eq!(lengths.len(), 6, "{text}");
+    assert!(lengths.iter().all(|l| l == &lengths[0]), "{text}");
+    let l: f64 = lengths[0].parse().unwrap();
+    // |p + b − a| for leg 1 of the SPEC §2 geometry at z = 0.25.
+    let (la, lb) = (50f64.to_radians(), 10f64.to_radians());
+    let expected = ((0.1 * lb.cos() - 0.2 * la.cos()).powi(2)
+        + (0.1 * lb.sin() - 0.2 * la.sin()).powi(2)
+        + 0.25f64.powi(2))
+    .sqrt();
+    assert!((l - expected).abs() < 1e-14, "{l} vs {expected}");
+    assert!(text.contains("condition number:"), "{text}");
+    assert!(text.contains("stroke check: ok"), "{text}");
+}
+
+#[test]
+fn ik_json_and_fk_json_round_trip() {
+    let pose = [0.02, -0.03, 0.27, 0.2, -0.1, 0.3];
+    let pose_arg = pose.map(|v| v.to_string()).join(",");
+    let out = stewart(&["ik", "--pose", &pose_arg, "--json"]);
+    assert!(out.status.success(), "{out:?}");
+    let json: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    let legs = floats(&json["legs"]);
+    assert_eq!(legs.len(), 6);
+    let condition = json["condition"].as_f64().unwrap();
+    assert!(condition >= 1.0 && condition.is_finite());
+    // Feed the printed legs (full precision) back to fk.
+    let legs_arg = legs
+        .iter()
+        .map(|v| v.to_string())
+        .collect::<Vec<_>>()
+        .join(",");
+    let out = stewart(&["fk", "--legs", &legs_arg, "--json"]);
+    assert!(out.status.success(), "{out:?}");
+    let json: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    let back = floats(&json["pose"]);
+    for (a, b) in back.iter().zip(pose) {
+        assert!((a - b).abs() < 1e-10, "{back:?} vs {pose:?}");
+    }
+    assert!(json["iterations"].as_u64().unwrap() >= 1);
+    assert!(json["residual"].as_f64().unwrap() <= 1e-13);
+    // The text form prints the six named channels.
+    let out = stewart(&["fk", "--legs", &legs_arg, "--guess", "0,0,0.25,0,0,0"]);
+    assert!(out.status.success(), "{out:?}");
+    let text = stdout(&out);
+    for name in ["x ", "y ", "z ", "phi ", "theta ", "psi "] {
+        assert!(text.lines().any(|l| l.starts_with(name)), "{text}");
+    }
+    assert!(text.contains("converged"), "{text}");
+}
+
+#[test]
+fn bad_input_fails_with_a_message() {
+    let cases: [&[&str]; 5] = [
+        &["ik", "--pose", "0,0,0.25"],
+        &["ik", "--pose", "0,0,abc,0,0,0"],
+        &["fk", "--legs", "0.3,0.3,0.3,0.3,0.3,-0.3"],
+        // Legs 1 and 2 too short to span their anchors: no pose exists.
+        &["fk", "--legs", "0.01,0.01,0.3,0.3,0.3,0.3"],
+        &[
+            "ik",
+            "--pose",
+            "0,0,0.25,0,0,0",
+            "--config",
+            "/nonexistent/stewart.toml",
+        ],
+    ];
+    for args in cases {
+        let out = stewart(args);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.trim().is_empty(), "{args:?}: no message");
+        assert!(out.stdout.is_empty(), "{args:?}: printed {}", stdout(&out));
+    }
+    let err = String::from_utf8_lossy(&stewart(cases[3]).stderr).to_string();
+    assert!(
+        err.contains("did not converge") || err.contains("singular"),
+        "{err}"
+    );
+}
+
+#[test]
+fn ik_reports_legs_outside_the_stroke() {
+    let out = stewart(&["ik", "--pose", "0,0,0.6,0,0,0"]);
+    assert!(out.status.success(), "{out:?}");
+    let text = stdout(&out);
+    assert!(text.contains("stroke check: FAILED"), "{text}");
+    assert_eq!(text.matches("OUT").count(), 6, "{text}");
+}
