@@ -48,7 +48,10 @@ fn single(c: &mut Criterion, name: &str, fis: &Fis, general: bool) {
 
 fn benches(c: &mut Criterion) {
     let g = gamma();
-    let exact = g.clone().with_defuzz(Defuzz::CentroidExact).expect("trimf outputs");
+    let exact = g
+        .clone()
+        .with_defuzz(Defuzz::CentroidExact)
+        .expect("trimf outputs");
     single(c, "fis/gamma_sampled101", &g, false);
     single(c, "fis/gamma_exact", &exact, false);
     single(c, "fis/gamma_general_path", &g, true);

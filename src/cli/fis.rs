@@ -1,9 +1,317 @@
-//! (being written in this session)
+//! `stewart fis …`: evaluate, show, plot and export MATLAB `.fis` files (SPEC §6).
+
+use anyhow::{Context, bail};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use stewart_fuzzy::{Connection, Defuzz, Fis, FuzzyInferenceSystem, paper};
+
+/// Subcommands of `stewart fis`.
 #[derive(clap::Subcommand)]
 pub enum FisCommand {
-    Show,
+    /// Evaluate FILE.fis on CSV rows from stdin (header row of input names); writes each row
+    /// with the output columns appended to stdout.
+    Eval(EvalArgs),
+    /// Print the variables, membership functions and rules (as MATLAB's showrule does).
+    Show(ShowArgs),
+    /// Sample the control surface on a grid: DIR/surface_<output>.csv and .png.
+    Surface(SurfaceArgs),
+    /// Write one of the paper's gain systems as a MATLAB .fis file.
+    Export(ExportArgs),
 }
-pub fn run(_: FisCommand) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("not implemented yet")
+
+/// How to defuzzify, from the command line.
+#[derive(clap::Args)]
+pub struct DefuzzArgs {
+    /// Samples of the discrete centroid (MATLAB: 101).
+    #[arg(long, value_name = "N")]
+    points: Option<usize>,
+    /// Use the exact centroid of the piecewise-linear output sets instead of sampling.
+    #[arg(long, conflicts_with = "points")]
+    exact: bool,
+}
+
+impl DefuzzArgs {
+    fn apply(&self, fis: Fis) -> anyhow::Result<Fis> {
+        let d = if self.exact {
+            Defuzz::CentroidExact
+        } else if let Some(n) = self.points {
+            match fis.defuzz().points() {
+                Some(_) => fis.defuzz().with_points(n),
+                None => bail!(
+                    "--points applies to sampled defuzzification; '{}' uses {}",
+                    fis.name(),
+                    fis.defuzz()
+                ),
+            }
+        } else {
+            return Ok(fis);
+        };
+        Ok(fis.with_defuzz(d)?)
+    }
+}
+
+/// Arguments of `stewart fis eval`.
+#[derive(clap::Args)]
+pub struct EvalArgs {
+    /// The MATLAB .fis file.
+    file: PathBuf,
+    #[command(flatten)]
+    defuzz: DefuzzArgs,
+}
+
+/// Arguments of `stewart fis show`.
+#[derive(clap::Args)]
+pub struct ShowArgs {
+    /// The MATLAB .fis file.
+    file: PathBuf,
+}
+
+/// Arguments of `stewart fis surface`.
+#[derive(clap::Args)]
+pub struct SurfaceArgs {
+    /// The MATLAB .fis file.
+    file: PathBuf,
+    /// Grid points per axis.
+    #[arg(long, default_value_t = 41)]
+    grid: usize,
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+    #[command(flatten)]
+    defuzz: DefuzzArgs,
+}
+
+/// Which paper system to export.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum PaperSystem {
+    /// Sliding-surface slopes α, output range [1, 9].
+    Alpha,
+    /// Reaching gains Γ, output range [10, 90].
+    Gamma,
+}
+
+/// Which rule table to export.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum TableChoice {
+    /// The paper's tuned table (Table 1 for Γ, Table 2 for α).
+    Paper,
+    /// All consequents M: reproduces the conventional SMC gains.
+    AllM,
+}
+
+/// Arguments of `stewart fis export`.
+#[derive(clap::Args)]
+pub struct ExportArgs {
+    /// The system.
+    #[arg(long)]
+    system: PaperSystem,
+    /// The rule table.
+    #[arg(long, value_enum, default_value_t = TableChoice::Paper)]
+    table: TableChoice,
+    /// Output range LO,HI (default: SPEC §3, α [1, 9], Γ [10, 90]).
+    #[arg(long, value_name = "LO,HI", allow_hyphen_values = true)]
+    range: Option<String>,
+    /// The .fis file to write.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Runs one `stewart fis` subcommand.
+pub fn run(cmd: FisCommand) -> anyhow::Result<ExitCode> {
+    match cmd {
+        FisCommand::Eval(a) => eval(a),
+        FisCommand::Show(a) => show(a),
+        FisCommand::Surface(a) => surface(a),
+        FisCommand::Export(a) => export(a),
+    }
+}
+
+fn read(path: &Path) -> anyhow::Result<Fis> {
+    Ok(Fis::read_file(path)?)
+}
+
+fn eval(a: EvalArgs) -> anyhow::Result<ExitCode> {
+    let fis = a.defuzz.apply(read(&a.file)?)?;
+    let stdin = std::io::stdin();
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_reader(stdin.lock());
+    let header = reader
+        .headers()
+        .context("reading the CSV header from stdin")?
+        .clone();
+    let mut columns = Vec::with_capacity(fis.num_inputs());
+    for name in fis.input_names() {
+        let found: Vec<usize> = header
+            .iter()
+            .enumerate()
+            .filter(|(_, h)| *h == name)
+            .map(|(i, _)| i)
+            .collect();
+        match found.as_slice() {
+            [i] => columns.push(*i),
+            [] => bail!(
+                "the CSV header ({}) has no column '{name}' (the inputs of '{}' are {})",
+                header.iter().collect::<Vec<_>>().join(","),
+                fis.name(),
+                fis.input_names().join(",")
+            ),
+            _ => bail!("the CSV header has column '{name}' more than once"),
+        }
+    }
+    let stdout = std::io::stdout();
+    let mut out = BufWriter::new(stdout.lock());
+    let mut fields: Vec<String> = header.iter().map(str::to_string).collect();
+    fields.extend(fis.output_names().iter().map(|s| s.to_string()));
+    writeln!(out, "{}", fields.join(","))?;
+    let mut scratch = fis.new_scratch();
+    let mut x = vec![0.0; fis.num_inputs()];
+    let mut y = vec![0.0; fis.num_outputs()];
+    for (row, rec) in reader.records().enumerate() {
+        let line = row + 2;
+        let rec = rec.with_context(|| format!("stdin line {line}"))?;
+        for (k, &c) in columns.iter().enumerate() {
+            let text = rec.get(c).unwrap_or("");
+            x[k] = text.parse().with_context(|| {
+                format!(
+                    "stdin line {line}, column '{}': '{text}' is not a number",
+                    &header[c]
+                )
+            })?;
+        }
+        fis.evaluate_into(&x, &mut y, &mut scratch)
+            .with_context(|| format!("stdin line {line}"))?;
+        let mut fields: Vec<String> = rec.iter().map(str::to_string).collect();
+        fields.extend(y.iter().map(|v| format!("{v}")));
+        writeln!(out, "{}", fields.join(","))?;
+    }
+    out.flush()?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The rules in MATLAB `showrule` verbose form, e.g.
+/// `1. If (e is NB) and (e_dot is NB) then (gamma is M) (1)`.
+pub fn rule_lines(fis: &Fis) -> Vec<String> {
+    let d = fis.definition();
+    d.rules
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let term = |name: &str, mfs: &[stewart_fuzzy::NamedMf], idx: i32| {
+                let m = &mfs[idx.unsigned_abs() as usize - 1].name;
+                if idx < 0 {
+                    format!("({name} is not {m})")
+                } else {
+                    format!("({name} is {m})")
+                }
+            };
+            let ants: Vec<String> = r
+                .antecedents
+                .iter()
+                .zip(&d.inputs)
+                .filter(|(a, _)| **a != 0)
+                .map(|(&a, v)| term(&v.name, &v.mfs, a))
+                .collect();
+            let cons: String = r
+                .consequents
+                .iter()
+                .zip(&d.outputs)
+                .filter(|(c, _)| **c != 0)
+                .map(|(&c, v)| term(&v.name, &v.mfs, c))
+                .collect();
+            let joiner = match r.connection {
+                Connection::And => " and ",
+                Connection::Or => " or ",
+            };
+            format!(
+                "{}. If {} then {} ({})",
+                i + 1,
+                ants.join(joiner),
+                cons,
+                r.weight
+            )
+        })
+        .collect()
+}
+
+fn show(a: ShowArgs) -> anyhow::Result<ExitCode> {
+    let fis = read(&a.file)?;
+    let d = fis.definition();
+    println!("System '{}' ({}), {} rules", d.name, d.kind, d.rules.len());
+    println!(
+        "  AND {}  OR {}  implication {}  aggregation {}  defuzzification {}",
+        d.and_method, d.or_method, d.implication, d.aggregation, d.defuzz
+    );
+    for (label, vars) in [("Input", &d.inputs), ("Output", &d.outputs)] {
+        for (i, v) in vars.iter().enumerate() {
+            println!(
+                "{label} {} '{}' on [{}, {}]",
+                i + 1,
+                v.name,
+                v.range.0,
+                v.range.1
+            );
+            for (k, m) in v.mfs.iter().enumerate() {
+                let p: Vec<String> = m.mf.params().iter().map(|x| x.to_string()).collect();
+                println!("  {}. {} {} [{}]", k + 1, m.name, m.mf.kind(), p.join(" "));
+            }
+        }
+    }
+    println!("Rules");
+    for l in rule_lines(&fis) {
+        println!("{l}");
+    }
+    if let Some(t) = paper::rule_table(&fis) {
+        println!("Rule table ({} by e and e_dot)", d.outputs[0].name);
+        print!("{}", paper::format_table(&t));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn surface(a: SurfaceArgs) -> anyhow::Result<ExitCode> {
+    let fis = a.defuzz.apply(read(&a.file)?)?;
+    let files = stewart_runtime::fis_surface::write_surface(&fis, a.grid, &a.out)?;
+    for f in files {
+        println!("{}", f.csv.display());
+        println!("{}", f.png.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn parse_range(text: &str) -> anyhow::Result<(f64, f64)> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let [lo, hi] = parts.as_slice() else {
+        bail!("--range expects LO,HI, got '{text}'");
+    };
+    let lo: f64 = lo
+        .parse()
+        .with_context(|| format!("--range: '{lo}' is not a number"))?;
+    let hi: f64 = hi
+        .parse()
+        .with_context(|| format!("--range: '{hi}' is not a number"))?;
+    Ok((lo, hi))
+}
+
+fn export(a: ExportArgs) -> anyhow::Result<ExitCode> {
+    let (default_range, paper_table, build): (_, _, fn(_, _) -> _) = match a.system {
+        PaperSystem::Alpha => (paper::ALPHA_RANGE, paper::ALPHA_TABLE, paper::alpha_system),
+        PaperSystem::Gamma => (paper::GAMMA_RANGE, paper::GAMMA_TABLE, paper::gamma_system),
+    };
+    let table = match a.table {
+        TableChoice::Paper => paper_table,
+        TableChoice::AllM => paper::ALL_MEDIUM,
+    };
+    let range = match &a.range {
+        Some(r) => parse_range(r)?,
+        None => default_range,
+    };
+    let fis: Fis = build(range, &table)?;
+    if let Some(dir) = a.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    fis.write_file(&a.out)?;
+    println!("{}", a.out.display());
+    Ok(ExitCode::SUCCESS)
 }

@@ -58,7 +58,9 @@ pub enum FuzzyError {
         reason: String,
     },
     /// A membership function type is not allowed where it is used.
-    #[error("variable '{variable}': membership function '{mf}' of type {kind} is not allowed in a {context}")]
+    #[error(
+        "variable '{variable}': membership function '{mf}' of type {kind} is not allowed in a {context}"
+    )]
     MembershipNotAllowed {
         /// Variable name.
         variable: String,

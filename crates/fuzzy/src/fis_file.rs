@@ -35,15 +35,21 @@ fn parse_f64(s: &str, line: usize, what: &str) -> Result<f64, FisFileError> {
         .parse()
         .map_err(|_| FisFileError::at(line, format!("{what}: '{}' is not a number", s.trim())))?;
     if !v.is_finite() {
-        return Err(FisFileError::at(line, format!("{what}: '{}' is not finite", s.trim())));
+        return Err(FisFileError::at(
+            line,
+            format!("{what}: '{}' is not finite", s.trim()),
+        ));
     }
     Ok(v)
 }
 
 fn parse_count(s: &str, line: usize, what: &str) -> Result<usize, FisFileError> {
-    unquote(s)
-        .parse()
-        .map_err(|_| FisFileError::at(line, format!("{what}: '{}' is not a non-negative integer", s.trim())))
+    unquote(s).parse().map_err(|_| {
+        FisFileError::at(
+            line,
+            format!("{what}: '{}' is not a non-negative integer", s.trim()),
+        )
+    })
 }
 
 /// Numbers of a `[a b c]` list (spaces and/or commas between them).
@@ -52,7 +58,9 @@ fn parse_list(s: &str, line: usize, what: &str) -> Result<Vec<f64>, FisFileError
     let inner = s
         .strip_prefix('[')
         .and_then(|t| t.strip_suffix(']'))
-        .ok_or_else(|| FisFileError::at(line, format!("{what}: expected a [ ... ] list, got '{s}'")))?;
+        .ok_or_else(|| {
+            FisFileError::at(line, format!("{what}: expected a [ ... ] list, got '{s}'"))
+        })?;
     inner
         .split(|c: char| c.is_whitespace() || c == ',' || c == ';')
         .filter(|t| !t.is_empty())
@@ -116,7 +124,10 @@ fn parse_mf(value: &str, line: usize) -> Result<(String, String, Vec<f64>), FisF
         }
     };
     let (kind, params) = rest.split_once(',').ok_or_else(|| {
-        FisFileError::at(line, "membership function: expected 'type',[params] after ':'")
+        FisFileError::at(
+            line,
+            "membership function: expected 'type',[params] after ':'",
+        )
     })?;
     let kind = unquote(kind).to_ascii_lowercase();
     let params = parse_list(params, line, "membership function parameters")?;
@@ -132,10 +143,12 @@ fn parse_rule(text: &str, line: usize, n_in: usize, n_out: usize) -> Result<Rule
         .split_once(')')
         .ok_or_else(|| FisFileError::at(line, "rule: missing ')' after the weight"))?;
     let weight = parse_f64(weight, line, "rule weight")?;
-    let conn = conn
-        .trim()
-        .strip_prefix(':')
-        .ok_or_else(|| FisFileError::at(line, "rule: expected ': 1' (AND) or ': 2' (OR) after the weight"))?;
+    let conn = conn.trim().strip_prefix(':').ok_or_else(|| {
+        FisFileError::at(
+            line,
+            "rule: expected ': 1' (AND) or ': 2' (OR) after the weight",
+        )
+    })?;
     let connection = match conn.trim() {
         "1" => Connection::And,
         "2" => Connection::Or,
@@ -155,7 +168,10 @@ fn parse_rule(text: &str, line: usize, n_in: usize, n_out: usize) -> Result<Rule
                 FisFileError::at(line, format!("rule: '{t}' is not an integer index"))
             })?;
             if v.fract() != 0.0 || v.abs() > 1e6 {
-                return Err(FisFileError::at(line, format!("rule: '{t}' is not an integer index")));
+                return Err(FisFileError::at(
+                    line,
+                    format!("rule: '{t}' is not an integer index"),
+                ));
             }
             Ok(v as i32)
         })
@@ -196,16 +212,18 @@ fn build_vars(
 ) -> Result<Vec<(Variable, Vec<usize>, usize)>, FisFileError> {
     let mut out = Vec::with_capacity(secs.len());
     for (i, s) in secs.into_iter().enumerate() {
-        let s = s.ok_or_else(|| FisFileError::at(sys_line, format!("missing section [{what}{}]", i + 1)))?;
+        let s = s.ok_or_else(|| {
+            FisFileError::at(sys_line, format!("missing section [{what}{}]", i + 1))
+        })?;
         let name = s
             .name
             .ok_or_else(|| FisFileError::at(s.line, format!("[{what}{}]: missing Name", i + 1)))?;
         let range = s
             .range
             .ok_or_else(|| FisFileError::at(s.line, format!("[{what}{}]: missing Range", i + 1)))?;
-        let (n_mfs, n_line) = s
-            .num_mfs
-            .ok_or_else(|| FisFileError::at(s.line, format!("[{what}{}]: missing NumMFs", i + 1)))?;
+        let (n_mfs, n_line) = s.num_mfs.ok_or_else(|| {
+            FisFileError::at(s.line, format!("[{what}{}]: missing NumMFs", i + 1))
+        })?;
         let mut mfs: Vec<Option<(usize, NamedMf)>> = vec![None; n_mfs];
         for (idx, line, mname, kind, params) in s.mfs {
             if idx == 0 || idx > n_mfs {
@@ -225,7 +243,14 @@ fn build_vars(
         let mut list = Vec::with_capacity(n_mfs);
         for (k, m) in mfs.into_iter().enumerate() {
             let (line, m) = m.ok_or_else(|| {
-                FisFileError::at(n_line, format!("[{what}{}]: NumMFs={n_mfs} but MF{} is missing", i + 1, k + 1))
+                FisFileError::at(
+                    n_line,
+                    format!(
+                        "[{what}{}]: NumMFs={n_mfs} but MF{} is missing",
+                        i + 1,
+                        k + 1
+                    ),
+                )
             })?;
             lines.push(line);
             list.push(m);
@@ -258,7 +283,9 @@ fn locate(
             .chain(outs)
             .find_map(|v| v.0.mfs.iter().position(|m| &m.name == mf).map(|k| v.1[k]))
             .unwrap_or(0),
-        FuzzyError::IncompatibleDefuzz { .. } => sys.defuzz.as_ref().map(|d| d.1).unwrap_or(sys.line),
+        FuzzyError::IncompatibleDefuzz { .. } => {
+            sys.defuzz.as_ref().map(|d| d.1).unwrap_or(sys.line)
+        }
         _ => sys.line,
     };
     FisFileError::at(line, err.to_string())
@@ -283,7 +310,10 @@ fn parse(text: &str) -> Result<FisDefinition, FisFileError> {
         }
         if let Some(head) = l.strip_prefix('[') {
             let Some(head) = head.strip_suffix(']') else {
-                return Err(FisFileError::at(line, format!("section header '{l}' has no closing ']'")));
+                return Err(FisFileError::at(
+                    line,
+                    format!("section header '{l}' has no closing ']'"),
+                ));
             };
             let head = head.trim().to_ascii_lowercase();
             let numbered = |prefix: &str| -> Option<Result<usize, FisFileError>> {
@@ -292,7 +322,9 @@ fn parse(text: &str) -> Result<FisDefinition, FisFileError> {
                         .parse::<usize>()
                         .ok()
                         .filter(|&k| (1..=10_000).contains(&k))
-                        .ok_or_else(|| FisFileError::at(line, format!("bad section number in '{l}'")))
+                        .ok_or_else(|| {
+                            FisFileError::at(line, format!("bad section number in '{l}'"))
+                        })
                 })
             };
             section = if head == "system" {
@@ -327,9 +359,9 @@ fn parse(text: &str) -> Result<FisDefinition, FisFileError> {
             }
             Section::Rules => rules.push((line, l.to_string())),
             Section::System => {
-                let (k, v) = l
-                    .split_once('=')
-                    .ok_or_else(|| FisFileError::at(line, format!("expected key=value, got '{l}'")))?;
+                let (k, v) = l.split_once('=').ok_or_else(|| {
+                    FisFileError::at(line, format!("expected key=value, got '{l}'"))
+                })?;
                 let (k, v) = (k.trim(), v.trim());
                 match k.to_ascii_lowercase().as_str() {
                     "name" => sys.name = Some(unquote(v).to_string()),
@@ -341,8 +373,12 @@ fn parse(text: &str) -> Result<FisDefinition, FisFileError> {
                         )
                     }
                     "version" => sys.version = Some(unquote(v).to_string()),
-                    "numinputs" => sys.num_inputs = Some((parse_count(v, line, "NumInputs")?, line)),
-                    "numoutputs" => sys.num_outputs = Some((parse_count(v, line, "NumOutputs")?, line)),
+                    "numinputs" => {
+                        sys.num_inputs = Some((parse_count(v, line, "NumInputs")?, line))
+                    }
+                    "numoutputs" => {
+                        sys.num_outputs = Some((parse_count(v, line, "NumOutputs")?, line))
+                    }
                     "numrules" => sys.num_rules = Some((parse_count(v, line, "NumRules")?, line)),
                     "andmethod" => {
                         sys.and = Some(unquote(v).to_string());
@@ -361,8 +397,15 @@ fn parse(text: &str) -> Result<FisDefinition, FisFileError> {
                         sys.methods_line[3] = line;
                     }
                     "defuzzmethod" => sys.defuzz = Some((unquote(v).to_string(), line)),
-                    "defuzzpoints" => sys.points = Some((parse_count(v, line, "DefuzzPoints")?, line)),
-                    _ => return Err(FisFileError::at(line, format!("unknown key '{k}' in [System]"))),
+                    "defuzzpoints" => {
+                        sys.points = Some((parse_count(v, line, "DefuzzPoints")?, line))
+                    }
+                    _ => {
+                        return Err(FisFileError::at(
+                            line,
+                            format!("unknown key '{k}' in [System]"),
+                        ));
+                    }
                 }
             }
             Section::Input(k) | Section::Output(k) => {
@@ -371,9 +414,9 @@ fn parse(text: &str) -> Result<FisDefinition, FisFileError> {
                     _ => outputs[k - 1].as_mut(),
                 }
                 .expect("section was created when its header was read");
-                let (key, v) = l
-                    .split_once('=')
-                    .ok_or_else(|| FisFileError::at(line, format!("expected key=value, got '{l}'")))?;
+                let (key, v) = l.split_once('=').ok_or_else(|| {
+                    FisFileError::at(line, format!("expected key=value, got '{l}'"))
+                })?;
                 let key = key.trim();
                 let lower = key.to_ascii_lowercase();
                 match lower.as_str() {
@@ -381,7 +424,10 @@ fn parse(text: &str) -> Result<FisDefinition, FisFileError> {
                     "range" => {
                         let r = parse_list(v, line, "Range")?;
                         if r.len() != 2 {
-                            return Err(FisFileError::at(line, format!("Range needs 2 numbers, got {}", r.len())));
+                            return Err(FisFileError::at(
+                                line,
+                                format!("Range needs 2 numbers, got {}", r.len()),
+                            ));
                         }
                         vs.range = Some((r[0], r[1]));
                     }
@@ -390,7 +436,9 @@ fn parse(text: &str) -> Result<FisDefinition, FisFileError> {
                         let idx = lower
                             .strip_prefix("mf")
                             .and_then(|n| n.trim().parse::<usize>().ok())
-                            .ok_or_else(|| FisFileError::at(line, format!("unknown key '{key}'")))?;
+                            .ok_or_else(|| {
+                                FisFileError::at(line, format!("unknown key '{key}'"))
+                            })?;
                         let (name, kind, params) = parse_mf(v, line)?;
                         vs.mfs.push((idx, line, name, kind, params));
                     }
@@ -409,25 +457,47 @@ fn parse(text: &str) -> Result<FisDefinition, FisFileError> {
     let (n_out, n_out_line) = need(sys.num_outputs, "NumOutputs")?;
     let (n_rules, n_rules_line) = need(sys.num_rules, "NumRules")?;
     if inputs.len() > n_in {
-        let l = inputs[n_in..].iter().flatten().map(|v| v.line).next().unwrap_or(n_in_line);
-        return Err(FisFileError::at(l, format!("section [Input{}] but NumInputs={n_in}", inputs.len())));
+        let l = inputs[n_in..]
+            .iter()
+            .flatten()
+            .map(|v| v.line)
+            .next()
+            .unwrap_or(n_in_line);
+        return Err(FisFileError::at(
+            l,
+            format!("section [Input{}] but NumInputs={n_in}", inputs.len()),
+        ));
     }
     if outputs.len() > n_out {
-        let l = outputs[n_out..].iter().flatten().map(|v| v.line).next().unwrap_or(n_out_line);
-        return Err(FisFileError::at(l, format!("section [Output{}] but NumOutputs={n_out}", outputs.len())));
+        let l = outputs[n_out..]
+            .iter()
+            .flatten()
+            .map(|v| v.line)
+            .next()
+            .unwrap_or(n_out_line);
+        return Err(FisFileError::at(
+            l,
+            format!("section [Output{}] but NumOutputs={n_out}", outputs.len()),
+        ));
     }
     inputs.resize_with(n_in, || None);
     outputs.resize_with(n_out, || None);
     let ins = build_vars(inputs, "Input", n_in_line)?;
     let outs = build_vars(outputs, "Output", n_out_line)?;
     if !seen_rules && n_rules > 0 {
-        return Err(FisFileError::at(last_line, format!("missing [Rules] section (NumRules={n_rules})")));
+        return Err(FisFileError::at(
+            last_line,
+            format!("missing [Rules] section (NumRules={n_rules})"),
+        ));
     }
     if rules.len() != n_rules {
         let l = rules.get(n_rules).map(|r| r.0).unwrap_or(last_line);
         return Err(FisFileError::at(
             l,
-            format!("NumRules={n_rules} (line {n_rules_line}) but {} rules are listed", rules.len()),
+            format!(
+                "NumRules={n_rules} (line {n_rules_line}) but {} rules are listed",
+                rules.len()
+            ),
         ));
     }
     let rule_lines: Vec<usize> = rules.iter().map(|r| r.0).collect();
@@ -445,7 +515,8 @@ fn parse(text: &str) -> Result<FisDefinition, FisFileError> {
     if let Some(v) = &sys.version {
         def.version = v.clone();
     }
-    let method_err = |i: usize| move |e: FuzzyError| FisFileError::at(sys.methods_line[i], e.to_string());
+    let method_err =
+        |i: usize| move |e: FuzzyError| FisFileError::at(sys.methods_line[i], e.to_string());
     if let Some(m) = &sys.and {
         def.and_method = m.parse().map_err(method_err(0))?;
     }
@@ -586,7 +657,13 @@ impl Fis {
                 Connection::And => 1,
                 Connection::Or => 2,
             };
-            let _ = writeln!(s, "{}, {} ({}) : {conn}", a.join(" "), c.join(" "), num(r.weight));
+            let _ = writeln!(
+                s,
+                "{}, {} ({}) : {conn}",
+                a.join(" "),
+                c.join(" "),
+                num(r.weight)
+            );
         }
         s
     }

@@ -405,7 +405,11 @@ pub(crate) fn defuzz_samples(method: Defuzz, xs: &[f64], mu: &[f64]) -> Option<f
             if max <= 0.0 {
                 return None;
             }
-            let at_max = xs.iter().zip(mu).filter(|(_, m)| **m == max).map(|(x, _)| *x);
+            let at_max = xs
+                .iter()
+                .zip(mu)
+                .filter(|(_, m)| **m == max)
+                .map(|(x, _)| *x);
             match method {
                 Defuzz::Mom { .. } => {
                     let (s, c) = at_max.fold((0.0, 0usize), |(s, c), x| (s + x, c + 1));

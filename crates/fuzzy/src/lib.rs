@@ -25,9 +25,9 @@ mod inference;
 pub mod membership;
 pub mod operators;
 pub mod paper;
-mod system;
 #[cfg(feature = "proptest-support")]
 pub mod strategies;
+mod system;
 
 pub use errors::{FisFileError, FuzzyError};
 pub use inference::{FisScratch, FuzzyInferenceSystem};

@@ -102,9 +102,11 @@ impl MembershipFunction {
     pub fn params(&self) -> Vec<f64> {
         match self {
             Self::Trimf(p) | Self::Gbellmf(p) => p.to_vec(),
-            Self::Trapmf(p) | Self::Gauss2mf(p) | Self::Dsigmf(p) | Self::Psigmf(p) | Self::Pimf(p) => {
-                p.to_vec()
-            }
+            Self::Trapmf(p)
+            | Self::Gauss2mf(p)
+            | Self::Dsigmf(p)
+            | Self::Psigmf(p)
+            | Self::Pimf(p) => p.to_vec(),
             Self::Gaussmf(p) | Self::Sigmf(p) | Self::Smf(p) | Self::Zmf(p) => p.to_vec(),
             Self::Constant(z) => vec![*z],
             Self::Linear(c) => c.clone(),
@@ -123,7 +125,10 @@ impl MembershipFunction {
             if params.len() == n {
                 Ok(())
             } else {
-                Err(bad(k, format!("needs {n} parameters, got {}", params.len())))
+                Err(bad(
+                    k,
+                    format!("needs {n} parameters, got {}", params.len()),
+                ))
             }
         };
         let mf = match kind {

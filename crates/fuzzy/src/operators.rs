@@ -286,14 +286,27 @@ mod tests {
 
     #[test]
     fn defuzz_names_parse() {
-        assert_eq!("centroid".parse::<Defuzz>().unwrap(), Defuzz::Centroid { points: 101 });
-        assert_eq!("Centroid_Exact".parse::<Defuzz>().unwrap(), Defuzz::CentroidExact);
-        assert_eq!("centroid:501".parse::<Defuzz>().unwrap(), Defuzz::Centroid { points: 501 });
+        assert_eq!(
+            "centroid".parse::<Defuzz>().unwrap(),
+            Defuzz::Centroid { points: 101 }
+        );
+        assert_eq!(
+            "Centroid_Exact".parse::<Defuzz>().unwrap(),
+            Defuzz::CentroidExact
+        );
+        assert_eq!(
+            "centroid:501".parse::<Defuzz>().unwrap(),
+            Defuzz::Centroid { points: 501 }
+        );
         assert_eq!("wtaver".parse::<Defuzz>().unwrap(), Defuzz::WtAver);
         assert!("centroid:1".parse::<Defuzz>().is_err());
         assert!("wtaver:5".parse::<Defuzz>().is_err());
         assert!("middle".parse::<Defuzz>().is_err());
-        for d in [Defuzz::Centroid { points: 11 }, Defuzz::Som { points: 101 }, Defuzz::CentroidExact] {
+        for d in [
+            Defuzz::Centroid { points: 11 },
+            Defuzz::Som { points: 101 },
+            Defuzz::CentroidExact,
+        ] {
             assert_eq!(d.to_string().parse::<Defuzz>().unwrap(), d);
         }
     }

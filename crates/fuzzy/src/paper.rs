@@ -89,7 +89,11 @@ pub fn gain_system(name: &str, range: (f64, f64), table: &RuleTable) -> Result<F
         aggregation: AggMethod::Max,
         defuzz: Defuzz::default(),
         inputs: vec![input("e"), input("e_dot")],
-        outputs: vec![Variable::new(name, range, five_triangles(range, OUTPUT_TERMS))],
+        outputs: vec![Variable::new(
+            name,
+            range,
+            five_triangles(range, OUTPUT_TERMS),
+        )],
         rules,
         ..FisDefinition::mamdani(name)
     })
@@ -194,6 +198,9 @@ mod tests {
         let lines: Vec<&str> = t.lines().collect();
         assert_eq!(lines.len(), 6);
         assert!(lines[0].contains("NB") && lines[0].contains("PB"));
-        assert_eq!(lines[3].split_whitespace().collect::<Vec<_>>(), ["Z", "VB", "B", "S", "B", "VS"]);
+        assert_eq!(
+            lines[3].split_whitespace().collect::<Vec<_>>(),
+            ["Z", "VB", "B", "S", "B", "VS"]
+        );
     }
 }

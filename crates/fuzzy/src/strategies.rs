@@ -45,7 +45,8 @@ pub fn membership_function(range: (f64, f64)) -> impl Strategy<Value = Membershi
             MembershipFunction::Trapmf(p)
         }),
         (width(), x()).prop_map(|(s, c)| MembershipFunction::Gaussmf([s, c])),
-        (width(), x(), width(), x()).prop_map(|(s1, c1, s2, c2)| MembershipFunction::Gauss2mf([s1, c1, s2, c2])),
+        (width(), x(), width(), x())
+            .prop_map(|(s1, c1, s2, c2)| MembershipFunction::Gauss2mf([s1, c1, s2, c2])),
         (width(), 0.5..4.0f64, x()).prop_map(|(a, b, c)| MembershipFunction::Gbellmf([a, b, c])),
         (-20.0 / w..20.0 / w, x()).prop_map(|(a, c)| MembershipFunction::Sigmf([a, c])),
         (1.0 / w..20.0 / w, x(), 1.0 / w..20.0 / w, x())
@@ -180,7 +181,12 @@ fn mamdani_with(
         Just(Defuzz::CentroidExact).boxed()
     };
     let agg = if sampled {
-        prop_oneof![Just(AggMethod::Max), Just(AggMethod::Sum), Just(AggMethod::Probor)].boxed()
+        prop_oneof![
+            Just(AggMethod::Max),
+            Just(AggMethod::Sum),
+            Just(AggMethod::Probor)
+        ]
+        .boxed()
     } else {
         prop_oneof![Just(AggMethod::Max), Just(AggMethod::Sum)].boxed()
     };
@@ -250,8 +256,12 @@ pub fn sugeno_system() -> impl Strategy<Value = Fis> {
 
 /// An input variable whose MFs are a triangle partition with uneven peaks (the grid fast path).
 fn partition_variable(name: String) -> impl Strategy<Value = Variable> {
-    (range(), prop::collection::vec(0.05..1.0f64, 2..6), any::<bool>()).prop_map(
-        move |((lo, hi), gaps, shuffle)| {
+    (
+        range(),
+        prop::collection::vec(0.05..1.0f64, 2..6),
+        any::<bool>(),
+    )
+        .prop_map(move |((lo, hi), gaps, shuffle)| {
             let total: f64 = gaps.iter().sum();
             let mut peaks = vec![lo];
             for g in &gaps[..gaps.len() - 1] {
@@ -262,8 +272,16 @@ fn partition_variable(name: String) -> impl Strategy<Value = Variable> {
             let n = peaks.len();
             let mut mfs: Vec<NamedMf> = (0..n)
                 .map(|k| {
-                    let a = if k == 0 { lo - (peaks[1] - lo) } else { peaks[k - 1] };
-                    let c = if k + 1 == n { hi + (hi - peaks[n - 2]) } else { peaks[k + 1] };
+                    let a = if k == 0 {
+                        lo - (peaks[1] - lo)
+                    } else {
+                        peaks[k - 1]
+                    };
+                    let c = if k + 1 == n {
+                        hi + (hi - peaks[n - 2])
+                    } else {
+                        peaks[k + 1]
+                    };
                     NamedMf::new(format!("t{k}"), MembershipFunction::Trimf([a, peaks[k], c]))
                 })
                 .collect();
@@ -271,8 +289,7 @@ fn partition_variable(name: String) -> impl Strategy<Value = Variable> {
                 mfs.reverse();
             }
             Variable::new(name.clone(), (lo, hi), mfs)
-        },
-    )
+        })
 }
 
 /// A Mamdani system whose inputs are triangle partitions and whose rules are AND rules with
@@ -285,7 +302,16 @@ pub fn partition_mamdani_system() -> impl Strategy<Value = Fis> {
             .collect::<Vec<_>>()
     });
     let outs = variable("out".to_string(), any_mf).prop_map(|v| vec![v]);
-    (ins, outs, methods(), prop_oneof![Just(AggMethod::Max), Just(AggMethod::Sum), Just(AggMethod::Probor)])
+    (
+        ins,
+        outs,
+        methods(),
+        prop_oneof![
+            Just(AggMethod::Max),
+            Just(AggMethod::Sum),
+            Just(AggMethod::Probor)
+        ],
+    )
         .prop_flat_map(|(ins, outs, m, agg)| {
             let ant = ins
                 .iter()
@@ -300,7 +326,10 @@ pub fn partition_mamdani_system() -> impl Strategy<Value = Fis> {
                     connection: Connection::And,
                 },
             );
-            (Just((ins, outs, m, agg)), prop::collection::vec(rule, 1..40))
+            (
+                Just((ins, outs, m, agg)),
+                prop::collection::vec(rule, 1..40),
+            )
         })
         .prop_map(|((inputs, outputs, (and, or, imp), agg), rules)| {
             Fis::new(FisDefinition {

@@ -410,9 +410,10 @@ pub(crate) fn linspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
 }
 
 fn grid_plan(def: &FisDefinition) -> Option<GridPlan> {
-    let simple_rules = def.rules.iter().all(|r| {
-        r.connection == Connection::And && r.antecedents.iter().all(|&a| a > 0)
-    });
+    let simple_rules = def
+        .rules
+        .iter()
+        .all(|r| r.connection == Connection::And && r.antecedents.iter().all(|&a| a > 0));
     if !simple_rules {
         return None;
     }

@@ -159,7 +159,11 @@ fn sampling_bound(fis: &Fis, x: &[f64], j: usize, c: f64, tv_mu: f64, tv_dmu: f6
     if s0 == 0.0 {
         // Nothing fired on the samples: both give the midpoint, or the exact set is a sliver
         // between samples (then no sampling bound holds; report it so the caller sees it).
-        return if (c - 0.5 * (lo + hi)).abs() < 1e-12 { 1e-12 } else { f64::NAN };
+        return if (c - 0.5 * (lo + hi)).abs() < 1e-12 {
+            1e-12
+        } else {
+            f64::NAN
+        };
     }
     let n = mu.len() - 1;
     let num = h * h / 8.0 * (2.0 * tv_mu + (hi - lo) * tv_dmu)
@@ -204,13 +208,22 @@ fn generic_bound(fis: &Fis, x: &[f64], j: usize, c: f64) -> f64 {
 
 #[test]
 fn nothing_firing_gives_the_midpoint() {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/paper_gamma.fis")).unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/paper_gamma.fis"
+    ))
+    .unwrap();
     // Keep only the rules of the NB row: nothing fires for e >= -0.5.
     let mut lines: Vec<&str> = text.lines().collect();
     let start = lines.iter().position(|l| l.starts_with("[Rules]")).unwrap();
     lines.truncate(start + 6);
     let text = lines.join("\n").replace("NumRules=25", "NumRules=5");
-    for d in [Defuzz::default(), Defuzz::CentroidExact, Defuzz::Mom { points: 101 }, Defuzz::Bisector { points: 101 }] {
+    for d in [
+        Defuzz::default(),
+        Defuzz::CentroidExact,
+        Defuzz::Mom { points: 101 },
+        Defuzz::Bisector { points: 101 },
+    ] {
         let fis = Fis::from_fis_str(&text).unwrap().with_defuzz(d).unwrap();
         assert_eq!(fis.evaluate(&[0.0, 0.3]).unwrap(), vec![50.0], "{d}");
         assert!(fis.evaluate(&[-0.9, 0.3]).unwrap()[0] != 50.0);
@@ -223,11 +236,29 @@ fn non_finite_inputs_are_errors() {
     let mut s = g.new_scratch();
     let mut out = [0.0];
     for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-        assert!(matches!(g.evaluate_into(&[0.0, bad], &mut out, &mut s), Err(FuzzyError::NonFiniteInput { index: 1, .. })));
-        assert!(matches!(g.evaluate_into(&[bad, 0.0], &mut out, &mut s), Err(FuzzyError::NonFiniteInput { index: 0, .. })));
+        assert!(matches!(
+            g.evaluate_into(&[0.0, bad], &mut out, &mut s),
+            Err(FuzzyError::NonFiniteInput { index: 1, .. })
+        ));
+        assert!(matches!(
+            g.evaluate_into(&[bad, 0.0], &mut out, &mut s),
+            Err(FuzzyError::NonFiniteInput { index: 0, .. })
+        ));
     }
-    assert!(matches!(g.evaluate_into(&[0.0], &mut out, &mut s), Err(FuzzyError::InputCount { expected: 2, got: 1 })));
-    assert!(matches!(g.evaluate_into(&[0.0, 0.0], &mut [0.0; 2], &mut s), Err(FuzzyError::OutputCount { expected: 1, got: 2 })));
+    assert!(matches!(
+        g.evaluate_into(&[0.0], &mut out, &mut s),
+        Err(FuzzyError::InputCount {
+            expected: 2,
+            got: 1
+        })
+    ));
+    assert!(matches!(
+        g.evaluate_into(&[0.0, 0.0], &mut [0.0; 2], &mut s),
+        Err(FuzzyError::OutputCount {
+            expected: 1,
+            got: 2
+        })
+    ));
 }
 
 #[test]
@@ -269,10 +300,25 @@ fn exact_centroid_handles_clipping_and_crossings() {
 fn kinds_and_defuzz_are_checked() {
     let g = gamma();
     assert!(g.clone().with_defuzz(Defuzz::WtAver).is_err());
-    assert!(g.clone().with_defuzz(Defuzz::Centroid { points: 1 }).is_err());
-    let s = Fis::read_file(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/general_sugeno.fis"))).unwrap();
+    assert!(
+        g.clone()
+            .with_defuzz(Defuzz::Centroid { points: 1 })
+            .is_err()
+    );
+    let s = Fis::read_file(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/general_sugeno.fis"
+    )))
+    .unwrap();
     assert_eq!(s.kind(), FisKind::Sugeno);
     assert!(s.clone().with_defuzz(Defuzz::default()).is_err());
-    let m = Fis::read_file(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/general_mamdani.fis"))).unwrap();
-    assert!(matches!(m.clone().with_defuzz(Defuzz::CentroidExact), Err(FuzzyError::IncompatibleDefuzz { .. })));
+    let m = Fis::read_file(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/general_mamdani.fis"
+    )))
+    .unwrap();
+    assert!(matches!(
+        m.clone().with_defuzz(Defuzz::CentroidExact),
+        Err(FuzzyError::IncompatibleDefuzz { .. })
+    ));
 }

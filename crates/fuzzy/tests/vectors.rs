@@ -4,17 +4,29 @@
 use std::path::PathBuf;
 use stewart_fuzzy::{Fis, FuzzyInferenceSystem, paper};
 
-const NAMES: [&str; 4] = ["paper_gamma", "paper_alpha", "general_mamdani", "general_sugeno"];
+const NAMES: [&str; 4] = [
+    "paper_gamma",
+    "paper_alpha",
+    "general_mamdani",
+    "general_sugeno",
+];
 
 fn data(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
 }
 
 /// (header, rows) of a vector CSV.
 fn read_csv(name: &str) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(data(name)).unwrap();
     let mut lines = text.lines();
-    let header = lines.next().unwrap().split(',').map(str::to_string).collect();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
     let rows = lines
         .filter(|l| !l.trim().is_empty())
         .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
@@ -25,7 +37,11 @@ fn read_csv(name: &str) -> (Vec<String>, Vec<Vec<f64>>) {
 fn check(fis: &Fis, name: &str) {
     let (header, rows) = read_csv(&format!("{name}.csv"));
     let n = fis.num_inputs();
-    let names: Vec<&str> = fis.input_names().into_iter().chain(fis.output_names()).collect();
+    let names: Vec<&str> = fis
+        .input_names()
+        .into_iter()
+        .chain(fis.output_names())
+        .collect();
     assert_eq!(header, names, "{name}: CSV header");
     assert_eq!(rows.len(), 441, "{name}: a 21x21 grid");
     let mut scratch = fis.new_scratch();
@@ -33,8 +49,10 @@ fn check(fis: &Fis, name: &str) {
     let mut general = vec![0.0; fis.num_outputs()];
     let mut worst = 0.0f64;
     for row in &rows {
-        fis.evaluate_into(&row[..n], &mut fast, &mut scratch).unwrap();
-        fis.evaluate_general_into(&row[..n], &mut general, &mut scratch).unwrap();
+        fis.evaluate_into(&row[..n], &mut fast, &mut scratch)
+            .unwrap();
+        fis.evaluate_general_into(&row[..n], &mut general, &mut scratch)
+            .unwrap();
         for (k, expect) in row[n..].iter().enumerate() {
             let e = (fast[k] - expect).abs().max((general[k] - expect).abs());
             worst = worst.max(e);
