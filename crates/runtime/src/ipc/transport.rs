@@ -26,6 +26,9 @@ pub const EVENT_SAMPLE: usize = 1;
 /// Event id the plant raises once it has finished its run (the controller may exit).
 pub const EVENT_FINISHED: usize = 2;
 
+/// Busy-polls between two `sched_yield`s in spin mode.
+const SPINS_PER_YIELD: u32 = 64;
+
 /// Names of the four iceoryx2 services of one deployment instance.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ServiceNames {
@@ -166,6 +169,7 @@ pub struct Link<
     wait: WaitMode,
     finished: bool,
     rx_name: String,
+    spins: u32,
 }
 
 impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy + 'static>
@@ -218,6 +222,7 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
             wait,
             finished: false,
             rx_name: rx.to_string(),
+            spins: 0,
         })
     }
 
@@ -262,7 +267,14 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
     pub fn wait_until(&mut self, deadline: Instant) -> Result<(), IpcError> {
         match self.wait {
             WaitMode::Spin => {
-                std::hint::spin_loop();
+                // On a machine with more runnable threads than cores a pure spin can hold the
+                // core the peer needs for a whole time slice; yield now and then.
+                self.spins = self.spins.wrapping_add(1);
+                if self.spins % SPINS_PER_YIELD == 0 {
+                    std::thread::yield_now();
+                } else {
+                    std::hint::spin_loop();
+                }
                 Ok(())
             }
             WaitMode::Event => {

@@ -1,0 +1,134 @@
+//! `stewart controller`: the controller as a process. It answers each state from the plant
+//! with a command and its diagnostics, until the plant finishes or goes away (SPEC §7).
+
+use super::errors::IpcError;
+use super::settings::Settings;
+use super::signals;
+use super::transport::{Link, cleanup_dead_nodes, create_node, has_live_publisher};
+use crate::config::RunConfig;
+use crate::messages::{CommandMsg, StateMsg};
+use crate::sim::ControllerSide;
+use std::time::{Duration, Instant};
+
+/// How often a controller that hears nothing checks whether its plant is still there.
+const LIVENESS_CHECK: Duration = Duration::from_millis(100);
+
+/// How the controller process ended.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControllerReport {
+    /// Commands sent (a repeated state is answered with the same command, counted once).
+    pub commands: u64,
+    /// The signal that stopped it, if any.
+    pub interrupted: Option<i32>,
+}
+
+/// Runs the controller of `cfg` until the plant finishes or a signal arrives. Without a plant
+/// it waits with a status line and gives up after `timeout`.
+pub fn run_controller(
+    cfg: &RunConfig,
+    settings: &Settings,
+    timeout: Duration,
+) -> Result<ControllerReport, IpcError> {
+    signals::install();
+    let mut controller = ControllerSide::new(cfg)?;
+    let hash = cfg.hash();
+    let node = create_node("stewart-controller")?;
+    cleanup_dead_nodes(&node);
+    let names = &settings.names;
+    if has_live_publisher::<CommandMsg>(&node, &names.command)? {
+        return Err(IpcError::InstanceBusy {
+            instance: names.instance.clone(),
+            role: "controller",
+        });
+    }
+    let mut link: Link<CommandMsg, StateMsg> = Link::open(
+        &node,
+        &names.command,
+        &names.command_event,
+        &names.state,
+        &names.state_event,
+        settings.wait,
+    )?;
+    status!(
+        "controller: instance {:?}, {} wait; waiting for a plant on {:?} (timeout {} s)",
+        names.instance,
+        settings.wait_name(),
+        names.state,
+        timeout.as_secs_f64()
+    );
+    let started = Instant::now();
+    let mut connected = false;
+    let mut last: Option<CommandMsg> = None;
+    let mut commands = 0;
+    let mut heard = Instant::now();
+    let mut checked = Instant::now();
+    loop {
+        if let Some(sig) = signals::received() {
+            return Ok(ControllerReport {
+                commands,
+                interrupted: Some(sig),
+            });
+        }
+        let mut newest = None;
+        while let Some(s) = link.try_recv()? {
+            newest = Some(s);
+        }
+        if let Some(state) = newest {
+            if state.config_hash != hash {
+                return Err(IpcError::ConfigMismatch {
+                    instance: names.instance.clone(),
+                    plant: state.config_hash,
+                    controller: hash,
+                });
+            }
+            if !connected {
+                status!("controller: connected to the plant at step {}", state.seq);
+                connected = true;
+            }
+            let cmd = match last {
+                Some(c) if c.seq == state.seq => c,
+                _ => {
+                    let c = controller.compute(&state)?;
+                    commands += 1;
+                    last = Some(c);
+                    c
+                }
+            };
+            link.send(&cmd)?;
+            heard = Instant::now();
+            continue;
+        }
+        if link.peer_finished() {
+            status!("controller: the plant finished; {commands} commands sent");
+            return Ok(ControllerReport {
+                commands,
+                interrupted: None,
+            });
+        }
+        let now = Instant::now();
+        if now - heard >= LIVENESS_CHECK && now - checked >= LIVENESS_CHECK {
+            checked = now;
+            // A plant killed with SIGKILL leaves its publisher behind until someone cleans up.
+            cleanup_dead_nodes(&node);
+            if link.peer_publishers() == 0 {
+                link.drain_events()?;
+                if link.peer_finished() {
+                    continue;
+                }
+                if connected {
+                    return Err(IpcError::PlantLost {
+                        service: names.state.clone(),
+                        last_seq: last.map_or(0, |c| c.seq),
+                    });
+                }
+            }
+            if !connected && now - started > timeout {
+                return Err(IpcError::NoPlant {
+                    service: names.state.clone(),
+                    timeout_s: timeout.as_secs_f64(),
+                });
+            }
+        }
+        link.wait_until(now + LIVENESS_CHECK)?;
+    }
+}

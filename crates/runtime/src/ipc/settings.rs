@@ -1,0 +1,74 @@
+//! The deployment settings a process runs with: the config's `[runtime]` table with the
+//! command-line overrides applied (a flag wins over the config).
+
+use super::errors::IpcError;
+use super::transport::{ServiceNames, WaitMode};
+use crate::config::{Fallback, Mode, Restart, RunConfig, Wait};
+use std::time::Duration;
+
+/// Command-line overrides of `[runtime]`; `None` keeps the config's value.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// `--mode`.
+    pub mode: Option<Mode>,
+    /// `--wait`.
+    pub wait: Option<Wait>,
+    /// `--instance`.
+    pub instance: Option<String>,
+}
+
+/// Everything a plant, controller or deploy process needs to know about the deployment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// Lockstep or realtime.
+    pub mode: Mode,
+    /// Event or spin wake-ups.
+    pub wait: WaitMode,
+    /// Service names of the instance.
+    pub names: ServiceNames,
+    /// Realtime: age after which the fallback applies.
+    pub command_timeout: Duration,
+    /// Realtime: what applies after the timeout.
+    pub fallback: Fallback,
+    /// Controller restart policy of deploy.
+    pub restart: Restart,
+    /// Most controller restarts deploy makes.
+    pub max_restarts: u32,
+}
+
+impl Settings {
+    /// The settings of `cfg` with `overrides` applied.
+    pub fn resolve(cfg: &RunConfig, overrides: &Overrides) -> Result<Self, IpcError> {
+        let rt = &cfg.runtime;
+        let instance = overrides.instance.as_deref().unwrap_or(&rt.instance);
+        let wait = match overrides.wait.unwrap_or(rt.wait) {
+            Wait::Event => WaitMode::Event,
+            Wait::Spin => WaitMode::Spin,
+        };
+        Ok(Self {
+            mode: overrides.mode.unwrap_or(rt.mode),
+            wait,
+            names: ServiceNames::new(instance)?,
+            command_timeout: Duration::from_secs_f64(rt.command_timeout),
+            fallback: rt.fallback,
+            restart: rt.restart,
+            max_restarts: rt.max_restarts,
+        })
+    }
+
+    /// The `--mode` word of the mode.
+    pub fn mode_name(&self) -> &'static str {
+        match self.mode {
+            Mode::Lockstep => "lockstep",
+            Mode::Realtime => "realtime",
+        }
+    }
+
+    /// The `--wait` word of the wait mode.
+    pub fn wait_name(&self) -> &'static str {
+        match self.wait {
+            WaitMode::Event => "event",
+            WaitMode::Spin => "spin",
+        }
+    }
+}

@@ -1,0 +1,253 @@
+//! `stewart deploy`: starts plant and controller from the same binary, supervises them
+//! (reaps, forwards Ctrl-C / SIGTERM, restarts a failed controller) and summarises (SPEC §7).
+
+use super::errors::IpcError;
+use super::settings::Settings;
+use super::signals;
+use super::transport::{cleanup_dead_nodes, create_node, has_live_publisher};
+use crate::config::Restart;
+use crate::messages::{CommandMsg, StateMsg};
+use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+/// How often the supervisor looks at its children.
+const POLL: Duration = Duration::from_millis(10);
+/// How long a child gets to stop after SIGTERM before SIGKILL.
+const GRACE: Duration = Duration::from_secs(5);
+/// How long the controller may outlive a finished plant before it is told to stop.
+const LINGER: Duration = Duration::from_secs(2);
+
+/// What deploy starts: the binary, the config, where the plant writes, and the flags to pass.
+#[derive(Clone, Debug)]
+pub struct DeployPlan {
+    /// The `stewart` executable to run as plant and controller (normally the current one).
+    pub exe: PathBuf,
+    /// The config file, passed to both.
+    pub config: PathBuf,
+    /// The plant's output folder.
+    pub out: PathBuf,
+    /// Seconds either side waits for the other.
+    pub timeout: Duration,
+}
+
+/// How a supervised run ended.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DeployReport {
+    /// The plant's exit status.
+    pub plant: ExitStatus,
+    /// The last controller's exit status.
+    pub controller: ExitStatus,
+    /// Controller restarts made.
+    pub restarts: u32,
+    /// The termination signal that was forwarded, if any.
+    pub interrupted: Option<i32>,
+    /// Dead nodes whose stale resources were removed before start.
+    pub cleaned: u64,
+}
+
+impl DeployReport {
+    /// True when the plant ran to the end and nothing was interrupted.
+    pub fn success(&self) -> bool {
+        self.plant.success() && self.interrupted.is_none()
+    }
+}
+
+/// Describes an exit status for people: `exit code 0`, `killed by signal 9`.
+pub fn describe(status: &ExitStatus) -> String {
+    match (status.code(), status.signal()) {
+        (Some(code), _) => format!("exit code {code}"),
+        (None, Some(sig)) => format!("killed by signal {sig}"),
+        _ => status.to_string(),
+    }
+}
+
+fn spawn(role: &str, plan: &DeployPlan, settings: &Settings) -> Result<Child, IpcError> {
+    let mut cmd = Command::new(&plan.exe);
+    cmd.arg(role)
+        .arg("--config")
+        .arg(&plan.config)
+        .args(["--mode", settings.mode_name()])
+        .args(["--wait", settings.wait_name()])
+        .args(["--instance", &settings.names.instance])
+        .arg("--timeout")
+        .arg(plan.timeout.as_secs_f64().to_string())
+        .stdin(Stdio::null());
+    if role == "plant" {
+        cmd.arg("--out").arg(&plan.out);
+    }
+    // SAFETY: prctl is async-signal-safe; the child gets SIGTERM if deploy dies, so that a
+    // killed supervisor leaves no orphans holding shared memory.
+    unsafe {
+        cmd.pre_exec(|| {
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+            Ok(())
+        });
+    }
+    cmd.spawn().map_err(|source| IpcError::Process {
+        what: format!("starting `{} {role}`", plan.exe.display()),
+        source,
+    })
+}
+
+fn signal(child: &Child, sig: i32) {
+    // SAFETY: kill(2) on the pid of a child we have not reaped yet (it cannot be recycled).
+    unsafe {
+        libc::kill(child.id() as libc::pid_t, sig);
+    }
+}
+
+/// A child and its status once reaped.
+struct Supervised {
+    child: Child,
+    status: Option<ExitStatus>,
+    stop_sent: Option<Instant>,
+}
+
+impl Supervised {
+    fn new(child: Child) -> Self {
+        Self {
+            child,
+            status: None,
+            stop_sent: None,
+        }
+    }
+
+    /// Reaps the child if it exited; returns its status once known.
+    fn poll(&mut self) -> Result<Option<ExitStatus>, IpcError> {
+        if self.status.is_none() {
+            self.status = self.child.try_wait().map_err(|source| IpcError::Process {
+                what: format!("waiting for pid {}", self.child.id()),
+                source,
+            })?;
+        }
+        Ok(self.status)
+    }
+
+    /// Asks the child to stop with `sig` once, then kills it after [`GRACE`].
+    fn stop(&mut self, sig: i32) {
+        if self.status.is_some() {
+            return;
+        }
+        match self.stop_sent {
+            None => {
+                signal(&self.child, sig);
+                self.stop_sent = Some(Instant::now());
+            }
+            Some(at) if at.elapsed() > GRACE => {
+                let _ = self.child.kill();
+            }
+            Some(_) => {}
+        }
+    }
+}
+
+/// Runs plant and controller under supervision until the plant is done (or a signal).
+pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, IpcError> {
+    signals::install();
+    let names = &settings.names;
+    let cleaned = {
+        let node = create_node("stewart-deploy")?;
+        let cleaned = cleanup_dead_nodes(&node);
+        if cleaned > 0 {
+            status!("deploy: removed the stale resources of {cleaned} dead iceoryx2 node(s)");
+        }
+        if has_live_publisher::<StateMsg>(&node, &names.state)? {
+            return Err(IpcError::InstanceBusy {
+                instance: names.instance.clone(),
+                role: "plant",
+            });
+        }
+        if has_live_publisher::<CommandMsg>(&node, &names.command)? {
+            return Err(IpcError::InstanceBusy {
+                instance: names.instance.clone(),
+                role: "controller",
+            });
+        }
+        cleaned
+    };
+    let mut plant = Supervised::new(spawn("plant", plan, settings)?);
+    let mut controller = match spawn("controller", plan, settings) {
+        Ok(c) => Supervised::new(c),
+        Err(e) => {
+            plant.stop(libc::SIGTERM);
+            let _ = plant.child.wait();
+            return Err(e);
+        }
+    };
+    status!(
+        "deploy: instance {:?}, {} mode, {} wait; plant pid {}, controller pid {}",
+        names.instance,
+        settings.mode_name(),
+        settings.wait_name(),
+        plant.child.id(),
+        controller.child.id()
+    );
+    let mut restarts = 0;
+    let mut interrupted = None;
+    let mut plant_done_at: Option<Instant> = None;
+    loop {
+        if let Some(sig) = signals::received() {
+            if interrupted.is_none() {
+                status!("deploy: signal {sig} received; stopping plant and controller");
+                interrupted = Some(sig);
+            }
+            plant.stop(sig);
+            controller.stop(sig);
+        }
+        let plant_status = plant.poll()?;
+        if plant_status.is_some() && plant_done_at.is_none() {
+            plant_done_at = Some(Instant::now());
+        }
+        if let Some(status) = controller.poll()? {
+            let failed = !status.success() && interrupted.is_none();
+            if failed && plant_status.is_none() {
+                if settings.restart == Restart::OnFailure && restarts < settings.max_restarts {
+                    restarts += 1;
+                    controller = Supervised::new(spawn("controller", plan, settings)?);
+                    status!(
+                        "deploy: controller {}; restarted ({restarts}/{}) as pid {}",
+                        describe(&status),
+                        settings.max_restarts,
+                        controller.child.id()
+                    );
+                    continue;
+                }
+                status!(
+                    "deploy: controller {}; no restart left, stopping the plant",
+                    describe(&status)
+                );
+                plant.stop(libc::SIGTERM);
+            }
+        }
+        match (plant_status, controller.status) {
+            (Some(p), Some(c)) => {
+                return Ok(DeployReport {
+                    plant: p,
+                    controller: c,
+                    restarts,
+                    interrupted,
+                    cleaned,
+                });
+            }
+            (Some(_), None) if plant_done_at.is_some_and(|at| at.elapsed() > LINGER) => {
+                controller.stop(libc::SIGTERM);
+            }
+            _ => {}
+        }
+        std::thread::sleep(POLL);
+    }
+}
+
+/// Reads `latency.csv` of a realtime run back as (metric, value) pairs, for the summary.
+pub fn read_latency_csv(dir: &Path) -> Option<Vec<(String, String)>> {
+    let text = std::fs::read_to_string(dir.join("latency.csv")).ok()?;
+    Some(
+        text.lines()
+            .skip(1)
+            .filter_map(|l| l.split_once(','))
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect(),
+    )
+}

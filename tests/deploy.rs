@@ -1,0 +1,636 @@
+//! End-to-end runs of `stewart plant`, `stewart controller` and `stewart deploy` as separate
+//! processes over iceoryx2 (SPEC §7), spawned from the built binary as a user would.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::mpsc::{Receiver, channel};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_stewart");
+
+/// A scratch folder of one test under cargo's target tmp dir, emptied first.
+fn scratch(test: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("deploy-{test}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// An instance name no other test (or concurrent test run) uses.
+fn instance(test: &str) -> String {
+    format!("t{}-{test}", std::process::id())
+}
+
+/// Writes a config of the paper's platform, fixed-gain SMC, with the given run length and
+/// `[runtime]` lines (gains as `gamma` so that two configs can differ).
+fn write_config(dir: &Path, name: &str, duration: f64, gamma: f64, runtime: &str) -> PathBuf {
+    let text = format!(
+        r#"
+[simulation]
+duration = {duration}
+dt = 0.001
+integrator = "rk4"
+initial_pose = [0.0, 0.0, 0.25, 0.0, 0.0, 0.0]
+
+[plant]
+type = "stewart_platform"
+base_radius = 0.20
+platform_radius = 0.10
+base_joint_spacing_deg = 20.0
+platform_joint_spacing_deg = 100.0
+mass = 1.1324
+inertia = [0.0025, 0.0025, 0.005]
+gravity = 9.81
+force_limit = 100.0
+
+[reference]
+type = "paper"
+
+[[disturbance]]
+component = "mx"
+start = 0.5
+end = 1.5
+amplitude = 0.05
+
+[controller]
+type = "sliding_mode"
+reaching_law = {{ type = "linear" }}
+
+[controller.scheduler]
+type = "fixed"
+alpha = [5.0, 5.0, 5.0, 5.0, 5.0, 5.0]
+gamma = [{gamma}, {gamma}, {gamma}, {gamma}, {gamma}, {gamma}]
+
+[runtime]
+{runtime}
+"#
+    );
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// A spawned `stewart` process whose stderr lines are collected as they come.
+struct Proc {
+    child: Child,
+    lines: Receiver<String>,
+    seen: Vec<String>,
+}
+
+impl Proc {
+    fn spawn(args: &[&str]) -> Proc {
+        let mut child = Command::new(BIN)
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn stewart");
+        let (tx, rx) = channel();
+        for stream in [
+            Box::new(child.stderr.take().unwrap()) as Box<dyn std::io::Read + Send>,
+            Box::new(child.stdout.take().unwrap()),
+        ] {
+            let tx = tx.clone();
+            std::thread::spawn(move || {
+                for line in BufReader::new(stream).lines().map_while(Result::ok) {
+                    if tx.send(line).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        Proc {
+            child,
+            lines: rx,
+            seen: Vec::new(),
+        }
+    }
+
+    /// Waits for an output line containing `needle`; returns it.
+    fn wait_for(&mut self, needle: &str, timeout: Duration) -> String {
+        if let Some(l) = self.seen.iter().find(|l| l.contains(needle)) {
+            return l.clone();
+        }
+        let end = Instant::now() + timeout;
+        while let Some(left) = end.checked_duration_since(Instant::now()) {
+            match self.lines.recv_timeout(left) {
+                Ok(line) => {
+                    self.seen.push(line.clone());
+                    if line.contains(needle) {
+                        return line;
+                    }
+                }
+                Err(_) => break,
+            }
+        }
+        panic!(
+            "no line with {needle:?} within {timeout:?}; got:\n{}",
+            self.seen.join("\n")
+        );
+    }
+
+    /// Waits for the process to exit; returns its status and all its output.
+    fn finish(mut self, timeout: Duration) -> (ExitStatus, String) {
+        let end = Instant::now() + timeout;
+        let status = loop {
+            if let Some(s) = self.child.try_wait().unwrap() {
+                break s;
+            }
+            if Instant::now() > end {
+                let _ = self.child.kill();
+                let _ = self.child.wait();
+                panic!(
+                    "still running after {timeout:?}; output:\n{}",
+                    self.seen.join("\n")
+                );
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        };
+        // The reader threads end with the pipes.
+        while let Ok(line) = self.lines.recv_timeout(Duration::from_secs(2)) {
+            self.seen.push(line);
+        }
+        (status, self.seen.join("\n"))
+    }
+
+    fn pid(&self) -> i32 {
+        self.child.id() as i32
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if let Ok(None) = self.child.try_wait() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
+
+fn kill(pid: i32, sig: i32) {
+    // SAFETY: sending a signal to a pid this test started.
+    assert_eq!(unsafe { libc::kill(pid, sig) }, 0, "kill({pid}, {sig})");
+}
+
+fn alive(pid: i32) -> bool {
+    // A zombie still answers kill(0); look at its state instead.
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        Ok(stat) => !stat
+            .rsplit(')')
+            .next()
+            .is_some_and(|rest| rest.trim_start().starts_with('Z')),
+        Err(_) => false,
+    }
+}
+
+/// The pid after `word` in a line like `deploy: ... plant pid 12, controller pid 13`.
+fn pid_after(line: &str, word: &str) -> i32 {
+    let tail = &line[line
+        .find(word)
+        .unwrap_or_else(|| panic!("{word} in {line}"))
+        + word.len()..];
+    tail.trim_start()
+        .split(|c: char| !c.is_ascii_digit())
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap()
+}
+
+fn run(args: &[&str], timeout: Duration) -> (ExitStatus, String) {
+    Proc::spawn(args).finish(timeout)
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The trajectory log as a header and rows of numbers.
+fn read_log(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+fn column(header: &[String], name: &str) -> usize {
+    header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name}"))
+}
+
+fn latency_csv(dir: &Path) -> Vec<(String, f64)> {
+    let text = std::fs::read_to_string(dir.join("latency.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("metric,value"));
+    lines
+        .map(|l| {
+            let (k, v) = l.split_once(',').unwrap();
+            (k.to_string(), v.parse().unwrap())
+        })
+        .collect()
+}
+
+fn metric(m: &[(String, f64)], name: &str) -> f64 {
+    m.iter()
+        .find(|(k, _)| k == name)
+        .unwrap_or_else(|| panic!("no {name}"))
+        .1
+}
+
+const LONG: Duration = Duration::from_secs(60);
+
+#[test]
+fn lockstep_deploy_log_is_byte_identical_to_simulate() {
+    let dir = scratch("lockstep");
+    let inst = instance("lockstep");
+    let cfg = write_config(
+        &dir,
+        "run.toml",
+        2.0,
+        50.0,
+        &format!("instance = \"{inst}\""),
+    );
+    let (st, out) = run(
+        &[
+            "simulate",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&dir.join("sim")),
+        ],
+        LONG,
+    );
+    assert!(st.success(), "simulate failed:\n{out}");
+    let (st, out) = run(
+        &["deploy", "--config", s(&cfg), "--out", s(&dir.join("dep"))],
+        LONG,
+    );
+    assert!(st.success(), "deploy failed:\n{out}");
+    assert!(out.contains("deploy summary"), "{out}");
+    let a = std::fs::read(dir.join("sim/trajectory.csv")).unwrap();
+    let b = std::fs::read(dir.join("dep/trajectory.csv")).unwrap();
+    assert_eq!(a.len(), b.len(), "log sizes differ");
+    assert!(a == b, "the lockstep log differs from simulate's");
+    assert_eq!(read_log(&dir.join("dep/trajectory.csv")).1.len(), 2000);
+}
+
+#[test]
+fn lockstep_with_spin_wait_is_identical_too() {
+    let dir = scratch("spin");
+    let inst = instance("spin");
+    let cfg = write_config(
+        &dir,
+        "run.toml",
+        0.5,
+        50.0,
+        &format!("instance = \"{inst}\"\nwait = \"spin\""),
+    );
+    let (st, out) = run(
+        &[
+            "simulate",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&dir.join("sim")),
+        ],
+        LONG,
+    );
+    assert!(st.success(), "{out}");
+    let (st, out) = run(
+        &["deploy", "--config", s(&cfg), "--out", s(&dir.join("dep"))],
+        LONG,
+    );
+    assert!(st.success(), "{out}");
+    assert!(out.contains("spin wait"), "{out}");
+    assert!(
+        std::fs::read(dir.join("sim/trajectory.csv")).unwrap()
+            == std::fs::read(dir.join("dep/trajectory.csv")).unwrap()
+    );
+}
+
+#[test]
+fn realtime_1khz_for_2s_completes_and_reports_statistics() {
+    let dir = scratch("realtime");
+    let inst = instance("realtime");
+    // Mode from the command line wins over the config's lockstep.
+    let cfg = write_config(
+        &dir,
+        "run.toml",
+        2.0,
+        50.0,
+        &format!("mode = \"lockstep\"\ninstance = \"{inst}\""),
+    );
+    let out_dir = dir.join("out");
+    let (st, out) = run(
+        &[
+            "deploy",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&out_dir),
+            "--mode",
+            "realtime",
+        ],
+        LONG,
+    );
+    assert!(st.success(), "{out}");
+    for word in ["latency", "p50", "p99", "p99.9", "missed deadlines"] {
+        assert!(out.contains(word), "summary lacks {word}:\n{out}");
+    }
+    let m = latency_csv(&out_dir);
+    assert_eq!(metric(&m, "steps"), 2000.0);
+    let counted = metric(&m, "on_time") + metric(&m, "late") + metric(&m, "missing");
+    assert_eq!(counted, 2000.0, "every step is on time, late or missing");
+    assert!(
+        metric(&m, "latency_count") > 1000.0,
+        "most commands measured"
+    );
+    let (p50, p99, p999, max) = (
+        metric(&m, "latency_p50_us"),
+        metric(&m, "latency_p99_us"),
+        metric(&m, "latency_p99_9_us"),
+        metric(&m, "latency_max_us"),
+    );
+    assert!(
+        0.0 < p50 && p50 <= p99 && p99 <= p999 && p999 <= max,
+        "{m:?}"
+    );
+    let (header, rows) = read_log(&out_dir.join("trajectory.csv"));
+    assert_eq!(rows.len(), 2000);
+    assert_eq!(
+        &header[header.len() - 3..],
+        ["cmd_seq", "cmd_age", "outage"]
+    );
+    let seq = column(&header, "cmd_seq");
+    for (k, r) in rows.iter().enumerate() {
+        assert!(
+            r[seq] <= k as f64,
+            "row {k} applied a command from the future"
+        );
+    }
+}
+
+#[test]
+fn killed_controller_is_restarted_and_the_plant_holds_the_last_command() {
+    let dir = scratch("restart");
+    let inst = instance("restart");
+    let cfg = write_config(
+        &dir,
+        "run.toml",
+        2.5,
+        50.0,
+        &format!(
+            "mode = \"realtime\"\ninstance = \"{inst}\"\nrestart = \"on-failure\"\n\
+             fallback = \"hold_last\"\ncommand_timeout = 0.02"
+        ),
+    );
+    let out_dir = dir.join("out");
+    let mut deploy = Proc::spawn(&["deploy", "--config", s(&cfg), "--out", s(&out_dir)]);
+    let line = deploy.wait_for("controller pid", LONG);
+    let controller = pid_after(&line, "controller pid");
+    deploy.wait_for("connected to the plant", LONG);
+    std::thread::sleep(Duration::from_millis(600));
+    kill(controller, libc::SIGKILL);
+    deploy.wait_for("restarted (1/", LONG);
+    let (st, out) = deploy.finish(LONG);
+    assert!(st.success(), "{out}");
+    assert!(out.contains("applying fallback"), "{out}");
+    assert!(out.contains("resuming"), "{out}");
+    let (header, rows) = read_log(&out_dir.join("trajectory.csv"));
+    assert_eq!(rows.len(), 2500, "one row per cycle");
+    for (k, r) in rows.iter().enumerate() {
+        assert!(
+            (r[0] - k as f64 * 0.001).abs() < 1e-12,
+            "gap in t at row {k}"
+        );
+    }
+    let outage = column(&header, "outage");
+    let seq = column(&header, "cmd_seq");
+    let marked: Vec<usize> = (0..rows.len())
+        .filter(|&k| rows[k][outage] == 1.0)
+        .collect();
+    assert!(
+        marked.len() >= 10,
+        "the outage is marked ({} rows)",
+        marked.len()
+    );
+    // Hold-last: every marked row applies the forces of the last command before the outage.
+    let taus: Vec<usize> = (1..=6)
+        .map(|i| column(&header, &format!("tau_{i}")))
+        .collect();
+    let first = marked[0];
+    let held = rows[first][seq] as usize;
+    for &k in &marked[..marked
+        .iter()
+        .take_while(|&&k| rows[k][seq] as usize == held)
+        .count()]
+    {
+        for &c in &taus {
+            assert_eq!(
+                rows[k][c], rows[first][c],
+                "row {k} did not hold the last command"
+            );
+        }
+    }
+    // Recovered: the last rows are live again and track as closely as a healthy run.
+    let tail = &rows[rows.len() - 300..];
+    assert!(
+        tail.iter().all(|r| r[outage] == 0.0),
+        "still in outage at the end"
+    );
+    for c in ["x", "y", "z"] {
+        let e = column(&header, &format!("e_{c}"));
+        let worst = tail.iter().map(|r| r[e].abs()).fold(0.0, f64::max);
+        assert!(worst < 1e-3, "e_{c} = {worst} m after recovery");
+    }
+    for c in ["phi", "theta", "psi"] {
+        let e = column(&header, &format!("e_{c}"));
+        let worst = tail.iter().map(|r| r[e].abs()).fold(0.0, f64::max);
+        assert!(worst < 1e-2, "e_{c} = {worst} rad after recovery");
+    }
+    assert!(
+        latency_csv(&out_dir)
+            .iter()
+            .any(|(k, v)| k == "fallback_steps" && *v > 0.0)
+    );
+}
+
+#[test]
+fn killing_the_plant_stops_the_controller_within_a_second() {
+    let dir = scratch("plantkill");
+    let inst = instance("plantkill");
+    let cfg = write_config(
+        &dir,
+        "run.toml",
+        20.0,
+        50.0,
+        &format!("mode = \"realtime\"\ninstance = \"{inst}\""),
+    );
+    let mut plant = Proc::spawn(&["plant", "--config", s(&cfg), "--out", s(&dir.join("out"))]);
+    plant.wait_for("state on", LONG);
+    let mut controller = Proc::spawn(&["controller", "--config", s(&cfg)]);
+    controller.wait_for("connected to the plant", LONG);
+    std::thread::sleep(Duration::from_millis(200));
+    kill(plant.pid(), libc::SIGKILL);
+    let killed = Instant::now();
+    let (st, out) = controller.finish(LONG);
+    let took = killed.elapsed();
+    assert!(!st.success(), "{out}");
+    assert!(out.contains("disappeared"), "{out}");
+    assert!(
+        took < Duration::from_secs(1),
+        "controller took {took:?} to notice"
+    );
+}
+
+#[test]
+fn a_deploy_after_kill_9_of_both_starts_cleanly() {
+    let dir = scratch("kill9");
+    let inst = instance("kill9");
+    let cfg = write_config(
+        &dir,
+        "run.toml",
+        0.5,
+        50.0,
+        &format!("instance = \"{inst}\""),
+    );
+    let long = write_config(
+        &dir,
+        "long.toml",
+        30.0,
+        50.0,
+        &format!("mode = \"realtime\"\ninstance = \"{inst}\""),
+    );
+    let mut plant = Proc::spawn(&["plant", "--config", s(&long), "--out", s(&dir.join("dead"))]);
+    plant.wait_for("state on", LONG);
+    let mut controller = Proc::spawn(&["controller", "--config", s(&long)]);
+    controller.wait_for("connected to the plant", LONG);
+    kill(plant.pid(), libc::SIGKILL);
+    kill(controller.pid(), libc::SIGKILL);
+    let _ = plant.finish(LONG);
+    let _ = controller.finish(LONG);
+    let (st, out) = run(
+        &["deploy", "--config", s(&cfg), "--out", s(&dir.join("out"))],
+        LONG,
+    );
+    // The stale publishers of the killed pair would make it refuse the instance as busy.
+    assert!(st.success(), "{out}");
+    assert_eq!(read_log(&dir.join("out/trajectory.csv")).1.len(), 500);
+}
+
+#[test]
+fn two_instances_run_side_by_side() {
+    let dir = scratch("two");
+    let a = write_config(
+        &dir,
+        "a.toml",
+        1.0,
+        50.0,
+        &format!("instance = \"{}\"", instance("two-a")),
+    );
+    let b = write_config(
+        &dir,
+        "b.toml",
+        1.0,
+        40.0,
+        &format!("instance = \"{}\"", instance("two-b")),
+    );
+    let pa = Proc::spawn(&["deploy", "--config", s(&a), "--out", s(&dir.join("a"))]);
+    let pb = Proc::spawn(&["deploy", "--config", s(&b), "--out", s(&dir.join("b"))]);
+    let (sa, oa) = pa.finish(LONG);
+    let (sb, ob) = pb.finish(LONG);
+    assert!(sa.success(), "{oa}");
+    assert!(sb.success(), "{ob}");
+    // Each ran its own controller: the logs match their own in-process runs, not each other.
+    for (cfg, name) in [(&a, "a"), (&b, "b")] {
+        let sim = dir.join(format!("sim-{name}"));
+        let (st, out) = run(&["simulate", "--config", s(cfg), "--out", s(&sim)], LONG);
+        assert!(st.success(), "{out}");
+        assert!(
+            std::fs::read(sim.join("trajectory.csv")).unwrap()
+                == std::fs::read(dir.join(name).join("trajectory.csv")).unwrap(),
+            "instance {name} got the other's commands"
+        );
+    }
+}
+
+#[test]
+fn a_config_mismatch_is_reported_not_hung() {
+    let dir = scratch("mismatch");
+    let inst = instance("mismatch");
+    let rt = format!("instance = \"{inst}\"");
+    let a = write_config(&dir, "a.toml", 1.0, 50.0, &rt);
+    let b = write_config(&dir, "b.toml", 1.0, 45.0, &rt);
+    let mut plant = Proc::spawn(&[
+        "plant",
+        "--config",
+        s(&a),
+        "--out",
+        s(&dir.join("out")),
+        "--timeout",
+        "3",
+    ]);
+    plant.wait_for("state on", LONG);
+    let (st, out) = run(&["controller", "--config", s(&b)], LONG);
+    assert!(!st.success(), "{out}");
+    assert!(out.contains("config mismatch"), "{out}");
+    let (st, out) = plant.finish(LONG);
+    assert!(!st.success(), "plant without an answer must fail:\n{out}");
+    assert!(out.contains("no command for step 0"), "{out}");
+}
+
+#[test]
+fn a_controller_without_plant_waits_then_times_out() {
+    let dir = scratch("noplant");
+    let inst = instance("noplant");
+    let cfg = write_config(
+        &dir,
+        "run.toml",
+        1.0,
+        50.0,
+        &format!("instance = \"{inst}\""),
+    );
+    let mut controller = Proc::spawn(&["controller", "--config", s(&cfg), "--timeout", "1"]);
+    let line = controller.wait_for("waiting for a plant", LONG);
+    assert!(line.contains(&inst), "status names the service: {line}");
+    let (st, out) = controller.finish(LONG);
+    assert!(!st.success(), "{out}");
+    assert!(out.contains("no plant on service"), "{out}");
+}
+
+#[test]
+fn ctrl_c_stops_both_and_keeps_the_log() {
+    let dir = scratch("sigint");
+    let inst = instance("sigint");
+    let cfg = write_config(
+        &dir,
+        "run.toml",
+        20.0,
+        50.0,
+        &format!("mode = \"realtime\"\ninstance = \"{inst}\""),
+    );
+    let out_dir = dir.join("out");
+    let mut deploy = Proc::spawn(&["deploy", "--config", s(&cfg), "--out", s(&out_dir)]);
+    let line = deploy.wait_for("controller pid", LONG);
+    let (plant, controller) = (
+        pid_after(&line, "plant pid"),
+        pid_after(&line, "controller pid"),
+    );
+    deploy.wait_for("connected to the plant", LONG);
+    std::thread::sleep(Duration::from_millis(300));
+    kill(deploy.pid(), libc::SIGINT);
+    let (st, out) = deploy.finish(LONG);
+    assert_eq!(st.code(), Some(130), "{out}");
+    assert!(out.contains("stopping plant and controller"), "{out}");
+    assert!(!alive(plant) && !alive(controller), "children left behind");
+    let rows = read_log(&out_dir.join("trajectory.csv")).1.len();
+    assert!(rows > 0 && rows < 20_000, "{rows} rows");
+    assert!(out_dir.join("PARTIAL").exists());
+}
