@@ -65,7 +65,9 @@ fn ik_json_and_fk_json_round_trip() {
         .join(",");
     let out = stewart(&["fk", "--legs", &legs_arg, "--json"]);
     assert!(out.status.success(), "{out:?}");
-    let json: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    let text = stdout(&out);
+    assert!(text.starts_with("{\"pose\":["), "{text}");
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
     let back = floats(&json["pose"]);
     for (a, b) in back.iter().zip(pose) {
         assert!((a - b).abs() < 1e-10, "{back:?} vs {pose:?}");
@@ -119,4 +121,61 @@ fn ik_reports_legs_outside_the_stroke() {
     let text = stdout(&out);
     assert!(text.contains("stroke check: FAILED"), "{text}");
     assert_eq!(text.matches("OUT").count(), 6, "{text}");
+}
+
+#[test]
+fn config_plant_table_sets_the_geometry() {
+    let dir = std::env::temp_dir().join(format!("stewart-cli-kinematics-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("plant.toml");
+    std::fs::write(
+        &path,
+        "[plant]\ntype = \"stewart_platform\"\nbase_radius = 0.25\nplatform_radius = 0.12\n\
+         base_joint_spacing_deg = 30.0\nplatform_joint_spacing_deg = 90.0\n",
+    )
+    .unwrap();
+    let pose = [0.01, 0.02, 0.26, -0.1, 0.05, 0.2];
+    let pose_arg = pose.map(|v| v.to_string()).join(",");
+    let out = stewart(&[
+        "ik",
+        "--pose",
+        &pose_arg,
+        "--json",
+        "--config",
+        path.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let text = stdout(&out);
+    assert!(text.starts_with("{\"legs\":["), "{text}");
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let geometry = stewart_kinematics::Geometry::from_radii(
+        0.25,
+        0.12,
+        30f64.to_radians(),
+        90f64.to_radians(),
+    )
+    .unwrap();
+    let expected = geometry
+        .leg_lengths(&stewart_kinematics::Vector6::from(pose))
+        .unwrap();
+    for (a, b) in floats(&json["legs"]).iter().zip(expected.iter()) {
+        assert_eq!(a, b);
+    }
+    // A singular architecture in the file is reported, naming the key.
+    std::fs::write(
+        &path,
+        "[plant]\ntype = \"stewart_platform\"\nbase_joint_spacing_deg = 100.0\n",
+    )
+    .unwrap();
+    let out = stewart(&[
+        "fk",
+        "--legs",
+        "0.3,0.3,0.3,0.3,0.3,0.3",
+        "--config",
+        path.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("architecture singularity"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -88,11 +88,12 @@ pub fn run_ik(args: IkArgs) -> anyhow::Result<ExitCode> {
     let (legs, jacobian) = geometry.legs_and_jacobian(&q)?;
     let condition = condition_number(&jacobian);
     if args.json {
-        let json = serde_json::json!({
-            "legs": legs.lengths.as_slice(),
-            "condition": condition,
-        });
-        println!("{json}");
+        // Keys in the documented order: {"legs":[...],"condition":c}.
+        println!(
+            "{{\"legs\":{},\"condition\":{}}}",
+            serde_json::to_string(legs.lengths.as_slice())?,
+            serde_json::to_string(&condition)?
+        );
         return Ok(ExitCode::SUCCESS);
     }
     let pose: Vec<String> = CHANNELS
@@ -128,12 +129,13 @@ pub fn run_fk(args: FkArgs) -> anyhow::Result<ExitCode> {
     };
     let solution = geometry.forward(&Vector6::from(args.legs), &guess, &opts)?;
     if args.json {
-        let json = serde_json::json!({
-            "pose": solution.q.as_slice(),
-            "iterations": solution.iterations,
-            "residual": solution.residual,
-        });
-        println!("{json}");
+        // Keys in the documented order: {"pose":[...],"iterations":n,"residual":r}.
+        println!(
+            "{{\"pose\":{},\"iterations\":{},\"residual\":{}}}",
+            serde_json::to_string(solution.q.as_slice())?,
+            solution.iterations,
+            serde_json::to_string(&solution.residual)?
+        );
         return Ok(ExitCode::SUCCESS);
     }
     for (name, v) in CHANNELS.iter().zip(solution.q.iter()) {
