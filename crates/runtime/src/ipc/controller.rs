@@ -2,6 +2,7 @@
 //! with a command and its diagnostics, until the plant finishes or goes away (SPEC §7).
 
 use super::errors::IpcError;
+use super::priority::set_fifo_priority;
 use super::settings::Settings;
 use super::signals;
 use super::transport::{Link, cleanup_dead_nodes, create_node, has_live_publisher};
@@ -30,6 +31,9 @@ pub fn run_controller(
     timeout: Duration,
 ) -> Result<ControllerReport, IpcError> {
     signals::install();
+    if let Some(p) = settings.priority {
+        set_fifo_priority(p)?;
+    }
     let mut controller = ControllerSide::new(cfg)?;
     let hash = cfg.hash();
     let node = create_node("stewart-controller")?;

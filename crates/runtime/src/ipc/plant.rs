@@ -3,6 +3,7 @@
 
 use super::deadline::{PeriodicClock, sleep_until};
 use super::errors::IpcError;
+use super::priority::set_fifo_priority;
 use super::settings::Settings;
 use super::signals;
 use super::stats::{Percentiles, RealtimeStats};
@@ -55,6 +56,9 @@ pub fn run_plant(
     timeout: Duration,
 ) -> Result<PlantReport, IpcError> {
     signals::install();
+    if let Some(p) = settings.priority {
+        set_fifo_priority(p)?;
+    }
     let mut plant = PlantSide::new(cfg)?;
     std::fs::create_dir_all(out).map_err(|source| IpcError::Io {
         path: out.to_path_buf(),

@@ -15,6 +15,8 @@ pub struct Overrides {
     pub wait: Option<Wait>,
     /// `--instance`.
     pub instance: Option<String>,
+    /// `--priority`: SCHED_FIFO priority of plant and controller (not a config key).
+    pub priority: Option<i32>,
 }
 
 /// Everything a plant, controller or deploy process needs to know about the deployment.
@@ -34,6 +36,8 @@ pub struct Settings {
     pub restart: Restart,
     /// Most controller restarts deploy makes.
     pub max_restarts: u32,
+    /// SCHED_FIFO priority of plant and controller, if asked for.
+    pub priority: Option<i32>,
 }
 
 impl Settings {
@@ -53,6 +57,7 @@ impl Settings {
             fallback: rt.fallback,
             restart: rt.restart,
             max_restarts: rt.max_restarts,
+            priority: overrides.priority,
         })
     }
 

@@ -85,7 +85,8 @@ impl RealtimeStats {
     pub fn write_csv<W: Write>(&self, out: &mut W) -> std::io::Result<()> {
         writeln!(out, "metric,value")?;
         for (name, value) in self.rows() {
-            writeln!(out, "{name},{value}")?;
+            // Nanosecond resolution is all the clock gives.
+            writeln!(out, "{name},{}", (value * 1e3).round() / 1e3)?;
         }
         Ok(())
     }

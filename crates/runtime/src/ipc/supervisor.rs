@@ -77,6 +77,9 @@ fn spawn(role: &str, plan: &DeployPlan, settings: &Settings) -> Result<Child, Ip
     if role == "plant" {
         cmd.arg("--out").arg(&plan.out);
     }
+    if let Some(p) = settings.priority {
+        cmd.args(["--priority", &p.to_string()]);
+    }
     // SAFETY: prctl is async-signal-safe; the child gets SIGTERM if deploy dies, so that a
     // killed supervisor leaves no orphans holding shared memory.
     unsafe {
