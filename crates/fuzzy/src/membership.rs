@@ -217,8 +217,9 @@ impl MembershipFunction {
         match self {
             Self::Trimf([a, b, c]) if !(a <= b && b <= c) => bad("needs a <= b <= c"),
             Self::Trapmf([a, b, c, d]) if !(a <= b && c <= d) => bad("needs a <= b and c <= d"),
-            Self::Gaussmf([s, _]) if *s == 0.0 => bad("sigma must be non-zero"),
-            Self::Gauss2mf([s1, _, s2, _]) if *s1 == 0.0 || *s2 == 0.0 => {
+            // 2σ² must not underflow to 0 (that would give 0/0 at the centre).
+            Self::Gaussmf([s, _]) if 2.0 * s * s == 0.0 => bad("sigma must be non-zero"),
+            Self::Gauss2mf([s1, _, s2, _]) if 2.0 * s1 * s1 == 0.0 || 2.0 * s2 * s2 == 0.0 => {
                 bad("sigmas must be non-zero")
             }
             Self::Gbellmf([a, _, _]) if *a == 0.0 => bad("width a must be non-zero"),
@@ -388,6 +389,7 @@ mod tests {
         assert!(MembershipFunction::from_parts("a", "trimf", &[2.0, 1.0, 3.0]).is_err());
         assert!(MembershipFunction::from_parts("a", "trimf", &[1.0, 2.0]).is_err());
         assert!(MembershipFunction::from_parts("a", "gaussmf", &[0.0, 1.0]).is_err());
+        assert!(MembershipFunction::from_parts("a", "gaussmf", &[1e-200, 1.0]).is_err());
         assert!(MembershipFunction::from_parts("a", "nosuchmf", &[0.0]).is_err());
         assert!(MembershipFunction::from_parts("a", "trimf", &[0.0, f64::NAN, 1.0]).is_err());
         let lin = MembershipFunction::from_parts("l", "linear", &[1.5, -2.0, 4.0]).unwrap();

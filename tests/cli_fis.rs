@@ -1,0 +1,297 @@
+//! End-to-end tests of `stewart fis eval|show|surface|export`, run as a user types them.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn stewart() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_stewart"))
+}
+
+fn vectors(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("crates/fuzzy/tests/data")
+        .join(name)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("stewart-cli-fis-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run_with_stdin(args: &[&str], stdin: &str) -> Output {
+    let mut child = stewart()
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(stdin.as_bytes())
+        .unwrap();
+    child.wait_with_output().unwrap()
+}
+
+/// The input columns of a reference vector CSV, and the expected outputs.
+fn split_vectors(name: &str, n_inputs: usize) -> (String, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(vectors(name)).unwrap();
+    let mut input = String::new();
+    let mut expected = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let cols: Vec<&str> = line.split(',').collect();
+        input.push_str(&cols[..n_inputs].join(","));
+        input.push('\n');
+        if i > 0 {
+            expected.push(
+                cols[n_inputs..]
+                    .iter()
+                    .map(|v| v.parse().unwrap())
+                    .collect(),
+            );
+        }
+    }
+    (input, expected)
+}
+
+#[test]
+fn eval_reproduces_every_reference_vector() {
+    for (name, n_in) in [
+        ("paper_gamma", 2),
+        ("paper_alpha", 2),
+        ("general_mamdani", 2),
+        ("general_sugeno", 2),
+    ] {
+        let (input, expected) = split_vectors(&format!("{name}.csv"), n_in);
+        let fis = vectors(&format!("{name}.fis"));
+        let out = run_with_stdin(&["fis", "eval", fis.to_str().unwrap()], &input);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8(out.stdout).unwrap();
+        let mut lines = text.lines();
+        let header = lines.next().unwrap();
+        let want_header = std::fs::read_to_string(vectors(&format!("{name}.csv"))).unwrap();
+        assert_eq!(header, want_header.lines().next().unwrap());
+        let rows: Vec<&str> = lines.collect();
+        assert_eq!(rows.len(), expected.len());
+        let in_rows: Vec<&str> = input.lines().skip(1).collect();
+        for ((row, want), in_row) in rows.iter().zip(&expected).zip(in_rows) {
+            let cols: Vec<&str> = row.split(',').collect();
+            assert_eq!(
+                cols[..n_in].join(","),
+                in_row,
+                "inputs are repeated verbatim"
+            );
+            for (c, w) in cols[n_in..].iter().zip(want) {
+                let v: f64 = c.parse().unwrap();
+                assert!((v - w).abs() < 1e-9, "{name}: {row} expected {w}");
+            }
+        }
+    }
+}
+
+#[test]
+fn eval_exact_and_points_options_change_the_defuzzifier() {
+    let fis = vectors("paper_gamma.fis");
+    let f = fis.to_str().unwrap();
+    let input = "e,e_dot\n-1,-0.5\n0,0.125\n";
+    let get = |args: &[&str]| -> Vec<f64> {
+        let out = run_with_stdin(args, input);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.rsplit(',').next().unwrap().parse().unwrap())
+            .collect()
+    };
+    let exact = get(&["fis", "eval", f, "--exact"]);
+    // Half of the VS triangle on [10, 30]: centroid 10 + 20/3 exactly.
+    assert!((exact[0] - (10.0 + 20.0 / 3.0)).abs() < 1e-12);
+    let sampled = get(&["fis", "eval", f]);
+    let fine = get(&["fis", "eval", f, "--points", "100001"]);
+    assert!(
+        (sampled[0] - exact[0]).abs() > 1e-3,
+        "101 samples differ from exact"
+    );
+    assert!((fine[0] - exact[0]).abs() < 1e-3, "fine sampling converges");
+    assert!(
+        !run_with_stdin(&["fis", "eval", f, "--exact", "--points", "5"], input)
+            .status
+            .success()
+    );
+}
+
+#[test]
+fn eval_reports_bad_rows_and_missing_columns() {
+    let fis = vectors("paper_gamma.fis");
+    let f = fis.to_str().unwrap();
+    let out = run_with_stdin(&["fis", "eval", f], "e,e_dot\n0,0\n0,abc\n");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("line 3") && err.contains("e_dot"), "{err}");
+    let out = run_with_stdin(&["fis", "eval", f], "e,edot\n0,0\n");
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no column 'e_dot'"));
+    let out = run_with_stdin(&["fis", "eval", f], "e,e_dot\n0,NaN\n");
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not finite"));
+}
+
+#[test]
+fn bad_fis_file_names_file_and_line() {
+    let d = tmp("bad");
+    let p = d.join("bad.fis");
+    let text = std::fs::read_to_string(vectors("paper_gamma.fis"))
+        .unwrap()
+        .replace("'trimf',[-1.5 -1 -0.5]", "'trimf',[-1.5 -1]");
+    std::fs::write(&p, text).unwrap();
+    let out = stewart()
+        .args(["fis", "show", p.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad.fis:18:") && err.contains("needs 3 parameters"),
+        "{err}"
+    );
+}
+
+#[test]
+fn show_prints_rules_like_showrule_and_the_table() {
+    let out = stewart()
+        .args(["fis", "show", vectors("paper_gamma.fis").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("1. If (e is NB) and (e_dot is NB) then (gamma is M) (1)"));
+    assert!(text.contains("25. If (e is PB) and (e_dot is PB) then (gamma is M) (1)"));
+    assert!(text.contains("3. Z trimf [-0.5 0 0.5]"));
+    let row_z = text.lines().find(|l| l.starts_with("Z ")).unwrap();
+    assert_eq!(
+        row_z.split_whitespace().collect::<Vec<_>>(),
+        ["Z", "VB", "B", "S", "B", "VS"]
+    );
+    let out = stewart()
+        .args([
+            "fis",
+            "show",
+            vectors("general_mamdani.fis").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("4. If (u is low) or (v is not zero) then (w is medium)(z is down) (0.5)"),
+        "{text}"
+    );
+    assert!(text.contains("5. If (v is pos) then (w is large)(z is up) (1)"));
+}
+
+#[test]
+fn export_writes_the_paper_systems_and_they_evaluate_as_the_vectors() {
+    let d = tmp("export");
+    for (sys, name) in [("gamma", "paper_gamma"), ("alpha", "paper_alpha")] {
+        let p = d.join(format!("{sys}.fis"));
+        let out = stewart()
+            .args([
+                "fis",
+                "export",
+                "--system",
+                sys,
+                "--out",
+                p.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let written = std::fs::read_to_string(&p).unwrap();
+        let reference = std::fs::read_to_string(vectors(&format!("{name}.fis"))).unwrap();
+        assert_eq!(
+            written, reference,
+            "{sys}: byte-identical to the reference file"
+        );
+        let bundled = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("configs/fis/{name}.fis"));
+        assert_eq!(std::fs::read_to_string(bundled).unwrap(), reference);
+    }
+    let p = d.join("allm.fis");
+    let out = stewart()
+        .args([
+            "fis",
+            "export",
+            "--system",
+            "gamma",
+            "--table",
+            "all-m",
+            "--out",
+            p.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let out = run_with_stdin(
+        &["fis", "eval", p.to_str().unwrap()],
+        "e,e_dot\n0.3,-0.8\n-1,1\n",
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    for l in text.lines().skip(1) {
+        let v: f64 = l.rsplit(',').next().unwrap().parse().unwrap();
+        assert!((v - 50.0).abs() < 1e-12, "all-M gives the fixed gain: {l}");
+    }
+}
+
+#[test]
+fn surface_writes_csv_and_png() {
+    let d = tmp("surface");
+    let out = stewart()
+        .args([
+            "fis",
+            "surface",
+            vectors("paper_gamma.fis").to_str().unwrap(),
+            "--grid",
+            "21",
+            "--out",
+            d.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // The 21x21 grid is the reference grid: the CSV equals the vectors to 1e-9.
+    let got = std::fs::read_to_string(d.join("surface_gamma.csv")).unwrap();
+    let want = std::fs::read_to_string(vectors("paper_gamma.csv")).unwrap();
+    let (g, w): (Vec<&str>, Vec<&str>) = (got.lines().collect(), want.lines().collect());
+    assert_eq!(g.len(), w.len());
+    assert_eq!(g[0], w[0]);
+    for (a, b) in g[1..].iter().zip(&w[1..]) {
+        let pa: Vec<f64> = a.split(',').map(|v| v.parse().unwrap()).collect();
+        let pb: Vec<f64> = b.split(',').map(|v| v.parse().unwrap()).collect();
+        for (x, y) in pa.iter().zip(&pb) {
+            assert!((x - y).abs() < 1e-9, "{a} vs {b}");
+        }
+    }
+    let png = std::fs::read(d.join("surface_gamma.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(png.len() > 20_000, "a real picture, not an empty canvas");
+}
