@@ -45,7 +45,7 @@ fn main() -> ExitCode {
         Command::Fk(args) => cli::kinematics::run_fk(args),
         Command::Fis(cmd) => cli::fis::run(cmd),
         Command::Simulate(args) => cli::sim::run_simulate(args),
-        Command::Experiment(args) => cli::sim::run_experiment(args),
+        Command::Experiment(args) => cli::sim::run_experiment_cmd(args),
         Command::Paper(args) => cli::sim::run_paper(args),
         Command::Tune(args) => cli::tune::run(args),
         Command::Plant(args) => cli::process::run_plant(args),

@@ -1,17 +1,126 @@
-//! (being written in this session)
+//! `stewart simulate`, `stewart experiment` and `stewart paper`.
+
+use anyhow::Context;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
 use std::process::ExitCode;
-#[derive(clap::Args)]
-pub struct SimulateArgs {}
-#[derive(clap::Args)]
-pub struct ExperimentArgs {}
-#[derive(clap::Args)]
-pub struct PaperArgs {}
-pub fn run_simulate(_: SimulateArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("not implemented yet")
+use stewart_runtime::config::RunConfig;
+use stewart_runtime::execute::{ExperimentReport, run_experiment, simulate_to_dir};
+use stewart_runtime::experiment::Experiment;
+
+/// `stewart simulate`.
+#[derive(Args)]
+pub struct SimulateArgs {
+    /// Run config (TOML, SPEC §8).
+    #[arg(long)]
+    config: PathBuf,
+    /// Output folder: trajectory.csv, metrics.md/csv and figures.
+    #[arg(long)]
+    out: PathBuf,
 }
-pub fn run_experiment(_: ExperimentArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("not implemented yet")
+
+/// `stewart experiment`.
+#[derive(Args)]
+pub struct ExperimentArgs {
+    /// Experiment config: shared tables, [[scenario]] and [[controllers]].
+    #[arg(long)]
+    config: PathBuf,
+    /// Output folder: DIR/<scenario>/<controller>/trajectory.csv, figures, metrics.
+    #[arg(long)]
+    out: PathBuf,
+    #[command(flatten)]
+    select: Selection,
 }
-pub fn run_paper(_: PaperArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("not implemented yet")
+
+/// `stewart paper`.
+#[derive(Args)]
+pub struct PaperArgs {
+    /// Output folder: DIR/<scenario>/<controller>/trajectory.csv, figures, metrics.
+    #[arg(long)]
+    out: PathBuf,
+    #[command(flatten)]
+    select: Selection,
+}
+
+/// Options that shrink an experiment.
+#[derive(Args)]
+struct Selection {
+    /// Run only these scenarios (repeatable).
+    #[arg(long = "scenario")]
+    scenarios: Vec<String>,
+    /// Override the duration of every run, s (e.g. a quick smoke run).
+    #[arg(long)]
+    duration: Option<f64>,
+}
+
+fn progress_bar(total: u64, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {percent:>3}% {elapsed_precise} eta {eta}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(what.to_string());
+    bar
+}
+
+pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
+    let cfg = RunConfig::load(&args.config)
+        .with_context(|| format!("config {}", args.config.display()))?;
+    let bar = progress_bar(cfg.simulation.steps(), "simulate");
+    let (result, table, figures) =
+        simulate_to_dir(&cfg, &args.out, &|n| bar.inc(n)).context("simulation")?;
+    bar.finish_and_clear();
+    println!("{}", table.to_terminal());
+    println!("log: {}", result.log.display());
+    println!("figures: {}", figures.len());
+    if let Some(e) = result.error {
+        eprintln!(
+            "partial run (log kept, marked in {}): {e}",
+            args.out.join("PARTIAL").display()
+        );
+        return Ok(ExitCode::FAILURE);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn run_and_report(
+    mut exp: Experiment,
+    select: &Selection,
+    out: &PathBuf,
+) -> anyhow::Result<ExitCode> {
+    exp.retain_scenarios(&select.scenarios)?;
+    if let Some(d) = select.duration {
+        exp.set_duration(d).context("--duration")?;
+    }
+    let total: u64 = exp.runs.iter().map(|r| r.config.simulation.steps()).sum();
+    let bar = progress_bar(total, &format!("{} runs", exp.runs.len()));
+    let report: ExperimentReport = run_experiment(&exp, out, &|n| bar.inc(n))?;
+    bar.finish_and_clear();
+    println!("{}", report.table.to_terminal());
+    println!(
+        "wrote {} runs, {} figures, {} and {}",
+        exp.runs.len(),
+        report.figures.len(),
+        out.join("metrics.md").display(),
+        out.join("metrics.csv").display()
+    );
+    if report.partial.is_empty() {
+        return Ok(ExitCode::SUCCESS);
+    }
+    for (s, c, e) in &report.partial {
+        eprintln!("partial run {s}/{c} (log kept, marked PARTIAL): {e}");
+    }
+    Ok(ExitCode::FAILURE)
+}
+
+pub fn run_experiment_cmd(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
+    let exp = Experiment::load(&args.config)
+        .with_context(|| format!("experiment {}", args.config.display()))?;
+    run_and_report(exp, &args.select, &args.out)
+}
+
+pub fn run_paper(args: PaperArgs) -> anyhow::Result<ExitCode> {
+    run_and_report(Experiment::paper(), &args.select, &args.out)
 }

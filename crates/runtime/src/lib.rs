@@ -1,8 +1,24 @@
 //! Config, closed-loop simulation, experiments, plots and iceoryx2 processes.
+//!
+//! Components are composed from a TOML config (SPEC §8) whose `type` keys select
+//! implementations registered with typetag: [`plant::PlantConfig`],
+//! [`reference::ReferenceConfig`], [`controller::ControllerConfig`] and
+//! [`controller::SchedulerConfig`].
 
+pub mod config;
+pub mod controller;
+mod errors;
+pub mod execute;
+pub mod experiment;
 pub mod fis_surface;
 pub mod ipc;
 pub mod messages;
 pub mod metrics;
+pub mod plant;
 pub mod plots;
+pub mod reference;
+pub mod sim;
 pub mod trajectory;
+
+pub use errors::{ConfigError, RuntimeError};
+pub use typetag;

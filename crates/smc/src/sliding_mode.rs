@@ -62,6 +62,7 @@ pub struct SlidingMode {
     scheduler: Box<dyn GainScheduler>,
     force_limit: f64,
     pivot_threshold: f64,
+    hold_period: Option<f64>,
 }
 
 impl std::fmt::Debug for SlidingMode {
@@ -104,7 +105,26 @@ impl SlidingMode {
             scheduler,
             force_limit,
             pivot_threshold: Self::DEFAULT_PIVOT_THRESHOLD,
+            hold_period: None,
         })
+    }
+
+    /// Compensates the zero-order hold of period `h`: the model terms are evaluated at the
+    /// state predicted for the middle of the hold interval, q + q̇h/2 + a h²/8 and q̇ + a h/2
+    /// with a the commanded acceleration, instead of at the sampled state.
+    ///
+    /// The plain law's σ̇ = −r(σ) holds only at the sampling instants; over a hold interval
+    /// the pose moves and Ĵᵀ(q)τ drifts, which leaves a tracking error ∝ h. The prediction
+    /// makes that error O(h²).
+    pub fn with_hold_compensation(mut self, h: f64) -> Result<Self, SmcError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(SmcError::InvalidParameter {
+                name: "hold_compensation",
+                reason: format!("hold period {h} must be finite and > 0"),
+            });
+        }
+        self.hold_period = Some(h);
+        Ok(self)
     }
 
     /// The reaching law in use.
@@ -126,9 +146,16 @@ impl SlidingMode {
     ) -> Result<(), SmcError> {
         let (e, ed) = crate::tracking_error(state, reference);
         out.sigma = out.alpha.component_mul(&e) + ed;
-        let terms = self.model.platform.terms(&state.q, &state.qd)?;
         let r = self.law.apply(&out.gamma, &out.sigma);
         let qdd = reference.qdd + out.alpha.component_mul(&ed) + r;
+        let terms = match self.hold_period {
+            None => self.model.platform.terms(&state.q, &state.qd)?,
+            Some(h) => {
+                let q_mid = state.q + state.qd * (0.5 * h) + qdd * (0.125 * h * h);
+                let qd_mid = state.qd + qdd * (0.5 * h);
+                self.model.platform.terms(&q_mid, &qd_mid)?
+            }
+        };
         let q_force = terms.mass * qdd + terms.coriolis + terms.gravity;
         // Solve Ĵᵀ τ = Q by LU with partial pivoting.
         let lu = terms.jacobian.transpose().lu();

@@ -1,0 +1,489 @@
+//! The run config of SPEC §8: parsing, key-path errors, validation and the config hash.
+
+pub use crate::ConfigError;
+use crate::controller::ControllerConfig;
+use crate::plant::PlantConfig;
+use crate::reference::ReferenceConfig;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use stewart_dynamics::DisturbanceSpec;
+use stewart_kinematics::Geometry;
+
+/// `[simulation]`: horizon, control period, integrator and initial condition.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationConfig {
+    /// Length of the run, s.
+    pub duration: f64,
+    /// Control period, s; the plant integrates over each period with the force held.
+    pub dt: f64,
+    /// Integration method.
+    #[serde(default)]
+    pub integrator: Integrator,
+    /// RK4 substeps per control period.
+    #[serde(default = "one")]
+    pub substeps: u32,
+    /// Initial pose [x, y, z, φ, θ, ψ], m and rad.
+    pub initial_pose: [f64; 6],
+    /// Initial velocity q̇(0).
+    #[serde(default)]
+    pub initial_velocity: [f64; 6],
+}
+
+fn one() -> u32 {
+    1
+}
+
+/// Integrators that `[simulation] integrator` accepts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Integrator {
+    /// Classic fourth-order Runge–Kutta.
+    #[default]
+    Rk4,
+}
+
+impl SimulationConfig {
+    /// Number of control steps in the run: round(duration / dt).
+    pub fn steps(&self) -> u64 {
+        (self.duration / self.dt).round() as u64
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return Err(ConfigError::new(
+                "simulation.dt",
+                format!("must be finite and > 0, got {}", self.dt),
+            ));
+        }
+        if !(self.duration.is_finite() && self.duration >= 0.0) {
+            return Err(ConfigError::new(
+                "simulation.duration",
+                format!("must be finite and >= 0, got {}", self.duration),
+            ));
+        }
+        if self.duration / self.dt > 1e9 {
+            return Err(ConfigError::new(
+                "simulation.duration",
+                "more than 1e9 control steps",
+            ));
+        }
+        if self.substeps == 0 || self.substeps > 10_000 {
+            return Err(ConfigError::new(
+                "simulation.substeps",
+                format!("must be in 1..=10000, got {}", self.substeps),
+            ));
+        }
+        for (key, v) in [
+            ("initial_pose", &self.initial_pose),
+            ("initial_velocity", &self.initial_velocity),
+        ] {
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Err(ConfigError::new(
+                    format!("simulation.{key}[{i}]"),
+                    "must be finite",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `[runtime] mode`: how plant and controller processes step together.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// The plant waits for the command of step k: deterministic, identical to `simulate`.
+    #[default]
+    Lockstep,
+    /// The plant runs on the wall clock and applies the newest command.
+    Realtime,
+}
+
+/// `[runtime] fallback`: what the plant applies once commands are missing for `command_timeout`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Fallback {
+    /// Keep applying the last command received.
+    #[default]
+    HoldLast,
+    /// Apply zero leg forces.
+    Zero,
+}
+
+/// `[runtime] restart`: whether `deploy` restarts a controller that died.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Restart {
+    /// Never restart.
+    #[default]
+    #[serde(rename = "never")]
+    Never,
+    /// Restart the controller when it exits abnormally.
+    #[serde(rename = "on-failure")]
+    OnFailure,
+}
+
+/// `[runtime] wait`: how processes wait for the other side.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Wait {
+    /// iceoryx2 events / WaitSet: the waiting process sleeps.
+    #[default]
+    Event,
+    /// Busy-spin on the subscriber: lowest latency, burns a core.
+    Spin,
+}
+
+/// `[runtime]`: the process deployment settings (SPEC §7).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RuntimeConfig {
+    /// Lockstep or realtime.
+    pub mode: Mode,
+    /// Realtime: after this long without a fresh command the fallback applies, s.
+    pub command_timeout: f64,
+    /// What to apply after the timeout.
+    pub fallback: Fallback,
+    /// Controller restart policy of `deploy`.
+    pub restart: Restart,
+    /// Event or spin waiting.
+    pub wait: Wait,
+    /// Instance name; part of every iceoryx2 service name.
+    pub instance: String,
+    /// Most restarts `deploy` makes before giving up.
+    pub max_restarts: u32,
+}
+
+impl Default for RuntimeConfig {
+    fn default() -> Self {
+        Self {
+            mode: Mode::Lockstep,
+            command_timeout: 0.05,
+            fallback: Fallback::HoldLast,
+            restart: Restart::Never,
+            wait: Wait::Event,
+            instance: "default".to_string(),
+            max_restarts: 5,
+        }
+    }
+}
+
+impl RuntimeConfig {
+    fn validate(&self) -> Result<(), ConfigError> {
+        if !(self.command_timeout.is_finite() && self.command_timeout > 0.0) {
+            return Err(ConfigError::new(
+                "runtime.command_timeout",
+                format!("must be finite and > 0, got {}", self.command_timeout),
+            ));
+        }
+        let ok = !self.instance.is_empty()
+            && self.instance.len() <= 64
+            && self
+                .instance
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+        if !ok {
+            return Err(ConfigError::new(
+                "runtime.instance",
+                format!(
+                    "`{}` must be 1-64 characters of [A-Za-z0-9_-]",
+                    self.instance
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// `[metrics]`: weights and scales of the quadratic cost J, and the settling time of the metrics.
+///
+/// J = Σ_k dt·(w_e‖e⊘e_scale‖² + w_ė‖ė⊘ė_scale‖² + w_u‖τ/τ_max‖²), the paper's tuning cost.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MetricsConfig {
+    /// Weight of the normalised tracking error.
+    pub w_e: f64,
+    /// Weight of the normalised error rate.
+    pub w_edot: f64,
+    /// Weight of the normalised control effort.
+    pub w_u: f64,
+    /// Error normalisation per channel (m, rad).
+    pub e_scale: [f64; 6],
+    /// Error-rate normalisation per channel (m/s, rad/s).
+    pub edot_scale: [f64; 6],
+    /// Metrics "after settling" start at this time, s.
+    pub settle_time: f64,
+}
+
+impl Default for MetricsConfig {
+    fn default() -> Self {
+        Self {
+            w_e: 1.0,
+            w_edot: 0.1,
+            w_u: 0.01,
+            e_scale: [0.06, 0.06, 0.06, 0.1, 0.1, 0.1],
+            edot_scale: [0.1, 0.1, 0.1, 0.4, 0.4, 0.4],
+            settle_time: 1.0,
+        }
+    }
+}
+
+impl MetricsConfig {
+    /// The cost weights.
+    pub fn weights(&self) -> crate::metrics::CostWeights {
+        crate::metrics::CostWeights {
+            w_e: self.w_e,
+            w_edot: self.w_edot,
+            w_u: self.w_u,
+        }
+    }
+
+    /// The cost scales, with the plant's force limit as τ_max.
+    pub fn scales(&self, force_limit: f64) -> crate::metrics::MetricScales {
+        crate::metrics::MetricScales {
+            e_scale: self.e_scale,
+            edot_scale: self.edot_scale,
+            force_limit,
+        }
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        for (key, v) in [
+            ("w_e", self.w_e),
+            ("w_edot", self.w_edot),
+            ("w_u", self.w_u),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ConfigError::new(
+                    format!("metrics.{key}"),
+                    format!("must be finite and >= 0, got {v}"),
+                ));
+            }
+        }
+        for (key, v) in [("e_scale", &self.e_scale), ("edot_scale", &self.edot_scale)] {
+            if let Some(i) = v.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+                return Err(ConfigError::new(
+                    format!("metrics.{key}[{i}]"),
+                    format!("must be finite and > 0, got {}", v[i]),
+                ));
+            }
+        }
+        if !(self.settle_time.is_finite() && self.settle_time >= 0.0) {
+            return Err(ConfigError::new(
+                "metrics.settle_time",
+                format!("must be finite and >= 0, got {}", self.settle_time),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The file layout of a run config, as serde sees it.
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RunFile {
+    simulation: SimulationConfig,
+    plant: Component<Box<dyn PlantConfig>>,
+    reference: Component<Box<dyn ReferenceConfig>>,
+    #[serde(default)]
+    disturbance: Vec<DisturbanceSpec>,
+    controller: Component<Box<dyn ControllerConfig>>,
+    #[serde(default)]
+    runtime: RuntimeConfig,
+    #[serde(default)]
+    metrics: MetricsConfig,
+}
+
+/// A parsed, validated run config (SPEC §8).
+#[derive(Debug)]
+pub struct RunConfig {
+    /// `[simulation]`.
+    pub simulation: SimulationConfig,
+    /// `[plant]`.
+    pub plant: Box<dyn PlantConfig>,
+    /// `[reference]`.
+    pub reference: Box<dyn ReferenceConfig>,
+    /// `[[disturbance]]`, summed.
+    pub disturbance: Vec<DisturbanceSpec>,
+    /// `[controller]`.
+    pub controller: Box<dyn ControllerConfig>,
+    /// `[runtime]`.
+    pub runtime: RuntimeConfig,
+    /// `[metrics]`.
+    pub metrics: MetricsConfig,
+    /// Folder that relative paths (e.g. `.fis` files) are resolved against.
+    pub base_dir: PathBuf,
+    hash: u64,
+}
+
+/// Parses TOML text into a table, reporting syntax errors with their line.
+pub fn parse_toml(text: &str) -> Result<toml::Table, ConfigError> {
+    text.parse::<toml::Table>()
+        .map_err(|e| ConfigError::new("file", e.to_string().trim_end().to_string()))
+}
+
+/// Marks a key path carried inside an error message across a typetag boundary.
+const PATH_MARK: char = '\u{1}';
+
+/// Joins two dotted key paths; `.` or empty parts are dropped.
+fn join_path(outer: &str, inner: &str) -> String {
+    let parts: Vec<&str> = [outer, inner]
+        .into_iter()
+        .filter(|p| !p.is_empty() && *p != ".")
+        .collect();
+    parts.join(".")
+}
+
+/// Splits a message into (inner key path, message) if it carries a marked path.
+fn split_marked(message: &str) -> (String, String) {
+    if let Some(rest) = message.strip_prefix(PATH_MARK)
+        && let Some((path, msg)) = rest.split_once(PATH_MARK)
+    {
+        return (path.to_string(), msg.to_string());
+    }
+    (String::new(), message.to_string())
+}
+
+/// A component table (`type = ...`) deserialized with its own key-path tracking.
+///
+/// typetag buffers a trait object's table before deserializing it, which hides the key path
+/// of errors inside it; this wrapper tracks the path inside and carries it out in the error.
+#[derive(Debug)]
+pub struct Component<T>(pub T);
+
+impl<T> std::ops::Deref for Component<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        &self.0
+    }
+}
+
+impl<T: Serialize> Serialize for Component<T> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.0.serialize(s)
+    }
+}
+
+impl<'de, T: serde::de::DeserializeOwned> Deserialize<'de> for Component<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        nested_component(d, "").map(Component)
+    }
+}
+
+/// Deserializes a component stored under `key` inside a typetag-built table, carrying the
+/// key path of an error out (use with `#[serde(deserialize_with = ...)]`).
+pub fn nested_component<'de, D, T>(d: D, key: &str) -> Result<T, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: serde::de::DeserializeOwned,
+{
+    let value = toml::Value::deserialize(d)?;
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let (inner, msg) = split_marked(&e.into_inner().to_string());
+        <D::Error as serde::de::Error>::custom(format!(
+            "{PATH_MARK}{}{PATH_MARK}{msg}",
+            join_path(key, &join_path(&path, &inner))
+        ))
+    })
+}
+
+/// Deserializes `T` from a TOML table, naming the key path of the first error.
+pub fn from_table<T: serde::de::DeserializeOwned>(table: toml::Table) -> Result<T, ConfigError> {
+    serde_path_to_error::deserialize(table).map_err(|e| {
+        let outer = e.path().to_string();
+        let (inner, message) = split_marked(&e.into_inner().to_string());
+        let path = join_path(&outer, &inner);
+        let path = if path.is_empty() {
+            "config".to_string()
+        } else {
+            path
+        };
+        ConfigError::new(path, message)
+    })
+}
+
+/// FNV-1a, 64 bit: a stable hash that does not change across Rust versions.
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+impl RunConfig {
+    /// Reads and validates a config file; relative paths resolve against its folder.
+    pub fn load(path: &Path) -> Result<RunConfig, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ConfigError::new("file", format!("{}: {e}", path.display())))?;
+        let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        Self::from_toml_str(&text, &base)
+    }
+
+    /// Parses and validates config text.
+    pub fn from_toml_str(text: &str, base_dir: &Path) -> Result<RunConfig, ConfigError> {
+        Self::from_table(parse_toml(text)?, base_dir)
+    }
+
+    /// Builds from an already parsed TOML table (used by experiments to derive runs).
+    pub fn from_table(table: toml::Table, base_dir: &Path) -> Result<RunConfig, ConfigError> {
+        let file: RunFile = from_table(table)?;
+        let canonical = toml::to_string(&file)
+            .map_err(|e| ConfigError::new("file", format!("cannot re-serialise: {e}")))?;
+        let cfg = RunConfig {
+            simulation: file.simulation,
+            plant: file.plant.0,
+            reference: file.reference.0,
+            disturbance: file.disturbance,
+            controller: file.controller.0,
+            runtime: file.runtime,
+            metrics: file.metrics,
+            base_dir: base_dir.to_path_buf(),
+            hash: fnv1a(canonical.as_bytes()),
+        };
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// A stable hash of the canonicalised config (for the plant–controller handshake).
+    ///
+    /// `runtime.mode` and the deployment keys are part of it, so both processes must agree.
+    pub fn hash(&self) -> u64 {
+        self.hash
+    }
+
+    /// Checks everything that can be checked without running: builds each component once.
+    fn validate(&self) -> Result<(), ConfigError> {
+        self.simulation.validate()?;
+        self.runtime.validate()?;
+        self.metrics.validate()?;
+        let parts = crate::sim::build_parts(self)?;
+        drop(parts);
+        Ok(())
+    }
+}
+
+/// The platform geometry of a config file's `[plant]` table (for `stewart ik`/`fk --config`).
+///
+/// Only `[plant]` is read, so a file holding nothing else is fine.
+pub fn load_geometry(path: &Path) -> Result<Geometry, ConfigError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| ConfigError::new("file", format!("{}: {e}", path.display())))?;
+    let mut table = parse_toml(&text)?;
+    let plant = table
+        .remove("plant")
+        .ok_or_else(|| ConfigError::new("plant", "missing table [plant]"))?;
+    let plant = match plant {
+        toml::Value::Table(t) => t,
+        _ => return Err(ConfigError::new("plant", "must be a table")),
+    };
+    let plant: Box<dyn PlantConfig> = from_table::<Component<Box<dyn PlantConfig>>>(plant)
+        .map_err(|e| e.within("plant"))?
+        .0;
+    let parts = plant
+        .build(stewart_dynamics::DisturbanceSchedule::default())
+        .map_err(|e| e.within("plant"))?;
+    Ok(parts.model.geometry().clone())
+}

@@ -1,0 +1,194 @@
+//! Running configs: one run to a folder, or a whole experiment in parallel, with logs,
+//! metrics and figures.
+
+use crate::RuntimeError;
+use crate::config::RunConfig;
+use crate::experiment::{Experiment, RunSpec, write_run_config};
+use crate::metrics::{MetricsAccumulator, MetricsTable, RunMetrics};
+use crate::sim::{ControllerSide, PlantSide, RunOutcome, build_parts, run_loop};
+use crate::trajectory::{Trajectory, csv_header};
+use rayon::prelude::*;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Called with the number of control steps just completed (for a progress bar).
+pub type Progress<'a> = &'a (dyn Fn(u64) + Sync);
+
+/// Steps between progress reports.
+const PROGRESS_EVERY: u64 = 250;
+
+/// The result of one run.
+#[derive(Debug)]
+pub struct RunResult {
+    /// The rows of the run (all of them, also of a partial run).
+    pub trajectory: Trajectory,
+    /// Its metrics (`complete` is false for a partial run).
+    pub metrics: RunMetrics,
+    /// Why the run stopped early, if it did.
+    pub error: Option<String>,
+    /// The log file.
+    pub log: PathBuf,
+}
+
+/// Runs one config in process and writes `dir/trajectory.csv`; keeps the rows in memory.
+///
+/// A run that fails mid-way keeps its log (flushed) and writes `dir/PARTIAL` with the reason.
+pub fn run_to_dir(
+    cfg: &RunConfig,
+    dir: &Path,
+    progress: Progress<'_>,
+) -> Result<RunResult, RuntimeError> {
+    std::fs::create_dir_all(dir).map_err(|e| RuntimeError::io(dir, e))?;
+    let partial_marker = dir.join("PARTIAL");
+    if partial_marker.exists() {
+        std::fs::remove_file(&partial_marker).map_err(|e| RuntimeError::io(&partial_marker, e))?;
+    }
+    let parts = build_parts(cfg)?;
+    let force_limit = parts.plant.model.force_limit();
+    let mut plant = PlantSide::from_parts(cfg, parts.plant, parts.reference)?;
+    let reference = cfg.reference.build()?;
+    let mut controller = ControllerSide::from_parts(cfg, parts.controller, reference);
+    let mut acc = MetricsAccumulator::new(
+        cfg.simulation.dt,
+        cfg.metrics.settle_time,
+        cfg.metrics.scales(force_limit),
+        cfg.metrics.weights(),
+    )
+    .map_err(|e| RuntimeError::Other(format!("metrics: {e}")))?;
+    let log = dir.join("trajectory.csv");
+    let file = std::fs::File::create(&log).map_err(|e| RuntimeError::io(&log, e))?;
+    let mut out = BufWriter::with_capacity(1 << 20, file);
+    writeln!(out, "{}", csv_header().join(",")).map_err(|e| RuntimeError::io(&log, e))?;
+    let mut trajectory = Trajectory {
+        rows: Vec::with_capacity(plant.steps() as usize),
+    };
+    let mut since_report = 0;
+    let outcome: RunOutcome = run_loop(&mut plant, &mut controller, |row| {
+        row.write_csv(&mut out)
+            .map_err(|e| RuntimeError::io(&log, e))?;
+        acc.push(row);
+        trajectory.rows.push(*row);
+        since_report += 1;
+        if since_report == PROGRESS_EVERY {
+            progress(since_report);
+            since_report = 0;
+        }
+        Ok(())
+    });
+    progress(since_report + (outcome.steps - outcome.rows));
+    out.flush().map_err(|e| RuntimeError::io(&log, e))?;
+    let error = outcome.error.as_ref().map(|e| e.to_string());
+    if let Some(reason) = &error {
+        acc.mark_incomplete();
+        std::fs::write(
+            &partial_marker,
+            format!(
+                "partial run: {} of {} steps; stopped by: {reason}\n",
+                outcome.rows, outcome.steps
+            ),
+        )
+        .map_err(|e| RuntimeError::io(&partial_marker, e))?;
+    }
+    Ok(RunResult {
+        trajectory,
+        metrics: acc.finish(),
+        error,
+        log,
+    })
+}
+
+/// What an experiment produced.
+#[derive(Debug)]
+pub struct ExperimentReport {
+    /// The metrics of every run, in experiment order.
+    pub table: MetricsTable,
+    /// Figures written.
+    pub figures: Vec<PathBuf>,
+    /// Runs that stopped early: (scenario, controller, reason).
+    pub partial: Vec<(String, String, String)>,
+}
+
+/// Runs every run of an experiment in parallel (rayon), then writes figures and metrics.
+///
+/// Results do not depend on the number of threads: each run is independent and results
+/// are collected in experiment order.
+pub fn run_experiment(
+    exp: &Experiment,
+    out: &Path,
+    progress: Progress<'_>,
+) -> Result<ExperimentReport, RuntimeError> {
+    std::fs::create_dir_all(out).map_err(|e| RuntimeError::io(out, e))?;
+    let results: Vec<Result<RunResult, RuntimeError>> = exp
+        .runs
+        .par_iter()
+        .map(|run: &RunSpec| {
+            let dir = Experiment::run_dir(out, run);
+            let result = run_to_dir(&run.config, &dir, progress)?;
+            write_run_config(&dir, run)?;
+            Ok(result)
+        })
+        .collect();
+    let mut done = Vec::with_capacity(results.len());
+    for r in results {
+        done.push(r?);
+    }
+    let mut table = MetricsTable::default();
+    let mut partial = Vec::new();
+    for (run, res) in exp.runs.iter().zip(&done) {
+        table.push(run.scenario.clone(), run.controller.clone(), res.metrics);
+        if let Some(e) = &res.error {
+            partial.push((run.scenario.clone(), run.controller.clone(), e.clone()));
+        }
+    }
+    let figures: Vec<Result<Vec<PathBuf>, RuntimeError>> = exp
+        .scenarios
+        .par_iter()
+        .map(|scenario| {
+            let runs: Vec<(&str, &Trajectory)> = exp
+                .runs
+                .iter()
+                .zip(&done)
+                .filter(|(r, _)| &r.scenario == scenario)
+                .map(|(r, res)| (r.controller.as_str(), &res.trajectory))
+                .collect();
+            crate::plots::plot_scenario(&out.join(scenario), scenario, &runs)
+                .map_err(|e| RuntimeError::Other(format!("plots of {scenario}: {e}")))
+        })
+        .collect();
+    let mut all_figures = Vec::new();
+    for f in figures {
+        all_figures.extend(f?);
+    }
+    write_tables(&table, out)?;
+    Ok(ExperimentReport {
+        table,
+        figures: all_figures,
+        partial,
+    })
+}
+
+/// Writes `metrics.md` and `metrics.csv` into `out`.
+pub fn write_tables(table: &MetricsTable, out: &Path) -> Result<(), RuntimeError> {
+    let md = out.join("metrics.md");
+    std::fs::write(&md, table.to_markdown()).map_err(|e| RuntimeError::io(&md, e))?;
+    let csv = out.join("metrics.csv");
+    let file = std::fs::File::create(&csv).map_err(|e| RuntimeError::io(&csv, e))?;
+    table
+        .write_csv(BufWriter::new(file))
+        .map_err(|e| RuntimeError::Other(format!("{}: {e}", csv.display())))
+}
+
+/// Runs one config into `dir`: log, metrics tables and the figure families.
+pub fn simulate_to_dir(
+    cfg: &RunConfig,
+    dir: &Path,
+    progress: Progress<'_>,
+) -> Result<(RunResult, MetricsTable, Vec<PathBuf>), RuntimeError> {
+    let result = run_to_dir(cfg, dir, progress)?;
+    let mut table = MetricsTable::default();
+    table.push("run", "controller", result.metrics);
+    write_tables(&table, dir)?;
+    let figures = crate::plots::plot_scenario(dir, "run", &[("controller", &result.trajectory)])
+        .map_err(|e| RuntimeError::Other(format!("plots: {e}")))?;
+    Ok((result, table, figures))
+}

@@ -1,0 +1,241 @@
+//! Experiments: a matrix of scenarios × controllers derived from one file, run in parallel.
+//!
+//! An experiment file holds the shared tables of a run config (`[simulation]`, `[plant]`,
+//! `[reference]`, `[runtime]`, `[metrics]`), a list of `[[scenario]]` (a name and its
+//! `disturbance` list) and a list of `[[controllers]]` (a name and a `controller` table).
+//! Each pair becomes an ordinary run config, written next to its log, so any single run can
+//! be repeated with `stewart simulate`.
+
+use crate::config::{RunConfig, from_table, parse_toml};
+use crate::{ConfigError, RuntimeError};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// The bundled paper experiment of SPEC §4 (also at `configs/paper-experiment.toml`).
+pub const PAPER_EXPERIMENT: &str = include_str!("../../../configs/paper-experiment.toml");
+
+/// Tables of a run config that an experiment shares between all its runs.
+const SHARED: [&str; 5] = ["simulation", "plant", "reference", "runtime", "metrics"];
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    name: String,
+    #[serde(default)]
+    disturbance: Vec<toml::Table>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ControllerEntry {
+    name: String,
+    controller: toml::Table,
+}
+
+/// One run of an experiment: its names and its complete config.
+#[derive(Debug)]
+pub struct RunSpec {
+    /// Scenario name (folder).
+    pub scenario: String,
+    /// Controller name (folder).
+    pub controller: String,
+    /// The run's config as a TOML table (written to `config.toml` beside the log).
+    pub table: toml::Table,
+    /// The parsed, validated config.
+    pub config: RunConfig,
+}
+
+/// A parsed experiment: its runs in file order, scenarios outer, controllers inner.
+#[derive(Debug)]
+pub struct Experiment {
+    /// Scenario names in file order.
+    pub scenarios: Vec<String>,
+    /// Controller names in file order.
+    pub controllers: Vec<String>,
+    /// All runs.
+    pub runs: Vec<RunSpec>,
+}
+
+fn name_ok(name: &str) -> bool {
+    !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+}
+
+impl Experiment {
+    /// Reads an experiment file; relative paths resolve against its folder.
+    pub fn load(path: &Path) -> Result<Experiment, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ConfigError::new("file", format!("{}: {e}", path.display())))?;
+        Self::from_toml_str(&text, path.parent().unwrap_or(Path::new(".")))
+    }
+
+    /// The bundled paper experiment.
+    pub fn paper() -> Experiment {
+        Self::from_toml_str(PAPER_EXPERIMENT, Path::new("configs"))
+            .expect("the bundled paper experiment is valid (tested)")
+    }
+
+    /// Parses experiment text.
+    pub fn from_toml_str(text: &str, base_dir: &Path) -> Result<Experiment, ConfigError> {
+        let mut table = parse_toml(text)?;
+        let scenarios = match table.remove("scenario") {
+            Some(v) => from_array::<ScenarioFile>(v, "scenario")?,
+            None => {
+                return Err(ConfigError::new(
+                    "scenario",
+                    "missing: add [[scenario]] tables",
+                ));
+            }
+        };
+        let controllers = match table.remove("controllers") {
+            Some(v) => from_array::<ControllerEntry>(v, "controllers")?,
+            None => {
+                return Err(ConfigError::new(
+                    "controllers",
+                    "missing: add [[controllers]] tables",
+                ));
+            }
+        };
+        if let Some(key) = table.keys().find(|k| !SHARED.contains(&k.as_str())) {
+            return Err(ConfigError::new(
+                key.clone(),
+                format!(
+                    "unknown key; an experiment has {}, [[scenario]] and [[controllers]]",
+                    SHARED.join(", ")
+                ),
+            ));
+        }
+        check_names(scenarios.iter().map(|s| s.name.as_str()), "scenario")?;
+        check_names(controllers.iter().map(|c| c.name.as_str()), "controllers")?;
+        let mut runs = Vec::new();
+        for (si, s) in scenarios.iter().enumerate() {
+            for (ci, c) in controllers.iter().enumerate() {
+                let mut run = table.clone();
+                run.insert(
+                    "disturbance".into(),
+                    toml::Value::Array(
+                        s.disturbance
+                            .iter()
+                            .cloned()
+                            .map(toml::Value::Table)
+                            .collect(),
+                    ),
+                );
+                run.insert(
+                    "controller".into(),
+                    toml::Value::Table(c.controller.clone()),
+                );
+                let config = RunConfig::from_table(run.clone(), base_dir).map_err(|e| {
+                    let path = match e.path.split_once('.') {
+                        Some(("controller", rest)) => {
+                            format!("controllers[{ci}].controller.{rest}")
+                        }
+                        None if e.path == "controller" => format!("controllers[{ci}].controller"),
+                        _ if e.path.starts_with("disturbance") => {
+                            format!("scenario[{si}].{}", e.path)
+                        }
+                        _ => e.path.clone(),
+                    };
+                    ConfigError::new(path, e.message)
+                })?;
+                runs.push(RunSpec {
+                    scenario: s.name.clone(),
+                    controller: c.name.clone(),
+                    table: run,
+                    config,
+                });
+            }
+        }
+        Ok(Experiment {
+            scenarios: scenarios.into_iter().map(|s| s.name).collect(),
+            controllers: controllers.into_iter().map(|c| c.name).collect(),
+            runs,
+        })
+    }
+
+    /// Keeps only the named scenarios (all if `names` is empty).
+    pub fn retain_scenarios(&mut self, names: &[String]) -> Result<(), ConfigError> {
+        if names.is_empty() {
+            return Ok(());
+        }
+        for n in names {
+            if !self.scenarios.contains(n) {
+                return Err(ConfigError::new(
+                    "scenario",
+                    format!("no scenario `{n}`; known: {}", self.scenarios.join(", ")),
+                ));
+            }
+        }
+        self.scenarios.retain(|s| names.contains(s));
+        self.runs.retain(|r| names.contains(&r.scenario));
+        Ok(())
+    }
+
+    /// Overrides `[simulation] duration` of every run (e.g. a short smoke run).
+    pub fn set_duration(&mut self, duration: f64) -> Result<(), ConfigError> {
+        for run in &mut self.runs {
+            if let Some(toml::Value::Table(sim)) = run.table.get_mut("simulation") {
+                sim.insert("duration".into(), toml::Value::Float(duration));
+            }
+            run.config = RunConfig::from_table(run.table.clone(), &run.config.base_dir)?;
+        }
+        Ok(())
+    }
+
+    /// The folder of one run below an output folder: `DIR/<scenario>/<controller>`.
+    pub fn run_dir(out: &Path, run: &RunSpec) -> PathBuf {
+        out.join(&run.scenario).join(&run.controller)
+    }
+}
+
+fn from_array<T: serde::de::DeserializeOwned>(
+    v: toml::Value,
+    key: &str,
+) -> Result<Vec<T>, ConfigError> {
+    let toml::Value::Array(items) = v else {
+        return Err(ConfigError::new(key, "must be an array of tables"));
+    };
+    items
+        .into_iter()
+        .enumerate()
+        .map(|(i, item)| match item {
+            toml::Value::Table(t) => from_table::<T>(t).map_err(|e| {
+                if e.path == "config" {
+                    ConfigError::new(format!("{key}[{i}]"), e.message)
+                } else {
+                    e.within(&format!("{key}[{i}]"))
+                }
+            }),
+            _ => Err(ConfigError::new(format!("{key}[{i}]"), "must be a table")),
+        })
+        .collect()
+}
+
+fn check_names<'a>(names: impl Iterator<Item = &'a str>, key: &str) -> Result<(), ConfigError> {
+    let mut seen = std::collections::BTreeSet::new();
+    for (i, n) in names.enumerate() {
+        if !name_ok(n) {
+            return Err(ConfigError::new(
+                format!("{key}[{i}].name"),
+                format!("`{n}` must be non-empty [A-Za-z0-9_-] (it names a folder)"),
+            ));
+        }
+        if !seen.insert(n.to_string()) {
+            return Err(ConfigError::new(
+                format!("{key}[{i}].name"),
+                format!("`{n}` appears twice"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Writes a run's config beside its log, so `stewart simulate --config` repeats it.
+pub fn write_run_config(dir: &Path, run: &RunSpec) -> Result<(), RuntimeError> {
+    let path = dir.join("config.toml");
+    let text = toml::to_string(&run.table)
+        .map_err(|e| RuntimeError::Other(format!("cannot serialise the run config: {e}")))?;
+    std::fs::write(&path, text).map_err(|e| RuntimeError::io(path, e))
+}

@@ -1,0 +1,156 @@
+//! The `[plant]` table: components that simulate the platform (SPEC §2, §8).
+
+use crate::ConfigError;
+use serde::{Deserialize, Serialize};
+use stewart_dynamics::{DisturbanceSchedule, Plant, RigidBodyParams, StewartPlatform};
+use stewart_kinematics::{Geometry, Vector3};
+
+/// What a plant config builds: the model to integrate and its rigid-body description.
+pub struct PlantParts {
+    /// The plant the simulator integrates (state [q, q̇], input: six leg forces).
+    pub plant: Box<dyn Plant>,
+    /// The rigid-body model: geometry, parameters, force limit; the controllers' default nominal model.
+    pub model: StewartPlatform,
+}
+
+/// A `[plant]` table; `type` selects the implementation.
+#[typetag::serde(tag = "type")]
+pub trait PlantConfig: std::fmt::Debug + Send + Sync {
+    /// Builds the plant with the run's disturbance schedule; errors name keys below `plant`.
+    fn build(&self, disturbance: DisturbanceSchedule) -> Result<PlantParts, ConfigError>;
+}
+
+/// `type = "stewart_platform"`: the rigid-body platform of SPEC §2.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StewartPlatformConfig {
+    /// ra, m.
+    #[serde(default = "defaults::base_radius")]
+    pub base_radius: f64,
+    /// rb, m.
+    #[serde(default = "defaults::platform_radius")]
+    pub platform_radius: f64,
+    /// θA, degrees.
+    #[serde(default = "defaults::base_spacing")]
+    pub base_joint_spacing_deg: f64,
+    /// θB, degrees.
+    #[serde(default = "defaults::platform_spacing")]
+    pub platform_joint_spacing_deg: f64,
+    /// Platform mass, kg.
+    #[serde(default = "defaults::mass")]
+    pub mass: f64,
+    /// Principal moments of inertia in the platform frame, kg·m².
+    #[serde(default = "defaults::inertia")]
+    pub inertia: [f64; 3],
+    /// Gravitational acceleration, m/s².
+    #[serde(default = "defaults::gravity")]
+    pub gravity: f64,
+    /// Actuator saturation |τᵢ| ≤ force_limit, N.
+    #[serde(default = "defaults::force_limit")]
+    pub force_limit: f64,
+}
+
+mod defaults {
+    pub fn base_radius() -> f64 {
+        0.20
+    }
+    pub fn platform_radius() -> f64 {
+        0.10
+    }
+    pub fn base_spacing() -> f64 {
+        20.0
+    }
+    pub fn platform_spacing() -> f64 {
+        100.0
+    }
+    pub fn mass() -> f64 {
+        1.1324
+    }
+    pub fn inertia() -> [f64; 3] {
+        [0.0025, 0.0025, 0.005]
+    }
+    pub fn gravity() -> f64 {
+        9.81
+    }
+    pub fn force_limit() -> f64 {
+        100.0
+    }
+}
+
+impl Default for StewartPlatformConfig {
+    fn default() -> Self {
+        Self {
+            base_radius: defaults::base_radius(),
+            platform_radius: defaults::platform_radius(),
+            base_joint_spacing_deg: defaults::base_spacing(),
+            platform_joint_spacing_deg: defaults::platform_spacing(),
+            mass: defaults::mass(),
+            inertia: defaults::inertia(),
+            gravity: defaults::gravity(),
+            force_limit: defaults::force_limit(),
+        }
+    }
+}
+
+impl StewartPlatformConfig {
+    /// The rigid-body model this table describes.
+    pub fn model(&self, disturbance: DisturbanceSchedule) -> Result<StewartPlatform, ConfigError> {
+        let geometry = Geometry::from_radii(
+            self.base_radius,
+            self.platform_radius,
+            self.base_joint_spacing_deg.to_radians(),
+            self.platform_joint_spacing_deg.to_radians(),
+        )
+        .map_err(|e| ConfigError::new(geometry_key(&e.to_string()), e.to_string()))?;
+        let params = RigidBodyParams {
+            mass: self.mass,
+            inertia: Vector3::from(self.inertia),
+            gravity: self.gravity,
+        };
+        StewartPlatform::new(geometry, params, self.force_limit, disturbance)
+            .map_err(|e| ConfigError::new(dynamics_key(&e.to_string()), e.to_string()))
+    }
+}
+
+/// The config key an error message of the geometry is about (the message names the field).
+fn geometry_key(message: &str) -> &'static str {
+    let m = message.to_ascii_lowercase();
+    if m.contains("platform_radius") || m.contains("platform radius") {
+        "platform_radius"
+    } else if m.contains("base_radius") || m.contains("base radius") {
+        "base_radius"
+    } else if m.contains("singular") || m.contains("spacing") || m.contains("theta") {
+        "platform_joint_spacing_deg"
+    } else {
+        "geometry"
+    }
+}
+
+/// The config key an error message of the rigid-body parameters is about.
+fn dynamics_key(message: &str) -> &'static str {
+    let m = message.to_ascii_lowercase();
+    if m.contains("mass") {
+        "mass"
+    } else if m.contains("inertia") {
+        "inertia"
+    } else if m.contains("gravity") {
+        "gravity"
+    } else if m.contains("force") {
+        "force_limit"
+    } else if m.contains("disturbance") {
+        "disturbance"
+    } else {
+        "parameters"
+    }
+}
+
+#[typetag::serde(name = "stewart_platform")]
+impl PlantConfig for StewartPlatformConfig {
+    fn build(&self, disturbance: DisturbanceSchedule) -> Result<PlantParts, ConfigError> {
+        let model = self.model(disturbance)?;
+        Ok(PlantParts {
+            plant: Box::new(model.clone()),
+            model,
+        })
+    }
+}

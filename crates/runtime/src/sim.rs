@@ -1,0 +1,297 @@
+//! The closed loop: a plant side and a controller side, stepped in process or across processes.
+//!
+//! `stewart simulate` runs `observe → compute → advance` in one process; `stewart deploy`
+//! runs the same two sides in two processes, so a lockstep deployment logs the same bytes.
+
+use crate::config::RunConfig;
+use crate::controller::BuildContext;
+use crate::messages::{CommandMsg, StateMsg};
+use crate::plant::PlantParts;
+use crate::reference::ReferenceTrajectory;
+use crate::trajectory::Row;
+use crate::{ConfigError, RuntimeError};
+use nalgebra::Vector6;
+use stewart_dynamics::{DisturbanceSchedule, Plant, Rk4, StewartPlatform};
+use stewart_smc::{ControlCommand, Controller, PlatformState};
+
+/// Everything a run is made of, built from a config.
+pub struct RunParts {
+    /// The plant and its rigid-body model.
+    pub plant: PlantParts,
+    /// The reference trajectory.
+    pub reference: Box<dyn ReferenceTrajectory>,
+    /// The controller.
+    pub controller: Box<dyn Controller>,
+}
+
+/// Builds plant, reference and controller from a config; errors name the key path.
+pub fn build_parts(cfg: &RunConfig) -> Result<RunParts, ConfigError> {
+    for (i, d) in cfg.disturbance.iter().enumerate() {
+        d.validate(i)
+            .map_err(|e| ConfigError::new(format!("disturbance[{i}]"), e.to_string()))?;
+    }
+    let schedule = DisturbanceSchedule::new(cfg.disturbance.clone())
+        .map_err(|e| ConfigError::new("disturbance", e.to_string()))?;
+    let plant = cfg.plant.build(schedule).map_err(|e| e.within("plant"))?;
+    let reference = cfg.reference.build().map_err(|e| e.within("reference"))?;
+    let ctx = BuildContext {
+        base_dir: &cfg.base_dir,
+        plant: &plant.model,
+        dt: cfg.simulation.dt,
+    };
+    let controller = cfg
+        .controller
+        .build(&ctx)
+        .map_err(|e| e.within("controller"))?;
+    Ok(RunParts {
+        plant,
+        reference,
+        controller,
+    })
+}
+
+/// The plant side of the loop: integrates the model and writes the authoritative log rows.
+pub struct PlantSide {
+    plant: Box<dyn Plant>,
+    model: StewartPlatform,
+    reference: Box<dyn ReferenceTrajectory>,
+    rk4: Rk4,
+    state: [f64; 12],
+    k: u64,
+    steps: u64,
+    dt: f64,
+    config_hash: u64,
+}
+
+impl PlantSide {
+    /// The plant side of a config.
+    pub fn new(cfg: &RunConfig) -> Result<PlantSide, RuntimeError> {
+        let parts = build_parts(cfg)?;
+        Self::from_parts(cfg, parts.plant, parts.reference)
+    }
+
+    /// The plant side from already built parts.
+    pub fn from_parts(
+        cfg: &RunConfig,
+        plant: PlantParts,
+        reference: Box<dyn ReferenceTrajectory>,
+    ) -> Result<PlantSide, RuntimeError> {
+        let mut state = [0.0; 12];
+        state[..6].copy_from_slice(&cfg.simulation.initial_pose);
+        state[6..].copy_from_slice(&cfg.simulation.initial_velocity);
+        let rk4 = Rk4::new(12, cfg.simulation.substeps as usize)
+            .map_err(|e| ConfigError::new("simulation.substeps", e.to_string()))?;
+        Ok(PlantSide {
+            rk4,
+            plant: plant.plant,
+            model: plant.model,
+            reference,
+            state,
+            k: 0,
+            steps: cfg.simulation.steps(),
+            dt: cfg.simulation.dt,
+            config_hash: cfg.hash(),
+        })
+    }
+
+    /// Time of control step k: k·dt (not accumulated, so it does not drift).
+    #[inline]
+    fn time(&self) -> f64 {
+        self.k as f64 * self.dt
+    }
+
+    /// The measured state at the current step k.
+    pub fn observe(&self) -> Result<StateMsg, RuntimeError> {
+        let t = self.time();
+        let mut legs = [0.0; 6];
+        self.plant
+            .measure(t, &self.state, &mut legs)
+            .map_err(|source| RuntimeError::Plant { t, source })?;
+        let mut q = [0.0; 6];
+        let mut qd = [0.0; 6];
+        q.copy_from_slice(&self.state[..6]);
+        qd.copy_from_slice(&self.state[6..]);
+        Ok(StateMsg {
+            seq: self.k,
+            config_hash: self.config_hash,
+            t,
+            q,
+            qd,
+            legs,
+        })
+    }
+
+    /// Logs row k with `cmd` and integrates over [t_k, t_k + dt) with `cmd.tau` held.
+    pub fn advance(&mut self, cmd: &CommandMsg) -> Result<Row, RuntimeError> {
+        let obs = self.observe()?;
+        let t = obs.t;
+        let mut tau = [0.0; 6];
+        self.plant.saturate(&cmd.tau, &mut tau);
+        let r = self.reference.sample(t);
+        let q = Vector6::from(obs.q);
+        let qd = Vector6::from(obs.qd);
+        let row = Row {
+            t,
+            q: obs.q,
+            qd: obs.qd,
+            reference: r.q.into(),
+            reference_d: r.qd.into(),
+            reference_dd: r.qdd.into(),
+            e: (r.q - q).into(),
+            ed: (r.qd - qd).into(),
+            sigma: cmd.sigma,
+            alpha: cmd.alpha,
+            gamma: cmd.gamma,
+            tau_cmd: cmd.tau_cmd,
+            tau,
+            legs: obs.legs,
+            disturbance: self.model.disturbance().wrench(t).into(),
+        };
+        self.rk4
+            .step(self.plant.as_ref(), t, self.dt, &mut self.state, &cmd.tau)
+            .map_err(|source| RuntimeError::Plant { t, source })?;
+        self.k += 1;
+        Ok(row)
+    }
+
+    /// True once all steps of the run have been taken.
+    pub fn done(&self) -> bool {
+        self.k >= self.steps
+    }
+
+    /// Number of control steps of the run.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Steps taken so far.
+    pub fn step_index(&self) -> u64 {
+        self.k
+    }
+
+    /// Control period, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// The plant's force limit, N.
+    pub fn force_limit(&self) -> f64 {
+        self.model.force_limit()
+    }
+
+    /// The hash of the config this side was built from.
+    pub fn config_hash(&self) -> u64 {
+        self.config_hash
+    }
+}
+
+/// The controller side of the loop: state in, command with diagnostics out.
+pub struct ControllerSide {
+    controller: Box<dyn Controller>,
+    reference: Box<dyn ReferenceTrajectory>,
+    config_hash: u64,
+    command: ControlCommand,
+}
+
+impl ControllerSide {
+    /// The controller side of a config.
+    pub fn new(cfg: &RunConfig) -> Result<ControllerSide, RuntimeError> {
+        let parts = build_parts(cfg)?;
+        Ok(Self::from_parts(cfg, parts.controller, parts.reference))
+    }
+
+    /// The controller side from an already built controller (e.g. one being tuned).
+    pub fn from_parts(
+        cfg: &RunConfig,
+        controller: Box<dyn Controller>,
+        reference: Box<dyn ReferenceTrajectory>,
+    ) -> ControllerSide {
+        ControllerSide {
+            controller,
+            reference,
+            config_hash: cfg.hash(),
+            command: ControlCommand::default(),
+        }
+    }
+
+    /// The command for a state; refuses a state from a plant with another config.
+    pub fn compute(&mut self, state: &StateMsg) -> Result<CommandMsg, RuntimeError> {
+        if state.config_hash != self.config_hash {
+            return Err(RuntimeError::ConfigMismatch {
+                plant: state.config_hash,
+                controller: self.config_hash,
+            });
+        }
+        let t = state.t;
+        let reference = self.reference.sample(t);
+        let ps = PlatformState {
+            q: Vector6::from(state.q),
+            qd: Vector6::from(state.qd),
+        };
+        self.controller
+            .step(t, &ps, &reference, &mut self.command)
+            .map_err(|source| RuntimeError::Controller { t, source })?;
+        let c = &self.command;
+        Ok(CommandMsg {
+            seq: state.seq,
+            config_hash: self.config_hash,
+            t,
+            tau: c.tau.into(),
+            tau_cmd: c.tau_cmd.into(),
+            sigma: c.sigma.into(),
+            alpha: c.alpha.into(),
+            gamma: c.gamma.into(),
+        })
+    }
+}
+
+/// How a run ended.
+#[derive(Debug)]
+pub struct RunOutcome {
+    /// Rows produced (= steps taken).
+    pub rows: u64,
+    /// Steps the config asked for.
+    pub steps: u64,
+    /// The error that stopped the run early, if any.
+    pub error: Option<RuntimeError>,
+}
+
+impl RunOutcome {
+    /// True when every step ran.
+    pub fn complete(&self) -> bool {
+        self.error.is_none() && self.rows == self.steps
+    }
+}
+
+/// Runs the closed loop in process, handing each row to `sink` as it is produced.
+///
+/// A failure mid-run stops the loop; the rows already handed out stay valid and the
+/// outcome carries the error (so logs can be flushed and marked partial).
+pub fn run_loop(
+    plant: &mut PlantSide,
+    controller: &mut ControllerSide,
+    mut sink: impl FnMut(&Row) -> Result<(), RuntimeError>,
+) -> RunOutcome {
+    let mut rows = 0;
+    let steps = plant.steps();
+    while !plant.done() {
+        let step = plant
+            .observe()
+            .and_then(|s| controller.compute(&s))
+            .and_then(|c| plant.advance(&c))
+            .and_then(|row| sink(&row));
+        if let Err(e) = step {
+            return RunOutcome {
+                rows,
+                steps,
+                error: Some(e),
+            };
+        }
+        rows += 1;
+    }
+    RunOutcome {
+        rows,
+        steps,
+        error: None,
+    }
+}
