@@ -104,9 +104,9 @@ pub fn run_ik(args: IkArgs) -> anyhow::Result<ExitCode> {
     println!("pose: {}", pose.join(" "));
     println!("leg  length_m          stroke");
     let within = stroke.within(&legs.lengths);
-    for i in 0..6 {
-        let status = if within[i] { "ok" } else { "OUT" };
-        println!("{:<4} {:<17.15} {status}", i + 1, legs.lengths[i]);
+    for (i, (length, inside)) in legs.lengths.iter().zip(within).enumerate() {
+        let status = if inside { "ok" } else { "OUT" };
+        println!("{:<4} {length:<17.15} {status}", i + 1);
     }
     println!("condition number: {condition:.6}");
     match stroke.check(&legs.lengths) {
