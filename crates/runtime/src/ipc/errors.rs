@@ -78,6 +78,16 @@ pub enum IpcError {
         /// The OS error.
         source: std::io::Error,
     },
+    /// SCHED_FIFO could not be set.
+    #[error(
+        "cannot run at SCHED_FIFO priority {priority} (needs root or CAP_SYS_NICE; drop --priority): {source}"
+    )]
+    Priority {
+        /// The priority asked for.
+        priority: i32,
+        /// The OS error.
+        source: std::io::Error,
+    },
     /// A log file could not be written.
     #[error("writing {path}: {source}")]
     Io {
@@ -86,6 +96,9 @@ pub enum IpcError {
         /// The OS error.
         source: std::io::Error,
     },
+    /// The simulation side failed (config, model, controller).
+    #[error(transparent)]
+    Runtime(#[from] crate::RuntimeError),
 }
 
 impl IpcError {
