@@ -53,8 +53,8 @@ pub fn membership_function(range: (f64, f64)) -> impl Strategy<Value = Membershi
             .prop_map(|(a1, c1, a2, c2)| MembershipFunction::Dsigmf([a1, c1, a2, c2])),
         (1.0 / w..20.0 / w, x(), -20.0 / w..-1.0 / w, x())
             .prop_map(|(a1, c1, a2, c2)| MembershipFunction::Psigmf([a1, c1, a2, c2])),
-        prop::array::uniform2(x()).prop_map(|p| MembershipFunction::Smf(p)),
-        prop::array::uniform2(x()).prop_map(|p| MembershipFunction::Zmf(p)),
+        prop::array::uniform2(x()).prop_map(MembershipFunction::Smf),
+        prop::array::uniform2(x()).prop_map(MembershipFunction::Zmf),
         prop::array::uniform4(x()).prop_map(|mut p| {
             p.sort_by(f64::total_cmp);
             MembershipFunction::Pimf(p)
