@@ -416,11 +416,11 @@ fn killed_controller_is_restarted_and_the_plant_holds_the_last_command() {
     let marked: Vec<usize> = (0..rows.len())
         .filter(|&k| rows[k][outage] == 1.0)
         .collect();
-    assert!(
-        marked.len() >= 10,
-        "the outage is marked ({} rows)",
-        marked.len()
-    );
+    assert!(!marked.is_empty(), "the outage is marked");
+    let age = column(&header, "cmd_age");
+    for &k in &marked {
+        assert!(rows[k][age] > 0.02, "row {k} marked with a fresh command");
+    }
     // Hold-last: every marked row applies the forces of the last command before the outage.
     let taus: Vec<usize> = (1..=6)
         .map(|i| column(&header, &format!("tau_{i}")))
@@ -459,6 +459,45 @@ fn killed_controller_is_restarted_and_the_plant_holds_the_last_command() {
         latency_csv(&out_dir)
             .iter()
             .any(|(k, v)| k == "fallback_steps" && *v > 0.0)
+    );
+}
+
+#[test]
+fn a_lockstep_run_survives_a_controller_kill_bit_for_bit() {
+    let dir = scratch("lockrestart");
+    let inst = instance("lockrestart");
+    let cfg = write_config(
+        &dir,
+        "run.toml",
+        30.0,
+        50.0,
+        &format!("instance = \"{inst}\"\nrestart = \"on-failure\""),
+    );
+    let mut deploy = Proc::spawn(&["deploy", "--config", s(&cfg), "--out", s(&dir.join("dep"))]);
+    let line = deploy.wait_for("controller pid", LONG);
+    let controller = pid_after(&line, "controller pid");
+    deploy.wait_for("connected to the plant", LONG);
+    std::thread::sleep(Duration::from_millis(100));
+    kill(controller, libc::SIGKILL);
+    deploy.wait_for("restarted (1/", LONG);
+    let (st, out) = deploy.finish(LONG);
+    assert!(st.success(), "{out}");
+    let (st, out) = run(
+        &[
+            "simulate",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&dir.join("sim")),
+        ],
+        LONG,
+    );
+    assert!(st.success(), "{out}");
+    // The plant waited for step k's command across the restart: nothing changed.
+    assert!(
+        std::fs::read(dir.join("sim/trajectory.csv")).unwrap()
+            == std::fs::read(dir.join("dep/trajectory.csv")).unwrap(),
+        "the restarted lockstep run differs from simulate"
     );
 }
 
