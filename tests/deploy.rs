@@ -668,6 +668,9 @@ fn ctrl_c_stops_both_and_keeps_the_log() {
     let (st, out) = deploy.finish(LONG);
     assert_eq!(st.code(), Some(130), "{out}");
     assert!(out.contains("stopping plant and controller"), "{out}");
+    // Both stopped on the forwarded signal (130), neither crashed nor was killed.
+    assert!(out.contains("plant:      exit code 130"), "{out}");
+    assert!(out.contains("controller: exit code 130"), "{out}");
     assert!(!alive(plant) && !alive(controller), "children left behind");
     let rows = read_log(&out_dir.join("trajectory.csv")).1.len();
     assert!(rows > 0 && rows < 20_000, "{rows} rows");

@@ -3,7 +3,7 @@
 
 use super::errors::IpcError;
 use iceoryx2::node::NodeState;
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -283,14 +283,16 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
                     return self.drain_events();
                 }
                 let mut finished = false;
-                self.listener
-                    .timed_wait(
-                        |ev| finished |= ev.id.as_value() == EVENT_FINISHED,
-                        deadline - now,
-                    )
-                    .map_err(|e| IpcError::iox("listener wait", e))?;
+                let woke = self.listener.timed_wait(
+                    |ev| finished |= ev.id.as_value() == EVENT_FINISHED,
+                    deadline - now,
+                );
                 self.finished |= finished;
-                Ok(())
+                match woke {
+                    // A signal cut the wait short: the caller looks at `signals::received()`.
+                    Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
+                    Err(e) => Err(IpcError::iox("listener wait", e)),
+                }
             }
         }
     }
