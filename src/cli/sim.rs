@@ -3,7 +3,7 @@
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use stewart_runtime::config::RunConfig;
 use stewart_runtime::execute::{ExperimentReport, run_experiment, simulate_to_dir};
@@ -88,7 +88,7 @@ pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
 fn run_and_report(
     mut exp: Experiment,
     select: &Selection,
-    out: &PathBuf,
+    out: &Path,
 ) -> anyhow::Result<ExitCode> {
     exp.retain_scenarios(&select.scenarios)?;
     if let Some(d) = select.duration {
