@@ -171,11 +171,13 @@ fn a_bad_config_gives_the_key_path_and_a_failure_exit() {
     let cfg = dir.path().join("bad.toml");
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(root.join("configs/paper.toml")).unwrap();
-    std::fs::write(
-        &cfg,
-        text.replace("\"fis/paper_gamma.fis\"", "\"fis/missing.fis\""),
-    )
-    .unwrap();
+    let text = text
+        .replace("\"fis/paper_gamma.fis\"", "\"fis/missing.fis\"")
+        .replace(
+            "\"fis/paper_",
+            &format!("\"{}/configs/fis/paper_", root.display()),
+        );
+    std::fs::write(&cfg, text).unwrap();
     let o = stewart()
         .args(["simulate", "--config"])
         .arg(&cfg)
