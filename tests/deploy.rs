@@ -502,6 +502,41 @@ fn a_lockstep_run_survives_a_controller_kill_bit_for_bit() {
 }
 
 #[test]
+fn without_restart_a_realtime_plant_runs_on_with_its_fallback() {
+    let dir = scratch("norestart");
+    let inst = instance("norestart");
+    let cfg = write_config(
+        &dir,
+        "run.toml",
+        1.5,
+        50.0,
+        &format!("mode = \"realtime\"\ninstance = \"{inst}\"\nrestart = \"never\""),
+    );
+    let out_dir = dir.join("out");
+    let mut deploy = Proc::spawn(&["deploy", "--config", s(&cfg), "--out", s(&out_dir)]);
+    let line = deploy.wait_for("controller pid", LONG);
+    let controller = pid_after(&line, "controller pid");
+    deploy.wait_for("connected to the plant", LONG);
+    std::thread::sleep(Duration::from_millis(300));
+    kill(controller, libc::SIGKILL);
+    let (st, out) = deploy.finish(LONG);
+    assert!(
+        !st.success(),
+        "a failed, unrestarted controller fails the deploy:\n{out}"
+    );
+    assert!(out.contains("not restarted, the plant runs on"), "{out}");
+    assert!(out.contains("plant:      exit code 0"), "{out}");
+    let (header, rows) = read_log(&out_dir.join("trajectory.csv"));
+    assert_eq!(rows.len(), 1500, "the plant ran every cycle");
+    let outage = column(&header, "outage");
+    assert_eq!(
+        rows.last().unwrap()[outage],
+        1.0,
+        "the end ran on the fallback"
+    );
+}
+
+#[test]
 fn killing_the_plant_stops_the_controller_within_a_second() {
     let dir = scratch("plantkill");
     let inst = instance("plantkill");

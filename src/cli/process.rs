@@ -166,6 +166,9 @@ fn print_summary(out: &Path, report: &stewart_runtime::ipc::DeployReport) {
     println!("  plant:      {}", describe(&report.plant));
     println!("  controller: {}", describe(&report.controller));
     println!("  restarts:   {}", report.restarts);
+    if report.controller_failed {
+        println!("  the controller failed and was not restarted");
+    }
     if let Some(sig) = report.interrupted {
         println!("  stopped by signal {sig}");
     }

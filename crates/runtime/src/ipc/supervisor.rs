@@ -5,7 +5,7 @@ use super::errors::IpcError;
 use super::settings::Settings;
 use super::signals;
 use super::transport::{cleanup_dead_nodes, create_node, has_live_publisher};
-use crate::config::Restart;
+use crate::config::{Mode, Restart};
 use crate::messages::{CommandMsg, StateMsg};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
@@ -41,6 +41,8 @@ pub struct DeployReport {
     pub controller: ExitStatus,
     /// Controller restarts made.
     pub restarts: u32,
+    /// A controller failed mid-run and was not restarted.
+    pub controller_failed: bool,
     /// The termination signal that was forwarded, if any.
     pub interrupted: Option<i32>,
     /// Dead nodes whose stale resources were removed before start.
@@ -48,9 +50,10 @@ pub struct DeployReport {
 }
 
 impl DeployReport {
-    /// True when the plant ran to the end and nothing was interrupted.
+    /// True when the plant ran to the end, every controller failure was recovered by a
+    /// restart, and nothing was interrupted.
     pub fn success(&self) -> bool {
-        self.plant.success() && self.interrupted.is_none()
+        self.plant.success() && !self.controller_failed && self.interrupted.is_none()
     }
 }
 
@@ -106,6 +109,7 @@ struct Supervised {
     child: Child,
     status: Option<ExitStatus>,
     stop_sent: Option<Instant>,
+    handled: bool,
 }
 
 impl Supervised {
@@ -114,6 +118,7 @@ impl Supervised {
             child,
             status: None,
             stop_sent: None,
+            handled: false,
         }
     }
 
@@ -188,6 +193,7 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
         controller.child.id()
     );
     let mut restarts = 0;
+    let mut controller_failed = false;
     let mut interrupted = None;
     let mut plant_done_at: Option<Instant> = None;
     loop {
@@ -203,7 +209,9 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
         if plant_status.is_some() && plant_done_at.is_none() {
             plant_done_at = Some(Instant::now());
         }
-        if let Some(status) = controller.poll()? {
+        let exited = controller.poll()?;
+        if let (Some(status), false) = (exited, controller.handled) {
+            controller.handled = true;
             let failed = !status.success() && interrupted.is_none();
             if failed && plant_status.is_none() {
                 if settings.restart == Restart::OnFailure && restarts < settings.max_restarts {
@@ -217,11 +225,19 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
                     );
                     continue;
                 }
-                status!(
-                    "deploy: controller {}; no restart left, stopping the plant",
-                    describe(&status)
-                );
-                plant.stop(libc::SIGTERM);
+                controller_failed = true;
+                if settings.mode == Mode::Realtime {
+                    status!(
+                        "deploy: controller {}; not restarted, the plant runs on with its fallback",
+                        describe(&status)
+                    );
+                } else {
+                    status!(
+                        "deploy: controller {}; not restarted, stopping the plant",
+                        describe(&status)
+                    );
+                    plant.stop(libc::SIGTERM);
+                }
             }
         }
         match (plant_status, controller.status) {
@@ -230,6 +246,7 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
                     plant: p,
                     controller: c,
                     restarts,
+                    controller_failed,
                     interrupted,
                     cleaned,
                 });
