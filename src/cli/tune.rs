@@ -1,7 +1,148 @@
-//! (being written in this session)
+//! `stewart tune`: rule-consequent tuning of the α and/or Γ systems by pattern search.
+
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
 use std::process::ExitCode;
-#[derive(clap::Args)]
-pub struct TuneArgs {}
-pub fn run(_: TuneArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("not implemented yet")
+use std::time::Duration;
+use stewart_runtime::tune::{
+    DEFAULT_MAX_EVALUATIONS, ScenarioChoice, TuneOptions, TuneSetup, format_tables, tune,
+    write_results,
+};
+use stewart_tuning::{IterationRecord, Polling, Start, System};
+
+/// `stewart tune`.
+#[derive(Args)]
+pub struct TuneArgs {
+    /// Experiment or run config (TOML); default: the bundled paper experiment.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// The system whose 25 (or 50) rule consequents are tuned: alpha, gamma or both.
+    #[arg(long)]
+    system: System,
+    /// Scenario the cost J is computed on: a scenario name of the config, or `all` (the sum).
+    #[arg(long, default_value = "all")]
+    scenario: ScenarioChoice,
+    /// Start tables: `paper` (Tables 1-2) or `all-m` (every rule M = the fixed SMC).
+    #[arg(long, default_value = "all-m")]
+    start: Start,
+    /// Budget of closed-loop evaluations (the start counts).
+    #[arg(long, default_value_t = DEFAULT_MAX_EVALUATIONS)]
+    max_evaluations: usize,
+    /// Optional wall-time budget, s (makes the result depend on the machine's speed).
+    #[arg(long)]
+    max_time: Option<f64>,
+    /// Override the duration of every run, s.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Poll method: opportunistic (MATLAB's default) or complete.
+    #[arg(long, value_enum, default_value_t = PollArg::Opportunistic)]
+    polling: PollArg,
+    /// Evaluate every candidate to the end (no early abort; same result, slower).
+    #[arg(long)]
+    no_early_abort: bool,
+    /// Output folder: tuned_*.fis, table.txt, history.csv, convergence.png, surface_*.png/csv,
+    /// summary.json.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// `--polling`.
+#[derive(Clone, Copy, ValueEnum)]
+enum PollArg {
+    /// Stop polling at the first improving point.
+    Opportunistic,
+    /// Evaluate the whole poll set and move to its best point.
+    Complete,
+}
+
+pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
+    let mut setup = match &args.config {
+        Some(path) => {
+            TuneSetup::load(path).with_context(|| format!("config {}", path.display()))?
+        }
+        None => TuneSetup::paper().context("the bundled paper experiment")?,
+    };
+    if let Some(d) = args.duration {
+        setup.set_duration(d).context("--duration")?;
+    }
+    let max_time = match args.max_time {
+        Some(s) if s.is_finite() && s > 0.0 => Some(Duration::from_secs_f64(s)),
+        Some(s) => anyhow::bail!("--max-time must be finite and > 0, got {s}"),
+        None => None,
+    };
+    if args.max_evaluations == 0 {
+        anyhow::bail!("--max-evaluations must be at least 1");
+    }
+    let options = TuneOptions {
+        system: args.system,
+        scenario: args.scenario,
+        start: args.start,
+        max_evaluations: args.max_evaluations,
+        max_time,
+        polling: match args.polling {
+            PollArg::Opportunistic => Polling::Opportunistic,
+            PollArg::Complete => Polling::Complete,
+        },
+        early_abort: !args.no_early_abort,
+    };
+    let bar = ProgressBar::new(options.max_evaluations as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "tune {prefix} [{bar:40}] {pos}/{len} evaluations {elapsed_precise} {msg}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    bar.set_prefix(options.system.name());
+    let outcome = tune(&setup, &options, &mut |r: &IterationRecord| {
+        bar.set_position(r.evaluations as u64);
+        bar.set_message(format!(
+            "iteration {}  best J {:.6}  mesh {}",
+            r.iteration, r.best_cost, r.mesh_size
+        ));
+    })
+    .context("tuning")?;
+    bar.finish_and_clear();
+    let files = write_results(&outcome, &args.out).context("writing results")?;
+
+    print!("{}", format_tables(&outcome));
+    let r = &outcome.result;
+    println!(
+        "J on {}: start {:.6} -> tuned {:.6} ({:+.2} %)",
+        outcome.scenarios.join(" + "),
+        outcome.start_cost,
+        r.best_cost,
+        100.0 * (r.best_cost / outcome.start_cost - 1.0)
+    );
+    println!(
+        "{} evaluations, {} iterations in {:.2} s ({:.1} evaluations/s); stopped: {}",
+        r.evaluations,
+        r.iterations,
+        r.elapsed.as_secs_f64(),
+        outcome.evaluations_per_second(),
+        r.stop_reason.describe()
+    );
+    for s in &outcome.per_scenario {
+        println!(
+            "  {:<12} {:<10} J start {:.6}  tuned {:.6}",
+            s.scenario,
+            if s.tuned_on { "(tuned)" } else { "(check)" },
+            s.start_cost,
+            s.tuned_cost
+        );
+    }
+    for f in &files.fis {
+        println!("wrote {}", f.display());
+    }
+    println!(
+        "wrote {}, {}, {}, {} and {} surface files",
+        files.table.display(),
+        files.history.display(),
+        files.convergence.display(),
+        files.summary.display(),
+        files.surfaces.len()
+    );
+    Ok(ExitCode::SUCCESS)
 }

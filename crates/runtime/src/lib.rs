@@ -19,6 +19,7 @@ pub mod plots;
 pub mod reference;
 pub mod sim;
 pub mod trajectory;
+pub mod tune;
 
 pub use errors::{ConfigError, RuntimeError};
 pub use typetag;

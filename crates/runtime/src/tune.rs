@@ -1,0 +1,904 @@
+//! Rule-consequent tuning against the closed loop (issue 5): the objective x ∈ {1..5}^25/50 →
+//! rule tables → one closed-loop run per scenario → J summed over the scenarios, the search
+//! around it, and the result files of `stewart tune`.
+//!
+//! The cost is the runtime's one definition, [`MetricsAccumulator::cost`]:
+//! J = Σ_k dt·(w_e‖e⊘e_scale‖² + w_ė‖ė⊘ė_scale‖² + w_u‖τ/τ_max‖²) with the weights and
+//! scales of the config's `[metrics]` (defaults 1, 0.1, 0.01), so the J of a tuned table is
+//! exactly the J that `stewart paper` reports for the same controller. A candidate whose run
+//! fails or produces non-finite values costs +∞.
+//!
+//! Each candidate is built the way an experiment builds a run: the controller template's
+//! `[controller.scheduler]` with `alpha_table` / `gamma_table` set to the candidate's indices,
+//! then [`RunConfig::from_table`] → [`build_parts`] → [`run_loop`] into an accumulator (no
+//! log, no stored rows).
+//!
+//! Early abort: J only grows along a run, so a candidate is stopped as soon as its partial J
+//! exceeds the cost of the current point (the search's incumbent, fixed during a poll); it
+//! then costs +∞. Such a candidate could not have been accepted (acceptance needs a strictly
+//! lower cost, and the incumbent only decreases), so the search takes the same path, with the
+//! same result, as without the abort — only faster, and still independent of the thread count.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Duration;
+
+use plotters::prelude::*;
+use serde::Serialize;
+use stewart_fuzzy::Fis;
+use stewart_fuzzy::paper::{self, RuleTable};
+use stewart_tuning::{
+    IterationRecord, PatternSearch, Polling, RuleConsequentProblem, RuleTables, SearchResult,
+    Start, System, TuningError, sanitize_cost, write_history_csv,
+};
+
+use crate::config::{RunConfig, from_table, parse_toml};
+use crate::controller::FuzzySchedulerConfig;
+use crate::experiment::Experiment;
+use crate::metrics::MetricsAccumulator;
+use crate::sim::{ControllerSide, PlantSide, build_parts, run_loop};
+use crate::{ConfigError, RuntimeError};
+
+/// Default evaluation budget of `stewart tune`: a full tuning of one system on one 10-s
+/// scenario of the paper fits in 2 minutes on a 2-core machine (see BENCHMARKS.md).
+pub const DEFAULT_MAX_EVALUATIONS: usize = 1500;
+
+/// Opportunistic polling evaluates this many new poll points together (a fixed option, not
+/// the thread count, so the result does not depend on the machine).
+pub const DEFAULT_BATCH_SIZE: usize = 4;
+
+/// Grid points per axis of the written surfaces.
+const SURFACE_POINTS: usize = 41;
+
+/// Control steps between two checks of the early-abort threshold.
+const ABORT_CHECK_EVERY: u64 = 64;
+
+/// Errors of tuning: bad input (config, names, options), failed runs of the start point, files.
+#[derive(Debug, thiserror::Error)]
+pub enum TuneError {
+    /// The config (or a derived candidate config) is invalid.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The optimiser or the rule-consequent encoding rejected its input.
+    #[error("tuning: {0}")]
+    Tuning(#[from] TuningError),
+    /// `--scenario` names no scenario of the config.
+    #[error("no scenario `{name}`; known: {known}, all")]
+    UnknownScenario {
+        /// The rejected name.
+        name: String,
+        /// The scenarios of the config, comma-separated.
+        known: String,
+    },
+    /// An option is out of range.
+    #[error("invalid option `{option}`: {reason}")]
+    InvalidOption {
+        /// The option.
+        option: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A closed-loop run failed where a finite cost is needed (e.g. the start point).
+    #[error("run `{scenario}` failed: {reason}")]
+    Run {
+        /// Scenario of the run.
+        scenario: String,
+        /// Why it failed.
+        reason: String,
+    },
+    /// Reading or writing a file failed.
+    #[error("{}: {message}", path.display())]
+    File {
+        /// The file.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+}
+
+impl TuneError {
+    fn file(path: &Path, message: impl ToString) -> Self {
+        Self::File {
+            path: path.to_path_buf(),
+            message: message.to_string(),
+        }
+    }
+}
+
+/// Which scenarios of the config the objective sums over.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ScenarioChoice {
+    /// Every scenario, in config order.
+    All,
+    /// One scenario by name.
+    Named(String),
+}
+
+impl std::str::FromStr for ScenarioChoice {
+    type Err = std::convert::Infallible;
+
+    /// `all` (any case) or a scenario name; the name is checked against a config later.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Ok(if s.eq_ignore_ascii_case("all") {
+            Self::All
+        } else {
+            Self::Named(s.to_owned())
+        })
+    }
+}
+
+impl std::fmt::Display for ScenarioChoice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::All => f.write_str("all"),
+            Self::Named(n) => f.write_str(n),
+        }
+    }
+}
+
+/// A named scenario: its `disturbance` list as TOML.
+#[derive(Debug, Clone)]
+struct Scenario {
+    name: String,
+    disturbance: toml::Value,
+}
+
+/// What tuning reads from a config: the shared run tables, the scenarios and the controller
+/// template whose scheduler gets the candidate tables.
+#[derive(Debug, Clone)]
+pub struct TuneSetup {
+    shared: toml::Table,
+    scenarios: Vec<Scenario>,
+    controller: toml::Table,
+    scheduler: FuzzySchedulerConfig,
+    base_dir: PathBuf,
+}
+
+/// Keys of a fuzzy scheduler that name its systems; a candidate replaces all of them.
+const SYSTEM_KEYS: [&str; 4] = ["alpha_fis", "gamma_fis", "alpha_table", "gamma_table"];
+
+impl TuneSetup {
+    /// The bundled paper experiment (scenarios `rotational`, `vertical`).
+    pub fn paper() -> Result<Self, TuneError> {
+        Self::from_experiment(&Experiment::paper(), Path::new("configs"))
+    }
+
+    /// Reads a config file: an experiment (with `[[scenario]]`) or a single run config
+    /// (one scenario named `run`). Relative paths resolve against the file's folder.
+    pub fn load(path: &Path) -> Result<Self, TuneError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ConfigError::new("file", format!("{}: {e}", path.display())))?;
+        let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        Self::from_toml_str(&text, &base)
+    }
+
+    /// Parses config text (experiment or run config).
+    pub fn from_toml_str(text: &str, base_dir: &Path) -> Result<Self, TuneError> {
+        let table = parse_toml(text)?;
+        if table.contains_key("scenario") || table.contains_key("controllers") {
+            Self::from_experiment(&Experiment::from_toml_str(text, base_dir)?, base_dir)
+        } else {
+            RunConfig::from_table(table.clone(), base_dir)?;
+            let mut shared = table;
+            let disturbance = shared
+                .remove("disturbance")
+                .unwrap_or(toml::Value::Array(Vec::new()));
+            let controller = take_table(&mut shared, "controller")?;
+            Self::new(
+                shared,
+                vec![Scenario {
+                    name: "run".into(),
+                    disturbance,
+                }],
+                controller,
+                base_dir,
+            )
+        }
+    }
+
+    /// From a parsed experiment: its scenarios, and as controller template its first
+    /// controller with a fuzzy scheduler (else its first controller, made fuzzy).
+    pub fn from_experiment(exp: &Experiment, base_dir: &Path) -> Result<Self, TuneError> {
+        let first = exp
+            .runs
+            .first()
+            .ok_or_else(|| ConfigError::new("controllers", "the experiment has no runs"))?;
+        let mut scenarios = Vec::new();
+        for name in &exp.scenarios {
+            let run = exp
+                .runs
+                .iter()
+                .find(|r| &r.scenario == name)
+                .ok_or_else(|| ConfigError::new("scenario", format!("`{name}` has no runs")))?;
+            scenarios.push(Scenario {
+                name: name.clone(),
+                disturbance: run
+                    .table
+                    .get("disturbance")
+                    .cloned()
+                    .unwrap_or(toml::Value::Array(Vec::new())),
+            });
+        }
+        let is_fuzzy = |t: &toml::Table| {
+            t.get("scheduler")
+                .and_then(|s| s.get("type"))
+                .and_then(toml::Value::as_str)
+                == Some("fuzzy")
+        };
+        let controllers: Vec<toml::Table> = exp
+            .runs
+            .iter()
+            .filter(|r| r.scenario == first.scenario)
+            .filter_map(|r| r.table.get("controller")?.as_table().cloned())
+            .collect();
+        let controller = controllers
+            .iter()
+            .find(|t| is_fuzzy(t))
+            .or(controllers.first())
+            .cloned()
+            .ok_or_else(|| ConfigError::new("controllers", "no controller table"))?;
+        let mut shared = first.table.clone();
+        shared.remove("disturbance");
+        shared.remove("controller");
+        Self::new(shared, scenarios, controller, base_dir)
+    }
+
+    fn new(
+        shared: toml::Table,
+        scenarios: Vec<Scenario>,
+        mut controller: toml::Table,
+        base_dir: &Path,
+    ) -> Result<Self, TuneError> {
+        let old = take_table(&mut controller, "scheduler").map_err(|e| e.within("controller"))?;
+        let mut scheduler = toml::Table::new();
+        if old.get("type").and_then(toml::Value::as_str) == Some("fuzzy") {
+            scheduler = old;
+            for key in SYSTEM_KEYS {
+                scheduler.remove(key);
+            }
+        } else {
+            // A fixed scheduler: its gains become the fixed gains of the untuned system.
+            for key in ["alpha", "gamma"] {
+                if let Some(v) = old.get(key) {
+                    scheduler.insert(key.into(), v.clone());
+                }
+            }
+        }
+        scheduler.remove("type");
+        let parsed: FuzzySchedulerConfig =
+            from_table(scheduler.clone()).map_err(|e| e.within("controller.scheduler"))?;
+        scheduler.insert("type".into(), toml::Value::String("fuzzy".into()));
+        controller.insert("scheduler".into(), toml::Value::Table(scheduler));
+        Ok(Self {
+            shared,
+            scenarios,
+            controller,
+            scheduler: parsed,
+            base_dir: base_dir.to_path_buf(),
+        })
+    }
+
+    /// Scenario names in config order.
+    pub fn scenario_names(&self) -> Vec<&str> {
+        self.scenarios.iter().map(|s| s.name.as_str()).collect()
+    }
+
+    /// Overrides `[simulation] duration` of every run, s.
+    pub fn set_duration(&mut self, duration: f64) -> Result<(), TuneError> {
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(TuneError::InvalidOption {
+                option: "duration",
+                reason: format!("must be finite and > 0, got {duration}"),
+            });
+        }
+        let sim = self
+            .shared
+            .get_mut("simulation")
+            .and_then(toml::Value::as_table_mut)
+            .ok_or_else(|| ConfigError::new("simulation", "missing table [simulation]"))?;
+        sim.insert("duration".into(), toml::Value::Float(duration));
+        Ok(())
+    }
+
+    /// The objective of tuning `system` on the chosen scenarios.
+    pub fn objective(
+        &self,
+        system: System,
+        choice: &ScenarioChoice,
+    ) -> Result<ClosedLoopObjective, TuneError> {
+        let scenarios: Vec<Scenario> = match choice {
+            ScenarioChoice::All => self.scenarios.clone(),
+            ScenarioChoice::Named(name) => {
+                let s = self
+                    .scenarios
+                    .iter()
+                    .find(|s| &s.name == name)
+                    .ok_or_else(|| TuneError::UnknownScenario {
+                        name: name.clone(),
+                        known: self.scenario_names().join(", "),
+                    })?;
+                vec![s.clone()]
+            }
+        };
+        let objective = ClosedLoopObjective {
+            problem: RuleConsequentProblem::new(system),
+            scenarios,
+            shared: self.shared.clone(),
+            controller: self.controller.clone(),
+            scheduler: self.scheduler.clone(),
+            base_dir: self.base_dir.clone(),
+            threshold: AtomicU64::new(f64::INFINITY.to_bits()),
+        };
+        // Validate the template once, with the all-M tables, so bad configs fail up front.
+        let tables = objective.problem.start_tables(Start::AllMedium);
+        for i in 0..objective.scenarios.len() {
+            objective.run_config(i, &tables)?;
+        }
+        Ok(objective)
+    }
+}
+
+/// Removes `key` from `table` and returns it as a table.
+fn take_table(table: &mut toml::Table, key: &str) -> Result<toml::Table, ConfigError> {
+    match table.remove(key) {
+        Some(toml::Value::Table(t)) => Ok(t),
+        Some(_) => Err(ConfigError::new(key, "must be a table")),
+        None => Err(ConfigError::new(key, format!("missing table [{key}]"))),
+    }
+}
+
+/// A rule table as a TOML array of arrays of indices.
+fn table_value(table: &RuleTable) -> toml::Value {
+    toml::Value::Array(
+        table
+            .iter()
+            .map(|row| {
+                toml::Value::Array(
+                    row.iter()
+                        .map(|&v| toml::Value::Integer(i64::from(v)))
+                        .collect(),
+                )
+            })
+            .collect(),
+    )
+}
+
+/// The closed-loop tuning objective of one system over one or more scenarios.
+///
+/// [`Self::cost`] is `Fn + Sync`, so the optimisers evaluate poll points in parallel.
+#[derive(Debug)]
+pub struct ClosedLoopObjective {
+    problem: RuleConsequentProblem,
+    scenarios: Vec<Scenario>,
+    shared: toml::Table,
+    controller: toml::Table,
+    scheduler: FuzzySchedulerConfig,
+    base_dir: PathBuf,
+    /// f64 bits of the early-abort threshold (+∞ = off).
+    threshold: AtomicU64,
+}
+
+impl ClosedLoopObjective {
+    /// The rule-consequent problem (bounds, start points, vector ↔ tables).
+    pub fn problem(&self) -> RuleConsequentProblem {
+        self.problem
+    }
+
+    /// The scenarios the cost sums over.
+    pub fn scenario_names(&self) -> Vec<&str> {
+        self.scenarios.iter().map(|s| s.name.as_str()).collect()
+    }
+
+    /// The `[controller]` table of a candidate: the template with the candidate's tables.
+    pub fn controller_table(&self, tables: &RuleTables) -> toml::Table {
+        let mut controller = self.controller.clone();
+        if let Some(toml::Value::Table(s)) = controller.get_mut("scheduler") {
+            if let Some(t) = &tables.alpha {
+                s.insert("alpha_table".into(), table_value(t));
+            }
+            if let Some(t) = &tables.gamma {
+                s.insert("gamma_table".into(), table_value(t));
+            }
+        }
+        controller
+    }
+
+    /// The full run table of scenario `index` with the candidate's controller.
+    pub fn run_table(&self, index: usize, controller: toml::Table) -> toml::Table {
+        let mut run = self.shared.clone();
+        run.insert(
+            "disturbance".into(),
+            self.scenarios[index].disturbance.clone(),
+        );
+        run.insert("controller".into(), toml::Value::Table(controller));
+        run
+    }
+
+    /// The validated run config of scenario `index` for a candidate.
+    pub fn run_config(&self, index: usize, tables: &RuleTables) -> Result<RunConfig, TuneError> {
+        let table = self.run_table(index, self.controller_table(tables));
+        Ok(RunConfig::from_table(table, &self.base_dir)?)
+    }
+
+    /// The fuzzy systems of a candidate as the runtime builds them (the config's output
+    /// ranges and defuzzification), e.g. to write them as `.fis` files.
+    pub fn systems(&self, tables: &RuleTables) -> Result<(Option<Fis>, Option<Fis>), TuneError> {
+        let defuzz = self.scheduler.defuzz_method()?;
+        let build = |table: Option<&RuleTable>, alpha: bool| -> Result<Option<Fis>, TuneError> {
+            let Some(table) = table else { return Ok(None) };
+            let ([lo, hi], name) = if alpha {
+                (self.scheduler.alpha_range, "alpha")
+            } else {
+                (self.scheduler.gamma_range, "gamma")
+            };
+            let mut fis = paper::gain_system(name, (lo, hi), table)
+                .map_err(|e| ConfigError::new(format!("{name}_table"), e.to_string()))?;
+            if let Some(d) = defuzz {
+                fis.set_defuzz(d)
+                    .map_err(|e| ConfigError::new("defuzz", e.to_string()))?;
+            }
+            Ok(Some(fis))
+        };
+        Ok((
+            build(tables.alpha.as_ref(), true)?,
+            build(tables.gamma.as_ref(), false)?,
+        ))
+    }
+
+    /// J of each scenario for a candidate; a failed run is reported as an error.
+    pub fn scenario_costs(&self, tables: &RuleTables) -> Result<Vec<f64>, TuneError> {
+        (0..self.scenarios.len())
+            .map(|i| {
+                let cfg = self.run_config(i, tables)?;
+                run_cost(&cfg, f64::INFINITY)
+                    .map(|c| c.expect("no abort without a threshold"))
+                    .map_err(|e| TuneError::Run {
+                        scenario: self.scenarios[i].name.clone(),
+                        reason: e.to_string(),
+                    })
+            })
+            .collect()
+    }
+
+    /// J summed over the scenarios for a candidate's tables; +∞ on any failure, and +∞ as
+    /// soon as the partial sum exceeds the early-abort threshold (see the module docs).
+    pub fn cost_of_tables(&self, tables: &RuleTables) -> f64 {
+        let threshold = f64::from_bits(self.threshold.load(Ordering::Relaxed));
+        let mut total = 0.0;
+        for i in 0..self.scenarios.len() {
+            let Ok(cfg) = self.run_config(i, tables) else {
+                return f64::INFINITY;
+            };
+            match run_cost(&cfg, threshold - total) {
+                Ok(Some(c)) => total += c,
+                Ok(None) | Err(_) => return f64::INFINITY,
+            }
+        }
+        sanitize_cost(total)
+    }
+
+    /// The objective of the optimisers: J of the tables that `x` encodes, +∞ if `x` does
+    /// not encode valid tables or a run fails.
+    pub fn cost(&self, x: &[i64]) -> f64 {
+        match self.problem.decode(x) {
+            Ok(tables) => self.cost_of_tables(&tables),
+            Err(_) => f64::INFINITY,
+        }
+    }
+
+    /// Sets the early-abort threshold: candidates whose partial J exceeds it cost +∞.
+    /// `f64::INFINITY` turns the abort off (the default).
+    pub fn set_abort_threshold(&self, threshold: f64) {
+        self.threshold.store(threshold.to_bits(), Ordering::Relaxed);
+    }
+}
+
+/// J of one closed-loop run of `cfg` (the runtime's [`MetricsAccumulator::cost`]); +∞ for a
+/// run that stops early or produces non-finite rows. `Ok(None)` when the partial J exceeded
+/// `abort_above` (the run was stopped there).
+pub fn run_cost(cfg: &RunConfig, abort_above: f64) -> Result<Option<f64>, RuntimeError> {
+    let parts = build_parts(cfg)?;
+    let force_limit = parts.plant.model.force_limit();
+    let mut plant = PlantSide::from_parts(cfg, parts.plant, parts.reference)?;
+    let reference = cfg.reference.build()?;
+    let mut controller = ControllerSide::from_parts(cfg, parts.controller, reference);
+    let mut acc = MetricsAccumulator::new(
+        cfg.simulation.dt,
+        cfg.metrics.settle_time,
+        cfg.metrics.scales(force_limit),
+        cfg.metrics.weights(),
+    )
+    .map_err(|e| RuntimeError::Other(format!("metrics: {e}")))?;
+    let mut aborted = false;
+    let mut k = 0u64;
+    let outcome = run_loop(&mut plant, &mut controller, |row| {
+        acc.push(row);
+        k += 1;
+        if k % ABORT_CHECK_EVERY == 0 && acc.cost() > abort_above {
+            aborted = true;
+            return Err(RuntimeError::Other("cost above the abort threshold".into()));
+        }
+        Ok(())
+    });
+    if aborted {
+        return Ok(None);
+    }
+    let metrics = acc.finish();
+    if !outcome.complete() || !metrics.complete {
+        return Ok(Some(f64::INFINITY));
+    }
+    if metrics.cost > abort_above {
+        return Ok(None);
+    }
+    Ok(Some(sanitize_cost(metrics.cost)))
+}
+
+/// Options of one tuning.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TuneOptions {
+    /// The system whose consequents are tuned.
+    pub system: System,
+    /// The scenarios J sums over.
+    pub scenario: ScenarioChoice,
+    /// Where the search starts.
+    pub start: Start,
+    /// Budget of objective evaluations (the start counts).
+    pub max_evaluations: usize,
+    /// Optional wall-time budget (makes the result machine-dependent).
+    pub max_time: Option<Duration>,
+    /// Complete or opportunistic polling.
+    pub polling: Polling,
+    /// Stop candidates early once they cannot improve (same result, faster).
+    pub early_abort: bool,
+}
+
+impl TuneOptions {
+    /// Defaults: start all-M, all scenarios, [`DEFAULT_MAX_EVALUATIONS`], opportunistic
+    /// polling, early abort on.
+    pub fn new(system: System) -> Self {
+        Self {
+            system,
+            scenario: ScenarioChoice::All,
+            start: Start::AllMedium,
+            max_evaluations: DEFAULT_MAX_EVALUATIONS,
+            max_time: None,
+            polling: Polling::Opportunistic,
+            early_abort: true,
+        }
+    }
+}
+
+/// J of the start and the tuned tables in one scenario.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ScenarioCost {
+    /// Scenario name.
+    pub scenario: String,
+    /// Whether the tuning cost included this scenario (false = validation).
+    pub tuned_on: bool,
+    /// J of the start tables.
+    pub start_cost: f64,
+    /// J of the tuned tables.
+    pub tuned_cost: f64,
+}
+
+/// The outcome of [`tune`].
+#[derive(Debug, Clone)]
+pub struct TuneOutcome {
+    /// The options used.
+    pub options: TuneOptions,
+    /// The scenarios the tuning cost summed over.
+    pub scenarios: Vec<String>,
+    /// The start tables.
+    pub start_tables: RuleTables,
+    /// The tuned tables.
+    pub tuned_tables: RuleTables,
+    /// The tuned systems (α, Γ) as the runtime builds them.
+    pub tuned_systems: (Option<Fis>, Option<Fis>),
+    /// The optimiser's result (best point, cost, history, stop reason, time).
+    pub result: SearchResult,
+    /// J of the start point (iteration 0).
+    pub start_cost: f64,
+    /// J of start and tuned tables in every scenario of the config.
+    pub per_scenario: Vec<ScenarioCost>,
+}
+
+impl TuneOutcome {
+    /// Objective evaluations per second of wall time.
+    pub fn evaluations_per_second(&self) -> f64 {
+        let s = self.result.elapsed.as_secs_f64();
+        if s > 0.0 {
+            self.result.evaluations as f64 / s
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Tunes `options.system` by pattern search from `options.start`; `observer` sees every
+/// iteration (iteration 0 = the start). Fails if the start point has no finite cost.
+pub fn tune(
+    setup: &TuneSetup,
+    options: &TuneOptions,
+    observer: &mut dyn FnMut(&IterationRecord),
+) -> Result<TuneOutcome, TuneError> {
+    if options.max_evaluations == 0 {
+        return Err(TuneError::InvalidOption {
+            option: "max_evaluations",
+            reason: "must be at least 1".into(),
+        });
+    }
+    let objective = setup.objective(options.system, &options.scenario)?;
+    let problem = objective.problem();
+    let start_tables = problem.start_tables(options.start);
+    let x0 = problem.start(options.start);
+    let mut search_options = problem.search_options();
+    search_options.max_evaluations = options.max_evaluations;
+    search_options.max_time = options.max_time;
+    search_options.polling = options.polling;
+    search_options.batch_size = DEFAULT_BATCH_SIZE;
+    let search = PatternSearch::new(search_options)?;
+    let early_abort = options.early_abort;
+    let result = search.minimize(
+        |x: &[i64]| objective.cost(x),
+        &x0,
+        &mut |record: &IterationRecord| {
+            // The incumbent only changes between polls: the threshold of the next poll.
+            if early_abort {
+                objective.set_abort_threshold(record.best_cost);
+            }
+            observer(record);
+        },
+    )?;
+    let start_cost = result.history.first().map_or(f64::NAN, |r| r.best_cost);
+    if !start_cost.is_finite() {
+        return Err(TuneError::Run {
+            scenario: objective.scenario_names().join("+"),
+            reason: format!(
+                "the start tables ({}) have no finite cost",
+                options.start.name()
+            ),
+        });
+    }
+    let tuned_tables = problem.decode(&result.best_x)?;
+    let tuned_systems = objective.systems(&tuned_tables)?;
+    let everywhere = setup.objective(options.system, &ScenarioChoice::All)?;
+    let start_costs = everywhere.scenario_costs(&start_tables)?;
+    let tuned_costs = everywhere.scenario_costs(&tuned_tables)?;
+    let tuned_on = objective.scenario_names();
+    let per_scenario = everywhere
+        .scenario_names()
+        .iter()
+        .zip(start_costs.iter().zip(&tuned_costs))
+        .map(|(name, (&start_cost, &tuned_cost))| ScenarioCost {
+            scenario: (*name).to_string(),
+            tuned_on: tuned_on.contains(name),
+            start_cost,
+            tuned_cost,
+        })
+        .collect();
+    Ok(TuneOutcome {
+        options: options.clone(),
+        scenarios: tuned_on.iter().map(|s| s.to_string()).collect(),
+        start_tables,
+        tuned_tables,
+        tuned_systems,
+        result,
+        start_cost,
+        per_scenario,
+    })
+}
+
+/// The tuned table(s) next to the start table(s), printed like the paper's Tables 1–2.
+pub fn format_tables(outcome: &TuneOutcome) -> String {
+    let mut s = String::new();
+    for (symbol, start, tuned) in [
+        (
+            "alpha",
+            outcome.start_tables.alpha,
+            outcome.tuned_tables.alpha,
+        ),
+        (
+            "Gamma",
+            outcome.start_tables.gamma,
+            outcome.tuned_tables.gamma,
+        ),
+    ] {
+        let (Some(start), Some(tuned)) = (start, tuned) else {
+            continue;
+        };
+        let left = paper::format_table(&tuned);
+        let right = paper::format_table(&start);
+        s.push_str(&format!(
+            "{:<32}{}\n",
+            format!("{symbol} (tuned)"),
+            format!("{symbol} (start: {})", outcome.options.start.name())
+        ));
+        for (l, r) in left.lines().zip(right.lines()) {
+            s.push_str(&format!("{l:<32}{r}\n"));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// `summary.json` of a tuning.
+#[derive(Debug, Serialize)]
+struct Summary<'a> {
+    system: &'static str,
+    start: &'static str,
+    scenarios: &'a [String],
+    optimizer: &'static str,
+    polling: &'static str,
+    max_evaluations: usize,
+    start_cost: f64,
+    final_cost: f64,
+    improvement_percent: f64,
+    evaluations: usize,
+    iterations: usize,
+    evaluations_per_second: f64,
+    elapsed_s: f64,
+    stop_reason: &'static str,
+    alpha_table: Option<RuleTable>,
+    gamma_table: Option<RuleTable>,
+    per_scenario: &'a [ScenarioCost],
+}
+
+/// The files [`write_results`] wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TuneFiles {
+    /// `tuned_alpha.fis` and/or `tuned_gamma.fis`.
+    pub fis: Vec<PathBuf>,
+    /// `table.txt`.
+    pub table: PathBuf,
+    /// `history.csv`.
+    pub history: PathBuf,
+    /// `convergence.png`.
+    pub convergence: PathBuf,
+    /// `surface_alpha.png/.csv` and/or `surface_gamma.png/.csv`.
+    pub surfaces: Vec<PathBuf>,
+    /// `summary.json`.
+    pub summary: PathBuf,
+}
+
+/// Writes the results of a tuning into `dir`: `tuned_<alpha|gamma>.fis`, `table.txt`,
+/// `history.csv`, `convergence.png`, `surface_<alpha|gamma>.png/.csv`, `summary.json`.
+pub fn write_results(outcome: &TuneOutcome, dir: &Path) -> Result<TuneFiles, TuneError> {
+    std::fs::create_dir_all(dir).map_err(|e| TuneError::file(dir, e))?;
+    let mut fis_files = Vec::new();
+    let mut surfaces = Vec::new();
+    let (alpha, gamma) = &outcome.tuned_systems;
+    for (fis, name) in [(alpha, "alpha"), (gamma, "gamma")] {
+        let Some(fis) = fis else { continue };
+        let path = dir.join(format!("tuned_{name}.fis"));
+        fis.write_file(&path)
+            .map_err(|e| TuneError::file(&path, e))?;
+        fis_files.push(path);
+        let written = crate::fis_surface::write_surface(fis, SURFACE_POINTS, dir)
+            .map_err(|e| TuneError::file(dir, e))?;
+        for f in written {
+            surfaces.push(f.png);
+            surfaces.push(f.csv);
+        }
+    }
+    let table = dir.join("table.txt");
+    std::fs::write(&table, format_tables(outcome)).map_err(|e| TuneError::file(&table, e))?;
+    let history = dir.join("history.csv");
+    let file = std::fs::File::create(&history).map_err(|e| TuneError::file(&history, e))?;
+    write_history_csv(&outcome.result.history, std::io::BufWriter::new(file))
+        .map_err(|e| TuneError::file(&history, e))?;
+    let convergence = dir.join("convergence.png");
+    plot_convergence(&outcome.result.history, outcome, &convergence)?;
+    let summary = dir.join("summary.json");
+    let final_cost = outcome.result.best_cost;
+    let s = Summary {
+        system: outcome.options.system.name(),
+        start: outcome.options.start.name(),
+        scenarios: &outcome.scenarios,
+        optimizer: "pattern-search",
+        polling: match outcome.options.polling {
+            Polling::Complete => "complete",
+            Polling::Opportunistic => "opportunistic",
+        },
+        max_evaluations: outcome.options.max_evaluations,
+        start_cost: outcome.start_cost,
+        final_cost,
+        improvement_percent: 100.0 * (1.0 - final_cost / outcome.start_cost),
+        evaluations: outcome.result.evaluations,
+        iterations: outcome.result.iterations,
+        evaluations_per_second: outcome.evaluations_per_second(),
+        elapsed_s: outcome.result.elapsed.as_secs_f64(),
+        stop_reason: outcome.result.stop_reason.describe(),
+        alpha_table: outcome.tuned_tables.alpha,
+        gamma_table: outcome.tuned_tables.gamma,
+        per_scenario: &outcome.per_scenario,
+    };
+    let text = serde_json::to_string_pretty(&s).map_err(|e| TuneError::file(&summary, e))?;
+    std::fs::write(&summary, text + "\n").map_err(|e| TuneError::file(&summary, e))?;
+    Ok(TuneFiles {
+        fis: fis_files,
+        table,
+        history,
+        convergence,
+        surfaces,
+        summary,
+    })
+}
+
+/// Best cost over the iterations (the paper's Figs 9–10), as a PNG.
+fn plot_convergence(
+    history: &[IterationRecord],
+    outcome: &TuneOutcome,
+    path: &Path,
+) -> Result<(), TuneError> {
+    let err = |e: &dyn std::fmt::Display| TuneError::file(path, e);
+    let points: Vec<(f64, f64)> = history
+        .iter()
+        .filter(|r| r.best_cost.is_finite())
+        .map(|r| (r.iteration as f64, r.best_cost))
+        .collect();
+    let last = points.last().map_or(1.0, |p| p.0).max(1.0);
+    let (lo, hi) = points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.1), b.max(p.1))
+        });
+    let (lo, hi) = if lo.is_finite() && hi > lo {
+        let pad = 0.05 * (hi - lo);
+        (lo - pad, hi + pad)
+    } else if lo.is_finite() {
+        (lo - 0.5 * lo.abs().max(1e-9), hi + 0.5 * hi.abs().max(1e-9))
+    } else {
+        (0.0, 1.0)
+    };
+    let root = BitMapBackend::new(path, (1000, 640)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let title = format!(
+        "Convergence: {} on {} (start {}, {} evaluations)",
+        system_label(outcome.options.system),
+        outcome.scenarios.join(" + "),
+        outcome.options.start.name(),
+        outcome.result.evaluations
+    );
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 24))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.0..last, lo..hi)
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("iteration")
+        .y_desc("best cost J")
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 18))
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(205, 205, 205))
+        .draw()
+        .map_err(|e| err(&e))?;
+    let blue = RGBColor(31, 119, 180);
+    chart
+        .draw_series(LineSeries::new(
+            points.iter().copied(),
+            blue.stroke_width(3),
+        ))
+        .map_err(|e| err(&e))?;
+    chart
+        .draw_series(
+            points
+                .iter()
+                .map(|&p| Circle::new(p, 4, ShapeStyle::from(blue).filled())),
+        )
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
+
+/// `α`, `Γ` or `αΓ`.
+fn system_label(system: System) -> &'static str {
+    match system {
+        System::Alpha => "α",
+        System::Gamma => "Γ",
+        System::Both => "αΓ",
+    }
+}
