@@ -1,0 +1,301 @@
+//! Rule-consequent tuning against the closed loop (issue 5): the cost never rises, a tuned
+//! `.fis` file reproduces the tuned cost, the early abort and the thread count do not change
+//! the search, the objective's J is the experiment's J, and bad input is rejected.
+
+use std::path::Path;
+
+use stewart_fuzzy::Fis;
+use stewart_fuzzy::paper::{self, GAMMA_TABLE};
+use stewart_runtime::execute::run_to_dir;
+use stewart_runtime::experiment::Experiment;
+use stewart_runtime::tune::{
+    ScenarioChoice, TuneError, TuneOptions, TuneOutcome, TuneSetup, run_cost, tune, write_results,
+};
+use stewart_tuning::{IterationRecord, Polling, RuleTables, Start, System};
+
+/// The paper experiment shortened to `duration` seconds.
+fn setup(duration: f64) -> TuneSetup {
+    let mut s = TuneSetup::paper().unwrap();
+    s.set_duration(duration).unwrap();
+    s
+}
+
+fn options(system: System, start: Start, budget: usize) -> TuneOptions {
+    TuneOptions {
+        scenario: ScenarioChoice::Named("rotational".into()),
+        start,
+        max_evaluations: budget,
+        ..TuneOptions::new(system)
+    }
+}
+
+fn run(setup: &TuneSetup, options: &TuneOptions) -> (TuneOutcome, Vec<IterationRecord>) {
+    let mut seen = Vec::new();
+    let outcome = tune(setup, options, &mut |r: &IterationRecord| {
+        seen.push(r.clone())
+    })
+    .unwrap();
+    (outcome, seen)
+}
+
+#[test]
+fn tuned_cost_is_never_above_the_start_and_is_the_cost_of_the_tuned_tables() {
+    let s = setup(2.0);
+    for (system, start) in [
+        (System::Gamma, Start::AllMedium),
+        (System::Alpha, Start::Paper),
+        (System::Both, Start::AllMedium),
+    ] {
+        let (outcome, seen) = run(&s, &options(system, start, 24));
+        let r = &outcome.result;
+        assert!(r.best_cost.is_finite());
+        assert!(
+            r.best_cost <= outcome.start_cost,
+            "{system:?} from {start:?}: {} > {}",
+            r.best_cost,
+            outcome.start_cost
+        );
+        assert!(r.evaluations <= 24);
+        // The best cost never rises along the history, and the observer saw every record.
+        assert_eq!(seen, r.history);
+        for w in r.history.windows(2) {
+            assert!(w[1].best_cost <= w[0].best_cost);
+        }
+        // Re-running the tuned tables from scratch gives the reported cost, bit for bit.
+        let tuned = &outcome.per_scenario[0];
+        assert_eq!(tuned.scenario, "rotational");
+        assert!(tuned.tuned_on);
+        assert_eq!(tuned.tuned_cost, r.best_cost);
+        assert_eq!(tuned.start_cost, outcome.start_cost);
+        assert!(!outcome.per_scenario[1].tuned_on);
+        let problem = stewart_tuning::RuleConsequentProblem::new(system);
+        assert_eq!(problem.encode(&outcome.tuned_tables).unwrap(), r.best_x);
+    }
+}
+
+#[test]
+fn a_tuned_fis_file_reads_back_and_gives_the_same_closed_loop_cost() {
+    let s = setup(2.0);
+    let (outcome, _) = run(&s, &options(System::Both, Start::Paper, 16));
+    let dir = tempfile::tempdir().unwrap();
+    let files = write_results(&outcome, dir.path()).unwrap();
+    assert_eq!(files.fis.len(), 2);
+    let alpha_path = dir.path().join("tuned_alpha.fis");
+    let gamma_path = dir.path().join("tuned_gamma.fis");
+    let alpha = Fis::read_file(&alpha_path).unwrap();
+    let gamma = Fis::read_file(&gamma_path).unwrap();
+    assert_eq!(paper::rule_table(&alpha), outcome.tuned_tables.alpha);
+    assert_eq!(paper::rule_table(&gamma), outcome.tuned_tables.gamma);
+    assert_eq!(alpha.output_range(0), paper::ALPHA_RANGE);
+    assert_eq!(gamma.output_range(0), paper::GAMMA_RANGE);
+
+    // The same controller with both systems read from the files.
+    let objective = s
+        .objective(System::Both, &ScenarioChoice::Named("rotational".into()))
+        .unwrap();
+    let mut controller = objective.controller_table(&RuleTables {
+        alpha: None,
+        gamma: None,
+    });
+    let scheduler = controller
+        .get_mut("scheduler")
+        .and_then(toml::Value::as_table_mut)
+        .unwrap();
+    for (key, path) in [("alpha_fis", &alpha_path), ("gamma_fis", &gamma_path)] {
+        scheduler.insert(key.into(), toml::Value::String(path.display().to_string()));
+    }
+    let table = objective.run_table(0, controller);
+    let cfg = stewart_runtime::config::RunConfig::from_table(table, Path::new(".")).unwrap();
+    let cost = run_cost(&cfg, f64::INFINITY).unwrap().unwrap();
+    assert_eq!(cost, outcome.result.best_cost);
+
+    for f in files.surfaces.iter().chain([&files.convergence]) {
+        assert!(f.exists(), "{}", f.display());
+    }
+    let png = std::fs::read(&files.convergence).unwrap();
+    assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"));
+    let history = std::fs::read_to_string(&files.history).unwrap();
+    assert_eq!(history.lines().count(), 1 + outcome.result.history.len());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&files.summary).unwrap()).unwrap();
+    assert_eq!(summary["final_cost"], outcome.result.best_cost);
+    assert_eq!(summary["evaluations"], outcome.result.evaluations);
+    let table = std::fs::read_to_string(&files.table).unwrap();
+    assert!(table.contains("alpha (tuned)") && table.contains("Gamma (tuned)"));
+}
+
+#[test]
+fn early_abort_and_the_thread_count_do_not_change_the_search() {
+    let s = setup(1.0);
+    let in_pool = |threads: usize, opts: &TuneOptions| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| run(&s, opts).0)
+    };
+    for polling in [Polling::Complete, Polling::Opportunistic] {
+        let base = TuneOptions {
+            polling,
+            ..options(System::Gamma, Start::Paper, 30)
+        };
+        let want = in_pool(2, &base);
+        assert!(
+            want.result.best_cost < want.start_cost,
+            "{polling:?} made progress"
+        );
+        for threads in [1, 2] {
+            for early_abort in [true, false] {
+                let o = TuneOptions {
+                    early_abort,
+                    ..base.clone()
+                };
+                let got = in_pool(threads, &o);
+                let what = format!("{polling:?}, {threads} threads, abort {early_abort}");
+                assert_eq!(got.result.best_x, want.result.best_x, "{what}");
+                assert_eq!(got.result.history, want.result.history, "{what}");
+                assert_eq!(got.result.stop_reason, want.result.stop_reason, "{what}");
+                assert_eq!(got.per_scenario, want.per_scenario, "{what}");
+            }
+        }
+    }
+}
+
+#[test]
+fn all_m_start_costs_what_the_fixed_smc_costs_and_the_objective_is_the_experiment_cost() {
+    let s = setup(2.0);
+    let objective = s.objective(System::Gamma, &ScenarioChoice::All).unwrap();
+    let all_m = objective.problem().start_tables(Start::AllMedium);
+    let paper_gamma = RuleTables {
+        alpha: None,
+        gamma: Some(GAMMA_TABLE),
+    };
+    let fuzzy_all_m = objective.scenario_costs(&all_m).unwrap();
+    let fuzzy_paper = objective.scenario_costs(&paper_gamma).unwrap();
+    // The same runs through the experiment path (`stewart paper`), logs written.
+    let mut exp = Experiment::paper();
+    exp.set_duration(2.0).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    for (k, scenario) in ["rotational", "vertical"].iter().enumerate() {
+        let cost_of = |controller: &str| {
+            let run = exp
+                .runs
+                .iter()
+                .find(|r| r.scenario == *scenario && r.controller == controller)
+                .unwrap();
+            let out = dir.path().join(scenario).join(controller);
+            run_to_dir(&run.config, &out, &|_| {}).unwrap().metrics.cost
+        };
+        let smc = cost_of("SMC");
+        assert!(
+            (fuzzy_all_m[k] - smc).abs() <= 1e-9 * smc,
+            "{scenario}: all-M {} vs SMC {smc}",
+            fuzzy_all_m[k]
+        );
+        // One cost definition: the tuning objective gives the experiment's J bit for bit.
+        assert_eq!(fuzzy_paper[k], cost_of("Gamma"), "{scenario}");
+    }
+    assert_eq!(
+        objective.cost_of_tables(&paper_gamma),
+        fuzzy_paper[0] + fuzzy_paper[1]
+    );
+    assert_eq!(
+        objective.cost(&objective.problem().start(Start::Paper)),
+        fuzzy_paper[0] + fuzzy_paper[1]
+    );
+    // Vectors that encode no valid table cost +∞ instead of failing.
+    assert_eq!(objective.cost(&[3; 24]), f64::INFINITY);
+    assert_eq!(objective.cost(&[0; 25]), f64::INFINITY);
+}
+
+#[test]
+fn early_abort_stops_a_run_once_its_partial_cost_exceeds_the_threshold() {
+    let s = setup(2.0);
+    let objective = s
+        .objective(System::Gamma, &ScenarioChoice::Named("rotational".into()))
+        .unwrap();
+    let x = objective.problem().start(Start::Paper);
+    let full = objective.cost(&x);
+    objective.set_abort_threshold(0.5 * full);
+    assert_eq!(objective.cost(&x), f64::INFINITY);
+    objective.set_abort_threshold(full);
+    assert_eq!(objective.cost(&x), full);
+    objective.set_abort_threshold(f64::INFINITY);
+    assert_eq!(objective.cost(&x), full);
+}
+
+#[test]
+fn a_run_config_file_is_one_scenario_named_run() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/paper.toml");
+    let mut s = TuneSetup::load(&path).unwrap();
+    assert_eq!(s.scenario_names(), ["run"]);
+    s.set_duration(0.5).unwrap();
+    // The template's fuzzy scheduler loses its .fis files; the candidate's tables replace them.
+    let objective = s.objective(System::Gamma, &ScenarioChoice::All).unwrap();
+    let t = objective.controller_table(&RuleTables {
+        alpha: None,
+        gamma: Some(GAMMA_TABLE),
+    });
+    let scheduler = t["scheduler"].as_table().unwrap();
+    assert!(!scheduler.contains_key("alpha_fis") && !scheduler.contains_key("gamma_fis"));
+    assert_eq!(scheduler["type"].as_str(), Some("fuzzy"));
+    assert!(scheduler.contains_key("gamma_table"));
+    assert!(
+        objective
+            .cost(&objective.problem().start(Start::Paper))
+            .is_finite()
+    );
+}
+
+#[test]
+fn bad_input_gives_typed_errors() {
+    let mut s = setup(0.5);
+    let err = s
+        .objective(System::Alpha, &ScenarioChoice::Named("sideways".into()))
+        .unwrap_err();
+    match &err {
+        TuneError::UnknownScenario { name, known } => {
+            assert_eq!(name, "sideways");
+            assert_eq!(known, "rotational, vertical");
+        }
+        other => panic!("unexpected {other:?}"),
+    }
+    for d in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(matches!(
+            s.set_duration(d),
+            Err(TuneError::InvalidOption {
+                option: "duration",
+                ..
+            })
+        ));
+    }
+    let zero = TuneOptions {
+        max_evaluations: 0,
+        ..TuneOptions::new(System::Gamma)
+    };
+    assert!(matches!(
+        tune(&s, &zero, &mut |_| {}),
+        Err(TuneError::InvalidOption {
+            option: "max_evaluations",
+            ..
+        })
+    ));
+    let missing = TuneSetup::load(Path::new("/nonexistent/experiment.toml")).unwrap_err();
+    assert!(matches!(missing, TuneError::Config(_)), "{missing}");
+    let broken = TuneSetup::from_toml_str("[simulation]\nduration = 'long'\n", Path::new("."));
+    assert!(matches!(broken, Err(TuneError::Config(_))));
+    // A start point that cannot run (an unreachable initial pose) is an error, not a result.
+    let text = stewart_runtime::experiment::PAPER_EXPERIMENT.replace(
+        "initial_pose = [0.0, 0.0, 0.25",
+        "initial_pose = [0.0, 0.0, 5.0",
+    );
+    let mut bad = TuneSetup::from_toml_str(&text, Path::new("configs")).unwrap();
+    bad.set_duration(0.2).unwrap();
+    match tune(&bad, &TuneOptions::new(System::Gamma), &mut |_| {}) {
+        Err(TuneError::Run { scenario, reason }) => {
+            assert_eq!(scenario, "rotational+vertical");
+            assert!(reason.contains("no finite cost"), "{reason}");
+        }
+        other => panic!("unexpected {other:?}"),
+    }
+}
