@@ -21,8 +21,9 @@ pub struct TuneArgs {
     /// The system whose 25 (or 50) rule consequents are tuned: alpha, gamma or both.
     #[arg(long)]
     system: System,
-    /// Scenario the cost J is computed on: a scenario name of the config, or `all` (the sum).
-    #[arg(long, default_value = "all")]
+    /// Scenario the cost J is computed on: a scenario name of the config, `first` (the
+    /// config's first, `rotational` for the paper) or `all` (J summed over all of them).
+    #[arg(long, default_value = "first")]
     scenario: ScenarioChoice,
     /// Start tables: `paper` (Tables 1-2) or `all-m` (every rule M = the fixed SMC).
     #[arg(long, default_value = "all-m")]

@@ -39,9 +39,10 @@ use crate::metrics::MetricsAccumulator;
 use crate::sim::{ControllerSide, PlantSide, build_parts, run_loop};
 use crate::{ConfigError, RuntimeError};
 
-/// Default evaluation budget of `stewart tune`: a full tuning of one system on one 10-s
-/// scenario of the paper fits in 2 minutes on a 2-core machine (see BENCHMARKS.md).
-pub const DEFAULT_MAX_EVALUATIONS: usize = 1500;
+/// Default evaluation budget of `stewart tune`: enough for the 25-variable searches (≈ 400
+/// evaluations) and the 50-variable αΓ search (≈ 1600) of the paper's rotational scenario
+/// to converge, and at most 2 minutes on a 2-core machine (see BENCHMARKS.md).
+pub const DEFAULT_MAX_EVALUATIONS: usize = 2000;
 
 /// Opportunistic polling evaluates this many new poll points together (a fixed option, not
 /// the thread count, so the result does not depend on the machine).
@@ -108,6 +109,8 @@ impl TuneError {
 /// Which scenarios of the config the objective sums over.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum ScenarioChoice {
+    /// The config's first scenario (`rotational` in the paper experiment).
+    First,
     /// Every scenario, in config order.
     All,
     /// One scenario by name.
@@ -117,12 +120,12 @@ pub enum ScenarioChoice {
 impl std::str::FromStr for ScenarioChoice {
     type Err = std::convert::Infallible;
 
-    /// `all` (any case) or a scenario name; the name is checked against a config later.
+    /// `all`, `first` (any case) or a scenario name; a name is checked against a config later.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Ok(if s.eq_ignore_ascii_case("all") {
-            Self::All
-        } else {
-            Self::Named(s.to_owned())
+        Ok(match s.to_ascii_lowercase().as_str() {
+            "all" => Self::All,
+            "first" => Self::First,
+            _ => Self::Named(s.to_owned()),
         })
     }
 }
@@ -130,6 +133,7 @@ impl std::str::FromStr for ScenarioChoice {
 impl std::fmt::Display for ScenarioChoice {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
+            Self::First => f.write_str("first"),
             Self::All => f.write_str("all"),
             Self::Named(n) => f.write_str(n),
         }
@@ -308,6 +312,7 @@ impl TuneSetup {
     ) -> Result<ClosedLoopObjective, TuneError> {
         let scenarios: Vec<Scenario> = match choice {
             ScenarioChoice::All => self.scenarios.clone(),
+            ScenarioChoice::First => self.scenarios.iter().take(1).cloned().collect(),
             ScenarioChoice::Named(name) => {
                 let s = self
                     .scenarios
@@ -320,6 +325,9 @@ impl TuneSetup {
                 vec![s.clone()]
             }
         };
+        if scenarios.is_empty() {
+            return Err(ConfigError::new("scenario", "the config has no scenarios").into());
+        }
         let objective = ClosedLoopObjective {
             problem: RuleConsequentProblem::new(system),
             scenarios,
@@ -553,12 +561,12 @@ pub struct TuneOptions {
 }
 
 impl TuneOptions {
-    /// Defaults: start all-M, all scenarios, [`DEFAULT_MAX_EVALUATIONS`], opportunistic
-    /// polling, early abort on.
+    /// Defaults: start all-M, the config's first scenario (tune on one, check on the others),
+    /// [`DEFAULT_MAX_EVALUATIONS`], opportunistic polling, early abort on.
     pub fn new(system: System) -> Self {
         Self {
             system,
-            scenario: ScenarioChoice::All,
+            scenario: ScenarioChoice::First,
             start: Start::AllMedium,
             max_evaluations: DEFAULT_MAX_EVALUATIONS,
             max_time: None,
@@ -866,9 +874,11 @@ fn plot_convergence(
         .y_label_area_size(80)
         .build_cartesian_2d(0.0..last, lo..hi)
         .map_err(|e| err(&e))?;
+    let x_fmt = |v: &f64| format!("{v:.0}");
     chart
         .configure_mesh()
         .x_desc("iteration")
+        .x_label_formatter(&x_fmt)
         .y_desc("best cost J")
         .label_style(("sans-serif", 16))
         .axis_desc_style(("sans-serif", 18))
