@@ -74,7 +74,9 @@ fn integrate(
     n += 1;
     if imp_min {
         for s in sets {
-            if s.1 != 0.0 {
+            // A kink only where the line crosses the clip level inside (p, q).
+            let (vp, vq) = (s.0 + s.1 * p, s.0 + s.1 * q);
+            if (vp - s.2) * (vq - s.2) < 0.0 {
                 let x = (s.2 - s.0) / s.1;
                 if x > p && x < q {
                     pts[n] = x;
@@ -136,7 +138,7 @@ pub(crate) fn centroid(fis: &Fis, j: usize, scratch: &mut FisScratch) -> Option<
     let sets = &mut scratch.sets;
     sets.clear();
     for &(ri, w) in &scratch.fired {
-        let c = d.rules[ri as usize].consequents[j];
+        let c = fis.plan.consequents[ri as usize * d.outputs.len() + j];
         if c == 0 {
             continue;
         }
@@ -152,8 +154,14 @@ pub(crate) fn centroid(fis: &Fis, j: usize, scratch: &mut FisScratch) -> Option<
     if sets.is_empty() {
         return None;
     }
+    let bit = |m: usize| 1u64 << m.min(63);
+    let any_neg = sets.iter().any(|s| s.1);
+    let fired = sets.iter().fold(0u64, |acc, s| acc | bit(s.0));
     let (mut area, mut moment) = (0.0, 0.0);
     for (i, win) in ep.bounds.windows(2).enumerate() {
+        if !any_neg && ep.masks[i] & fired == 0 {
+            continue;
+        }
         let lines = &ep.lines[i * nm..(i + 1) * nm];
         let local = &mut scratch.lines;
         local.clear();

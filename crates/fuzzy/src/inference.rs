@@ -3,7 +3,8 @@
 
 use crate::errors::FuzzyError;
 use crate::exact_centroid;
-use crate::operators::{AggMethod, Defuzz, FisKind, OrMethod};
+use crate::membership::trimf;
+use crate::operators::{AggMethod, AndMethod, Defuzz, FisKind, OrMethod};
 use crate::system::{Connection, Fis};
 
 /// n inputs → m outputs; the hot path writes into caller-owned outputs and does not allocate.
@@ -183,25 +184,54 @@ impl Fis {
             let part = &g.inputs[i];
             let peaks = &part.peaks;
             let last = peaks.len() - 1;
-            let mfs = &d.inputs[i].mfs;
+            let mu = |k: usize| {
+                let [a, b, c] = part.tri[k];
+                trimf(x, a, b, c)
+            };
             if x < peaks[0] || last == 0 {
-                let m = part.order[0];
-                scratch.active[i][0] = (m, mfs[m].mf.eval(x));
+                scratch.active[i][0] = (part.order[0], mu(0));
                 scratch.n_active[i] = 1;
             } else if x >= peaks[last] {
-                let m = part.order[last];
-                scratch.active[i][0] = (m, mfs[m].mf.eval(x));
+                scratch.active[i][0] = (part.order[last], mu(last));
                 scratch.n_active[i] = 1;
             } else {
                 // peaks[s] <= x < peaks[s + 1]
                 let s = peaks.partition_point(|&p| p <= x) - 1;
-                let (m0, m1) = (part.order[s], part.order[s + 1]);
-                scratch.active[i][0] = (m0, mfs[m0].mf.eval(x));
-                scratch.active[i][1] = (m1, mfs[m1].mf.eval(x));
+                scratch.active[i][0] = (part.order[s], mu(s));
+                scratch.active[i][1] = (part.order[s + 1], mu(s + 1));
                 scratch.n_active[i] = 2;
             }
         }
         scratch.fired.clear();
+        if n == 2 {
+            // The common two-input case without the combination counter.
+            let prod = d.and_method == AndMethod::Prod;
+            let (a0, a1) = (scratch.active[0], scratch.active[1]);
+            let (n0, n1) = (scratch.n_active[0] as usize, scratch.n_active[1] as usize);
+            let (s0, s1) = (g.strides[0], g.strides[1]);
+            for &(m0, mu0) in &a0[..n0] {
+                if mu0 == 0.0 {
+                    continue;
+                }
+                for &(m1, mu1) in &a1[..n1] {
+                    if mu1 == 0.0 {
+                        continue;
+                    }
+                    let cell = m0 * s0 + m1 * s1;
+                    let (start, end) =
+                        (g.cell_start[cell] as usize, g.cell_start[cell + 1] as usize);
+                    // Same value as the general fold from 1.0: min(mu0, mu1) or (1·mu0)·mu1.
+                    let acc = if prod { mu0 * mu1 } else { mu0.min(mu1) };
+                    for &(ri, weight) in &g.cell_rules[start..end] {
+                        let w = acc * weight;
+                        if w > 0.0 {
+                            scratch.fired.push((ri, w));
+                        }
+                    }
+                }
+            }
+            return;
+        }
         'combo: for combo in 0..(1usize << n) {
             let mut cell = 0;
             for i in 0..n {
@@ -221,8 +251,8 @@ impl Fis {
                 acc = d.and_method.apply(acc, scratch.active[i][bit].1);
             }
             if acc > 0.0 {
-                for &ri in &g.cell_rules[start..end] {
-                    let w = acc * d.rules[ri as usize].weight;
+                for &(ri, weight) in &g.cell_rules[start..end] {
+                    let w = acc * weight;
                     if w > 0.0 {
                         scratch.fired.push((ri, w));
                     }
@@ -282,12 +312,13 @@ impl Fis {
     /// General aggregation of output `j` over all samples into `scratch.agg`.
     fn aggregate_full(&self, j: usize, scratch: &mut FisScratch) {
         let d = &self.def;
+        let nout = d.outputs.len();
         let op = &self.plan.outputs[j];
         let n = op.xs.len();
         let agg = &mut scratch.agg[..n];
         agg.fill(0.0);
         for &(ri, w) in &scratch.fired {
-            let c = d.rules[ri as usize].consequents[j];
+            let c = self.plan.consequents[ri as usize * nout + j];
             if c == 0 {
                 continue;
             }
@@ -305,12 +336,13 @@ impl Fis {
     /// levels and visits only the support of fired sets (same result up to rounding).
     fn defuzzify_output(&self, j: usize, scratch: &mut FisScratch, fast: bool) -> f64 {
         let d = &self.def;
+        let nout = d.outputs.len();
         let var = &d.outputs[j];
         let mid = 0.5 * (var.range.0 + var.range.1);
         if d.kind == FisKind::Sugeno {
             let (mut num, mut den) = (0.0, 0.0);
             for &(ri, w) in &scratch.fired {
-                let c = d.rules[ri as usize].consequents[j];
+                let c = self.plan.consequents[ri as usize * nout + j];
                 if c <= 0 {
                     continue;
                 }
@@ -339,7 +371,7 @@ impl Fis {
             let levels = &mut scratch.levels[..nm];
             levels.fill(0.0);
             for &(ri, w) in &scratch.fired {
-                let c = d.rules[ri as usize].consequents[j];
+                let c = self.plan.consequents[ri as usize * nout + j];
                 if c > 0 {
                     let l = &mut levels[c as usize - 1];
                     if w > *l {

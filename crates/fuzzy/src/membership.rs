@@ -34,6 +34,20 @@ pub enum MembershipFunction {
     Linear(Vec<f64>),
 }
 
+/// MATLAB `trimf`: 0 outside (a, c), linear slopes inside, exactly 1 at b.
+#[inline(always)]
+pub(crate) fn trimf(x: f64, a: f64, b: f64, c: f64) -> f64 {
+    if x == b {
+        1.0
+    } else if x <= a || x >= c {
+        0.0
+    } else if x < b {
+        (x - a) / (b - a)
+    } else {
+        (c - x) / (c - b)
+    }
+}
+
 /// MATLAB `sigmf`.
 #[inline]
 fn sigmoid(x: f64, a: f64, c: f64) -> f64 {
@@ -252,18 +266,7 @@ impl MembershipFunction {
     #[inline]
     pub fn eval(&self, x: f64) -> f64 {
         match *self {
-            Self::Trimf([a, b, c]) => {
-                // MATLAB trimf: 0 outside (a, c), slopes inside, exactly 1 at b.
-                if x == b {
-                    1.0
-                } else if x <= a || x >= c {
-                    0.0
-                } else if x < b {
-                    (x - a) / (b - a)
-                } else {
-                    (c - x) / (c - b)
-                }
-            }
+            Self::Trimf([a, b, c]) => trimf(x, a, b, c),
             Self::Trapmf([a, b, c, d]) => {
                 let y1 = if x >= b {
                     1.0

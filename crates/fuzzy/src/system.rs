@@ -149,6 +149,8 @@ impl FisDefinition {
 pub(crate) struct PartitionInput {
     pub peaks: Vec<f64>,
     pub order: Vec<usize>,
+    /// trimf parameters in peak order.
+    pub tri: Vec<[f64; 3]>,
 }
 
 /// The grid fast path: inputs are trimf partitions (at most two adjacent sets are non-zero at
@@ -158,9 +160,9 @@ pub(crate) struct PartitionInput {
 pub(crate) struct GridPlan {
     pub inputs: Vec<PartitionInput>,
     pub strides: Vec<usize>,
-    /// Rules of cell i are `cell_rules[cell_start[i]..cell_start[i + 1]]`.
+    /// Rules of cell i are `cell_rules[cell_start[i]..cell_start[i + 1]]`, as (index, weight).
     pub cell_start: Vec<u32>,
-    pub cell_rules: Vec<u32>,
+    pub cell_rules: Vec<(u32, f64)>,
 }
 
 /// Linear pieces of one output's MFs for the exact centroid.
@@ -170,6 +172,8 @@ pub(crate) struct ExactPlan {
     pub bounds: Vec<f64>,
     /// `(alpha, beta)` of μ = alpha + beta·x per interval (row) and MF (column).
     pub lines: Vec<(f64, f64)>,
+    /// Per interval, bit m set when MF m is not identically zero there (MFs 64+ always set).
+    pub masks: Vec<u64>,
 }
 
 /// Precomputed data of one output.
@@ -189,6 +193,8 @@ pub(crate) struct OutputPlan {
 #[derive(Debug, Clone)]
 pub(crate) struct Plan {
     pub outputs: Vec<OutputPlan>,
+    /// Rule consequents, rule-major (`n_rules × n_outputs`).
+    pub consequents: Vec<i32>,
     pub grid: Option<GridPlan>,
     /// Implication min and aggregation max with no NOT consequents: rules sharing a
     /// consequent combine into one clip level.
@@ -440,6 +446,7 @@ fn grid_plan(def: &FisDefinition) -> Option<GridPlan> {
         inputs.push(PartitionInput {
             peaks: tri.iter().map(|t| t.1[1]).collect(),
             order: tri.iter().map(|t| t.0).collect(),
+            tri: tri.iter().map(|t| t.1).collect(),
         });
     }
     let mut strides = Vec::with_capacity(def.inputs.len());
@@ -466,10 +473,10 @@ fn grid_plan(def: &FisDefinition) -> Option<GridPlan> {
         counts[i + 1] += counts[i];
     }
     let mut fill = counts.clone();
-    let mut cell_rules = vec![0u32; def.rules.len()];
+    let mut cell_rules = vec![(0u32, 0.0); def.rules.len()];
     for (ri, r) in def.rules.iter().enumerate() {
         let c = cell_of(r);
-        cell_rules[fill[c] as usize] = ri as u32;
+        cell_rules[fill[c] as usize] = (ri as u32, r.weight);
         fill[c] += 1;
     }
     Some(GridPlan {
@@ -489,18 +496,29 @@ fn exact_plan(v: &Variable) -> ExactPlan {
     bounds.sort_by(f64::total_cmp);
     bounds.dedup();
     let mut lines = Vec::with_capacity((bounds.len() - 1) * v.mfs.len());
+    let mut masks = Vec::with_capacity(bounds.len() - 1);
     for w in bounds.windows(2) {
         let (p, q) = (w[0], w[1]);
         // Sample strictly inside the interval: the MFs are linear there, and this avoids the
         // jump of a degenerate (a == b) trimf at its peak.
         let (u, t) = (p + (q - p) / 3.0, p + 2.0 * (q - p) / 3.0);
-        for m in &v.mfs {
+        let mut mask = 0u64;
+        for (k, m) in v.mfs.iter().enumerate() {
             let (mu, mt) = (m.mf.eval(u), m.mf.eval(t));
             let beta = (mt - mu) / (t - u);
-            lines.push((mu - beta * u, beta));
+            let alpha = mu - beta * u;
+            if k >= 64 || alpha != 0.0 || beta != 0.0 {
+                mask |= 1u64 << k.min(63);
+            }
+            lines.push((alpha, beta));
         }
+        masks.push(mask);
     }
-    ExactPlan { bounds, lines }
+    ExactPlan {
+        bounds,
+        lines,
+        masks,
+    }
 }
 
 fn build_plan(def: &FisDefinition) -> Plan {
@@ -544,6 +562,11 @@ fn build_plan(def: &FisDefinition) -> Plan {
         .any(|r| r.consequents.iter().any(|&c| c < 0));
     Plan {
         outputs,
+        consequents: def
+            .rules
+            .iter()
+            .flat_map(|r| r.consequents.iter().copied())
+            .collect(),
         grid: grid_plan(def),
         clip_max: def.implication == ImpMethod::Min
             && def.aggregation == AggMethod::Max
