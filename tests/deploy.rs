@@ -388,7 +388,7 @@ fn killed_controller_is_restarted_and_the_plant_holds_the_last_command() {
         50.0,
         &format!(
             "mode = \"realtime\"\ninstance = \"{inst}\"\nrestart = \"on-failure\"\n\
-             fallback = \"hold_last\"\ncommand_timeout = 0.02"
+             fallback = \"hold_last\"\ncommand_timeout = 0.01"
         ),
     );
     let out_dir = dir.join("out");
@@ -419,7 +419,7 @@ fn killed_controller_is_restarted_and_the_plant_holds_the_last_command() {
     assert!(!marked.is_empty(), "the outage is marked");
     let age = column(&header, "cmd_age");
     for &k in &marked {
-        assert!(rows[k][age] > 0.02, "row {k} marked with a fresh command");
+        assert!(rows[k][age] > 0.01, "row {k} marked with a fresh command");
     }
     // Hold-last: every marked row applies the forces of the last command before the outage.
     let taus: Vec<usize> = (1..=6)

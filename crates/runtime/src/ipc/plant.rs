@@ -286,6 +286,7 @@ fn realtime(
     let timeout_steps = (settings.command_timeout.as_secs_f64() / dt).round() as u64;
     let mut latency: Vec<f64> = Vec::with_capacity(steps as usize);
     let mut jitter: Vec<f64> = Vec::with_capacity(steps as usize);
+    let mut published: Vec<Instant> = Vec::with_capacity(steps as usize);
     let mut stats = RealtimeStats {
         steps: 0,
         ..RealtimeStats::default()
@@ -311,7 +312,7 @@ fn realtime(
         jitter.push((woke - due).as_secs_f64() * 1e6);
         let state = plant.observe()?;
         link.send(&state)?;
-        let published = Instant::now();
+        published.push(Instant::now());
         let apply_by = due + budget;
         let mut have_k = newest.seq == k;
         loop {
@@ -320,8 +321,11 @@ fn realtime(
                     continue; // a repeat of a command already applied
                 }
                 check_hash(link, plant, &c)?;
+                // Latency counts late answers too, from the publication of their own state.
+                if let Some(at) = published.get(c.seq as usize) {
+                    latency.push(at.elapsed().as_secs_f64() * 1e6);
+                }
                 if c.seq == k {
-                    latency.push(published.elapsed().as_secs_f64() * 1e6);
                     have_k = true;
                 } else if c.seq < k {
                     stats.late += 1;
