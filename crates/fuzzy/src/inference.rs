@@ -456,22 +456,26 @@ pub(crate) fn defuzz_samples(method: Defuzz, xs: &[f64], mu: &[f64]) -> Option<f
     }
 }
 
-/// Σμx/Σμ with four interleaved accumulators (breaks the add latency chain; differs from a
-/// sequential sum only by rounding).
+/// Σμx/Σμ, each sum with four interleaved accumulators in its own pass (vectorises and breaks
+/// the add latency chain; differs from a sequential sum only by rounding).
 #[inline]
 pub(crate) fn centroid_samples(xs: &[f64], mu: &[f64]) -> Option<f64> {
+    let n = xs.len().min(mu.len());
+    let (xs, mu) = (&xs[..n], &mu[..n]);
     let mut s0 = [0.0f64; 4];
-    let mut s1 = [0.0f64; 4];
-    let xc = xs.chunks_exact(4);
-    let mc = mu.chunks_exact(4);
-    let (xr, mr) = (xc.remainder(), mc.remainder());
-    for (x, m) in xc.zip(mc) {
+    for m in mu.chunks_exact(4) {
         for k in 0..4 {
             s0[k] += m[k];
+        }
+    }
+    let mut s1 = [0.0f64; 4];
+    for (x, m) in xs.chunks_exact(4).zip(mu.chunks_exact(4)) {
+        for k in 0..4 {
             s1[k] += m[k] * x[k];
         }
     }
-    for (x, m) in xr.iter().zip(mr) {
+    let tail = n - n % 4;
+    for (x, m) in xs[tail..].iter().zip(&mu[tail..]) {
         s0[0] += m;
         s1[0] += m * x;
     }
