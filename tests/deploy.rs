@@ -636,6 +636,37 @@ fn two_instances_run_side_by_side() {
 }
 
 #[test]
+fn a_second_deploy_on_a_busy_instance_is_refused() {
+    let dir = scratch("busy");
+    let inst = instance("busy");
+    let cfg = write_config(
+        &dir,
+        "run.toml",
+        20.0,
+        50.0,
+        &format!("mode = \"realtime\"\ninstance = \"{inst}\""),
+    );
+    let mut first = Proc::spawn(&["deploy", "--config", s(&cfg), "--out", s(&dir.join("a"))]);
+    first.wait_for("connected to the plant", LONG);
+    let (st, out) = run(
+        &["deploy", "--config", s(&cfg), "--out", s(&dir.join("b"))],
+        LONG,
+    );
+    assert!(!st.success(), "{out}");
+    assert!(
+        out.contains(&format!("instance \"{inst}\" is in use")),
+        "{out}"
+    );
+    assert!(
+        !dir.join("b/trajectory.csv").exists(),
+        "the refused deploy started a plant"
+    );
+    kill(first.pid(), libc::SIGTERM);
+    let (st, out) = first.finish(LONG);
+    assert_eq!(st.code(), Some(130), "{out}");
+}
+
+#[test]
 fn a_config_mismatch_is_reported_not_hung() {
     let dir = scratch("mismatch");
     let inst = instance("mismatch");
