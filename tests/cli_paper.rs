@@ -91,7 +91,7 @@ fn paper_writes_logs_figures_and_metrics() {
     let md = std::fs::read_to_string(out.join("metrics.md")).unwrap();
     assert!(md.contains("rotational") && md.contains("vertical"));
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 8);
+    assert_eq!(csv.lines().count(), 1 + 2 * 7);
 }
 
 #[test]

@@ -173,13 +173,22 @@ amplitude = 5.0"#;
 }
 
 #[test]
-fn the_bundled_paper_experiment_has_four_controllers_and_two_scenarios() {
+fn the_bundled_paper_experiment_has_seven_controllers_and_two_scenarios() {
     let exp = Experiment::paper();
     assert_eq!(exp.scenarios, ["rotational", "vertical"]);
     assert_eq!(
-        exp.controllers[..4],
-        ["SMC", "Gamma", "alpha", "alphaGamma"]
+        exp.controllers,
+        [
+            "SMC",
+            "Gamma",
+            "alpha",
+            "alphaGamma",
+            "Gamma-tuned",
+            "alpha-tuned",
+            "alphaGamma-tuned"
+        ]
     );
+    assert_eq!(exp.runs.len(), 2 * 7);
     let on_disk = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/paper-experiment.toml"),
     )

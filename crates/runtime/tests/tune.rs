@@ -291,11 +291,19 @@ fn bad_input_gives_typed_errors() {
     );
     let mut bad = TuneSetup::from_toml_str(&text, Path::new("configs")).unwrap();
     bad.set_duration(0.2).unwrap();
+    let all = TuneOptions {
+        scenario: ScenarioChoice::All,
+        ..TuneOptions::new(System::Gamma)
+    };
     match tune(&bad, &TuneOptions::new(System::Gamma), &mut |_| {}) {
         Err(TuneError::Run { scenario, reason }) => {
-            assert_eq!(scenario, "rotational+vertical");
+            assert_eq!(scenario, "rotational");
             assert!(reason.contains("no finite cost"), "{reason}");
         }
+        other => panic!("unexpected {other:?}"),
+    }
+    match tune(&bad, &all, &mut |_| {}) {
+        Err(TuneError::Run { scenario, .. }) => assert_eq!(scenario, "rotational+vertical"),
         other => panic!("unexpected {other:?}"),
     }
 }
