@@ -307,3 +307,47 @@ fn bad_input_gives_typed_errors() {
         other => panic!("unexpected {other:?}"),
     }
 }
+
+#[test]
+fn the_bundled_tuned_fis_files_hold_the_tables_of_the_tuned_controllers() {
+    let exp = Experiment::paper();
+    let fis_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/fis");
+    let table_of = |controller: &str, key: &str| -> stewart_fuzzy::paper::RuleTable {
+        let run = exp
+            .runs
+            .iter()
+            .find(|r| r.controller == controller)
+            .unwrap();
+        let rows = run.table["controller"]["scheduler"][key]
+            .as_array()
+            .unwrap();
+        let mut t = [[0u8; 5]; 5];
+        for (i, row) in rows.iter().enumerate() {
+            for (j, v) in row.as_array().unwrap().iter().enumerate() {
+                t[i][j] = v.as_integer().unwrap() as u8;
+            }
+        }
+        t
+    };
+    for (file, controller, key) in [
+        ("tuned_gamma.fis", "Gamma-tuned", "gamma_table"),
+        ("tuned_alpha.fis", "alpha-tuned", "alpha_table"),
+        (
+            "tuned_alphaGamma_alpha.fis",
+            "alphaGamma-tuned",
+            "alpha_table",
+        ),
+        (
+            "tuned_alphaGamma_gamma.fis",
+            "alphaGamma-tuned",
+            "gamma_table",
+        ),
+    ] {
+        let fis = Fis::read_file(&fis_dir.join(file)).unwrap();
+        assert_eq!(
+            paper::rule_table(&fis),
+            Some(table_of(controller, key)),
+            "{file}"
+        );
+    }
+}
