@@ -716,11 +716,9 @@ pub fn format_tables(outcome: &TuneOutcome) -> String {
         };
         let left = paper::format_table(&tuned);
         let right = paper::format_table(&start);
-        s.push_str(&format!(
-            "{:<32}{}\n",
-            format!("{symbol} (tuned)"),
-            format!("{symbol} (start: {})", outcome.options.start.name())
-        ));
+        let heading = format!("{symbol} (tuned)");
+        let start_name = outcome.options.start.name();
+        s.push_str(&format!("{heading:<32}{symbol} (start: {start_name})\n"));
         for (l, r) in left.lines().zip(right.lines()) {
             s.push_str(&format!("{l:<32}{r}\n"));
         }
