@@ -59,6 +59,84 @@ fn aggregate(sets: &[(f64, f64, f64)], x: f64, imp_min: bool, max_agg: bool) -> 
     acc
 }
 
+/// Adds the trapezoid of a linear piece from (u, μu) to (v, μv) to 2·∫μ and 6·∫xμ.
+#[inline(always)]
+fn trapezoid(u: f64, v: f64, mu_u: f64, mu_v: f64, area: &mut f64, moment: &mut f64) {
+    let h = v - u;
+    *area += h * (mu_u + mu_v);
+    *moment += h * (u * (2.0 * mu_u + mu_v) + v * (mu_u + 2.0 * mu_v));
+}
+
+/// [`integrate`] for one or two implied sets, without buffers or sorting: at most two kinks,
+/// and between consecutive points the two lines cross at most once.
+fn integrate_pair(
+    p: f64,
+    q: f64,
+    sets: &[(f64, f64, f64)],
+    imp_min: bool,
+    max_agg: bool,
+) -> (f64, f64) {
+    let mut pts = [p, q, q, q];
+    let mut n = 1;
+    if imp_min {
+        for s in sets {
+            let (vp, vq) = (s.0 + s.1 * p, s.0 + s.1 * q);
+            if (vp - s.2) * (vq - s.2) < 0.0 {
+                let x = (s.2 - s.0) / s.1;
+                if x > p && x < q {
+                    pts[n] = x;
+                    n += 1;
+                }
+            }
+        }
+    }
+    pts[n] = q;
+    n += 1;
+    if n == 4 && pts[1] > pts[2] {
+        pts.swap(1, 2);
+    }
+    let two = sets.len() == 2;
+    let g = |k: usize, x: f64| {
+        if k < sets.len() {
+            implied(&sets[k], x, imp_min)
+        } else {
+            0.0
+        }
+    };
+    let agg = |a: f64, b: f64| {
+        if max_agg {
+            if a > b { a } else { b }
+        } else {
+            a + b
+        }
+    };
+    let (mut area, mut moment) = (0.0, 0.0);
+    let mut u = pts[0];
+    let (mut g1u, mut g2u) = (g(0, u), g(1, u));
+    for &v in &pts[1..n] {
+        let (g1v, g2v) = (g(0, v), g(1, v));
+        let (mu_u, mu_v) = (agg(g1u, g2u), agg(g1v, g2v));
+        let (du, dv) = (g1u - g2u, g1v - g2v);
+        let mut crossed = false;
+        if max_agg && two && du * dv < 0.0 {
+            let x = u + (v - u) * du / (du - dv);
+            if x > u && x < v {
+                let mx = agg(g(0, x), g(1, x));
+                trapezoid(u, x, mu_u, mx, &mut area, &mut moment);
+                trapezoid(x, v, mx, mu_v, &mut area, &mut moment);
+                crossed = true;
+            }
+        }
+        if !crossed {
+            trapezoid(u, v, mu_u, mu_v, &mut area, &mut moment);
+        }
+        u = v;
+        g1u = g1v;
+        g2u = g2v;
+    }
+    (area / 2.0, moment / 6.0)
+}
+
 /// ∫μ and ∫xμ over [p, q] for the implied sets `sets` (all linear on [p, q] before clipping);
 /// `pts` must hold `points_capacity(sets.len(), max_agg)` values.
 fn integrate(
@@ -176,7 +254,11 @@ pub(crate) fn centroid(fis: &Fis, j: usize, scratch: &mut FisScratch) -> Option<
         if local.is_empty() {
             continue;
         }
-        let (da, dm) = integrate(win[0], win[1], local, imp_min, max_agg, &mut scratch.pts);
+        let (da, dm) = if local.len() <= 2 {
+            integrate_pair(win[0], win[1], local, imp_min, max_agg)
+        } else {
+            integrate(win[0], win[1], local, imp_min, max_agg, &mut scratch.pts)
+        };
         area += da;
         moment += dm;
     }
