@@ -512,3 +512,68 @@ impl FuzzyInferenceSystem for Fis {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sampled_defuzzifiers_follow_matlab() {
+        let xs = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let mu = [0.0, 0.5, 1.0, 1.0, 0.0];
+        let p = 5;
+        let c = defuzz_samples(Defuzz::Centroid { points: p }, &xs, &mu).unwrap();
+        assert!((c - (0.5 + 2.0 + 3.0) / 2.5).abs() < 1e-15);
+        // Bisector: first sample where the cumulative sum reaches half of 2.5.
+        assert_eq!(
+            defuzz_samples(Defuzz::Bisector { points: p }, &xs, &mu),
+            Some(2.0)
+        );
+        assert_eq!(
+            defuzz_samples(Defuzz::Mom { points: p }, &xs, &mu),
+            Some(2.5)
+        );
+        assert_eq!(
+            defuzz_samples(Defuzz::Som { points: p }, &xs, &mu),
+            Some(2.0)
+        );
+        assert_eq!(
+            defuzz_samples(Defuzz::Lom { points: p }, &xs, &mu),
+            Some(3.0)
+        );
+        // MATLAB's som/lom pick the maximiser of smallest/largest absolute value.
+        let xs = [-3.0, -2.0, -1.0, 0.0, 1.0];
+        let mu = [0.0, 1.0, 1.0, 0.5, 0.0];
+        assert_eq!(
+            defuzz_samples(Defuzz::Som { points: p }, &xs, &mu),
+            Some(-1.0)
+        );
+        assert_eq!(
+            defuzz_samples(Defuzz::Lom { points: p }, &xs, &mu),
+            Some(-2.0)
+        );
+        assert_eq!(
+            defuzz_samples(Defuzz::Centroid { points: p }, &xs, &[0.0; 5]),
+            None
+        );
+        assert_eq!(
+            defuzz_samples(Defuzz::Mom { points: p }, &xs, &[0.0; 5]),
+            None
+        );
+    }
+
+    #[test]
+    fn centroid_sum_equals_sequential_sum_to_rounding() {
+        let xs: Vec<f64> = (0..101).map(|k| 10.0 + 0.8 * k as f64).collect();
+        let mu: Vec<f64> = (0..101)
+            .map(|k| ((k * 37 % 101) as f64 / 101.0).powi(2))
+            .collect();
+        let (mut n, mut d) = (0.0, 0.0);
+        for (x, m) in xs.iter().zip(&mu) {
+            n += m * x;
+            d += m;
+        }
+        let c = centroid_samples(&xs, &mu).unwrap();
+        assert!((c - n / d).abs() < 1e-12 * (n / d).abs());
+    }
+}

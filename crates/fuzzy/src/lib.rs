@@ -7,6 +7,25 @@
 //! the ≤ 2ⁿ cells of active input sets are visited. Results equal MATLAB's `evalfis` (101-point
 //! discrete centroid by default) to rounding.
 //!
+//! # Semantics (MATLAB `evalfis`; choices where MATLAB is silent are marked *decision*)
+//!
+//! - Inputs are clamped to their ranges; a NaN or infinite input is an error, never a NaN out.
+//! - Rules: antecedent index 0 = don't care (the identity of the connective: 1 under AND,
+//!   0 under OR), negative = NOT (1 − μ); negative consequents use 1 − μ (Mamdani only);
+//!   the weight multiplies the firing strength.
+//! - Mamdani: implication min/prod, aggregation max/sum/probor over `points` samples of the
+//!   output range (MATLAB's 101 by default), then `centroid` Σμx/Σμ, `bisector`, `mom`, and
+//!   MATLAB's `som`/`lom` (the maximiser of smallest/largest *absolute* value).
+//! - Sugeno: `constant`/`linear` outputs (linear uses the clamped inputs), `wtaver`, `wtsum`.
+//! - Nothing fires (Σμ = 0, or Σw = 0 for Sugeno): the output is the midpoint of its range,
+//!   for every defuzzification method (*decision* for the non-centroid methods).
+//! - `centroid_exact` ([`Defuzz::CentroidExact`]) integrates ∫xμ/∫μ over the output range for
+//!   trimf/trapmf outputs with max or sum aggregation; it differs from the 101-point value by
+//!   the sampling error bounded in `tests/properties.rs`.
+//! - `.fis` files: a point count other than 101 is written as `DefuzzPoints=N` and the exact
+//!   centroid as `DefuzzMethod='centroid_exact'` (*decision*: extensions MATLAB does not read);
+//!   unknown keys and sections are errors that name the line.
+//!
 //! ```
 //! use stewart_fuzzy::{paper, Defuzz, FuzzyInferenceSystem};
 //! let gamma = paper::gamma_system(paper::GAMMA_RANGE, &paper::GAMMA_TABLE).unwrap();
