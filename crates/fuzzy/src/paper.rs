@@ -41,9 +41,9 @@ pub const ALPHA_TABLE: RuleTable = [
 /// All rules M: the fuzzy system then reproduces the fixed gain (the range midpoint).
 pub const ALL_MEDIUM: RuleTable = [[M; 5]; 5];
 
-/// Output range of the α system, SPEC §3 **[decision]**.
+/// Output range of the α system, SPEC §3 (a decision of the SPEC).
 pub const ALPHA_RANGE: (f64, f64) = (1.0, 9.0);
-/// Output range of the Γ system, SPEC §3 **[decision]**.
+/// Output range of the Γ system, SPEC §3 (a decision of the SPEC).
 pub const GAMMA_RANGE: (f64, f64) = (10.0, 90.0);
 
 /// Five triangles with peaks spread evenly over `range`, half-width a quarter of it (50 % overlap).
