@@ -237,14 +237,16 @@ pub fn plot_surface_png(grid: &SurfaceGrid, title: &str, path: &Path) -> Result<
     let label = ("sans-serif", 20).into_font().color(&BLACK);
     chart
         .draw_series([
+            // The x edge runs along the front-left at depth y1, the depth edge along the
+            // front-right at x = x1 (see the projection above).
             Text::new(
                 grid.x_name.clone(),
-                (x1, zmin, y0 - 0.12 * (y1 - y0)),
+                (0.5 * (x0 + x1), zmin, y1 + 0.3 * (y1 - y0)),
                 label.clone(),
             ),
             Text::new(
                 grid.y_name.clone(),
-                (x0 - 0.1 * (x1 - x0), zmin, 0.5 * (y0 + y1)),
+                (x1 + 0.3 * (x1 - x0), zmin, 0.5 * (y0 + y1)),
                 label.clone(),
             ),
             Text::new(
