@@ -7,10 +7,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 use stewart_runtime::tune::{
-    DEFAULT_MAX_EVALUATIONS, ScenarioChoice, TuneOptions, TuneSetup, format_tables, tune,
-    write_results,
+    DEFAULT_MAX_EVALUATIONS, ScenarioChoice, StartPoint, TuneOptions, TuneSetup, format_tables,
+    tune, write_results,
 };
-use stewart_tuning::{IterationRecord, Polling, Start, System};
+use stewart_tuning::{IterationRecord, Polling, System};
 
 /// `stewart tune`.
 #[derive(Args)]
@@ -25,9 +25,10 @@ pub struct TuneArgs {
     /// config's first, `rotational` for the paper) or `all` (J summed over all of them).
     #[arg(long, default_value = "first")]
     scenario: ScenarioChoice,
-    /// Start tables: `paper` (Tables 1-2) or `all-m` (every rule M = the fixed SMC).
+    /// Start tables: `paper` (Tables 1-2), `all-m` (every rule M = the fixed SMC) or `all-vb`
+    /// (every rule VB: a fixed gain near the top of the output range).
     #[arg(long, default_value = "all-m")]
-    start: Start,
+    start: StartPoint,
     /// Budget of closed-loop evaluations (the start counts).
     #[arg(long, default_value_t = DEFAULT_MAX_EVALUATIONS)]
     max_evaluations: usize,

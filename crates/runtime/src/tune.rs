@@ -541,6 +541,62 @@ pub fn run_cost(cfg: &RunConfig, abort_above: f64) -> Result<Option<f64>, Runtim
     Ok(Some(sanitize_cost(metrics.cost)))
 }
 
+/// Where a tuning starts: the tuning crate's starts plus the top of the output range.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum StartPoint {
+    /// The paper's tables (Table 2 for α, Table 1 for Γ).
+    Paper,
+    /// Every consequent M: the fixed SMC (α = 5, Γ = 50).
+    AllMedium,
+    /// Every consequent VB: a fixed gain near the top of the output range (the centroid of
+    /// the VB set cut at the range end: α = 25/3 ≈ 8.33, Γ = 260/3 ≈ 86.7 for the defaults).
+    AllVeryBig,
+}
+
+impl StartPoint {
+    /// The spelling used on the command line: `paper`, `all-m` or `all-vb`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Paper => "paper",
+            Self::AllMedium => "all-m",
+            Self::AllVeryBig => "all-vb",
+        }
+    }
+
+    /// The start tables of `problem` (only the systems it tunes).
+    pub fn tables(self, problem: &RuleConsequentProblem) -> RuleTables {
+        match self {
+            Self::Paper => problem.start_tables(Start::Paper),
+            Self::AllMedium => problem.start_tables(Start::AllMedium),
+            Self::AllVeryBig => {
+                let system = problem.system();
+                let vb = [[5u8; 5]; 5];
+                RuleTables {
+                    alpha: system.has_alpha().then_some(vb),
+                    gamma: system.has_gamma().then_some(vb),
+                }
+            }
+        }
+    }
+}
+
+impl std::str::FromStr for StartPoint {
+    type Err = TuneError;
+
+    /// Parses `paper`, `all-m` or `all-vb`, case-insensitively.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "paper" => Ok(Self::Paper),
+            "all-m" | "all-medium" => Ok(Self::AllMedium),
+            "all-vb" | "all-very-big" => Ok(Self::AllVeryBig),
+            _ => Err(TuneError::InvalidOption {
+                option: "start",
+                reason: format!("unknown start `{s}`; known: paper, all-m, all-vb"),
+            }),
+        }
+    }
+}
+
 /// Options of one tuning.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TuneOptions {
@@ -549,7 +605,7 @@ pub struct TuneOptions {
     /// The scenarios J sums over.
     pub scenario: ScenarioChoice,
     /// Where the search starts.
-    pub start: Start,
+    pub start: StartPoint,
     /// Budget of objective evaluations (the start counts).
     pub max_evaluations: usize,
     /// Optional wall-time budget (makes the result machine-dependent).
@@ -567,7 +623,7 @@ impl TuneOptions {
         Self {
             system,
             scenario: ScenarioChoice::First,
-            start: Start::AllMedium,
+            start: StartPoint::AllMedium,
             max_evaluations: DEFAULT_MAX_EVALUATIONS,
             max_time: None,
             polling: Polling::Opportunistic,
@@ -637,8 +693,8 @@ pub fn tune(
     }
     let objective = setup.objective(options.system, &options.scenario)?;
     let problem = objective.problem();
-    let start_tables = problem.start_tables(options.start);
-    let x0 = problem.start(options.start);
+    let start_tables = options.start.tables(&problem);
+    let x0 = problem.encode(&start_tables)?;
     let mut search_options = problem.search_options();
     search_options.max_evaluations = options.max_evaluations;
     search_options.max_time = options.max_time;

@@ -9,7 +9,8 @@ use stewart_fuzzy::paper::{self, GAMMA_TABLE};
 use stewart_runtime::execute::run_to_dir;
 use stewart_runtime::experiment::Experiment;
 use stewart_runtime::tune::{
-    ScenarioChoice, TuneError, TuneOptions, TuneOutcome, TuneSetup, run_cost, tune, write_results,
+    ScenarioChoice, StartPoint, TuneError, TuneOptions, TuneOutcome, TuneSetup, run_cost, tune,
+    write_results,
 };
 use stewart_tuning::{IterationRecord, Polling, RuleTables, Start, System};
 
@@ -20,7 +21,7 @@ fn setup(duration: f64) -> TuneSetup {
     s
 }
 
-fn options(system: System, start: Start, budget: usize) -> TuneOptions {
+fn options(system: System, start: StartPoint, budget: usize) -> TuneOptions {
     TuneOptions {
         scenario: ScenarioChoice::Named("rotational".into()),
         start,
@@ -42,9 +43,9 @@ fn run(setup: &TuneSetup, options: &TuneOptions) -> (TuneOutcome, Vec<IterationR
 fn tuned_cost_is_never_above_the_start_and_is_the_cost_of_the_tuned_tables() {
     let s = setup(2.0);
     for (system, start) in [
-        (System::Gamma, Start::AllMedium),
-        (System::Alpha, Start::Paper),
-        (System::Both, Start::AllMedium),
+        (System::Gamma, StartPoint::AllMedium),
+        (System::Alpha, StartPoint::Paper),
+        (System::Both, StartPoint::AllMedium),
     ] {
         let (outcome, seen) = run(&s, &options(system, start, 24));
         let r = &outcome.result;
@@ -76,7 +77,7 @@ fn tuned_cost_is_never_above_the_start_and_is_the_cost_of_the_tuned_tables() {
 #[test]
 fn a_tuned_fis_file_reads_back_and_gives_the_same_closed_loop_cost() {
     let s = setup(2.0);
-    let (outcome, _) = run(&s, &options(System::Both, Start::Paper, 16));
+    let (outcome, _) = run(&s, &options(System::Both, StartPoint::Paper, 16));
     let dir = tempfile::tempdir().unwrap();
     let files = write_results(&outcome, dir.path()).unwrap();
     assert_eq!(files.fis.len(), 2);
@@ -137,7 +138,7 @@ fn early_abort_and_the_thread_count_do_not_change_the_search() {
     for polling in [Polling::Complete, Polling::Opportunistic] {
         let base = TuneOptions {
             polling,
-            ..options(System::Gamma, Start::Paper, 30)
+            ..options(System::Gamma, StartPoint::Paper, 30)
         };
         let want = in_pool(2, &base);
         assert!(
@@ -280,6 +281,21 @@ fn bad_input_gives_typed_errors() {
             ..
         })
     ));
+    assert_eq!(
+        "all-VB".parse::<StartPoint>().unwrap(),
+        StartPoint::AllVeryBig
+    );
+    assert!(matches!(
+        "middle".parse::<StartPoint>(),
+        Err(TuneError::InvalidOption {
+            option: "start",
+            ..
+        })
+    ));
+    let both = stewart_tuning::RuleConsequentProblem::new(System::Both);
+    let vb = StartPoint::AllVeryBig.tables(&both);
+    assert_eq!(vb.alpha, Some([[5; 5]; 5]));
+    assert_eq!(vb.gamma, Some([[5; 5]; 5]));
     let missing = TuneSetup::load(Path::new("/nonexistent/experiment.toml")).unwrap_err();
     assert!(matches!(missing, TuneError::Config(_)), "{missing}");
     let broken = TuneSetup::from_toml_str("[simulation]\nduration = 'long'\n", Path::new("."));
