@@ -65,7 +65,15 @@ fn paper_writes_logs_figures_and_metrics() {
     let out = dir.path().join("paper");
     run_paper(&out, "2");
     for scenario in ["rotational", "vertical"] {
-        for controller in ["SMC", "Gamma", "alpha", "alphaGamma"] {
+        for controller in [
+            "SMC",
+            "Gamma",
+            "alpha",
+            "alphaGamma",
+            "Gamma-tuned",
+            "alpha-tuned",
+            "alphaGamma-tuned",
+        ] {
             let log = out.join(scenario).join(controller).join("trajectory.csv");
             let text = std::fs::read_to_string(&log).unwrap();
             let mut lines = text.lines();
