@@ -232,6 +232,9 @@ pub(crate) fn centroid(fis: &Fis, j: usize, scratch: &mut FisScratch) -> Option<
     if sets.is_empty() {
         return None;
     }
+    if max_agg && nm <= 8 && !sets.iter().any(|s| s.1) {
+        return clip_max_centroid(ep, nm, sets, imp_min, &mut scratch.pts);
+    }
     let bit = |m: usize| 1u64 << m.min(63);
     let any_neg = sets.iter().any(|s| s.1);
     let fired = sets.iter().fold(0u64, |acc, s| acc | bit(s.0));
@@ -258,6 +261,49 @@ pub(crate) fn centroid(fis: &Fis, j: usize, scratch: &mut FisScratch) -> Option<
             integrate_pair(win[0], win[1], local, imp_min, max_agg)
         } else {
             integrate(win[0], win[1], local, imp_min, max_agg, &mut scratch.pts)
+        };
+        area += da;
+        moment += dm;
+    }
+    (area > 0.0).then(|| moment / area)
+}
+
+/// The max-aggregation case without NOT consequents: one level per MF, and on each interval
+/// only the fired MFs that are non-zero there (from the precomputed masks) are visited.
+fn clip_max_centroid(
+    ep: &crate::system::ExactPlan,
+    nm: usize,
+    sets: &[(usize, bool, f64)],
+    imp_min: bool,
+    pts: &mut [f64],
+) -> Option<f64> {
+    let mut levels = [0.0f64; 8];
+    let mut fired = 0u64;
+    for &(m, _, l) in sets {
+        levels[m] = l;
+        fired |= 1u64 << m;
+    }
+    let (mut area, mut moment) = (0.0, 0.0);
+    let mut big: [(f64, f64, f64); 8] = [(0.0, 0.0, 0.0); 8];
+    for (i, win) in ep.bounds.windows(2).enumerate() {
+        let mut bits = ep.masks[i] & fired;
+        if bits == 0 {
+            continue;
+        }
+        let lines = &ep.lines[i * nm..(i + 1) * nm];
+        // nm <= 8, so at most 8 bits are set.
+        let mut k = 0;
+        while bits != 0 {
+            let m = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let (a, b) = lines[m];
+            big[k] = (a, b, levels[m]);
+            k += 1;
+        }
+        let (da, dm) = if k <= 2 {
+            integrate_pair(win[0], win[1], &big[..k], imp_min, true)
+        } else {
+            integrate(win[0], win[1], &big[..k], imp_min, true, pts)
         };
         area += da;
         moment += dm;
