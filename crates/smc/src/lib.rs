@@ -14,7 +14,7 @@ pub use command::{ControlCommand, PlatformState, Reference};
 pub use errors::SmcError;
 pub use reaching_law::ReachingLaw;
 pub use scheduler::{FixedGains, FuzzyGains, FuzzyScaling, GainScheduler};
-pub use sliding_mode::{NominalModel, SlidingMode};
+pub use sliding_mode::{NominalModel, SlidingMode, solve_leg_forces};
 
 use nalgebra::Vector6;
 

@@ -3,7 +3,7 @@
 use crate::{
     ControlCommand, Controller, GainScheduler, PlatformState, ReachingLaw, Reference, SmcError,
 };
-use nalgebra::Vector6;
+use nalgebra::{Matrix6, Vector6};
 use stewart_dynamics::{DisturbanceSchedule, RigidBodyParams, StewartPlatform};
 
 /// The controller's model of the plant: M̂, Ĉ, Ĝ and Ĵ.
@@ -157,28 +157,36 @@ impl SlidingMode {
             }
         };
         let q_force = terms.mass * qdd + terms.coriolis + terms.gravity;
-        // Solve Ĵᵀ τ = Q by LU with partial pivoting.
-        let lu = terms.jacobian.transpose().lu();
-        let u = lu.u();
-        let (mut lo, mut hi) = (f64::INFINITY, 0.0_f64);
-        for i in 0..6 {
-            let p = u[(i, i)].abs();
-            lo = lo.min(p);
-            hi = hi.max(p);
-        }
-        let ratio = if hi > 0.0 { lo / hi } else { 0.0 };
-        if ratio.is_nan() || ratio < self.pivot_threshold {
-            return Err(SmcError::SingularJacobian {
-                pivot_ratio: ratio,
-                threshold: self.pivot_threshold,
-            });
-        }
-        out.tau_cmd = lu.solve(&q_force).ok_or(SmcError::SingularJacobian {
-            pivot_ratio: ratio,
-            threshold: self.pivot_threshold,
-        })?;
+        out.tau_cmd = solve_leg_forces(&terms.jacobian, &q_force, self.pivot_threshold)?;
         Ok(())
     }
+}
+
+/// Solves Ĵᵀ τ = Q for the leg forces by LU with partial pivoting (τ = Ĵ⁻ᵀQ, paper Eq. 20).
+///
+/// A smallest/largest pivot ratio below `pivot_threshold` is reported as a singular Jacobian.
+pub fn solve_leg_forces(
+    jacobian: &Matrix6<f64>,
+    q_force: &Vector6<f64>,
+    pivot_threshold: f64,
+) -> Result<Vector6<f64>, SmcError> {
+    let lu = jacobian.transpose().lu();
+    let u = lu.u();
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0_f64);
+    for i in 0..6 {
+        let p = u[(i, i)].abs();
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    let ratio = if hi > 0.0 { lo / hi } else { 0.0 };
+    let singular = SmcError::SingularJacobian {
+        pivot_ratio: ratio,
+        threshold: pivot_threshold,
+    };
+    if ratio.is_nan() || ratio < pivot_threshold {
+        return Err(singular);
+    }
+    lu.solve(q_force).ok_or(singular)
 }
 
 fn all_finite(v: &Vector6<f64>) -> bool {

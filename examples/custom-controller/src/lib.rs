@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use stewart_dynamics::StewartPlatform;
 use stewart_runtime::ConfigError;
 use stewart_runtime::controller::{BuildContext, ControllerConfig};
-use stewart_smc::{ControlCommand, Controller, PlatformState, Reference, SmcError};
+use stewart_smc::{ControlCommand, Controller, PlatformState, Reference, SlidingMode, SmcError};
 
 /// PD control in q-space plus the model's gravity term: Q = M̂(q̈_ref + Kp∘e + Kd∘ė) + Ĉq̇ + Ĝ,
 /// τ = clamp(Ĵ⁻ᵀQ), i.e. computed-torque control with PD error dynamics ë + Kd∘ė + Kp∘e = 0.
@@ -43,16 +43,11 @@ impl Controller for PdGravity {
         let terms = self.model.terms(&state.q, &state.qd)?;
         let qdd = reference.qdd + self.kp.component_mul(&e) + self.kd.component_mul(&ed);
         let q_force = terms.mass * qdd + terms.coriolis + terms.gravity;
-        out.tau_cmd =
-            terms
-                .jacobian
-                .transpose()
-                .lu()
-                .solve(&q_force)
-                .ok_or(SmcError::SingularJacobian {
-                    pivot_ratio: 0.0,
-                    threshold: 0.0,
-                })?;
+        out.tau_cmd = stewart_smc::solve_leg_forces(
+            &terms.jacobian,
+            &q_force,
+            SlidingMode::DEFAULT_PIVOT_THRESHOLD,
+        )?;
         let lim = self.force_limit;
         out.tau = out.tau_cmd.map(|f| f.clamp(-lim, lim));
         out.sigma = Vector6::zeros();
