@@ -539,6 +539,56 @@ fn without_restart_a_realtime_plant_runs_on_with_its_fallback() {
 }
 
 #[test]
+fn the_zero_fallback_applies_no_force_during_the_outage() {
+    let dir = scratch("zero");
+    let inst = instance("zero");
+    let cfg = write_config(
+        &dir,
+        "run.toml",
+        1.5,
+        50.0,
+        &format!(
+            "mode = \"realtime\"\ninstance = \"{inst}\"\nrestart = \"on-failure\"\n\
+             fallback = \"zero\"\ncommand_timeout = 0.01"
+        ),
+    );
+    let out_dir = dir.join("out");
+    let mut deploy = Proc::spawn(&["deploy", "--config", s(&cfg), "--out", s(&out_dir)]);
+    let line = deploy.wait_for("controller pid", LONG);
+    let controller = pid_after(&line, "controller pid");
+    deploy.wait_for("connected to the plant", LONG);
+    std::thread::sleep(Duration::from_millis(300));
+    kill(controller, libc::SIGKILL);
+    let (st, out) = deploy.finish(LONG);
+    assert!(st.success(), "{out}");
+    assert!(out.contains("applying fallback zero"), "{out}");
+    let (header, rows) = read_log(&out_dir.join("trajectory.csv"));
+    assert_eq!(rows.len(), 1500);
+    let outage = column(&header, "outage");
+    let marked: Vec<&Vec<f64>> = rows.iter().filter(|r| r[outage] == 1.0).collect();
+    assert!(!marked.is_empty(), "the outage is marked");
+    for i in 1..=6 {
+        let (tau, cmd) = (
+            column(&header, &format!("tau_{i}")),
+            column(&header, &format!("tau_cmd_{i}")),
+        );
+        assert!(
+            marked.iter().all(|r| r[tau] == 0.0 && r[cmd] == 0.0),
+            "leg {i} pushed in the outage"
+        );
+        assert!(
+            rows.iter().any(|r| r[tau] != 0.0),
+            "leg {i} never pushed at all"
+        );
+    }
+    assert_eq!(
+        rows.last().unwrap()[outage],
+        0.0,
+        "the restarted controller took over"
+    );
+}
+
+#[test]
 fn killing_the_plant_stops_the_controller_within_a_second() {
     let dir = scratch("plantkill");
     let inst = instance("plantkill");

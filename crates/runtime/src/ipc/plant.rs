@@ -95,7 +95,7 @@ pub fn run_plant(
     let mut applied: Vec<Applied> = Vec::new();
     let mut stats = None;
     let run = match settings.mode {
-        Mode::Lockstep => lockstep(&mut plant, &mut link, timeout, &mut rows),
+        Mode::Lockstep => lockstep(&names.instance, &mut plant, &mut link, timeout, &mut rows),
         Mode::Realtime => {
             applied.reserve_exact(steps as usize);
             realtime(
@@ -198,18 +198,11 @@ fn take_command(
     Ok(found)
 }
 
-fn check_hash(
-    link: &Link<StateMsg, CommandMsg>,
-    plant: &PlantSide,
-    cmd: &CommandMsg,
-) -> Result<(), IpcError> {
+/// Refuses a command from a controller that runs another config.
+fn check_hash(instance: &str, plant: &PlantSide, cmd: &CommandMsg) -> Result<(), IpcError> {
     if cmd.config_hash != plant.config_hash() {
         return Err(IpcError::ConfigMismatch {
-            instance: link
-                .rx_name()
-                .trim_start_matches("stewart/")
-                .trim_end_matches("/command")
-                .to_string(),
+            instance: instance.to_string(),
             plant: plant.config_hash(),
             controller: cmd.config_hash,
         });
@@ -252,6 +245,7 @@ fn exchange(
 /// Lockstep: step k waits for the command of step k (deterministic; the log is that of
 /// `stewart simulate`). Returns the interrupting signal, if any.
 fn lockstep(
+    instance: &str,
     plant: &mut PlantSide,
     link: &mut Link<StateMsg, CommandMsg>,
     timeout: Duration,
@@ -263,7 +257,7 @@ fn lockstep(
             Ok(c) => c,
             Err(sig) => return Ok(Some(sig)),
         };
-        check_hash(link, plant, &cmd)?;
+        check_hash(instance, plant, &cmd)?;
         rows.push(plant.advance(&cmd)?);
     }
     Ok(None)
@@ -279,6 +273,7 @@ fn realtime(
     rows: &mut Vec<Row>,
     applied: &mut Vec<Applied>,
 ) -> Result<(Option<i32>, RealtimeStats), IpcError> {
+    let instance = settings.names.instance.as_str();
     let steps = plant.steps();
     let dt = plant.dt();
     let period = Duration::from_secs_f64(dt);
@@ -297,7 +292,7 @@ fn realtime(
         Ok(c) => c,
         Err(sig) => return Ok((Some(sig), stats)),
     };
-    check_hash(link, plant, &newest)?;
+    check_hash(instance, plant, &newest)?;
     let clock = PeriodicClock::new(Instant::now(), period);
     let mut interrupted = None;
     let mut last_outage = false;
@@ -320,7 +315,7 @@ fn realtime(
                 if c.seq <= newest.seq {
                     continue; // a repeat of a command already applied
                 }
-                check_hash(link, plant, &c)?;
+                check_hash(instance, plant, &c)?;
                 // Latency counts late answers too, from the publication of their own state.
                 if let Some(at) = published.get(c.seq as usize) {
                     latency.push(at.elapsed().as_secs_f64() * 1e6);
@@ -354,10 +349,13 @@ fn realtime(
         if outage != last_outage {
             if outage {
                 status!(
-                    "plant: no command for {} s at t = {} s; applying fallback {:?}",
+                    "plant: no command for {} s at t = {} s; applying fallback {}",
                     settings.command_timeout.as_secs_f64(),
                     state.t,
-                    settings.fallback
+                    match settings.fallback {
+                        Fallback::HoldLast => "hold_last",
+                        Fallback::Zero => "zero",
+                    }
                 );
             } else {
                 status!("plant: controller back at t = {} s; resuming", state.t);

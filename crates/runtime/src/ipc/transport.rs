@@ -26,6 +26,9 @@ pub const EVENT_SAMPLE: usize = 1;
 /// Event id the plant raises once it has finished its run (the controller may exit).
 pub const EVENT_FINISHED: usize = 2;
 
+/// Shortest timeout handed to an iceoryx2 listener (shorter ones would block forever).
+const MIN_EVENT_WAIT: Duration = Duration::from_micros(2);
+
 /// Busy-polls between two `sched_yield`s in spin mode.
 const SPINS_PER_YIELD: u32 = 64;
 
@@ -278,8 +281,10 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
                 Ok(())
             }
             WaitMode::Event => {
+                // iceoryx2 0.10 hands the timeout to SO_RCVTIMEO in whole microseconds, and a
+                // zero timeval there means "block forever": never wait for less than 1 µs.
                 let now = Instant::now();
-                if now >= deadline {
+                if deadline < now + MIN_EVENT_WAIT {
                     return self.drain_events();
                 }
                 let mut finished = false;
@@ -320,5 +325,97 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
     /// Name of the service this side receives on.
     pub fn rx_name(&self) -> &str {
         &self.rx_name
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::messages::{CommandMsg, StateMsg};
+
+    fn pair(test: &str) -> (Node<ipc::Service>, ServiceNames) {
+        let names = ServiceNames::new(&format!("unit-{}-{test}", std::process::id())).unwrap();
+        (create_node("stewart-unit").unwrap(), names)
+    }
+
+    #[test]
+    fn an_event_wait_shorter_than_a_microsecond_returns() {
+        // Regression: a sub-microsecond timeout became SO_RCVTIMEO = 0, which blocks forever.
+        let (done_tx, done_rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let (node, n) = pair("short");
+            let mut link: Link<StateMsg, CommandMsg> = Link::open(
+                &node,
+                &n.state,
+                &n.state_event,
+                &n.command,
+                &n.command_event,
+                WaitMode::Event,
+            )
+            .unwrap();
+            for ns in [0, 1, 300, 999, 1500] {
+                link.wait_until(Instant::now() + Duration::from_nanos(ns))
+                    .unwrap();
+            }
+            done_tx.send(()).unwrap();
+        });
+        assert!(
+            done_rx.recv_timeout(Duration::from_secs(10)).is_ok(),
+            "a short event wait blocked"
+        );
+    }
+
+    #[test]
+    fn a_message_goes_across_and_wakes_the_peer() {
+        let (node, n) = pair("across");
+        let mut plant: Link<StateMsg, CommandMsg> = Link::open(
+            &node,
+            &n.state,
+            &n.state_event,
+            &n.command,
+            &n.command_event,
+            WaitMode::Event,
+        )
+        .unwrap();
+        let mut ctrl: Link<CommandMsg, StateMsg> = Link::open(
+            &node,
+            &n.command,
+            &n.command_event,
+            &n.state,
+            &n.state_event,
+            WaitMode::Event,
+        )
+        .unwrap();
+        let state = StateMsg {
+            seq: 7,
+            t: 0.007,
+            q: [1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
+            ..StateMsg::default()
+        };
+        plant.send(&state).unwrap();
+        ctrl.wait_until(Instant::now() + Duration::from_secs(5))
+            .unwrap();
+        assert_eq!(ctrl.try_recv().unwrap(), Some(state));
+        assert_eq!(ctrl.try_recv().unwrap(), None);
+        assert_eq!(ctrl.peer_publishers(), 1);
+        plant.notify(EVENT_FINISHED).unwrap();
+        ctrl.drain_events().unwrap();
+        assert!(ctrl.peer_finished());
+        let cmd = CommandMsg {
+            seq: 7,
+            tau: [0.5; 6],
+            ..CommandMsg::default()
+        };
+        ctrl.send(&cmd).unwrap();
+        plant
+            .wait_until(Instant::now() + Duration::from_secs(5))
+            .unwrap();
+        assert_eq!(plant.try_recv().unwrap(), Some(cmd));
+        drop(plant);
+        assert_eq!(
+            ctrl.peer_publishers(),
+            0,
+            "a dropped peer leaves the service"
+        );
     }
 }
