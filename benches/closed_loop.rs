@@ -4,7 +4,6 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use stewart_runtime::experiment::Experiment;
-use stewart_runtime::metrics::MetricsAccumulator;
 use stewart_runtime::sim::{ControllerSide, PlantSide, run_loop};
 
 fn bench(c: &mut Criterion) {
@@ -25,13 +24,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 let mut plant = PlantSide::new(cfg).unwrap();
                 let mut ctrl = ControllerSide::new(cfg).unwrap();
-                let mut acc = MetricsAccumulator::new(
-                    cfg.simulation.dt,
-                    cfg.metrics.settle_time,
-                    cfg.metrics.scales(plant.force_limit()),
-                    cfg.metrics.weights(),
-                )
-                .unwrap();
+                let mut acc = cfg.metrics_accumulator(plant.force_limit()).unwrap();
                 let outcome = run_loop(&mut plant, &mut ctrl, |row| {
                     acc.push(row);
                     Ok(())

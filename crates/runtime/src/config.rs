@@ -447,6 +447,20 @@ impl RunConfig {
         Ok(cfg)
     }
 
+    /// An empty metrics accumulator for a run of this config, with the plant's force limit as τ_max.
+    pub fn metrics_accumulator(
+        &self,
+        force_limit: f64,
+    ) -> Result<crate::metrics::MetricsAccumulator, crate::RuntimeError> {
+        crate::metrics::MetricsAccumulator::new(
+            self.simulation.dt,
+            self.metrics.settle_time,
+            self.metrics.scales(force_limit),
+            self.metrics.weights(),
+        )
+        .map_err(|e| crate::RuntimeError::Other(format!("metrics: {e}")))
+    }
+
     /// A stable hash of the canonicalised config (for the plant–controller handshake).
     ///
     /// `runtime.mode` and the deployment keys are part of it, so both processes must agree.

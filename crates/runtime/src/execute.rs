@@ -4,7 +4,7 @@
 use crate::RuntimeError;
 use crate::config::RunConfig;
 use crate::experiment::{Experiment, RunSpec, write_run_config};
-use crate::metrics::{MetricsAccumulator, MetricsTable, RunMetrics};
+use crate::metrics::{MetricsTable, RunMetrics};
 use crate::sim::{ControllerSide, PlantSide, RunOutcome, build_parts, run_loop};
 use crate::trajectory::{Trajectory, csv_header};
 use rayon::prelude::*;
@@ -48,13 +48,7 @@ pub fn run_to_dir(
     let mut plant = PlantSide::from_parts(cfg, parts.plant, parts.reference)?;
     let reference = cfg.reference.build()?;
     let mut controller = ControllerSide::from_parts(cfg, parts.controller, reference);
-    let mut acc = MetricsAccumulator::new(
-        cfg.simulation.dt,
-        cfg.metrics.settle_time,
-        cfg.metrics.scales(force_limit),
-        cfg.metrics.weights(),
-    )
-    .map_err(|e| RuntimeError::Other(format!("metrics: {e}")))?;
+    let mut acc = cfg.metrics_accumulator(force_limit)?;
     let log = dir.join("trajectory.csv");
     let file = std::fs::File::create(&log).map_err(|e| RuntimeError::io(&log, e))?;
     let mut out = BufWriter::with_capacity(1 << 20, file);

@@ -52,43 +52,9 @@ pub enum MetricsError {
     },
 }
 
-/// Weights of the quadratic cost J of the paper's pseudo-code (tuning issue defaults).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct CostWeights {
-    /// Weight of the normalised tracking error ‖e⊘e_scale‖².
-    pub w_e: f64,
-    /// Weight of the normalised error rate ‖ė⊘ė_scale‖².
-    pub w_edot: f64,
-    /// Weight of the normalised effort ‖τ/τ_max‖².
-    pub w_u: f64,
-}
-
-impl Default for CostWeights {
-    fn default() -> Self {
-        Self {
-            w_e: 1.0,
-            w_edot: 0.1,
-            w_u: 0.01,
-        }
-    }
-}
-
-impl CostWeights {
-    /// Checks that every weight is finite and non-negative.
-    pub fn validate(&self) -> Result<(), MetricsError> {
-        for (name, value) in [
-            ("w_e", self.w_e),
-            ("w_edot", self.w_edot),
-            ("w_u", self.w_u),
-        ] {
-            if !value.is_finite() || value < 0.0 {
-                return Err(MetricsError::InvalidWeight { name, value });
-            }
-        }
-        Ok(())
-    }
-}
+/// Weights of the quadratic cost J of the paper's pseudo-code: the tuning crate's, so that
+/// the metrics and the tuner share one definition.
+pub use stewart_tuning::CostWeights;
 
 /// Normalisation scales of the cost and the saturation threshold (SPEC §2–§3 defaults).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -237,7 +203,16 @@ impl MetricsAccumulator {
             return Err(MetricsError::InvalidSettleTime { settle_time });
         }
         scales.validate()?;
-        weights.validate()?;
+        weights.validate().map_err(|e| match e {
+            stewart_tuning::TuningError::InvalidWeight { name, value } => {
+                MetricsError::InvalidWeight { name, value }
+            }
+            // CostWeights::validate reports nothing else.
+            _ => MetricsError::InvalidWeight {
+                name: "weights",
+                value: f64::NAN,
+            },
+        })?;
         Ok(Self {
             dt,
             settle_time,

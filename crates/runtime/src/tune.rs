@@ -35,7 +35,6 @@ use stewart_tuning::{
 use crate::config::{RunConfig, from_table, parse_toml};
 use crate::controller::FuzzySchedulerConfig;
 use crate::experiment::Experiment;
-use crate::metrics::MetricsAccumulator;
 use crate::sim::{ControllerSide, PlantSide, build_parts, run_loop};
 use crate::{ConfigError, RuntimeError};
 
@@ -510,13 +509,7 @@ pub fn run_cost(cfg: &RunConfig, abort_above: f64) -> Result<Option<f64>, Runtim
     let mut plant = PlantSide::from_parts(cfg, parts.plant, parts.reference)?;
     let reference = cfg.reference.build()?;
     let mut controller = ControllerSide::from_parts(cfg, parts.controller, reference);
-    let mut acc = MetricsAccumulator::new(
-        cfg.simulation.dt,
-        cfg.metrics.settle_time,
-        cfg.metrics.scales(force_limit),
-        cfg.metrics.weights(),
-    )
-    .map_err(|e| RuntimeError::Other(format!("metrics: {e}")))?;
+    let mut acc = cfg.metrics_accumulator(force_limit)?;
     let mut aborted = false;
     let mut k = 0u64;
     let outcome = run_loop(&mut plant, &mut controller, |row| {

@@ -8,7 +8,8 @@ use crate::errors::TuningError;
 /// Defaults: `w_e = 1` (tracking error), `w_edot = 0.1` (error rate), `w_u = 0.01`
 /// (actuator effort). Every term is normalised (see [`QuadraticCost`]), so the defaults say
 /// that a full-scale error costs 10 times a full-scale error rate and 100 times full force.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct CostWeights {
     /// Weight of the normalised tracking error ‖e⊘e_scale‖².
     pub w_e: f64,
