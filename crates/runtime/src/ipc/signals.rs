@@ -19,7 +19,8 @@ pub fn install() {
             let mut action: libc::sigaction = std::mem::zeroed();
             action.sa_sigaction = on_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
             libc::sigemptyset(&mut action.sa_mask);
-            action.sa_flags = libc::SA_RESTART;
+            // No SA_RESTART: a signal must cut a blocking wait short so that the loop sees it.
+            action.sa_flags = 0;
             libc::sigaction(sig, &action, std::ptr::null_mut());
         }
     }
