@@ -631,7 +631,19 @@ fn draw_figure(figure: &Figure<'_>, max_points: usize) -> Result<(), PlotError> 
     let area = root
         .titled(&figure.title, (FONT, title_px).into_font())
         .map_err(|e| err(&e))?;
-    let legend = Legend::new(&area, figure, text_px).map_err(|e| err(&e))?;
+    // The ±limit lines (and their legend entry) only when some curve comes within half of
+    // the limit; otherwise they would sit outside the axis range.
+    let limit = figure.limit.filter(|l| {
+        figure.curves.iter().any(|c| {
+            windowed(&c.trajectory.rows, figure.window).iter().any(|r| {
+                figure
+                    .indices
+                    .iter()
+                    .any(|&i| figure.quantity.value(r, i).abs() > 0.5 * l)
+            })
+        })
+    });
+    let legend = Legend::new(&area, figure, limit, text_px).map_err(|e| err(&e))?;
     let (legend_area, body) = area.split_vertically(legend.height());
     legend.draw(&legend_area).map_err(|e| err(&e))?;
 
@@ -669,7 +681,7 @@ fn draw_figure(figure: &Figure<'_>, max_points: usize) -> Result<(), PlotError> 
                 )
             })
             .collect();
-        let (lo, hi) = y_range(&series, figure.limit);
+        let (lo, hi) = y_range(&series, limit);
         let mut chart = ChartBuilder::on(panel)
             .margin(12)
             .x_label_area_size(text_px * 2 + 14)
@@ -692,8 +704,8 @@ fn draw_figure(figure: &Figure<'_>, max_points: usize) -> Result<(), PlotError> 
             .bold_line_style(RGBColor(205, 205, 205))
             .draw()
             .map_err(|e| err(&e))?;
-        if let Some(l) = figure.limit.filter(|l| *l > lo && -*l < hi) {
-            for y in [l, -l] {
+        if let Some(l) = limit {
+            for y in [l, -l].into_iter().filter(|y| *y > lo && *y < hi) {
                 chart
                     .draw_series(DashedLineSeries::new(
                         [(t0, y), (t1, y)],
@@ -736,6 +748,7 @@ impl<'a> Legend<'a> {
     fn new<DB: DrawingBackend>(
         area: &DrawingArea<DB, Shift>,
         figure: &Figure<'_>,
+        limit: Option<f64>,
         text_px: u32,
     ) -> Result<Self, DrawingAreaErrorKind<DB::ErrorType>> {
         let style =
@@ -745,7 +758,7 @@ impl<'a> Legend<'a> {
             .iter()
             .map(|c| (c.name.to_string(), Some(c.colour)))
             .collect();
-        if let Some(l) = figure.limit {
+        if let Some(l) = limit {
             labels.push((format!("±{l} N force limit"), None));
         }
         let mut entries = Vec::with_capacity(labels.len());
