@@ -195,3 +195,11 @@ fn the_bundled_paper_experiment_has_seven_controllers_and_two_scenarios() {
     .unwrap();
     assert_eq!(on_disk, stewart_runtime::experiment::PAPER_EXPERIMENT);
 }
+
+#[test]
+fn the_comparison_experiment_parses() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/comparison.toml");
+    let exp = Experiment::load(&path).unwrap();
+    assert_eq!(exp.scenarios, ["rotational", "vertical"]);
+    assert_eq!(exp.controllers.len(), 5);
+}
