@@ -5,7 +5,7 @@
 use criterion::{Criterion, criterion_group};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-use stewart_runtime::ipc::transport::{ServiceNames, create_node};
+use stewart_runtime::ipc::transport::{IpcNode, ServiceNames, create_node};
 use stewart_runtime::ipc::{Link, WaitMode};
 use stewart_runtime::messages::{CommandMsg, StateMsg};
 
@@ -66,6 +66,7 @@ fn run_echo(spec: &str) {
 struct Peer {
     child: Child,
     link: Link<StateMsg, CommandMsg>,
+    _node: IpcNode,
     seq: u64,
 }
 
@@ -73,9 +74,9 @@ impl Peer {
     fn start(wait: WaitMode) -> Peer {
         let instance = format!("bench-{}-{}", mode_name(wait), std::process::id());
         let names = ServiceNames::new(&instance).expect("instance");
-        let node = Box::leak(Box::new(create_node("stewart-bench").expect("node")));
+        let node = create_node("stewart-bench").expect("node");
         let link = Link::open(
-            node,
+            &node,
             &names.state,
             &names.state_event,
             &names.command,
@@ -91,6 +92,7 @@ impl Peer {
         let mut peer = Peer {
             child,
             link,
+            _node: node,
             seq: 0,
         };
         // Until the echo is connected, states go nowhere; resend until one comes back.

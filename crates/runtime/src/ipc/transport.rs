@@ -70,7 +70,11 @@ impl ServiceNames {
     }
 }
 
-/// Silences iceoryx2 below errors (it warns when it runs without a config file);
+/// This process's iceoryx2 node (inter-process service flavour).
+pub type IpcNode = Node<ipc::Service>;
+
+/// Silences iceoryx2 below fatal errors: it warns when it runs without a config file and
+/// logs errors about the resources of dead peers that the processes handle themselves.
 /// `IOX2_LOG_LEVEL` still overrides.
 pub fn quiet_iceoryx() {
     set_log_level_from_env_or(LogLevel::Fatal);
