@@ -85,11 +85,7 @@ pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn run_and_report(
-    mut exp: Experiment,
-    select: &Selection,
-    out: &Path,
-) -> anyhow::Result<ExitCode> {
+fn run_and_report(mut exp: Experiment, select: &Selection, out: &Path) -> anyhow::Result<ExitCode> {
     exp.retain_scenarios(&select.scenarios)?;
     if let Some(d) = select.duration {
         exp.set_duration(d).context("--duration")?;
