@@ -7,7 +7,7 @@
 
 use crate::inference::FisScratch;
 use crate::operators::{AggMethod, ImpMethod};
-use crate::system::Fis;
+use crate::system::{Fis, TrianglePartition};
 
 /// Breakpoints needed on one interval for `s` implied sets: both ends, one kink per set, and
 /// for max-aggregation one crossing per pair on each of the ≤ s + 1 sub-intervals.
@@ -207,6 +207,103 @@ fn integrate(
 pub(crate) fn centroid(fis: &Fis, j: usize, scratch: &mut FisScratch) -> Option<f64> {
     let d = &fis.def;
     let ep = fis.plan.outputs[j].exact.as_ref()?;
+    if d.aggregation == AggMethod::Max
+        && d.implication == ImpMethod::Min
+        && let Some(tp) = &ep.partition
+        && let Some(c) = partition_centroid(fis, j, tp, scratch)
+    {
+        return c;
+    }
+    general_centroid(fis, j, scratch)
+}
+
+/// The triangle-partition case (min implication, max aggregation, no NOT consequent among the
+/// fired rules): one clip level per MF, and on each interval μ = max(min(1 − t, a), min(t, b))
+/// in closed form. `None` when the case does not apply (a fired NOT consequent).
+#[inline]
+fn partition_centroid(
+    fis: &Fis,
+    j: usize,
+    tp: &TrianglePartition,
+    scratch: &mut FisScratch,
+) -> Option<Option<f64>> {
+    let nm = fis.def.outputs[j].mfs.len();
+    // Levels on the stack for the usual few output sets: a fresh array is zeroed with inline
+    // stores, while `fill` on the scratch becomes a memset call whose stores stall the loads.
+    if nm <= 8 {
+        let mut levels = [0.0f64; 8];
+        partition_levels_centroid(fis, j, tp, &scratch.fired, &mut levels[..nm])
+    } else {
+        let levels = &mut scratch.levels[..nm];
+        levels.fill(0.0);
+        partition_levels_centroid(fis, j, tp, &scratch.fired, levels)
+    }
+}
+
+/// [`partition_centroid`] with zeroed `levels` (one per output MF).
+#[inline(always)]
+fn partition_levels_centroid(
+    fis: &Fis,
+    j: usize,
+    tp: &TrianglePartition,
+    fired: &[(u32, f64)],
+    levels: &mut [f64],
+) -> Option<Option<f64>> {
+    let nout = fis.def.outputs.len();
+    for &(ri, w) in fired {
+        let c = fis.plan.consequents[ri as usize * nout + j];
+        if c < 0 {
+            return None;
+        }
+        if c > 0 {
+            // An unconditional store of a select: the comparison is data-dependent, and a
+            // branch on it mispredicts.
+            let l = &mut levels[c as usize - 1];
+            let cur = *l;
+            *l = if w > cur { w } else { cur };
+        }
+    }
+    // 2·∫μ and 6·∫xμ.
+    let (mut area2, mut moment6) = (0.0, 0.0);
+    for &(p, h, fall, rise) in &tp.intervals {
+        // No skip of unfired intervals: clipped_pair(0, 0) is (0, 0), and the straight-line
+        // code is cheaper than a mispredicted branch.
+        let (a, b) = (levels[fall as usize], levels[rise as usize]);
+        let (a2, m6) = clipped_pair(a, b);
+        area2 += h * a2;
+        moment6 += h * (3.0 * p * a2 + h * m6);
+    }
+    Some((area2 > 0.0).then(|| moment6 / (3.0 * area2)))
+}
+
+/// 2·∫₀¹μ and 6·∫₀¹tμ for μ(t) = max(min(1 − t, a), min(t, b)), a, b ∈ [0, 1].
+///
+/// The falling clipped set is a until t = 1 − a, the rising one reaches b at t = b, and they
+/// cross once, at t* with level v = min(a, b, ½) (t* = v if a ≤ b, else 1 − v). So μ is linear
+/// between (0, a), (min(1 − a, t*), a), (t*, v), (max(b, t*), b), (1, b); a piece of zero
+/// width adds nothing.
+#[inline(always)]
+fn clipped_pair(a: f64, b: f64) -> (f64, f64) {
+    // Selects rather than f64::min/max: no NaN handling needed (levels are finite).
+    let m = if a < b { a } else { b };
+    let v = if m < 0.5 { m } else { 0.5 };
+    let ts = if a <= b { v } else { 1.0 - v };
+    let fa = 1.0 - a;
+    let t1 = if ts < fa { ts } else { fa };
+    let t3 = if ts > b { ts } else { b };
+    // Flat pieces [0, t1] at a and [t3, 1] at b, then the two sloped pieces.
+    let mut area2 = 2.0 * (a * t1 + b * (1.0 - t3));
+    let mut moment6 = 3.0 * (a * t1 * t1 + b * (1.0 - t3 * t3));
+    trapezoid(t1, ts, a, v, &mut area2, &mut moment6);
+    trapezoid(ts, t3, v, b, &mut area2, &mut moment6);
+    (area2, moment6)
+}
+
+/// The exact centroid by interval-wise integration of the implied sets (any piecewise-linear
+/// output MFs); None if μ ≡ 0.
+fn general_centroid(fis: &Fis, j: usize, scratch: &mut FisScratch) -> Option<f64> {
+    let d = &fis.def;
+    let ep = fis.plan.outputs[j].exact.as_ref()?;
     let nm = d.outputs[j].mfs.len();
     let max_agg = d.aggregation == AggMethod::Max;
     let imp_min = d.implication == ImpMethod::Min;
@@ -309,4 +406,154 @@ fn clip_max_centroid(
         moment += dm;
     }
     (area > 0.0).then(|| moment / area)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::inference::FuzzyInferenceSystem;
+    use crate::operators::Defuzz;
+    use crate::paper;
+
+    #[test]
+    fn clipped_pair_matches_breakpoint_integration() {
+        // Levels on a grid including 0, ½ and 1, and the a = b and a = 1 − b ties.
+        let ls: Vec<f64> = (0..=40)
+            .map(|k| k as f64 / 40.0)
+            .chain([0.3, 0.7])
+            .collect();
+        for &a in &ls {
+            for &b in &ls {
+                let (a2, m6) = clipped_pair(a, b);
+                let sets = [(1.0, -1.0, a), (0.0, 1.0, b)];
+                let (area, moment) = integrate_pair(0.0, 1.0, &sets, true, true);
+                assert!((a2 / 2.0 - area).abs() < 1e-15, "area at a={a} b={b}");
+                assert!((m6 / 6.0 - moment).abs() < 1e-15, "moment at a={a} b={b}");
+            }
+        }
+        // By hand: a = 1, b = 0 is the falling triangle (area ½, moment 1/6).
+        assert_eq!(clipped_pair(1.0, 0.0), (1.0, 1.0));
+        // a = b = ½: μ = ½ everywhere (area ½, moment ¼).
+        assert_eq!(clipped_pair(0.5, 0.5), (1.0, 1.5));
+    }
+
+    /// The paper's Γ system with its output sets moved to unequal widths and listed out of
+    /// peak order (still a triangle partition).
+    fn uneven_gamma() -> Fis {
+        use crate::membership::MembershipFunction;
+        let mut def = paper::gamma_system(paper::GAMMA_RANGE, &paper::GAMMA_TABLE)
+            .unwrap()
+            .into_definition();
+        let peaks = [10.0, 25.0, 55.0, 62.0, 90.0];
+        let order = [3, 0, 4, 1, 2];
+        for (k, &m) in order.iter().enumerate() {
+            let lo = if k == 0 { -5.0 } else { peaks[k - 1] };
+            let hi = if k == 4 { 91.0 } else { peaks[k + 1] };
+            def.outputs[0].mfs[m].mf = MembershipFunction::Trimf([lo, peaks[k], hi]);
+        }
+        def.defuzz = Defuzz::CentroidExact;
+        Fis::new(def).unwrap()
+    }
+
+    #[test]
+    fn partitions_are_recognised_only_when_feet_sit_on_the_neighbouring_peaks() {
+        let tp = uneven_gamma().plan.outputs[0]
+            .exact
+            .clone()
+            .unwrap()
+            .partition;
+        let tp = tp.expect("uneven partition");
+        let ends: Vec<(f64, f64)> = tp
+            .intervals
+            .iter()
+            .map(|&(p, h, _, _)| (p, p + h))
+            .collect();
+        assert_eq!(
+            ends,
+            [(10.0, 25.0), (25.0, 55.0), (55.0, 62.0), (62.0, 90.0)]
+        );
+        assert_eq!(tp.intervals[0].2, 3);
+        assert_eq!(tp.intervals[3].3, 2);
+        let mut def = uneven_gamma().into_definition();
+        if let crate::membership::MembershipFunction::Trimf(p) = &mut def.outputs[0].mfs[4].mf {
+            p[2] += 1.0;
+        }
+        let fis = Fis::new(def).unwrap();
+        assert!(
+            fis.plan.outputs[0]
+                .exact
+                .as_ref()
+                .unwrap()
+                .partition
+                .is_none()
+        );
+    }
+
+    #[test]
+    fn partition_path_equals_general_path_on_an_uneven_partition() {
+        let fis = uneven_gamma();
+        let tp = fis.plan.outputs[0]
+            .exact
+            .clone()
+            .unwrap()
+            .partition
+            .unwrap();
+        let mut scratch = fis.new_scratch();
+        let mut out = [0.0];
+        for i in 0..=60 {
+            for k in 0..=60 {
+                let x = [-1.0 + i as f64 / 30.0, -1.0 + k as f64 / 30.0];
+                fis.evaluate_into(&x, &mut out, &mut scratch).unwrap();
+                let fast = partition_centroid(&fis, 0, &tp, &mut scratch)
+                    .unwrap()
+                    .unwrap();
+                let general = general_centroid(&fis, 0, &mut scratch).unwrap();
+                assert_eq!(out[0], fast);
+                assert!(
+                    (fast - general).abs() <= 1e-13 * 90.0,
+                    "{x:?}: {fast} vs {general}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn partition_path_equals_general_path_on_the_paper_systems() {
+        let tables = [paper::GAMMA_TABLE, paper::ALPHA_TABLE, paper::ALL_MEDIUM];
+        for (range, table) in [paper::GAMMA_RANGE, paper::ALPHA_RANGE, (-3.0, 5.0)]
+            .into_iter()
+            .flat_map(|r| tables.iter().map(move |t| (r, t)))
+        {
+            let fis = paper::gamma_system(range, table)
+                .unwrap()
+                .with_defuzz(Defuzz::CentroidExact)
+                .unwrap();
+            let tp = fis.plan.outputs[0]
+                .exact
+                .as_ref()
+                .unwrap()
+                .partition
+                .as_ref();
+            let tp = tp.expect("the paper's output sets form a triangle partition");
+            assert_eq!(tp.intervals.len(), 4);
+            let mut scratch = fis.new_scratch();
+            let mut out = [0.0];
+            let n = 97;
+            for i in 0..=n {
+                for k in 0..=n {
+                    let x = [
+                        -1.1 + 2.2 * i as f64 / n as f64,
+                        -1.1 + 2.2 * k as f64 / n as f64,
+                    ];
+                    fis.evaluate_into(&x, &mut out, &mut scratch).unwrap();
+                    let fast = partition_centroid(&fis, 0, tp, &mut scratch).unwrap();
+                    let general = general_centroid(&fis, 0, &mut scratch);
+                    let (f, g) = (fast.unwrap(), general.unwrap());
+                    assert_eq!(out[0], f);
+                    let scale = range.0.abs().max(range.1.abs());
+                    assert!((f - g).abs() <= 1e-13 * scale, "{x:?}: {f} vs {g}");
+                }
+            }
+        }
+    }
 }

@@ -5,7 +5,7 @@ use crate::errors::FuzzyError;
 use crate::exact_centroid;
 use crate::membership::trimf;
 use crate::operators::{AggMethod, AndMethod, Defuzz, FisKind, OrMethod};
-use crate::system::{Connection, Fis};
+use crate::system::{Connection, Fis, PartitionInput};
 
 /// n inputs → m outputs; the hot path writes into caller-owned outputs and does not allocate.
 pub trait FuzzyInferenceSystem: Send + Sync {
@@ -179,35 +179,14 @@ impl Fis {
             return self.fire_all(scratch);
         };
         let n = d.inputs.len();
-        for i in 0..n {
-            let x = scratch.x[i];
-            let part = &g.inputs[i];
-            let peaks = &part.peaks;
-            let last = peaks.len() - 1;
-            let mu = |k: usize| {
-                let [a, b, c] = part.tri[k];
-                trimf(x, a, b, c)
-            };
-            if x < peaks[0] || last == 0 {
-                scratch.active[i][0] = (part.order[0], mu(0));
-                scratch.n_active[i] = 1;
-            } else if x >= peaks[last] {
-                scratch.active[i][0] = (part.order[last], mu(last));
-                scratch.n_active[i] = 1;
-            } else {
-                // peaks[s] <= x < peaks[s + 1]
-                let s = peaks.partition_point(|&p| p <= x) - 1;
-                scratch.active[i][0] = (part.order[s], mu(s));
-                scratch.active[i][1] = (part.order[s + 1], mu(s + 1));
-                scratch.n_active[i] = 2;
-            }
-        }
         scratch.fired.clear();
         if n == 2 {
-            // The common two-input case without the combination counter.
+            // The common two-input case without the combination counter; the active sets stay
+            // in registers (a round trip through the scratch stalls on store forwarding).
             let prod = d.and_method == AndMethod::Prod;
-            let (a0, a1) = (scratch.active[0], scratch.active[1]);
-            let (n0, n1) = (scratch.n_active[0] as usize, scratch.n_active[1] as usize);
+            let (a0, n0) = active_sets(&g.inputs[0], scratch.x[0]);
+            let (a1, n1) = active_sets(&g.inputs[1], scratch.x[1]);
+            let (n0, n1) = (n0 as usize, n1 as usize);
             let (s0, s1) = (g.strides[0], g.strides[1]);
             for &(m0, mu0) in &a0[..n0] {
                 if mu0 == 0.0 {
@@ -231,6 +210,11 @@ impl Fis {
                 }
             }
             return;
+        }
+        for i in 0..n {
+            let (a, k) = active_sets(&g.inputs[i], scratch.x[i]);
+            scratch.active[i] = a;
+            scratch.n_active[i] = k;
         }
         'combo: for combo in 0..(1usize << n) {
             let mut cell = 0;
@@ -411,6 +395,26 @@ impl Fis {
         let xs = &op.xs[lo..hi];
         let mu = &scratch.agg[lo..hi];
         defuzz_samples(d.defuzz, xs, mu).unwrap_or(mid)
+    }
+}
+
+/// The (MF index, μ) of the ≤ 2 non-zero MFs of a trimf partition at `x`, and their count.
+#[inline(always)]
+fn active_sets(part: &PartitionInput, x: f64) -> ([(usize, f64); 2], u8) {
+    let peaks = &part.peaks;
+    let last = peaks.len() - 1;
+    let mu = |k: usize| {
+        let [a, b, c] = part.tri[k];
+        trimf(x, a, b, c)
+    };
+    if x < peaks[0] || last == 0 {
+        ([(part.order[0], mu(0)), (0, 0.0)], 1)
+    } else if x >= peaks[last] {
+        ([(part.order[last], mu(last)), (0, 0.0)], 1)
+    } else {
+        // peaks[s] <= x < peaks[s + 1]
+        let s = peaks.partition_point(|&p| p <= x) - 1;
+        ([(part.order[s], mu(s)), (part.order[s + 1], mu(s + 1))], 2)
     }
 }
 

@@ -174,6 +174,45 @@ pub(crate) struct ExactPlan {
     pub lines: Vec<(f64, f64)>,
     /// Per interval, bit m set when MF m is not identically zero there (MFs 64+ always set).
     pub masks: Vec<u64>,
+    /// Set when the output MFs are a triangle partition (see [`TrianglePartition`]).
+    pub partition: Option<TrianglePartition>,
+}
+
+/// Output MFs that are trimf sets with peaks b₀ < b₁ < … on the range ends and each foot on the
+/// neighbouring peak (50 % overlap): on interval [bₖ, bₖ₊₁] exactly MF k falls as 1 − t and
+/// MF k + 1 rises as t, t = (x − bₖ)/(bₖ₊₁ − bₖ).
+#[derive(Debug, Clone)]
+pub(crate) struct TrianglePartition {
+    /// Per interval: left end bₖ, width bₖ₊₁ − bₖ, falling MF index, rising MF index.
+    pub intervals: Vec<(f64, f64, u32, u32)>,
+}
+
+/// The triangle partition of `v`'s MFs, if they form one.
+fn triangle_partition(v: &Variable) -> Option<TrianglePartition> {
+    let mut tri: Vec<(usize, [f64; 3])> = Vec::with_capacity(v.mfs.len());
+    for (i, m) in v.mfs.iter().enumerate() {
+        match m.mf {
+            MembershipFunction::Trimf(p) => tri.push((i, p)),
+            _ => return None,
+        }
+    }
+    if tri.len() < 2 || tri.len() > u32::MAX as usize {
+        return None;
+    }
+    tri.sort_by(|a, b| a.1[1].total_cmp(&b.1[1]));
+    let n = tri.len();
+    if tri[0].1[1] != v.range.0 || tri[n - 1].1[1] != v.range.1 {
+        return None;
+    }
+    let mut intervals = Vec::with_capacity(n - 1);
+    for w in tri.windows(2) {
+        let ((i, [_, b0, c0]), (k, [a1, b1, _])) = (w[0], w[1]);
+        if !(b0 < b1 && c0 == b1 && a1 == b0) {
+            return None;
+        }
+        intervals.push((b0, b1 - b0, i as u32, k as u32));
+    }
+    Some(TrianglePartition { intervals })
 }
 
 /// Precomputed data of one output.
@@ -518,6 +557,7 @@ fn exact_plan(v: &Variable) -> ExactPlan {
         bounds,
         lines,
         masks,
+        partition: triangle_partition(v),
     }
 }
 
