@@ -1,0 +1,56 @@
+//! The closed-loop step functions do not allocate: `PlantSide::observe`,
+//! `ControllerSide::compute` (sliding mode + fuzzy αΓ scheduler) and `PlantSide::advance`
+//! (RK4 over the plant's derivative). A counting global allocator; this file holds a single
+//! test so nothing else allocates concurrently.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use stewart_runtime::experiment::Experiment;
+use stewart_runtime::sim::{ControllerSide, PlantSide};
+
+struct Counting;
+
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn closed_loop_steps_do_not_allocate() {
+    let exp = Experiment::paper();
+    for controller in ["SMC", "alphaGamma", "alphaGamma-tuned"] {
+        let run = exp
+            .runs
+            .iter()
+            .find(|r| r.scenario == "rotational" && r.controller == controller)
+            .unwrap();
+        let mut plant = PlantSide::new(&run.config).unwrap();
+        let mut ctrl = ControllerSide::new(&run.config).unwrap();
+        // One step to warm up anything lazily sized.
+        let s = plant.observe().unwrap();
+        let c = ctrl.compute(&s).unwrap();
+        plant.advance(&c).unwrap();
+        let before = ALLOCS.load(Ordering::SeqCst);
+        for _ in 0..3000 {
+            let s = plant.observe().unwrap();
+            let c = ctrl.compute(&s).unwrap();
+            std::hint::black_box(plant.advance(&c).unwrap());
+        }
+        let after = ALLOCS.load(Ordering::SeqCst);
+        assert_eq!(after - before, 0, "{controller}: allocations in 3000 steps");
+    }
+}
