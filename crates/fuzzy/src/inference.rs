@@ -316,6 +316,22 @@ impl Fis {
         }
     }
 
+    /// Combines the fired rules of output `j` into one clip level per MF in the zeroed
+    /// `levels` (clip_max systems: no NOT consequents).
+    #[inline(always)]
+    fn clip_levels(&self, j: usize, fired: &[(u32, f64)], levels: &mut [f64]) {
+        let nout = self.def.outputs.len();
+        for &(ri, w) in fired {
+            let c = self.plan.consequents[ri as usize * nout + j];
+            if c > 0 {
+                // A select and an unconditional store: a branch on w > level mispredicts.
+                let l = &mut levels[c as usize - 1];
+                let cur = *l;
+                *l = if w > cur { w } else { cur };
+            }
+        }
+    }
+
     /// Defuzzified value of output `j` from the fired rules in `scratch`; `fast` combines clip
     /// levels and visits only the support of fired sets (same result up to rounding).
     fn defuzzify_output(&self, j: usize, scratch: &mut FisScratch, fast: bool) -> f64 {
@@ -349,6 +365,26 @@ impl Fis {
             return exact_centroid::centroid(self, j, scratch).unwrap_or(mid);
         }
         let op = &self.plan.outputs[j];
+        if fast
+            && self.plan.clip_max
+            && matches!(d.defuzz, Defuzz::Centroid { .. })
+            && let Some(pairs) = &op.sample_pairs
+        {
+            let nm = var.mfs.len();
+            // Levels on the stack for the usual few output sets (a fresh array is zeroed
+            // inline; `fill` on the scratch is a memset call whose stores stall the loads).
+            let c = if nm <= 8 {
+                let mut levels = [0.0f64; 8];
+                self.clip_levels(j, &scratch.fired, &mut levels[..nm]);
+                pair_centroid(op, pairs, &levels[..nm])
+            } else {
+                let levels = &mut scratch.levels[..nm];
+                levels.fill(0.0);
+                self.clip_levels(j, &scratch.fired, levels);
+                pair_centroid(op, pairs, levels)
+            };
+            return c.unwrap_or(mid);
+        }
         let n = op.xs.len();
         let (lo, hi) = if fast && self.plan.clip_max {
             let nm = var.mfs.len();
@@ -396,6 +432,55 @@ impl Fis {
         let mu = &scratch.agg[lo..hi];
         defuzz_samples(d.defuzz, xs, mu).unwrap_or(mid)
     }
+}
+
+/// MATLAB's 101-point (N-point) centroid Σμx/Σμ over a triangle-partition output with one clip
+/// level per MF: on each interval's samples μ = max(min(μ_fall, a), min(μ_rise, b)), the same
+/// values as max-aggregating the clipped sets (the other MFs sample to 0 there), summed in one
+/// pass without an aggregate buffer. None when Σμ = 0.
+#[inline]
+fn pair_centroid(
+    op: &crate::system::OutputPlan,
+    pairs: &[(usize, usize, u32, u32)],
+    levels: &[f64],
+) -> Option<f64> {
+    let n = op.xs.len();
+    let (mut s0, mut s1) = ([0.0f64; 4], [0.0f64; 4]);
+    for &(start, end, fall, rise) in pairs {
+        let (fall, rise) = (fall as usize, rise as usize);
+        let (a, b) = (levels[fall], levels[rise]);
+        if a == 0.0 && b == 0.0 {
+            continue;
+        }
+        let f = &op.samples[fall * n + start..fall * n + end];
+        let r = &op.samples[rise * n + start..rise * n + end];
+        let xs = &op.xs[start..end];
+        let mu = |fv: f64, rv: f64| {
+            let u = if fv < a { fv } else { a };
+            let w = if rv < b { rv } else { b };
+            if u > w { u } else { w }
+        };
+        for ((f4, r4), x4) in f
+            .chunks_exact(4)
+            .zip(r.chunks_exact(4))
+            .zip(xs.chunks_exact(4))
+        {
+            for k in 0..4 {
+                let m = mu(f4[k], r4[k]);
+                s0[k] += m;
+                s1[k] += m * x4[k];
+            }
+        }
+        let tail = xs.len() - xs.len() % 4;
+        for ((&fv, &rv), &x) in f[tail..].iter().zip(&r[tail..]).zip(&xs[tail..]) {
+            let m = mu(fv, rv);
+            s0[0] += m;
+            s1[0] += m * x;
+        }
+    }
+    let den = (s0[0] + s0[1]) + (s0[2] + s0[3]);
+    let num = (s1[0] + s1[1]) + (s1[2] + s1[3]);
+    if den > 0.0 { Some(num / den) } else { None }
 }
 
 /// The (MF index, μ) of the ≤ 2 non-zero MFs of a trimf partition at `x`, and their count.
@@ -564,6 +649,48 @@ mod tests {
             defuzz_samples(Defuzz::Mom { points: p }, &xs, &[0.0; 5]),
             None
         );
+    }
+
+    #[test]
+    fn pair_centroid_equals_the_aggregate_buffer_centroid_on_the_paper_systems() {
+        use crate::paper;
+        for (range, table) in [
+            (paper::GAMMA_RANGE, paper::GAMMA_TABLE),
+            (paper::ALPHA_RANGE, paper::ALPHA_TABLE),
+            ((-3.0, 5.0), paper::ALL_MEDIUM),
+        ] {
+            for points in [101, 7, 2, 1001] {
+                let fis = paper::gamma_system(range, &table)
+                    .unwrap()
+                    .with_defuzz(Defuzz::Centroid { points })
+                    .unwrap();
+                let pairs = fis.plan.outputs[0].sample_pairs.as_ref();
+                let pairs = pairs.expect("the paper's outputs are triangle partitions");
+                assert_eq!(pairs.len(), 4);
+                assert_eq!(pairs[3].1, points);
+                let mut scratch = fis.new_scratch();
+                let (mut fast, mut general) = ([0.0], [0.0]);
+                let n = 61;
+                for i in 0..=n {
+                    for k in 0..=n {
+                        let x = [
+                            -1.1 + 2.2 * i as f64 / n as f64,
+                            -1.1 + 2.2 * k as f64 / n as f64,
+                        ];
+                        fis.evaluate_into(&x, &mut fast, &mut scratch).unwrap();
+                        fis.evaluate_general_into(&x, &mut general, &mut scratch)
+                            .unwrap();
+                        let scale = range.0.abs().max(range.1.abs());
+                        assert!(
+                            (fast[0] - general[0]).abs() <= 1e-13 * scale,
+                            "N={points} {x:?}: {} vs {}",
+                            fast[0],
+                            general[0]
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]

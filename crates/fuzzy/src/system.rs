@@ -226,6 +226,9 @@ pub(crate) struct OutputPlan {
     pub support: Vec<(usize, usize)>,
     /// Exact-centroid data.
     pub exact: Option<ExactPlan>,
+    /// Sampled path over a triangle partition: per interval between peaks, the half-open
+    /// sample range and its (falling, rising) MFs, every other MF sampling to exactly 0 there.
+    pub sample_pairs: Option<Vec<(usize, usize, u32, u32)>>,
 }
 
 /// Everything precomputed at build time.
@@ -561,6 +564,43 @@ fn exact_plan(v: &Variable) -> ExactPlan {
     }
 }
 
+/// The sample ranges of the intervals of a triangle partition (the last one closed at the
+/// range end), if `v` is one and every MF outside an interval's pair samples to 0 in it.
+fn sample_pairs(
+    v: &Variable,
+    xs: &[f64],
+    samples: &[f64],
+) -> Option<Vec<(usize, usize, u32, u32)>> {
+    if xs.is_empty() {
+        return None;
+    }
+    let tp = triangle_partition(v)?;
+    let n = xs.len();
+    let last = tp.intervals.len() - 1;
+    let mut pairs = Vec::with_capacity(tp.intervals.len());
+    for (i, &(p, _, fall, rise)) in tp.intervals.iter().enumerate() {
+        let start = xs.partition_point(|&x| x < p);
+        let end = if i == last {
+            n
+        } else {
+            let next = tp.intervals[i + 1].0;
+            xs.partition_point(|&x| x < next)
+        };
+        for m in 0..v.mfs.len() {
+            if m != fall as usize
+                && m != rise as usize
+                && samples[m * n + start..m * n + end]
+                    .iter()
+                    .any(|&y| y != 0.0)
+            {
+                return None;
+            }
+        }
+        pairs.push((start, end, fall, rise));
+    }
+    (pairs.first()?.0 == 0 && pairs.windows(2).all(|w| w[0].1 == w[1].0)).then_some(pairs)
+}
+
 fn build_plan(def: &FisDefinition) -> Plan {
     let points = def.defuzz.points();
     let outputs = def
@@ -588,11 +628,13 @@ fn build_plan(def: &FisDefinition) -> Plan {
                 _ => (Vec::new(), Vec::new(), Vec::new()),
             };
             let exact = (def.defuzz == Defuzz::CentroidExact).then(|| exact_plan(v));
+            let sample_pairs = sample_pairs(v, &xs, &samples);
             OutputPlan {
                 xs,
                 samples,
                 support,
                 exact,
+                sample_pairs,
             }
         })
         .collect();
