@@ -498,7 +498,14 @@ fn active_sets(part: &PartitionInput, x: f64) -> ([(usize, f64); 2], u8) {
         ([(part.order[last], mu(last)), (0, 0.0)], 1)
     } else {
         // peaks[s] <= x < peaks[s + 1]
-        let s = peaks.partition_point(|&p| p <= x) - 1;
+        // The number of peaks <= x (what partition_point finds): for a few peaks as a sum of
+        // independent comparisons rather than a dependent binary search.
+        let below = if peaks.len() <= 8 {
+            peaks.iter().map(|&p| usize::from(p <= x)).sum()
+        } else {
+            peaks.partition_point(|&p| p <= x)
+        };
+        let s = below - 1;
         ([(part.order[s], mu(s)), (part.order[s + 1], mu(s + 1))], 2)
     }
 }
