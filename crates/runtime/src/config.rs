@@ -44,7 +44,7 @@ pub enum Integrator {
 }
 
 impl SimulationConfig {
-    /// Number of control steps in the run: round(duration / dt).
+    /// Number of control steps in the run: round(duration / dt) (so 0.0015 s at 1 ms is 2 steps).
     pub fn steps(&self) -> u64 {
         (self.duration / self.dt).round() as u64
     }
@@ -56,16 +56,25 @@ impl SimulationConfig {
                 format!("must be finite and > 0, got {}", self.dt),
             ));
         }
-        if !(self.duration.is_finite() && self.duration >= 0.0) {
+        if !(self.duration.is_finite() && self.duration > 0.0) {
             return Err(ConfigError::new(
                 "simulation.duration",
-                format!("must be finite and >= 0, got {}", self.duration),
+                format!("must be finite and > 0, got {}", self.duration),
             ));
         }
         if self.duration / self.dt > 1e9 {
             return Err(ConfigError::new(
                 "simulation.duration",
                 "more than 1e9 control steps",
+            ));
+        }
+        if self.steps() == 0 {
+            return Err(ConfigError::new(
+                "simulation.duration",
+                format!(
+                    "{} s is less than one control period (dt = {} s)",
+                    self.duration, self.dt
+                ),
             ));
         }
         if self.substeps == 0 || self.substeps > 10_000 {
@@ -335,13 +344,22 @@ fn join_path(outer: &str, inner: &str) -> String {
 }
 
 /// Splits a message into (inner key path, message) if it carries a marked path.
+///
+/// The "in `key`" lines that typetag appends are dropped: the path already says it.
 fn split_marked(message: &str) -> (String, String) {
-    if let Some(rest) = message.strip_prefix(PATH_MARK)
-        && let Some((path, msg)) = rest.split_once(PATH_MARK)
+    let (path, msg) = match message
+        .strip_prefix(PATH_MARK)
+        .and_then(|rest| rest.split_once(PATH_MARK))
     {
-        return (path.to_string(), msg.to_string());
-    }
-    (String::new(), message.to_string())
+        Some((path, msg)) => (path.to_string(), msg),
+        None => (String::new(), message),
+    };
+    let msg = msg
+        .lines()
+        .filter(|l| !(l.starts_with("in `") && l.ends_with('`')))
+        .collect::<Vec<_>>()
+        .join("\n");
+    (path, msg)
 }
 
 /// A component table (`type = ...`) deserialized with its own key-path tracking.
@@ -403,6 +421,22 @@ pub fn from_table<T: serde::de::DeserializeOwned>(table: toml::Table) -> Result<
     })
 }
 
+/// The string values of keys ending in `_fis`, anywhere in a TOML value, in document order.
+fn collect_fis_paths(value: &toml::Value, out: &mut Vec<String>) {
+    match value {
+        toml::Value::Table(t) => {
+            for (k, v) in t {
+                match v {
+                    toml::Value::String(s) if k.ends_with("_fis") => out.push(s.clone()),
+                    _ => collect_fis_paths(v, out),
+                }
+            }
+        }
+        toml::Value::Array(items) => items.iter().for_each(|v| collect_fis_paths(v, out)),
+        _ => {}
+    }
+}
+
 /// FNV-1a, 64 bit: a stable hash that does not change across Rust versions.
 pub fn fnv1a(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -429,9 +463,20 @@ impl RunConfig {
 
     /// Builds from an already parsed TOML table (used by experiments to derive runs).
     pub fn from_table(table: toml::Table, base_dir: &Path) -> Result<RunConfig, ConfigError> {
+        let table_copy = table.clone();
         let file: RunFile = from_table(table)?;
-        let canonical = toml::to_string(&file)
-            .map_err(|e| ConfigError::new("file", format!("cannot re-serialise: {e}")))?;
+        let mut canonical = toml::to_string(&file)
+            .map_err(|e| ConfigError::new("file", format!("cannot re-serialise: {e}")))?
+            .into_bytes();
+        // Files the config points at (`*_fis` keys) are part of what the run is.
+        let mut referenced = Vec::new();
+        collect_fis_paths(&toml::Value::Table(table_copy), &mut referenced);
+        for path in referenced {
+            if let Ok(bytes) = std::fs::read(base_dir.join(&path)) {
+                canonical.extend_from_slice(path.as_bytes());
+                canonical.extend_from_slice(&bytes);
+            }
+        }
         let cfg = RunConfig {
             simulation: file.simulation,
             plant: file.plant.0,
@@ -441,7 +486,7 @@ impl RunConfig {
             runtime: file.runtime,
             metrics: file.metrics,
             base_dir: base_dir.to_path_buf(),
-            hash: fnv1a(canonical.as_bytes()),
+            hash: fnv1a(&canonical),
         };
         cfg.validate()?;
         Ok(cfg)

@@ -24,7 +24,8 @@ pub struct BuildContext<'a> {
 }
 
 /// A `[controller]` table; `type` selects the implementation. Register new ones with
-/// `#[typetag::serde(name = "...")]` on an `impl ControllerConfig`.
+/// `#[typetag::serde(name = "...")]` on an `impl ControllerConfig`; implementing it for
+/// [`crate::config::Component`]`<YourConfig>` makes errors inside your table name their key.
 #[typetag::serde(tag = "type")]
 pub trait ControllerConfig: std::fmt::Debug + Send + Sync {
     /// Builds the controller; errors name keys below `controller`.
@@ -91,7 +92,6 @@ pub struct SlidingModeConfig {
     #[serde(default)]
     pub reaching_law: ReachingLawConfig,
     /// Where α and Γ come from.
-    #[serde(deserialize_with = "scheduler_field")]
     pub scheduler: Box<dyn SchedulerConfig>,
     /// Model error of the nominal model.
     #[serde(default)]
@@ -104,21 +104,20 @@ pub struct SlidingModeConfig {
     pub hold_compensation: bool,
 }
 
-fn scheduler_field<'de, D: serde::Deserializer<'de>>(
-    d: D,
-) -> Result<Box<dyn SchedulerConfig>, D::Error> {
-    crate::config::nested_component(d, "scheduler")
-}
-
 #[typetag::serde(name = "sliding_mode")]
-impl ControllerConfig for SlidingModeConfig {
+impl ControllerConfig for crate::config::Component<SlidingModeConfig> {
     fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ConfigError> {
         let model = NominalModel::perturbed(
             ctx.plant,
             self.nominal.mass_scale,
             self.nominal.inertia_scale,
         )
-        .map_err(|e| ConfigError::new("nominal", e.to_string()))?;
+        .map_err(|e| match e {
+            stewart_smc::SmcError::InvalidParameter { name, reason } => {
+                ConfigError::new(format!("nominal.{name}"), reason)
+            }
+            other => ConfigError::new("nominal", other.to_string()),
+        })?;
         let scheduler = self
             .scheduler
             .build(ctx)
@@ -177,7 +176,7 @@ fn fixed_gains(alpha: &[f64; 6], gamma: &[f64; 6]) -> Result<FixedGains, ConfigE
 }
 
 #[typetag::serde(name = "fixed")]
-impl SchedulerConfig for FixedSchedulerConfig {
+impl SchedulerConfig for crate::config::Component<FixedSchedulerConfig> {
     fn build(&self, _ctx: &BuildContext<'_>) -> Result<Box<dyn GainScheduler>, ConfigError> {
         Ok(Box::new(fixed_gains(&self.alpha, &self.gamma)?))
     }
@@ -475,7 +474,7 @@ impl FuzzySchedulerConfig {
 }
 
 #[typetag::serde(name = "fuzzy")]
-impl SchedulerConfig for FuzzySchedulerConfig {
+impl SchedulerConfig for crate::config::Component<FuzzySchedulerConfig> {
     fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn GainScheduler>, ConfigError> {
         let alpha = self.system(Gain::Alpha, ctx.base_dir)?;
         let gamma = self.system(Gain::Gamma, ctx.base_dir)?;

@@ -95,6 +95,12 @@ impl Default for StewartPlatformConfig {
 impl StewartPlatformConfig {
     /// The rigid-body model this table describes.
     pub fn model(&self, disturbance: DisturbanceSchedule) -> Result<StewartPlatform, ConfigError> {
+        if !(self.force_limit.is_finite() && self.force_limit > 0.0) {
+            return Err(ConfigError::new(
+                "force_limit",
+                format!("must be finite and > 0, got {}", self.force_limit),
+            ));
+        }
         let geometry = Geometry::from_radii(
             self.base_radius,
             self.platform_radius,
@@ -145,7 +151,7 @@ fn dynamics_key(message: &str) -> &'static str {
 }
 
 #[typetag::serde(name = "stewart_platform")]
-impl PlantConfig for StewartPlatformConfig {
+impl PlantConfig for crate::config::Component<StewartPlatformConfig> {
     fn build(&self, disturbance: DisturbanceSchedule) -> Result<PlantParts, ConfigError> {
         let model = self.model(disturbance)?;
         Ok(PlantParts {

@@ -89,7 +89,7 @@ impl ReferenceTrajectory for PaperReference {
 }
 
 #[typetag::serde(name = "paper")]
-impl ReferenceConfig for PaperReference {
+impl ReferenceConfig for crate::config::Component<PaperReference> {
     fn build(&self) -> Result<Box<dyn ReferenceTrajectory>, ConfigError> {
         for (key, v) in [
             ("translation_amplitude", self.translation_amplitude),
@@ -100,7 +100,7 @@ impl ReferenceConfig for PaperReference {
                 return Err(ConfigError::new(key, format!("must be finite, got {v}")));
             }
         }
-        Ok(Box::new(*self))
+        Ok(Box::new(self.0))
     }
 }
 
@@ -122,12 +122,12 @@ impl ReferenceTrajectory for HoldReference {
 }
 
 #[typetag::serde(name = "hold")]
-impl ReferenceConfig for HoldReference {
+impl ReferenceConfig for crate::config::Component<HoldReference> {
     fn build(&self) -> Result<Box<dyn ReferenceTrajectory>, ConfigError> {
         if self.pose.iter().any(|v| !v.is_finite()) {
             return Err(ConfigError::new("pose", "must be finite"));
         }
-        Ok(Box::new(*self))
+        Ok(Box::new(self.0))
     }
 }
 

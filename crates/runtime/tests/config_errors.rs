@@ -129,3 +129,35 @@ fn toml_syntax_error_has_a_line() {
     let err = error_of("[simulation\nduration = 1");
     assert!(err.message.contains("line"), "{err}");
 }
+
+#[test]
+fn errors_inside_typed_tables_name_the_inner_key() {
+    let err = error_of(&GOOD.replace("[plant]\n", "[plant]\nmass = \"heavy\"\n"));
+    assert_eq!(err.path, "plant.mass", "{err}");
+    let err = error_of(&GOOD.replace(
+        "reaching_law = { type = \"linear\" }",
+        "reaching_law = { type = \"bogus\" }",
+    ));
+    assert!(err.path.starts_with("controller.reaching_law"), "{err}");
+    let err = error_of(&GOOD.replace(
+        "gamma = [50.0, 50.0, 50.0, 50.0, 50.0, 50.0]",
+        "gamma = \"high\"",
+    ));
+    assert_eq!(err.path, "controller.scheduler.gamma", "{err}");
+    let err = error_of(&GOOD.replace("type = \"paper\"", "type = \"paper\"\ncenter_z = \"up\""));
+    assert_eq!(err.path, "reference.center_z", "{err}");
+}
+
+#[test]
+fn a_run_shorter_than_one_period_is_refused() {
+    let err = error_of(&GOOD.replace("duration = 0.01", "duration = 0.0004"));
+    assert_eq!(err.path, "simulation.duration", "{err}");
+    let err = error_of(&GOOD.replace("duration = 0.01", "duration = 0.0"));
+    assert_eq!(err.path, "simulation.duration", "{err}");
+}
+
+#[test]
+fn an_infinite_force_limit_is_refused_at_its_key() {
+    let err = error_of(&GOOD.replace("[plant]\n", "[plant]\nforce_limit = inf\n"));
+    assert_eq!(err.path, "plant.force_limit", "{err}");
+}
