@@ -17,6 +17,10 @@ pub type Progress<'a> = &'a (dyn Fn(u64) + Sync);
 /// Steps between progress reports.
 const PROGRESS_EVERY: u64 = 250;
 
+/// Most rows kept in memory for the figures; longer runs keep every n-th row (the log and
+/// the metrics still see every row).
+const MAX_KEPT_ROWS: u64 = 200_000;
+
 /// The result of one run.
 #[derive(Debug)]
 pub struct RunResult {
@@ -53,15 +57,20 @@ pub fn run_to_dir(
     let file = std::fs::File::create(&log).map_err(|e| RuntimeError::io(&log, e))?;
     let mut out = BufWriter::with_capacity(1 << 20, file);
     writeln!(out, "{}", csv_header().join(",")).map_err(|e| RuntimeError::io(&log, e))?;
+    let stride = plant.steps().div_ceil(MAX_KEPT_ROWS).max(1);
     let mut trajectory = Trajectory {
-        rows: Vec::with_capacity(plant.steps() as usize),
+        rows: Vec::with_capacity(plant.steps().min(MAX_KEPT_ROWS) as usize),
     };
+    let mut k = 0u64;
     let mut since_report = 0;
     let outcome: RunOutcome = run_loop(&mut plant, &mut controller, |row| {
         row.write_csv(&mut out)
             .map_err(|e| RuntimeError::io(&log, e))?;
         acc.push(row);
-        trajectory.rows.push(*row);
+        if k % stride == 0 {
+            trajectory.rows.push(*row);
+        }
+        k += 1;
         since_report += 1;
         if since_report == PROGRESS_EVERY {
             progress(since_report);
@@ -134,6 +143,7 @@ pub fn run_experiment(
             partial.push((run.scenario.clone(), run.controller.clone(), e.clone()));
         }
     }
+    write_tables(&table, out)?;
     let figures: Vec<Result<Vec<PathBuf>, RuntimeError>> = exp
         .scenarios
         .par_iter()
@@ -142,9 +152,12 @@ pub fn run_experiment(
                 .runs
                 .iter()
                 .zip(&done)
-                .filter(|(r, _)| &r.scenario == scenario)
+                .filter(|(r, res)| &r.scenario == scenario && !res.trajectory.rows.is_empty())
                 .map(|(r, res)| (r.controller.as_str(), &res.trajectory))
                 .collect();
+            if runs.is_empty() {
+                return Ok(Vec::new());
+            }
             crate::plots::plot_scenario(&out.join(scenario), scenario, &runs)
                 .map_err(|e| RuntimeError::Other(format!("plots of {scenario}: {e}")))
         })
@@ -153,7 +166,6 @@ pub fn run_experiment(
     for f in figures {
         all_figures.extend(f?);
     }
-    write_tables(&table, out)?;
     Ok(ExperimentReport {
         table,
         figures: all_figures,
@@ -182,6 +194,9 @@ pub fn simulate_to_dir(
     let mut table = MetricsTable::default();
     table.push("run", "controller", result.metrics);
     write_tables(&table, dir)?;
+    if result.trajectory.rows.is_empty() {
+        return Ok((result, table, Vec::new()));
+    }
     let figures = crate::plots::plot_scenario(dir, "run", &[("controller", &result.trajectory)])
         .map_err(|e| RuntimeError::Other(format!("plots: {e}")))?;
     Ok((result, table, figures))

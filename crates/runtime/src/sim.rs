@@ -28,7 +28,7 @@ pub struct RunParts {
 pub fn build_parts(cfg: &RunConfig) -> Result<RunParts, ConfigError> {
     for (i, d) in cfg.disturbance.iter().enumerate() {
         d.validate(i)
-            .map_err(|e| ConfigError::new(format!("disturbance[{i}]"), e.to_string()))?;
+            .map_err(|e| ConfigError::new("disturbance", e.to_string()))?;
     }
     let schedule = DisturbanceSchedule::new(cfg.disturbance.clone())
         .map_err(|e| ConfigError::new("disturbance", e.to_string()))?;
@@ -123,6 +123,13 @@ impl PlantSide {
 
     /// Logs row k with `cmd` and integrates over [t_k, t_k + dt) with `cmd.tau` held.
     pub fn advance(&mut self, cmd: &CommandMsg) -> Result<Row, RuntimeError> {
+        let row = self.row(cmd)?;
+        self.integrate(cmd)?;
+        Ok(row)
+    }
+
+    /// Row k of the log: the state at t_k with the command `cmd` that answers it.
+    pub fn row(&self, cmd: &CommandMsg) -> Result<Row, RuntimeError> {
         let obs = self.observe()?;
         let t = obs.t;
         let mut tau = [0.0; 6];
@@ -130,7 +137,7 @@ impl PlantSide {
         let r = self.reference.sample(t);
         let q = Vector6::from(obs.q);
         let qd = Vector6::from(obs.qd);
-        let row = Row {
+        Ok(Row {
             t,
             q: obs.q,
             qd: obs.qd,
@@ -146,12 +153,17 @@ impl PlantSide {
             tau,
             legs: obs.legs,
             disturbance: self.model.disturbance().wrench(t).into(),
-        };
+        })
+    }
+
+    /// Integrates from t_k to t_{k+1} with `cmd.tau` held; on error the state stays at t_k.
+    pub fn integrate(&mut self, cmd: &CommandMsg) -> Result<(), RuntimeError> {
+        let t = self.time();
         self.rk4
             .step(self.plant.as_ref(), t, self.dt, &mut self.state, &cmd.tau)
             .map_err(|source| RuntimeError::Plant { t, source })?;
         self.k += 1;
-        Ok(row)
+        Ok(())
     }
 
     /// True once all steps of the run have been taken.
@@ -275,11 +287,14 @@ pub fn run_loop(
     let mut rows = 0;
     let steps = plant.steps();
     while !plant.done() {
+        // The row goes to the sink before integrating, so a plant failure keeps it.
         let step = plant
             .observe()
             .and_then(|s| controller.compute(&s))
-            .and_then(|c| plant.advance(&c))
-            .and_then(|row| sink(&row));
+            .and_then(|c| {
+                sink(&plant.row(&c)?)?;
+                plant.integrate(&c)
+            });
         if let Err(e) = step {
             return RunOutcome {
                 rows,

@@ -203,3 +203,41 @@ fn the_comparison_experiment_parses() {
     assert_eq!(exp.scenarios, ["rotational", "vertical"]);
     assert_eq!(exp.controllers.len(), 5);
 }
+
+/// A run that fails at its first step does not take the experiment's tables and figures with it.
+#[test]
+fn a_failing_run_keeps_the_rest_of_the_experiment() {
+    let text = r#"
+[simulation]
+duration = 0.2
+dt = 0.001
+initial_pose = [0.0, 0.0, 0.25, 0.0, 0.0, 0.0]
+[plant]
+type = "stewart_platform"
+[reference]
+type = "paper"
+[[scenario]]
+name = "calm"
+[[controllers]]
+name = "good"
+[controllers.controller]
+type = "sliding_mode"
+scheduler = { type = "fixed" }
+[[controllers]]
+name = "bad"
+[controllers.controller]
+type = "sliding_mode"
+nominal = { mass_scale = 1e308 }
+scheduler = { type = "fixed" }
+"#;
+    let exp = Experiment::from_toml_str(text, Path::new(".")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let report = stewart_runtime::execute::run_experiment(&exp, dir.path(), &|_| {}).unwrap();
+    assert_eq!(report.partial.len(), 1, "{:?}", report.partial);
+    assert_eq!(report.partial[0].1, "bad");
+    assert!(dir.path().join("metrics.md").exists());
+    assert!(dir.path().join("calm/tracking_error.png").exists());
+    assert!(dir.path().join("calm/bad/PARTIAL").exists());
+    let md = std::fs::read_to_string(dir.path().join("metrics.md")).unwrap();
+    assert!(md.contains("incomplete"), "{md}");
+}
