@@ -123,12 +123,29 @@ impl GainSystem {
         Ok(Self { fis, scratch })
     }
 
+    /// The gain for normalised inputs; a non-positive or non-finite result is an error (a
+    /// Sugeno system, say, may return values outside its declared range).
     #[inline]
-    fn eval(&mut self, e: f64, ed: f64) -> Result<f64, SmcError> {
+    fn eval(
+        &mut self,
+        which: &'static str,
+        channel: usize,
+        e: f64,
+        ed: f64,
+    ) -> Result<f64, SmcError> {
         let mut out = [0.0];
         self.fis
             .evaluate_into(&[e, ed], &mut out, &mut self.scratch)?;
-        Ok(out[0])
+        let value = out[0];
+        if value.is_finite() && value > 0.0 {
+            Ok(value)
+        } else {
+            Err(SmcError::NonPositiveGain {
+                which,
+                channel,
+                value,
+            })
+        }
     }
 }
 
@@ -201,10 +218,10 @@ impl GainScheduler for FuzzyGains {
             }
             let (en, edn) = self.normalised_inputs(i, e[i], ed[i]);
             if let Some(sys) = self.alpha.as_mut() {
-                alpha[i] = sys.eval(en, edn)?;
+                alpha[i] = sys.eval("alpha", i, en, edn)?;
             }
             if let Some(sys) = self.gamma.as_mut() {
-                gamma[i] = sys.eval(en, edn)?;
+                gamma[i] = sys.eval("gamma", i, en, edn)?;
             }
         }
         Ok(())

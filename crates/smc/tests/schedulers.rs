@@ -99,3 +99,37 @@ fn one_input_fis() -> String {
      [Rules]\n1, 1 (1) : 1\n2, 2 (1) : 1\n"
         .to_string()
 }
+
+/// A Sugeno system whose constant lies outside its declared range is caught at run time.
+#[test]
+fn a_negative_scheduled_gain_is_an_error() {
+    let text = "[System]\nName='neg'\nType='sugeno'\nVersion=1.0\nNumInputs=2\nNumOutputs=1\n\
+        NumRules=1\nAndMethod='min'\nOrMethod='max'\nImpMethod='prod'\nAggMethod='sum'\n\
+        DefuzzMethod='wtaver'\n\n[Input1]\nName='e'\nRange=[-1 1]\nNumMFs=1\n\
+        MF1='any':'trimf',[-3 0 3]\n\n[Input2]\nName='e_dot'\nRange=[-1 1]\nNumMFs=1\n\
+        MF1='any':'trimf',[-3 0 3]\n\n[Output1]\nName='gamma'\nRange=[10 90]\nNumMFs=1\n\
+        MF1='c':'constant',[-50]\n\n[Rules]\n1 1, 1 (1) : 1\n";
+    let fis = stewart_fuzzy::Fis::from_fis_str(text).unwrap();
+    let mut s = FuzzyGains::new(
+        FixedGains::paper(),
+        None,
+        Some(fis),
+        FuzzyScaling::default(),
+    )
+    .unwrap();
+    let (mut a, mut g) = (Vector6::zeros(), Vector6::zeros());
+    let err = s
+        .gains(&Vector6::zeros(), &Vector6::zeros(), &mut a, &mut g)
+        .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            stewart_smc::SmcError::NonPositiveGain {
+                which: "gamma",
+                channel: 0,
+                ..
+            }
+        ),
+        "{err}"
+    );
+}

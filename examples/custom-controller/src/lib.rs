@@ -48,6 +48,9 @@ impl Controller for PdGravity {
             &q_force,
             SlidingMode::DEFAULT_PIVOT_THRESHOLD,
         )?;
+        if !out.tau_cmd.iter().all(|f| f.is_finite()) {
+            return Err(SmcError::NonFinite { what: "command" });
+        }
         let lim = self.force_limit;
         out.tau = out.tau_cmd.map(|f| f.clamp(-lim, lim));
         out.sigma = Vector6::zeros();
