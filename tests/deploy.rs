@@ -246,6 +246,13 @@ fn metric(m: &[(String, f64)], name: &str) -> f64 {
 
 const LONG: Duration = Duration::from_secs(60);
 
+/// Runs `stewart simulate` of `cfg` into `out` and returns its log's bytes.
+fn simulate_log(cfg: &Path, out: &Path) -> Vec<u8> {
+    let (st, text) = run(&["simulate", "--config", s(cfg), "--out", s(out)], LONG);
+    assert!(st.success(), "simulate failed:\n{text}");
+    std::fs::read(out.join("trajectory.csv")).unwrap()
+}
+
 #[test]
 fn lockstep_deploy_log_is_byte_identical_to_simulate() {
     let dir = scratch("lockstep");
@@ -257,24 +264,13 @@ fn lockstep_deploy_log_is_byte_identical_to_simulate() {
         50.0,
         &format!("instance = \"{inst}\""),
     );
-    let (st, out) = run(
-        &[
-            "simulate",
-            "--config",
-            s(&cfg),
-            "--out",
-            s(&dir.join("sim")),
-        ],
-        LONG,
-    );
-    assert!(st.success(), "simulate failed:\n{out}");
+    let a = simulate_log(&cfg, &dir.join("sim"));
     let (st, out) = run(
         &["deploy", "--config", s(&cfg), "--out", s(&dir.join("dep"))],
         LONG,
     );
     assert!(st.success(), "deploy failed:\n{out}");
     assert!(out.contains("deploy summary"), "{out}");
-    let a = std::fs::read(dir.join("sim/trajectory.csv")).unwrap();
     let b = std::fs::read(dir.join("dep/trajectory.csv")).unwrap();
     assert_eq!(a.len(), b.len(), "log sizes differ");
     assert!(a == b, "the lockstep log differs from simulate's");
@@ -292,27 +288,14 @@ fn lockstep_with_spin_wait_is_identical_too() {
         50.0,
         &format!("instance = \"{inst}\"\nwait = \"spin\""),
     );
-    let (st, out) = run(
-        &[
-            "simulate",
-            "--config",
-            s(&cfg),
-            "--out",
-            s(&dir.join("sim")),
-        ],
-        LONG,
-    );
-    assert!(st.success(), "{out}");
+    let sim = simulate_log(&cfg, &dir.join("sim"));
     let (st, out) = run(
         &["deploy", "--config", s(&cfg), "--out", s(&dir.join("dep"))],
         LONG,
     );
     assert!(st.success(), "{out}");
     assert!(out.contains("spin wait"), "{out}");
-    assert!(
-        std::fs::read(dir.join("sim/trajectory.csv")).unwrap()
-            == std::fs::read(dir.join("dep/trajectory.csv")).unwrap()
-    );
+    assert!(sim == std::fs::read(dir.join("dep/trajectory.csv")).unwrap());
 }
 
 #[test]
@@ -484,20 +467,9 @@ fn a_lockstep_run_survives_a_controller_kill_bit_for_bit() {
     deploy.wait_for("restarted (1/", LONG);
     let (st, out) = deploy.finish(LONG);
     assert!(st.success(), "{out}");
-    let (st, out) = run(
-        &[
-            "simulate",
-            "--config",
-            s(&cfg),
-            "--out",
-            s(&dir.join("sim")),
-        ],
-        LONG,
-    );
-    assert!(st.success(), "{out}");
     // The plant waited for step k's command across the restart: nothing changed.
     assert!(
-        std::fs::read(dir.join("sim/trajectory.csv")).unwrap()
+        simulate_log(&cfg, &dir.join("sim"))
             == std::fs::read(dir.join("dep/trajectory.csv")).unwrap(),
         "the restarted lockstep run differs from simulate"
     );
@@ -676,11 +648,8 @@ fn two_instances_run_side_by_side() {
     assert!(sb.success(), "{ob}");
     // Each ran its own controller: the logs match their own in-process runs, not each other.
     for (cfg, name) in [(&a, "a"), (&b, "b")] {
-        let sim = dir.join(format!("sim-{name}"));
-        let (st, out) = run(&["simulate", "--config", s(cfg), "--out", s(&sim)], LONG);
-        assert!(st.success(), "{out}");
         assert!(
-            std::fs::read(sim.join("trajectory.csv")).unwrap()
+            simulate_log(cfg, &dir.join(format!("sim-{name}")))
                 == std::fs::read(dir.join(name).join("trajectory.csv")).unwrap(),
             "instance {name} got the other's commands"
         );
