@@ -2,8 +2,10 @@
 
 use crate::ConfigError;
 use serde::{Deserialize, Serialize};
-use stewart_dynamics::{DisturbanceSchedule, Plant, RigidBodyParams, StewartPlatform};
-use stewart_kinematics::{Geometry, Vector3};
+use stewart_dynamics::{
+    DisturbanceSchedule, DynamicsError, Plant, RigidBodyParams, StewartPlatform,
+};
+use stewart_kinematics::{Geometry, KinematicsError, Vector3};
 
 /// What a plant config builds: the model to integrate and its rigid-body description.
 pub struct PlantParts {
@@ -107,46 +109,43 @@ impl StewartPlatformConfig {
             self.base_joint_spacing_deg.to_radians(),
             self.platform_joint_spacing_deg.to_radians(),
         )
-        .map_err(|e| ConfigError::new(geometry_key(&e.to_string()), e.to_string()))?;
+        .map_err(|e| ConfigError::new(geometry_key(&e), e.to_string()))?;
         let params = RigidBodyParams {
             mass: self.mass,
             inertia: Vector3::from(self.inertia),
             gravity: self.gravity,
         };
         StewartPlatform::new(geometry, params, self.force_limit, disturbance)
-            .map_err(|e| ConfigError::new(dynamics_key(&e.to_string()), e.to_string()))
+            .map_err(|e| ConfigError::new(dynamics_key(&e), e.to_string()))
     }
 }
 
-/// The config key an error message of the geometry is about (the message names the field).
-fn geometry_key(message: &str) -> &'static str {
-    let m = message.to_ascii_lowercase();
-    if m.contains("platform_radius") || m.contains("platform radius") {
-        "platform_radius"
-    } else if m.contains("base_radius") || m.contains("base radius") {
-        "base_radius"
-    } else if m.contains("singular") || m.contains("spacing") || m.contains("theta") {
-        "platform_joint_spacing_deg"
-    } else {
-        "geometry"
+/// The `[plant]` key a geometry error is about.
+fn geometry_key(e: &KinematicsError) -> String {
+    let field = match e {
+        KinematicsError::NonFiniteParameter { field, .. }
+        | KinematicsError::NonPositiveRadius { field, .. }
+        | KinematicsError::SpacingOutOfRange { field, .. } => *field,
+        KinematicsError::ArchitectureSingular { .. } => "platform_spacing",
+        _ => return "geometry".to_string(),
+    };
+    match field {
+        "base_spacing" => "base_joint_spacing_deg",
+        "platform_spacing" => "platform_joint_spacing_deg",
+        other => other,
     }
+    .to_string()
 }
 
-/// The config key an error message of the rigid-body parameters is about.
-fn dynamics_key(message: &str) -> &'static str {
-    let m = message.to_ascii_lowercase();
-    if m.contains("mass") {
-        "mass"
-    } else if m.contains("inertia") {
-        "inertia"
-    } else if m.contains("gravity") {
-        "gravity"
-    } else if m.contains("force") {
-        "force_limit"
-    } else if m.contains("disturbance") {
-        "disturbance"
-    } else {
-        "parameters"
+/// The `[plant]` key a rigid-body parameter error is about.
+fn dynamics_key(e: &DynamicsError) -> String {
+    match e {
+        DynamicsError::InvalidMass { .. } => "mass".to_string(),
+        DynamicsError::NonPositiveDefiniteInertia { axis, .. } => format!("inertia[{axis}]"),
+        DynamicsError::InvalidGravity { .. } => "gravity".to_string(),
+        DynamicsError::InvalidForceLimit { .. } => "force_limit".to_string(),
+        DynamicsError::Kinematics(k) => geometry_key(k),
+        _ => "parameters".to_string(),
     }
 }
 

@@ -109,7 +109,11 @@ fn bad_plant_parameters_are_named() {
         "[plant]\n",
         "[plant]\nbase_joint_spacing_deg = 100.0\nplatform_joint_spacing_deg = 100.0\n",
     ));
-    assert!(err.path.starts_with("plant."), "{err}");
+    assert_eq!(err.path, "plant.platform_joint_spacing_deg", "{err}");
+    let err = error_of(&GOOD.replace("[plant]\n", "[plant]\nbase_joint_spacing_deg = 200.0\n"));
+    assert_eq!(err.path, "plant.base_joint_spacing_deg", "{err}");
+    let err = error_of(&GOOD.replace("[plant]\n", "[plant]\ninertia = [0.0025, -1.0, 0.005]\n"));
+    assert_eq!(err.path, "plant.inertia[1]", "{err}");
 }
 
 #[test]
