@@ -200,3 +200,56 @@ fn a_bad_config_gives_the_key_path_and_a_failure_exit() {
         "{err}"
     );
 }
+
+#[test]
+fn a_run_folder_config_repeats_the_run_from_anywhere() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    std::fs::create_dir_all(dir.path().join("fis")).unwrap();
+    std::fs::copy(
+        root.join("configs/fis/paper_gamma.fis"),
+        dir.path().join("fis/paper_gamma.fis"),
+    )
+    .unwrap();
+    let exp = r#"
+[simulation]
+duration = 0.3
+dt = 0.001
+initial_pose = [0.0, 0.0, 0.25, 0.0, 0.0, 0.0]
+[plant]
+type = "stewart_platform"
+[reference]
+type = "paper"
+[[scenario]]
+name = "calm"
+[[controllers]]
+name = "G"
+[controllers.controller]
+type = "sliding_mode"
+scheduler = { type = "fuzzy", gamma_fis = "fis/paper_gamma.fis" }
+"#;
+    std::fs::write(dir.path().join("exp.toml"), exp).unwrap();
+    let out = dir.path().join("out");
+    let o = stewart()
+        .args(["experiment", "--config"])
+        .arg(dir.path().join("exp.toml"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let again = dir.path().join("again");
+    let o = stewart()
+        .current_dir(root)
+        .args(["simulate", "--config"])
+        .arg(out.join("calm/G/config.toml"))
+        .arg("--out")
+        .arg(&again)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        std::fs::read(out.join("calm/G/trajectory.csv")).unwrap()
+            == std::fs::read(again.join("trajectory.csv")).unwrap()
+    );
+}

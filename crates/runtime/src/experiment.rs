@@ -232,10 +232,35 @@ fn check_names<'a>(names: impl Iterator<Item = &'a str>, key: &str) -> Result<()
     Ok(())
 }
 
-/// Writes a run's config beside its log, so `stewart simulate --config` repeats it.
+/// Rewrites relative `*_fis` paths to absolute ones, so the table works from any folder.
+fn absolute_fis_paths(value: &mut toml::Value, base_dir: &Path) {
+    match value {
+        toml::Value::Table(t) => {
+            for (k, v) in t.iter_mut() {
+                match v {
+                    toml::Value::String(s) if k.ends_with("_fis") && Path::new(s).is_relative() => {
+                        if let Ok(abs) = std::path::absolute(base_dir.join(&*s)) {
+                            *s = abs.display().to_string();
+                        }
+                    }
+                    _ => absolute_fis_paths(v, base_dir),
+                }
+            }
+        }
+        toml::Value::Array(items) => items
+            .iter_mut()
+            .for_each(|v| absolute_fis_paths(v, base_dir)),
+        _ => {}
+    }
+}
+
+/// Writes a run's config beside its log, so `stewart simulate --config` repeats it
+/// (relative `.fis` paths are made absolute).
 pub fn write_run_config(dir: &Path, run: &RunSpec) -> Result<(), RuntimeError> {
     let path = dir.join("config.toml");
-    let text = toml::to_string(&run.table)
+    let mut table = toml::Value::Table(run.table.clone());
+    absolute_fis_paths(&mut table, &run.config.base_dir);
+    let text = toml::to_string(&table)
         .map_err(|e| RuntimeError::Other(format!("cannot serialise the run config: {e}")))?;
     std::fs::write(&path, text).map_err(|e| RuntimeError::io(path, e))
 }
