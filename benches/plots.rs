@@ -23,12 +23,12 @@ fn run(seed: f64, fuzzy: bool) -> Trajectory {
                 let ph = seed + i as f64;
                 r.e[i] = 0.05 * (-3.0 * t).exp() * (8.0 * t + ph).cos() + 1e-4 * (40.0 * t).sin();
                 r.ed[i] = -0.4 * (-3.0 * t).exp() * (8.0 * t + ph).sin();
-                r.alpha[i] = if fuzzy {
+                r.diagnostics[6 + i] = if fuzzy {
                     5.0 + 3.0 * (t + ph).sin()
                 } else {
                     5.0
                 };
-                r.gamma[i] = if fuzzy {
+                r.diagnostics[12 + i] = if fuzzy {
                     50.0 + 30.0 * (t + ph).cos()
                 } else {
                     50.0
@@ -40,7 +40,10 @@ fn run(seed: f64, fuzzy: bool) -> Trajectory {
             r
         })
         .collect();
-    Trajectory { rows }
+    Trajectory {
+        columns: stewart_runtime::trajectory::LogColumns::sliding_mode(),
+        rows,
+    }
 }
 
 fn metrics(c: &mut Criterion) {

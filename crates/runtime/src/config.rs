@@ -1,9 +1,10 @@
 //! The run config of SPEC §8: parsing, key-path errors, validation and the config hash.
 
 pub use crate::ConfigError;
-use crate::controller::ControllerConfig;
-use crate::plant::PlantConfig;
-use crate::reference::ReferenceConfig;
+use crate::component::{
+    BuildContext, Component, Components, ControllerConfig, PlantConfig, ReferenceConfig,
+    from_table, parse_toml,
+};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use stewart_dynamics::DisturbanceSpec;
@@ -325,102 +326,6 @@ pub struct RunConfig {
     hash: u64,
 }
 
-/// Parses TOML text into a table, reporting syntax errors with their line.
-pub fn parse_toml(text: &str) -> Result<toml::Table, ConfigError> {
-    text.parse::<toml::Table>()
-        .map_err(|e| ConfigError::new("file", e.to_string().trim_end().to_string()))
-}
-
-/// Marks a key path carried inside an error message across a typetag boundary.
-const PATH_MARK: char = '\u{1}';
-
-/// Joins two dotted key paths; `.` or empty parts are dropped.
-fn join_path(outer: &str, inner: &str) -> String {
-    let parts: Vec<&str> = [outer, inner]
-        .into_iter()
-        .filter(|p| !p.is_empty() && *p != ".")
-        .collect();
-    parts.join(".")
-}
-
-/// Splits a message into (inner key path, message) if it carries a marked path.
-///
-/// The "in `key`" lines that typetag appends are dropped: the path already says it.
-fn split_marked(message: &str) -> (String, String) {
-    let (path, msg) = match message
-        .strip_prefix(PATH_MARK)
-        .and_then(|rest| rest.split_once(PATH_MARK))
-    {
-        Some((path, msg)) => (path.to_string(), msg),
-        None => (String::new(), message),
-    };
-    let msg = msg
-        .lines()
-        .filter(|l| !(l.starts_with("in `") && l.ends_with('`')))
-        .collect::<Vec<_>>()
-        .join("\n");
-    (path, msg)
-}
-
-/// A component table (`type = ...`) deserialized with its own key-path tracking.
-///
-/// typetag buffers a trait object's table before deserializing it, which hides the key path
-/// of errors inside it; this wrapper tracks the path inside and carries it out in the error.
-#[derive(Debug)]
-pub struct Component<T>(pub T);
-
-impl<T> std::ops::Deref for Component<T> {
-    type Target = T;
-    fn deref(&self) -> &T {
-        &self.0
-    }
-}
-
-impl<T: Serialize> Serialize for Component<T> {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        self.0.serialize(s)
-    }
-}
-
-impl<'de, T: serde::de::DeserializeOwned> Deserialize<'de> for Component<T> {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        nested_component(d, "").map(Component)
-    }
-}
-
-/// Deserializes a component stored under `key` inside a typetag-built table, carrying the
-/// key path of an error out (use with `#[serde(deserialize_with = ...)]`).
-pub fn nested_component<'de, D, T>(d: D, key: &str) -> Result<T, D::Error>
-where
-    D: serde::Deserializer<'de>,
-    T: serde::de::DeserializeOwned,
-{
-    let value = toml::Value::deserialize(d)?;
-    serde_path_to_error::deserialize(value).map_err(|e| {
-        let path = e.path().to_string();
-        let (inner, msg) = split_marked(&e.into_inner().to_string());
-        <D::Error as serde::de::Error>::custom(format!(
-            "{PATH_MARK}{}{PATH_MARK}{msg}",
-            join_path(key, &join_path(&path, &inner))
-        ))
-    })
-}
-
-/// Deserializes `T` from a TOML table, naming the key path of the first error.
-pub fn from_table<T: serde::de::DeserializeOwned>(table: toml::Table) -> Result<T, ConfigError> {
-    serde_path_to_error::deserialize(table).map_err(|e| {
-        let outer = e.path().to_string();
-        let (inner, message) = split_marked(&e.into_inner().to_string());
-        let path = join_path(&outer, &inner);
-        let path = if path.is_empty() {
-            "config".to_string()
-        } else {
-            path
-        };
-        ConfigError::new(path, message)
-    })
-}
-
 /// The string values of keys ending in `_fis`, anywhere in a TOML value, in document order.
 fn collect_fis_paths(value: &toml::Value, out: &mut Vec<String>) {
     match value {
@@ -513,13 +418,48 @@ impl RunConfig {
         self.hash
     }
 
+    /// Builds every component of the run: plant, reference (one per side) and controller.
+    ///
+    /// This is the one construction path of a run; errors name the key path.
+    pub fn components(&self) -> Result<Components, ConfigError> {
+        self.components_with(self.controller.as_ref())
+    }
+
+    /// The components with another controller table in place of `[controller]` (e.g. a
+    /// tuning candidate); its errors are reported below `controller`.
+    pub fn components_with(
+        &self,
+        controller: &dyn ControllerConfig,
+    ) -> Result<Components, ConfigError> {
+        for (i, d) in self.disturbance.iter().enumerate() {
+            d.validate(i)
+                .map_err(|e| ConfigError::new("disturbance", e.to_string()))?;
+        }
+        let schedule = stewart_dynamics::DisturbanceSchedule::new(self.disturbance.clone())
+            .map_err(|e| ConfigError::new("disturbance", e.to_string()))?;
+        let plant = self.plant.build(schedule).map_err(|e| e.within("plant"))?;
+        let reference = self.reference.build().map_err(|e| e.within("reference"))?;
+        let controller_reference = self.reference.build().map_err(|e| e.within("reference"))?;
+        let ctx = BuildContext {
+            base_dir: &self.base_dir,
+            plant: &plant.model,
+            dt: self.simulation.dt,
+        };
+        let controller = controller.build(&ctx).map_err(|e| e.within("controller"))?;
+        Ok(Components {
+            plant,
+            reference,
+            controller_reference,
+            controller,
+        })
+    }
+
     /// Checks everything that can be checked without running: builds each component once.
     fn validate(&self) -> Result<(), ConfigError> {
         self.simulation.validate()?;
         self.runtime.validate()?;
         self.metrics.validate()?;
-        let parts = crate::sim::build_parts(self)?;
-        drop(parts);
+        drop(self.components()?);
         Ok(())
     }
 }

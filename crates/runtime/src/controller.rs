@@ -1,6 +1,8 @@
 //! The `[controller]` table: controllers and gain schedulers built from config (SPEC §3, §8).
 
 use crate::ConfigError;
+use crate::component::Component;
+pub use crate::component::{BuildContext, ControllerConfig, SchedulerConfig};
 use nalgebra::Vector6;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -9,61 +11,8 @@ use stewart_fuzzy::paper::{self, RuleTable};
 use stewart_fuzzy::{Defuzz, Fis};
 use stewart_smc::{
     Controller, FixedGains, FuzzyGains, FuzzyScaling, GainScheduler, NominalModel, ReachingLaw,
-    SlidingMode,
+    SlidingMode, SmcError, SuperTwisting,
 };
-
-/// What a controller or scheduler config may use while it is built.
-#[derive(Clone, Copy, Debug)]
-pub struct BuildContext<'a> {
-    /// Folder that relative paths resolve against (the config file's folder).
-    pub base_dir: &'a Path,
-    /// The plant's rigid-body model (the default nominal model).
-    pub plant: &'a StewartPlatform,
-    /// Control period, s.
-    pub dt: f64,
-}
-
-/// A `[controller]` table; `type` selects the implementation. Register new ones with
-/// `#[typetag::serde(name = "...")]` on an `impl ControllerConfig`; implementing it for
-/// [`crate::config::Component`]`<YourConfig>` makes errors inside your table name their key.
-#[typetag::serde(tag = "type")]
-pub trait ControllerConfig: std::fmt::Debug + Send + Sync {
-    /// Builds the controller; errors name keys below `controller`.
-    fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ConfigError>;
-}
-
-/// A `[controller.scheduler]` table; `type` selects the implementation.
-#[typetag::serde(tag = "type")]
-pub trait SchedulerConfig: std::fmt::Debug + Send + Sync {
-    /// Builds the scheduler; errors name keys below `scheduler`.
-    fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn GainScheduler>, ConfigError>;
-}
-
-/// `reaching_law = { type = "linear" | "sign" | "saturation", boundary = φ }`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum ReachingLawConfig {
-    /// r = Γ∘σ (the paper's).
-    #[default]
-    Linear,
-    /// r = Γ∘sign(σ).
-    Sign,
-    /// r = Γ∘sat(σ/φ).
-    Saturation {
-        /// Boundary layer φ > 0.
-        boundary: f64,
-    },
-}
-
-impl From<ReachingLawConfig> for ReachingLaw {
-    fn from(c: ReachingLawConfig) -> Self {
-        match c {
-            ReachingLawConfig::Linear => ReachingLaw::Linear,
-            ReachingLawConfig::Sign => ReachingLaw::Sign,
-            ReachingLawConfig::Saturation { boundary } => ReachingLaw::Saturation { boundary },
-        }
-    }
-}
 
 /// `nominal = { mass_scale, inertia_scale }`: the controller's model error, for robustness runs.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -90,7 +39,7 @@ impl Default for NominalConfig {
 pub struct SlidingModeConfig {
     /// The reaching law.
     #[serde(default)]
-    pub reaching_law: ReachingLawConfig,
+    pub reaching_law: ReachingLaw,
     /// Where α and Γ come from.
     pub scheduler: Box<dyn SchedulerConfig>,
     /// Model error of the nominal model.
@@ -104,41 +53,77 @@ pub struct SlidingModeConfig {
     pub hold_compensation: bool,
 }
 
+/// A controller error as a config error at the key it names (relative to `controller`).
+pub fn smc_config_error(e: SmcError) -> ConfigError {
+    match &e {
+        SmcError::InvalidParameter { name, reason } => ConfigError::new(*name, reason.clone()),
+        SmcError::FisShape { name, .. } => ConfigError::new(*name, e.to_string()),
+        _ => ConfigError::new("", e.to_string()),
+    }
+}
+
+impl NominalConfig {
+    /// The controller's model: the plant's, with this table's scales.
+    pub fn model(&self, plant: &StewartPlatform) -> Result<NominalModel, ConfigError> {
+        NominalModel::perturbed(plant, self.mass_scale, self.inertia_scale)
+            .map_err(|e| smc_config_error(e).within("nominal"))
+    }
+}
+
 #[typetag::serde(name = "sliding_mode")]
-impl ControllerConfig for crate::config::Component<SlidingModeConfig> {
+impl ControllerConfig for Component<SlidingModeConfig> {
     fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ConfigError> {
-        let model = NominalModel::perturbed(
-            ctx.plant,
-            self.nominal.mass_scale,
-            self.nominal.inertia_scale,
-        )
-        .map_err(|e| match e {
-            stewart_smc::SmcError::InvalidParameter { name, reason } => {
-                ConfigError::new(format!("nominal.{name}"), reason)
-            }
-            other => ConfigError::new("nominal", other.to_string()),
-        })?;
+        let model = self.nominal.model(ctx.plant)?;
         let scheduler = self
             .scheduler
             .build(ctx)
             .map_err(|e| e.within("scheduler"))?;
         let limit = self.force_limit.unwrap_or(ctx.plant.force_limit());
-        let smc =
-            SlidingMode::new(model, self.reaching_law.into(), scheduler, limit).map_err(|e| {
-                match &e {
-                    stewart_smc::SmcError::InvalidParameter { name, .. } => {
-                        ConfigError::new(*name, e.to_string())
-                    }
-                    _ => ConfigError::new("", e.to_string()),
-                }
-            })?;
+        let smc = SlidingMode::new(model, self.reaching_law, scheduler, limit)
+            .map_err(smc_config_error)?;
         let smc = if self.hold_compensation {
             smc.with_hold_compensation(ctx.dt)
-                .map_err(|e| ConfigError::new("hold_compensation", e.to_string()))?
+                .map_err(smc_config_error)?
         } else {
             smc
         };
         Ok(Box::new(smc))
+    }
+}
+
+/// `type = "super_twisting"`: the super-twisting sliding mode controller on σ = α∘e + ė,
+/// r = k₁∘|σ|^½∘sign(σ) − w, ẇ = −k₂∘sign(σ) (see [`SuperTwisting`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SuperTwistingConfig {
+    /// Surface slopes per channel, 1/s.
+    #[serde(default = "paper_alpha")]
+    pub alpha: [f64; 6],
+    /// Gain of the |σ|^½ term per channel (m^½/s^{3/2} for x y z, rad^½/s^{3/2} for φ θ ψ).
+    pub k1: [f64; 6],
+    /// Gain of the integral term per channel (m/s³, rad/s³); above the perturbation's rate bound.
+    pub k2: [f64; 6],
+    /// Model error of the nominal model.
+    #[serde(default)]
+    pub nominal: NominalConfig,
+    /// Clamp on each commanded force, N; defaults to the plant's `force_limit`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_limit: Option<f64>,
+}
+
+#[typetag::serde(name = "super_twisting")]
+impl ControllerConfig for Component<SuperTwistingConfig> {
+    fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ConfigError> {
+        let controller = SuperTwisting::new(
+            self.nominal.model(ctx.plant)?,
+            Vector6::from(self.alpha),
+            Vector6::from(self.k1),
+            Vector6::from(self.k2),
+            self.force_limit.unwrap_or(ctx.plant.force_limit()),
+            ctx.dt,
+        )
+        .map_err(smc_config_error)?;
+        Ok(Box::new(controller))
     }
 }
 
@@ -171,12 +156,11 @@ fn fixed_gains(alpha: &[f64; 6], gamma: &[f64; 6]) -> Result<FixedGains, ConfigE
             ));
         }
     }
-    FixedGains::new(Vector6::from(*alpha), Vector6::from(*gamma))
-        .map_err(|e| ConfigError::new("", e.to_string()))
+    FixedGains::new(Vector6::from(*alpha), Vector6::from(*gamma)).map_err(smc_config_error)
 }
 
 #[typetag::serde(name = "fixed")]
-impl SchedulerConfig for crate::config::Component<FixedSchedulerConfig> {
+impl SchedulerConfig for Component<FixedSchedulerConfig> {
     fn build(&self, _ctx: &BuildContext<'_>) -> Result<Box<dyn GainScheduler>, ConfigError> {
         Ok(Box::new(fixed_gains(&self.alpha, &self.gamma)?))
     }
@@ -372,13 +356,7 @@ impl FuzzySchedulerConfig {
                 channels[i] = true;
             }
         }
-        let gains = FuzzyGains::new(fixed, alpha, gamma, scaling).map_err(|e| match &e {
-            stewart_smc::SmcError::FisShape { name, .. }
-            | stewart_smc::SmcError::InvalidParameter { name, .. } => {
-                ConfigError::new(*name, e.to_string())
-            }
-            _ => ConfigError::new("", e.to_string()),
-        })?;
+        let gains = FuzzyGains::new(fixed, alpha, gamma, scaling).map_err(smc_config_error)?;
         Ok(gains.with_channels(channels))
     }
 
@@ -474,7 +452,7 @@ impl FuzzySchedulerConfig {
 }
 
 #[typetag::serde(name = "fuzzy")]
-impl SchedulerConfig for crate::config::Component<FuzzySchedulerConfig> {
+impl SchedulerConfig for Component<FuzzySchedulerConfig> {
     fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn GainScheduler>, ConfigError> {
         let alpha = self.system(Gain::Alpha, ctx.base_dir)?;
         let gamma = self.system(Gain::Gamma, ctx.base_dir)?;

@@ -5,8 +5,8 @@ use crate::RuntimeError;
 use crate::config::RunConfig;
 use crate::experiment::{Experiment, RunSpec, write_run_config};
 use crate::metrics::{MetricsTable, RunMetrics};
-use crate::sim::{ControllerSide, PlantSide, RunOutcome, build_parts, run_loop};
-use crate::trajectory::{Trajectory, csv_header};
+use crate::sim::{Run, RunOutcome, run_loop};
+use crate::trajectory::Trajectory;
 use rayon::prelude::*;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -47,24 +47,26 @@ pub fn run_to_dir(
     if partial_marker.exists() {
         std::fs::remove_file(&partial_marker).map_err(|e| RuntimeError::io(&partial_marker, e))?;
     }
-    let parts = build_parts(cfg)?;
-    let force_limit = parts.plant.model.force_limit();
-    let mut plant = PlantSide::from_parts(cfg, parts.plant, parts.reference)?;
-    let reference = cfg.reference.build()?;
-    let mut controller = ControllerSide::from_parts(cfg, parts.controller, reference);
-    let mut acc = cfg.metrics_accumulator(force_limit)?;
+    let Run {
+        mut plant,
+        mut controller,
+        metrics: mut acc,
+    } = Run::build(cfg)?;
     let log = dir.join("trajectory.csv");
     let file = std::fs::File::create(&log).map_err(|e| RuntimeError::io(&log, e))?;
     let mut out = BufWriter::with_capacity(1 << 20, file);
-    writeln!(out, "{}", csv_header().join(",")).map_err(|e| RuntimeError::io(&log, e))?;
+    let columns = plant.columns().clone();
+    writeln!(out, "{}", columns.header().join(",")).map_err(|e| RuntimeError::io(&log, e))?;
     let stride = plant.steps().div_ceil(MAX_KEPT_ROWS).max(1);
     let mut trajectory = Trajectory {
+        columns: columns.clone(),
         rows: Vec::with_capacity(plant.steps().min(MAX_KEPT_ROWS) as usize),
     };
     let mut k = 0u64;
     let mut since_report = 0;
     let outcome: RunOutcome = run_loop(&mut plant, &mut controller, |row| {
-        row.write_csv(&mut out)
+        columns
+            .write_row(row, &mut out)
             .map_err(|e| RuntimeError::io(&log, e))?;
         acc.push(row);
         if k % stride == 0 {

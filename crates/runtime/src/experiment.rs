@@ -6,7 +6,8 @@
 //! Each pair becomes an ordinary run config, written next to its log, so any single run can
 //! be repeated with `stewart simulate`.
 
-use crate::config::{RunConfig, from_table, parse_toml};
+use crate::component::{from_table, parse_toml};
+use crate::config::RunConfig;
 use crate::{ConfigError, RuntimeError};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};

@@ -5,15 +5,18 @@
 //! [`reference::ReferenceConfig`], [`controller::ControllerConfig`] and
 //! [`controller::SchedulerConfig`].
 
+pub mod component;
 pub mod config;
 pub mod controller;
 mod errors;
 pub mod execute;
 pub mod experiment;
 pub mod fis_surface;
+#[cfg(feature = "ipc")]
 pub mod ipc;
 pub mod messages;
 pub mod metrics;
+pub mod names;
 pub mod plant;
 pub mod plots;
 pub mod reference;

@@ -2,13 +2,16 @@
 //!
 //! These are the one definition of the payloads: `#[repr(C)]`, plain `f64`/`u64` fields in
 //! host byte order, so a controller written in another iceoryx2 language can take part.
-//! Over iceoryx2 they travel under the type names `stewart::StateMsg` and `stewart::CommandMsg`.
+//! With the `ipc` feature they travel over iceoryx2 under the type names `stewart::StateMsg`
+//! and `stewart::CommandMsg`; without it they are plain structs of the in-process loop.
 
+#[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
+use stewart_smc::MAX_DIAGNOSTICS;
 
 /// Plant → controller: the measured state at control step `seq`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("stewart::StateMsg")]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("stewart::StateMsg"))]
 #[repr(C)]
 pub struct StateMsg {
     /// Control step index k.
@@ -26,8 +29,12 @@ pub struct StateMsg {
 }
 
 /// Controller → plant: the command for control step `seq`, with its diagnostics.
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("stewart::CommandMsg")]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("stewart::CommandMsg")
+)]
 #[repr(C)]
 pub struct CommandMsg {
     /// Control step index k this command answers.
@@ -40,10 +47,20 @@ pub struct CommandMsg {
     pub tau: [f64; 6],
     /// Commanded leg forces Ĵ⁻ᵀQ before clamping, N (diagnostic).
     pub tau_cmd: [f64; 6],
-    /// Sliding variable σ.
-    pub sigma: [f64; 6],
-    /// Surface slopes α.
-    pub alpha: [f64; 6],
-    /// Reaching gains Γ.
-    pub gamma: [f64; 6],
+    /// The controller's diagnostics, in the order it declares them (the log's columns after
+    /// `ed_*`); for the sliding mode controller σ[6], α[6], Γ[6]. Unused entries are 0.
+    pub diagnostics: [f64; MAX_DIAGNOSTICS],
+}
+
+impl Default for CommandMsg {
+    fn default() -> Self {
+        Self {
+            seq: 0,
+            config_hash: 0,
+            t: 0.0,
+            tau: [0.0; 6],
+            tau_cmd: [0.0; 6],
+            diagnostics: [0.0; MAX_DIAGNOSTICS],
+        }
+    }
 }

@@ -1,26 +1,11 @@
 //! The `[plant]` table: components that simulate the platform (SPEC §2, §8).
 
 use crate::ConfigError;
+use crate::component::Component;
+pub use crate::component::{PlantConfig, PlantParts};
 use serde::{Deserialize, Serialize};
-use stewart_dynamics::{
-    DisturbanceSchedule, DynamicsError, Plant, RigidBodyParams, StewartPlatform,
-};
+use stewart_dynamics::{DisturbanceSchedule, DynamicsError, RigidBodyParams, StewartPlatform};
 use stewart_kinematics::{Geometry, KinematicsError, Vector3};
-
-/// What a plant config builds: the model to integrate and its rigid-body description.
-pub struct PlantParts {
-    /// The plant the simulator integrates (state [q, q̇], input: six leg forces).
-    pub plant: Box<dyn Plant>,
-    /// The rigid-body model: geometry, parameters, force limit; the controllers' default nominal model.
-    pub model: StewartPlatform,
-}
-
-/// A `[plant]` table; `type` selects the implementation.
-#[typetag::serde(tag = "type")]
-pub trait PlantConfig: std::fmt::Debug + Send + Sync {
-    /// Builds the plant with the run's disturbance schedule; errors name keys below `plant`.
-    fn build(&self, disturbance: DisturbanceSchedule) -> Result<PlantParts, ConfigError>;
-}
 
 /// `type = "stewart_platform"`: the rigid-body platform of SPEC §2.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -150,7 +135,7 @@ fn dynamics_key(e: &DynamicsError) -> String {
 }
 
 #[typetag::serde(name = "stewart_platform")]
-impl PlantConfig for crate::config::Component<StewartPlatformConfig> {
+impl PlantConfig for Component<StewartPlatformConfig> {
     fn build(&self, disturbance: DisturbanceSchedule) -> Result<PlantParts, ConfigError> {
         let model = self.model(disturbance)?;
         Ok(PlantParts {

@@ -94,9 +94,9 @@ impl Quantity {
         match self {
             Self::Error => row.e[i],
             Self::ErrorRate => row.ed[i],
-            Self::Sigma => row.sigma[i],
-            Self::Alpha => row.alpha[i],
-            Self::Gamma => row.gamma[i],
+            Self::Sigma => row.diagnostics[6 * stewart_smc::SlidingMode::SIGMA + i],
+            Self::Alpha => row.diagnostics[6 * stewart_smc::SlidingMode::ALPHA + i],
+            Self::Gamma => row.diagnostics[6 * stewart_smc::SlidingMode::GAMMA + i],
             Self::Force => row.tau[i],
             Self::ForceCommand => row.tau_cmd[i],
             Self::Leg => row.legs[i],

@@ -1,23 +1,12 @@
 //! Reference trajectories q_ref(t) with analytic velocity and acceleration (SPEC §4).
 
 use crate::ConfigError;
+use crate::component::Component;
+pub use crate::component::{ReferenceConfig, ReferenceTrajectory};
 use nalgebra::Vector6;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use stewart_smc::Reference;
-
-/// A desired trajectory, sampled at any time.
-pub trait ReferenceTrajectory: Send + Sync {
-    /// q_ref, q̇_ref and q̈_ref at time t.
-    fn sample(&self, t: f64) -> Reference;
-}
-
-/// The `[reference]` table: which trajectory to follow.
-#[typetag::serde(tag = "type")]
-pub trait ReferenceConfig: std::fmt::Debug + Send + Sync {
-    /// Builds the trajectory; errors name the key below `reference`.
-    fn build(&self) -> Result<Box<dyn ReferenceTrajectory>, ConfigError>;
-}
 
 /// The paper's Section 5 trajectory: circles in x–y, a sine in z, sines in φ θ ψ.
 ///
@@ -89,7 +78,7 @@ impl ReferenceTrajectory for PaperReference {
 }
 
 #[typetag::serde(name = "paper")]
-impl ReferenceConfig for crate::config::Component<PaperReference> {
+impl ReferenceConfig for Component<PaperReference> {
     fn build(&self) -> Result<Box<dyn ReferenceTrajectory>, ConfigError> {
         for (key, v) in [
             ("translation_amplitude", self.translation_amplitude),
@@ -122,7 +111,7 @@ impl ReferenceTrajectory for HoldReference {
 }
 
 #[typetag::serde(name = "hold")]
-impl ReferenceConfig for crate::config::Component<HoldReference> {
+impl ReferenceConfig for Component<HoldReference> {
     fn build(&self) -> Result<Box<dyn ReferenceTrajectory>, ConfigError> {
         if self.pose.iter().any(|v| !v.is_finite()) {
             return Err(ConfigError::new("pose", "must be finite"));

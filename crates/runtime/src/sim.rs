@@ -3,51 +3,55 @@
 //! `stewart simulate` runs `observe → compute → advance` in one process; `stewart deploy`
 //! runs the same two sides in two processes, so a lockstep deployment logs the same bytes.
 
+use crate::component::{Components, ControllerConfig, PlantParts, ReferenceTrajectory};
 use crate::config::RunConfig;
-use crate::controller::BuildContext;
 use crate::messages::{CommandMsg, StateMsg};
-use crate::plant::PlantParts;
-use crate::reference::ReferenceTrajectory;
-use crate::trajectory::Row;
+use crate::metrics::MetricsAccumulator;
+use crate::trajectory::{LogColumns, Row};
 use crate::{ConfigError, RuntimeError};
 use nalgebra::Vector6;
-use stewart_dynamics::{DisturbanceSchedule, Plant, Rk4, StewartPlatform};
+use stewart_dynamics::{Plant, Rk4, StewartPlatform};
 use stewart_smc::{ControlCommand, Controller, PlatformState};
 
-/// Everything a run is made of, built from a config.
-pub struct RunParts {
-    /// The plant and its rigid-body model.
-    pub plant: PlantParts,
-    /// The reference trajectory.
-    pub reference: Box<dyn ReferenceTrajectory>,
-    /// The controller.
-    pub controller: Box<dyn Controller>,
+/// A run ready to go: both sides of the loop and the metrics accumulator of its config.
+pub struct Run {
+    /// The plant side (integrates the model, writes the log rows).
+    pub plant: PlantSide,
+    /// The controller side (state in, command out).
+    pub controller: ControllerSide,
+    /// An empty accumulator for the run's metrics and cost J.
+    pub metrics: MetricsAccumulator,
 }
 
-/// Builds plant, reference and controller from a config; errors name the key path.
-pub fn build_parts(cfg: &RunConfig) -> Result<RunParts, ConfigError> {
-    for (i, d) in cfg.disturbance.iter().enumerate() {
-        d.validate(i)
-            .map_err(|e| ConfigError::new("disturbance", e.to_string()))?;
+impl Run {
+    /// Builds a run of `cfg`: the one construction path of `simulate`, `experiment`, `tune`
+    /// and the plant and controller processes.
+    pub fn build(cfg: &RunConfig) -> Result<Run, RuntimeError> {
+        Self::from_components(cfg, cfg.components()?)
     }
-    let schedule = DisturbanceSchedule::new(cfg.disturbance.clone())
-        .map_err(|e| ConfigError::new("disturbance", e.to_string()))?;
-    let plant = cfg.plant.build(schedule).map_err(|e| e.within("plant"))?;
-    let reference = cfg.reference.build().map_err(|e| e.within("reference"))?;
-    let ctx = BuildContext {
-        base_dir: &cfg.base_dir,
-        plant: &plant.model,
-        dt: cfg.simulation.dt,
-    };
-    let controller = cfg
-        .controller
-        .build(&ctx)
-        .map_err(|e| e.within("controller"))?;
-    Ok(RunParts {
-        plant,
-        reference,
-        controller,
-    })
+
+    /// Builds a run of `cfg` with another controller table in place of `[controller]`.
+    pub fn with_controller(
+        cfg: &RunConfig,
+        controller: &dyn ControllerConfig,
+    ) -> Result<Run, RuntimeError> {
+        Self::from_components(cfg, cfg.components_with(controller)?)
+    }
+
+    fn from_components(cfg: &RunConfig, parts: Components) -> Result<Run, RuntimeError> {
+        let metrics = cfg.metrics_accumulator(parts.plant.model.force_limit())?;
+        let columns = LogColumns::new(parts.controller.diagnostics())
+            .map_err(|m| ConfigError::new("controller", m))?;
+        let mut plant = PlantSide::from_parts(cfg, parts.plant, parts.reference)?;
+        plant.columns = columns;
+        let controller =
+            ControllerSide::from_parts(cfg, parts.controller, parts.controller_reference);
+        Ok(Run {
+            plant,
+            controller,
+            metrics,
+        })
+    }
 }
 
 /// The plant side of the loop: integrates the model and writes the authoritative log rows.
@@ -61,13 +65,13 @@ pub struct PlantSide {
     steps: u64,
     dt: f64,
     config_hash: u64,
+    columns: LogColumns,
 }
 
 impl PlantSide {
     /// The plant side of a config.
     pub fn new(cfg: &RunConfig) -> Result<PlantSide, RuntimeError> {
-        let parts = build_parts(cfg)?;
-        Self::from_parts(cfg, parts.plant, parts.reference)
+        Ok(Run::build(cfg)?.plant)
     }
 
     /// The plant side from already built parts.
@@ -91,7 +95,13 @@ impl PlantSide {
             steps: cfg.simulation.steps(),
             dt: cfg.simulation.dt,
             config_hash: cfg.hash(),
+            columns: LogColumns::default(),
         })
+    }
+
+    /// The columns of this run's log (the controller's diagnostics among them).
+    pub fn columns(&self) -> &LogColumns {
+        &self.columns
     }
 
     /// Time of control step k: k·dt (not accumulated, so it does not drift).
@@ -146,9 +156,7 @@ impl PlantSide {
             reference_dd: r.qdd.into(),
             e: (r.q - q).into(),
             ed: (r.qd - qd).into(),
-            sigma: cmd.sigma,
-            alpha: cmd.alpha,
-            gamma: cmd.gamma,
+            diagnostics: cmd.diagnostics,
             tau_cmd: cmd.tau_cmd,
             tau,
             legs: obs.legs,
@@ -208,8 +216,7 @@ pub struct ControllerSide {
 impl ControllerSide {
     /// The controller side of a config.
     pub fn new(cfg: &RunConfig) -> Result<ControllerSide, RuntimeError> {
-        let parts = build_parts(cfg)?;
-        Ok(Self::from_parts(cfg, parts.controller, parts.reference))
+        Ok(Run::build(cfg)?.controller)
     }
 
     /// The controller side from an already built controller (e.g. one being tuned).
@@ -250,9 +257,7 @@ impl ControllerSide {
             t,
             tau: c.tau.into(),
             tau_cmd: c.tau_cmd.into(),
-            sigma: c.sigma.into(),
-            alpha: c.alpha.into(),
-            gamma: c.gamma.into(),
+            diagnostics: c.diagnostics,
         })
     }
 }

@@ -32,10 +32,11 @@ use stewart_tuning::{
     Start, System, TuningError, sanitize_cost, write_history_csv,
 };
 
-use crate::config::{RunConfig, from_table, parse_toml};
+use crate::component::{from_table, parse_toml};
+use crate::config::RunConfig;
 use crate::controller::FuzzySchedulerConfig;
 use crate::experiment::Experiment;
-use crate::sim::{ControllerSide, PlantSide, build_parts, run_loop};
+use crate::sim::{Run, run_loop};
 use crate::{ConfigError, RuntimeError};
 
 /// Default evaluation budget of `stewart tune`: enough for the 25-variable searches (≈ 400
@@ -504,12 +505,11 @@ impl ClosedLoopObjective {
 /// run that stops early or produces non-finite rows. `Ok(None)` when the partial J exceeded
 /// `abort_above` (the run was stopped there).
 pub fn run_cost(cfg: &RunConfig, abort_above: f64) -> Result<Option<f64>, RuntimeError> {
-    let parts = build_parts(cfg)?;
-    let force_limit = parts.plant.model.force_limit();
-    let mut plant = PlantSide::from_parts(cfg, parts.plant, parts.reference)?;
-    let reference = cfg.reference.build()?;
-    let mut controller = ControllerSide::from_parts(cfg, parts.controller, reference);
-    let mut acc = cfg.metrics_accumulator(force_limit)?;
+    let Run {
+        mut plant,
+        mut controller,
+        metrics: mut acc,
+    } = Run::build(cfg)?;
     let mut aborted = false;
     let mut k = 0u64;
     let outcome = run_loop(&mut plant, &mut controller, |row| {

@@ -130,12 +130,8 @@ amplitude = 0.05"#;
                 a.t
             );
         }
-        for (x, y) in a
-            .alpha
-            .iter()
-            .zip(&b.alpha)
-            .chain(a.gamma.iter().zip(&b.gamma))
-        {
+        // Diagnostics 6..18 are α and Γ of the sliding mode controller.
+        for (x, y) in a.diagnostics[6..].iter().zip(&b.diagnostics[6..]) {
             assert!(
                 (x - y).abs() <= 1e-12 * x.abs(),
                 "gains at t = {}: {x} vs {y}",

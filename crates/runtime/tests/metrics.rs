@@ -23,6 +23,7 @@ fn assert_close(what: &str, a: f64, b: f64, rel: f64) {
 /// Rows t_k = k·dt for k in 0..n, filled by `f`.
 fn trajectory(n: usize, mut f: impl FnMut(f64, &mut Row)) -> Trajectory {
     Trajectory {
+        columns: Default::default(),
         rows: (0..n)
             .map(|k| {
                 let mut row = Row {
@@ -190,7 +191,10 @@ fn cost_matches_hand_computation() {
     r1.ed[1] = 0.05;
     r1.tau[2] = 100.0;
     r1.tau[3] = -100.0;
-    let m = metrics(&Trajectory { rows: vec![r0, r1] });
+    let m = metrics(&Trajectory {
+        rows: vec![r0, r1],
+        ..Trajectory::default()
+    });
     assert_close("J", m.cost, 5.1475e-3, 1e-12);
 
     // Custom weights and scales: w = (2, 0, 1), e_scale_x = 0.03 (→4), τ_max = 50 (→1):

@@ -30,12 +30,12 @@ fn synthetic(seed: f64, fuzzy: bool) -> Trajectory {
                     + 1e-3 * amp * (40.0 * t + phase).sin()
                     + spike;
                 r.ed[i] = -amp * 8.0 * (-(3.0 + seed) * t).exp() * (8.0 * t + phase).sin();
-                r.alpha[i] = if fuzzy {
+                r.diagnostics[6 + i] = if fuzzy {
                     5.0 + 3.0 * (t + phase).sin()
                 } else {
                     5.0
                 };
-                r.gamma[i] = if fuzzy {
+                r.diagnostics[12 + i] = if fuzzy {
                     50.0 + 30.0 * (0.7 * t + phase).cos()
                 } else {
                     50.0
@@ -50,7 +50,10 @@ fn synthetic(seed: f64, fuzzy: bool) -> Trajectory {
             r
         })
         .collect();
-    Trajectory { rows }
+    Trajectory {
+        columns: stewart_runtime::trajectory::LogColumns::sliding_mode(),
+        rows,
+    }
 }
 
 fn out_dir(name: &str) -> PathBuf {

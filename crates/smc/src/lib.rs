@@ -9,12 +9,16 @@ mod errors;
 mod reaching_law;
 mod scheduler;
 mod sliding_mode;
+mod super_twisting;
 
-pub use command::{ControlCommand, PlatformState, Reference};
+pub use command::{
+    CHANNELS, ControlCommand, MAX_DIAGNOSTICS, PlatformState, Reference, channel_columns,
+};
 pub use errors::SmcError;
 pub use reaching_law::ReachingLaw;
 pub use scheduler::{FixedGains, FuzzyGains, FuzzyScaling, GainScheduler};
-pub use sliding_mode::{NominalModel, SlidingMode, solve_leg_forces};
+pub use sliding_mode::{NominalModel, SlidingMode, clamp_command, solve_leg_forces};
+pub use super_twisting::SuperTwisting;
 
 use nalgebra::Vector6;
 
@@ -31,6 +35,13 @@ pub trait Controller: Send {
 
     /// Clears any internal state (integrators, filters) before a new run.
     fn reset(&mut self) {}
+
+    /// The names of the diagnostic values this controller writes into
+    /// [`ControlCommand::diagnostics`], in order (at most [`MAX_DIAGNOSTICS`]); they become
+    /// the log's columns between `ed_*` and `tau_cmd_1`. Called once, when a run is set up.
+    fn diagnostics(&self) -> Vec<String> {
+        Vec::new()
+    }
 }
 
 /// Tracking error e = q_ref − q and its rate ė = q̇_ref − q̇ (SPEC §3).

@@ -3,9 +3,18 @@
 use nalgebra::Vector6;
 
 /// The reaching law that drives σ to zero: σ̇ = −r(σ) on the nominal model.
-#[derive(Clone, Copy, Debug, PartialEq)]
+///
+/// With the `serde` feature it is its own config table:
+/// `{ type = "linear" }`, `{ type = "sign" }` or `{ type = "saturation", boundary = 0.05 }`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)
+)]
 pub enum ReachingLaw {
     /// r = Γ∘σ, the paper's Eqs. (19)–(21): V = ½σᵀσ, V̇ = −σᵀΓσ.
+    #[default]
     Linear,
     /// r = Γ∘sign(σ), the classic discontinuous SMC.
     Sign,

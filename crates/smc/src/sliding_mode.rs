@@ -10,13 +10,20 @@ use stewart_dynamics::{DisturbanceSchedule, RigidBodyParams, StewartPlatform};
 #[derive(Clone, Debug)]
 pub struct NominalModel {
     platform: StewartPlatform,
+    pivot_threshold: f64,
 }
 
 impl NominalModel {
     /// Uses the given platform model as it is (its disturbances are ignored).
     pub fn new(platform: StewartPlatform) -> Self {
-        Self { platform }
+        Self {
+            platform,
+            pivot_threshold: Self::DEFAULT_PIVOT_THRESHOLD,
+        }
     }
+
+    /// Default smallest/largest LU pivot ratio of Ĵᵀ accepted before reporting a singularity.
+    pub const DEFAULT_PIVOT_THRESHOLD: f64 = 1e-9;
 
     /// The plant's own parameters with the mass and the inertia scaled, for robustness runs.
     pub fn perturbed(
@@ -44,12 +51,42 @@ impl NominalModel {
             plant.force_limit(),
             DisturbanceSchedule::default(),
         )?;
-        Ok(Self { platform })
+        Ok(Self::new(platform))
     }
 
     /// The underlying rigid-body model.
     pub fn platform(&self) -> &StewartPlatform {
         &self.platform
+    }
+
+    /// The leg forces that give the acceleration `qdd` in state `state` on this model:
+    /// τ = Ĵ⁻ᵀ(M̂ q̈ + Ĉ q̇ + Ĝ), the equivalent-control step of every model-based controller
+    /// (paper Eq. 20).
+    #[inline]
+    pub fn leg_forces(
+        &self,
+        state: &PlatformState,
+        qdd: &Vector6<f64>,
+    ) -> Result<Vector6<f64>, SmcError> {
+        self.leg_forces_at(&state.q, &state.qd, qdd)
+    }
+
+    /// [`Self::leg_forces`] with the model evaluated at (q, q̇) given separately (e.g. a
+    /// predicted state).
+    pub fn leg_forces_at(
+        &self,
+        q: &Vector6<f64>,
+        qd: &Vector6<f64>,
+        qdd: &Vector6<f64>,
+    ) -> Result<Vector6<f64>, SmcError> {
+        let terms = self.platform.terms(q, qd)?;
+        let q_force = terms.mass * qdd + terms.coriolis + terms.gravity;
+        solve_leg_forces(&terms.jacobian, &q_force, self.pivot_threshold)
+    }
+
+    /// Smallest/largest LU pivot ratio of Ĵᵀ accepted before reporting a singular Jacobian.
+    pub fn pivot_threshold(&self) -> f64 {
+        self.pivot_threshold
     }
 }
 
@@ -61,7 +98,6 @@ pub struct SlidingMode {
     law: ReachingLaw,
     scheduler: Box<dyn GainScheduler>,
     force_limit: f64,
-    pivot_threshold: f64,
     hold_period: Option<f64>,
 }
 
@@ -76,7 +112,14 @@ impl std::fmt::Debug for SlidingMode {
 
 impl SlidingMode {
     /// Default smallest/largest LU pivot ratio of Ĵᵀ accepted before reporting a singularity.
-    pub const DEFAULT_PIVOT_THRESHOLD: f64 = 1e-9;
+    pub const DEFAULT_PIVOT_THRESHOLD: f64 = NominalModel::DEFAULT_PIVOT_THRESHOLD;
+
+    /// Diagnostic group of σ.
+    pub const SIGMA: usize = 0;
+    /// Diagnostic group of α.
+    pub const ALPHA: usize = 1;
+    /// Diagnostic group of Γ.
+    pub const GAMMA: usize = 2;
 
     /// Builds the controller; `force_limit` > 0 is the clamp on each leg force, N.
     pub fn new(
@@ -104,7 +147,6 @@ impl SlidingMode {
             law,
             scheduler,
             force_limit,
-            pivot_threshold: Self::DEFAULT_PIVOT_THRESHOLD,
             hold_period: None,
         })
     }
@@ -137,28 +179,27 @@ impl SlidingMode {
         &self.model
     }
 
-    /// Writes σ and τ_cmd = Ĵ⁻ᵀQ, Q = M̂(q̈_ref + α∘ė + r(σ)) + Ĉq̇ + Ĝ (paper Eq. 20), into `out`.
-    fn generalised_force(
+    /// σ = α∘e + ė and τ_cmd = Ĵ⁻ᵀQ, Q = M̂(q̈_ref + α∘ė + r(σ)) + Ĉq̇ + Ĝ (paper Eq. 20).
+    fn equivalent_control(
         &self,
         state: &PlatformState,
         reference: &Reference,
-        out: &mut ControlCommand,
-    ) -> Result<(), SmcError> {
+        alpha: &Vector6<f64>,
+        gamma: &Vector6<f64>,
+    ) -> Result<(Vector6<f64>, Vector6<f64>), SmcError> {
         let (e, ed) = crate::tracking_error(state, reference);
-        out.sigma = out.alpha.component_mul(&e) + ed;
-        let r = self.law.apply(&out.gamma, &out.sigma);
-        let qdd = reference.qdd + out.alpha.component_mul(&ed) + r;
-        let terms = match self.hold_period {
-            None => self.model.platform.terms(&state.q, &state.qd)?,
+        let sigma = alpha.component_mul(&e) + ed;
+        let r = self.law.apply(gamma, &sigma);
+        let qdd = reference.qdd + alpha.component_mul(&ed) + r;
+        let tau_cmd = match self.hold_period {
+            None => self.model.leg_forces(state, &qdd)?,
             Some(h) => {
                 let q_mid = state.q + state.qd * (0.5 * h) + qdd * (0.125 * h * h);
                 let qd_mid = state.qd + qdd * (0.5 * h);
-                self.model.platform.terms(&q_mid, &qd_mid)?
+                self.model.leg_forces_at(&q_mid, &qd_mid, &qdd)?
             }
         };
-        let q_force = terms.mass * qdd + terms.coriolis + terms.gravity;
-        out.tau_cmd = solve_leg_forces(&terms.jacobian, &q_force, self.pivot_threshold)?;
-        Ok(())
+        Ok((sigma, tau_cmd))
     }
 }
 
@@ -189,8 +230,37 @@ pub fn solve_leg_forces(
     lu.solve(q_force).ok_or(singular)
 }
 
-fn all_finite(v: &Vector6<f64>) -> bool {
+/// True when every entry is finite.
+#[inline]
+pub(crate) fn all_finite(v: &Vector6<f64>) -> bool {
     v.iter().all(|x| x.is_finite())
+}
+
+/// Refuses a non-finite state or reference before a controller uses them.
+#[inline]
+pub(crate) fn check_inputs(state: &PlatformState, reference: &Reference) -> Result<(), SmcError> {
+    if !(all_finite(&state.q) && all_finite(&state.qd)) {
+        return Err(SmcError::NonFinite { what: "state" });
+    }
+    if !(all_finite(&reference.q) && all_finite(&reference.qd) && all_finite(&reference.qdd)) {
+        return Err(SmcError::NonFinite { what: "reference" });
+    }
+    Ok(())
+}
+
+/// Refuses a non-finite command, then clamps it to ±`limit` into `out.tau`.
+#[inline]
+pub fn clamp_command(
+    tau_cmd: Vector6<f64>,
+    limit: f64,
+    out: &mut ControlCommand,
+) -> Result<(), SmcError> {
+    if !all_finite(&tau_cmd) {
+        return Err(SmcError::NonFinite { what: "command" });
+    }
+    out.tau_cmd = tau_cmd;
+    out.tau = tau_cmd.map(|f| f.clamp(-limit, limit));
+    Ok(())
 }
 
 impl Controller for SlidingMode {
@@ -201,21 +271,21 @@ impl Controller for SlidingMode {
         reference: &Reference,
         out: &mut ControlCommand,
     ) -> Result<(), SmcError> {
-        if !(all_finite(&state.q) && all_finite(&state.qd)) {
-            return Err(SmcError::NonFinite { what: "state" });
-        }
-        if !(all_finite(&reference.q) && all_finite(&reference.qd) && all_finite(&reference.qdd)) {
-            return Err(SmcError::NonFinite { what: "reference" });
-        }
+        check_inputs(state, reference)?;
         let (e, ed) = crate::tracking_error(state, reference);
-        self.scheduler
-            .gains(&e, &ed, &mut out.alpha, &mut out.gamma)?;
-        self.generalised_force(state, reference, out)?;
-        if !all_finite(&out.tau_cmd) {
-            return Err(SmcError::NonFinite { what: "command" });
-        }
-        let lim = self.force_limit;
-        out.tau = out.tau_cmd.map(|f| f.clamp(-lim, lim));
-        Ok(())
+        let (mut alpha, mut gamma) = (Vector6::zeros(), Vector6::zeros());
+        self.scheduler.gains(&e, &ed, &mut alpha, &mut gamma)?;
+        let (sigma, tau_cmd) = self.equivalent_control(state, reference, &alpha, &gamma)?;
+        out.set_group(Self::SIGMA, &sigma);
+        out.set_group(Self::ALPHA, &alpha);
+        out.set_group(Self::GAMMA, &gamma);
+        clamp_command(tau_cmd, self.force_limit, out)
+    }
+
+    fn diagnostics(&self) -> Vec<String> {
+        ["sigma", "alpha", "gamma"]
+            .iter()
+            .flat_map(|p| crate::channel_columns(p))
+            .collect()
     }
 }

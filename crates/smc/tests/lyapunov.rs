@@ -44,7 +44,11 @@ fn sigma_rate(
     let qdd = terms.mass.lu().solve(&rhs).unwrap();
     let ed = reference.qd - state.qd;
     let sigma_dot = alpha.component_mul(&ed) + reference.qdd - qdd;
-    (sigma_dot, law.apply(&gamma, &cmd.sigma), cmd)
+    (
+        sigma_dot,
+        law.apply(&gamma, &cmd.group(SlidingMode::SIGMA)),
+        cmd,
+    )
 }
 
 fn gains() -> impl Strategy<Value = (Vector6<f64>, Vector6<f64>)> {
@@ -100,7 +104,7 @@ proptest! {
         (alpha, gamma) in gains(), state in state(), reference in reference(),
     ) {
         let (sigma_dot, _, cmd) = sigma_rate(ReachingLaw::Linear, alpha, gamma, state, reference);
-        let s = cmd.sigma;
+        let s = cmd.group(SlidingMode::SIGMA);
         let vdot = s.dot(&sigma_dot);
         let expected = -s.component_mul(&gamma).dot(&s);
         prop_assert!((vdot - expected).abs() <= 1e-9 * (1.0 + expected.abs()) * (1.0 + s.amax()));
@@ -115,7 +119,7 @@ proptest! {
         (alpha, gamma) in gains(), state in state(), reference in reference(),
     ) {
         let (sigma_dot, _, cmd) = sigma_rate(ReachingLaw::Sign, alpha, gamma, state, reference);
-        let s = cmd.sigma;
+        let s = cmd.group(SlidingMode::SIGMA);
         let vdot = s.dot(&sigma_dot);
         let expected = -gamma.dot(&s.abs());
         prop_assert!((vdot - expected).abs() <= 1e-9 * (1.0 + expected.abs()) * (1.0 + s.amax()));

@@ -10,19 +10,23 @@
 //! kd = [40.0, 40.0, 40.0, 10.0, 10.0, 10.0]
 //! ```
 //!
-//! Linking this crate is all it takes: typetag collects the registration at start-up.
+//! The binary `stewart-custom` of this package (`src/main.rs`) is the stock `stewart` command
+//! line with this controller linked in, so `simulate`, `experiment`, `tune` and `deploy` all
+//! accept `type = "pd_gravity"`.
 
 use nalgebra::Vector6;
 use serde::{Deserialize, Serialize};
-use stewart_dynamics::StewartPlatform;
 use stewart_runtime::ConfigError;
-use stewart_runtime::controller::{BuildContext, ControllerConfig};
-use stewart_smc::{ControlCommand, Controller, PlatformState, Reference, SlidingMode, SmcError};
+use stewart_runtime::controller::{BuildContext, ControllerConfig, NominalConfig};
+use stewart_smc::{
+    ControlCommand, Controller, NominalModel, PlatformState, Reference, SmcError, channel_columns,
+    clamp_command,
+};
 
-/// PD control in q-space plus the model's gravity term: Q = M̂(q̈_ref + Kp∘e + Kd∘ė) + Ĉq̇ + Ĝ,
+/// PD control in q-space on the nominal model: Q = M̂(q̈_ref + Kp∘e + Kd∘ė) + Ĉq̇ + Ĝ,
 /// τ = clamp(Ĵ⁻ᵀQ), i.e. computed-torque control with PD error dynamics ë + Kd∘ė + Kp∘e = 0.
 pub struct PdGravity {
-    model: StewartPlatform,
+    model: NominalModel,
     kp: Vector6<f64>,
     kd: Vector6<f64>,
     force_limit: f64,
@@ -40,23 +44,15 @@ impl Controller for PdGravity {
         if !(e.iter().chain(ed.iter()).all(|v| v.is_finite())) {
             return Err(SmcError::NonFinite { what: "state" });
         }
-        let terms = self.model.terms(&state.q, &state.qd)?;
         let qdd = reference.qdd + self.kp.component_mul(&e) + self.kd.component_mul(&ed);
-        let q_force = terms.mass * qdd + terms.coriolis + terms.gravity;
-        out.tau_cmd = stewart_smc::solve_leg_forces(
-            &terms.jacobian,
-            &q_force,
-            SlidingMode::DEFAULT_PIVOT_THRESHOLD,
-        )?;
-        if !out.tau_cmd.iter().all(|f| f.is_finite()) {
-            return Err(SmcError::NonFinite { what: "command" });
-        }
-        let lim = self.force_limit;
-        out.tau = out.tau_cmd.map(|f| f.clamp(-lim, lim));
-        out.sigma = Vector6::zeros();
-        out.alpha = self.kp;
-        out.gamma = self.kd;
-        Ok(())
+        let tau_cmd = self.model.leg_forces(state, &qdd)?;
+        out.set_group(0, &qdd);
+        clamp_command(tau_cmd, self.force_limit, out)
+    }
+
+    /// One diagnostic per channel: the commanded acceleration q̈_cmd.
+    fn diagnostics(&self) -> Vec<String> {
+        channel_columns("qdd_cmd").collect()
     }
 }
 
@@ -68,6 +64,9 @@ pub struct PdGravityConfig {
     pub kp: [f64; 6],
     /// Derivative gains, 1/s.
     pub kd: [f64; 6],
+    /// Model error of the nominal model.
+    #[serde(default)]
+    pub nominal: NominalConfig,
 }
 
 #[typetag::serde(name = "pd_gravity")]
@@ -82,7 +81,7 @@ impl ControllerConfig for PdGravityConfig {
             }
         }
         Ok(Box::new(PdGravity {
-            model: ctx.plant.clone(),
+            model: self.nominal.model(ctx.plant)?,
             kp: Vector6::from(self.kp),
             kd: Vector6::from(self.kd),
             force_limit: ctx.plant.force_limit(),

@@ -60,9 +60,8 @@ mod tests {
         assert_eq!(offset_of!(CommandMsg, t), 16);
         assert_eq!(offset_of!(CommandMsg, tau), 24);
         assert_eq!(offset_of!(CommandMsg, tau_cmd), 72);
-        assert_eq!(offset_of!(CommandMsg, sigma), 120);
-        assert_eq!(offset_of!(CommandMsg, alpha), 168);
-        assert_eq!(offset_of!(CommandMsg, gamma), 216);
+        // The diagnostics block: σ at 120, α at 168, Γ at 216 for the sliding mode controller.
+        assert_eq!(offset_of!(CommandMsg, diagnostics), 120);
     }
 
     #[test]

@@ -11,7 +11,7 @@ use super::transport::{EVENT_FINISHED, Link, cleanup_dead_nodes, create_node, ha
 use crate::config::{Fallback, Mode, RunConfig};
 use crate::messages::{CommandMsg, StateMsg};
 use crate::sim::PlantSide;
-use crate::trajectory::{Row, csv_header};
+use crate::trajectory::{LogColumns, Row};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -116,7 +116,13 @@ pub fn run_plant(
     let _ = link.notify(EVENT_FINISHED);
     drop(link);
     let log = out.join("trajectory.csv");
-    write_log(&log, &rows, settings.mode == Mode::Realtime, &applied)?;
+    write_log(
+        &log,
+        plant.columns(),
+        &rows,
+        settings.mode == Mode::Realtime,
+        &applied,
+    )?;
     let partial = out.join("PARTIAL");
     let reason = match &run {
         Err(e) => Some(e.to_string()),
@@ -157,6 +163,7 @@ pub fn run_plant(
 
 fn write_log(
     path: &Path,
+    columns: &LogColumns,
     rows: &[Row],
     realtime: bool,
     applied: &[Applied],
@@ -166,7 +173,7 @@ fn write_log(
         source,
     };
     let mut out = BufWriter::with_capacity(1 << 20, std::fs::File::create(path).map_err(io)?);
-    let mut header = csv_header();
+    let mut header = columns.header();
     if realtime {
         header.extend(REALTIME_COLUMNS.iter().map(|c| c.to_string()));
     }
@@ -174,10 +181,10 @@ fn write_log(
     for (k, row) in rows.iter().enumerate() {
         if realtime {
             let a = applied[k];
-            row.write_csv_fields(&mut out).map_err(io)?;
+            columns.write_fields(row, &mut out).map_err(io)?;
             writeln!(out, ",{},{},{}", a.cmd_seq, a.cmd_age, u8::from(a.outage)).map_err(io)?;
         } else {
-            row.write_csv(&mut out).map_err(io)?;
+            columns.write_row(row, &mut out).map_err(io)?;
         }
     }
     out.flush().map_err(io)

@@ -1,0 +1,179 @@
+//! What every configurable component shares: the traits that config tables implement, the
+//! context they are built in, and the key-path bookkeeping of their errors.
+//!
+//! A component is a TOML table with a `type` key (typetag) whose implementation builds the
+//! domain object: [`PlantConfig`] → a plant, [`ReferenceConfig`] → a reference trajectory,
+//! [`ControllerConfig`] → a controller, [`SchedulerConfig`] → a gain scheduler. Register a new
+//! implementation with `#[typetag::serde(name = "...")]` on `impl XConfig for Component<YourConfig>`;
+//! the [`Component`] wrapper makes errors inside your table name their full key path.
+//!
+//! This module imports nothing of what it configures except the domain traits, so `config`
+//! (the run file) and the component modules (`plant`, `reference`, `controller`) can all depend
+//! on it without depending on each other.
+
+use crate::ConfigError;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use stewart_dynamics::{DisturbanceSchedule, Plant, StewartPlatform};
+use stewart_smc::{Controller, GainScheduler, Reference};
+
+/// What a plant config builds: the model to integrate and its rigid-body description.
+pub struct PlantParts {
+    /// The plant the simulator integrates (state [q, q̇], input: six leg forces).
+    pub plant: Box<dyn Plant>,
+    /// The rigid-body model: geometry, parameters, force limit; the controllers' default nominal model.
+    pub model: StewartPlatform,
+}
+
+/// A `[plant]` table; `type` selects the implementation.
+#[typetag::serde(tag = "type")]
+pub trait PlantConfig: std::fmt::Debug + Send + Sync {
+    /// Builds the plant with the run's disturbance schedule; errors name keys below `plant`.
+    fn build(&self, disturbance: DisturbanceSchedule) -> Result<PlantParts, ConfigError>;
+}
+
+/// Everything a run is built of, from [`crate::config::RunConfig::components`].
+pub struct Components {
+    /// The plant and its rigid-body model.
+    pub plant: PlantParts,
+    /// The reference trajectory of the plant side (for the log's `ref_*` and `e_*` columns).
+    pub reference: Box<dyn ReferenceTrajectory>,
+    /// The reference trajectory of the controller side (the same trajectory, its own instance).
+    pub controller_reference: Box<dyn ReferenceTrajectory>,
+    /// The controller.
+    pub controller: Box<dyn Controller>,
+}
+
+/// A desired trajectory, sampled at any time.
+pub trait ReferenceTrajectory: Send + Sync {
+    /// q_ref, q̇_ref and q̈_ref at time t.
+    fn sample(&self, t: f64) -> Reference;
+}
+
+/// The `[reference]` table: which trajectory to follow.
+#[typetag::serde(tag = "type")]
+pub trait ReferenceConfig: std::fmt::Debug + Send + Sync {
+    /// Builds the trajectory; errors name the key below `reference`.
+    fn build(&self) -> Result<Box<dyn ReferenceTrajectory>, ConfigError>;
+}
+
+/// What a controller or scheduler config may use while it is built.
+#[derive(Clone, Copy, Debug)]
+pub struct BuildContext<'a> {
+    /// Folder that relative paths resolve against (the config file's folder).
+    pub base_dir: &'a Path,
+    /// The plant's rigid-body model (the default nominal model).
+    pub plant: &'a StewartPlatform,
+    /// Control period, s.
+    pub dt: f64,
+}
+
+/// A `[controller]` table; `type` selects the implementation.
+#[typetag::serde(tag = "type")]
+pub trait ControllerConfig: std::fmt::Debug + Send + Sync {
+    /// Builds the controller; errors name keys below `controller`.
+    fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ConfigError>;
+}
+
+/// A `[controller.scheduler]` table; `type` selects the implementation.
+#[typetag::serde(tag = "type")]
+pub trait SchedulerConfig: std::fmt::Debug + Send + Sync {
+    /// Builds the scheduler; errors name keys below `scheduler`.
+    fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn GainScheduler>, ConfigError>;
+}
+
+/// Parses TOML text into a table, reporting syntax errors with their line.
+pub fn parse_toml(text: &str) -> Result<toml::Table, ConfigError> {
+    text.parse::<toml::Table>()
+        .map_err(|e| ConfigError::new("file", e.to_string().trim_end().to_string()))
+}
+
+/// Marks a key path carried inside an error message across a typetag boundary.
+const PATH_MARK: char = '\u{1}';
+
+/// Joins two dotted key paths; `.` or empty parts are dropped.
+fn join_path(outer: &str, inner: &str) -> String {
+    let parts: Vec<&str> = [outer, inner]
+        .into_iter()
+        .filter(|p| !p.is_empty() && *p != ".")
+        .collect();
+    parts.join(".")
+}
+
+/// Splits a message into (inner key path, message) if it carries a marked path.
+///
+/// The "in `key`" lines that typetag appends are dropped: the path already says it.
+fn split_marked(message: &str) -> (String, String) {
+    let (path, msg) = match message
+        .strip_prefix(PATH_MARK)
+        .and_then(|rest| rest.split_once(PATH_MARK))
+    {
+        Some((path, msg)) => (path.to_string(), msg),
+        None => (String::new(), message),
+    };
+    let msg = msg
+        .lines()
+        .filter(|l| !(l.starts_with("in `") && l.ends_with('`')))
+        .collect::<Vec<_>>()
+        .join("\n");
+    (path, msg)
+}
+
+/// A component table (`type = ...`) deserialized with its own key-path tracking.
+///
+/// typetag buffers a trait object's table before deserializing it, which hides the key path
+/// of errors inside it; this wrapper tracks the path inside and carries it out in the error.
+#[derive(Debug)]
+pub struct Component<T>(pub T);
+
+impl<T> std::ops::Deref for Component<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        &self.0
+    }
+}
+
+impl<T: Serialize> Serialize for Component<T> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.0.serialize(s)
+    }
+}
+
+impl<'de, T: serde::de::DeserializeOwned> Deserialize<'de> for Component<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        nested_component(d, "").map(Component)
+    }
+}
+
+/// Deserializes a component stored under `key` inside a typetag-built table, carrying the
+/// key path of an error out (use with `#[serde(deserialize_with = ...)]`).
+pub fn nested_component<'de, D, T>(d: D, key: &str) -> Result<T, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: serde::de::DeserializeOwned,
+{
+    let value = toml::Value::deserialize(d)?;
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let (inner, msg) = split_marked(&e.into_inner().to_string());
+        <D::Error as serde::de::Error>::custom(format!(
+            "{PATH_MARK}{}{PATH_MARK}{msg}",
+            join_path(key, &join_path(&path, &inner))
+        ))
+    })
+}
+
+/// Deserializes `T` from a TOML table, naming the key path of the first error.
+pub fn from_table<T: serde::de::DeserializeOwned>(table: toml::Table) -> Result<T, ConfigError> {
+    serde_path_to_error::deserialize(table).map_err(|e| {
+        let outer = e.path().to_string();
+        let (inner, message) = split_marked(&e.into_inner().to_string());
+        let path = join_path(&outer, &inner);
+        let path = if path.is_empty() {
+            "config".to_string()
+        } else {
+            path
+        };
+        ConfigError::new(path, message)
+    })
+}
