@@ -5,19 +5,9 @@
 //! Clipping adds a kink where the line meets the clip level, and max-aggregation adds one where
 //! two implied sets cross; between those points μ is linear, so trapezoids are exact.
 
-use crate::inference::FisScratch;
 use crate::operators::{AggMethod, ImpMethod};
+use crate::scratch::FisScratch;
 use crate::system::{Fis, TrianglePartition};
-
-/// Breakpoints needed on one interval for `s` implied sets: both ends, one kink per set, and
-/// for max-aggregation one crossing per pair on each of the ≤ s + 1 sub-intervals.
-pub(crate) fn points_capacity(s: usize, max_agg: bool) -> usize {
-    if max_agg {
-        2 + s + (s + 1) * s * s.saturating_sub(1) / 2
-    } else {
-        2 + s
-    }
-}
 
 /// Sorts a short slice in place (insertion sort; the slices here hold a handful of points).
 #[inline]
@@ -138,7 +128,7 @@ fn integrate_pair(
 }
 
 /// ∫μ and ∫xμ over [p, q] for the implied sets `sets` (all linear on [p, q] before clipping);
-/// `pts` must hold `points_capacity(sets.len(), max_agg)` values.
+/// `pts` must hold `crate::scratch::points_capacity(sets.len(), max_agg)` values.
 fn integrate(
     p: f64,
     q: f64,
@@ -411,7 +401,6 @@ fn clip_max_centroid(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::inference::FuzzyInferenceSystem;
     use crate::operators::Defuzz;
     use crate::paper;
 
@@ -499,11 +488,15 @@ mod tests {
             .partition
             .unwrap();
         let mut scratch = fis.new_scratch();
-        let mut out = [0.0];
+        let mut general_out = [0.0];
         for i in 0..=60 {
             for k in 0..=60 {
                 let x = [-1.0 + i as f64 / 30.0, -1.0 + k as f64 / 30.0];
-                fis.evaluate_into(&x, &mut out, &mut scratch).unwrap();
+                // The fast path's output, and a scratch holding the rules fired by the general
+                // path (the same firing strengths, so the same clip levels).
+                let out = fis.evaluate(&x).unwrap();
+                fis.evaluate_general_into(&x, &mut general_out, &mut scratch)
+                    .unwrap();
                 let fast = partition_centroid(&fis, 0, &tp, &mut scratch)
                     .unwrap()
                     .unwrap();
@@ -537,7 +530,7 @@ mod tests {
             let tp = tp.expect("the paper's output sets form a triangle partition");
             assert_eq!(tp.intervals.len(), 4);
             let mut scratch = fis.new_scratch();
-            let mut out = [0.0];
+            let mut general_out = [0.0];
             let n = 97;
             for i in 0..=n {
                 for k in 0..=n {
@@ -545,7 +538,9 @@ mod tests {
                         -1.1 + 2.2 * i as f64 / n as f64,
                         -1.1 + 2.2 * k as f64 / n as f64,
                     ];
-                    fis.evaluate_into(&x, &mut out, &mut scratch).unwrap();
+                    let out = fis.evaluate(&x).unwrap();
+                    fis.evaluate_general_into(&x, &mut general_out, &mut scratch)
+                        .unwrap();
                     let fast = partition_centroid(&fis, 0, tp, &mut scratch).unwrap();
                     let general = general_centroid(&fis, 0, &mut scratch);
                     let (f, g) = (fast.unwrap(), general.unwrap());

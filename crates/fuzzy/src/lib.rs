@@ -44,12 +44,14 @@ mod inference;
 pub mod membership;
 pub mod operators;
 pub mod paper;
+mod scratch;
 #[cfg(feature = "proptest-support")]
 pub mod strategies;
 mod system;
 
 pub use errors::{FisFileError, FuzzyError};
-pub use inference::{FisScratch, FuzzyInferenceSystem};
+pub use inference::FuzzyInferenceSystem;
 pub use membership::MembershipFunction;
 pub use operators::{AggMethod, AndMethod, Defuzz, FisKind, ImpMethod, MATLAB_POINTS, OrMethod};
+pub use scratch::FisScratch;
 pub use system::{Connection, Fis, FisDefinition, NamedMf, Rule, Variable};

@@ -165,7 +165,6 @@ pub fn format_table(table: &RuleTable) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::inference::FuzzyInferenceSystem;
 
     #[test]
     fn tables_match_the_spec() {
@@ -184,10 +183,8 @@ mod tests {
     #[test]
     fn all_medium_gives_the_fixed_gain() {
         let g = gamma_system(GAMMA_RANGE, &ALL_MEDIUM).unwrap();
-        let mut s = g.new_scratch();
-        let mut out = [0.0];
         for &(e, ed) in &[(0.0, 0.0), (0.3, -0.7), (1.0, 1.0), (-0.25, 0.9)] {
-            g.evaluate_into(&[e, ed], &mut out, &mut s).unwrap();
+            let out = g.evaluate(&[e, ed]).unwrap();
             assert!((out[0] - 50.0).abs() < 1e-12, "{e} {ed}: {}", out[0]);
         }
     }
