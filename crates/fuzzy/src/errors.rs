@@ -1,6 +1,20 @@
 //! Typed errors of the fuzzy crate: building/evaluating systems and reading `.fis` files.
+//!
+//! Offending input quoted in a message is cut to [`QUOTE_CHARS`] characters.
 
+use std::borrow::Cow;
 use std::path::PathBuf;
+
+/// Most characters of offending input quoted in an error message.
+pub const QUOTE_CHARS: usize = 200;
+
+/// `text` cut to [`QUOTE_CHARS`] characters, with `…` marking a cut.
+pub fn clip(text: &str) -> Cow<'_, str> {
+    match text.char_indices().nth(QUOTE_CHARS) {
+        None => Cow::Borrowed(text),
+        Some((end, _)) => Cow::Owned(format!("{}…", &text[..end])),
+    }
+}
 
 /// An error while building or evaluating a fuzzy inference system.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -29,16 +43,39 @@ pub enum FuzzyError {
         /// The offending value.
         value: f64,
     },
+    /// The inference produced a NaN or infinite output (it overflowed).
+    #[error("output {index} is not finite ({value}): the inference overflowed")]
+    NonFiniteOutput {
+        /// Index of the output.
+        index: usize,
+        /// The value computed.
+        value: f64,
+    },
+    /// A size exceeds its limit in [`crate::limits`].
+    #[error("{what} = {value} exceeds the limit of {limit}")]
+    TooLarge {
+        /// What was counted, e.g. `inputs`.
+        what: &'static str,
+        /// The size asked for.
+        value: usize,
+        /// The limit.
+        limit: usize,
+    },
     /// A system, variable or MF name that a `.fis` file cannot hold.
-    #[error("name '{name}' {reason}")]
+    #[error("name '{}' {reason}", clip(name))]
     InvalidName {
         /// The name.
         name: String,
         /// What is wrong.
         reason: String,
     },
-    /// A variable range is not a finite interval with lo < hi.
-    #[error("variable '{variable}': range [{lo}, {hi}] must be finite with lo < hi")]
+    /// A variable range is not an interval lo < hi with |lo|, |hi| ≤
+    /// [`MAX_ABS_VALUE`](crate::limits::MAX_ABS_VALUE).
+    #[error(
+        "variable '{}': range [{lo}, {hi}] must be finite with lo < hi and |lo|, |hi| <= {:e}",
+        clip(variable),
+        crate::limits::MAX_ABS_VALUE
+    )]
     InvalidRange {
         /// Variable name.
         variable: String,
@@ -48,7 +85,7 @@ pub enum FuzzyError {
         hi: f64,
     },
     /// A membership function has parameters MATLAB would reject (or that give NaN).
-    #[error("membership function '{mf}' ({kind}): {reason}")]
+    #[error("membership function '{}' ({kind}): {reason}", clip(mf))]
     InvalidMembership {
         /// MF name.
         mf: String,
@@ -59,7 +96,9 @@ pub enum FuzzyError {
     },
     /// A membership function type is not allowed where it is used.
     #[error(
-        "variable '{variable}': membership function '{mf}' of type {kind} is not allowed in a {context}"
+        "variable '{}': membership function '{}' of type {kind} is not allowed in a {context}",
+        clip(variable),
+        clip(mf)
     )]
     MembershipNotAllowed {
         /// Variable name.
@@ -72,7 +111,7 @@ pub enum FuzzyError {
         context: &'static str,
     },
     /// A variable has no membership functions.
-    #[error("variable '{variable}' has no membership functions")]
+    #[error("variable '{}' has no membership functions", clip(variable))]
     NoMembershipFunctions {
         /// Variable name.
         variable: String,
@@ -102,7 +141,7 @@ pub enum FuzzyError {
         reason: String,
     },
     /// A method name (AND, OR, implication, aggregation, defuzzification, type) is unknown.
-    #[error("unknown {kind} '{name}' (expected one of: {expected})")]
+    #[error("unknown {kind} '{}' (expected one of: {expected})", clip(name))]
     UnknownMethod {
         /// Which kind of method.
         kind: &'static str,
@@ -133,8 +172,11 @@ pub enum FuzzyError {
 
 /// An error while reading or parsing a MATLAB `.fis` file: where (`line`, 1-based, 0 when
 /// the whole file or I/O is concerned) and why (`reason`).
+///
+/// Displayed as `FILE:LINE: reason`, `FILE: reason` (line 0), `line LINE: reason` or `reason`
+/// (no file, line 0).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{}{line}: {reason}", path.as_ref().map(|p| format!("{}:", p.display())).unwrap_or_else(|| "line ".to_string()))]
+#[error("{}{reason}", location(path.as_deref(), *line))]
 pub struct FisFileError {
     /// The file, when the text came from one.
     pub path: Option<PathBuf>,
@@ -142,6 +184,16 @@ pub struct FisFileError {
     pub line: usize,
     /// What is wrong.
     pub reason: String,
+}
+
+/// The `FILE:LINE: ` prefix of a [`FisFileError`].
+fn location(path: Option<&std::path::Path>, line: usize) -> String {
+    match (path, line) {
+        (Some(p), 0) => format!("{}: ", p.display()),
+        (Some(p), l) => format!("{}:{l}: ", p.display()),
+        (None, 0) => String::new(),
+        (None, l) => format!("line {l}: "),
+    }
 }
 
 impl FisFileError {

@@ -190,7 +190,7 @@ impl Fis {
         for (j, out) in outputs.iter_mut().enumerate() {
             *out = self.defuzzify_output(j, scratch, false);
         }
-        Ok(())
+        check_finite(outputs)
     }
 
     /// The aggregated output set of output `j` at `inputs`, sampled as the defuzzifier sees it:
@@ -264,34 +264,88 @@ impl Fis {
         }
     }
 
+    /// Weighted average (`wtaver`) or sum (`wtsum`) of Sugeno output `j` over the fired rules;
+    /// None when nothing fired.
+    fn sugeno_output(&self, j: usize, scratch: &FisScratch) -> Option<f64> {
+        let d = &self.def;
+        let nout = d.outputs.len();
+        let var = &d.outputs[j];
+        let (mut num, mut den) = (0.0, 0.0);
+        for &(ri, w) in &scratch.fired {
+            let c = self.plan.consequents[ri as usize * nout + j];
+            if c <= 0 {
+                continue;
+            }
+            let z = var.mfs[c as usize - 1]
+                .mf
+                .sugeno_value(&scratch.x[..d.inputs.len()])
+                .unwrap_or(0.0);
+            num += w * z;
+            den += w;
+        }
+        if den == 0.0 {
+            None
+        } else if d.defuzz == Defuzz::WtSum {
+            Some(num)
+        } else {
+            Some(num / den)
+        }
+    }
+
+    /// Aggregates output `j` of a clip_max system into `scratch.agg` over the support of the
+    /// fired sets only: one clip level per MF, then max of the clipped samples. Returns the
+    /// half-open sample range written, None when no set with a non-empty support fired.
+    fn aggregate_clipped(&self, j: usize, scratch: &mut FisScratch) -> Option<(usize, usize)> {
+        let nout = self.def.outputs.len();
+        let op = &self.plan.outputs[j];
+        let n = op.xs.len();
+        let nm = self.def.outputs[j].mfs.len();
+        let levels = &mut scratch.levels[..nm];
+        levels.fill(0.0);
+        for &(ri, w) in &scratch.fired {
+            let c = self.plan.consequents[ri as usize * nout + j];
+            if c > 0 {
+                let l = &mut levels[c as usize - 1];
+                if w > *l {
+                    *l = w;
+                }
+            }
+        }
+        let (mut lo, mut hi) = (n, 0);
+        for (m, &l) in levels.iter().enumerate() {
+            let (a, b) = op.support[m];
+            if l > 0.0 && a < b {
+                lo = lo.min(a);
+                hi = hi.max(b);
+            }
+        }
+        if lo >= hi {
+            return None;
+        }
+        let agg = &mut scratch.agg[..n];
+        agg[lo..hi].fill(0.0);
+        for (m, &l) in levels.iter().enumerate() {
+            let (a, b) = op.support[m];
+            if l > 0.0 && a < b {
+                let s = &op.samples[m * n + a..m * n + b];
+                // Written as selects so that they compile to (vector) minpd/maxpd.
+                for (g, &mu) in agg[a..b].iter_mut().zip(s) {
+                    let v = if mu < l { mu } else { l };
+                    *g = if v > *g { v } else { *g };
+                }
+            }
+        }
+        Some((lo, hi))
+    }
+
     /// Defuzzified value of output `j` from the fired rules in `scratch`; `fast` combines clip
     /// levels and visits only the support of fired sets (same result up to rounding).
     fn defuzzify_output(&self, j: usize, scratch: &mut FisScratch, fast: bool) -> f64 {
         let d = &self.def;
-        let nout = d.outputs.len();
         let var = &d.outputs[j];
         let mid = 0.5 * (var.range.0 + var.range.1);
         if d.kind == FisKind::Sugeno {
-            let (mut num, mut den) = (0.0, 0.0);
-            for &(ri, w) in &scratch.fired {
-                let c = self.plan.consequents[ri as usize * nout + j];
-                if c <= 0 {
-                    continue;
-                }
-                let z = var.mfs[c as usize - 1]
-                    .mf
-                    .sugeno_value(&scratch.x[..d.inputs.len()])
-                    .unwrap_or(0.0);
-                num += w * z;
-                den += w;
-            }
-            return if den == 0.0 {
-                mid
-            } else if d.defuzz == Defuzz::WtSum {
-                num
-            } else {
-                num / den
-            };
+            return self.sugeno_output(j, scratch).unwrap_or(mid);
         }
         if d.defuzz == Defuzz::CentroidExact {
             return exact_centroid::centroid(self, j, scratch).unwrap_or(mid);
@@ -319,43 +373,10 @@ impl Fis {
         }
         let n = op.xs.len();
         let (lo, hi) = if fast && self.plan.clip_max {
-            let nm = var.mfs.len();
-            let levels = &mut scratch.levels[..nm];
-            levels.fill(0.0);
-            for &(ri, w) in &scratch.fired {
-                let c = self.plan.consequents[ri as usize * nout + j];
-                if c > 0 {
-                    let l = &mut levels[c as usize - 1];
-                    if w > *l {
-                        *l = w;
-                    }
-                }
+            match self.aggregate_clipped(j, scratch) {
+                Some(span) => span,
+                None => return mid,
             }
-            let (mut lo, mut hi) = (n, 0);
-            for (m, &l) in levels.iter().enumerate() {
-                let (a, b) = op.support[m];
-                if l > 0.0 && a < b {
-                    lo = lo.min(a);
-                    hi = hi.max(b);
-                }
-            }
-            if lo >= hi {
-                return mid;
-            }
-            let agg = &mut scratch.agg[..n];
-            agg[lo..hi].fill(0.0);
-            for (m, &l) in levels.iter().enumerate() {
-                let (a, b) = op.support[m];
-                if l > 0.0 && a < b {
-                    let s = &op.samples[m * n + a..m * n + b];
-                    // Written as selects so that they compile to (vector) minpd/maxpd.
-                    for (g, &mu) in agg[a..b].iter_mut().zip(s) {
-                        let v = if mu < l { mu } else { l };
-                        *g = if v > *g { v } else { *g };
-                    }
-                }
-            }
-            (lo, hi)
         } else {
             self.aggregate_full(j, scratch);
             (0, n)
@@ -439,6 +460,19 @@ fn active_sets(part: &PartitionInput, x: f64) -> ([(usize, f64); 2], u8) {
         };
         let s = below - 1;
         ([(part.order[s], mu(s)), (part.order[s + 1], mu(s + 1))], 2)
+    }
+}
+
+/// `Err(NonFiniteOutput)` for the first output that is NaN or infinite. Within the limits of
+/// [`crate::limits`] this does not happen; it keeps an overflow from passing as a value.
+#[inline]
+fn check_finite(outputs: &[f64]) -> Result<(), FuzzyError> {
+    match outputs.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(FuzzyError::NonFiniteOutput {
+            index,
+            value: outputs[index],
+        }),
     }
 }
 
@@ -537,7 +571,7 @@ impl FuzzyInferenceSystem for Fis {
         for (j, out) in outputs.iter_mut().enumerate() {
             *out = self.defuzzify_output(j, scratch, true);
         }
-        Ok(())
+        check_finite(outputs)
     }
 }
 

@@ -22,6 +22,9 @@
 //! - `centroid_exact` ([`Defuzz::CentroidExact`]) integrates ∫xμ/∫μ over the output range for
 //!   trimf/trapmf outputs with max or sum aggregation; it differs from the 101-point value by
 //!   the sampling error bounded in `tests/properties.rs`.
+//! - Sizes and magnitudes are bounded by [`limits`] (counts, sample points, |values| ≤ 1e12,
+//!   a 64 MiB `.fis` file), checked before anything is allocated; an inference that still
+//!   yields a NaN or infinite output is an error ([`FuzzyError::NonFiniteOutput`]).
 //! - `.fis` files: a point count other than 101 is written as `DefuzzPoints=N` and the exact
 //!   centroid as `DefuzzMethod='centroid_exact'` (*decision*: extensions MATLAB does not read);
 //!   unknown keys and sections are errors that name the line.
@@ -41,6 +44,7 @@ pub mod errors;
 mod exact_centroid;
 mod fis_file;
 mod inference;
+pub mod limits;
 pub mod membership;
 pub mod operators;
 pub mod paper;

@@ -2,6 +2,7 @@
 //! and the Sugeno output functions `constant` and `linear`.
 
 use crate::errors::FuzzyError;
+use crate::limits::MAX_ABS_VALUE;
 
 /// A membership function (or, for Sugeno outputs, an output function), parameters in MATLAB order.
 #[derive(Debug, Clone, PartialEq)]
@@ -214,7 +215,9 @@ impl MembershipFunction {
         Ok(mf)
     }
 
-    /// Checks the parameters: finite, ordered as MATLAB requires, no zero widths.
+    /// Checks the parameters: finite and at most
+    /// [`MAX_ABS_VALUE`](crate::limits::MAX_ABS_VALUE) in magnitude, ordered as MATLAB
+    /// requires, no zero widths.
     pub fn validate(&self, name: &str) -> Result<(), FuzzyError> {
         let kind = self.kind();
         let bad = |reason: &str| {
@@ -227,6 +230,15 @@ impl MembershipFunction {
         let p = self.params();
         if p.iter().any(|v| !v.is_finite()) {
             return bad("parameters must be finite");
+        }
+        if let Some(v) = p.iter().find(|v| v.abs() > MAX_ABS_VALUE) {
+            return Err(FuzzyError::InvalidMembership {
+                mf: name.to_string(),
+                kind,
+                reason: format!(
+                    "parameter {v:e} exceeds the limit of {MAX_ABS_VALUE:e} in magnitude"
+                ),
+            });
         }
         match self {
             Self::Trimf([a, b, c]) if !(a <= b && b <= c) => bad("needs a <= b <= c"),

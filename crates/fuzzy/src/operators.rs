@@ -1,6 +1,7 @@
 //! Fuzzy operators of a system: AND, OR, implication, aggregation and defuzzification.
 
 use crate::errors::FuzzyError;
+use crate::limits::MAX_POINTS;
 use std::fmt;
 use std::str::FromStr;
 
@@ -152,6 +153,9 @@ impl fmt::Display for Defuzz {
     }
 }
 
+/// The accepted point counts, as [`FuzzyError::UnknownMethod`] names them.
+const POINTS_EXPECTED: &str = "an integer in 2..=100000";
+
 impl FromStr for Defuzz {
     type Err = FuzzyError;
 
@@ -165,11 +169,11 @@ impl FromStr for Defuzz {
                     .trim()
                     .parse::<usize>()
                     .ok()
-                    .filter(|&p| p >= 2)
+                    .filter(|p| (2..=MAX_POINTS).contains(p))
                     .ok_or_else(|| FuzzyError::UnknownMethod {
                         kind: "defuzzification point count",
                         name: p.trim().to_string(),
-                        expected: "an integer >= 2",
+                        expected: POINTS_EXPECTED,
                     })?;
                 (n.trim().to_string(), Some(points))
             }
@@ -300,6 +304,13 @@ mod tests {
         );
         assert_eq!("wtaver".parse::<Defuzz>().unwrap(), Defuzz::WtAver);
         assert!("centroid:1".parse::<Defuzz>().is_err());
+        assert_eq!(
+            "centroid:100000".parse::<Defuzz>().unwrap(),
+            Defuzz::Centroid { points: MAX_POINTS }
+        );
+        let e = "centroid:100001".parse::<Defuzz>().unwrap_err();
+        assert!(e.to_string().contains("2..=100000"), "{e}");
+        assert_eq!(POINTS_EXPECTED, format!("an integer in 2..={MAX_POINTS}"));
         assert!("wtaver:5".parse::<Defuzz>().is_err());
         assert!("middle".parse::<Defuzz>().is_err());
         for d in [

@@ -1,7 +1,10 @@
 //! The general fuzzy inference system: its plain-data definition, validation, and the
 //! evaluation plan precomputed once when a system is built.
 
-use crate::errors::FuzzyError;
+use crate::errors::{FuzzyError, clip};
+use crate::limits::{
+    MAX_ABS_VALUE, MAX_INPUTS, MAX_MFS, MAX_OUTPUT_SAMPLES, MAX_OUTPUTS, MAX_POINTS, MAX_RULES,
+};
 use crate::membership::MembershipFunction;
 use crate::operators::{AggMethod, AndMethod, Defuzz, FisKind, ImpMethod, OrMethod};
 
@@ -287,7 +290,8 @@ fn check_range(v: &Variable) -> Result<(), FuzzyError> {
         check_name(&m.name)?;
     }
     let (lo, hi) = v.range;
-    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+    let bounded = |x: f64| x.abs() <= MAX_ABS_VALUE;
+    if !(bounded(lo) && bounded(hi) && lo < hi && (hi - lo).is_finite()) {
         return Err(FuzzyError::InvalidRange {
             variable: v.name.clone(),
             lo,
@@ -299,8 +303,17 @@ fn check_range(v: &Variable) -> Result<(), FuzzyError> {
             variable: v.name.clone(),
         });
     }
+    too_large("membership functions of a variable", v.mfs.len(), MAX_MFS)?;
     for m in &v.mfs {
         m.mf.validate(&m.name)?;
+    }
+    Ok(())
+}
+
+/// `Err(TooLarge)` when `value` exceeds `limit`.
+fn too_large(what: &'static str, value: usize, limit: usize) -> Result<(), FuzzyError> {
+    if value > limit {
+        return Err(FuzzyError::TooLarge { what, value, limit });
     }
     Ok(())
 }
@@ -313,6 +326,9 @@ fn validate(def: &FisDefinition) -> Result<(), FuzzyError> {
             outputs: def.outputs.len(),
         });
     }
+    too_large("inputs", def.inputs.len(), MAX_INPUTS)?;
+    too_large("outputs", def.outputs.len(), MAX_OUTPUTS)?;
+    too_large("rules", def.rules.len(), MAX_RULES)?;
     for v in &def.inputs {
         check_range(v)?;
         if let Some(m) = v.mfs.iter().find(|m| m.mf.is_sugeno_output()) {
@@ -325,89 +341,100 @@ fn validate(def: &FisDefinition) -> Result<(), FuzzyError> {
         }
     }
     for v in &def.outputs {
-        check_range(v)?;
-        for m in &v.mfs {
-            let ok = match def.kind {
-                FisKind::Mamdani => !m.mf.is_sugeno_output(),
-                FisKind::Sugeno => m.mf.is_sugeno_output(),
-            };
-            if !ok {
-                return Err(FuzzyError::MembershipNotAllowed {
-                    variable: v.name.clone(),
-                    mf: m.name.clone(),
-                    kind: m.mf.kind(),
-                    context: match def.kind {
-                        FisKind::Mamdani => "mamdani output",
-                        FisKind::Sugeno => "sugeno output",
-                    },
-                });
-            }
-            if let MembershipFunction::Linear(c) = &m.mf
-                && c.len() != def.inputs.len() + 1
-            {
-                return Err(FuzzyError::InvalidMembership {
-                    mf: m.name.clone(),
-                    kind: "linear",
-                    reason: format!(
-                        "needs {} coefficients (one per input and a constant), got {}",
-                        def.inputs.len() + 1,
-                        c.len()
-                    ),
-                });
-            }
-        }
+        check_output(def, v)?;
     }
     for (i, r) in def.rules.iter().enumerate() {
-        let rule = i + 1;
-        let bad = |reason: String| Err(FuzzyError::InvalidRule { rule, reason });
-        if r.antecedents.len() != def.inputs.len() {
-            return bad(format!(
-                "has {} antecedents for {} inputs",
-                r.antecedents.len(),
-                def.inputs.len()
-            ));
-        }
-        if r.consequents.len() != def.outputs.len() {
-            return bad(format!(
-                "has {} consequents for {} outputs",
-                r.consequents.len(),
-                def.outputs.len()
-            ));
-        }
-        if !(r.weight.is_finite() && (0.0..=1.0).contains(&r.weight)) {
-            return bad(format!("weight {} is outside [0, 1]", r.weight));
-        }
-        if r.antecedents.iter().all(|&a| a == 0) {
-            return bad("has no antecedent (all indices are 0)".into());
-        }
-        for (k, (&a, v)) in r.antecedents.iter().zip(&def.inputs).enumerate() {
-            if a.unsigned_abs() as usize > v.mfs.len() {
-                return bad(format!(
-                    "antecedent {} = {a}: input '{}' has {} membership functions",
-                    k + 1,
-                    v.name,
-                    v.mfs.len()
-                ));
-            }
-        }
-        for (k, (&c, v)) in r.consequents.iter().zip(&def.outputs).enumerate() {
-            if c.unsigned_abs() as usize > v.mfs.len() {
-                return bad(format!(
-                    "consequent {} = {c}: output '{}' has {} membership functions",
-                    k + 1,
-                    v.name,
-                    v.mfs.len()
-                ));
-            }
-            if c < 0 && def.kind == FisKind::Sugeno {
-                return bad(format!(
-                    "consequent {} = {c}: a Sugeno output cannot be negated",
-                    k + 1
-                ));
-            }
-        }
+        check_rule(def, i + 1, r)?;
     }
     check_defuzz(def, def.defuzz)
+}
+
+/// An output variable: its range, and MFs of the system's kind.
+fn check_output(def: &FisDefinition, v: &Variable) -> Result<(), FuzzyError> {
+    check_range(v)?;
+    for m in &v.mfs {
+        let ok = match def.kind {
+            FisKind::Mamdani => !m.mf.is_sugeno_output(),
+            FisKind::Sugeno => m.mf.is_sugeno_output(),
+        };
+        if !ok {
+            return Err(FuzzyError::MembershipNotAllowed {
+                variable: v.name.clone(),
+                mf: m.name.clone(),
+                kind: m.mf.kind(),
+                context: match def.kind {
+                    FisKind::Mamdani => "mamdani output",
+                    FisKind::Sugeno => "sugeno output",
+                },
+            });
+        }
+        if let MembershipFunction::Linear(c) = &m.mf
+            && c.len() != def.inputs.len() + 1
+        {
+            return Err(FuzzyError::InvalidMembership {
+                mf: m.name.clone(),
+                kind: "linear",
+                reason: format!(
+                    "needs {} coefficients (one per input and a constant), got {}",
+                    def.inputs.len() + 1,
+                    c.len()
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Rule number `rule` (1-based): lengths, weight and indices.
+fn check_rule(def: &FisDefinition, rule: usize, r: &Rule) -> Result<(), FuzzyError> {
+    let bad = |reason: String| Err(FuzzyError::InvalidRule { rule, reason });
+    if r.antecedents.len() != def.inputs.len() {
+        return bad(format!(
+            "has {} antecedents for {} inputs",
+            r.antecedents.len(),
+            def.inputs.len()
+        ));
+    }
+    if r.consequents.len() != def.outputs.len() {
+        return bad(format!(
+            "has {} consequents for {} outputs",
+            r.consequents.len(),
+            def.outputs.len()
+        ));
+    }
+    if !(r.weight.is_finite() && (0.0..=1.0).contains(&r.weight)) {
+        return bad(format!("weight {} is outside [0, 1]", r.weight));
+    }
+    if r.antecedents.iter().all(|&a| a == 0) {
+        return bad("has no antecedent (all indices are 0)".into());
+    }
+    for (k, (&a, v)) in r.antecedents.iter().zip(&def.inputs).enumerate() {
+        if a.unsigned_abs() as usize > v.mfs.len() {
+            return bad(format!(
+                "antecedent {} = {a}: input '{}' has {} membership functions",
+                k + 1,
+                clip(&v.name),
+                v.mfs.len()
+            ));
+        }
+    }
+    for (k, (&c, v)) in r.consequents.iter().zip(&def.outputs).enumerate() {
+        if c.unsigned_abs() as usize > v.mfs.len() {
+            return bad(format!(
+                "consequent {} = {c}: output '{}' has {} membership functions",
+                k + 1,
+                clip(&v.name),
+                v.mfs.len()
+            ));
+        }
+        if c < 0 && def.kind == FisKind::Sugeno {
+            return bad(format!(
+                "consequent {} = {c}: a Sugeno output cannot be negated",
+                k + 1
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn check_defuzz(def: &FisDefinition, d: Defuzz) -> Result<(), FuzzyError> {
@@ -421,10 +448,23 @@ fn check_defuzz(def: &FisDefinition, d: Defuzz) -> Result<(), FuzzyError> {
         FisKind::Sugeno if !d.is_sugeno() => bad("a Sugeno system needs wtaver or wtsum"),
         FisKind::Mamdani if d.is_sugeno() => bad("wtaver and wtsum are for Sugeno systems"),
         _ => {
-            if let Some(n) = d.points()
-                && n < 2
-            {
-                return bad("needs at least 2 output samples");
+            if let Some(n) = d.points() {
+                if n < 2 {
+                    return bad("needs at least 2 output samples");
+                }
+                too_large("defuzzification points", n, MAX_POINTS)?;
+                if def.kind == FisKind::Mamdani {
+                    let samples = def
+                        .outputs
+                        .iter()
+                        .map(|v| n.saturating_mul(v.mfs.len()))
+                        .fold(0usize, usize::saturating_add);
+                    too_large(
+                        "output samples (points x membership functions)",
+                        samples,
+                        MAX_OUTPUT_SAMPLES,
+                    )?;
+                }
             }
             if d == Defuzz::CentroidExact {
                 if def.aggregation == AggMethod::Probor {
@@ -457,12 +497,16 @@ pub(crate) fn linspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     xs
 }
 
+/// Most inputs of a system on the grid fast path.
+const GRID_MAX_INPUTS: usize = 16;
+
 fn grid_plan(def: &FisDefinition) -> Option<GridPlan> {
     let simple_rules = def
         .rules
         .iter()
         .all(|r| r.connection == Connection::And && r.antecedents.iter().all(|&a| a > 0));
-    if !simple_rules {
+    // The fast path visits 2ⁿ combinations of active sets per evaluation.
+    if !simple_rules || def.inputs.len() > GRID_MAX_INPUTS {
         return None;
     }
     let mut inputs = Vec::with_capacity(def.inputs.len());

@@ -134,7 +134,7 @@ proptest! {
     #[test]
     fn exact_centroid_is_the_limit_of_sampled_ones((fis, x) in with_point(piecewise_linear_mamdani_system())) {
         let exact = fis.evaluate(&x).unwrap();
-        let fine = fis.clone().with_defuzz(Defuzz::Centroid { points: 100_001 }).unwrap();
+        let fine = fis.clone().with_defuzz(Defuzz::Centroid { points: stewart_fuzzy::limits::MAX_POINTS }).unwrap();
         let sampled = fine.evaluate(&x).unwrap();
         for j in 0..fis.num_outputs() {
             let bound = generic_bound(&fine, &x, j, exact[j]);
