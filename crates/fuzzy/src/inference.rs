@@ -667,6 +667,35 @@ mod tests {
     }
 
     #[test]
+    fn a_non_finite_output_is_an_error_not_a_value() {
+        // Validation refuses a range this wide; bypass it to reach the check in evaluation.
+        let fis = crate::paper::gamma_system(crate::paper::GAMMA_RANGE, &crate::paper::GAMMA_TABLE)
+            .unwrap();
+        let mut def = fis.into_definition();
+        def.outputs[0].range = (-1e308, 1e308);
+        let plan = crate::system::build_plan(&def);
+        let fis = Fis { def, plan };
+        let mut scratch = fis.new_scratch();
+        let mut out = [0.0];
+        for x in [[0.2, -0.4], [1.0, 1.0]] {
+            let e = fis.evaluate_into(&x, &mut out, &mut scratch).unwrap_err();
+            assert!(
+                matches!(e, FuzzyError::NonFiniteOutput { index: 0, .. }),
+                "{e}"
+            );
+            let e = fis
+                .evaluate_general_into(&x, &mut out, &mut scratch)
+                .unwrap_err();
+            assert!(
+                matches!(e, FuzzyError::NonFiniteOutput { index: 0, .. }),
+                "{e}"
+            );
+        }
+        assert!(check_finite(&[1.0, f64::INFINITY]).is_err());
+        assert!(check_finite(&[1.0, -1e300]).is_ok());
+    }
+
+    #[test]
     fn centroid_sum_equals_sequential_sum_to_rounding() {
         let xs: Vec<f64> = (0..101).map(|k| 10.0 + 0.8 * k as f64).collect();
         let mu: Vec<f64> = (0..101)

@@ -645,7 +645,7 @@ fn sample_pairs(
     (pairs.first()?.0 == 0 && pairs.windows(2).all(|w| w[0].1 == w[1].0)).then_some(pairs)
 }
 
-fn build_plan(def: &FisDefinition) -> Plan {
+pub(crate) fn build_plan(def: &FisDefinition) -> Plan {
     let points = def.defuzz.points();
     let outputs = def
         .outputs

@@ -235,4 +235,73 @@ proptest! {
             prop_assert!(y.iter().all(|v| v.is_finite()));
         }
     }
+
+    #[test]
+    fn mutated_counts_never_panic(
+        which in 0..3usize,
+        edits in prop::collection::vec((0..7usize, 0..COUNTS.len()), 1..4),
+        bytes in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 0..3),
+    ) {
+        let mut text = [GAMMA, MAMDANI, SUGENO][which].to_string();
+        for (key, value) in edits {
+            text = set_count(&text, COUNT_KEYS[key], COUNTS[value]);
+        }
+        let mut raw = text.into_bytes();
+        for (at, byte) in bytes {
+            let i = at.index(raw.len());
+            raw[i] = byte;
+        }
+        let text = String::from_utf8_lossy(&raw);
+        let start = std::time::Instant::now();
+        match Fis::from_fis_str(&text) {
+            Ok(fis) => {
+                let x: Vec<f64> = fis.inputs().iter().map(|v| v.range.0).collect();
+                // Ok or a typed error (e.g. an overflowing output), never a panic.
+                if let Ok(y) = fis.evaluate(&x) {
+                    prop_assert!(y.iter().all(|v| v.is_finite()));
+                }
+            }
+            Err(e) => prop_assert!(e.line > 0, "{e}"),
+        }
+        prop_assert!(start.elapsed() < std::time::Duration::from_secs(5));
+    }
+}
+
+/// Keys whose value is a count or a section number.
+const COUNT_KEYS: [&str; 7] = [
+    "NumInputs=",
+    "NumOutputs=",
+    "NumRules=",
+    "NumMFs=",
+    "DefuzzPoints=",
+    "[Input",
+    "[Output",
+];
+
+/// Counts to put there: small, at and past the limits, 10⁹, 2⁶⁴ − 1 and 2⁶⁴.
+const COUNTS: [&str; 10] = [
+    "0",
+    "1",
+    "3",
+    "64",
+    "65",
+    "100001",
+    "1000000000",
+    "18446744073709551615",
+    "18446744073709551616",
+    "-1",
+];
+
+/// `text` with the value after the first `key` set to `value` (a `DefuzzPoints` line is
+/// added to `[System]` when the file has none).
+fn set_count(text: &str, key: &str, value: &str) -> String {
+    let Some(at) = text.find(key) else {
+        return text.replacen("[System]\n", &format!("[System]\n{key}{value}\n"), 1);
+    };
+    let start = at + key.len();
+    let end = start
+        + text[start..]
+            .find(|c: char| !c.is_ascii_digit())
+            .unwrap_or(text.len() - start);
+    format!("{}{value}{}", &text[..start], &text[end..])
 }
