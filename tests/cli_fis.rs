@@ -29,12 +29,9 @@ fn run_with_stdin(args: &[&str], stdin: &str) -> Output {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(stdin.as_bytes())
-        .unwrap();
+    // A command that refuses its arguments exits without reading its input: a broken pipe
+    // here is not an error of the test.
+    let _ = child.stdin.take().unwrap().write_all(stdin.as_bytes());
     child.wait_with_output().unwrap()
 }
 
@@ -121,7 +118,7 @@ fn eval_exact_and_points_options_change_the_defuzzifier() {
     // Half of the VS triangle on [10, 30]: centroid 10 + 20/3 exactly.
     assert!((exact[0] - (10.0 + 20.0 / 3.0)).abs() < 1e-12);
     let sampled = get(&["fis", "eval", f]);
-    let fine = get(&["fis", "eval", f, "--points", "100001"]);
+    let fine = get(&["fis", "eval", f, "--points", "100000"]);
     assert!(
         (sampled[0] - exact[0]).abs() > 1e-3,
         "101 samples differ from exact"
@@ -294,4 +291,187 @@ fn surface_writes_csv_and_png() {
     let png = std::fs::read(d.join("surface_gamma.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     assert!(png.len() > 20_000, "a real picture, not an empty canvas");
+}
+
+/// paper_gamma.fis with `from` replaced by `to`, written to a fresh folder as `name`.
+fn edited_gamma(dir: &str, name: &str, from: &str, to: &str) -> PathBuf {
+    let text = std::fs::read_to_string(vectors("paper_gamma.fis")).unwrap();
+    assert!(text.contains(from));
+    let p = tmp(dir).join(name);
+    std::fs::write(&p, text.replacen(from, to, 1)).unwrap();
+    p
+}
+
+fn assert_no_panic(out: &Output) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !err.contains("panicked") && !err.contains("memory allocation"),
+        "{err}"
+    );
+    assert!(
+        matches!(out.status.code(), Some(0..=2)),
+        "exit {:?}: {err}",
+        out.status
+    );
+}
+
+#[test]
+fn huge_counts_in_a_fis_file_exit_1_with_the_line() {
+    for n in ["1000000000", "18446744073709551615"] {
+        let p = edited_gamma("huge", "huge.fis", "NumMFs=5", &format!("NumMFs={n}"));
+        let out = stewart()
+            .args(["fis", "show", p.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert_no_panic(&out);
+        assert_eq!(out.status.code(), Some(1));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(&format!("huge.fis:17: NumMFs={n} exceeds the limit of 100")),
+            "{err}"
+        );
+        assert_eq!(
+            err.matches("huge.fis").count(),
+            1,
+            "the file is named once: {err}"
+        );
+    }
+}
+
+#[test]
+fn points_and_grid_out_of_bounds_are_usage_errors() {
+    let f = vectors("paper_gamma.fis");
+    let f = f.to_str().unwrap();
+    for points in ["1000000000", "1", "100001", "18446744073709551616"] {
+        let out = run_with_stdin(
+            &["fis", "eval", f, "--points", points],
+            "e,e_dot
+0,0
+",
+        );
+        assert_no_panic(&out);
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("--points") && err.contains("2..=100000"),
+            "{err}"
+        );
+    }
+    let d = tmp("grid");
+    for grid in ["100000", "1", "18446744073709551616"] {
+        let out = stewart()
+            .args([
+                "fis",
+                "surface",
+                f,
+                "--grid",
+                grid,
+                "--out",
+                d.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert_no_panic(&out);
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--grid") && err.contains("2..=1001"), "{err}");
+    }
+}
+
+#[test]
+fn an_overflowing_range_is_refused_not_printed_as_nan() {
+    let p = edited_gamma("nan", "wide.fis", "Range=[10 90]", "Range=[-1e308 1e308]");
+    let out = run_with_stdin(
+        &["fis", "eval", p.to_str().unwrap()],
+        "e,e_dot
+0,0
+",
+    );
+    assert_no_panic(&out);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("wide.fis:36:") && err.contains("1e12"),
+        "{err}"
+    );
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("NaN"));
+    let d = tmp("nan-surface");
+    let out = stewart()
+        .args([
+            "fis",
+            "surface",
+            p.to_str().unwrap(),
+            "--out",
+            d.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_no_panic(&out);
+    assert_eq!(out.status.code(), Some(1));
+}
+
+#[test]
+fn endless_input_and_bom_files() {
+    let out = stewart()
+        .args(["fis", "show", "/dev/zero"])
+        .output()
+        .unwrap();
+    assert_no_panic(&out);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("/dev/zero: ") && err.contains("64 MiB"),
+        "{err}"
+    );
+    let text = std::fs::read_to_string(vectors("paper_gamma.fis")).unwrap();
+    let p = tmp("bom").join("bom.fis");
+    std::fs::write(&p, format!("\u{feff}{text}")).unwrap();
+    let with_bom = stewart()
+        .args(["fis", "show", p.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let without = stewart()
+        .args(["fis", "show", vectors("paper_gamma.fis").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        with_bom.status.success(),
+        "{}",
+        String::from_utf8_lossy(&with_bom.stderr)
+    );
+    assert_eq!(with_bom.stdout, without.stdout);
+}
+
+#[test]
+fn a_closed_pipe_does_not_panic() {
+    let gamma = vectors("paper_gamma.fis");
+    let f = gamma.to_str().unwrap();
+    // Many rows for eval, so that its output outgrows the pipe buffer.
+    let mut rows = String::from("e,e_dot\n");
+    for k in 0..20_000 {
+        rows.push_str(&format!("{},{}\n", (k % 21) as f64 / 10.0 - 1.0, 0.25));
+    }
+    for (args, stdin) in [
+        (vec!["fis", "show", f], None),
+        (vec!["fis", "eval", f], Some(rows.as_str())),
+    ] {
+        let mut child = stewart()
+            .args(&args)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The reader goes away before reading anything.
+        drop(child.stdout.take());
+        let mut input = child.stdin.take().unwrap();
+        if let Some(text) = stdin {
+            let _ = input.write_all(text.as_bytes());
+        }
+        drop(input);
+        let out = child.wait_with_output().unwrap();
+        assert_no_panic(&out);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("failed printing"), "{args:?}: {err}");
+    }
 }

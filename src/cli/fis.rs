@@ -4,7 +4,12 @@ use anyhow::{Context, bail};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use stewart_fuzzy::errors::clip;
+use stewart_fuzzy::limits::MAX_POINTS;
 use stewart_fuzzy::{Connection, Defuzz, Fis, FuzzyInferenceSystem, paper};
+
+/// Most grid points per axis of `fis surface` (a 1001 × 1001 grid is a million evaluations).
+pub const MAX_GRID: usize = 1001;
 
 /// Subcommands of `stewart fis`.
 #[derive(clap::Subcommand)]
@@ -23,12 +28,34 @@ pub enum FisCommand {
 /// How to defuzzify, from the command line.
 #[derive(clap::Args)]
 pub struct DefuzzArgs {
-    /// Samples of the discrete centroid (MATLAB: 101).
-    #[arg(long, value_name = "N")]
+    /// Samples of the discrete centroid (MATLAB: 101), in 2..=100000.
+    #[arg(long, value_name = "N", value_parser = points_in_range)]
     points: Option<usize>,
     /// Use the exact centroid of the piecewise-linear output sets instead of sampling.
     #[arg(long, conflicts_with = "points")]
     exact: bool,
+}
+
+/// A count `text` in `lo..=hi`, for clap.
+fn count_in(text: &str, lo: usize, hi: usize) -> Result<usize, String> {
+    let n: usize = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{}' is not a whole number in {lo}..={hi}", clip(text)))?;
+    if !(lo..=hi).contains(&n) {
+        return Err(format!("{n} is outside {lo}..={hi}"));
+    }
+    Ok(n)
+}
+
+/// `--points`: 2..=[`MAX_POINTS`].
+fn points_in_range(text: &str) -> Result<usize, String> {
+    count_in(text, 2, MAX_POINTS)
+}
+
+/// `--grid`: 2..=[`MAX_GRID`].
+fn grid_in_range(text: &str) -> Result<usize, String> {
+    count_in(text, 2, MAX_GRID)
 }
 
 impl DefuzzArgs {
@@ -72,8 +99,8 @@ pub struct ShowArgs {
 pub struct SurfaceArgs {
     /// The MATLAB .fis file.
     file: PathBuf,
-    /// Grid points per axis.
-    #[arg(long, default_value_t = 41)]
+    /// Grid points per axis, in 2..=1001.
+    #[arg(long, default_value_t = 41, value_parser = grid_in_range)]
     grid: usize,
     /// Output folder.
     #[arg(long)]
@@ -154,7 +181,7 @@ fn eval(a: EvalArgs) -> anyhow::Result<ExitCode> {
             [i] => columns.push(*i),
             [] => bail!(
                 "the CSV header ({}) has no column '{name}' (the inputs of '{}' are {})",
-                header.iter().collect::<Vec<_>>().join(","),
+                clip(&header.iter().collect::<Vec<_>>().join(",")),
                 fis.name(),
                 fis.input_names().join(",")
             ),
@@ -176,8 +203,9 @@ fn eval(a: EvalArgs) -> anyhow::Result<ExitCode> {
             let text = rec.get(c).unwrap_or("");
             x[k] = text.parse().with_context(|| {
                 format!(
-                    "stdin line {line}, column '{}': '{text}' is not a number",
-                    &header[c]
+                    "stdin line {line}, column '{}': '{}' is not a number",
+                    &header[c],
+                    clip(text)
                 )
             })?;
         }
@@ -238,59 +266,86 @@ pub fn rule_lines(fis: &Fis) -> Vec<String> {
 
 fn show(a: ShowArgs) -> anyhow::Result<ExitCode> {
     let fis = read(&a.file)?;
+    let stdout = std::io::stdout();
+    let mut out = BufWriter::new(stdout.lock());
+    write_show(&mut out, &fis)?;
+    out.flush()?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The text of `fis show`: methods, variables with their MFs, rules, and the rule table of a
+/// paper system. An I/O error (e.g. a closed pipe) is returned as is.
+fn write_show(out: &mut impl Write, fis: &Fis) -> std::io::Result<()> {
     let d = fis.definition();
-    println!("System '{}' ({}), {} rules", d.name, d.kind, d.rules.len());
-    println!(
+    writeln!(
+        out,
+        "System '{}' ({}), {} rules",
+        d.name,
+        d.kind,
+        d.rules.len()
+    )?;
+    writeln!(
+        out,
         "  AND {}  OR {}  implication {}  aggregation {}  defuzzification {}",
         d.and_method, d.or_method, d.implication, d.aggregation, d.defuzz
-    );
+    )?;
     for (label, vars) in [("Input", &d.inputs), ("Output", &d.outputs)] {
         for (i, v) in vars.iter().enumerate() {
-            println!(
+            writeln!(
+                out,
                 "{label} {} '{}' on [{}, {}]",
                 i + 1,
                 v.name,
                 v.range.0,
                 v.range.1
-            );
+            )?;
             for (k, m) in v.mfs.iter().enumerate() {
                 let p: Vec<String> = m.mf.params().iter().map(|x| x.to_string()).collect();
-                println!("  {}. {} {} [{}]", k + 1, m.name, m.mf.kind(), p.join(" "));
+                writeln!(
+                    out,
+                    "  {}. {} {} [{}]",
+                    k + 1,
+                    m.name,
+                    m.mf.kind(),
+                    p.join(" ")
+                )?;
             }
         }
     }
-    println!("Rules");
-    for l in rule_lines(&fis) {
-        println!("{l}");
+    writeln!(out, "Rules")?;
+    for l in rule_lines(fis) {
+        writeln!(out, "{l}")?;
     }
-    if let Some(t) = paper::rule_table(&fis) {
-        println!("Rule table ({} by e and e_dot)", d.outputs[0].name);
-        print!("{}", paper::format_table(&t));
+    if let Some(t) = paper::rule_table(fis) {
+        writeln!(out, "Rule table ({} by e and e_dot)", d.outputs[0].name)?;
+        write!(out, "{}", paper::format_table(&t))?;
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(())
 }
 
 fn surface(a: SurfaceArgs) -> anyhow::Result<ExitCode> {
     let fis = a.defuzz.apply(read(&a.file)?)?;
     let files = stewart_runtime::fis_surface::write_surface(&fis, a.grid, &a.out)?;
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
     for f in files {
-        println!("{}", f.csv.display());
-        println!("{}", f.png.display());
+        writeln!(out, "{}", f.csv.display())?;
+        writeln!(out, "{}", f.png.display())?;
     }
+    out.flush()?;
     Ok(ExitCode::SUCCESS)
 }
 
 fn parse_range(text: &str) -> anyhow::Result<(f64, f64)> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     let [lo, hi] = parts.as_slice() else {
-        bail!("--range expects LO,HI, got '{text}'");
+        bail!("--range expects LO,HI, got '{}'", clip(text));
     };
-    let lo: f64 = lo
-        .parse()
-        .with_context(|| format!("--range: '{lo}' is not a number"))?;
-    let hi: f64 = hi
-        .parse()
-        .with_context(|| format!("--range: '{hi}' is not a number"))?;
+    let number = |t: &str| -> anyhow::Result<f64> {
+        t.parse()
+            .map_err(|_| anyhow::anyhow!("--range: '{}' is not a number", clip(t)))
+    };
+    let (lo, hi) = (number(lo)?, number(hi)?);
     Ok((lo, hi))
 }
 
@@ -312,6 +367,9 @@ fn export(a: ExportArgs) -> anyhow::Result<ExitCode> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     fis.write_file(&a.out)?;
-    println!("{}", a.out.display());
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    writeln!(out, "{}", a.out.display())?;
+    out.flush()?;
     Ok(ExitCode::SUCCESS)
 }
