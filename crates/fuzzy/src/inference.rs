@@ -15,7 +15,8 @@ pub trait FuzzyInferenceSystem: Send + Sync {
     /// Number of outputs.
     fn num_outputs(&self) -> usize;
     /// Evaluates the system at `inputs` into `outputs` using `scratch` (no allocation once the
-    /// scratch has been sized for this system).
+    /// scratch has been sized for this system). Errors on slices of the wrong length, a NaN or
+    /// infinite input, and an output that is not finite ([`FuzzyError::NonFiniteOutput`]).
     fn evaluate_into(
         &self,
         inputs: &[f64],

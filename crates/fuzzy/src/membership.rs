@@ -216,7 +216,7 @@ impl MembershipFunction {
     }
 
     /// Checks the parameters: finite and at most
-    /// [`MAX_ABS_VALUE`](crate::limits::MAX_ABS_VALUE) in magnitude, ordered as MATLAB
+    /// [`MAX_ABS_VALUE`] in magnitude, ordered as MATLAB
     /// requires, no zero widths.
     pub fn validate(&self, name: &str) -> Result<(), FuzzyError> {
         let kind = self.kind();
