@@ -4,7 +4,8 @@
 use crate::errors::FuzzyError;
 use crate::exact_centroid;
 use crate::membership::trimf;
-use crate::operators::{AggMethod, AndMethod, Defuzz, FisKind, OrMethod};
+use crate::operators::{AndMethod, Defuzz, FisKind, OrMethod};
+use crate::scratch::FisScratch;
 use crate::system::{Connection, Fis, PartitionInput};
 
 /// n inputs → m outputs; the hot path writes into caller-owned outputs and does not allocate.
@@ -14,82 +15,14 @@ pub trait FuzzyInferenceSystem: Send + Sync {
     /// Number of outputs.
     fn num_outputs(&self) -> usize;
     /// Evaluates the system at `inputs` into `outputs` using `scratch` (no allocation once the
-    /// scratch has been sized for this system).
+    /// scratch has been sized for this system). Errors on slices of the wrong length, a NaN or
+    /// infinite input, and an output that is not finite ([`FuzzyError::NonFiniteOutput`]).
     fn evaluate_into(
         &self,
         inputs: &[f64],
         outputs: &mut [f64],
         scratch: &mut FisScratch,
     ) -> Result<(), FuzzyError>;
-}
-
-/// Working memory of one evaluation; make it once with [`Fis::new_scratch`] and reuse it.
-#[derive(Debug, Clone, Default)]
-pub struct FisScratch {
-    /// Clamped inputs.
-    pub(crate) x: Vec<f64>,
-    /// μ of each input MF (general path), input-major with stride `max_mfs_in`.
-    pub(crate) mu: Vec<f64>,
-    /// Fired rules (index, firing strength × weight), strength > 0.
-    pub(crate) fired: Vec<(u32, f64)>,
-    /// Aggregated output samples.
-    pub(crate) agg: Vec<f64>,
-    /// Clip level per output MF.
-    pub(crate) levels: Vec<f64>,
-    /// Active (MF index, μ) per input on the grid path.
-    pub(crate) active: Vec<[(usize, f64); 2]>,
-    /// Number of active MFs per input on the grid path.
-    pub(crate) n_active: Vec<u8>,
-    /// Implied sets (MF index, negated, level) for the exact centroid.
-    pub(crate) sets: Vec<(usize, bool, f64)>,
-    /// Implied sets on one interval as (a, b, level) for the exact centroid.
-    pub(crate) lines: Vec<(f64, f64, f64)>,
-    /// Breakpoint buffer for the exact centroid.
-    pub(crate) pts: Vec<f64>,
-}
-
-impl FisScratch {
-    /// A scratch sized for `fis`.
-    pub fn for_system(fis: &Fis) -> Self {
-        let mut s = Self::default();
-        s.fit(fis);
-        s
-    }
-
-    /// Grows the buffers for `fis` if needed (allocates only when too small).
-    pub(crate) fn fit(&mut self, fis: &Fis) {
-        let d = &fis.def;
-        let p = &fis.plan;
-        let n = d.inputs.len();
-        let nr = d.rules.len();
-        let grow = |v: &mut Vec<f64>, len: usize| {
-            if v.len() < len {
-                v.resize(len, 0.0);
-            }
-        };
-        grow(&mut self.x, n);
-        grow(&mut self.mu, n * p.max_mfs_in);
-        grow(&mut self.agg, p.max_points);
-        grow(&mut self.levels, p.max_mfs_out);
-        if self.active.len() < n {
-            self.active.resize(n, [(0, 0.0); 2]);
-            self.n_active.resize(n, 0);
-        }
-        if self.fired.capacity() < nr {
-            self.fired.reserve(nr);
-        }
-        if p.exact_sets > 0 {
-            let sets = p.exact_sets;
-            if self.sets.capacity() < sets {
-                self.sets.reserve(sets);
-            }
-            if self.lines.capacity() < sets {
-                self.lines.reserve(sets);
-            }
-            let pts = exact_centroid::points_capacity(sets, d.aggregation == AggMethod::Max);
-            grow(&mut self.pts, pts);
-        }
-    }
 }
 
 impl Fis {
@@ -258,7 +191,7 @@ impl Fis {
         for (j, out) in outputs.iter_mut().enumerate() {
             *out = self.defuzzify_output(j, scratch, false);
         }
-        Ok(())
+        check_finite(outputs)
     }
 
     /// The aggregated output set of output `j` at `inputs`, sampled as the defuzzifier sees it:
@@ -332,34 +265,88 @@ impl Fis {
         }
     }
 
+    /// Weighted average (`wtaver`) or sum (`wtsum`) of Sugeno output `j` over the fired rules;
+    /// None when nothing fired.
+    fn sugeno_output(&self, j: usize, scratch: &FisScratch) -> Option<f64> {
+        let d = &self.def;
+        let nout = d.outputs.len();
+        let var = &d.outputs[j];
+        let (mut num, mut den) = (0.0, 0.0);
+        for &(ri, w) in &scratch.fired {
+            let c = self.plan.consequents[ri as usize * nout + j];
+            if c <= 0 {
+                continue;
+            }
+            let z = var.mfs[c as usize - 1]
+                .mf
+                .sugeno_value(&scratch.x[..d.inputs.len()])
+                .unwrap_or(0.0);
+            num += w * z;
+            den += w;
+        }
+        if den == 0.0 {
+            None
+        } else if d.defuzz == Defuzz::WtSum {
+            Some(num)
+        } else {
+            Some(num / den)
+        }
+    }
+
+    /// Aggregates output `j` of a clip_max system into `scratch.agg` over the support of the
+    /// fired sets only: one clip level per MF, then max of the clipped samples. Returns the
+    /// half-open sample range written, None when no set with a non-empty support fired.
+    fn aggregate_clipped(&self, j: usize, scratch: &mut FisScratch) -> Option<(usize, usize)> {
+        let nout = self.def.outputs.len();
+        let op = &self.plan.outputs[j];
+        let n = op.xs.len();
+        let nm = self.def.outputs[j].mfs.len();
+        let levels = &mut scratch.levels[..nm];
+        levels.fill(0.0);
+        for &(ri, w) in &scratch.fired {
+            let c = self.plan.consequents[ri as usize * nout + j];
+            if c > 0 {
+                let l = &mut levels[c as usize - 1];
+                if w > *l {
+                    *l = w;
+                }
+            }
+        }
+        let (mut lo, mut hi) = (n, 0);
+        for (m, &l) in levels.iter().enumerate() {
+            let (a, b) = op.support[m];
+            if l > 0.0 && a < b {
+                lo = lo.min(a);
+                hi = hi.max(b);
+            }
+        }
+        if lo >= hi {
+            return None;
+        }
+        let agg = &mut scratch.agg[..n];
+        agg[lo..hi].fill(0.0);
+        for (m, &l) in levels.iter().enumerate() {
+            let (a, b) = op.support[m];
+            if l > 0.0 && a < b {
+                let s = &op.samples[m * n + a..m * n + b];
+                // Written as selects so that they compile to (vector) minpd/maxpd.
+                for (g, &mu) in agg[a..b].iter_mut().zip(s) {
+                    let v = if mu < l { mu } else { l };
+                    *g = if v > *g { v } else { *g };
+                }
+            }
+        }
+        Some((lo, hi))
+    }
+
     /// Defuzzified value of output `j` from the fired rules in `scratch`; `fast` combines clip
     /// levels and visits only the support of fired sets (same result up to rounding).
     fn defuzzify_output(&self, j: usize, scratch: &mut FisScratch, fast: bool) -> f64 {
         let d = &self.def;
-        let nout = d.outputs.len();
         let var = &d.outputs[j];
         let mid = 0.5 * (var.range.0 + var.range.1);
         if d.kind == FisKind::Sugeno {
-            let (mut num, mut den) = (0.0, 0.0);
-            for &(ri, w) in &scratch.fired {
-                let c = self.plan.consequents[ri as usize * nout + j];
-                if c <= 0 {
-                    continue;
-                }
-                let z = var.mfs[c as usize - 1]
-                    .mf
-                    .sugeno_value(&scratch.x[..d.inputs.len()])
-                    .unwrap_or(0.0);
-                num += w * z;
-                den += w;
-            }
-            return if den == 0.0 {
-                mid
-            } else if d.defuzz == Defuzz::WtSum {
-                num
-            } else {
-                num / den
-            };
+            return self.sugeno_output(j, scratch).unwrap_or(mid);
         }
         if d.defuzz == Defuzz::CentroidExact {
             return exact_centroid::centroid(self, j, scratch).unwrap_or(mid);
@@ -387,43 +374,10 @@ impl Fis {
         }
         let n = op.xs.len();
         let (lo, hi) = if fast && self.plan.clip_max {
-            let nm = var.mfs.len();
-            let levels = &mut scratch.levels[..nm];
-            levels.fill(0.0);
-            for &(ri, w) in &scratch.fired {
-                let c = self.plan.consequents[ri as usize * nout + j];
-                if c > 0 {
-                    let l = &mut levels[c as usize - 1];
-                    if w > *l {
-                        *l = w;
-                    }
-                }
+            match self.aggregate_clipped(j, scratch) {
+                Some(span) => span,
+                None => return mid,
             }
-            let (mut lo, mut hi) = (n, 0);
-            for (m, &l) in levels.iter().enumerate() {
-                let (a, b) = op.support[m];
-                if l > 0.0 && a < b {
-                    lo = lo.min(a);
-                    hi = hi.max(b);
-                }
-            }
-            if lo >= hi {
-                return mid;
-            }
-            let agg = &mut scratch.agg[..n];
-            agg[lo..hi].fill(0.0);
-            for (m, &l) in levels.iter().enumerate() {
-                let (a, b) = op.support[m];
-                if l > 0.0 && a < b {
-                    let s = &op.samples[m * n + a..m * n + b];
-                    // Written as selects so that they compile to (vector) minpd/maxpd.
-                    for (g, &mu) in agg[a..b].iter_mut().zip(s) {
-                        let v = if mu < l { mu } else { l };
-                        *g = if v > *g { v } else { *g };
-                    }
-                }
-            }
-            (lo, hi)
         } else {
             self.aggregate_full(j, scratch);
             (0, n)
@@ -507,6 +461,19 @@ fn active_sets(part: &PartitionInput, x: f64) -> ([(usize, f64); 2], u8) {
         };
         let s = below - 1;
         ([(part.order[s], mu(s)), (part.order[s + 1], mu(s + 1))], 2)
+    }
+}
+
+/// `Err(NonFiniteOutput)` for the first output that is NaN or infinite. Within the limits of
+/// [`crate::limits`] this does not happen; it keeps an overflow from passing as a value.
+#[inline]
+fn check_finite(outputs: &[f64]) -> Result<(), FuzzyError> {
+    match outputs.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(FuzzyError::NonFiniteOutput {
+            index,
+            value: outputs[index],
+        }),
     }
 }
 
@@ -605,7 +572,7 @@ impl FuzzyInferenceSystem for Fis {
         for (j, out) in outputs.iter_mut().enumerate() {
             *out = self.defuzzify_output(j, scratch, true);
         }
-        Ok(())
+        check_finite(outputs)
     }
 }
 
@@ -698,6 +665,35 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_non_finite_output_is_an_error_not_a_value() {
+        // Validation refuses a range this wide; bypass it to reach the check in evaluation.
+        let fis = crate::paper::gamma_system(crate::paper::GAMMA_RANGE, &crate::paper::GAMMA_TABLE)
+            .unwrap();
+        let mut def = fis.into_definition();
+        def.outputs[0].range = (-1e308, 1e308);
+        let plan = crate::system::build_plan(&def);
+        let fis = Fis { def, plan };
+        let mut scratch = fis.new_scratch();
+        let mut out = [0.0];
+        for x in [[0.2, -0.4], [1.0, 1.0]] {
+            let e = fis.evaluate_into(&x, &mut out, &mut scratch).unwrap_err();
+            assert!(
+                matches!(e, FuzzyError::NonFiniteOutput { index: 0, .. }),
+                "{e}"
+            );
+            let e = fis
+                .evaluate_general_into(&x, &mut out, &mut scratch)
+                .unwrap_err();
+            assert!(
+                matches!(e, FuzzyError::NonFiniteOutput { index: 0, .. }),
+                "{e}"
+            );
+        }
+        assert!(check_finite(&[1.0, f64::INFINITY]).is_err());
+        assert!(check_finite(&[1.0, -1e300]).is_ok());
     }
 
     #[test]
