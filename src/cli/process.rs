@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
 use stewart_runtime::config::{Mode, RunConfig, Wait};
-use stewart_runtime::ipc::supervisor::{describe, read_latency_csv};
+use stewart_runtime::ipc::supervisor::{ControllerProgram, describe, read_latency_csv};
 use stewart_runtime::ipc::{DeployPlan, Overrides, Settings};
 
 /// Exit code of a process stopped by Ctrl-C or SIGTERM (128 + SIGINT, the shell convention).
@@ -110,6 +110,69 @@ pub struct DeployArgs {
     /// Output folder of the plant: trajectory.csv (and latency.csv in realtime).
     #[arg(long)]
     out: PathBuf,
+    /// Start this program as the controller instead of `stewart controller`, e.g.
+    /// "python3 examples/python-controller/controller.py". Run without a shell: the line is
+    /// split at whitespace; '…' quotes literally, "…" quotes with \" and \\ escapes, and \
+    /// escapes the next character outside quotes. The program finds the deployment in
+    /// STEWART_INSTANCE, STEWART_CONFIG (absolute path), STEWART_MODE, STEWART_WAIT and
+    /// STEWART_TIMEOUT, and is supervised (and restarted) like the built-in controller.
+    #[arg(long, value_name = "CMD ARGS…", value_parser = parse_command_line)]
+    controller_command: Option<CommandLine>,
+}
+
+/// A `--controller-command` split into the program and its arguments.
+#[derive(Clone, Debug, PartialEq, Eq)]
+struct CommandLine(Vec<String>);
+
+/// Splits a command line into words the way a shell would for plain words and quotes
+/// (no variables, globs or operators): see `--controller-command`.
+fn parse_command_line(line: &str) -> Result<CommandLine, String> {
+    let mut words = Vec::new();
+    let mut word: Option<String> = None;
+    let mut chars = line.chars();
+    while let Some(c) = chars.next() {
+        match c {
+            c if c.is_whitespace() => words.extend(word.take()),
+            '\'' => {
+                let w = word.get_or_insert_with(String::new);
+                loop {
+                    match chars.next() {
+                        Some('\'') => break,
+                        Some(c) => w.push(c),
+                        None => return Err("unterminated ' quote".to_string()),
+                    }
+                }
+            }
+            '"' => {
+                let w = word.get_or_insert_with(String::new);
+                loop {
+                    match chars.next() {
+                        Some('"') => break,
+                        Some('\\') => match chars.next() {
+                            Some(c @ ('"' | '\\')) => w.push(c),
+                            Some(c) => {
+                                w.push('\\');
+                                w.push(c);
+                            }
+                            None => return Err("unterminated \" quote".to_string()),
+                        },
+                        Some(c) => w.push(c),
+                        None => return Err("unterminated \" quote".to_string()),
+                    }
+                }
+            }
+            '\\' => match chars.next() {
+                Some(c) => word.get_or_insert_with(String::new).push(c),
+                None => return Err("a \\ at the end escapes nothing".to_string()),
+            },
+            c => word.get_or_insert_with(String::new).push(c),
+        }
+    }
+    words.extend(word);
+    if words.is_empty() {
+        return Err("the command is empty".to_string());
+    }
+    Ok(CommandLine(words))
 }
 
 /// Runs the plant process.
@@ -192,6 +255,10 @@ pub fn run_deploy(args: DeployArgs) -> anyhow::Result<ExitCode> {
         config: args.common.config.clone(),
         out: args.out.clone(),
         timeout: args.common.timeout(),
+        controller: match args.controller_command {
+            Some(CommandLine(argv)) => ControllerProgram::Command(argv),
+            None => ControllerProgram::Builtin,
+        },
     };
     let report = stewart_runtime::ipc::deploy(&plan, &settings)?;
     print_summary(&args.out, &report);
@@ -202,4 +269,43 @@ pub fn run_deploy(args: DeployArgs) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::FAILURE
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_command_line;
+
+    fn words(line: &str) -> Vec<String> {
+        parse_command_line(line).unwrap().0
+    }
+
+    #[test]
+    fn a_command_line_splits_like_a_shell_for_words_and_quotes() {
+        assert_eq!(
+            words("  python3   ctl.py\t-v "),
+            ["python3", "ctl.py", "-v"]
+        );
+        assert_eq!(
+            words(r#"sh -c 'echo "$X" > f; exit 3'"#),
+            ["sh", "-c", r#"echo "$X" > f; exit 3"#]
+        );
+        assert_eq!(
+            words(r#"a "b c" "q\"x\\y\z" d\ e '' x''y"#),
+            ["a", "b c", r#"q"x\y\z"#, "d e", "", "xy"]
+        );
+    }
+
+    #[test]
+    fn a_bad_command_line_is_refused_with_the_reason() {
+        for (line, reason) in [
+            ("", "empty"),
+            ("   ", "empty"),
+            ("sh -c 'echo", "unterminated '"),
+            ("say \"hi", "unterminated \""),
+            ("x \\", "escapes nothing"),
+        ] {
+            let err = parse_command_line(line).unwrap_err();
+            assert!(err.contains(reason), "{line:?}: {err}");
+        }
+    }
 }

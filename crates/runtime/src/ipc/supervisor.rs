@@ -1,5 +1,6 @@
-//! `stewart deploy`: starts plant and controller from the same binary, supervises them
-//! (reaps, forwards Ctrl-C / SIGTERM, restarts a failed controller) and summarises (SPEC §7).
+//! `stewart deploy`: starts plant and controller (the controller from the same binary or an
+//! outside command), supervises them (reaps, forwards Ctrl-C / SIGTERM, restarts a failed
+//! controller) and summarises (SPEC §7, §12).
 
 use super::errors::IpcError;
 use super::settings::Settings;
@@ -19,6 +20,39 @@ const GRACE: Duration = Duration::from_secs(5);
 /// How long the controller may outlive a finished plant before it is told to stop.
 const LINGER: Duration = Duration::from_secs(2);
 
+/// Environment variable holding the instance name, for an outside controller.
+pub const ENV_INSTANCE: &str = "STEWART_INSTANCE";
+/// Environment variable holding the absolute path of the config file, for an outside controller.
+pub const ENV_CONFIG: &str = "STEWART_CONFIG";
+/// Environment variable holding the mode (`lockstep` or `realtime`), for an outside controller.
+pub const ENV_MODE: &str = "STEWART_MODE";
+/// Environment variable holding the wait mode (`event` or `spin`), for an outside controller.
+pub const ENV_WAIT: &str = "STEWART_WAIT";
+/// Environment variable holding `--timeout` in seconds, for an outside controller.
+pub const ENV_TIMEOUT: &str = "STEWART_TIMEOUT";
+
+/// The controller process deploy starts.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub enum ControllerProgram {
+    /// `<exe> controller --config … --mode … --wait … --instance … --timeout …`.
+    #[default]
+    Builtin,
+    /// An outside program (any language): the program and its arguments, run without a shell,
+    /// with [`ENV_INSTANCE`], [`ENV_CONFIG`], [`ENV_MODE`], [`ENV_WAIT`] and [`ENV_TIMEOUT`]
+    /// in its environment. It must speak the services and payloads of the README.
+    Command(Vec<String>),
+}
+
+impl ControllerProgram {
+    /// How the program reads in status lines: `stewart controller` or the command line.
+    pub fn describe(&self, exe: &Path) -> String {
+        match self {
+            ControllerProgram::Builtin => format!("{} controller", exe.display()),
+            ControllerProgram::Command(argv) => argv.join(" "),
+        }
+    }
+}
+
 /// What deploy starts: the binary, the config, where the plant writes, and the flags to pass.
 #[derive(Clone, Debug)]
 pub struct DeployPlan {
@@ -30,6 +64,8 @@ pub struct DeployPlan {
     pub out: PathBuf,
     /// Seconds either side waits for the other.
     pub timeout: Duration,
+    /// The controller to start (and restart).
+    pub controller: ControllerProgram,
 }
 
 /// How a supervised run ended.
@@ -66,7 +102,29 @@ pub fn describe(status: &ExitStatus) -> String {
     }
 }
 
-fn spawn(role: &str, plan: &DeployPlan, settings: &Settings) -> Result<Child, IpcError> {
+/// Starts the plant, `<exe> plant …`.
+fn spawn_plant(plan: &DeployPlan, settings: &Settings) -> Result<Child, IpcError> {
+    let mut cmd = stewart_command("plant", plan, settings);
+    cmd.arg("--out").arg(&plan.out);
+    start(cmd, || format!("starting `{} plant`", plan.exe.display()))
+}
+
+/// Starts the controller: `<exe> controller …` or the plan's outside command.
+fn spawn_controller(plan: &DeployPlan, settings: &Settings) -> Result<Child, IpcError> {
+    let cmd = match &plan.controller {
+        ControllerProgram::Builtin => stewart_command("controller", plan, settings),
+        ControllerProgram::Command(argv) => outside_command(argv, plan, settings)?,
+    };
+    start(cmd, || {
+        format!(
+            "starting the controller `{}`",
+            plan.controller.describe(&plan.exe)
+        )
+    })
+}
+
+/// `<exe> <role>` with the flags both sides share.
+fn stewart_command(role: &str, plan: &DeployPlan, settings: &Settings) -> Command {
     let mut cmd = Command::new(&plan.exe);
     cmd.arg(role)
         .arg("--config")
@@ -75,14 +133,42 @@ fn spawn(role: &str, plan: &DeployPlan, settings: &Settings) -> Result<Child, Ip
         .args(["--wait", settings.wait_name()])
         .args(["--instance", &settings.names.instance])
         .arg("--timeout")
-        .arg(plan.timeout.as_secs_f64().to_string())
-        .stdin(Stdio::null());
-    if role == "plant" {
-        cmd.arg("--out").arg(&plan.out);
-    }
+        .arg(plan.timeout.as_secs_f64().to_string());
     if let Some(p) = settings.priority {
         cmd.args(["--priority", &p.to_string()]);
     }
+    cmd
+}
+
+/// An outside controller program with the deployment in its environment.
+fn outside_command(
+    argv: &[String],
+    plan: &DeployPlan,
+    settings: &Settings,
+) -> Result<Command, IpcError> {
+    let Some((program, args)) = argv.split_first() else {
+        return Err(IpcError::Process {
+            what: "starting the controller".to_string(),
+            source: std::io::Error::new(std::io::ErrorKind::InvalidInput, "empty command"),
+        });
+    };
+    let config = std::path::absolute(&plan.config).map_err(|source| IpcError::Io {
+        path: plan.config.clone(),
+        source,
+    })?;
+    let mut cmd = Command::new(program);
+    cmd.args(args)
+        .env(ENV_INSTANCE, &settings.names.instance)
+        .env(ENV_CONFIG, config)
+        .env(ENV_MODE, settings.mode_name())
+        .env(ENV_WAIT, settings.wait_name())
+        .env(ENV_TIMEOUT, plan.timeout.as_secs_f64().to_string());
+    Ok(cmd)
+}
+
+/// Spawns `cmd` as a supervised child: no stdin, and SIGTERM when deploy dies.
+fn start(mut cmd: Command, what: impl FnOnce() -> String) -> Result<Child, IpcError> {
+    cmd.stdin(Stdio::null());
     // SAFETY: prctl is async-signal-safe; the child gets SIGTERM if deploy dies, so that a
     // killed supervisor leaves no orphans holding shared memory.
     unsafe {
@@ -92,7 +178,7 @@ fn spawn(role: &str, plan: &DeployPlan, settings: &Settings) -> Result<Child, Ip
         });
     }
     cmd.spawn().map_err(|source| IpcError::Process {
-        what: format!("starting `{} {role}`", plan.exe.display()),
+        what: what(),
         source,
     })
 }
@@ -175,8 +261,8 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
         }
         cleaned
     };
-    let mut plant = Supervised::new(spawn("plant", plan, settings)?);
-    let mut controller = match spawn("controller", plan, settings) {
+    let mut plant = Supervised::new(spawn_plant(plan, settings)?);
+    let mut controller = match spawn_controller(plan, settings) {
         Ok(c) => Supervised::new(c),
         Err(e) => {
             plant.stop(libc::SIGTERM);
@@ -185,12 +271,13 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
         }
     };
     status!(
-        "deploy: instance {:?}, {} mode, {} wait; plant pid {}, controller pid {}",
+        "deploy: instance {:?}, {} mode, {} wait; plant pid {}, controller pid {} ({})",
         names.instance,
         settings.mode_name(),
         settings.wait_name(),
         plant.child.id(),
-        controller.child.id()
+        controller.child.id(),
+        plan.controller.describe(&plan.exe)
     );
     let mut restarts = 0;
     let mut controller_failed = false;
@@ -216,14 +303,20 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
             if failed && plant_status.is_none() {
                 if settings.restart == Restart::OnFailure && restarts < settings.max_restarts {
                     restarts += 1;
-                    controller = Supervised::new(spawn("controller", plan, settings)?);
-                    status!(
-                        "deploy: controller {}; restarted ({restarts}/{}) as pid {}",
-                        describe(&status),
-                        settings.max_restarts,
-                        controller.child.id()
-                    );
-                    continue;
+                    match spawn_controller(plan, settings) {
+                        Ok(child) => {
+                            controller = Supervised::new(child);
+                            status!(
+                                "deploy: controller {}; restarted ({restarts}/{}) as pid {}",
+                                describe(&status),
+                                settings.max_restarts,
+                                controller.child.id()
+                            );
+                            continue;
+                        }
+                        // The failed child's status stays the controller's; the plant stops below.
+                        Err(e) => status!("deploy: restarting the controller failed: {e}"),
+                    }
                 }
                 controller_failed = true;
                 if settings.mode == Mode::Realtime {
