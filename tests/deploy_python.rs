@@ -437,3 +437,42 @@ fn sigterm_to_deploy_stops_the_python_controller_and_keeps_the_log() {
     );
     assert!(dir.join("dep/PARTIAL").exists());
 }
+
+#[test]
+fn the_python_controller_refuses_a_config_it_does_not_implement() {
+    if !python_ready() {
+        return;
+    }
+    let dir = scratch("fuzzy");
+    let inst = instance("fuzzy");
+    // configs/paper.toml selects the fuzzy scheduler; the Python controller is the fixed SMC.
+    let (st, out) = run(
+        &[
+            "deploy",
+            "--config",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/configs/paper.toml"),
+            "--out",
+            s(&dir.join("dep")),
+            "--instance",
+            &inst,
+            "--controller-command",
+            &python_command(),
+        ],
+        &dir,
+    );
+    assert_eq!(st.code(), Some(1), "{out}");
+    assert!(
+        out.contains(
+            "controller.scheduler.type: 'fuzzy' is not supported by the Python controller"
+        ),
+        "{out}"
+    );
+    assert!(
+        out.contains("paper.toml"),
+        "the message names the file:\n{out}"
+    );
+    assert!(
+        out.contains("the controller failed and was not restarted"),
+        "{out}"
+    );
+}
