@@ -476,3 +476,52 @@ fn the_python_controller_refuses_a_config_it_does_not_implement() {
         "{out}"
     );
 }
+
+#[test]
+fn an_outside_controller_dies_with_a_killed_deploy() {
+    let dir = scratch("orphan");
+    let inst = instance("orphan");
+    let cfg = fixed_smc_config(&dir, 5.0, "", &format!("instance = \"{inst}\""));
+    let mut deploy = Proc::spawn(
+        &[
+            "deploy",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&dir.join("dep")),
+            "--timeout",
+            "30",
+            "--controller-command",
+            "sh -c 'echo $$ > controller.pid; exec sleep 60'",
+        ],
+        &dir,
+    );
+    let mut seen = String::new();
+    deploy.wait_for(&mut seen, "controller pid", LONG);
+    let pid_file = dir.join("controller.pid");
+    let end = Instant::now() + Duration::from_secs(10);
+    let pid: i32 = loop {
+        match std::fs::read_to_string(&pid_file).map(|t| t.trim().parse()) {
+            Ok(Ok(pid)) => break pid,
+            _ if Instant::now() < end => std::thread::sleep(Duration::from_millis(10)),
+            _ => panic!("the controller wrote no pid:\n{seen}"),
+        }
+    };
+    let alive = |pid: i32| {
+        // A zombie still answers kill(0); look at its state instead.
+        std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|stat| {
+            !stat
+                .rsplit(')')
+                .next()
+                .is_some_and(|rest| rest.trim_start().starts_with('Z'))
+        })
+    };
+    assert!(alive(pid));
+    deploy.child.kill().unwrap(); // SIGKILL: deploy cannot forward anything
+    let _ = deploy.child.wait();
+    let end = Instant::now() + Duration::from_secs(5);
+    while alive(pid) && Instant::now() < end {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(!alive(pid), "the outside controller outlived its deploy");
+}
