@@ -5,8 +5,8 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use stewart::figures::closed_loop::plot_scenario;
 use stewart::runtime::metrics::{CostWeights, MetricScales, MetricsAccumulator};
-use stewart::runtime::plots::plot_scenario;
 use stewart::runtime::trajectory::{Row, Trajectory};
 
 /// A paper-like 10-s run at 1 ms: decaying transient, ripple, saturated start; α and Γ

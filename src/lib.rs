@@ -1,6 +1,7 @@
 //! stewart: fuzzy-enhanced sliding mode control of a Stewart-Gough platform.
 //!
-//! This facade re-exports the workspace crates.
+//! This facade re-exports the workspace crates and holds the figures of the command line
+//! ([`figures`]).
 
 pub use stewart_dynamics as dynamics;
 pub use stewart_fuzzy as fuzzy;
@@ -8,3 +9,5 @@ pub use stewart_kinematics as kinematics;
 pub use stewart_runtime as runtime;
 pub use stewart_smc as smc;
 pub use stewart_tuning as tuning;
+
+pub mod figures;

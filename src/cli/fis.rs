@@ -272,7 +272,7 @@ fn show(a: ShowArgs) -> anyhow::Result<ExitCode> {
 
 fn surface(a: SurfaceArgs) -> anyhow::Result<ExitCode> {
     let fis = a.defuzz.apply(read(&a.file)?)?;
-    let files = stewart_runtime::fis_surface::write_surface(&fis, a.grid, &a.out)?;
+    let files = stewart::figures::surface::write_surface(&fis, a.grid, &a.out)?;
     for f in files {
         println!("{}", f.csv.display());
         println!("{}", f.png.display());

@@ -5,6 +5,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use stewart::figures::closed_loop::{plot_experiment, plot_run};
 use stewart_runtime::config::RunConfig;
 use stewart_runtime::execute::{ExperimentReport, run_experiment, simulate_to_dir};
 use stewart_runtime::experiment::Experiment;
@@ -69,9 +70,10 @@ pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     let cfg = RunConfig::load(&args.config)
         .with_context(|| format!("config {}", args.config.display()))?;
     let bar = progress_bar(cfg.simulation.steps(), "simulate");
-    let (result, table, figures) =
+    let (result, table) =
         simulate_to_dir(&cfg, &args.out, &|n| bar.inc(n)).context("simulation")?;
     bar.finish_and_clear();
+    let figures = plot_run(&args.out, &result).context("figures")?;
     println!("{}", table.to_terminal());
     println!("log: {}", result.log.display());
     println!("figures: {}", figures.len());
@@ -94,11 +96,12 @@ fn run_and_report(mut exp: Experiment, select: &Selection, out: &Path) -> anyhow
     let bar = progress_bar(total, &format!("{} runs", exp.runs.len()));
     let report: ExperimentReport = run_experiment(&exp, out, &|n| bar.inc(n))?;
     bar.finish_and_clear();
+    let figures = plot_experiment(out, &exp, &report.runs).context("figures")?;
     println!("{}", report.table.to_terminal());
     println!(
         "wrote {} runs, {} figures, {} and {}",
         exp.runs.len(),
-        report.figures.len(),
+        figures.len(),
         out.join("metrics.md").display(),
         out.join("metrics.csv").display()
     );

@@ -6,6 +6,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
+use stewart::figures::convergence::write_tuning_figures;
 use stewart_runtime::tune::{
     DEFAULT_MAX_EVALUATIONS, ScenarioChoice, StartPoint, TuneOptions, TuneSetup, format_tables,
     tune, write_results,
@@ -108,6 +109,7 @@ pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
     .context("tuning")?;
     bar.finish_and_clear();
     let files = write_results(&outcome, &args.out).context("writing results")?;
+    let figures = write_tuning_figures(&outcome, &args.out).context("writing figures")?;
 
     print!("{}", format_tables(&outcome));
     let r = &outcome.result;
@@ -142,9 +144,9 @@ pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
         "wrote {}, {}, {}, {} and {} surface files",
         files.table.display(),
         files.history.display(),
-        files.convergence.display(),
+        figures.convergence.display(),
         files.summary.display(),
-        files.surfaces.len()
+        figures.surfaces.len()
     );
     Ok(ExitCode::SUCCESS)
 }

@@ -1,5 +1,5 @@
-//! Running configs: one run to a folder, or a whole experiment in parallel, with logs,
-//! metrics and figures.
+//! Running configs: one run to a folder, or a whole experiment in parallel, with logs and
+//! metrics. The results keep the rows for figures, which the application draws.
 
 use crate::RuntimeError;
 use crate::config::RunConfig;
@@ -17,7 +17,7 @@ pub type Progress<'a> = &'a (dyn Fn(u64) + Sync);
 /// Steps between progress reports.
 const PROGRESS_EVERY: u64 = 250;
 
-/// Most rows kept in memory for the figures; longer runs keep every n-th row (the log and
+/// Most rows kept in memory (for figures); longer runs keep every n-th row (the log and
 /// the metrics still see every row).
 const MAX_KEPT_ROWS: u64 = 200_000;
 
@@ -105,13 +105,13 @@ pub fn run_to_dir(
 pub struct ExperimentReport {
     /// The metrics of every run, in experiment order.
     pub table: MetricsTable,
-    /// Figures written.
-    pub figures: Vec<PathBuf>,
+    /// The result of every run, in experiment order (with its kept rows).
+    pub runs: Vec<RunResult>,
     /// Runs that stopped early: (scenario, controller, reason).
     pub partial: Vec<(String, String, String)>,
 }
 
-/// Runs every run of an experiment in parallel (rayon), then writes figures and metrics.
+/// Runs every run of an experiment in parallel (rayon), then writes the metrics tables.
 ///
 /// Results do not depend on the number of threads: each run is independent and results
 /// are collected in experiment order.
@@ -144,31 +144,9 @@ pub fn run_experiment(
         }
     }
     write_tables(&table, out)?;
-    let figures: Vec<Result<Vec<PathBuf>, RuntimeError>> = exp
-        .scenarios
-        .par_iter()
-        .map(|scenario| {
-            let runs: Vec<(&str, &Trajectory)> = exp
-                .runs
-                .iter()
-                .zip(&done)
-                .filter(|(r, res)| &r.scenario == scenario && !res.trajectory.rows.is_empty())
-                .map(|(r, res)| (r.controller.as_str(), &res.trajectory))
-                .collect();
-            if runs.is_empty() {
-                return Ok(Vec::new());
-            }
-            crate::plots::plot_scenario(&out.join(scenario), scenario, &runs)
-                .map_err(|e| RuntimeError::Other(format!("plots of {scenario}: {e}")))
-        })
-        .collect();
-    let mut all_figures = Vec::new();
-    for f in figures {
-        all_figures.extend(f?);
-    }
     Ok(ExperimentReport {
         table,
-        figures: all_figures,
+        runs: done,
         partial,
     })
 }
@@ -184,20 +162,15 @@ pub fn write_tables(table: &MetricsTable, out: &Path) -> Result<(), RuntimeError
         .map_err(|e| RuntimeError::Other(format!("{}: {e}", csv.display())))
 }
 
-/// Runs one config into `dir`: log, metrics tables and the figure families.
+/// Runs one config into `dir`: the log and the metrics tables.
 pub fn simulate_to_dir(
     cfg: &RunConfig,
     dir: &Path,
     progress: Progress<'_>,
-) -> Result<(RunResult, MetricsTable, Vec<PathBuf>), RuntimeError> {
+) -> Result<(RunResult, MetricsTable), RuntimeError> {
     let result = run_to_dir(cfg, dir, progress)?;
     let mut table = MetricsTable::default();
     table.push("run", "controller", result.metrics);
     write_tables(&table, dir)?;
-    if result.trajectory.rows.is_empty() {
-        return Ok((result, table, Vec::new()));
-    }
-    let figures = crate::plots::plot_scenario(dir, "run", &[("controller", &result.trajectory)])
-        .map_err(|e| RuntimeError::Other(format!("plots: {e}")))?;
-    Ok((result, table, figures))
+    Ok((result, table))
 }

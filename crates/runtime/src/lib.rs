@@ -1,4 +1,6 @@
-//! Config, closed-loop simulation, experiments, plots and iceoryx2 processes.
+//! Config, closed-loop simulation, experiments, metrics and iceoryx2 processes.
+//!
+//! Figures of runs are drawn by the application (the `stewart` package), not here.
 //!
 //! Components are composed from a TOML config (SPEC §8) whose `type` keys select
 //! implementations registered with typetag: [`plant::PlantConfig`],
@@ -10,12 +12,10 @@ pub mod controller;
 mod errors;
 pub mod execute;
 pub mod experiment;
-pub mod fis_surface;
 pub mod ipc;
 pub mod messages;
 pub mod metrics;
 pub mod plant;
-pub mod plots;
 pub mod reference;
 pub mod sim;
 pub mod trajectory;

@@ -23,7 +23,6 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
-use plotters::prelude::*;
 use serde::Serialize;
 use stewart_fuzzy::Fis;
 use stewart_fuzzy::paper::{self, RuleTable};
@@ -46,9 +45,6 @@ pub const DEFAULT_MAX_EVALUATIONS: usize = 2000;
 /// Opportunistic polling evaluates this many new poll points together (a fixed option, not
 /// the thread count, so the result does not depend on the machine).
 pub const DEFAULT_BATCH_SIZE: usize = 4;
-
-/// Grid points per axis of the written surfaces.
-const SURFACE_POINTS: usize = 41;
 
 /// Control steps between two checks of the early-abort threshold.
 const ABORT_CHECK_EVERY: u64 = 64;
@@ -807,20 +803,15 @@ pub struct TuneFiles {
     pub table: PathBuf,
     /// `history.csv`.
     pub history: PathBuf,
-    /// `convergence.png`.
-    pub convergence: PathBuf,
-    /// `surface_alpha.png/.csv` and/or `surface_gamma.png/.csv`.
-    pub surfaces: Vec<PathBuf>,
     /// `summary.json`.
     pub summary: PathBuf,
 }
 
 /// Writes the results of a tuning into `dir`: `tuned_<alpha|gamma>.fis`, `table.txt`,
-/// `history.csv`, `convergence.png`, `surface_<alpha|gamma>.png/.csv`, `summary.json`.
+/// `history.csv` and `summary.json` (the application draws the figures).
 pub fn write_results(outcome: &TuneOutcome, dir: &Path) -> Result<TuneFiles, TuneError> {
     std::fs::create_dir_all(dir).map_err(|e| TuneError::file(dir, e))?;
     let mut fis_files = Vec::new();
-    let mut surfaces = Vec::new();
     let (alpha, gamma) = &outcome.tuned_systems;
     for (fis, name) in [(alpha, "alpha"), (gamma, "gamma")] {
         let Some(fis) = fis else { continue };
@@ -828,12 +819,6 @@ pub fn write_results(outcome: &TuneOutcome, dir: &Path) -> Result<TuneFiles, Tun
         fis.write_file(&path)
             .map_err(|e| TuneError::file(&path, e))?;
         fis_files.push(path);
-        let written = crate::fis_surface::write_surface(fis, SURFACE_POINTS, dir)
-            .map_err(|e| TuneError::file(dir, e))?;
-        for f in written {
-            surfaces.push(f.png);
-            surfaces.push(f.csv);
-        }
     }
     let table = dir.join("table.txt");
     std::fs::write(&table, format_tables(outcome)).map_err(|e| TuneError::file(&table, e))?;
@@ -841,8 +826,6 @@ pub fn write_results(outcome: &TuneOutcome, dir: &Path) -> Result<TuneFiles, Tun
     let file = std::fs::File::create(&history).map_err(|e| TuneError::file(&history, e))?;
     write_history_csv(&outcome.result.history, std::io::BufWriter::new(file))
         .map_err(|e| TuneError::file(&history, e))?;
-    let convergence = dir.join("convergence.png");
-    plot_convergence(&outcome.result.history, outcome, &convergence)?;
     let summary = dir.join("summary.json");
     let final_cost = outcome.result.best_cost;
     let s = Summary {
@@ -873,89 +856,6 @@ pub fn write_results(outcome: &TuneOutcome, dir: &Path) -> Result<TuneFiles, Tun
         fis: fis_files,
         table,
         history,
-        convergence,
-        surfaces,
         summary,
     })
-}
-
-/// Best cost over the iterations (the paper's Figs 9–10), as a PNG.
-fn plot_convergence(
-    history: &[IterationRecord],
-    outcome: &TuneOutcome,
-    path: &Path,
-) -> Result<(), TuneError> {
-    let err = |e: &dyn std::fmt::Display| TuneError::file(path, e);
-    let points: Vec<(f64, f64)> = history
-        .iter()
-        .filter(|r| r.best_cost.is_finite())
-        .map(|r| (r.iteration as f64, r.best_cost))
-        .collect();
-    let last = points.last().map_or(1.0, |p| p.0).max(1.0);
-    let (lo, hi) = points
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p.1), b.max(p.1))
-        });
-    let (lo, hi) = if lo.is_finite() && hi > lo {
-        let pad = 0.05 * (hi - lo);
-        (lo - pad, hi + pad)
-    } else if lo.is_finite() {
-        (lo - 0.5 * lo.abs().max(1e-9), hi + 0.5 * hi.abs().max(1e-9))
-    } else {
-        (0.0, 1.0)
-    };
-    let root = BitMapBackend::new(path, (1000, 640)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
-    let title = format!(
-        "Convergence: {} on {} (start {}, {} evaluations)",
-        system_label(outcome.options.system),
-        outcome.scenarios.join(" + "),
-        outcome.options.start.name(),
-        outcome.result.evaluations
-    );
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 24))
-        .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(80)
-        .build_cartesian_2d(0.0..last, lo..hi)
-        .map_err(|e| err(&e))?;
-    let x_fmt = |v: &f64| format!("{v:.0}");
-    chart
-        .configure_mesh()
-        .x_desc("iteration")
-        .x_label_formatter(&x_fmt)
-        .y_desc("best cost J")
-        .label_style(("sans-serif", 16))
-        .axis_desc_style(("sans-serif", 18))
-        .light_line_style(RGBColor(235, 235, 235))
-        .bold_line_style(RGBColor(205, 205, 205))
-        .draw()
-        .map_err(|e| err(&e))?;
-    let blue = RGBColor(31, 119, 180);
-    chart
-        .draw_series(LineSeries::new(
-            points.iter().copied(),
-            blue.stroke_width(3),
-        ))
-        .map_err(|e| err(&e))?;
-    chart
-        .draw_series(
-            points
-                .iter()
-                .map(|&p| Circle::new(p, 4, ShapeStyle::from(blue).filled())),
-        )
-        .map_err(|e| err(&e))?;
-    root.present().map_err(|e| err(&e))?;
-    Ok(())
-}
-
-/// `α`, `Γ` or `αΓ`.
-fn system_label(system: System) -> &'static str {
-    match system {
-        System::Alpha => "α",
-        System::Gamma => "Γ",
-        System::Both => "αΓ",
-    }
 }

@@ -204,7 +204,8 @@ fn the_comparison_experiment_parses() {
     assert_eq!(exp.controllers.len(), 5);
 }
 
-/// A run that fails at its first step does not take the experiment's tables and figures with it.
+/// A run that fails at its first step does not take the experiment's tables and the other
+/// runs' rows with it.
 #[test]
 fn a_failing_run_keeps_the_rest_of_the_experiment() {
     let text = r#"
@@ -236,7 +237,11 @@ scheduler = { type = "fixed" }
     assert_eq!(report.partial.len(), 1, "{:?}", report.partial);
     assert_eq!(report.partial[0].1, "bad");
     assert!(dir.path().join("metrics.md").exists());
-    assert!(dir.path().join("calm/tracking_error.png").exists());
+    // Both runs keep their rows for figures: the good one all of them, the bad one none.
+    assert_eq!(report.runs.len(), 2);
+    assert_eq!(report.runs[0].trajectory.rows.len(), 200);
+    assert!(report.runs[0].error.is_none());
+    assert!(report.runs[1].error.is_some());
     assert!(dir.path().join("calm/bad/PARTIAL").exists());
     let md = std::fs::read_to_string(dir.path().join("metrics.md")).unwrap();
     assert!(md.contains("incomplete"), "{md}");

@@ -110,11 +110,12 @@ fn a_tuned_fis_file_reads_back_and_gives_the_same_closed_loop_cost() {
     let cost = run_cost(&cfg, f64::INFINITY).unwrap().unwrap();
     assert_eq!(cost, outcome.result.best_cost);
 
-    for f in files.surfaces.iter().chain([&files.convergence]) {
+    for f in files.fis.iter().chain([&files.table, &files.summary]) {
         assert!(f.exists(), "{}", f.display());
     }
-    let png = std::fs::read(&files.convergence).unwrap();
-    assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"));
+    // Figures are the application's: the runtime writes none.
+    assert!(!dir.path().join("convergence.png").exists());
+    assert!(!dir.path().join("surface_alpha.png").exists());
     let history = std::fs::read_to_string(&files.history).unwrap();
     assert_eq!(history.lines().count(), 1 + outcome.result.history.len());
     let summary: serde_json::Value =

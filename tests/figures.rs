@@ -1,9 +1,11 @@
-//! Figures are produced for an experiment-like synthetic input and are valid PNGs.
+//! Figures are produced for an experiment-like synthetic input and are valid PNGs; bad
+//! input gives a typed error.
 
 use std::path::{Path, PathBuf};
 
-use stewart_runtime::plots::{PlotError, PlotOptions, Quantity, plot_channel, plot_scenario};
-use stewart_runtime::trajectory::{Row, Trajectory};
+use stewart::figures::FigureError;
+use stewart::figures::closed_loop::{PlotOptions, Quantity, plot_channel, plot_scenario};
+use stewart::runtime::trajectory::{Row, Trajectory};
 
 const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
 
@@ -55,7 +57,7 @@ fn synthetic(seed: f64, fuzzy: bool) -> Trajectory {
 
 fn out_dir(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("plots")
+        .join("figures")
         .join(name);
     let _ = std::fs::remove_dir_all(&dir);
     dir
@@ -214,7 +216,7 @@ fn channel_figure_and_non_finite_values() {
             0,
             &bad
         ),
-        Err(PlotError::InvalidOption {
+        Err(FigureError::InvalidOption {
             option: "window",
             ..
         })
@@ -226,11 +228,11 @@ fn bad_input_gives_typed_errors() {
     let dir = out_dir("errors");
     assert!(matches!(
         plot_scenario(&dir, "x", &[]),
-        Err(PlotError::NoRuns)
+        Err(FigureError::NoRuns)
     ));
     let empty = Trajectory::default();
     match plot_scenario(&dir, "x", &[("broken", &empty)]) {
-        Err(PlotError::EmptyRun { run }) => assert_eq!(run, "broken"),
+        Err(FigureError::EmptyRun { run }) => assert_eq!(run, "broken"),
         other => panic!("expected EmptyRun, got {other:?}"),
     }
     let run = synthetic(0.0, false);
@@ -244,7 +246,7 @@ fn bad_input_gives_typed_errors() {
             6,
             &options
         ),
-        Err(PlotError::IndexOutOfRange { index: 6 })
+        Err(FigureError::IndexOutOfRange { index: 6 })
     ));
     let tiny = PlotOptions {
         width: 10,
@@ -259,7 +261,7 @@ fn bad_input_gives_typed_errors() {
             0,
             &tiny
         ),
-        Err(PlotError::InvalidOption {
+        Err(FigureError::InvalidOption {
             option: "width",
             ..
         })
@@ -268,6 +270,138 @@ fn bad_input_gives_typed_errors() {
     let missing = dir.join("no/such/dir/a.png");
     assert!(matches!(
         plot_channel(&missing, "x", &[("r", &run)], Quantity::Error, 0, &options),
-        Err(PlotError::Drawing { .. })
+        Err(FigureError::Drawing { .. })
     ));
+}
+
+#[test]
+fn convergence_figure_is_drawn_and_skips_non_finite_costs() {
+    use stewart::figures::convergence::plot_convergence;
+    use stewart::tuning::IterationRecord;
+    let record = |iteration: usize, best_cost: f64| IterationRecord {
+        iteration,
+        evaluations: 1 + 4 * iteration,
+        best_cost,
+        mesh_size: 1.0,
+        best_x: vec![3; 25],
+    };
+    let dir = out_dir("convergence");
+    std::fs::create_dir_all(&dir).unwrap();
+    let history: Vec<IterationRecord> = (0..30)
+        .map(|k| record(k, 0.2 + 0.05 / (1.0 + k as f64)))
+        .collect();
+    let path = dir.join("convergence.png");
+    plot_convergence(&history, "test", &path).unwrap();
+    assert_png(&path, 1000, 640);
+    // Costs that are all +∞ (every candidate failed) still give a figure, with empty axes.
+    let failed = [record(0, f64::INFINITY), record(1, f64::NAN)];
+    let path = dir.join("failed.png");
+    plot_convergence(&failed, "failed", &path).unwrap();
+    assert_eq!(&std::fs::read(&path).unwrap()[..8], PNG_SIGNATURE);
+    // A file in a missing folder is an error that names the file.
+    let missing = dir.join("no/such/dir/c.png");
+    match plot_convergence(&history, "x", &missing) {
+        Err(e @ FigureError::Drawing { .. }) => {
+            assert!(e.to_string().contains("no/such/dir/c.png"), "{e}")
+        }
+        other => panic!("expected a drawing error, got {other:?}"),
+    }
+}
+
+#[test]
+fn surface_files_hold_the_sampled_grid_and_bad_systems_are_refused() {
+    use stewart::figures::surface::{MAX_GRID_POINTS, surface_grid, write_surface};
+    use stewart::fuzzy::{Fis, paper};
+    let g = paper::gamma_system(paper::GAMMA_RANGE, &paper::GAMMA_TABLE).unwrap();
+    let dir = out_dir("surface");
+    let files = write_surface(&g, 9, &dir).unwrap();
+    assert_eq!(files.len(), 1);
+    assert_eq!(files[0].csv, dir.join("surface_gamma.csv"));
+    assert_png(&files[0].png, 1500, 640);
+    // Every CSV row is the system evaluated at its (x, y), independently of the grid code.
+    let csv = std::fs::read_to_string(&files[0].csv).unwrap();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 81);
+    for row in &rows {
+        let want = g.evaluate(&[row[0], row[1]]).unwrap()[0];
+        assert_eq!(row[2], want, "{row:?}");
+    }
+    assert_eq!(rows[9][..2], [-0.75, -1.0], "x varies slowest");
+
+    let too_big = surface_grid(&g, MAX_GRID_POINTS + 1, 0, 1, 0).unwrap_err();
+    assert!(matches!(too_big, FigureError::Surface { .. }), "{too_big}");
+    // An output range too wide for f64 arithmetic is refused, not drawn (or spun on).
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/fis/paper_gamma.fis");
+    let text = std::fs::read_to_string(file).unwrap();
+    assert!(text.contains("Range=[10 90]"));
+    let wide = Fis::from_fis_str(&text.replace("Range=[10 90]", "Range=[-1e308 1e308]")).unwrap();
+    let e = write_surface(&wide, 5, &out_dir("wide")).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "control surface of 'gamma': the output range [-1e308, 1e308] has no finite width"
+    );
+}
+
+#[test]
+fn experiment_figures_are_drawn_per_scenario_from_the_runs_results() {
+    use stewart::figures::closed_loop::{plot_experiment, plot_run};
+    use stewart::runtime::execute::run_experiment;
+    use stewart::runtime::experiment::Experiment;
+    let text = r#"
+[simulation]
+duration = 0.2
+dt = 0.001
+initial_pose = [0.0, 0.0, 0.25, 0.0, 0.0, 0.0]
+[plant]
+type = "stewart_platform"
+[reference]
+type = "paper"
+[[scenario]]
+name = "calm"
+[[scenario]]
+name = "windy"
+[[controllers]]
+name = "good"
+[controllers.controller]
+type = "sliding_mode"
+scheduler = { type = "fixed" }
+[[controllers]]
+name = "bad"
+[controllers.controller]
+type = "sliding_mode"
+nominal = { mass_scale = 1e308 }
+scheduler = { type = "fixed" }
+"#;
+    let exp = Experiment::from_toml_str(text, Path::new(".")).unwrap();
+    let out = out_dir("experiment");
+    let report = run_experiment(&exp, &out, &|_| {}).unwrap();
+    let files = plot_experiment(&out, &exp, &report.runs).unwrap();
+    // Fixed gains: no α or Γ figure; runs shorter than the settle time: no settled figure;
+    // the failed run (no rows) is left out of the legend.
+    assert_eq!(files.len(), 8);
+    for scenario in ["calm", "windy"] {
+        for name in ["tracking_error.png", "forces.png", "legs.png"] {
+            assert!(
+                files.contains(&out.join(scenario).join(name)),
+                "{scenario}/{name}"
+            );
+        }
+        assert!(!out.join(scenario).join("gamma.png").exists());
+    }
+    assert!(matches!(
+        plot_experiment(&out, &exp, &report.runs[..1]),
+        Err(FigureError::InvalidOption {
+            option: "results",
+            ..
+        })
+    ));
+    let failed = &report.runs[1];
+    assert!(failed.trajectory.rows.is_empty());
+    assert!(plot_run(&out_dir("failed_run"), failed).unwrap().is_empty());
+    let good = plot_run(&out_dir("good_run"), &report.runs[0]).unwrap();
+    assert_eq!(good.len(), 4);
 }

@@ -1,0 +1,522 @@
+//! PNG figures of closed-loop runs in the paper's figure families: tracking error (paper
+//! Figs 18–23, 40–45), Γ and α over time (Figs 24–27, 46–49), actuator forces (Figs 28–33)
+//! and leg lengths (Figs 34–39), with the controllers overlaid.
+//!
+//! Every series is decimated by min/max bucketing before drawing (spikes survive), so a
+//! figure costs the same for 10⁴ or 10⁶ rows. Non-finite values are skipped.
+
+mod draw;
+mod legend;
+mod series;
+
+use std::path::{Path, PathBuf};
+
+use plotters::style::RGBColor;
+use rayon::prelude::*;
+use stewart_runtime::execute::RunResult;
+use stewart_runtime::experiment::Experiment;
+use stewart_runtime::trajectory::{Row, Trajectory};
+
+use crate::figures::FigureError;
+use crate::figures::style::series_colour;
+use draw::draw_figure;
+pub use series::decimate_min_max;
+
+/// The quantity of a row drawn in a figure; `index` selects the channel or actuator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Quantity {
+    /// Tracking error e = q_ref − q (m, rad).
+    Error,
+    /// Error rate ė (m/s, rad/s).
+    ErrorRate,
+    /// Sliding variable σ = α∘e + ė (m/s, rad/s).
+    Sigma,
+    /// Surface slope α (1/s).
+    Alpha,
+    /// Reaching gain Γ (1/s).
+    Gamma,
+    /// Applied leg force τ (N).
+    Force,
+    /// Commanded leg force τ_cmd before clamping (N).
+    ForceCommand,
+    /// Leg length l (m).
+    Leg,
+    /// Generalised coordinate q (m, rad).
+    Pose,
+    /// Reference q_ref (m, rad).
+    Reference,
+}
+
+/// Channel symbols of q = [x, y, z, φ, θ, ψ] for labels.
+const SYMBOLS: [&str; 6] = ["x", "y", "z", "φ", "θ", "ψ"];
+
+impl Quantity {
+    /// The value of this quantity in `row` for channel or actuator `i` (0-based).
+    #[inline]
+    pub fn value(self, row: &Row, i: usize) -> f64 {
+        match self {
+            Self::Error => row.e[i],
+            Self::ErrorRate => row.ed[i],
+            Self::Sigma => row.sigma[i],
+            Self::Alpha => row.alpha[i],
+            Self::Gamma => row.gamma[i],
+            Self::Force => row.tau[i],
+            Self::ForceCommand => row.tau_cmd[i],
+            Self::Leg => row.legs[i],
+            Self::Pose => row.q[i],
+            Self::Reference => row.reference[i],
+        }
+    }
+
+    /// True if the index runs over actuators 1…6 rather than channels x…ψ.
+    pub fn per_actuator(self) -> bool {
+        matches!(self, Self::Force | Self::ForceCommand | Self::Leg)
+    }
+
+    /// Axis label with SI unit, e.g. `e_θ [rad]` or `τ_3 [N]`.
+    pub fn label(self, i: usize) -> String {
+        let rot = i >= 3;
+        let sym = SYMBOLS[i.min(5)];
+        let n = i + 1;
+        match self {
+            Self::Error => format!("e_{sym} [{}]", if rot { "rad" } else { "m" }),
+            Self::ErrorRate => format!("ė_{sym} [{}]", if rot { "rad/s" } else { "m/s" }),
+            Self::Sigma => format!("σ_{sym} [{}]", if rot { "rad/s" } else { "m/s" }),
+            Self::Alpha => format!("α_{sym} [1/s]"),
+            Self::Gamma => format!("Γ_{sym} [1/s]"),
+            Self::Force => format!("τ_{n} [N]"),
+            Self::ForceCommand => format!("τ_cmd,{n} [N]"),
+            Self::Leg => format!("l_{n} [m]"),
+            Self::Pose => format!("{sym} [{}]", if rot { "rad" } else { "m" }),
+            Self::Reference => format!("{sym}_ref [{}]", if rot { "rad" } else { "m" }),
+        }
+    }
+
+    /// Name of the figure family for titles.
+    pub fn title(self) -> &'static str {
+        match self {
+            Self::Error => "tracking error e = q_ref − q",
+            Self::ErrorRate => "error rate ė",
+            Self::Sigma => "sliding variable σ = α∘e + ė",
+            Self::Alpha => "sliding-surface slope α",
+            Self::Gamma => "reaching gain Γ",
+            Self::Force => "applied actuator forces τ",
+            Self::ForceCommand => "commanded actuator forces τ_cmd",
+            Self::Leg => "leg lengths l",
+            Self::Pose => "pose q",
+            Self::Reference => "reference q_ref",
+        }
+    }
+}
+
+/// Figure options.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlotOptions {
+    /// Width of multi-panel figures, px.
+    pub width: u32,
+    /// Height of multi-panel figures, px.
+    pub height: u32,
+    /// Width of single-channel figures, px.
+    pub channel_width: u32,
+    /// Height of single-channel figures, px.
+    pub channel_height: u32,
+    /// Maximum points per drawn series after min/max decimation.
+    pub max_points: usize,
+    /// Actuator force limit drawn as dashed ± lines in force figures, N.
+    pub force_limit: f64,
+    /// Start of the "settled" window of the `*_settled.png` figures, s.
+    pub settle_time: f64,
+    /// Time window [start, end] of [`plot_channel`] and [`plot_panels`]; `None` = whole run.
+    pub window: Option<(f64, f64)>,
+}
+
+impl Default for PlotOptions {
+    fn default() -> Self {
+        Self {
+            width: 1600,
+            height: 1000,
+            channel_width: 1600,
+            channel_height: 900,
+            max_points: 2000,
+            force_limit: 100.0,
+            settle_time: 1.0,
+            window: None,
+        }
+    }
+}
+
+impl PlotOptions {
+    /// Checks sizes, the point budget and the force limit.
+    pub fn validate(&self) -> Result<(), FigureError> {
+        let bad = |option, reason: String| Err(FigureError::InvalidOption { option, reason });
+        for (option, v) in [
+            ("width", self.width),
+            ("height", self.height),
+            ("channel_width", self.channel_width),
+            ("channel_height", self.channel_height),
+        ] {
+            if !(200..=10_000).contains(&v) {
+                return bad(option, format!("{v} px is outside 200..=10000"));
+            }
+        }
+        if self.max_points < 4 {
+            return bad("max_points", format!("{} is below 4", self.max_points));
+        }
+        if !self.force_limit.is_finite() || self.force_limit <= 0.0 {
+            return bad(
+                "force_limit",
+                format!("{} is not positive", self.force_limit),
+            );
+        }
+        if !self.settle_time.is_finite() || self.settle_time < 0.0 {
+            return bad("settle_time", format!("{} is not >= 0", self.settle_time));
+        }
+        if let Some((a, b)) = self.window {
+            if !(a.is_finite() && b.is_finite() && a < b) {
+                return bad("window", format!("[{a}, {b}] is not a finite interval"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One drawn run: name, data and colour.
+struct Curve<'a> {
+    name: &'a str,
+    trajectory: &'a Trajectory,
+    colour: RGBColor,
+}
+
+/// A figure to draw.
+struct Figure<'a> {
+    path: PathBuf,
+    title: String,
+    quantity: Quantity,
+    /// Channels/actuators, one panel each.
+    indices: Vec<usize>,
+    curves: Vec<Curve<'a>>,
+    /// Draw dashed ±limit lines at this value.
+    limit: Option<f64>,
+    /// Only rows with t in this window.
+    window: Option<(f64, f64)>,
+    size: (u32, u32),
+    stroke: u32,
+}
+
+fn check_runs(runs: &[(&str, &Trajectory)]) -> Result<(), FigureError> {
+    if runs.is_empty() {
+        return Err(FigureError::NoRuns);
+    }
+    if let Some((name, _)) = runs.iter().find(|(_, t)| t.rows.is_empty()) {
+        return Err(FigureError::EmptyRun {
+            run: (*name).to_string(),
+        });
+    }
+    Ok(())
+}
+
+fn curves<'a>(runs: &[(&'a str, &'a Trajectory)]) -> Vec<Curve<'a>> {
+    runs.iter()
+        .enumerate()
+        .map(|(k, (name, trajectory))| Curve {
+            name,
+            trajectory,
+            colour: series_colour(k),
+        })
+        .collect()
+}
+
+/// True if α (or Γ) changes anywhere in the run, i.e. the run has a fuzzy scheduler.
+fn varies(trajectory: &Trajectory, quantity: Quantity) -> bool {
+    let Some(first) = trajectory.rows.first() else {
+        return false;
+    };
+    trajectory
+        .rows
+        .iter()
+        .any(|r| (0..6).any(|i| quantity.value(r, i) != quantity.value(first, i)))
+}
+
+/// Writes the paper's figure families for one scenario into `dir` (created if needed)
+/// with default [`PlotOptions`]; returns the files written. See [`plot_scenario_with`].
+pub fn plot_scenario(
+    dir: &Path,
+    title_prefix: &str,
+    runs: &[(&str, &Trajectory)],
+) -> Result<Vec<PathBuf>, FigureError> {
+    plot_scenario_with(dir, title_prefix, runs, &PlotOptions::default())
+}
+
+/// Writes, in parallel and in this order: `tracking_error.png` (e per channel, whole
+/// run), `tracking_error_settled.png` (the same for t ≥ settle_time, so steady-state
+/// differences show), `gamma.png` and `alpha.png` (only runs whose Γ / α vary; a file is
+/// skipped if none does), `forces.png` (applied τ with dashed ±force_limit), `legs.png`
+/// (leg lengths), `tracking_error_theta.png` and `tracking_error_theta_settled.png`
+/// (e_θ alone, larger). `options.window` is ignored here. Returns the files written.
+pub fn plot_scenario_with(
+    dir: &Path,
+    title_prefix: &str,
+    runs: &[(&str, &Trajectory)],
+    options: &PlotOptions,
+) -> Result<Vec<PathBuf>, FigureError> {
+    check_runs(runs)?;
+    options.validate()?;
+    std::fs::create_dir_all(dir).map_err(|e| FigureError::io(dir, e))?;
+    let figures = scenario_figures(dir, title_prefix, runs, options);
+    figures
+        .par_iter()
+        .map(|f| draw_figure(f, options.max_points).map(|()| f.path.clone()))
+        .collect()
+}
+
+/// The figures of [`plot_scenario_with`], in its order.
+fn scenario_figures<'a>(
+    dir: &Path,
+    title_prefix: &str,
+    runs: &[(&'a str, &'a Trajectory)],
+    options: &PlotOptions,
+) -> Vec<Figure<'a>> {
+    let end = runs
+        .iter()
+        .filter_map(|(_, t)| t.rows.last().map(|r| r.t))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let settled = (end > options.settle_time).then_some((options.settle_time, end));
+    let whole = PlotOptions {
+        window: None,
+        ..*options
+    };
+    let after = PlotOptions {
+        window: settled,
+        ..*options
+    };
+    let settled_title = format!("{title_prefix}, t ≥ {} s", options.settle_time);
+    let varying = |quantity| -> Vec<Curve<'a>> {
+        curves(runs)
+            .into_iter()
+            .filter(|c| varies(c.trajectory, quantity))
+            .collect()
+    };
+    let mut figures = vec![panel_figure(
+        dir.join("tracking_error.png"),
+        title_prefix,
+        curves(runs),
+        Quantity::Error,
+        &whole,
+    )];
+    if settled.is_some() {
+        figures.push(panel_figure(
+            dir.join("tracking_error_settled.png"),
+            &settled_title,
+            curves(runs),
+            Quantity::Error,
+            &after,
+        ));
+    }
+    for (file, quantity) in [
+        ("gamma.png", Quantity::Gamma),
+        ("alpha.png", Quantity::Alpha),
+    ] {
+        let subset = varying(quantity);
+        if !subset.is_empty() {
+            figures.push(panel_figure(
+                dir.join(file),
+                title_prefix,
+                subset,
+                quantity,
+                &whole,
+            ));
+        }
+    }
+    for (file, quantity) in [("forces.png", Quantity::Force), ("legs.png", Quantity::Leg)] {
+        figures.push(panel_figure(
+            dir.join(file),
+            title_prefix,
+            curves(runs),
+            quantity,
+            &whole,
+        ));
+    }
+    figures.push(channel_figure(
+        dir.join("tracking_error_theta.png"),
+        title_prefix,
+        curves(runs),
+        Quantity::Error,
+        4,
+        &whole,
+    ));
+    if settled.is_some() {
+        figures.push(channel_figure(
+            dir.join("tracking_error_theta_settled.png"),
+            &settled_title,
+            curves(runs),
+            Quantity::Error,
+            4,
+            &after,
+        ));
+    }
+    figures
+}
+
+fn force_limit(quantity: Quantity, options: &PlotOptions) -> Option<f64> {
+    matches!(quantity, Quantity::Force | Quantity::ForceCommand).then_some(options.force_limit)
+}
+
+fn panel_figure<'a>(
+    path: PathBuf,
+    title_prefix: &str,
+    curves: Vec<Curve<'a>>,
+    quantity: Quantity,
+    options: &PlotOptions,
+) -> Figure<'a> {
+    Figure {
+        path,
+        title: format!("{title_prefix} — {}", quantity.title()),
+        quantity,
+        indices: (0..6).collect(),
+        curves,
+        limit: force_limit(quantity, options),
+        window: options.window,
+        size: (options.width, options.height),
+        stroke: 1,
+    }
+}
+
+fn channel_figure<'a>(
+    path: PathBuf,
+    title_prefix: &str,
+    curves: Vec<Curve<'a>>,
+    quantity: Quantity,
+    index: usize,
+    options: &PlotOptions,
+) -> Figure<'a> {
+    let what = if quantity.per_actuator() {
+        format!("{}, actuator {}", quantity.title(), index + 1)
+    } else {
+        format!("{}, channel {}", quantity.title(), SYMBOLS[index])
+    };
+    Figure {
+        path,
+        title: format!("{title_prefix} — {what}"),
+        quantity,
+        indices: vec![index],
+        curves,
+        limit: force_limit(quantity, options),
+        window: options.window,
+        size: (options.channel_width, options.channel_height),
+        stroke: 2,
+    }
+}
+
+/// Writes one larger single-panel figure of `quantity` for channel/actuator `index`
+/// (0-based) with all runs overlaid, e.g. `e_θ` for the README; returns `path`.
+pub fn plot_channel(
+    path: &Path,
+    title_prefix: &str,
+    runs: &[(&str, &Trajectory)],
+    quantity: Quantity,
+    index: usize,
+    options: &PlotOptions,
+) -> Result<PathBuf, FigureError> {
+    check_runs(runs)?;
+    options.validate()?;
+    if index >= 6 {
+        return Err(FigureError::IndexOutOfRange { index });
+    }
+    let figure = channel_figure(
+        path.to_path_buf(),
+        title_prefix,
+        curves(runs),
+        quantity,
+        index,
+        options,
+    );
+    draw_figure(&figure, options.max_points)?;
+    Ok(figure.path)
+}
+
+/// Writes a 2×3 figure of `quantity` (one panel per channel or actuator) with all runs
+/// overlaid; returns `path`.
+pub fn plot_panels(
+    path: &Path,
+    title_prefix: &str,
+    runs: &[(&str, &Trajectory)],
+    quantity: Quantity,
+    options: &PlotOptions,
+) -> Result<PathBuf, FigureError> {
+    check_runs(runs)?;
+    options.validate()?;
+    let figure = panel_figure(
+        path.to_path_buf(),
+        title_prefix,
+        curves(runs),
+        quantity,
+        options,
+    );
+    draw_figure(&figure, options.max_points)?;
+    Ok(figure.path)
+}
+
+/// Writes the figures of one `stewart simulate` run into `dir`: [`plot_scenario`] with the
+/// title `run` and the run named `controller`. A run without rows has no figures.
+pub fn plot_run(dir: &Path, result: &RunResult) -> Result<Vec<PathBuf>, FigureError> {
+    if result.trajectory.rows.is_empty() {
+        return Ok(Vec::new());
+    }
+    plot_scenario(dir, "run", &[("controller", &result.trajectory)])
+}
+
+/// Writes the figures of every scenario of `exp` into `out/<scenario>/`, scenarios in
+/// parallel, from `results` (one per run, in experiment order). Runs without rows are left
+/// out; a scenario with none has no figures. Returns the files written, scenario by scenario.
+pub fn plot_experiment(
+    out: &Path,
+    exp: &Experiment,
+    results: &[RunResult],
+) -> Result<Vec<PathBuf>, FigureError> {
+    if results.len() != exp.runs.len() {
+        return Err(FigureError::InvalidOption {
+            option: "results",
+            reason: format!(
+                "{} results for an experiment of {} runs",
+                results.len(),
+                exp.runs.len()
+            ),
+        });
+    }
+    let per_scenario: Vec<Result<Vec<PathBuf>, FigureError>> = exp
+        .scenarios
+        .par_iter()
+        .map(|scenario| {
+            let runs: Vec<(&str, &Trajectory)> = exp
+                .runs
+                .iter()
+                .zip(results)
+                .filter(|(r, res)| &r.scenario == scenario && !res.trajectory.rows.is_empty())
+                .map(|(r, res)| (r.controller.as_str(), &res.trajectory))
+                .collect();
+            if runs.is_empty() {
+                return Ok(Vec::new());
+            }
+            plot_scenario(&out.join(scenario), scenario, &runs)
+        })
+        .collect();
+    let mut files = Vec::new();
+    for f in per_scenario {
+        files.extend(f?);
+    }
+    Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_carry_si_units() {
+        assert_eq!(Quantity::Error.label(4), "e_θ [rad]");
+        assert_eq!(Quantity::Error.label(0), "e_x [m]");
+        assert_eq!(Quantity::Force.label(2), "τ_3 [N]");
+        assert_eq!(Quantity::Leg.label(5), "l_6 [m]");
+        assert_eq!(Quantity::Gamma.label(3), "Γ_φ [1/s]");
+    }
+}

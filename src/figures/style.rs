@@ -1,0 +1,146 @@
+//! The look shared by every figure: font, palette, grid-line colours, text sizes and
+//! figure sizes. A figure takes its style from here, never from its own literals.
+
+use plotters::style::{RGBAColor, RGBColor};
+
+/// Font family; plotters' ttf backend resolves it through fontconfig (DejaVu Sans).
+pub const FONT: &str = "sans-serif";
+
+/// Figure background.
+pub const BACKGROUND: RGBColor = RGBColor(255, 255, 255);
+
+/// Text of labels drawn inside a chart.
+pub const TEXT: RGBColor = RGBColor(0, 0, 0);
+
+/// Series colours (Tableau 10), assigned by a series' position in the input.
+pub const PALETTE: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+/// The colour of the `k`-th series (the palette repeats after ten).
+pub fn series_colour(k: usize) -> RGBColor {
+    PALETTE[k % PALETTE.len()]
+}
+
+/// Colour of reference lines such as the actuator force limit.
+pub const LIMIT_COLOUR: RGBColor = RGBColor(60, 60, 60);
+
+/// Minor grid lines of 2-D charts.
+pub const MESH_LIGHT: RGBColor = RGBColor(235, 235, 235);
+
+/// Major grid lines of 2-D charts.
+pub const MESH_BOLD: RGBColor = RGBColor(205, 205, 205);
+
+/// Grid lines on the panes of 3-D charts (black at 12 % opacity).
+pub const MESH_3D: RGBAColor = RGBAColor(0, 0, 0, 0.12);
+
+/// Contour lines drawn over a heat map (white at 90 % opacity).
+pub const CONTOUR: RGBAColor = RGBAColor(255, 255, 255, 0.9);
+
+/// Opacity of the faces of a 3-D surface.
+pub const SURFACE_FACE_OPACITY: f64 = 0.95;
+
+/// Text sizes of one figure, px.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TextSizes {
+    /// The figure's title.
+    pub title: u32,
+    /// Axis descriptions (and legend entries).
+    pub axis: u32,
+    /// Tick labels.
+    pub tick: u32,
+}
+
+/// Text sizes of a closed-loop figure `width` px wide; `single` = one panel, not 2×3.
+pub fn closed_loop_text(width: u32, single: bool) -> TextSizes {
+    let (title, axis) = match (width >= 1200, single) {
+        (true, true) => (34, 22),
+        (true, false) => (30, 18),
+        (false, _) => (20, 13),
+    };
+    TextSizes {
+        title,
+        axis,
+        tick: axis - 2,
+    }
+}
+
+/// Text sizes of the control-surface figure.
+pub const SURFACE_TEXT: TextSizes = TextSizes {
+    title: 26,
+    axis: 20,
+    tick: 14,
+};
+
+/// Text sizes of the convergence figure.
+pub const CONVERGENCE_TEXT: TextSizes = TextSizes {
+    title: 24,
+    axis: 18,
+    tick: 16,
+};
+
+/// Size of the control-surface figure (3-D surface, heat map, colour bar), px.
+pub const SURFACE_SIZE: (u32, u32) = (1500, 640);
+
+/// Size of the convergence figure, px.
+pub const CONVERGENCE_SIZE: (u32, u32) = (1000, 640);
+
+/// Anchors of the colour scale of surfaces (matplotlib's viridis: blue–green–yellow,
+/// perceptually ordered).
+const SCALE_ANCHORS: [(u8, u8, u8); 6] = [
+    (68, 1, 84),
+    (65, 68, 135),
+    (42, 120, 142),
+    (34, 168, 132),
+    (122, 209, 81),
+    (253, 231, 37),
+];
+
+/// The colour of `v` on the scale from `lo` to `hi` (clamped; the middle colour when the
+/// range is empty).
+pub fn scale_colour(v: f64, lo: f64, hi: f64) -> RGBColor {
+    let t = if hi > lo {
+        ((v - lo) / (hi - lo)).clamp(0.0, 1.0)
+    } else {
+        0.5
+    };
+    let f = t * (SCALE_ANCHORS.len() - 1) as f64;
+    let k = (f.floor() as usize).min(SCALE_ANCHORS.len() - 2);
+    let u = f - k as f64;
+    let mix = |a: u8, b: u8| (a as f64 + u * (b as f64 - a as f64)).round() as u8;
+    let (a, b) = (SCALE_ANCHORS[k], SCALE_ANCHORS[k + 1]);
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scale_runs_through_its_anchors() {
+        assert_eq!(scale_colour(0.0, 0.0, 5.0), RGBColor(68, 1, 84));
+        assert_eq!(scale_colour(2.0, 0.0, 5.0), RGBColor(42, 120, 142));
+        assert_eq!(scale_colour(5.0, 0.0, 5.0), RGBColor(253, 231, 37));
+        // Halfway between anchors 0 and 1: (68+65)/2 = 66.5 → 67, (1+68)/2 = 34.5 → 35.
+        assert_eq!(scale_colour(0.5, 0.0, 5.0), RGBColor(67, 35, 110));
+        assert_eq!(scale_colour(-9.0, 0.0, 5.0), scale_colour(0.0, 0.0, 5.0));
+        assert_eq!(scale_colour(1.0, 1.0, 1.0), scale_colour(2.5, 0.0, 5.0));
+    }
+
+    #[test]
+    fn palette_repeats_and_text_shrinks_with_the_figure() {
+        assert_eq!(series_colour(0), series_colour(10));
+        assert_eq!(closed_loop_text(1600, true).title, 34);
+        assert_eq!(closed_loop_text(1600, false).tick, 16);
+        assert_eq!(closed_loop_text(800, true).axis, 13);
+    }
+}
