@@ -6,10 +6,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
-use stewart::figures::convergence::write_tuning_figures;
+use stewart::figures::convergence::{TuningFigures, write_tuning_figures};
 use stewart_runtime::tune::{
-    DEFAULT_MAX_EVALUATIONS, ScenarioChoice, StartPoint, TuneOptions, TuneSetup, format_tables,
-    tune, write_results,
+    DEFAULT_MAX_EVALUATIONS, ScenarioChoice, StartPoint, TuneFiles, TuneOptions, TuneOutcome,
+    TuneSetup, format_tables, tune, write_results,
 };
 use stewart_tuning::{IterationRecord, Polling, System};
 
@@ -111,7 +111,13 @@ pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
     let files = write_results(&outcome, &args.out).context("writing results")?;
     let figures = write_tuning_figures(&outcome, &args.out).context("writing figures")?;
 
-    print!("{}", format_tables(&outcome));
+    print_report(&outcome, &files, &figures);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Prints the tables, the costs and the files written.
+fn print_report(outcome: &TuneOutcome, files: &TuneFiles, figures: &TuningFigures) {
+    print!("{}", format_tables(outcome));
     let r = &outcome.result;
     println!(
         "J on {}: start {:.6} -> tuned {:.6} ({:+.2} %)",
@@ -148,5 +154,4 @@ pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
         files.summary.display(),
         figures.surfaces.len()
     );
-    Ok(ExitCode::SUCCESS)
 }

@@ -114,9 +114,12 @@ pub fn plot_convergence(
         .build_cartesian_2d(0.0..last, lo..hi)
         .map_err(err)?;
     let x_fmt = |v: &f64| format!("{v:.0}");
+    // At most one tick per iteration, so no two ticks round to the same label.
+    let x_ticks = (last as usize + 1).min(11);
     chart
         .configure_mesh()
         .x_desc("iteration")
+        .x_labels(x_ticks)
         .x_label_formatter(&x_fmt)
         .y_desc("best cost J")
         .label_style((FONT, text.tick))

@@ -280,48 +280,48 @@ fn scenario_figures<'a>(
         .iter()
         .filter_map(|(_, t)| t.rows.last().map(|r| r.t))
         .fold(f64::NEG_INFINITY, f64::max);
-    let settled = (end > options.settle_time).then_some((options.settle_time, end));
+    let settled = (end > options.settle_time).then(|| {
+        let title = format!("{title_prefix}, t ≥ {} s", options.settle_time);
+        let after = PlotOptions {
+            window: Some((options.settle_time, end)),
+            ..*options
+        };
+        (title, after)
+    });
     let whole = PlotOptions {
         window: None,
         ..*options
     };
-    let after = PlotOptions {
-        window: settled,
-        ..*options
+    let error_panels = |file: &str, title: &str, opts: &PlotOptions| {
+        panel_figure(dir.join(file), title, curves(runs), Quantity::Error, opts)
     };
-    let settled_title = format!("{title_prefix}, t ≥ {} s", options.settle_time);
-    let varying = |quantity| -> Vec<Curve<'a>> {
-        curves(runs)
-            .into_iter()
-            .filter(|c| varies(c.trajectory, quantity))
-            .collect()
-    };
-    let mut figures = vec![panel_figure(
-        dir.join("tracking_error.png"),
-        title_prefix,
-        curves(runs),
-        Quantity::Error,
-        &whole,
-    )];
-    if settled.is_some() {
-        figures.push(panel_figure(
-            dir.join("tracking_error_settled.png"),
-            &settled_title,
+    let theta = |file: &str, title: &str, opts: &PlotOptions| {
+        channel_figure(
+            dir.join(file),
+            title,
             curves(runs),
             Quantity::Error,
-            &after,
-        ));
+            4,
+            opts,
+        )
+    };
+    let mut figures = vec![error_panels("tracking_error.png", title_prefix, &whole)];
+    if let Some((title, after)) = &settled {
+        figures.push(error_panels("tracking_error_settled.png", title, after));
     }
     for (file, quantity) in [
         ("gamma.png", Quantity::Gamma),
         ("alpha.png", Quantity::Alpha),
     ] {
-        let subset = varying(quantity);
-        if !subset.is_empty() {
+        let varying: Vec<Curve<'a>> = curves(runs)
+            .into_iter()
+            .filter(|c| varies(c.trajectory, quantity))
+            .collect();
+        if !varying.is_empty() {
             figures.push(panel_figure(
                 dir.join(file),
                 title_prefix,
-                subset,
+                varying,
                 quantity,
                 &whole,
             ));
@@ -336,23 +336,9 @@ fn scenario_figures<'a>(
             &whole,
         ));
     }
-    figures.push(channel_figure(
-        dir.join("tracking_error_theta.png"),
-        title_prefix,
-        curves(runs),
-        Quantity::Error,
-        4,
-        &whole,
-    ));
-    if settled.is_some() {
-        figures.push(channel_figure(
-            dir.join("tracking_error_theta_settled.png"),
-            &settled_title,
-            curves(runs),
-            Quantity::Error,
-            4,
-            &after,
-        ));
+    figures.push(theta("tracking_error_theta.png", title_prefix, &whole));
+    if let Some((title, after)) = &settled {
+        figures.push(theta("tracking_error_theta_settled.png", title, after));
     }
     figures
 }
