@@ -1,7 +1,8 @@
 //! stewart: fuzzy-enhanced sliding mode control of a Stewart-Gough platform.
 //!
-//! This facade re-exports the workspace crates and holds the figures of the command line
-//! ([`figures`]).
+//! This facade re-exports the workspace crates and holds the application: the command line
+//! as a library ([`cli`], so user binaries get every subcommand for their own components)
+//! and the figures it draws ([`figures`]).
 
 pub use stewart_dynamics as dynamics;
 pub use stewart_fuzzy as fuzzy;
@@ -10,4 +11,5 @@ pub use stewart_runtime as runtime;
 pub use stewart_smc as smc;
 pub use stewart_tuning as tuning;
 
+pub mod cli;
 pub mod figures;

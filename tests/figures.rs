@@ -337,16 +337,14 @@ fn surface_files_hold_the_sampled_grid_and_bad_systems_are_refused() {
 
     let too_big = surface_grid(&g, MAX_GRID_POINTS + 1, 0, 1, 0).unwrap_err();
     assert!(matches!(too_big, FigureError::Surface { .. }), "{too_big}");
-    // An output range too wide for f64 arithmetic is refused, not drawn (or spun on).
+    // An output range too wide for f64 arithmetic is refused when the file is read, with its
+    // line, so no surface is ever drawn (or spun on) for it.
     let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/fis/paper_gamma.fis");
     let text = std::fs::read_to_string(file).unwrap();
     assert!(text.contains("Range=[10 90]"));
-    let wide = Fis::from_fis_str(&text.replace("Range=[10 90]", "Range=[-1e308 1e308]")).unwrap();
-    let e = write_surface(&wide, 5, &out_dir("wide")).unwrap_err();
-    assert_eq!(
-        e.to_string(),
-        "control surface of 'gamma': the output range [-1e308, 1e308] has no finite width"
-    );
+    let wide =
+        Fis::from_fis_str(&text.replace("Range=[10 90]", "Range=[-1e308 1e308]")).unwrap_err();
+    assert!(wide.to_string().contains("exceeds the limit"), "{wide}");
 }
 
 #[test]

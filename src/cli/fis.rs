@@ -325,7 +325,7 @@ fn write_show(out: &mut impl Write, fis: &Fis) -> std::io::Result<()> {
 
 fn surface(a: SurfaceArgs) -> anyhow::Result<ExitCode> {
     let fis = a.defuzz.apply(read(&a.file)?)?;
-    let files = stewart::figures::surface::write_surface(&fis, a.grid, &a.out)?;
+    let files = crate::figures::surface::write_surface(&fis, a.grid, &a.out)?;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     for f in files {

@@ -1,5 +1,6 @@
 //! `stewart ik` and `stewart fk`: kinematics of the SPEC §2 platform from the command line.
 
+use crate::cli::outln;
 use anyhow::Context;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -89,11 +90,11 @@ pub fn run_ik(args: IkArgs) -> anyhow::Result<ExitCode> {
     let condition = condition_number(&jacobian);
     if args.json {
         // Keys in the documented order: {"legs":[...],"condition":c}.
-        println!(
+        outln!(
             "{{\"legs\":{},\"condition\":{}}}",
             serde_json::to_string(legs.lengths.as_slice())?,
             serde_json::to_string(&condition)?
-        );
+        )?;
         return Ok(ExitCode::SUCCESS);
     }
     let pose: Vec<String> = CHANNELS
@@ -101,20 +102,21 @@ pub fn run_ik(args: IkArgs) -> anyhow::Result<ExitCode> {
         .zip(args.pose)
         .map(|(name, v)| format!("{name}={v}"))
         .collect();
-    println!("pose: {}", pose.join(" "));
-    println!("leg  length_m          stroke");
+    outln!("pose: {}", pose.join(" "))?;
+    outln!("leg  length_m          stroke")?;
     let within = stroke.within(&legs.lengths);
     for (i, (length, inside)) in legs.lengths.iter().zip(within).enumerate() {
         let status = if inside { "ok" } else { "OUT" };
-        println!("{:<4} {length:<17.15} {status}", i + 1);
+        outln!("{:<4} {length:<17.15} {status}", i + 1)?;
     }
-    println!("condition number: {condition:.6}");
+    outln!("condition number: {condition:.6}")?;
     match stroke.check(&legs.lengths) {
-        Ok(()) => println!(
+        Ok(()) => outln!(
             "stroke check: ok (all legs within [{}, {}] m)",
-            stroke.min, stroke.max
-        ),
-        Err(e) => println!("stroke check: FAILED ({e})"),
+            stroke.min,
+            stroke.max
+        )?,
+        Err(e) => outln!("stroke check: FAILED ({e})")?,
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -130,21 +132,22 @@ pub fn run_fk(args: FkArgs) -> anyhow::Result<ExitCode> {
     let solution = geometry.forward(&Vector6::from(args.legs), &guess, &opts)?;
     if args.json {
         // Keys in the documented order: {"pose":[...],"iterations":n,"residual":r}.
-        println!(
+        outln!(
             "{{\"pose\":{},\"iterations\":{},\"residual\":{}}}",
             serde_json::to_string(solution.q.as_slice())?,
             solution.iterations,
             serde_json::to_string(&solution.residual)?
-        );
+        )?;
         return Ok(ExitCode::SUCCESS);
     }
     for (name, v) in CHANNELS.iter().zip(solution.q.iter()) {
-        println!("{name:<6} {v:.15}");
+        outln!("{name:<6} {v:.15}")?;
     }
-    println!(
+    outln!(
         "converged in {} iterations, residual {:e} m",
-        solution.iterations, solution.residual
-    );
+        solution.iterations,
+        solution.residual
+    )?;
     Ok(ExitCode::SUCCESS)
 }
 

@@ -1,7 +1,120 @@
-//! One module per family of subcommands.
+//! The stock `stewart` command line as a library: [`main`] parses the process's arguments,
+//! runs the subcommand and returns its exit code.
+//!
+//! A binary that links crates registering their own components (typetag) and calls
+//! [`main`] gets every subcommand for them, e.g. `examples/custom-controller`'s
+//! `stewart-custom`:
+//!
+//! ```no_run
+//! fn main() -> std::process::ExitCode {
+//!     stewart::cli::main()
+//! }
+//! ```
+//!
+//! `deploy` starts its plant and controller children from the running executable, so they
+//! know the same components.
+//!
+//! One module per family of subcommands. Output policy: a reader that stops early (a closed
+//! pipe, e.g. `stewart fis show F | head -1`) ends the command quietly with exit 0.
 
 pub mod fis;
 pub mod kinematics;
 pub mod process;
 pub mod sim;
 pub mod tune;
+
+use clap::{Parser, Subcommand};
+use std::ffi::OsString;
+use std::process::ExitCode;
+
+/// Fuzzy-enhanced sliding mode control of a 6-DoF Stewart-Gough platform.
+#[derive(Parser)]
+#[command(name = "stewart", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Inverse kinematics: leg lengths, Jacobian condition number and stroke check of a pose.
+    Ik(kinematics::IkArgs),
+    /// Forward kinematics: the pose that has the given leg lengths (Newton-Raphson).
+    Fk(kinematics::FkArgs),
+    /// Fuzzy inference systems: evaluate, show, plot and export MATLAB .fis files.
+    #[command(subcommand)]
+    Fis(fis::FisCommand),
+    /// One closed-loop run of a config; writes DIR/trajectory.csv and figures.
+    Simulate(sim::SimulateArgs),
+    /// A matrix of scenarios x controllers from a config, run in parallel.
+    Experiment(sim::ExperimentArgs),
+    /// The paper's experiment: 4 controllers x 2 disturbance scenarios, figures and metrics.
+    Paper(sim::PaperArgs),
+    /// Tune the rule consequents of the alpha and/or Gamma systems by pattern search.
+    Tune(tune::TuneArgs),
+    /// Run the plant as a process that talks to a controller over iceoryx2.
+    Plant(process::PlantArgs),
+    /// Run the controller as a process that talks to a plant over iceoryx2.
+    Controller(process::ControllerArgs),
+    /// Start plant and controller processes, supervise them and summarise the run.
+    Deploy(process::DeployArgs),
+}
+
+/// Runs the command line on the process's own arguments.
+pub fn main() -> ExitCode {
+    main_from(std::env::args_os())
+}
+
+/// Runs the command line on `args` (the first is the program name).
+pub fn main_from<I, T>(args: I) -> ExitCode
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            // Help and version go to stdout (exit 0), usage errors to stderr (exit 2).
+            let _ = e.print();
+            return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+        }
+    };
+    let result = match cli.command {
+        Command::Ik(args) => kinematics::run_ik(args),
+        Command::Fk(args) => kinematics::run_fk(args),
+        Command::Fis(cmd) => fis::run(cmd),
+        Command::Simulate(args) => sim::run_simulate(args),
+        Command::Experiment(args) => sim::run_experiment_cmd(args),
+        Command::Paper(args) => sim::run_paper(args),
+        Command::Tune(args) => tune::run(args),
+        Command::Plant(args) => process::run_plant(args),
+        Command::Controller(args) => process::run_controller(args),
+        Command::Deploy(args) => process::run_deploy(args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(err) if is_broken_pipe(&err) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// True if the error comes from writing to a reader that went away.
+fn is_broken_pipe(err: &anyhow::Error) -> bool {
+    err.chain().any(|cause| {
+        cause
+            .downcast_ref::<std::io::Error>()
+            .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+/// `println!` that returns an error instead of panicking when stdout is closed.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*)
+    }};
+}
+pub(crate) use outln;

@@ -1,5 +1,6 @@
 //! `stewart plant`, `stewart controller` and `stewart deploy`: the processes of SPEC §7.
 
+use crate::cli::outln;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use std::path::{Path, PathBuf};
@@ -186,18 +187,18 @@ pub fn run_plant(args: PlantArgs) -> anyhow::Result<ExitCode> {
             report.cleaned
         );
     }
-    println!(
+    outln!(
         "plant: {} of {} steps -> {}",
         report.rows,
         report.steps,
         report.log.display()
-    );
+    )?;
     if let Some(stats) = &report.realtime {
-        println!("{}", stats.summary());
-        println!(
+        outln!("{}", stats.summary())?;
+        outln!(
             "plant: statistics -> {}",
             args.out.join("latency.csv").display()
-        );
+        )?;
     }
     Ok(match report.interrupted {
         Some(sig) => {
@@ -224,27 +225,28 @@ pub fn run_controller(args: ControllerArgs) -> anyhow::Result<ExitCode> {
     })
 }
 
-fn print_summary(out: &Path, report: &stewart_runtime::ipc::DeployReport) {
-    println!("deploy summary:");
-    println!("  plant:      {}", describe(&report.plant));
-    println!("  controller: {}", describe(&report.controller));
-    println!("  restarts:   {}", report.restarts);
+fn print_summary(out: &Path, report: &stewart_runtime::ipc::DeployReport) -> std::io::Result<()> {
+    outln!("deploy summary:")?;
+    outln!("  plant:      {}", describe(&report.plant))?;
+    outln!("  controller: {}", describe(&report.controller))?;
+    outln!("  restarts:   {}", report.restarts)?;
     if report.controller_failed {
-        println!("  the controller failed and was not restarted");
+        outln!("  the controller failed and was not restarted")?;
     }
     if let Some(sig) = report.interrupted {
-        println!("  stopped by signal {sig}");
+        outln!("  stopped by signal {sig}")?;
     }
-    println!("  log:        {}", out.join("trajectory.csv").display());
+    outln!("  log:        {}", out.join("trajectory.csv").display())?;
     if let Some(rows) = read_latency_csv(out) {
-        println!(
+        outln!(
             "  realtime statistics ({}):",
             out.join("latency.csv").display()
-        );
+        )?;
         for (metric, value) in rows {
-            println!("    {metric:<18} {value}");
+            outln!("    {metric:<18} {value}")?;
         }
     }
+    Ok(())
 }
 
 /// Runs plant and controller under supervision.
@@ -261,7 +263,7 @@ pub fn run_deploy(args: DeployArgs) -> anyhow::Result<ExitCode> {
         },
     };
     let report = stewart_runtime::ipc::deploy(&plan, &settings)?;
-    print_summary(&args.out, &report);
+    print_summary(&args.out, &report)?;
     Ok(if report.success() {
         ExitCode::SUCCESS
     } else if report.interrupted.is_some() {

@@ -1,11 +1,12 @@
 //! `stewart simulate`, `stewart experiment` and `stewart paper`.
 
+use crate::cli::outln;
+use crate::figures::closed_loop::{plot_experiment, plot_run};
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use stewart::figures::closed_loop::{plot_experiment, plot_run};
 use stewart_runtime::config::RunConfig;
 use stewart_runtime::execute::{ExperimentReport, run_experiment, simulate_to_dir};
 use stewart_runtime::experiment::Experiment;
@@ -74,9 +75,9 @@ pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
         simulate_to_dir(&cfg, &args.out, &|n| bar.inc(n)).context("simulation")?;
     bar.finish_and_clear();
     let figures = plot_run(&args.out, &result).context("figures")?;
-    println!("{}", table.to_terminal());
-    println!("log: {}", result.log.display());
-    println!("figures: {}", figures.len());
+    outln!("{}", table.to_terminal())?;
+    outln!("log: {}", result.log.display())?;
+    outln!("figures: {}", figures.len())?;
     if let Some(e) = result.error {
         eprintln!(
             "partial run (log kept, marked in {}): {e}",
@@ -97,14 +98,14 @@ fn run_and_report(mut exp: Experiment, select: &Selection, out: &Path) -> anyhow
     let report: ExperimentReport = run_experiment(&exp, out, &|n| bar.inc(n))?;
     bar.finish_and_clear();
     let figures = plot_experiment(out, &exp, &report.runs).context("figures")?;
-    println!("{}", report.table.to_terminal());
-    println!(
+    outln!("{}", report.table.to_terminal())?;
+    outln!(
         "wrote {} runs, {} figures, {} and {}",
         exp.runs.len(),
         figures.len(),
         out.join("metrics.md").display(),
         out.join("metrics.csv").display()
-    );
+    )?;
     if report.partial.is_empty() {
         return Ok(ExitCode::SUCCESS);
     }

@@ -1,12 +1,13 @@
 //! `stewart tune`: rule-consequent tuning of the α and/or Γ systems by pattern search.
 
+use crate::cli::outln;
+use crate::figures::convergence::{TuningFigures, write_tuning_figures};
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
-use stewart::figures::convergence::{TuningFigures, write_tuning_figures};
 use stewart_runtime::tune::{
     DEFAULT_MAX_EVALUATIONS, ScenarioChoice, StartPoint, TuneFiles, TuneOptions, TuneOutcome,
     TuneSetup, format_tables, tune, write_results,
@@ -111,47 +112,55 @@ pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
     let files = write_results(&outcome, &args.out).context("writing results")?;
     let figures = write_tuning_figures(&outcome, &args.out).context("writing figures")?;
 
-    print_report(&outcome, &files, &figures);
+    print_report(&outcome, &files, &figures)?;
     Ok(ExitCode::SUCCESS)
 }
 
 /// Prints the tables, the costs and the files written.
-fn print_report(outcome: &TuneOutcome, files: &TuneFiles, figures: &TuningFigures) {
-    print!("{}", format_tables(outcome));
+fn print_report(
+    outcome: &TuneOutcome,
+    files: &TuneFiles,
+    figures: &TuningFigures,
+) -> std::io::Result<()> {
+    {
+        use std::io::Write as _;
+        write!(std::io::stdout().lock(), "{}", format_tables(outcome))?;
+    }
     let r = &outcome.result;
-    println!(
+    outln!(
         "J on {}: start {:.6} -> tuned {:.6} ({:+.2} %)",
         outcome.scenarios.join(" + "),
         outcome.start_cost,
         r.best_cost,
         100.0 * (r.best_cost / outcome.start_cost - 1.0)
-    );
-    println!(
+    )?;
+    outln!(
         "{} evaluations, {} iterations in {:.2} s ({:.1} evaluations/s); stopped: {}",
         r.evaluations,
         r.iterations,
         r.elapsed.as_secs_f64(),
         outcome.evaluations_per_second(),
         r.stop_reason.describe()
-    );
+    )?;
     for s in &outcome.per_scenario {
-        println!(
+        outln!(
             "  {:<12} {:<10} J start {:.6}  tuned {:.6}",
             s.scenario,
             if s.tuned_on { "(tuned)" } else { "(check)" },
             s.start_cost,
             s.tuned_cost
-        );
+        )?;
     }
     for f in &files.fis {
-        println!("wrote {}", f.display());
+        outln!("wrote {}", f.display())?;
     }
-    println!(
+    outln!(
         "wrote {}, {}, {}, {} and {} surface files",
         files.table.display(),
         files.history.display(),
         figures.convergence.display(),
         files.summary.display(),
         figures.surfaces.len()
-    );
+    )?;
+    Ok(())
 }

@@ -88,3 +88,7 @@ impl ControllerConfig for PdGravityConfig {
         }))
     }
 }
+
+/// Call once from a binary's `main` so the linker keeps this crate, and with it the
+/// `pd_gravity` registration (typetag collects registrations of linked crates only).
+pub fn link() {}
