@@ -1,4 +1,4 @@
-//! Rule-consequent tuning against the closed loop (issue 5): the objective x ∈ {1..5}^25/50 →
+//! Rule-consequent tuning against the closed loop: the objective x ∈ {1..5}^25/50 →
 //! rule tables → one closed-loop run per scenario → J summed over the scenarios, the search
 //! around it, and the result files of `stewart tune`.
 //!
@@ -8,10 +8,11 @@
 //! exactly the J that `stewart paper` reports for the same controller. A candidate whose run
 //! fails or produces non-finite values costs +∞.
 //!
-//! Each candidate is built the way an experiment builds a run: the controller template's
-//! `[controller.scheduler]` with `alpha_table` / `gamma_table` set to the candidate's indices,
-//! then [`RunConfig::from_table`] → [`build_parts`] → [`run_loop`] into an accumulator (no
-//! log, no stored rows).
+//! Each candidate is built from typed configs, never by editing TOML: every scenario's
+//! [`RunConfig`] is parsed and validated once, when the objective is made, and a candidate is
+//! the template's [`SlidingModeConfig`] with a [`FuzzySchedulerConfig`] that holds the
+//! candidate's tables; [`Run::with_controller`] builds it once and [`run_loop`] runs it into
+//! an accumulator (no log, no stored rows).
 //!
 //! Early abort: J only grows along a run, so a candidate is stopped as soon as its partial J
 //! exceeds the cost of the current point (the search's incumbent, fixed during a poll); it
@@ -31,9 +32,10 @@ use stewart_tuning::{
     Start, System, TuningError, sanitize_cost, write_history_csv,
 };
 
+use crate::component::{Component, ControllerConfig};
 use crate::component::{from_table, parse_toml};
 use crate::config::RunConfig;
-use crate::controller::FuzzySchedulerConfig;
+use crate::controller::{FuzzySchedulerConfig, SlidingModeConfig, TableSpec};
 use crate::experiment::Experiment;
 use crate::sim::{Run, run_loop};
 use crate::{ConfigError, RuntimeError};
@@ -324,22 +326,75 @@ impl TuneSetup {
         if scenarios.is_empty() {
             return Err(ConfigError::new("scenario", "the config has no scenarios").into());
         }
+        let problem = RuleConsequentProblem::new(system);
+        // The scenarios' configs are parsed with the all-M candidate, whose controller is
+        // then replaced per candidate.
+        let all_m = controller_table_of(&self.controller, &problem.start_tables(Start::AllMedium));
+        let template = typed_template(&all_m)?;
+        let mut configs = Vec::with_capacity(scenarios.len());
+        for s in &scenarios {
+            let table = run_table_of(&self.shared, s, all_m.clone());
+            configs.push(RunConfig::from_table(table, &self.base_dir)?);
+        }
         let objective = ClosedLoopObjective {
-            problem: RuleConsequentProblem::new(system),
+            problem,
             scenarios,
             shared: self.shared.clone(),
             controller: self.controller.clone(),
             scheduler: self.scheduler.clone(),
-            base_dir: self.base_dir.clone(),
+            configs,
+            template,
             threshold: AtomicU64::new(f64::INFINITY.to_bits()),
         };
-        // Validate the template once, with the all-M tables, so bad configs fail up front.
+        // Validate the candidates once, with the all-M tables, so bad configs fail up front.
         let tables = objective.problem.start_tables(Start::AllMedium);
-        for i in 0..objective.scenarios.len() {
-            objective.run_config(i, &tables)?;
+        let candidate = objective.candidate(&tables);
+        for cfg in &objective.configs {
+            cfg.components_with(&candidate)?;
         }
         Ok(objective)
     }
+}
+
+/// The typed `[controller]` template of tuning: a `sliding_mode` controller.
+fn typed_template(controller: &toml::Table) -> Result<SlidingModeConfig, TuneError> {
+    let mut table = controller.clone();
+    match table.remove("type").as_ref().and_then(toml::Value::as_str) {
+        Some("sliding_mode") => {}
+        other => {
+            return Err(ConfigError::new(
+                "controller.type",
+                format!(
+                    "tuning needs a `sliding_mode` controller (with a fixed or fuzzy scheduler), got {}",
+                    other.map_or("none".to_string(), |t| format!("`{t}`"))
+                ),
+            )
+            .into());
+        }
+    }
+    Ok(from_table::<SlidingModeConfig>(table).map_err(|e| e.within("controller"))?)
+}
+
+/// A `[controller]` template table with a candidate's tables in its scheduler.
+fn controller_table_of(template: &toml::Table, tables: &RuleTables) -> toml::Table {
+    let mut controller = template.clone();
+    if let Some(toml::Value::Table(s)) = controller.get_mut("scheduler") {
+        if let Some(t) = &tables.alpha {
+            s.insert("alpha_table".into(), table_value(t));
+        }
+        if let Some(t) = &tables.gamma {
+            s.insert("gamma_table".into(), table_value(t));
+        }
+    }
+    controller
+}
+
+/// The full run table of a scenario with a `[controller]` table.
+fn run_table_of(shared: &toml::Table, scenario: &Scenario, controller: toml::Table) -> toml::Table {
+    let mut run = shared.clone();
+    run.insert("disturbance".into(), scenario.disturbance.clone());
+    run.insert("controller".into(), toml::Value::Table(controller));
+    run
 }
 
 /// Removes `key` from `table` and returns it as a table.
@@ -377,12 +432,32 @@ pub struct ClosedLoopObjective {
     shared: toml::Table,
     controller: toml::Table,
     scheduler: FuzzySchedulerConfig,
-    base_dir: PathBuf,
+    /// The run config of each scenario, parsed and validated once.
+    configs: Vec<RunConfig>,
+    /// The typed `[controller]` template whose scheduler gets the candidate's tables.
+    template: SlidingModeConfig,
     /// f64 bits of the early-abort threshold (+∞ = off).
     threshold: AtomicU64,
 }
 
 impl ClosedLoopObjective {
+    /// The typed controller of a candidate: the template with a fuzzy scheduler holding the
+    /// candidate's tables (and the template's ranges, scales and defuzzification).
+    pub fn candidate(&self, tables: &RuleTables) -> Component<SlidingModeConfig> {
+        let scheduler = FuzzySchedulerConfig {
+            alpha_table: tables.alpha.map(TableSpec::Indices),
+            gamma_table: tables.gamma.map(TableSpec::Indices),
+            ..self.scheduler.clone()
+        };
+        Component(SlidingModeConfig {
+            reaching_law: self.template.reaching_law,
+            scheduler: Box::new(Component(scheduler)),
+            nominal: self.template.nominal,
+            force_limit: self.template.force_limit,
+            hold_compensation: self.template.hold_compensation,
+        })
+    }
+
     /// The rule-consequent problem (bounds, start points, vector ↔ tables).
     pub fn problem(&self) -> RuleConsequentProblem {
         self.problem
@@ -395,33 +470,13 @@ impl ClosedLoopObjective {
 
     /// The `[controller]` table of a candidate: the template with the candidate's tables.
     pub fn controller_table(&self, tables: &RuleTables) -> toml::Table {
-        let mut controller = self.controller.clone();
-        if let Some(toml::Value::Table(s)) = controller.get_mut("scheduler") {
-            if let Some(t) = &tables.alpha {
-                s.insert("alpha_table".into(), table_value(t));
-            }
-            if let Some(t) = &tables.gamma {
-                s.insert("gamma_table".into(), table_value(t));
-            }
-        }
-        controller
+        controller_table_of(&self.controller, tables)
     }
 
-    /// The full run table of scenario `index` with the candidate's controller.
+    /// The full run table of scenario `index` with a `[controller]` table (e.g. from
+    /// [`Self::controller_table`]), to write a candidate as an ordinary run config.
     pub fn run_table(&self, index: usize, controller: toml::Table) -> toml::Table {
-        let mut run = self.shared.clone();
-        run.insert(
-            "disturbance".into(),
-            self.scenarios[index].disturbance.clone(),
-        );
-        run.insert("controller".into(), toml::Value::Table(controller));
-        run
-    }
-
-    /// The validated run config of scenario `index` for a candidate.
-    pub fn run_config(&self, index: usize, tables: &RuleTables) -> Result<RunConfig, TuneError> {
-        let table = self.run_table(index, self.controller_table(tables));
-        Ok(RunConfig::from_table(table, &self.base_dir)?)
+        run_table_of(&self.shared, &self.scenarios[index], controller)
     }
 
     /// The fuzzy systems of a candidate as the runtime builds them (the config's output
@@ -451,13 +506,15 @@ impl ClosedLoopObjective {
 
     /// J of each scenario for a candidate; a failed run is reported as an error.
     pub fn scenario_costs(&self, tables: &RuleTables) -> Result<Vec<f64>, TuneError> {
-        (0..self.scenarios.len())
-            .map(|i| {
-                let cfg = self.run_config(i, tables)?;
-                run_cost(&cfg, f64::INFINITY)
-                    .map(|c| c.expect("no abort without a threshold"))
+        let candidate = self.candidate(tables);
+        self.configs
+            .iter()
+            .zip(&self.scenarios)
+            .map(|(cfg, scenario)| {
+                run_cost_with(cfg, &candidate, f64::INFINITY)
+                    .map(|c| c.unwrap_or(f64::INFINITY))
                     .map_err(|e| TuneError::Run {
-                        scenario: self.scenarios[i].name.clone(),
+                        scenario: scenario.name.clone(),
                         reason: e.to_string(),
                     })
             })
@@ -468,12 +525,10 @@ impl ClosedLoopObjective {
     /// soon as the partial sum exceeds the early-abort threshold (see the module docs).
     pub fn cost_of_tables(&self, tables: &RuleTables) -> f64 {
         let threshold = f64::from_bits(self.threshold.load(Ordering::Relaxed));
+        let candidate = self.candidate(tables);
         let mut total = 0.0;
-        for i in 0..self.scenarios.len() {
-            let Ok(cfg) = self.run_config(i, tables) else {
-                return f64::INFINITY;
-            };
-            match run_cost(&cfg, threshold - total) {
+        for cfg in &self.configs {
+            match run_cost_with(cfg, &candidate, threshold - total) {
                 Ok(Some(c)) => total += c,
                 Ok(None) | Err(_) => return f64::INFINITY,
             }
@@ -501,11 +556,24 @@ impl ClosedLoopObjective {
 /// run that stops early or produces non-finite rows. `Ok(None)` when the partial J exceeded
 /// `abort_above` (the run was stopped there).
 pub fn run_cost(cfg: &RunConfig, abort_above: f64) -> Result<Option<f64>, RuntimeError> {
+    cost_of_run(Run::build(cfg)?, abort_above)
+}
+
+/// [`run_cost`] with another controller in place of the config's `[controller]`.
+pub fn run_cost_with(
+    cfg: &RunConfig,
+    controller: &dyn ControllerConfig,
+    abort_above: f64,
+) -> Result<Option<f64>, RuntimeError> {
+    cost_of_run(Run::with_controller(cfg, controller)?, abort_above)
+}
+
+fn cost_of_run(run: Run, abort_above: f64) -> Result<Option<f64>, RuntimeError> {
     let Run {
         mut plant,
         mut controller,
         metrics: mut acc,
-    } = Run::build(cfg)?;
+    } = run;
     let mut aborted = false;
     let mut k = 0u64;
     let outcome = run_loop(&mut plant, &mut controller, |row| {
