@@ -44,11 +44,11 @@ impl SuperTwisting {
         force_limit: f64,
         dt: f64,
     ) -> Result<Self, SmcError> {
-        for (name, v) in [("alpha", &alpha), ("k1", &k1), ("k2", &k2)] {
+        for (keys, v) in [(&ALPHA_KEYS, &alpha), (&K1_KEYS, &k1), (&K2_KEYS, &k2)] {
             if let Some(i) = v.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
                 return Err(SmcError::InvalidParameter {
-                    name,
-                    reason: format!("entry {i} is {}; must be finite and > 0", v[i]),
+                    name: keys[i],
+                    reason: format!("must be finite and > 0, got {}", v[i]),
                 });
             }
         }
@@ -82,6 +82,13 @@ impl SuperTwisting {
         Vector6::from_fn(|i, _| self.k1[i] * sigma[i].abs().sqrt() * sign(sigma[i]) - self.w[i])
     }
 }
+
+/// The config keys of the gain entries, so that an error names the element (`k1[2]`).
+const ALPHA_KEYS: [&str; 6] = [
+    "alpha[0]", "alpha[1]", "alpha[2]", "alpha[3]", "alpha[4]", "alpha[5]",
+];
+const K1_KEYS: [&str; 6] = ["k1[0]", "k1[1]", "k1[2]", "k1[3]", "k1[4]", "k1[5]"];
+const K2_KEYS: [&str; 6] = ["k2[0]", "k2[1]", "k2[2]", "k2[3]", "k2[4]", "k2[5]"];
 
 /// sign(x) with sign(0) = 0.
 #[inline]

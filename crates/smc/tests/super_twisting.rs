@@ -259,7 +259,7 @@ fn command_is_clamped_to_the_force_limit() {
 }
 
 /// Each bad entry of α, k₁ or k₂, and a bad force limit or period, is an InvalidParameter
-/// error naming that parameter and the entry.
+/// error naming that parameter and the entry (`k1[2]`) and quoting the value.
 #[test]
 fn invalid_gains_name_the_parameter() {
     let good = Vector6::repeat(5.0);
@@ -278,8 +278,8 @@ fn invalid_gains_name_the_parameter() {
             ] {
                 match result {
                     Err(SmcError::InvalidParameter { name: n, reason }) => {
-                        assert_eq!(n, name, "{bad} at {entry}");
-                        assert!(reason.contains(&format!("entry {entry}")), "{reason}");
+                        assert_eq!(n, format!("{name}[{entry}]"), "{bad}");
+                        assert!(reason.contains(&format!("got {bad}")), "{reason}");
                     }
                     other => panic!("{name}[{entry}] = {bad}: {other:?}"),
                 }
