@@ -1,4 +1,4 @@
-//! Criterion benchmark of the tuning objective (issue 5): one evaluation = a 10-s closed-loop
+//! Criterion benchmark of the tuning objective: one evaluation = a 10-s closed-loop
 //! run of the paper's rotational scenario with candidate rule tables, built from its config
 //! table as the tuner builds every candidate. Evaluations per second = 1 / time per iteration
 //! (one core); a poll evaluates candidates on all cores.

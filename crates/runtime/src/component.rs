@@ -91,6 +91,12 @@ pub fn parse_toml(text: &str) -> Result<toml::Table, ConfigError> {
 /// Marks a key path carried inside an error message across a typetag boundary.
 const PATH_MARK: char = '\u{1}';
 
+/// A config error as a serde error message that carries its key path out of a nested
+/// deserializer (see [`nested_component`]).
+pub fn marked_error(e: &ConfigError) -> String {
+    format!("{PATH_MARK}{}{PATH_MARK}{}", e.path, e.message)
+}
+
 /// Joins two dotted key paths; `.` or empty parts are dropped.
 fn join_path(outer: &str, inner: &str) -> String {
     let parts: Vec<&str> = [outer, inner]

@@ -3,8 +3,9 @@
 pub use crate::ConfigError;
 use crate::component::{
     BuildContext, Component, Components, ControllerConfig, PlantConfig, ReferenceConfig,
-    from_table, parse_toml,
+    from_table, marked_error, parse_toml,
 };
+use crate::metrics::{CostWeights, MetricScales};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use stewart_dynamics::DisturbanceSpec;
@@ -205,64 +206,105 @@ impl RuntimeConfig {
     }
 }
 
-/// `[metrics]`: weights and scales of the quadratic cost J, and the settling time of the metrics.
+/// `[metrics]`: the cost weights ([`CostWeights`]: `w_e`, `w_edot`, `w_u`), the error scales
+/// ([`MetricScales`]: `e_scale`, `edot_scale`; τ_max is the plant's `force_limit`) and the
+/// settling time of the "settled" metrics, as one flat table.
 ///
 /// J = Σ_k dt·(w_e‖e⊘e_scale‖² + w_ė‖ė⊘ė_scale‖² + w_u‖τ/τ_max‖²), the paper's tuning cost.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MetricsConfig {
-    /// Weight of the normalised tracking error.
-    pub w_e: f64,
-    /// Weight of the normalised error rate.
-    pub w_edot: f64,
-    /// Weight of the normalised control effort.
-    pub w_u: f64,
-    /// Error normalisation per channel (m, rad).
-    pub e_scale: [f64; 6],
-    /// Error-rate normalisation per channel (m/s, rad/s).
-    pub edot_scale: [f64; 6],
+    /// The weights of J.
+    #[serde(flatten)]
+    pub weights: CostWeights,
+    /// The normalisation of e and ė.
+    #[serde(flatten)]
+    pub scales: MetricScales,
     /// Metrics "after settling" start at this time, s.
     pub settle_time: f64,
 }
 
+/// The keys of `[metrics]`.
+const METRICS_KEYS: [&str; 6] = [
+    "w_e",
+    "w_edot",
+    "w_u",
+    "e_scale",
+    "edot_scale",
+    "settle_time",
+];
+
 impl Default for MetricsConfig {
     fn default() -> Self {
         Self {
-            w_e: 1.0,
-            w_edot: 0.1,
-            w_u: 0.01,
-            e_scale: [0.06, 0.06, 0.06, 0.1, 0.1, 0.1],
-            edot_scale: [0.1, 0.1, 0.1, 0.4, 0.4, 0.4],
+            weights: CostWeights::default(),
+            scales: MetricScales::default(),
             settle_time: 1.0,
         }
     }
 }
 
+impl<'de> Deserialize<'de> for MetricsConfig {
+    /// One flat table whose keys go to the type that owns them.
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let table = toml::Table::deserialize(d)?;
+        Self::from_toml(table).map_err(|e| D::Error::custom(marked_error(&e)))
+    }
+}
+
 impl MetricsConfig {
-    /// The cost weights.
-    pub fn weights(&self) -> crate::metrics::CostWeights {
-        crate::metrics::CostWeights {
-            w_e: self.w_e,
-            w_edot: self.w_edot,
-            w_u: self.w_u,
+    fn from_toml(table: toml::Table) -> Result<Self, ConfigError> {
+        let (mut weights, mut scales) = (toml::Table::new(), toml::Table::new());
+        let mut out = Self::default();
+        for (key, value) in table {
+            match key.as_str() {
+                "w_e" | "w_edot" | "w_u" => {
+                    weights.insert(key, value);
+                }
+                "e_scale" | "edot_scale" => {
+                    scales.insert(key, value);
+                }
+                "settle_time" => {
+                    out.settle_time = value
+                        .as_float()
+                        .or_else(|| value.as_integer().map(|i| i as f64))
+                        .ok_or_else(|| ConfigError::new("settle_time", "must be a number"))?;
+                }
+                "force_limit" => {
+                    return Err(ConfigError::new(
+                        "force_limit",
+                        "τ_max of the cost is the plant's: set [plant] force_limit",
+                    ));
+                }
+                _ => {
+                    return Err(ConfigError::new(
+                        key.as_str(),
+                        format!("unknown key; known: {}", METRICS_KEYS.join(", ")),
+                    ));
+                }
+            }
         }
+        out.weights = from_table(weights)?;
+        out.scales = from_table(scales)?;
+        Ok(out)
+    }
+
+    /// The cost weights.
+    pub fn weights(&self) -> CostWeights {
+        self.weights
     }
 
     /// The cost scales, with the plant's force limit as τ_max.
-    pub fn scales(&self, force_limit: f64) -> crate::metrics::MetricScales {
-        crate::metrics::MetricScales {
-            e_scale: self.e_scale,
-            edot_scale: self.edot_scale,
+    pub fn scales(&self, force_limit: f64) -> MetricScales {
+        MetricScales {
             force_limit,
+            ..self.scales
         }
     }
 
     fn validate(&self) -> Result<(), ConfigError> {
-        for (key, v) in [
-            ("w_e", self.w_e),
-            ("w_edot", self.w_edot),
-            ("w_u", self.w_u),
-        ] {
+        let w = &self.weights;
+        for (key, v) in [("w_e", w.w_e), ("w_edot", w.w_edot), ("w_u", w.w_u)] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(ConfigError::new(
                     format!("metrics.{key}"),
@@ -270,7 +312,8 @@ impl MetricsConfig {
                 ));
             }
         }
-        for (key, v) in [("e_scale", &self.e_scale), ("edot_scale", &self.edot_scale)] {
+        let s = &self.scales;
+        for (key, v) in [("e_scale", &s.e_scale), ("edot_scale", &s.edot_scale)] {
             if let Some(i) = v.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
                 return Err(ConfigError::new(
                     format!("metrics.{key}[{i}]"),

@@ -1,4 +1,4 @@
-//! Performance metrics of closed-loop runs (issue 4): tracking error, control effort,
+//! Performance metrics of closed-loop runs: tracking error, control effort,
 //! saturation, chattering and the quadratic cost of the paper's pseudo-code.
 //!
 //! All integrals use the rectangle rule with the control period: row k stands for the
@@ -64,15 +64,17 @@ pub struct MetricScales {
     pub e_scale: [f64; 6],
     /// Error-rate scale per channel (m/s, rad/s).
     pub edot_scale: [f64; 6],
-    /// Actuator force limit τ_max, N: saturation threshold and effort scale.
+    /// Actuator force limit τ_max, N: saturation threshold and effort scale (in a run, the
+    /// plant's `force_limit`; not part of a config's `[metrics]`).
+    #[serde(skip_serializing)]
     pub force_limit: f64,
 }
 
 impl Default for MetricScales {
     fn default() -> Self {
         Self {
-            e_scale: [0.06, 0.06, 0.06, 0.1, 0.1, 0.1],
-            edot_scale: [0.1, 0.1, 0.1, 0.4, 0.4, 0.4],
+            e_scale: stewart_smc::E_SCALE,
+            edot_scale: stewart_smc::EDOT_SCALE,
             force_limit: 100.0,
         }
     }

@@ -1,4 +1,4 @@
-//! Rule-consequent tuning against the closed loop (issue 5): the cost never rises, a tuned
+//! Rule-consequent tuning against the closed loop: the cost never rises, a tuned
 //! `.fis` file reproduces the tuned cost, the early abort and the thread count do not change
 //! the search, the objective's J is the experiment's J, and bad input is rejected.
 

@@ -84,12 +84,19 @@ pub struct FuzzyScaling {
     pub edot_scale: Vector6<f64>,
 }
 
+/// SPEC §3's error scale per channel: 0.06 m for x y z, 0.1 rad for φ θ ψ (the one default
+/// of the fuzzy inputs and of the cost J).
+pub const E_SCALE: [f64; 6] = [0.06, 0.06, 0.06, 0.1, 0.1, 0.1];
+
+/// SPEC §3's error-rate scale per channel: 0.1 m/s for x y z, 0.4 rad/s for φ θ ψ.
+pub const EDOT_SCALE: [f64; 6] = [0.1, 0.1, 0.1, 0.4, 0.4, 0.4];
+
 impl Default for FuzzyScaling {
-    /// SPEC §3: 0.06 m / 0.1 rad and 0.1 m/s / 0.4 rad/s.
+    /// SPEC §3: [`E_SCALE`] and [`EDOT_SCALE`].
     fn default() -> Self {
         Self {
-            e_scale: Vector6::new(0.06, 0.06, 0.06, 0.1, 0.1, 0.1),
-            edot_scale: Vector6::new(0.1, 0.1, 0.1, 0.4, 0.4, 0.4),
+            e_scale: Vector6::from(E_SCALE),
+            edot_scale: Vector6::from(EDOT_SCALE),
         }
     }
 }

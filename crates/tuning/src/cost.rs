@@ -46,7 +46,7 @@ impl CostWeights {
 }
 
 /// Running sum J = Σ_k dt·(w_e‖e_k⊘e_scale‖² + w_ė‖ė_k⊘ė_scale‖² + w_u‖τ_k⊘τ_max‖²) over
-/// the control steps of one or more runs (issue 5's cost, a rectangle-rule integral).
+/// the control steps of one or more runs (the tuning cost, a rectangle-rule integral).
 ///
 /// `N` is the number of error channels and `M` the number of actuators (6 and 6 for a
 /// hexapod); `⊘` is element-wise division. The scales are inverted once in [`Self::new`], so

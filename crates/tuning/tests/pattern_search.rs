@@ -1,4 +1,4 @@
-//! Properties of the generalised pattern search (issue 5's tests that can fail).
+//! Properties of the generalised pattern search.
 
 use std::collections::HashSet;
 use std::sync::Mutex;
