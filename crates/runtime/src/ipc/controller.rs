@@ -23,6 +23,39 @@ pub struct ControllerReport {
     pub interrupted: Option<i32>,
 }
 
+/// Cleans up after dead nodes, refuses a busy instance and opens the controller's side of
+/// the services.
+fn open_link(
+    node: &iceoryx2::prelude::Node<iceoryx2::prelude::ipc::Service>,
+    settings: &Settings,
+    timeout: Duration,
+) -> Result<Link<CommandMsg, StateMsg>, IpcError> {
+    cleanup_dead_nodes(node);
+    let names = &settings.names;
+    if has_live_publisher::<CommandMsg>(node, &names.command)? {
+        return Err(IpcError::InstanceBusy {
+            instance: names.instance.clone(),
+            role: "controller",
+        });
+    }
+    let link = Link::open(
+        node,
+        &names.command,
+        &names.command_event,
+        &names.state,
+        &names.state_event,
+        settings.wait,
+    )?;
+    status!(
+        "controller: instance {:?}, {} wait; waiting for a plant on {:?} (timeout {} s)",
+        names.instance,
+        settings.wait_name(),
+        names.state,
+        timeout.as_secs_f64()
+    );
+    Ok(link)
+}
+
 /// Runs the controller of `cfg` until the plant finishes or a signal arrives. Without a plant
 /// it waits with a status line and gives up after `timeout`.
 pub fn run_controller(
@@ -37,29 +70,8 @@ pub fn run_controller(
     let mut controller = ControllerSide::new(cfg)?;
     let hash = cfg.hash();
     let node = create_node("stewart-controller")?;
-    cleanup_dead_nodes(&node);
     let names = &settings.names;
-    if has_live_publisher::<CommandMsg>(&node, &names.command)? {
-        return Err(IpcError::InstanceBusy {
-            instance: names.instance.clone(),
-            role: "controller",
-        });
-    }
-    let mut link: Link<CommandMsg, StateMsg> = Link::open(
-        &node,
-        &names.command,
-        &names.command_event,
-        &names.state,
-        &names.state_event,
-        settings.wait,
-    )?;
-    status!(
-        "controller: instance {:?}, {} wait; waiting for a plant on {:?} (timeout {} s)",
-        names.instance,
-        settings.wait_name(),
-        names.state,
-        timeout.as_secs_f64()
-    );
+    let mut link = open_link(&node, settings, timeout)?;
     let started = Instant::now();
     let mut connected = false;
     let mut last: Option<CommandMsg> = None;
