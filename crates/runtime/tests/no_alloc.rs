@@ -32,14 +32,23 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn closed_loop_steps_do_not_allocate() {
     let exp = Experiment::paper();
+    let sta = stewart_runtime::config::RunConfig::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/super-twisting.toml"),
+    )
+    .unwrap();
+    let mut configs: Vec<(&str, &stewart_runtime::config::RunConfig)> =
+        vec![("super_twisting", &sta)];
     for controller in ["SMC", "alphaGamma", "alphaGamma-tuned"] {
         let run = exp
             .runs
             .iter()
             .find(|r| r.scenario == "rotational" && r.controller == controller)
             .unwrap();
-        let mut plant = PlantSide::new(&run.config).unwrap();
-        let mut ctrl = ControllerSide::new(&run.config).unwrap();
+        configs.push((controller, &run.config));
+    }
+    for (controller, config) in configs {
+        let mut plant = PlantSide::new(config).unwrap();
+        let mut ctrl = ControllerSide::new(config).unwrap();
         // One step to warm up anything lazily sized.
         let s = plant.observe().unwrap();
         let c = ctrl.compute(&s).unwrap();
