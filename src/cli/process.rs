@@ -235,7 +235,19 @@ fn print_summary(out: &Path, report: &stewart_runtime::ipc::DeployReport) {
     if let Some(sig) = report.interrupted {
         println!("  stopped by signal {sig}");
     }
-    println!("  log:        {}", out.join("trajectory.csv").display());
+    let log = out.join("trajectory.csv");
+    match (&report.partial, log.is_file()) {
+        (None, true) => println!("  log:        {}", log.display()),
+        (Some(reason), true) => {
+            println!("  log:        {} (partial, see PARTIAL)", log.display());
+            println!("  partial:    {reason}");
+        }
+        (Some(reason), false) => {
+            println!("  log:        none written");
+            println!("  partial:    {reason}");
+        }
+        (None, false) => println!("  log:        none written"),
+    }
     if let Some(rows) = read_latency_csv(out) {
         println!(
             "  realtime statistics ({}):",

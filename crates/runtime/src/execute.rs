@@ -5,10 +5,11 @@ use crate::RuntimeError;
 use crate::config::RunConfig;
 use crate::experiment::{Experiment, RunSpec, write_run_config};
 use crate::metrics::{MetricsTable, RunMetrics};
+use crate::run_dir::RunDir;
 use crate::sim::{Run, RunOutcome, run_loop};
 use crate::trajectory::Trajectory;
 use rayon::prelude::*;
-use std::io::{BufWriter, Write};
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 /// Called with the number of control steps just completed (for a progress bar).
@@ -36,38 +37,34 @@ pub struct RunResult {
 
 /// Runs one config in process and writes `dir/trajectory.csv`; keeps the rows in memory.
 ///
-/// A run that fails mid-way keeps its log (flushed) and writes `dir/PARTIAL` with the reason.
+/// The folder is a [`RunDir`]: an earlier run's outputs there are removed first (a config
+/// that fails to build touches nothing). The log is streamed and flushed at least every
+/// [`crate::run_dir::FLUSH_EVERY`]. A run that fails mid-way keeps its log (flushed) and writes
+/// `dir/PARTIAL` with the reason; a log that cannot be written stops the run with an error
+/// naming the file.
 pub fn run_to_dir(
     cfg: &RunConfig,
     dir: &Path,
     progress: Progress<'_>,
 ) -> Result<RunResult, RuntimeError> {
-    std::fs::create_dir_all(dir).map_err(|e| RuntimeError::io(dir, e))?;
-    let partial_marker = dir.join("PARTIAL");
-    if partial_marker.exists() {
-        std::fs::remove_file(&partial_marker).map_err(|e| RuntimeError::io(&partial_marker, e))?;
-    }
     let Run {
         mut plant,
         mut controller,
         metrics: mut acc,
     } = Run::build(cfg)?;
-    let log = dir.join("trajectory.csv");
-    let file = std::fs::File::create(&log).map_err(|e| RuntimeError::io(&log, e))?;
-    let mut out = BufWriter::with_capacity(1 << 20, file);
+    let run_dir = RunDir::create(dir)?;
     let columns = plant.columns().clone();
-    writeln!(out, "{}", columns.header().join(",")).map_err(|e| RuntimeError::io(&log, e))?;
+    let mut out = run_dir.open_log(&columns, &[])?;
     let stride = plant.steps().div_ceil(MAX_KEPT_ROWS).max(1);
     let mut trajectory = Trajectory {
-        columns: columns.clone(),
+        columns,
         rows: Vec::with_capacity(plant.steps().min(MAX_KEPT_ROWS) as usize),
     };
     let mut k = 0u64;
     let mut since_report = 0;
+    let mut log_failed = false;
     let outcome: RunOutcome = run_loop(&mut plant, &mut controller, |row| {
-        columns
-            .write_row(row, &mut out)
-            .map_err(|e| RuntimeError::io(&log, e))?;
+        out.write_row(row).inspect_err(|_| log_failed = true)?;
         acc.push(row);
         if k % stride == 0 {
             trajectory.rows.push(*row);
@@ -81,18 +78,27 @@ pub fn run_to_dir(
         Ok(())
     });
     progress(since_report + (outcome.steps - outcome.rows));
-    out.flush().map_err(|e| RuntimeError::io(&log, e))?;
+    let log = out.path().to_path_buf();
+    let outcome = match (log_failed, outcome.error) {
+        (true, Some(e)) => {
+            // The log itself failed (a full disk): the run stops with that error, not as a
+            // partial run; the marker is written if it still can be.
+            let _ = run_dir.mark_partial(&format!(
+                "partial run: {} of {} steps; stopped by: {e}",
+                outcome.rows, outcome.steps
+            ));
+            return Err(e);
+        }
+        (_, error) => RunOutcome { error, ..outcome },
+    };
+    out.finish()?;
     let error = outcome.error.as_ref().map(|e| e.to_string());
     if let Some(reason) = &error {
         acc.mark_incomplete();
-        std::fs::write(
-            &partial_marker,
-            format!(
-                "partial run: {} of {} steps; stopped by: {reason}\n",
-                outcome.rows, outcome.steps
-            ),
-        )
-        .map_err(|e| RuntimeError::io(&partial_marker, e))?;
+        run_dir.mark_partial(&format!(
+            "partial run: {} of {} steps; stopped by: {reason}",
+            outcome.rows, outcome.steps
+        ))?;
     }
     Ok(RunResult {
         trajectory,

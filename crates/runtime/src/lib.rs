@@ -20,6 +20,7 @@ pub mod metrics;
 pub mod names;
 pub mod plant;
 pub mod reference;
+pub mod run_dir;
 pub mod sim;
 pub mod trajectory;
 pub mod tune;

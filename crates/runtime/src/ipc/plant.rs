@@ -10,8 +10,8 @@ use super::stats::{Percentiles, RealtimeStats};
 use super::transport::{EVENT_FINISHED, Link, cleanup_dead_nodes, create_node, has_live_publisher};
 use crate::config::{Fallback, Mode, RunConfig};
 use crate::messages::{CommandMsg, StateMsg};
+use crate::run_dir::{LogWriter, RunDir};
 use crate::sim::PlantSide;
-use crate::trajectory::{LogColumns, Row};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -39,14 +39,6 @@ pub struct PlantReport {
     pub log: PathBuf,
 }
 
-/// Per-row realtime extras: which command was applied and whether the fallback was.
-#[derive(Clone, Copy, Debug, Default)]
-struct Applied {
-    cmd_seq: u64,
-    cmd_age: f64,
-    outage: bool,
-}
-
 /// Runs the plant of `cfg` until the end of the run (or a signal), writing `out/trajectory.csv`
 /// (and `out/latency.csv` in realtime). `timeout` bounds every wait for a controller.
 pub fn run_plant(
@@ -60,10 +52,6 @@ pub fn run_plant(
         set_fifo_priority(p)?;
     }
     let mut plant = PlantSide::new(cfg)?;
-    std::fs::create_dir_all(out).map_err(|source| IpcError::Io {
-        path: out.to_path_buf(),
-        source,
-    })?;
     let node = create_node("stewart-plant")?;
     let cleaned = cleanup_dead_nodes(&node);
     let names = &settings.names;
@@ -73,6 +61,12 @@ pub fn run_plant(
             role: "plant",
         });
     }
+    // The folder is cleaned and the log opened before the state service exists: a log that
+    // cannot be written (a full disk) fails before any controller connects.
+    let run_dir = RunDir::create(out)?;
+    let realtime_log = settings.mode == Mode::Realtime;
+    let extra: &[&str] = if realtime_log { &REALTIME_COLUMNS } else { &[] };
+    let mut log = run_dir.open_log(plant.columns(), extra)?;
     let mut link: Link<StateMsg, CommandMsg> = Link::open(
         &node,
         &names.state,
@@ -91,103 +85,123 @@ pub fn run_plant(
         names.state
     );
     let steps = plant.steps();
-    let mut rows: Vec<Row> = Vec::with_capacity(steps as usize);
-    let mut applied: Vec<Applied> = Vec::new();
     let mut stats = None;
     let run = match settings.mode {
-        Mode::Lockstep => lockstep(&names.instance, &mut plant, &mut link, timeout, &mut rows),
+        Mode::Lockstep => lockstep(&names.instance, &mut plant, &mut link, timeout, &mut log),
         Mode::Realtime => {
-            applied.reserve_exact(steps as usize);
-            realtime(
-                &mut plant,
-                &mut link,
-                settings,
-                timeout,
-                &mut rows,
-                &mut applied,
-            )
-            .map(|(sig, s)| {
+            realtime(&mut plant, &mut link, settings, timeout, &mut log).map(|(sig, s)| {
                 stats = Some(s);
                 sig
             })
         }
     };
-    // The controller may leave now; then write whatever was run, also after a failure.
+    // The controller may leave now; then close the log, also after a failure.
     let _ = link.notify(EVENT_FINISHED);
     drop(link);
-    let log = out.join("trajectory.csv");
-    write_log(
-        &log,
-        plant.columns(),
-        &rows,
-        settings.mode == Mode::Realtime,
-        &applied,
-    )?;
-    let partial = out.join("PARTIAL");
-    let reason = match &run {
-        Err(e) => Some(e.to_string()),
-        Ok(Some(sig)) => Some(format!("interrupted by signal {sig}")),
-        Ok(None) => None,
+    let rows = log.rows();
+    let log_path = log.path().to_path_buf();
+    let closed = log.finish();
+    let run = match (run, closed) {
+        (Err(e), _) => Err(e),
+        (Ok(_), Err(e)) => Err(IpcError::from(e)),
+        (Ok(sig), Ok(_)) => Ok(sig),
     };
-    match &reason {
-        Some(r) => std::fs::write(&partial, format!("{r}\n")),
-        None if partial.exists() => std::fs::remove_file(&partial),
-        None => Ok(()),
-    }
-    .map_err(|source| IpcError::Io {
-        path: partial.clone(),
-        source,
-    })?;
+    let marked = match &run {
+        Err(e) => run_dir.mark_partial(&format!(
+            "partial run: {rows} of {steps} steps; the plant stopped on an error: {e}"
+        )),
+        Ok(Some(sig)) => run_dir.mark_partial(&format!(
+            "partial run: {rows} of {steps} steps; the plant was stopped by signal {sig}"
+        )),
+        Ok(None) => Ok(()),
+    };
     if let Some(s) = &stats {
-        let path = out.join("latency.csv");
-        let mut f = std::fs::File::create(&path)
+        let path = run_dir.file("latency.csv");
+        let written = std::fs::File::create(&path)
             .map(BufWriter::new)
-            .map_err(|source| IpcError::Io {
-                path: path.clone(),
-                source,
-            })?;
-        s.write_csv(&mut f)
-            .and_then(|()| f.flush())
-            .map_err(|source| IpcError::Io { path, source })?;
+            .and_then(|mut f| s.write_csv(&mut f).and_then(|()| f.flush()))
+            .map_err(|source| IpcError::Io { path, source });
+        if run.is_ok() {
+            written?;
+        }
     }
+    // The run's own error first; a marker that cannot be written is reported otherwise.
     let interrupted = run?;
+    marked?;
     Ok(PlantReport {
-        rows: rows.len() as u64,
+        rows,
         steps,
         interrupted,
         cleaned,
         realtime: stats,
-        log,
+        log: log_path,
     })
 }
 
-fn write_log(
-    path: &Path,
-    columns: &LogColumns,
-    rows: &[Row],
-    realtime: bool,
-    applied: &[Applied],
-) -> Result<(), IpcError> {
-    let io = |source| IpcError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let mut out = BufWriter::with_capacity(1 << 20, std::fs::File::create(path).map_err(io)?);
-    let mut header = columns.header();
-    if realtime {
-        header.extend(REALTIME_COLUMNS.iter().map(|c| c.to_string()));
-    }
-    writeln!(out, "{}", header.join(",")).map_err(io)?;
-    for (k, row) in rows.iter().enumerate() {
-        if realtime {
-            let a = applied[k];
-            columns.write_fields(row, &mut out).map_err(io)?;
-            writeln!(out, ",{},{},{}", a.cmd_seq, a.cmd_age, u8::from(a.outage)).map_err(io)?;
-        } else {
-            columns.write_row(row, &mut out).map_err(io)?;
+/// At most this many latency (and jitter) samples are kept; beyond, a uniform random subset.
+const SAMPLE_CAP: usize = 1 << 18;
+
+/// Commands answering a state published more than this many steps ago are not timed.
+const PUBLISHED_RING: usize = 1 << 16;
+
+/// A bounded sample of durations for percentiles: every value while fewer than its capacity
+/// arrived, then a uniform random subset of all of them (reservoir sampling, Vitter's
+/// algorithm R, with a fixed-seed splitmix64 generator). Percentiles of a run longer than the
+/// capacity are therefore estimates from that subset (with 2¹⁸ samples the p99.9 rests on
+/// about 260 samples above it); the count and the maximum are always exact.
+struct BoundedSample {
+    values: Vec<f64>,
+    capacity: usize,
+    seen: u64,
+    max: f64,
+    rng: u64,
+}
+
+impl BoundedSample {
+    /// An empty sample keeping at most `capacity` values, of which `expected` are reserved now.
+    fn new(capacity: usize, expected: u64) -> Self {
+        Self {
+            values: Vec::with_capacity(capacity.min(expected as usize)),
+            capacity,
+            seen: 0,
+            max: f64::NEG_INFINITY,
+            rng: 0x5EED_0F_57E7A27,
         }
     }
-    out.flush().map_err(io)
+
+    #[inline]
+    fn push(&mut self, v: f64) {
+        self.seen += 1;
+        self.max = self.max.max(v);
+        if self.values.len() < self.capacity {
+            self.values.push(v);
+            return;
+        }
+        // Keep the seen-th value with probability capacity / seen, in place of a random one.
+        let j = self.next_random() % self.seen;
+        if let Some(slot) = self.values.get_mut(j as usize) {
+            *slot = v;
+        }
+    }
+
+    /// splitmix64.
+    fn next_random(&mut self) -> u64 {
+        self.rng = self.rng.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.rng;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Nearest-rank percentiles of the kept values, with the exact count and maximum.
+    fn percentiles(mut self) -> Percentiles {
+        let mut p = Percentiles::of(&mut self.values);
+        if self.seen > 0 {
+            p.count = self.seen as usize;
+            p.max = self.max;
+        }
+        p
+    }
 }
 
 /// Receives every pending command and returns the one answering `seq`, if there.
@@ -256,7 +270,7 @@ fn lockstep(
     plant: &mut PlantSide,
     link: &mut Link<StateMsg, CommandMsg>,
     timeout: Duration,
-    rows: &mut Vec<Row>,
+    log: &mut LogWriter,
 ) -> Result<Option<i32>, IpcError> {
     while !plant.done() {
         let state = plant.observe()?;
@@ -265,7 +279,7 @@ fn lockstep(
             Err(sig) => return Ok(Some(sig)),
         };
         check_hash(instance, plant, &cmd)?;
-        rows.push(plant.advance(&cmd)?);
+        log.write_row(&plant.advance(&cmd)?)?;
     }
     Ok(None)
 }
@@ -277,8 +291,7 @@ fn realtime(
     link: &mut Link<StateMsg, CommandMsg>,
     settings: &Settings,
     timeout: Duration,
-    rows: &mut Vec<Row>,
-    applied: &mut Vec<Applied>,
+    log: &mut LogWriter,
 ) -> Result<(Option<i32>, RealtimeStats), IpcError> {
     let instance = settings.names.instance.as_str();
     let steps = plant.steps();
@@ -286,9 +299,11 @@ fn realtime(
     let period = Duration::from_secs_f64(dt);
     let budget = period / 2;
     let timeout_steps = (settings.command_timeout.as_secs_f64() / dt).round() as u64;
-    let mut latency: Vec<f64> = Vec::with_capacity(steps as usize);
-    let mut jitter: Vec<f64> = Vec::with_capacity(steps as usize);
-    let mut published: Vec<Instant> = Vec::with_capacity(steps as usize);
+    let mut latency = BoundedSample::new(SAMPLE_CAP, steps);
+    let mut jitter = BoundedSample::new(SAMPLE_CAP, steps);
+    // When the state of step seq was published, for the last PUBLISHED_RING steps.
+    let mut published: Vec<(u64, Instant)> =
+        vec![(u64::MAX, Instant::now()); PUBLISHED_RING.min(steps.max(1) as usize)];
     let mut stats = RealtimeStats {
         steps: 0,
         ..RealtimeStats::default()
@@ -314,7 +329,8 @@ fn realtime(
         jitter.push((woke - due).as_secs_f64() * 1e6);
         let state = plant.observe()?;
         link.send(&state)?;
-        published.push(Instant::now());
+        let ring = published.len() as u64;
+        published[(k % ring) as usize] = (k, Instant::now());
         let apply_by = due + budget;
         let mut have_k = newest.seq == k;
         loop {
@@ -324,7 +340,8 @@ fn realtime(
                 }
                 check_hash(instance, plant, &c)?;
                 // Latency counts late answers too, from the publication of their own state.
-                if let Some(at) = published.get(c.seq as usize) {
+                let (seq, at) = published[(c.seq % published.len() as u64) as usize];
+                if seq == c.seq {
                     latency.push(at.elapsed().as_secs_f64() * 1e6);
                 }
                 if c.seq == k {
@@ -370,19 +387,58 @@ fn realtime(
             last_outage = outage;
         }
         stats.fallback_steps += u64::from(outage);
-        rows.push(plant.advance(&cmd)?);
-        applied.push(Applied {
-            cmd_seq: newest.seq,
-            cmd_age: age_steps as f64 * dt,
-            outage,
-        });
+        let row = plant.advance(&cmd)?;
+        let cmd_age = age_steps as f64 * dt;
+        log.write_row_with(&row, |l| {
+            write!(l, ",{},{cmd_age},{}", newest.seq, u8::from(outage))
+        })?;
         if Instant::now() > clock.deadline(k + 1) {
             stats.missed_deadlines += 1;
         }
     }
-    stats.steps = rows.len() as u64;
+    stats.steps = log.rows();
     stats.missing = stats.steps.saturating_sub(stats.on_time + stats.late);
-    stats.latency = Percentiles::of(&mut latency);
-    stats.jitter = Percentiles::of(&mut jitter);
+    stats.latency = latency.percentiles();
+    stats.jitter = jitter.percentiles();
     Ok((interrupted, stats))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_small_sample_is_kept_whole_and_exact() {
+        let mut s = BoundedSample::new(100, 10);
+        let values = [5.0, 1.0, 9.0, 3.0, 7.0];
+        for v in values {
+            s.push(v);
+        }
+        assert_eq!(s.percentiles(), Percentiles::of(&mut values.clone()));
+        assert_eq!(
+            BoundedSample::new(100, 0).percentiles(),
+            Percentiles::default()
+        );
+    }
+
+    #[test]
+    fn a_long_sample_stays_bounded_with_exact_count_and_max() {
+        let n = 200_000u32;
+        let mut s = BoundedSample::new(4096, u64::from(n));
+        // Ascending values: a reservoir that favoured early or late values would show.
+        for i in 1..=n {
+            s.push(f64::from(i));
+        }
+        assert_eq!(s.values.len(), 4096);
+        assert!(s.values.capacity() <= 4096);
+        let p = s.percentiles();
+        assert_eq!(p.count, n as usize);
+        assert_eq!(p.max, f64::from(n));
+        // A uniform subset of 4096: the rank error of a quantile is about
+        // sqrt(q(1-q)/4096), 0.8 % at the median, 0.16 % at p99.
+        let n = f64::from(n);
+        assert!((p.p50 / n - 0.50).abs() < 0.03, "p50 {}", p.p50);
+        assert!((p.p99 / n - 0.99).abs() < 0.006, "p99 {}", p.p99);
+        assert!(p.p50 <= p.p99 && p.p99 <= p.p999 && p.p999 <= p.max);
+    }
 }

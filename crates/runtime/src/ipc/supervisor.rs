@@ -8,6 +8,7 @@ use super::signals;
 use super::transport::{cleanup_dead_nodes, create_node, has_live_publisher};
 use crate::config::{Mode, Restart};
 use crate::messages::{CommandMsg, StateMsg};
+use crate::run_dir::RunDir;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -83,6 +84,8 @@ pub struct DeployReport {
     pub interrupted: Option<i32>,
     /// Dead nodes whose stale resources were removed before start.
     pub cleaned: u64,
+    /// The reason in the output folder's `PARTIAL` marker, if the run stopped early.
+    pub partial: Option<String>,
 }
 
 impl DeployReport {
@@ -335,6 +338,7 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
         }
         match (plant_status, controller.status) {
             (Some(p), Some(c)) => {
+                let partial = mark_outcome(&plan.out, p, c, controller_failed, restarts)?;
                 return Ok(DeployReport {
                     plant: p,
                     controller: c,
@@ -342,6 +346,7 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
                     controller_failed,
                     interrupted,
                     cleaned,
+                    partial,
                 });
             }
             (Some(_), None) if plant_done_at.is_some_and(|at| at.elapsed() > LINGER) => {
@@ -351,6 +356,57 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
         }
         std::thread::sleep(POLL);
     }
+}
+
+/// How a child ended, as a phrase: `exited with code 1`, `was killed by signal 9`.
+fn ended(status: &ExitStatus) -> String {
+    match (status.code(), status.signal()) {
+        (Some(code), _) => format!("exited with code {code}"),
+        (None, Some(sig)) => format!("was killed by signal {sig}"),
+        _ => format!("ended ({status})"),
+    }
+}
+
+/// Marks the plant's folder with what really stopped the run, where the plant could not say
+/// it itself, and returns the folder's `PARTIAL` reason (if any).
+///
+/// - A plant killed by a signal (e.g. `kill -9`) closed nothing: its log is cut back to the
+///   last complete row, and `PARTIAL` names the signal and the rows kept.
+/// - A lockstep plant that deploy stopped because the controller failed wrote "stopped by
+///   signal 15"; `PARTIAL` then names the controller's exit instead.
+fn mark_outcome(
+    out: &Path,
+    plant: ExitStatus,
+    controller: ExitStatus,
+    controller_failed: bool,
+    restarts: u32,
+) -> Result<Option<String>, IpcError> {
+    let dir = RunDir::existing(out);
+    let reason = if let Some(sig) = plant.signal() {
+        Some(match dir.repair_log()? {
+            Some(rows) => format!(
+                "partial run: the plant was killed by signal {sig} at about step {rows}; \
+                 the log holds the {rows} rows it had flushed"
+            ),
+            None => format!("the plant was killed by signal {sig} before it opened its log"),
+        })
+    } else if controller_failed && !plant.success() {
+        let rows = dir.repair_log()?.unwrap_or(0);
+        let restarted = match restarts {
+            0 => "not restarted".to_string(),
+            n => format!("not restarted again after {n} restart(s)"),
+        };
+        Some(format!(
+            "partial run: the controller {}; {restarted}; deploy stopped the plant at step {rows}",
+            ended(&controller)
+        ))
+    } else {
+        None
+    };
+    if let Some(r) = &reason {
+        dir.mark_partial(r)?;
+    }
+    Ok(dir.partial_reason())
 }
 
 /// Reads `latency.csv` of a realtime run back as (metric, value) pairs, for the summary.

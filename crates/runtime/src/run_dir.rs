@@ -1,0 +1,356 @@
+//! The output folder of one run: its trajectory log, streamed, and the `PARTIAL` marker.
+//!
+//! A run owns the files listed in [`RunDir::OUTPUTS`]. Creating a [`RunDir`] removes the ones
+//! an earlier run left there (a new run may not write all of them, and a stale `PARTIAL` or
+//! `metrics.md` beside a new log would misreport it); every other file in the folder is left
+//! alone. `trajectory.csv` is not removed but truncated when the new log is opened, so that a
+//! symbolic link or a named pipe the user put there is written through.
+//!
+//! The log is written through a buffer that is flushed at least every [`FLUSH_EVERY`] of wall
+//! time, when it fills, and when the writer is finished or dropped. Rows reach the buffer as
+//! whole lines, so a process killed at any moment leaves a file of complete rows up to the
+//! last flush (a write(2) of a regular file is not torn by a signal).
+
+use crate::RuntimeError;
+use crate::trajectory::{LogColumns, Row};
+use std::fs::File;
+use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// The trajectory log's file name.
+pub const LOG: &str = "trajectory.csv";
+/// The marker of a run that stopped early; it holds the reason.
+pub const PARTIAL: &str = "PARTIAL";
+
+/// Longest wall time between two flushes of the log.
+pub const FLUSH_EVERY: Duration = Duration::from_millis(500);
+
+/// Size of the log's write buffer, bytes.
+const BUFFER: usize = 1 << 20;
+
+/// The output folder of a single run (`simulate`, one run of an experiment, the plant process).
+#[derive(Clone, Debug)]
+pub struct RunDir {
+    path: PathBuf,
+}
+
+impl RunDir {
+    /// The files a run writes into its folder, which a new run removes first (except the log,
+    /// which is truncated when opened): the log, the marker, the realtime statistics and the
+    /// metrics tables.
+    pub const OUTPUTS: [&'static str; 5] =
+        [LOG, PARTIAL, "latency.csv", "metrics.md", "metrics.csv"];
+
+    /// Creates the folder (and its parents) and removes an earlier run's outputs from it.
+    pub fn create(path: impl Into<PathBuf>) -> Result<Self, RuntimeError> {
+        let path = path.into();
+        std::fs::create_dir_all(&path).map_err(|e| RuntimeError::io(&path, e))?;
+        for name in Self::OUTPUTS.iter().filter(|&&n| n != LOG) {
+            let file = path.join(name);
+            match std::fs::remove_file(&file) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => return Err(RuntimeError::io(&file, e)),
+            }
+        }
+        Ok(Self { path })
+    }
+
+    /// A folder an earlier run wrote, as it is (nothing removed): for reading its outcome or
+    /// marking it partial afterwards.
+    pub fn existing(path: impl Into<PathBuf>) -> Self {
+        Self { path: path.into() }
+    }
+
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The path of `name` in the folder.
+    pub fn file(&self, name: &str) -> PathBuf {
+        self.path.join(name)
+    }
+
+    /// The trajectory log's path.
+    pub fn log_path(&self) -> PathBuf {
+        self.file(LOG)
+    }
+
+    /// Opens the trajectory log: truncates it and writes (and flushes) the header of
+    /// `columns`, followed by `extra` column names (the realtime plant's).
+    pub fn open_log(
+        &self,
+        columns: &LogColumns,
+        extra: &[&str],
+    ) -> Result<LogWriter, RuntimeError> {
+        let path = self.log_path();
+        let file = File::create(&path).map_err(|e| RuntimeError::io(&path, e))?;
+        let mut header = columns.header();
+        header.extend(extra.iter().map(|c| c.to_string()));
+        let mut writer = LogWriter {
+            out: BufWriter::with_capacity(BUFFER, file),
+            columns: columns.clone(),
+            line: Vec::with_capacity(4096),
+            path,
+            rows: 0,
+            next_flush: Instant::now() + FLUSH_EVERY,
+        };
+        writer.line.extend_from_slice(header.join(",").as_bytes());
+        writer.line.push(b'\n');
+        writer.put_line()?;
+        // A log that cannot be written (a full disk) fails here, before the run starts.
+        writer.flush()?;
+        Ok(writer)
+    }
+
+    /// Writes the `PARTIAL` marker with the reason the run stopped early.
+    pub fn mark_partial(&self, reason: &str) -> Result<(), RuntimeError> {
+        let path = self.file(PARTIAL);
+        std::fs::write(&path, format!("{}\n", reason.trim_end()))
+            .map_err(|e| RuntimeError::io(&path, e))
+    }
+
+    /// The reason in the `PARTIAL` marker, if the folder has one.
+    pub fn partial_reason(&self) -> Option<String> {
+        std::fs::read_to_string(self.file(PARTIAL))
+            .ok()
+            .map(|s| s.trim_end().to_string())
+    }
+
+    /// Cuts a torn last line off the log, if any, and returns the number of complete rows
+    /// (lines after the header); `None` when there is no log. For a log whose writer was
+    /// killed.
+    pub fn repair_log(&self) -> Result<Option<u64>, RuntimeError> {
+        let path = self.log_path();
+        let io = |e| RuntimeError::io(&path, e);
+        let mut file = match std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .open(&path)
+        {
+            Ok(f) => f,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(io(e)),
+        };
+        if !file.metadata().map_err(io)?.is_file() {
+            return Ok(None);
+        }
+        let mut lines = 0u64;
+        let mut complete = 0u64; // bytes up to and including the last line end
+        let mut read = 0u64;
+        let mut buf = vec![0u8; 1 << 16];
+        loop {
+            let n = file.read(&mut buf).map_err(io)?;
+            if n == 0 {
+                break;
+            }
+            for (i, &b) in buf[..n].iter().enumerate() {
+                if b == b'\n' {
+                    lines += 1;
+                    complete = read + i as u64 + 1;
+                }
+            }
+            read += n as u64;
+        }
+        if complete < read {
+            file.seek(SeekFrom::Start(0)).map_err(io)?;
+            file.set_len(complete).map_err(io)?;
+        }
+        Ok(Some(lines.saturating_sub(1)))
+    }
+}
+
+/// The streamed trajectory log of a run (see the [module docs](self) for when it is flushed).
+#[derive(Debug)]
+pub struct LogWriter {
+    out: BufWriter<File>,
+    columns: LogColumns,
+    line: Vec<u8>,
+    path: PathBuf,
+    rows: u64,
+    next_flush: Instant,
+}
+
+impl LogWriter {
+    /// Appends one row.
+    #[inline]
+    pub fn write_row(&mut self, row: &Row) -> Result<(), RuntimeError> {
+        self.write_row_with(row, |_| Ok(()))
+    }
+
+    /// Appends one row with extra fields: `extra` writes them (each with its leading comma)
+    /// after the row's own fields.
+    pub fn write_row_with(
+        &mut self,
+        row: &Row,
+        extra: impl FnOnce(&mut Vec<u8>) -> std::io::Result<()>,
+    ) -> Result<(), RuntimeError> {
+        self.line.clear();
+        self.columns
+            .write_fields(row, &mut self.line)
+            .and_then(|()| extra(&mut self.line))
+            .map_err(|e| RuntimeError::io(&self.path, e))?;
+        self.line.push(b'\n');
+        self.put_line()?;
+        self.rows += 1;
+        if Instant::now() >= self.next_flush {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Hands the line to the buffer whole: the buffer only reaches the file in whole lines.
+    fn put_line(&mut self) -> Result<(), RuntimeError> {
+        self.out
+            .write_all(&self.line)
+            .map_err(|e| RuntimeError::io(&self.path, e))
+    }
+
+    /// Writes everything buffered to the file.
+    pub fn flush(&mut self) -> Result<(), RuntimeError> {
+        self.next_flush = Instant::now() + FLUSH_EVERY;
+        self.out
+            .flush()
+            .map_err(|e| RuntimeError::io(&self.path, e))
+    }
+
+    /// Rows written so far (the header not counted).
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+
+    /// The log's path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Flushes and closes the log; returns the number of rows.
+    pub fn finish(mut self) -> Result<u64, RuntimeError> {
+        self.flush()?;
+        Ok(self.rows)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(t: f64) -> Row {
+        Row {
+            t,
+            ..Row::default()
+        }
+    }
+
+    #[test]
+    fn create_removes_only_the_runs_own_outputs() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("a/b");
+        std::fs::create_dir_all(&dir).unwrap();
+        for name in RunDir::OUTPUTS.iter().chain(&["notes.txt", "alpha.png"]) {
+            std::fs::write(dir.join(name), "old").unwrap();
+        }
+        let run = RunDir::create(&dir).unwrap();
+        for name in ["PARTIAL", "latency.csv", "metrics.md", "metrics.csv"] {
+            assert!(!dir.join(name).exists(), "{name} left behind");
+        }
+        for name in ["notes.txt", "alpha.png", LOG] {
+            assert_eq!(std::fs::read_to_string(dir.join(name)).unwrap(), "old");
+        }
+        // The log is truncated when opened.
+        run.open_log(&LogColumns::default(), &[])
+            .unwrap()
+            .finish()
+            .unwrap();
+        let text = std::fs::read_to_string(run.log_path()).unwrap();
+        assert_eq!(text.lines().count(), 1);
+        assert!(text.starts_with("t,q_x,"));
+        // A new folder is created with its parents.
+        assert!(
+            RunDir::create(tmp.path().join("x/y/z"))
+                .unwrap()
+                .path()
+                .is_dir()
+        );
+    }
+
+    #[test]
+    fn the_log_is_the_header_and_the_rows_of_write_row() {
+        let tmp = tempfile::tempdir().unwrap();
+        let run = RunDir::create(tmp.path()).unwrap();
+        let columns = LogColumns::sliding_mode();
+        let mut log = run.open_log(&columns, &["extra"]).unwrap();
+        log.write_row_with(&row(0.5), |l| write!(l, ",{}", 7))
+            .unwrap();
+        log.write_row_with(&row(0.1 + 0.2), |l| write!(l, ",{}", 8))
+            .unwrap();
+        assert_eq!(log.rows(), 2);
+        assert_eq!(log.finish().unwrap(), 2);
+        let mut expected = columns.header().join(",") + ",extra\n";
+        for (t, x) in [(0.5, 7), (0.1 + 0.2, 8)] {
+            let mut buf = Vec::new();
+            columns.write_fields(&row(t), &mut buf).unwrap();
+            expected += &format!("{},{x}\n", String::from_utf8(buf).unwrap());
+        }
+        assert_eq!(std::fs::read_to_string(run.log_path()).unwrap(), expected);
+    }
+
+    #[test]
+    fn rows_reach_the_file_within_the_flush_interval() {
+        let tmp = tempfile::tempdir().unwrap();
+        let run = RunDir::create(tmp.path()).unwrap();
+        let mut log = run.open_log(&LogColumns::default(), &[]).unwrap();
+        log.write_row(&row(0.0)).unwrap();
+        let lines = || {
+            std::fs::read_to_string(run.log_path())
+                .unwrap()
+                .lines()
+                .count()
+        };
+        assert_eq!(lines(), 1, "the first row is still buffered");
+        std::thread::sleep(FLUSH_EVERY + Duration::from_millis(20));
+        log.write_row(&row(0.001)).unwrap();
+        assert_eq!(lines(), 3, "a row after the interval flushes");
+        drop(log);
+    }
+
+    #[test]
+    fn partial_marker_round_trips_and_a_torn_line_is_cut() {
+        let tmp = tempfile::tempdir().unwrap();
+        let run = RunDir::create(tmp.path()).unwrap();
+        assert_eq!(run.partial_reason(), None);
+        assert_eq!(run.repair_log().unwrap(), None);
+        run.mark_partial("plant killed by signal 9\n").unwrap();
+        assert_eq!(
+            std::fs::read_to_string(run.file(PARTIAL)).unwrap(),
+            "plant killed by signal 9\n"
+        );
+        assert_eq!(
+            RunDir::existing(tmp.path()).partial_reason().as_deref(),
+            Some("plant killed by signal 9")
+        );
+        std::fs::write(run.log_path(), "t,a\n1,2\n3,4\n5,").unwrap();
+        assert_eq!(run.repair_log().unwrap(), Some(2));
+        assert_eq!(
+            std::fs::read_to_string(run.log_path()).unwrap(),
+            "t,a\n1,2\n3,4\n"
+        );
+        assert_eq!(run.repair_log().unwrap(), Some(2), "a whole log is kept");
+        // A new run removes the marker.
+        RunDir::create(tmp.path()).unwrap();
+        assert_eq!(run.partial_reason(), None);
+    }
+
+    #[test]
+    fn a_full_disk_fails_at_open_naming_the_log() {
+        let tmp = tempfile::tempdir().unwrap();
+        std::os::unix::fs::symlink("/dev/full", tmp.path().join(LOG)).unwrap();
+        let run = RunDir::create(tmp.path()).unwrap();
+        let err = run.open_log(&LogColumns::default(), &[]).unwrap_err();
+        let msg = err.to_string();
+        assert!(msg.contains("trajectory.csv"), "{msg}");
+        assert!(msg.contains("No space left"), "{msg}");
+    }
+}
