@@ -763,3 +763,200 @@ fn ctrl_c_stops_both_and_keeps_the_log() {
     assert!(rows > 0 && rows < 20_000, "{rows} rows");
     assert!(out_dir.join("PARTIAL").exists());
 }
+
+/// Every line of a log after its header: the header's field count, each field a number.
+fn assert_complete_rows(path: &Path) -> usize {
+    let text = std::fs::read_to_string(path).unwrap();
+    assert!(text.ends_with('\n'), "the log ends mid-line");
+    let mut lines = text.lines();
+    let width = lines.next().expect("a header").split(',').count();
+    let mut rows = 0;
+    for (k, line) in lines.enumerate() {
+        let fields: Vec<&str> = line.split(',').collect();
+        assert_eq!(fields.len(), width, "row {k} is torn: {line:?}");
+        for f in &fields {
+            assert!(f.parse::<f64>().is_ok(), "row {k}: {f:?} is not a number");
+        }
+        let t: f64 = fields[0].parse().unwrap();
+        assert!((t - k as f64 * 0.001).abs() < 1e-9, "row {k} has t = {t}");
+        rows += 1;
+    }
+    rows
+}
+
+#[test]
+fn kill_9_of_the_plant_keeps_the_flushed_rows_and_deploy_marks_partial() {
+    let dir = scratch("plant9");
+    let inst = instance("plant9");
+    // 10⁸ steps: a plant holding its log in memory could not even start.
+    let cfg = write_config(
+        &dir,
+        "run.toml",
+        1e5,
+        50.0,
+        &format!("instance = \"{inst}\""),
+    );
+    let out_dir = dir.join("out");
+    let mut deploy = Proc::spawn(&[
+        "deploy",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&out_dir),
+        "--timeout",
+        "2",
+    ]);
+    let line = deploy.wait_for("controller pid", LONG);
+    let plant = pid_after(&line, "plant pid");
+    deploy.wait_for("connected to the plant", LONG);
+    std::thread::sleep(Duration::from_millis(500));
+    // Rows reach the file within a second, while the plant runs.
+    let log = out_dir.join("trajectory.csv");
+    let end = Instant::now() + Duration::from_secs(5);
+    while std::fs::read_to_string(&log).map_or(0, |t| t.lines().count()) < 2 {
+        assert!(Instant::now() < end, "no row flushed within 5 s");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    kill(plant, libc::SIGKILL);
+    let (st, out) = deploy.finish(LONG);
+    assert_eq!(st.code(), Some(1), "{out}");
+    assert!(out.contains("plant:      killed by signal 9"), "{out}");
+    let rows = assert_complete_rows(&log);
+    assert!(rows > 0, "no rows kept");
+    let partial = std::fs::read_to_string(out_dir.join("PARTIAL")).unwrap();
+    assert!(
+        partial.contains("plant was killed by signal 9")
+            && partial.contains(&format!("step {rows}")),
+        "{partial}"
+    );
+    assert!(out.contains("(partial, see PARTIAL)"), "{out}");
+    assert!(out.contains(partial.trim_end()), "{out}");
+}
+
+#[test]
+fn the_partial_of_a_failed_controller_names_its_exit() {
+    let dir = scratch("ctlfail");
+    let inst = instance("ctlfail");
+    let cfg = write_config(
+        &dir,
+        "run.toml",
+        1.0,
+        50.0,
+        &format!("instance = \"{inst}\"\nrestart = \"never\""),
+    );
+    let out_dir = dir.join("out");
+    let (st, out) = run(
+        &[
+            "deploy",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&out_dir),
+            "--controller-command",
+            "false",
+        ],
+        LONG,
+    );
+    assert_eq!(st.code(), Some(1), "{out}");
+    let partial = std::fs::read_to_string(out_dir.join("PARTIAL")).unwrap();
+    assert!(
+        partial.contains("the controller exited with code 1; not restarted"),
+        "{partial}"
+    );
+    assert!(!partial.contains("signal 15"), "{partial}");
+    assert!(out.contains(partial.trim_end()), "{out}");
+    assert_eq!(assert_complete_rows(&out_dir.join("trajectory.csv")), 0);
+}
+
+#[test]
+fn a_new_run_removes_the_earlier_runs_outputs_and_nothing_else() {
+    let dir = scratch("stale");
+    let inst = instance("stale");
+    let out_dir = dir.join("out");
+    let rt = write_config(
+        &dir,
+        "rt.toml",
+        0.2,
+        50.0,
+        &format!("mode = \"realtime\"\ninstance = \"{inst}\""),
+    );
+    let (st, out) = run(&["deploy", "--config", s(&rt), "--out", s(&out_dir)], LONG);
+    assert!(st.success(), "{out}");
+    assert!(out_dir.join("latency.csv").exists());
+    std::fs::write(out_dir.join("notes.txt"), "mine").unwrap();
+    // A run whose controller model is absurd stops at its first step: PARTIAL.
+    let good = write_config(&dir, "good.toml", 0.2, 50.0, "");
+    let text = std::fs::read_to_string(&good).unwrap().replace(
+        "type = \"sliding_mode\"\n",
+        "type = \"sliding_mode\"\nnominal = { mass_scale = 1e308 }\n",
+    );
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, text).unwrap();
+    let (st, out) = run(
+        &["simulate", "--config", s(&bad), "--out", s(&out_dir)],
+        LONG,
+    );
+    assert!(!st.success(), "{out}");
+    assert!(out_dir.join("PARTIAL").exists(), "{out}");
+    assert!(
+        !out_dir.join("latency.csv").exists(),
+        "the realtime statistics outlived their run"
+    );
+    let (st, out) = run(
+        &["simulate", "--config", s(&good), "--out", s(&out_dir)],
+        LONG,
+    );
+    assert!(st.success(), "{out}");
+    assert!(
+        !out_dir.join("PARTIAL").exists(),
+        "a complete run is marked partial"
+    );
+    assert_eq!(assert_complete_rows(&out_dir.join("trajectory.csv")), 200);
+    assert!(out_dir.join("metrics.md").exists());
+    assert_eq!(
+        std::fs::read_to_string(out_dir.join("notes.txt")).unwrap(),
+        "mine"
+    );
+}
+
+#[test]
+fn a_full_disk_stops_the_plant_at_once_naming_the_log() {
+    let dir = scratch("full");
+    let inst = instance("full");
+    let cfg = write_config(
+        &dir,
+        "run.toml",
+        1e5,
+        50.0,
+        &format!("instance = \"{inst}\""),
+    );
+    let out_dir = dir.join("out");
+    std::fs::create_dir_all(&out_dir).unwrap();
+    std::os::unix::fs::symlink("/dev/full", out_dir.join("trajectory.csv")).unwrap();
+    let started = Instant::now();
+    let (st, out) = run(
+        &[
+            "plant",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&out_dir),
+            "--timeout",
+            "30",
+        ],
+        LONG,
+    );
+    assert_eq!(st.code(), Some(1), "{out}");
+    assert!(
+        out.contains(&format!(
+            "{}: No space left on device",
+            out_dir.join("trajectory.csv").display()
+        )),
+        "{out}"
+    );
+    assert!(
+        started.elapsed() < Duration::from_secs(5),
+        "took {:?}",
+        started.elapsed()
+    );
+}
