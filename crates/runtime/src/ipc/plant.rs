@@ -165,7 +165,7 @@ impl BoundedSample {
             capacity,
             seen: 0,
             max: f64::NEG_INFINITY,
-            rng: 0x5EED_0F_57E7A27,
+            rng: 0x0005_EED0_F57E_7A27,
         }
     }
 
