@@ -960,3 +960,79 @@ fn a_full_disk_stops_the_plant_at_once_naming_the_log() {
         started.elapsed()
     );
 }
+
+/// Runs `stewart ARGS` with files limited to `bytes` (RLIMIT_FSIZE, SIGXFSZ ignored): a write
+/// past the limit fails with EFBIG, like a disk that fills up mid-run.
+fn run_with_file_limit(args: &[&str], bytes: u64) -> (ExitStatus, String) {
+    use std::os::unix::process::CommandExt;
+    let mut cmd = Command::new(BIN);
+    cmd.args(args).stdin(Stdio::null());
+    // SAFETY: setrlimit and signal are async-signal-safe; the child has one thread here.
+    unsafe {
+        cmd.pre_exec(move || {
+            let limit = libc::rlimit {
+                rlim_cur: bytes,
+                rlim_max: bytes,
+            };
+            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+            if libc::setrlimit(libc::RLIMIT_FSIZE, &limit) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    let out = cmd.output().expect("spawn stewart");
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    (out.status, text)
+}
+
+#[test]
+fn a_log_that_fills_up_mid_run_stops_the_run_at_once() {
+    let dir = scratch("efbig");
+    let inst = instance("efbig");
+    let cfg = write_config(
+        &dir,
+        "run.toml",
+        1e5,
+        50.0,
+        &format!("instance = \"{inst}\""),
+    );
+    // About 100 rows fit: the header and the first rows are written, a later flush fails.
+    let limit = 200_000;
+    for (name, args) in [
+        ("sim", vec!["simulate", "--config", s(&cfg), "--out"]),
+        (
+            "dep",
+            vec!["deploy", "--timeout", "2", "--config", s(&cfg), "--out"],
+        ),
+    ] {
+        let out_dir = dir.join(name);
+        let mut args = args;
+        args.push(s(&out_dir));
+        let started = Instant::now();
+        let (st, out) = run_with_file_limit(&args, limit);
+        assert_eq!(st.code(), Some(1), "{name}: {out}");
+        let log = out_dir.join("trajectory.csv");
+        assert!(
+            out.contains(&format!("{}: File too large", log.display())),
+            "{name}: {out}"
+        );
+        assert!(
+            started.elapsed() < Duration::from_secs(10),
+            "{name} took {:?}",
+            started.elapsed()
+        );
+        // What was flushed is whole rows, and the marker says why the run stopped.
+        let rows = assert_complete_rows(&log);
+        assert!(rows > 0, "{name}");
+        let partial = std::fs::read_to_string(out_dir.join("PARTIAL")).unwrap();
+        assert!(partial.contains("File too large"), "{name}: {partial}");
+        assert!(
+            partial.starts_with(&format!(
+                "partial run: {rows} of 100000000 steps in the log"
+            )),
+            "{name}: {partial}"
+        );
+    }
+}

@@ -79,19 +79,22 @@ pub fn run_to_dir(
     });
     progress(since_report + (outcome.steps - outcome.rows));
     let log = out.path().to_path_buf();
-    let outcome = match (log_failed, outcome.error) {
-        (true, Some(e)) => {
-            // The log itself failed (a full disk): the run stops with that error, not as a
-            // partial run; the marker is written if it still can be.
-            let _ = run_dir.mark_partial(&format!(
-                "partial run: {} of {} steps; stopped by: {e}",
-                outcome.rows, outcome.steps
-            ));
-            return Err(e);
-        }
-        (_, error) => RunOutcome { error, ..outcome },
+    let closed = out.finish();
+    let (error, log_error) = match (log_failed, outcome.error) {
+        (true, e) => (None, e),
+        (false, e) => (e, None),
     };
-    out.finish()?;
+    if let Some(e) = log_error.or(closed.err()) {
+        // The log itself failed (a full disk): the run stops with that error, not as a
+        // partial run; the marker is written if it still can be.
+        let kept = run_dir.repair_log().ok().flatten().unwrap_or(0);
+        let _ = run_dir.mark_partial(&format!(
+            "partial run: {kept} of {} steps in the log; stopped by: {e}",
+            outcome.steps
+        ));
+        return Err(e);
+    }
+    let outcome = RunOutcome { error, ..outcome };
     let error = outcome.error.as_ref().map(|e| e.to_string());
     if let Some(reason) = &error {
         acc.mark_incomplete();

@@ -90,7 +90,7 @@ impl RunDir {
         let mut header = columns.header();
         header.extend(extra.iter().map(|c| c.to_string()));
         let mut writer = LogWriter {
-            out: BufWriter::with_capacity(BUFFER, file),
+            out: Some(BufWriter::with_capacity(BUFFER, file)),
             columns: columns.clone(),
             line: Vec::with_capacity(4096),
             path,
@@ -120,52 +120,68 @@ impl RunDir {
     }
 
     /// Cuts a torn last line off the log, if any, and returns the number of complete rows
-    /// (lines after the header); `None` when there is no log. For a log whose writer was
-    /// killed.
+    /// (lines after the header); `None` when there is no log (or it is not a regular file).
+    /// For a log whose writer was killed.
     pub fn repair_log(&self) -> Result<Option<u64>, RuntimeError> {
         let path = self.log_path();
         let io = |e| RuntimeError::io(&path, e);
-        let mut file = match std::fs::OpenOptions::new()
-            .read(true)
-            .write(true)
-            .open(&path)
-        {
-            Ok(f) => f,
+        match std::fs::metadata(&path) {
+            Ok(m) if m.is_file() => {}
+            Ok(_) => return Ok(None),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
             Err(e) => return Err(io(e)),
-        };
-        if !file.metadata().map_err(io)?.is_file() {
-            return Ok(None);
         }
+        cut_torn_line(&path).map_err(io)?;
+        let mut file = File::open(&path).map_err(io)?;
         let mut lines = 0u64;
-        let mut complete = 0u64; // bytes up to and including the last line end
-        let mut read = 0u64;
         let mut buf = vec![0u8; 1 << 16];
         loop {
             let n = file.read(&mut buf).map_err(io)?;
             if n == 0 {
                 break;
             }
-            for (i, &b) in buf[..n].iter().enumerate() {
-                if b == b'\n' {
-                    lines += 1;
-                    complete = read + i as u64 + 1;
-                }
-            }
-            read += n as u64;
-        }
-        if complete < read {
-            file.seek(SeekFrom::Start(0)).map_err(io)?;
-            file.set_len(complete).map_err(io)?;
+            lines += buf[..n].iter().filter(|&&b| b == b'\n').count() as u64;
         }
         Ok(Some(lines.saturating_sub(1)))
     }
 }
 
+/// Truncates a regular file after its last line end (to nothing if it has none); leaves
+/// other files (a device, a pipe) alone.
+fn cut_torn_line(path: &Path) -> std::io::Result<()> {
+    let mut file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(path)?;
+    let meta = file.metadata()?;
+    if !meta.is_file() {
+        return Ok(());
+    }
+    let len = meta.len();
+    let mut end = len;
+    let mut buf = vec![0u8; 1 << 16];
+    while end > 0 {
+        let start = end.saturating_sub(buf.len() as u64);
+        let chunk = &mut buf[..(end - start) as usize];
+        file.seek(SeekFrom::Start(start))?;
+        file.read_exact(chunk)?;
+        if let Some(i) = chunk.iter().rposition(|&b| b == b'\n') {
+            let keep = start + i as u64 + 1;
+            if keep < len {
+                file.set_len(keep)?;
+            }
+            return Ok(());
+        }
+        end = start;
+    }
+    file.set_len(0)
+}
+
 /// The streamed trajectory log of a run (see the [module docs](self) for when it is flushed).
 #[derive(Debug)]
 pub struct LogWriter {
-    out: BufWriter<File>,
+    /// `None` once a write failed: nothing more reaches the file.
+    out: Option<BufWriter<File>>,
     columns: LogColumns,
     line: Vec<u8>,
     path: PathBuf,
@@ -203,17 +219,37 @@ impl LogWriter {
 
     /// Hands the line to the buffer whole: the buffer only reaches the file in whole lines.
     fn put_line(&mut self) -> Result<(), RuntimeError> {
-        self.out
-            .write_all(&self.line)
-            .map_err(|e| RuntimeError::io(&self.path, e))
+        let Some(out) = self.out.as_mut() else {
+            return Err(self.closed());
+        };
+        out.write_all(&self.line).map_err(|e| self.failed(e))
     }
 
     /// Writes everything buffered to the file.
     pub fn flush(&mut self) -> Result<(), RuntimeError> {
         self.next_flush = Instant::now() + FLUSH_EVERY;
-        self.out
-            .flush()
-            .map_err(|e| RuntimeError::io(&self.path, e))
+        let Some(out) = self.out.as_mut() else {
+            return Err(self.closed());
+        };
+        out.flush().map_err(|e| self.failed(e))
+    }
+
+    /// After a failed write (a full disk may take part of a buffer): drops what is still
+    /// buffered, unwritten, and cuts the file back to its last complete line.
+    #[cold]
+    fn failed(&mut self, e: std::io::Error) -> RuntimeError {
+        if let Some(out) = self.out.take() {
+            drop(out.into_parts());
+        }
+        let _ = cut_torn_line(&self.path);
+        RuntimeError::io(&self.path, e)
+    }
+
+    fn closed(&self) -> RuntimeError {
+        RuntimeError::Other(format!(
+            "{}: not written after an earlier write error",
+            self.path.display()
+        ))
     }
 
     /// Rows written so far (the header not counted).

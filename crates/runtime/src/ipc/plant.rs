@@ -107,9 +107,13 @@ pub fn run_plant(
         (Ok(sig), Ok(_)) => Ok(sig),
     };
     let marked = match &run {
-        Err(e) => run_dir.mark_partial(&format!(
-            "partial run: {rows} of {steps} steps; the plant stopped on an error: {e}"
-        )),
+        Err(e) => {
+            // A failed write may have kept fewer rows than were written: count the file's.
+            let kept = run_dir.repair_log().ok().flatten().unwrap_or(0);
+            run_dir.mark_partial(&format!(
+                "partial run: {kept} of {steps} steps in the log; the plant stopped on an error: {e}"
+            ))
+        }
         Ok(Some(sig)) => run_dir.mark_partial(&format!(
             "partial run: {rows} of {steps} steps; the plant was stopped by signal {sig}"
         )),
