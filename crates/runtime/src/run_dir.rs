@@ -7,7 +7,8 @@
 //! symbolic link or a named pipe the user put there is written through.
 //!
 //! The log is written through a buffer that is flushed at least every [`FLUSH_EVERY`] of wall
-//! time, when it fills, and when the writer is finished or dropped. Rows reach the buffer as
+//! time (at the next row, or at [`LogWriter::flush_if_due`] of a writer waiting between rows),
+//! when it fills, and when the writer is finished or dropped. Rows reach the buffer as
 //! whole lines, so a process killed at any moment leaves a file of complete rows up to the
 //! last flush (a write(2) of a regular file is not torn by a signal).
 
@@ -211,10 +212,7 @@ impl LogWriter {
         self.line.push(b'\n');
         self.put_line()?;
         self.rows += 1;
-        if Instant::now() >= self.next_flush {
-            self.flush()?;
-        }
-        Ok(())
+        self.flush_if_due()
     }
 
     /// Hands the line to the buffer whole: the buffer only reaches the file in whole lines.
@@ -250,6 +248,15 @@ impl LogWriter {
             "{}: not written after an earlier write error",
             self.path.display()
         ))
+    }
+
+    /// Flushes if the last flush is [`FLUSH_EVERY`] ago: for a writer that waits between rows.
+    #[inline]
+    pub fn flush_if_due(&mut self) -> Result<(), RuntimeError> {
+        if Instant::now() >= self.next_flush {
+            self.flush()?;
+        }
+        Ok(())
     }
 
     /// Rows written so far (the header not counted).

@@ -1,5 +1,9 @@
 //! `stewart plant`: the plant model as a process. It publishes the state of each step,
 //! applies the controller's command and writes the authoritative trajectory log (SPEC §5, §7).
+//!
+//! The log is streamed through a [`RunDir`] (complete rows on disk within a second, memory
+//! bounded whatever the duration); the realtime latency and jitter percentiles come from a
+//! bounded sample (exact up to 2¹⁸ samples, estimated beyond: see `BoundedSample`).
 
 use super::deadline::{PeriodicClock, sleep_until};
 use super::errors::IpcError;
@@ -235,11 +239,13 @@ fn check_hash(instance: &str, plant: &PlantSide, cmd: &CommandMsg) -> Result<(),
     Ok(())
 }
 
-/// Publishes `state` and waits (resending it every [`RESEND`]) for the command of its step.
+/// Publishes `state` and waits (resending it every [`RESEND`]) for the command of its step;
+/// the log is flushed on time while it waits.
 fn exchange(
     link: &mut Link<StateMsg, CommandMsg>,
     state: &StateMsg,
     timeout: Duration,
+    log: &mut LogWriter,
 ) -> Result<Result<CommandMsg, i32>, IpcError> {
     let started = Instant::now();
     link.send(state)?;
@@ -262,6 +268,7 @@ fn exchange(
         if now >= next_send {
             link.send(state)?;
             next_send = now + RESEND;
+            log.flush_if_due()?;
         }
         link.wait_until(next_send)?;
     }
@@ -278,7 +285,7 @@ fn lockstep(
 ) -> Result<Option<i32>, IpcError> {
     while !plant.done() {
         let state = plant.observe()?;
-        let cmd = match exchange(link, &state, timeout)? {
+        let cmd = match exchange(link, &state, timeout, log)? {
             Ok(c) => c,
             Err(sig) => return Ok(Some(sig)),
         };
@@ -314,7 +321,7 @@ fn realtime(
     };
     // Handshake: the clock starts once a controller answered step 0.
     let first = plant.observe()?;
-    let mut newest = match exchange(link, &first, timeout)? {
+    let mut newest = match exchange(link, &first, timeout, log)? {
         Ok(c) => c,
         Err(sig) => return Ok((Some(sig), stats)),
     };
