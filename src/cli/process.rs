@@ -236,7 +236,19 @@ fn print_summary(out: &Path, report: &stewart_runtime::ipc::DeployReport) -> std
     if let Some(sig) = report.interrupted {
         outln!("  stopped by signal {sig}")?;
     }
-    outln!("  log:        {}", out.join("trajectory.csv").display())?;
+    let log = out.join("trajectory.csv");
+    match (&report.partial, log.is_file()) {
+        (None, true) => outln!("  log:        {}", log.display())?,
+        (Some(reason), true) => {
+            outln!("  log:        {} (partial, see PARTIAL)", log.display())?;
+            outln!("  partial:    {reason}")?;
+        }
+        (Some(reason), false) => {
+            outln!("  log:        none written")?;
+            outln!("  partial:    {reason}")?;
+        }
+        (None, false) => outln!("  log:        none written")?,
+    }
     if let Some(rows) = read_latency_csv(out) {
         outln!(
             "  realtime statistics ({}):",
