@@ -32,7 +32,7 @@ pub trait PlantConfig: std::fmt::Debug + Send + Sync {
     fn build(&self, disturbance: DisturbanceSchedule) -> Result<PlantParts, ConfigError>;
 }
 
-/// Everything a run is built of, from [`crate::config::RunConfig::components`].
+/// Everything a run is built of (what `RunConfig::components` returns).
 pub struct Components {
     /// The plant and its rigid-body model.
     pub plant: PlantParts,

@@ -187,21 +187,8 @@ impl RuntimeConfig {
                 format!("must be finite and > 0, got {}", self.command_timeout),
             ));
         }
-        let ok = !self.instance.is_empty()
-            && self.instance.len() <= 64
-            && self
-                .instance
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
-        if !ok {
-            return Err(ConfigError::new(
-                "runtime.instance",
-                format!(
-                    "`{}` must be 1-64 characters of [A-Za-z0-9_-]",
-                    self.instance
-                ),
-            ));
-        }
+        crate::names::check_name(&self.instance)
+            .map_err(|m| ConfigError::new("runtime.instance", m))?;
         Ok(())
     }
 }

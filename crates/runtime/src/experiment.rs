@@ -57,13 +57,6 @@ pub struct Experiment {
     pub runs: Vec<RunSpec>,
 }
 
-fn name_ok(name: &str) -> bool {
-    !name.is_empty()
-        && name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
-}
-
 impl Experiment {
     /// Reads an experiment file; relative paths resolve against its folder.
     pub fn load(path: &Path) -> Result<Experiment, ConfigError> {
@@ -217,10 +210,10 @@ fn from_array<T: serde::de::DeserializeOwned>(
 fn check_names<'a>(names: impl Iterator<Item = &'a str>, key: &str) -> Result<(), ConfigError> {
     let mut seen = std::collections::BTreeSet::new();
     for (i, n) in names.enumerate() {
-        if !name_ok(n) {
+        if let Err(m) = crate::names::check_name(n) {
             return Err(ConfigError::new(
                 format!("{key}[{i}].name"),
-                format!("`{n}` must be non-empty [A-Za-z0-9_-] (it names a folder)"),
+                format!("{m} (it names a folder)"),
             ));
         }
         if !seen.insert(n.to_string()) {

@@ -50,12 +50,7 @@ pub struct ServiceNames {
 impl ServiceNames {
     /// The service names of `instance`: `stewart/<instance>/{state,state_event,command,command_event}`.
     pub fn new(instance: &str) -> Result<Self, IpcError> {
-        let valid = !instance.is_empty()
-            && instance.len() <= 64
-            && instance
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
-        if !valid {
+        if crate::names::check_name(instance).is_err() {
             return Err(IpcError::BadInstance {
                 instance: instance.to_string(),
             });
