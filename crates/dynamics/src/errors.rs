@@ -10,14 +10,14 @@ pub enum DynamicsError {
     #[error(transparent)]
     Kinematics(#[from] KinematicsError),
     /// The mass is not a finite positive number.
-    #[error("plant.mass must be finite and > 0, got {mass}")]
+    #[error("mass must be finite and > 0, got {mass}")]
     InvalidMass {
         /// The value given, kg.
         mass: f64,
     },
     /// A principal moment of inertia is not finite and > 0 (the diagonal tensor is not positive definite).
     #[error(
-        "plant.inertia[{axis}] must be finite and > 0 (principal moments of a positive-definite tensor), got {value}"
+        "inertia[{axis}] must be finite and > 0 (principal moments of a positive-definite tensor), got {value}"
     )]
     NonPositiveDefiniteInertia {
         /// Principal axis, 0-based (x, y, z of the platform frame).
@@ -26,13 +26,13 @@ pub enum DynamicsError {
         value: f64,
     },
     /// Gravity is not finite.
-    #[error("plant.gravity must be finite, got {gravity}")]
+    #[error("gravity must be finite, got {gravity}")]
     InvalidGravity {
         /// The value given, m/s².
         gravity: f64,
     },
     /// The actuator limit is NaN or not positive (+∞ means no saturation).
-    #[error("plant.force_limit must be > 0 (may be infinite), got {force_limit}")]
+    #[error("force_limit must be > 0 (may be infinite), got {force_limit}")]
     InvalidForceLimit {
         /// The value given, N.
         force_limit: f64,
@@ -103,4 +103,19 @@ pub enum DynamicsError {
         /// What is required.
         reason: &'static str,
     },
+}
+
+impl DynamicsError {
+    /// The rigid-body or geometry parameter the error is about (`mass`, `inertia[1]`,
+    /// `gravity`, `force_limit`, or a geometry field), if it is about one.
+    pub fn field(&self) -> Option<String> {
+        match self {
+            Self::InvalidMass { .. } => Some("mass".into()),
+            Self::NonPositiveDefiniteInertia { axis, .. } => Some(format!("inertia[{axis}]")),
+            Self::InvalidGravity { .. } => Some("gravity".into()),
+            Self::InvalidForceLimit { .. } => Some("force_limit".into()),
+            Self::Kinematics(k) => k.field().map(String::from),
+            _ => None,
+        }
+    }
 }

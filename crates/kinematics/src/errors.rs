@@ -31,7 +31,7 @@ pub enum KinematicsError {
     },
     /// θA = θB: base and platform are similar hexagons, singular in every pose.
     #[error(
-        "architecture singularity: base_spacing ({base_spacing} rad) equals platform_spacing ({platform_spacing} rad)"
+        "architecture singularity: base_joint_spacing ({base_spacing} rad) equals platform_joint_spacing ({platform_spacing} rad)"
     )]
     ArchitectureSingular {
         /// θA, rad.
@@ -133,4 +133,18 @@ pub enum KinematicsError {
         /// The value given.
         value: f64,
     },
+}
+
+impl KinematicsError {
+    /// The geometry parameter the error is about (the name of the constructor's argument,
+    /// e.g. `base_radius`, `platform_joint_spacing`), if it is about one.
+    pub fn field(&self) -> Option<&'static str> {
+        match self {
+            Self::NonFiniteParameter { field, .. }
+            | Self::NonPositiveRadius { field, .. }
+            | Self::SpacingOutOfRange { field, .. } => Some(field),
+            Self::ArchitectureSingular { .. } => Some("platform_joint_spacing"),
+            _ => None,
+        }
+    }
 }

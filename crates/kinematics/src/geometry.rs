@@ -66,8 +66,8 @@ impl Geometry {
         let fields = [
             ("base_radius", base_radius),
             ("platform_radius", platform_radius),
-            ("base_spacing", base_spacing_rad),
-            ("platform_spacing", platform_spacing_rad),
+            ("base_joint_spacing", base_spacing_rad),
+            ("platform_joint_spacing", platform_spacing_rad),
         ];
         for (field, value) in fields {
             check_finite(field, value)?;
@@ -239,7 +239,7 @@ mod tests {
         assert!(matches!(
             e,
             KinematicsError::SpacingOutOfRange {
-                field: "platform_spacing",
+                field: "platform_joint_spacing",
                 ..
             }
         ));

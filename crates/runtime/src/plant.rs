@@ -4,8 +4,8 @@ use crate::ConfigError;
 use crate::component::Component;
 pub use crate::component::{PlantConfig, PlantParts};
 use serde::{Deserialize, Serialize};
-use stewart_dynamics::{DisturbanceSchedule, DynamicsError, RigidBodyParams, StewartPlatform};
-use stewart_kinematics::{Geometry, KinematicsError, Vector3};
+use stewart_dynamics::{DisturbanceSchedule, RigidBodyParams, StewartPlatform};
+use stewart_kinematics::{Geometry, Vector3};
 
 /// `type = "stewart_platform"`: the rigid-body platform of SPEC §2.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -94,43 +94,24 @@ impl StewartPlatformConfig {
             self.base_joint_spacing_deg.to_radians(),
             self.platform_joint_spacing_deg.to_radians(),
         )
-        .map_err(|e| ConfigError::new(geometry_key(&e), e.to_string()))?;
+        .map_err(|e| ConfigError::new(plant_key(e.field().map(String::from)), e.to_string()))?;
         let params = RigidBodyParams {
             mass: self.mass,
             inertia: Vector3::from(self.inertia),
             gravity: self.gravity,
         };
         StewartPlatform::new(geometry, params, self.force_limit, disturbance)
-            .map_err(|e| ConfigError::new(dynamics_key(&e), e.to_string()))
+            .map_err(|e| ConfigError::new(plant_key(e.field()), e.to_string()))
     }
 }
 
-/// The `[plant]` key a geometry error is about.
-fn geometry_key(e: &KinematicsError) -> String {
-    let field = match e {
-        KinematicsError::NonFiniteParameter { field, .. }
-        | KinematicsError::NonPositiveRadius { field, .. }
-        | KinematicsError::SpacingOutOfRange { field, .. } => *field,
-        KinematicsError::ArchitectureSingular { .. } => "platform_spacing",
-        _ => return "geometry".to_string(),
-    };
+/// The `[plant]` key of a domain field: the field itself, with `_deg` for the joint
+/// spacings, which the config gives in degrees.
+fn plant_key(field: Option<String>) -> String {
     match field {
-        "base_spacing" => "base_joint_spacing_deg",
-        "platform_spacing" => "platform_joint_spacing_deg",
-        other => other,
-    }
-    .to_string()
-}
-
-/// The `[plant]` key a rigid-body parameter error is about.
-fn dynamics_key(e: &DynamicsError) -> String {
-    match e {
-        DynamicsError::InvalidMass { .. } => "mass".to_string(),
-        DynamicsError::NonPositiveDefiniteInertia { axis, .. } => format!("inertia[{axis}]"),
-        DynamicsError::InvalidGravity { .. } => "gravity".to_string(),
-        DynamicsError::InvalidForceLimit { .. } => "force_limit".to_string(),
-        DynamicsError::Kinematics(k) => geometry_key(k),
-        _ => "parameters".to_string(),
+        Some(f) if f.ends_with("_joint_spacing") => format!("{f}_deg"),
+        Some(f) => f,
+        None => "parameters".to_string(),
     }
 }
 
