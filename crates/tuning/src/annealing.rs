@@ -166,44 +166,13 @@ impl SimulatedAnnealing {
             let improved_before = f_best;
             let reach = (temperature / o.initial_temperature).sqrt();
             for _ in 0..n {
-                let i = rng.below(n as u64) as usize;
-                let (lo, up) = (o.lower[i], o.upper[i]);
-                let range = up.abs_diff(lo);
-                // Draw even when the variable is fixed, so the stream does not depend on it.
-                let s_max = ((range as f64 * reach).ceil() as u64)
-                    .clamp(1, range.clamp(1, i64::MAX as u64));
-                let step = 1 + rng.below(s_max) as i64;
-                let up_first = rng.next_u64() & 1 == 0;
-                let u = rng.next_f64();
-                if range == 0 {
-                    continue;
-                }
-                let mut candidate = current.clone();
-                let moved = |up_dir: bool| {
-                    let v = if up_dir {
-                        current[i].saturating_add(step)
-                    } else {
-                        current[i].saturating_sub(step)
-                    };
-                    v.clamp(lo, up)
-                };
-                candidate[i] = moved(up_first);
-                if candidate[i] == current[i] {
-                    candidate[i] = moved(!up_first);
-                }
+                let (candidate, u) = neighbour(o, &mut rng, &current, reach);
+                let Some(candidate) = candidate else { continue };
                 if !cache.contains(&candidate) && cache.evaluations() >= o.max_evaluations {
                     break;
                 }
                 let f = cache.cost(&candidate);
-                let accept = if f < f_current {
-                    true
-                } else {
-                    let delta = f - f_current;
-                    // Δ is NaN only when both costs are +∞: then neither point is better.
-                    let delta = if delta.is_nan() { 0.0 } else { delta };
-                    u < 1.0 / (1.0 + (delta / temperature).exp())
-                };
-                if accept {
+                if accepts(f, f_current, temperature, u) {
                     current = candidate;
                     f_current = f;
                     if f_current < f_best {
@@ -231,6 +200,54 @@ impl SimulatedAnnealing {
             elapsed: started.elapsed(),
         })
     }
+}
+
+/// A random neighbour of `current` and the acceptance draw u: one variable moved up or down
+/// by a step of at most `reach` of its range (clamped to the bounds; the other direction if
+/// the first one does not move it). None for a fixed variable. The draws are the same in
+/// number and order whatever the variable, so the random stream does not depend on it.
+fn neighbour(
+    o: &SimulatedAnnealingOptions,
+    rng: &mut SplitMix64,
+    current: &[i64],
+    reach: f64,
+) -> (Option<Vec<i64>>, f64) {
+    let i = rng.below(current.len() as u64) as usize;
+    let (lo, up) = (o.lower[i], o.upper[i]);
+    let range = up.abs_diff(lo);
+    let s_max = ((range as f64 * reach).ceil() as u64).clamp(1, range.clamp(1, i64::MAX as u64));
+    let step = 1 + rng.below(s_max) as i64;
+    let up_first = rng.next_u64() & 1 == 0;
+    let u = rng.next_f64();
+    if range == 0 {
+        return (None, u);
+    }
+    let moved = |up_dir: bool| {
+        let v = if up_dir {
+            current[i].saturating_add(step)
+        } else {
+            current[i].saturating_sub(step)
+        };
+        v.clamp(lo, up)
+    };
+    let mut candidate = current.to_vec();
+    candidate[i] = moved(up_first);
+    if candidate[i] == current[i] {
+        candidate[i] = moved(!up_first);
+    }
+    (Some(candidate), u)
+}
+
+/// Metropolis acceptance with the logistic rule: always for a lower cost, else with
+/// probability 1/(1 + exp(Δ/T)) against the uniform draw `u`.
+fn accepts(f: f64, f_current: f64, temperature: f64, u: f64) -> bool {
+    if f < f_current {
+        return true;
+    }
+    let delta = f - f_current;
+    // Δ is NaN only when both costs are +∞: then neither point is better.
+    let delta = if delta.is_nan() { 0.0 } else { delta };
+    u < 1.0 / (1.0 + (delta / temperature).exp())
 }
 
 impl Optimizer for SimulatedAnnealing {
