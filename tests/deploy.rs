@@ -865,7 +865,11 @@ fn the_partial_of_a_failed_controller_names_its_exit() {
     );
     assert!(!partial.contains("signal 15"), "{partial}");
     assert!(out.contains(partial.trim_end()), "{out}");
-    assert_eq!(assert_complete_rows(&out_dir.join("trajectory.csv")), 0);
+    // The plant may be stopped before it opened its log; if it did, the log has no rows.
+    let log = out_dir.join("trajectory.csv");
+    if log.exists() {
+        assert_eq!(assert_complete_rows(&log), 0);
+    }
 }
 
 #[test]

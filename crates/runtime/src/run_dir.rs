@@ -108,6 +108,8 @@ impl RunDir {
 
     /// Writes the `PARTIAL` marker with the reason the run stopped early.
     pub fn mark_partial(&self, reason: &str) -> Result<(), RuntimeError> {
+        // A process killed before it made its folder still gets its marker.
+        std::fs::create_dir_all(&self.path).map_err(|e| RuntimeError::io(&self.path, e))?;
         let path = self.file(PARTIAL);
         std::fs::write(&path, format!("{}\n", reason.trim_end()))
             .map_err(|e| RuntimeError::io(&path, e))

@@ -102,6 +102,23 @@ pub fn run_plant(
     // The controller may leave now; then close the log, also after a failure.
     let _ = link.notify(EVENT_FINISHED);
     drop(link);
+    let closed = close_run(&run_dir, log, run, steps, stats.as_ref())?;
+    Ok(PlantReport {
+        cleaned,
+        realtime: stats,
+        ..closed
+    })
+}
+
+/// Closes the log, marks a partial run with its reason and writes the realtime statistics;
+/// the run's own error comes first, a marker that cannot be written is reported otherwise.
+fn close_run(
+    run_dir: &RunDir,
+    log: LogWriter,
+    run: Result<Option<i32>, IpcError>,
+    steps: u64,
+    stats: Option<&RealtimeStats>,
+) -> Result<PlantReport, IpcError> {
     let rows = log.rows();
     let log_path = log.path().to_path_buf();
     let closed = log.finish();
@@ -123,7 +140,7 @@ pub fn run_plant(
         )),
         Ok(None) => Ok(()),
     };
-    if let Some(s) = &stats {
+    if let Some(s) = stats {
         let path = run_dir.file("latency.csv");
         let written = std::fs::File::create(&path)
             .map(BufWriter::new)
@@ -133,15 +150,14 @@ pub fn run_plant(
             written?;
         }
     }
-    // The run's own error first; a marker that cannot be written is reported otherwise.
     let interrupted = run?;
     marked?;
     Ok(PlantReport {
         rows,
         steps,
         interrupted,
-        cleaned,
-        realtime: stats,
+        cleaned: 0,
+        realtime: None,
         log: log_path,
     })
 }
@@ -343,58 +359,21 @@ fn realtime(
         let ring = published.len() as u64;
         published[(k % ring) as usize] = (k, Instant::now());
         let apply_by = due + budget;
-        let mut have_k = newest.seq == k;
-        loop {
-            while let Some(c) = link.try_recv()? {
-                if c.seq <= newest.seq {
-                    continue; // a repeat of a command already applied
-                }
-                check_hash(instance, plant, &c)?;
-                // Latency counts late answers too, from the publication of their own state.
-                let (seq, at) = published[(c.seq % published.len() as u64) as usize];
-                if seq == c.seq {
-                    latency.push(at.elapsed().as_secs_f64() * 1e6);
-                }
-                if c.seq == k {
-                    have_k = true;
-                } else if c.seq < k {
-                    stats.late += 1;
-                }
-                newest = c;
-            }
-            if have_k || Instant::now() >= apply_by {
-                break;
-            }
-            link.wait_until(apply_by)?;
-        }
+        let mut arrivals = Arrivals {
+            newest: &mut newest,
+            published: &published,
+            latency: &mut latency,
+            stats: &mut stats,
+        };
+        let have_k = arrivals.wait_for(link, instance, plant, k, apply_by)?;
         if have_k {
             stats.on_time += 1;
         }
         let age_steps = k.saturating_sub(newest.seq);
         let outage = age_steps > timeout_steps;
-        let cmd = if outage && settings.fallback == Fallback::Zero {
-            CommandMsg {
-                tau: [0.0; 6],
-                tau_cmd: [0.0; 6],
-                ..newest
-            }
-        } else {
-            newest
-        };
+        let cmd = applied_command(&newest, outage, settings.fallback);
         if outage != last_outage {
-            if outage {
-                status!(
-                    "plant: no command for {} s at t = {} s; applying fallback {}",
-                    settings.command_timeout.as_secs_f64(),
-                    state.t,
-                    match settings.fallback {
-                        Fallback::HoldLast => "hold_last",
-                        Fallback::Zero => "zero",
-                    }
-                );
-            } else {
-                status!("plant: controller back at t = {} s; resuming", state.t);
-            }
+            report_outage(settings, outage, state.t);
             last_outage = outage;
         }
         stats.fallback_steps += u64::from(outage);
@@ -412,6 +391,82 @@ fn realtime(
     stats.latency = latency.percentiles();
     stats.jitter = jitter.percentiles();
     Ok((interrupted, stats))
+}
+
+/// What the realtime loop keeps about the commands that arrive.
+struct Arrivals<'a> {
+    newest: &'a mut CommandMsg,
+    published: &'a [(u64, Instant)],
+    latency: &'a mut BoundedSample,
+    stats: &'a mut RealtimeStats,
+}
+
+impl Arrivals<'_> {
+    /// Takes every command that arrived until the one answering step `k` is there or
+    /// `apply_by` passed; the newest becomes [`Self::newest`], late ones are counted, and the
+    /// latency of each is measured from the publication of its own state. True if command k
+    /// arrived.
+    fn wait_for(
+        &mut self,
+        link: &mut Link<StateMsg, CommandMsg>,
+        instance: &str,
+        plant: &PlantSide,
+        k: u64,
+        apply_by: Instant,
+    ) -> Result<bool, IpcError> {
+        let mut have_k = self.newest.seq == k;
+        loop {
+            while let Some(c) = link.try_recv()? {
+                if c.seq <= self.newest.seq {
+                    continue; // a repeat of a command already applied
+                }
+                check_hash(instance, plant, &c)?;
+                let (seq, at) = self.published[(c.seq % self.published.len() as u64) as usize];
+                if seq == c.seq {
+                    self.latency.push(at.elapsed().as_secs_f64() * 1e6);
+                }
+                if c.seq == k {
+                    have_k = true;
+                } else if c.seq < k {
+                    self.stats.late += 1;
+                }
+                *self.newest = c;
+            }
+            if have_k || Instant::now() >= apply_by {
+                return Ok(have_k);
+            }
+            link.wait_until(apply_by)?;
+        }
+    }
+}
+
+/// The command applied this step: the newest, or zero forces once the fallback `zero` applies.
+fn applied_command(newest: &CommandMsg, outage: bool, fallback: Fallback) -> CommandMsg {
+    if outage && fallback == Fallback::Zero {
+        CommandMsg {
+            tau: [0.0; 6],
+            tau_cmd: [0.0; 6],
+            ..*newest
+        }
+    } else {
+        *newest
+    }
+}
+
+/// One status line when the fallback starts or ends.
+fn report_outage(settings: &Settings, outage: bool, t: f64) {
+    if outage {
+        status!(
+            "plant: no command for {} s at t = {t} s; applying fallback {}",
+            settings.command_timeout.as_secs_f64(),
+            match settings.fallback {
+                Fallback::HoldLast => "hold_last",
+                Fallback::Zero => "zero",
+            }
+        );
+    } else {
+        status!("plant: controller back at t = {t} s; resuming");
+    }
 }
 
 #[cfg(test)]

@@ -244,26 +244,7 @@ impl Supervised {
 pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, IpcError> {
     signals::install();
     let names = &settings.names;
-    let cleaned = {
-        let node = create_node("stewart-deploy")?;
-        let cleaned = cleanup_dead_nodes(&node);
-        if cleaned > 0 {
-            status!("deploy: removed the stale resources of {cleaned} dead iceoryx2 node(s)");
-        }
-        if has_live_publisher::<StateMsg>(&node, &names.state)? {
-            return Err(IpcError::InstanceBusy {
-                instance: names.instance.clone(),
-                role: "plant",
-            });
-        }
-        if has_live_publisher::<CommandMsg>(&node, &names.command)? {
-            return Err(IpcError::InstanceBusy {
-                instance: names.instance.clone(),
-                role: "controller",
-            });
-        }
-        cleaned
-    };
+    let cleaned = prepare_instance(settings)?;
     let mut plant = Supervised::new(spawn_plant(plan, settings)?);
     let mut controller = match spawn_controller(plan, settings) {
         Ok(c) => Supervised::new(c),
@@ -306,34 +287,13 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
             if failed && plant_status.is_none() {
                 if settings.restart == Restart::OnFailure && restarts < settings.max_restarts {
                     restarts += 1;
-                    match spawn_controller(plan, settings) {
-                        Ok(child) => {
-                            controller = Supervised::new(child);
-                            status!(
-                                "deploy: controller {}; restarted ({restarts}/{}) as pid {}",
-                                describe(&status),
-                                settings.max_restarts,
-                                controller.child.id()
-                            );
-                            continue;
-                        }
-                        // The failed child's status stays the controller's; the plant stops below.
-                        Err(e) => status!("deploy: restarting the controller failed: {e}"),
+                    if let Some(child) = restart_controller(plan, settings, &status, restarts) {
+                        controller = child;
+                        continue;
                     }
                 }
                 controller_failed = true;
-                if settings.mode == Mode::Realtime {
-                    status!(
-                        "deploy: controller {}; not restarted, the plant runs on with its fallback",
-                        describe(&status)
-                    );
-                } else {
-                    status!(
-                        "deploy: controller {}; not restarted, stopping the plant",
-                        describe(&status)
-                    );
-                    plant.stop(libc::SIGTERM);
-                }
+                give_up_on_controller(settings, &status, &mut plant);
             }
         }
         match (plant_status, controller.status) {
@@ -355,6 +315,73 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
             _ => {}
         }
         std::thread::sleep(POLL);
+    }
+}
+
+/// Cleans up after dead nodes and refuses an instance whose plant or controller is alive;
+/// returns the number of dead nodes cleaned.
+fn prepare_instance(settings: &Settings) -> Result<u64, IpcError> {
+    let names = &settings.names;
+    let node = create_node("stewart-deploy")?;
+    let cleaned = cleanup_dead_nodes(&node);
+    if cleaned > 0 {
+        status!("deploy: removed the stale resources of {cleaned} dead iceoryx2 node(s)");
+    }
+    if has_live_publisher::<StateMsg>(&node, &names.state)? {
+        return Err(IpcError::InstanceBusy {
+            instance: names.instance.clone(),
+            role: "plant",
+        });
+    }
+    if has_live_publisher::<CommandMsg>(&node, &names.command)? {
+        return Err(IpcError::InstanceBusy {
+            instance: names.instance.clone(),
+            role: "controller",
+        });
+    }
+    Ok(cleaned)
+}
+
+/// Starts controller number `restarts` after one that ended with `status`; None if it could
+/// not be started (the failed child's status then stays the controller's).
+fn restart_controller(
+    plan: &DeployPlan,
+    settings: &Settings,
+    status: &ExitStatus,
+    restarts: u32,
+) -> Option<Supervised> {
+    match spawn_controller(plan, settings) {
+        Ok(child) => {
+            let controller = Supervised::new(child);
+            status!(
+                "deploy: controller {}; restarted ({restarts}/{}) as pid {}",
+                describe(status),
+                settings.max_restarts,
+                controller.child.id()
+            );
+            Some(controller)
+        }
+        Err(e) => {
+            status!("deploy: restarting the controller failed: {e}");
+            None
+        }
+    }
+}
+
+/// A controller failed for good: in realtime the plant runs on with its fallback, in
+/// lockstep it is stopped.
+fn give_up_on_controller(settings: &Settings, status: &ExitStatus, plant: &mut Supervised) {
+    if settings.mode == Mode::Realtime {
+        status!(
+            "deploy: controller {}; not restarted, the plant runs on with its fallback",
+            describe(status)
+        );
+    } else {
+        status!(
+            "deploy: controller {}; not restarted, stopping the plant",
+            describe(status)
+        );
+        plant.stop(libc::SIGTERM);
     }
 }
 
@@ -382,15 +409,9 @@ fn mark_outcome(
     restarts: u32,
 ) -> Result<Option<String>, IpcError> {
     let dir = RunDir::existing(out);
-    let reason = if let Some(sig) = plant.signal() {
-        Some(match dir.repair_log()? {
-            Some(rows) => format!(
-                "partial run: the plant was killed by signal {sig} at about step {rows}; \
-                 the log holds the {rows} rows it had flushed"
-            ),
-            None => format!("the plant was killed by signal {sig} before it opened its log"),
-        })
-    } else if controller_failed && !plant.success() {
+    // A failed controller is the cause even when deploy's SIGTERM reached the plant before
+    // it could handle it.
+    let reason = if controller_failed && !plant.success() {
         let rows = dir.repair_log()?.unwrap_or(0);
         let restarted = match restarts {
             0 => "not restarted".to_string(),
@@ -400,6 +421,14 @@ fn mark_outcome(
             "partial run: the controller {}; {restarted}; deploy stopped the plant at step {rows}",
             ended(&controller)
         ))
+    } else if let Some(sig) = plant.signal() {
+        Some(match dir.repair_log()? {
+            Some(rows) => format!(
+                "partial run: the plant was killed by signal {sig} at about step {rows}; \
+                 the log holds the {rows} rows it had flushed"
+            ),
+            None => format!("the plant was killed by signal {sig} before it opened its log"),
+        })
     } else {
         None
     };
