@@ -421,9 +421,19 @@ impl FuzzySchedulerConfig {
                         format!("file not found: {}", full.display()),
                     ));
                 }
-                Fis::read_file(&full).map_err(|e| {
-                    ConfigError::new(format!("{name}_fis"), format!("{}: {e}", full.display()))
-                })?
+                // The file error names the file and the line itself.
+                let fis = Fis::read_file(&full)
+                    .map_err(|e| ConfigError::new(format!("{name}_fis"), e.to_string()))?;
+                stewart_smc::gain_input_order(&fis).map_err(|reason| {
+                    ConfigError::new(
+                        format!("{name}_fis"),
+                        format!("{}: {reason}", full.display()),
+                    )
+                })?;
+                for w in stewart_smc::gain_input_warnings(&fis) {
+                    warn_once(&format!("{name}_fis: {}: {w}", full.display()));
+                }
+                fis
             }
             (None, Some(spec)) => {
                 let table = spec
@@ -448,6 +458,18 @@ impl FuzzySchedulerConfig {
                 .map_err(|e| ConfigError::new("defuzz", e.to_string()))?;
         }
         Ok(Some(fis))
+    }
+}
+
+/// Prints a warning to stderr once per process (a config is built more than once: when it
+/// is validated and when it runs).
+fn warn_once(message: &str) {
+    use std::collections::BTreeSet;
+    use std::sync::Mutex;
+    static SEEN: Mutex<BTreeSet<String>> = Mutex::new(BTreeSet::new());
+    let mut seen = SEEN.lock().unwrap_or_else(|e| e.into_inner());
+    if seen.insert(message.to_string()) {
+        eprintln!("warning: controller.scheduler.{message}");
     }
 }
 

@@ -16,7 +16,10 @@ pub use command::{
 };
 pub use errors::SmcError;
 pub use reaching_law::ReachingLaw;
-pub use scheduler::{E_SCALE, EDOT_SCALE, FixedGains, FuzzyGains, FuzzyScaling, GainScheduler};
+pub use scheduler::{
+    E_SCALE, EDOT_SCALE, FixedGains, FuzzyGains, FuzzyScaling, GAIN_INPUTS, GainScheduler,
+    gain_input_order, gain_input_warnings,
+};
 pub use sliding_mode::{NominalModel, SlidingMode, clamp_command, solve_leg_forces};
 pub use super_twisting::SuperTwisting;
 

@@ -101,11 +101,59 @@ impl Default for FuzzyScaling {
     }
 }
 
+/// The input names a gain system's inputs must have: the normalised error and its rate.
+pub const GAIN_INPUTS: [&str; 2] = ["e", "e_dot"];
+
+/// Where a gain system's inputs `e` and `e_dot` are, by name (case-insensitive, in any
+/// order): `[index of e, index of e_dot]`. Refuses a system with other or repeated names.
+pub fn gain_input_order(fis: &Fis) -> Result<[usize; 2], String> {
+    let names: Vec<String> = fis
+        .input_names()
+        .iter()
+        .map(|n| n.to_ascii_lowercase())
+        .collect();
+    let listed = || {
+        fis.input_names()
+            .iter()
+            .map(|n| format!("`{}`", stewart_fuzzy::errors::clip(n)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if names.len() == 2 && names[0] == names[1] {
+        return Err(format!("its inputs are both named {}", listed()));
+    }
+    let find = |want: &str| names.iter().position(|n| n == want);
+    match (find(GAIN_INPUTS[0]), find(GAIN_INPUTS[1])) {
+        (Some(e), Some(ed)) if names.len() == 2 => Ok([e, ed]),
+        _ => Err(format!(
+            "its inputs are named {}; a gain system needs two inputs named `e` and `e_dot` (in any order)",
+            listed()
+        )),
+    }
+}
+
+/// Warnings about a gain system that is usable but probably not what its author meant: an
+/// input range other than [−1, 1], while the scheduler feeds normalised inputs clamped to it.
+pub fn gain_input_warnings(fis: &Fis) -> Vec<String> {
+    (0..fis.num_inputs())
+        .filter(|&i| fis.input_range(i) != (-1.0, 1.0))
+        .map(|i| {
+            let (lo, hi) = fis.input_range(i);
+            format!(
+                "input `{}` has range [{lo}, {hi}], but the scheduler feeds e/e_scale and ė/ė_scale clamped to [-1, 1]",
+                stewart_fuzzy::errors::clip(fis.input_names()[i])
+            )
+        })
+        .collect()
+}
+
 /// One fuzzy gain system with its evaluation scratch.
 #[derive(Debug)]
 struct GainSystem {
     fis: Fis,
     scratch: FisScratch,
+    /// True when the system lists `e_dot` before `e`.
+    swapped: bool,
 }
 
 impl GainSystem {
@@ -126,8 +174,16 @@ impl GainSystem {
                 ),
             });
         }
+        let order = gain_input_order(&fis).map_err(|reason| SmcError::InvalidParameter {
+            name,
+            reason: format!("the fuzzy system `{}`: {reason}", fis.name()),
+        })?;
         let scratch = fis.new_scratch();
-        Ok(Self { fis, scratch })
+        Ok(Self {
+            fis,
+            scratch,
+            swapped: order == [1, 0],
+        })
     }
 
     /// The gain for normalised inputs; a non-positive or non-finite result is an error (a
@@ -141,8 +197,9 @@ impl GainSystem {
         ed: f64,
     ) -> Result<f64, SmcError> {
         let mut out = [0.0];
+        let inputs = if self.swapped { [ed, e] } else { [e, ed] };
         self.fis
-            .evaluate_into(&[e, ed], &mut out, &mut self.scratch)?;
+            .evaluate_into(&inputs, &mut out, &mut self.scratch)?;
         let value = out[0];
         if value.is_finite() && value > 0.0 {
             Ok(value)
