@@ -8,6 +8,7 @@
 
 pub mod closed_loop;
 pub mod convergence;
+pub mod latency;
 mod error;
 pub mod style;
 pub mod surface;

@@ -40,8 +40,14 @@ impl RunDir {
     /// The files a run writes into its folder, which a new run removes first (except the log,
     /// which is truncated when opened): the log, the marker, the realtime statistics and the
     /// metrics tables.
-    pub const OUTPUTS: [&'static str; 5] =
-        [LOG, PARTIAL, "latency.csv", "metrics.md", "metrics.csv"];
+    pub const OUTPUTS: [&'static str; 6] = [
+        LOG,
+        PARTIAL,
+        "latency.csv",
+        "latency_histogram.csv",
+        "metrics.md",
+        "metrics.csv",
+    ];
 
     /// Creates the folder (and its parents) and removes an earlier run's outputs from it.
     pub fn create(path: impl Into<PathBuf>) -> Result<Self, RuntimeError> {

@@ -10,7 +10,7 @@ use super::errors::IpcError;
 use super::priority::set_fifo_priority;
 use super::settings::Settings;
 use super::signals;
-use super::stats::{Percentiles, RealtimeStats};
+use super::stats::{Histogram, Percentiles, RealtimeStats};
 use super::transport::{EVENT_FINISHED, Link, cleanup_dead_nodes, create_node, has_live_publisher};
 use crate::config::{Fallback, Mode, RunConfig};
 use crate::messages::{CommandMsg, StateMsg};
@@ -145,6 +145,14 @@ fn close_run(
         let written = std::fs::File::create(&path)
             .map(BufWriter::new)
             .and_then(|mut f| s.write_csv(&mut f).and_then(|()| f.flush()))
+            .map_err(|source| IpcError::Io { path, source });
+        if run.is_ok() {
+            written?;
+        }
+        let path = run_dir.file("latency_histogram.csv");
+        let written = std::fs::File::create(&path)
+            .map(BufWriter::new)
+            .and_then(|mut f| s.latency_histogram.write_csv(&mut f).and_then(|()| f.flush()))
             .map_err(|source| IpcError::Io { path, source });
         if run.is_ok() {
             written?;
@@ -388,6 +396,7 @@ fn realtime(
     }
     stats.steps = log.rows();
     stats.missing = stats.steps.saturating_sub(stats.on_time + stats.late);
+    stats.latency_histogram = Histogram::of(&latency.values);
     stats.latency = latency.percentiles();
     stats.jitter = jitter.percentiles();
     Ok((interrupted, stats))

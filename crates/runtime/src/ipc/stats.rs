@@ -38,8 +38,53 @@ impl Percentiles {
     }
 }
 
+/// Bins of the latency histogram per decade.
+pub const HISTOGRAM_BINS_PER_DECADE: usize = 10;
+
+/// Decades of the latency histogram: 1 µs to 1 s (values outside go to the end bins).
+pub const HISTOGRAM_DECADES: usize = 6;
+
+/// A histogram of durations over log-spaced bins from 1 µs to 1 s, 10 per decade; the first
+/// bin also counts shorter values, the last longer ones.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Histogram {
+    /// Samples per bin.
+    pub counts: Vec<u64>,
+}
+
+impl Histogram {
+    /// Number of bins.
+    pub const BINS: usize = HISTOGRAM_BINS_PER_DECADE * HISTOGRAM_DECADES;
+
+    /// The histogram of `samples_us` (µs; non-finite values are left out).
+    pub fn of(samples_us: &[f64]) -> Self {
+        let mut counts = vec![0; Self::BINS];
+        for &v in samples_us.iter().filter(|v| v.is_finite()) {
+            let bin = (v.max(1.0).log10() * HISTOGRAM_BINS_PER_DECADE as f64).floor();
+            counts[(bin as usize).min(Self::BINS - 1)] += 1;
+        }
+        Self { counts }
+    }
+
+    /// Lower and upper edge of bin `i`, µs.
+    pub fn edges(i: usize) -> (f64, f64) {
+        let d = HISTOGRAM_BINS_PER_DECADE as f64;
+        (10f64.powf(i as f64 / d), 10f64.powf((i + 1) as f64 / d))
+    }
+
+    /// Writes `latency_histogram.csv`: `lo_us,hi_us,count`, one row per bin.
+    pub fn write_csv<W: Write>(&self, out: &mut W) -> std::io::Result<()> {
+        writeln!(out, "lo_us,hi_us,count")?;
+        for (i, c) in self.counts.iter().enumerate() {
+            let (lo, hi) = Self::edges(i);
+            writeln!(out, "{lo:.3},{hi:.3},{c}")?;
+        }
+        Ok(())
+    }
+}
+
 /// Everything the realtime plant reports about a run.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct RealtimeStats {
     /// Control steps run.
     pub steps: u64,
@@ -57,6 +102,8 @@ pub struct RealtimeStats {
     pub latency: Percentiles,
     /// Tick wake-up minus its deadline, µs.
     pub jitter: Percentiles,
+    /// Histogram of the latencies kept (all of them up to 2¹⁸, then a uniform subset).
+    pub latency_histogram: Histogram,
 }
 
 impl RealtimeStats {
