@@ -50,13 +50,14 @@ struct Common {
     #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
     priority: Option<i32>,
     /// Seconds to wait for the other side before giving up.
-    #[arg(long, default_value_t = 10.0, value_parser = parse_seconds)]
-    timeout: f64,
+    #[arg(long, default_value = "10", value_parser = parse_seconds)]
+    timeout: Duration,
 }
 
-fn parse_seconds(s: &str) -> Result<f64, String> {
+/// A positive number of seconds, at most [`stewart_runtime::input::MAX_SECONDS`].
+fn parse_seconds(s: &str) -> Result<Duration, String> {
     match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(v) if v > 0.0 => stewart_runtime::input::seconds(v, "--timeout").map_err(|e| e.message),
         _ => Err(format!("`{s}` is not a positive number of seconds")),
     }
 }
@@ -82,7 +83,7 @@ impl Common {
     }
 
     fn timeout(&self) -> Duration {
-        Duration::from_secs_f64(self.timeout)
+        self.timeout
     }
 }
 

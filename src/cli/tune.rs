@@ -7,10 +7,9 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Duration;
 use stewart_runtime::tune::{
-    DEFAULT_MAX_EVALUATIONS, ScenarioChoice, StartPoint, TuneFiles, TuneOptions, TuneOutcome,
-    TuneSetup, format_tables, tune, write_results,
+    DEFAULT_MAX_EVALUATIONS, ScenarioChoice, StartPoint, TuneError, TuneFiles, TuneOptions,
+    TuneOutcome, TuneSetup, format_tables, tune, write_results,
 };
 use stewart_tuning::{IterationRecord, Polling, System};
 
@@ -71,11 +70,14 @@ pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
     if let Some(d) = args.duration {
         setup.set_duration(d).context("--duration")?;
     }
-    let max_time = match args.max_time {
-        Some(s) if s.is_finite() && s > 0.0 => Some(Duration::from_secs_f64(s)),
-        Some(s) => anyhow::bail!("--max-time must be finite and > 0, got {s}"),
-        None => None,
-    };
+    let max_time = args
+        .max_time
+        .map(TuneOptions::max_time_from_seconds)
+        .transpose()
+        .map_err(|e| match e {
+            TuneError::InvalidOption { reason, .. } => anyhow::anyhow!("--max-time: {reason}"),
+            e => e.into(),
+        })?;
     if args.max_evaluations == 0 {
         anyhow::bail!("--max-evaluations must be at least 1");
     }

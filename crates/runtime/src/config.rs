@@ -64,6 +64,9 @@ impl SimulationConfig {
                 format!("must be finite and > 0, got {}", self.duration),
             ));
         }
+        // Both become a `Duration` somewhere (the realtime plant's period, deadlines).
+        crate::input::seconds(self.dt, "simulation.dt")?;
+        crate::input::seconds(self.duration, "simulation.duration")?;
         if self.duration / self.dt > 1e9 {
             return Err(ConfigError::new(
                 "simulation.duration",
@@ -187,6 +190,7 @@ impl RuntimeConfig {
                 format!("must be finite and > 0, got {}", self.command_timeout),
             ));
         }
+        crate::input::seconds(self.command_timeout, "runtime.command_timeout")?;
         crate::names::check_name(&self.instance)
             .map_err(|m| ConfigError::new("runtime.instance", m))?;
         Ok(())
@@ -385,8 +389,7 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 impl RunConfig {
     /// Reads and validates a config file; relative paths resolve against its folder.
     pub fn load(path: &Path) -> Result<RunConfig, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::new("file", format!("{}: {e}", path.display())))?;
+        let text = crate::input::read_text(path, "config")?;
         let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
         Self::from_toml_str(&text, &base)
     }
@@ -498,8 +501,7 @@ impl RunConfig {
 ///
 /// Only `[plant]` is read, so a file holding nothing else is fine.
 pub fn load_geometry(path: &Path) -> Result<Geometry, ConfigError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| ConfigError::new("file", format!("{}: {e}", path.display())))?;
+    let text = crate::input::read_text(path, "config")?;
     let mut table = parse_toml(&text)?;
     let plant = table
         .remove("plant")

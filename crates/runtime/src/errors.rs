@@ -14,10 +14,13 @@ pub struct ConfigError {
 
 impl ConfigError {
     /// An error at `path`.
+    ///
+    /// Offending input quoted in the path or the message is cut to about 200 characters
+    /// (see [`crate::input::QUOTE_LINE_CHARS`]).
     pub fn new(path: impl Into<String>, message: impl Into<String>) -> Self {
         Self {
-            path: path.into(),
-            message: message.into(),
+            path: crate::input::clip_lines(path.into()),
+            message: crate::input::clip_lines(message.into()),
         }
     }
 

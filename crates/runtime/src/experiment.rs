@@ -60,8 +60,7 @@ pub struct Experiment {
 impl Experiment {
     /// Reads an experiment file; relative paths resolve against its folder.
     pub fn load(path: &Path) -> Result<Experiment, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::new("file", format!("{}: {e}", path.display())))?;
+        let text = crate::input::read_text(path, "experiment")?;
         Self::from_toml_str(&text, path.parent().unwrap_or(Path::new(".")))
     }
 

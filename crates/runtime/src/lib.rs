@@ -13,6 +13,7 @@ pub mod controller;
 mod errors;
 pub mod execute;
 pub mod experiment;
+pub mod input;
 #[cfg(feature = "ipc")]
 pub mod ipc;
 pub mod messages;

@@ -168,8 +168,7 @@ impl TuneSetup {
     /// Reads a config file: an experiment (with `[[scenario]]`) or a single run config
     /// (one scenario named `run`). Relative paths resolve against the file's folder.
     pub fn load(path: &Path) -> Result<Self, TuneError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::new("file", format!("{}: {e}", path.display())))?;
+        let text = crate::input::read_text(path, "config")?;
         let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
         Self::from_toml_str(&text, &base)
     }
@@ -686,6 +685,19 @@ impl TuneOptions {
             polling: Polling::Opportunistic,
             early_abort: true,
         }
+    }
+
+    /// A wall-time budget of `seconds` for [`TuneOptions::max_time`]: finite, > 0 and at
+    /// most [`crate::input::MAX_SECONDS`], else an error naming `max_time`.
+    pub fn max_time_from_seconds(seconds: f64) -> Result<Duration, TuneError> {
+        let invalid = |reason: String| TuneError::InvalidOption {
+            option: "max_time",
+            reason,
+        };
+        if !(seconds > 0.0) {
+            return Err(invalid(format!("must be finite and > 0, got {seconds:?}")));
+        }
+        crate::input::seconds(seconds, "max_time").map_err(|e| invalid(e.message))
     }
 }
 

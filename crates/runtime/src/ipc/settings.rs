@@ -53,7 +53,8 @@ impl Settings {
             mode: overrides.mode.unwrap_or(rt.mode),
             wait,
             names: ServiceNames::new(instance)?,
-            command_timeout: Duration::from_secs_f64(rt.command_timeout),
+            command_timeout: crate::input::seconds(rt.command_timeout, "runtime.command_timeout")
+                .map_err(crate::RuntimeError::from)?,
             fallback: rt.fallback,
             restart: rt.restart,
             max_restarts: rt.max_restarts,
