@@ -120,9 +120,10 @@ pub struct RunMetrics {
     pub rms_e: [f64; 6],
     /// Max |e| over the whole run.
     pub max_e: [f64; 6],
-    /// RMS |e| over rows with t ≥ settle_time (0 if there are none).
+    /// RMS |e| over rows with t ≥ settle_time (0 if there are none: see
+    /// [`RunMetrics::has_settled`]; the tables then print "n/a" and the CSV an empty cell).
     pub rms_e_settled: [f64; 6],
-    /// Max |e| over rows with t ≥ settle_time (0 if there are none).
+    /// Max |e| over rows with t ≥ settle_time (0 if there are none, as for `rms_e_settled`).
     pub max_e_settled: [f64; 6],
     /// ISE = ∫e² dt ≈ Σ e_k² dt (m²·s or rad²·s).
     pub ise: [f64; 6],
@@ -132,9 +133,11 @@ pub struct RunMetrics {
     pub rms_e_translation: f64,
     /// RMS of the rotational error norm ‖(e_φ, e_θ, e_ψ)‖ over the whole run, rad.
     pub rms_e_rotation: f64,
-    /// RMS of the translational error norm after settle_time, m.
+    /// RMS of the translational error norm after settle_time, m (0 if there are no settled
+    /// rows, as for `rms_e_settled`).
     pub rms_e_translation_settled: f64,
-    /// RMS of the rotational error norm after settle_time, rad.
+    /// RMS of the rotational error norm after settle_time, rad (0 if there are no settled
+    /// rows, as for `rms_e_settled`).
     pub rms_e_rotation_settled: f64,
     /// ISU per actuator, ∫τ_i² dt of the applied force, N²·s.
     pub isu: [f64; 6],
@@ -442,9 +445,23 @@ const CSV_ACTUATOR_GROUPS: [Group; 4] = [
 ];
 
 impl RunMetrics {
+    /// True if at least one row had t ≥ settle_time, so the `*_settled` metrics are
+    /// defined; without one they hold 0, which the tables show as "n/a" and the CSV as an
+    /// empty cell.
+    pub fn has_settled(&self) -> bool {
+        self.settled_samples > 0
+    }
+
     /// The compact table cells after scenario and controller (see the table headers).
     fn compact_cells(&self) -> [String; 13] {
-        let mm = |v: f64| significant(v * 1e3);
+        let settled = self.has_settled();
+        let mm = |v: f64| {
+            if settled {
+                significant(v * 1e3)
+            } else {
+                NOT_AVAILABLE.to_string()
+            }
+        };
         let r = &self.rms_e_settled;
         let m = &self.max_e_settled;
         [
@@ -464,6 +481,9 @@ impl RunMetrics {
         ]
     }
 }
+
+/// The table cell of a settled metric without settled rows.
+const NOT_AVAILABLE: &str = "n/a";
 
 /// A table cell with four significant digits: fixed notation for magnitudes in
 /// [1e-3, 1e6), scientific otherwise (`0` stays `0`).
@@ -515,8 +535,32 @@ impl MetricsTable {
             "RMS e and max e: RMS and maximum of |e| over t ≥ {settle} s (max over the three \
              channels); ISU = ∫τᵀτ dt; peak τ = max |τᵢ| and sat = share of steps with any \
              |τ_cmd,i| > force limit, over all actuators; chatter = Σᵢ total variation of τᵢ \
-             per second; cost J of the paper's pseudo-code (dimensionless)."
+             per second; cost J of the paper's pseudo-code (dimensionless).{}",
+            self.not_available_note()
         )
+    }
+
+    /// Why some settled metrics read "n/a", if any do.
+    fn not_available_note(&self) -> String {
+        let short: Vec<String> = self
+            .rows
+            .iter()
+            .filter(|r| !r.2.has_settled())
+            .map(|r| {
+                format!(
+                    "{}/{} ({} s run, settle time {} s)",
+                    r.0, r.1, r.2.duration, r.2.settle_time
+                )
+            })
+            .collect();
+        if short.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " n/a: no sample at t ≥ settle time, the run ended before it: {}.",
+                short.join(", ")
+            )
+        }
     }
 
     /// A compact markdown table: one line per run, errors after settle time in mm / mrad,
@@ -633,18 +677,23 @@ impl MetricsTable {
                 m.settle_time.to_string(),
                 m.duration.to_string(),
             ];
-            for (_, field) in CSV_CHANNEL_GROUPS {
-                rec.extend(field(m).iter().map(f64::to_string));
+            // Settled metrics without settled rows are left empty.
+            let settled = |v: f64| {
+                if m.has_settled() {
+                    v.to_string()
+                } else {
+                    String::new()
+                }
+            };
+            for (group, field) in CSV_CHANNEL_GROUPS {
+                if group.ends_with("_settled") {
+                    rec.extend(field(m).iter().map(|&v| settled(v)));
+                } else {
+                    rec.extend(field(m).iter().map(f64::to_string));
+                }
             }
-            rec.extend(
-                [
-                    m.rms_e_translation,
-                    m.rms_e_rotation,
-                    m.rms_e_translation_settled,
-                    m.rms_e_rotation_settled,
-                ]
-                .map(|v| v.to_string()),
-            );
+            rec.extend([m.rms_e_translation, m.rms_e_rotation].map(|v| v.to_string()));
+            rec.extend([m.rms_e_translation_settled, m.rms_e_rotation_settled].map(settled));
             for (_, field) in CSV_ACTUATOR_GROUPS {
                 rec.extend(field(m).iter().map(f64::to_string));
             }

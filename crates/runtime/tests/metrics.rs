@@ -465,3 +465,75 @@ fn run_metrics_serialise_round_trip() {
     let back: RunMetrics = toml::from_str(&text).unwrap();
     assert_eq!(back, m);
 }
+
+/// A table of one run that ends before the settle time (0.5 s of 1 ms rows, settle at 1 s)
+/// and one that reaches it.
+fn short_run_table() -> MetricsTable {
+    let mut table = MetricsTable::default();
+    let short = metrics(&trajectory(500, |_, r| r.e[0] = 0.002));
+    let long = metrics(&trajectory(1500, |_, r| r.e[0] = 0.002));
+    assert_eq!(short.settled_samples, 0);
+    assert!(!short.has_settled() && long.has_settled());
+    table.push("short", "SMC", short);
+    table.push("long", "SMC", long);
+    table
+}
+
+#[test]
+fn settled_metrics_without_settled_rows_read_not_available() {
+    let table = short_run_table();
+    for text in [table.to_markdown(), table.to_terminal()] {
+        let short = text.lines().find(|l| l.contains("short")).unwrap();
+        // The eight error cells after settling are n/a; the others are numbers.
+        assert_eq!(short.matches("n/a").count(), 8, "{text}");
+        assert!(!text.contains("NaN") && !text.contains("nan"), "{text}");
+        let long = text.lines().find(|l| l.contains("long")).unwrap();
+        assert!(!long.contains("n/a"), "{text}");
+        // e_x = 2 mm after settling, in the RMS and max cells.
+        assert!(long.contains("2.000"), "{text}");
+        assert!(
+            text.contains("n/a: no sample at t ≥ settle time")
+                && text.contains("short/SMC (0.5 s run, settle time 1 s)"),
+            "{text}"
+        );
+    }
+}
+
+#[test]
+fn note_has_no_not_available_clause_when_every_run_settles() {
+    let md = sample_table().to_markdown();
+    assert!(!md.contains("n/a"), "{md}");
+}
+
+#[test]
+fn settled_csv_cells_are_empty_without_settled_rows() {
+    let table = short_run_table();
+    let mut buf = Vec::new();
+    table.write_csv(&mut buf).unwrap();
+    let mut reader = csv::Reader::from_reader(buf.as_slice());
+    let header = reader.headers().unwrap().clone();
+    let records: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    let settled: Vec<usize> = (0..header.len())
+        .filter(|&j| header[j].contains("_settled"))
+        .collect();
+    // rms/max per channel and the two norms.
+    assert_eq!(settled.len(), 6 + 6 + 2);
+    for &j in &settled {
+        assert_eq!(&records[0][j], "", "{}", &header[j]);
+        assert!(records[1][j].parse::<f64>().is_ok(), "{}", &header[j]);
+    }
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    assert_eq!(&records[0][col("settled_samples")], "0");
+    let rms = |rec: &csv::StringRecord, name: &str| rec[col(name)].parse::<f64>().unwrap();
+    assert_close(
+        "rms settled",
+        rms(&records[1], "rms_e_settled_x"),
+        0.002,
+        1e-12,
+    );
+    // Every other cell of the short run is a number.
+    for j in (0..header.len()).filter(|j| !settled.contains(j)).skip(3) {
+        assert!(records[0][j].parse::<f64>().is_ok(), "{}", &header[j]);
+    }
+    assert_close("rms", rms(&records[0], "rms_e_x"), 0.002, 1e-12);
+}
