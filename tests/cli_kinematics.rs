@@ -117,10 +117,80 @@ fn bad_input_fails_with_a_message() {
 #[test]
 fn ik_reports_legs_outside_the_stroke() {
     let out = stewart(&["ik", "--pose", "0,0,0.6,0,0,0"]);
-    assert!(out.status.success(), "{out:?}");
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
     let text = stdout(&out);
     assert!(text.contains("stroke check: FAILED"), "{text}");
     assert_eq!(text.matches("OUT").count(), 6, "{text}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("stroke check failed") && err.contains("leg 1"),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
+}
+
+/// The stroke result of `ik --json`, checked against leg lengths computed here.
+fn stroke_of(pose: [f64; 6], window: Option<(f64, f64)>) -> (Output, serde_json::Value) {
+    let pose_arg = pose.map(|v| v.to_string()).join(",");
+    let mut args = vec!["ik".to_string(), "--pose".into(), pose_arg, "--json".into()];
+    if let Some((min, max)) = window {
+        args.extend([
+            "--stroke-min".into(),
+            min.to_string(),
+            "--stroke-max".into(),
+            max.to_string(),
+        ]);
+    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = stewart(&args);
+    let json: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("JSON on stdout");
+    (out, json)
+}
+
+#[test]
+fn ik_json_carries_the_stroke_result_and_the_exit_code_follows_it() {
+    let geometry = stewart_kinematics::Geometry::paper();
+    // Inside the default window [0.15, 0.45] m; far above it; and a window that splits the
+    // legs of a tilted pose.
+    let tilted = [0.0, 0.0, 0.25, 0.15, 0.0, 0.0];
+    let legs = geometry
+        .leg_lengths(&stewart_kinematics::Vector6::from(tilted))
+        .unwrap();
+    let mut sorted: Vec<f64> = legs.iter().copied().collect();
+    sorted.sort_by(f64::total_cmp);
+    assert!(
+        sorted[2] < sorted[3],
+        "the tilt splits the legs: {sorted:?}"
+    );
+    let split = (sorted[0] - 0.01, 0.5 * (sorted[2] + sorted[3]));
+    let cases = [
+        ([0.0, 0.0, 0.25, 0.0, 0.0, 0.0], None, (0.15, 0.45)),
+        ([0.0, 0.0, 0.6, 0.0, 0.0, 0.0], None, (0.15, 0.45)),
+        (tilted, Some(split), split),
+    ];
+    for (pose, window, (min, max)) in cases {
+        let (out, json) = stroke_of(pose, window);
+        let legs = geometry
+            .leg_lengths(&stewart_kinematics::Vector6::from(pose))
+            .unwrap();
+        let expected: Vec<bool> = legs.iter().map(|&l| (min..=max).contains(&l)).collect();
+        let ok = expected.iter().all(|&b| b);
+        let stroke = &json["stroke"];
+        assert_eq!(stroke["ok"].as_bool(), Some(ok), "{json}");
+        assert_eq!(stroke["min"].as_f64(), Some(min), "{json}");
+        assert_eq!(stroke["max"].as_f64(), Some(max), "{json}");
+        let within: Vec<bool> = stroke["within"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_bool().unwrap())
+            .collect();
+        assert_eq!(within, expected, "{json}");
+        assert_eq!(out.status.code(), Some(if ok { 0 } else { 1 }), "{out:?}");
+        for (a, b) in floats(&json["legs"]).iter().zip(legs.iter()) {
+            assert_eq!(a, b);
+        }
+    }
 }
 
 #[test]

@@ -36,7 +36,7 @@ pub struct IkArgs {
     /// Pose x,y,z,phi,theta,psi (m, rad), e.g. 0,0,0.25,0,0,0.
     #[arg(long, value_parser = parse_six, allow_hyphen_values = true)]
     pose: [f64; 6],
-    /// Print {"legs":[...],"condition":c} as JSON instead of a table.
+    /// Print {"legs":[...],"condition":c,"stroke":{...}} as JSON instead of a table.
     #[arg(long)]
     json: bool,
     /// Take the geometry from the [plant] table of this config file (default: SPEC §2 geometry).
@@ -82,20 +82,36 @@ fn geometry(config: Option<&PathBuf>) -> anyhow::Result<Geometry> {
 }
 
 /// `stewart ik`: leg lengths, condition number and stroke check of a pose.
+///
+/// Exits 1 (after printing the legs) if a leg is outside the stroke window.
 pub fn run_ik(args: IkArgs) -> anyhow::Result<ExitCode> {
     let geometry = geometry(args.config.as_ref())?;
     let stroke = StrokeWindow::new(args.stroke_min, args.stroke_max)?;
     let q = Vector6::from(args.pose);
     let (legs, jacobian) = geometry.legs_and_jacobian(&q)?;
     let condition = condition_number(&jacobian);
+    let within = stroke.within(&legs.lengths);
+    let checked = stroke.check(&legs.lengths);
+    let code = match &checked {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: stroke check failed: {e}");
+            ExitCode::FAILURE
+        }
+    };
     if args.json {
-        // Keys in the documented order: {"legs":[...],"condition":c}.
+        // Keys in the documented order: {"legs":[...],"condition":c,"stroke":{"ok":b,
+        // "min":m,"max":m,"within":[...]}}.
         outln!(
-            "{{\"legs\":{},\"condition\":{}}}",
+            "{{\"legs\":{},\"condition\":{},\"stroke\":{{\"ok\":{},\"min\":{},\"max\":{},\"within\":{}}}}}",
             serde_json::to_string(legs.lengths.as_slice())?,
-            serde_json::to_string(&condition)?
+            serde_json::to_string(&condition)?,
+            checked.is_ok(),
+            serde_json::to_string(&stroke.min)?,
+            serde_json::to_string(&stroke.max)?,
+            serde_json::to_string(&within)?
         )?;
-        return Ok(ExitCode::SUCCESS);
+        return Ok(code);
     }
     let pose: Vec<String> = CHANNELS
         .iter()
@@ -104,13 +120,12 @@ pub fn run_ik(args: IkArgs) -> anyhow::Result<ExitCode> {
         .collect();
     outln!("pose: {}", pose.join(" "))?;
     outln!("leg  length_m          stroke")?;
-    let within = stroke.within(&legs.lengths);
     for (i, (length, inside)) in legs.lengths.iter().zip(within).enumerate() {
         let status = if inside { "ok" } else { "OUT" };
         outln!("{:<4} {length:<17.15} {status}", i + 1)?;
     }
     outln!("condition number: {condition:.6}")?;
-    match stroke.check(&legs.lengths) {
+    match checked {
         Ok(()) => outln!(
             "stroke check: ok (all legs within [{}, {}] m)",
             stroke.min,
@@ -118,7 +133,7 @@ pub fn run_ik(args: IkArgs) -> anyhow::Result<ExitCode> {
         )?,
         Err(e) => outln!("stroke check: FAILED ({e})")?,
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(code)
 }
 
 /// `stewart fk`: the pose with the given leg lengths, by Newton-Raphson.
