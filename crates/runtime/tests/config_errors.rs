@@ -165,3 +165,162 @@ fn an_infinite_force_limit_is_refused_at_its_key() {
     let err = error_of(&GOOD.replace("[plant]\n", "[plant]\nforce_limit = inf\n"));
     assert_eq!(err.path, "plant.force_limit", "{err}");
 }
+
+/// A fresh folder under the system temp folder for one test.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "stewart-config-errors-{name}-{}",
+        std::process::id()
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn input_files_are_read_under_a_size_cap() {
+    use stewart_runtime::input::{MAX_INPUT_BYTES, read_text};
+    assert_eq!(MAX_INPUT_BYTES, 64 * 1024 * 1024);
+    let dir = scratch("cap");
+    // Sparse files: no disk is used for the zeros.
+    let over = dir.join("over.toml");
+    std::fs::File::create(&over)
+        .unwrap()
+        .set_len(MAX_INPUT_BYTES + 1)
+        .unwrap();
+    let e = read_text(&over, "config").unwrap_err();
+    assert_eq!(e.path, "file");
+    assert!(
+        e.message.contains("over.toml") && e.message.contains("64 MiB"),
+        "{e}"
+    );
+    let e = RunConfig::load(&over).unwrap_err();
+    assert!(e.message.contains("64 MiB"), "{e}");
+    let at = dir.join("at.toml");
+    std::fs::File::create(&at)
+        .unwrap()
+        .set_len(MAX_INPUT_BYTES)
+        .unwrap();
+    assert_eq!(
+        read_text(&at, "config").unwrap().len() as u64,
+        MAX_INPUT_BYTES
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn an_endless_stream_is_refused_quickly() {
+    let started = std::time::Instant::now();
+    let e = RunConfig::load(Path::new("/dev/zero")).unwrap_err();
+    assert!(
+        e.message.contains("/dev/zero") && e.message.contains("64 MiB"),
+        "{e}"
+    );
+    assert!(started.elapsed() < std::time::Duration::from_secs(10));
+    let e = stewart_runtime::config::load_geometry(Path::new("/dev/zero")).unwrap_err();
+    assert!(e.message.contains("64 MiB"), "{e}");
+    let e = stewart_runtime::experiment::Experiment::load(Path::new("/dev/zero")).unwrap_err();
+    assert!(e.message.contains("experiment file"), "{e}");
+    let e = stewart_runtime::tune::TuneSetup::load(Path::new("/dev/zero")).unwrap_err();
+    assert!(e.to_string().contains("64 MiB"), "{e}");
+}
+
+#[test]
+fn a_byte_order_mark_is_dropped_and_bad_bytes_are_named() {
+    let dir = scratch("bom");
+    let path = dir.join("bom.toml");
+    std::fs::write(&path, format!("\u{feff}{GOOD}")).unwrap();
+    let cfg = RunConfig::load(&path).unwrap();
+    assert_eq!(cfg.simulation.dt, 0.001);
+    assert_eq!(
+        cfg.hash(),
+        RunConfig::from_toml_str(GOOD, &dir).unwrap().hash(),
+        "the mark is not part of the config"
+    );
+    std::fs::write(&path, b"[simulation]\nduration = 1\xff\n").unwrap();
+    let e = RunConfig::load(&path).unwrap_err();
+    assert!(
+        e.message.contains("bom.toml")
+            && e.message.contains("UTF-8")
+            && e.message.contains("offset 25"),
+        "{e}"
+    );
+    let e = RunConfig::load(&dir.join("missing.toml")).unwrap_err();
+    assert!(e.message.contains("missing.toml"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn seconds_become_a_duration_only_within_the_limit() {
+    use std::time::Duration;
+    use stewart_runtime::input::{MAX_SECONDS, seconds};
+    assert_eq!(seconds(0.0, "k").unwrap(), Duration::ZERO);
+    assert_eq!(seconds(1.5, "k").unwrap(), Duration::from_millis(1500));
+    assert_eq!(seconds(0.05, "k").unwrap(), Duration::from_secs_f64(0.05));
+    assert_eq!(
+        seconds(MAX_SECONDS, "k").unwrap(),
+        Duration::from_secs(1_000_000_000)
+    );
+    for bad in [
+        f64::NAN,
+        f64::INFINITY,
+        -1.0,
+        -0.0 - 1e-300,
+        MAX_SECONDS * (1.0 + f64::EPSILON),
+        1e300,
+    ] {
+        let e = seconds(bad, "runtime.command_timeout").unwrap_err();
+        assert_eq!(e.path, "runtime.command_timeout");
+        assert!(e.message.contains("1e9"), "{e}");
+    }
+    let e = seconds(1e300, "x").unwrap_err();
+    assert!(e.message.ends_with("got 1e300"), "{e}");
+}
+
+#[test]
+fn durations_a_duration_cannot_hold_are_refused() {
+    let e = error_of(&GOOD.replace(
+        "type = \"stewart_platform\"",
+        "type = \"stewart_platform\"\n\n[runtime]\ncommand_timeout = 1e300",
+    ));
+    assert_eq!(e.path, "runtime.command_timeout", "{e}");
+    assert!(e.message.contains("1e300"), "{e}");
+    // One control period of 1e300 s would be a single step, but not a Duration.
+    let e = error_of(
+        &GOOD
+            .replace("duration = 0.01", "duration = 1e300")
+            .replace("dt = 0.001", "dt = 1e300"),
+    );
+    assert_eq!(e.path, "simulation.dt", "{e}");
+    let e = error_of(&GOOD.replace("duration = 0.01", "duration = 2e9"));
+    assert_eq!(e.path, "simulation.duration", "{e}");
+}
+
+#[test]
+fn long_offending_input_is_cut_in_the_message() {
+    let long = "x".repeat(1_000_000);
+    // A wrong type quotes the value.
+    let e = error_of(&GOOD.replace("duration = 0.01", &format!("duration = \"{long}\"")));
+    assert_eq!(e.path, "simulation.duration");
+    assert!(e.message.len() < 400, "{} bytes", e.message.len());
+    assert!(
+        e.message.starts_with("invalid type: string \"xxx")
+            && e.message.contains('…')
+            && e.message.ends_with("\", expected f64"),
+        "{e}"
+    );
+    // A syntax error quotes the line; a long key is in the path.
+    let e = error_of(&GOOD.replace("duration = 0.01", &format!("duration = 0.01 {long}")));
+    assert!(e.message.contains("line 3"), "{e}");
+    assert!(e.message.lines().all(|l| l.chars().count() <= 300), "{e}");
+    assert!(e.to_string().len() < 2000, "{} bytes", e.to_string().len());
+    let e = error_of(&GOOD.replace("duration = 0.01", &format!("duration = 0.01\n{long} = 1")));
+    assert!(
+        e.path.chars().count() <= 300 && e.path.contains('…'),
+        "{}",
+        e.path
+    );
+    assert!(e.to_string().len() < 1000, "{} bytes", e.to_string().len());
+    // Short messages are untouched.
+    let e = stewart_runtime::ConfigError::new("a.b", "must be > 0, got -1");
+    assert_eq!(e.to_string(), "a.b: must be > 0, got -1");
+}
