@@ -694,7 +694,7 @@ impl TuneOptions {
             option: "max_time",
             reason,
         };
-        if !(seconds > 0.0) {
+        if seconds.is_nan() || seconds <= 0.0 {
             return Err(invalid(format!("must be finite and > 0, got {seconds:?}")));
         }
         crate::input::seconds(seconds, "max_time").map_err(|e| invalid(e.message))
