@@ -190,6 +190,27 @@ fn an_endless_config_fails_quickly_naming_the_limit() {
 }
 
 #[test]
+fn an_endless_fis_named_by_a_config_fails_quickly() {
+    let dir = scratch();
+    let text = base_config().replace(&fis("paper_alpha.fis"), "/dev/zero");
+    let cfg = write(dir.path(), "run.toml", &text);
+    let out_dir = dir.path().join("out");
+    let started = Instant::now();
+    let out = stewart(&["simulate", "--config", s(&cfg), "--out", s(&out_dir)]);
+    assert_error(
+        &out,
+        1,
+        &["alpha_fis", "/dev/zero"],
+        "alpha_fis = /dev/zero",
+    );
+    assert!(
+        started.elapsed() < Duration::from_secs(10),
+        "{:?}",
+        started.elapsed()
+    );
+}
+
+#[test]
 fn a_huge_value_is_refused_or_cut_in_the_message() {
     let dir = scratch();
     let base = base_config();

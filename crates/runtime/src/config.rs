@@ -410,7 +410,8 @@ impl RunConfig {
         let mut referenced = Vec::new();
         collect_fis_paths(&toml::Value::Table(table_copy), &mut referenced);
         for path in referenced {
-            if let Ok(bytes) = std::fs::read(base_dir.join(&path)) {
+            // Capped: an endless or oversized file is left to its loader to refuse.
+            if let Ok(bytes) = crate::input::read_bytes(&base_dir.join(&path), "fis") {
                 canonical.extend_from_slice(path.as_bytes());
                 canonical.extend_from_slice(&bytes);
             }

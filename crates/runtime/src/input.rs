@@ -7,7 +7,7 @@
 //! | [`MAX_SECONDS`] | 1e9 s | any duration read from a file or a flag |
 //! | [`QUOTE_CHARS`] | 200 | characters of offending input quoted in a config error line |
 //!
-//! A file is read through [`read_text`] only: at most [`MAX_INPUT_BYTES`] are taken, so an
+//! A file is read through [`read_text`] or [`read_bytes`] only: at most [`MAX_INPUT_BYTES`] are taken, so an
 //! endless stream such as `/dev/zero` is refused once past the cap instead of filling memory.
 
 use crate::ConfigError;
@@ -26,12 +26,11 @@ pub const MAX_SECONDS: f64 = 1e9;
 /// The UTF-8 byte order mark, dropped from the start of a file.
 const BOM: &str = "\u{feff}";
 
-/// The text of the file at `path`, read with a cap of [`MAX_INPUT_BYTES`]; `what` names
-/// the kind of file in errors (`config`, `experiment`, ...).
+/// The bytes of the file at `path`, at most [`MAX_INPUT_BYTES`]; `what` names the kind of
+/// file in errors (`config`, `experiment`, ...).
 ///
-/// A leading UTF-8 byte order mark is removed. Errors (key path `file`) name the file and,
-/// for a file past the cap, the limit.
-pub fn read_text(path: &Path, what: &str) -> Result<String, ConfigError> {
+/// Errors (key path `file`) name the file and, for a file past the cap, the limit.
+pub fn read_bytes(path: &Path, what: &str) -> Result<Vec<u8>, ConfigError> {
     let fail = |message: String| ConfigError::new("file", format!("{}: {message}", path.display()));
     let file = std::fs::File::open(path).map_err(|e| fail(e.to_string()))?;
     let mut bytes = Vec::new();
@@ -40,15 +39,29 @@ pub fn read_text(path: &Path, what: &str) -> Result<String, ConfigError> {
         .map_err(|e| fail(e.to_string()))?;
     if bytes.len() as u64 > MAX_INPUT_BYTES {
         return Err(fail(format!(
-            "larger than the limit of {} MiB for a {what} file",
+            "larger than the {what} file limit of {} MiB",
             MAX_INPUT_BYTES / (1024 * 1024)
         )));
     }
+    Ok(bytes)
+}
+
+/// The text of the file at `path`, read with [`read_bytes`] (so at most
+/// [`MAX_INPUT_BYTES`]); `what` names the kind of file in errors.
+///
+/// A leading UTF-8 byte order mark is removed. Errors (key path `file`) name the file and,
+/// for a file past the cap, the limit.
+pub fn read_text(path: &Path, what: &str) -> Result<String, ConfigError> {
+    let bytes = read_bytes(path, what)?;
     let text = String::from_utf8(bytes).map_err(|e| {
-        fail(format!(
-            "a {what} file must be UTF-8 text (invalid byte at offset {})",
-            e.utf8_error().valid_up_to()
-        ))
+        ConfigError::new(
+            "file",
+            format!(
+                "{}: a {what} file must be UTF-8 text (invalid byte at offset {})",
+                path.display(),
+                e.utf8_error().valid_up_to()
+            ),
+        )
     })?;
     Ok(match text.strip_prefix(BOM) {
         Some(rest) => rest.to_string(),
