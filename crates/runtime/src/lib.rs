@@ -21,6 +21,7 @@ pub mod names;
 pub mod plant;
 pub mod reference;
 pub mod run_dir;
+pub mod signals;
 pub mod sim;
 pub mod trajectory;
 pub mod tune;

@@ -23,7 +23,8 @@ pub mod errors;
 pub mod plant;
 pub mod priority;
 pub mod settings;
-pub mod signals;
+/// The signal policy, shared with the in-process commands (see [`crate::signals`]).
+pub use crate::signals;
 pub mod stats;
 pub mod supervisor;
 pub mod transport;
