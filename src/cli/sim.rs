@@ -1,7 +1,11 @@
 //! `stewart simulate`, `stewart experiment` and `stewart paper`.
+//!
+//! All three follow the signal policy of [`stewart_runtime::signals`]: on SIGINT or SIGTERM
+//! the running runs stop at their next row with their logs flushed, `PARTIAL` and the metrics
+//! (marked incomplete) written, no figures are drawn, and the command exits with 130.
 
 use crate::cli::outln;
-use crate::figures::closed_loop::{plot_experiment, plot_run};
+use crate::figures::closed_loop::{SCENARIO_FIGURES, plot_experiment, plot_run};
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -10,6 +14,7 @@ use std::process::ExitCode;
 use stewart_runtime::config::RunConfig;
 use stewart_runtime::execute::{ExperimentReport, run_experiment, simulate_to_dir};
 use stewart_runtime::experiment::Experiment;
+use stewart_runtime::signals;
 
 /// `stewart simulate`.
 #[derive(Args)]
@@ -67,13 +72,53 @@ fn progress_bar(total: u64, what: &str) -> ProgressBar {
     bar
 }
 
+/// Removes the files `names` from `dir` if they are there (a command's own earlier outputs;
+/// a missing folder or file is fine).
+pub(crate) fn remove_outputs<'a>(
+    dir: &Path,
+    names: impl IntoIterator<Item = &'a str>,
+) -> anyhow::Result<()> {
+    for name in names {
+        let file = dir.join(name);
+        match std::fs::remove_file(&file) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => {
+                return Err(e).with_context(|| format!("removing the old {}", file.display()));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The exit status of an interrupted command.
+fn interrupted_exit() -> ExitCode {
+    ExitCode::from(signals::EXIT_INTERRUPTED)
+}
+
 pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
+    signals::install();
     let cfg = RunConfig::load(&args.config)
         .with_context(|| format!("config {}", args.config.display()))?;
+    // The figures of an earlier run go first: a new run may not draw all of them (no
+    // alpha.png for a fixed SMC), and an interrupted one draws none.
+    remove_outputs(&args.out, SCENARIO_FIGURES)?;
     let bar = progress_bar(cfg.simulation.steps(), "simulate");
     let (result, table) =
         simulate_to_dir(&cfg, &args.out, &|n| bar.inc(n)).context("simulation")?;
     bar.finish_and_clear();
+    if let Some(sig) = result.interrupted.or(signals::received()) {
+        outln!("{}", table.to_terminal())?;
+        let what = result
+            .error
+            .unwrap_or_else(|| format!("interrupted by {} after the run", signals::name(sig)));
+        eprintln!(
+            "{what}; log {} kept, metrics marked incomplete, no figures (see {})",
+            result.log.display(),
+            args.out.join("PARTIAL").display()
+        );
+        return Ok(interrupted_exit());
+    }
     let figures = plot_run(&args.out, &result).context("figures")?;
     outln!("{}", table.to_terminal())?;
     outln!("log: {}", result.log.display())?;
@@ -93,10 +138,28 @@ fn run_and_report(mut exp: Experiment, select: &Selection, out: &Path) -> anyhow
     if let Some(d) = select.duration {
         exp.set_duration(d).context("--duration")?;
     }
+    for scenario in &exp.scenarios {
+        remove_outputs(&out.join(scenario), SCENARIO_FIGURES)?;
+    }
     let total: u64 = exp.runs.iter().map(|r| r.config.simulation.steps()).sum();
     let bar = progress_bar(total, &format!("{} runs", exp.runs.len()));
     let report: ExperimentReport = run_experiment(&exp, out, &|n| bar.inc(n))?;
     bar.finish_and_clear();
+    if let Some(sig) = report.interrupted.or(signals::received()) {
+        outln!("{}", report.table.to_terminal())?;
+        for (s, c, e) in &report.partial {
+            eprintln!("{s}/{c}: {e}");
+        }
+        let started = report.runs.iter().filter(|r| r.started).count();
+        eprintln!(
+            "interrupted by {}: {started} of {} runs started, their logs kept and marked PARTIAL; \
+             metrics of what ran (incomplete) in {}; no figures",
+            signals::name(sig),
+            exp.runs.len(),
+            out.join("metrics.md").display()
+        );
+        return Ok(interrupted_exit());
+    }
     let figures = plot_experiment(out, &exp, &report.runs).context("figures")?;
     outln!("{}", report.table.to_terminal())?;
     outln!(
@@ -116,11 +179,13 @@ fn run_and_report(mut exp: Experiment, select: &Selection, out: &Path) -> anyhow
 }
 
 pub fn run_experiment_cmd(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
+    signals::install();
     let exp = Experiment::load(&args.config)
         .with_context(|| format!("experiment {}", args.config.display()))?;
     run_and_report(exp, &args.select, &args.out)
 }
 
 pub fn run_paper(args: PaperArgs) -> anyhow::Result<ExitCode> {
+    signals::install();
     run_and_report(Experiment::paper(), &args.select, &args.out)
 }

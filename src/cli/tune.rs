@@ -1,4 +1,10 @@
 //! `stewart tune`: rule-consequent tuning of the α and/or Γ systems by pattern search.
+//!
+//! SIGINT or SIGTERM stops the search within an evaluation (see
+//! [`stewart_runtime::signals`]); the best point found so far is written as usual, marked
+//! interrupted in `summary.json`, and the command exits with 130. Before writing, the
+//! outputs of an earlier tuning in `--out` are removed (a later α tuning leaves no
+//! `tuned_gamma.fis`).
 
 use crate::cli::outln;
 use crate::figures::convergence::{TuningFigures, write_tuning_figures};
@@ -8,6 +14,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
+use stewart_runtime::signals;
 use stewart_runtime::tune::{
     DEFAULT_MAX_EVALUATIONS, ScenarioChoice, StartPoint, TuneFiles, TuneOptions, TuneOutcome,
     TuneSetup, format_tables, tune, write_results,
@@ -61,7 +68,22 @@ enum PollArg {
     Complete,
 }
 
+/// The files a tuning writes into `--out` (and removes first): results and figures.
+pub const TUNE_OUTPUTS: [&str; 10] = [
+    "tuned_alpha.fis",
+    "tuned_gamma.fis",
+    "table.txt",
+    "history.csv",
+    "summary.json",
+    "convergence.png",
+    "surface_alpha.png",
+    "surface_alpha.csv",
+    "surface_gamma.png",
+    "surface_gamma.csv",
+];
+
 pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
+    signals::install();
     let mut setup = match &args.config {
         Some(path) => {
             TuneSetup::load(path).with_context(|| format!("config {}", path.display()))?
@@ -72,7 +94,10 @@ pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
         setup.set_duration(d).context("--duration")?;
     }
     let max_time = match args.max_time {
-        Some(s) if s.is_finite() && s > 0.0 => Some(Duration::from_secs_f64(s)),
+        Some(s) if s.is_finite() && s > 0.0 => match Duration::try_from_secs_f64(s) {
+            Ok(d) => Some(d),
+            Err(_) => anyhow::bail!("--max-time must be at most {} s, got {s}", u64::MAX),
+        },
         Some(s) => anyhow::bail!("--max-time must be finite and > 0, got {s}"),
         None => None,
     };
@@ -109,10 +134,19 @@ pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
     })
     .context("tuning")?;
     bar.finish_and_clear();
+    super::sim::remove_outputs(&args.out, TUNE_OUTPUTS)?;
     let files = write_results(&outcome, &args.out).context("writing results")?;
     let figures = write_tuning_figures(&outcome, &args.out).context("writing figures")?;
 
     print_report(&outcome, &files, &figures)?;
+    if let Some(sig) = outcome.interrupted().or(signals::received()) {
+        eprintln!(
+            "interrupted by {}: the best point found so far is written, marked interrupted in {}",
+            signals::name(sig),
+            files.summary.display()
+        );
+        return Ok(ExitCode::from(signals::EXIT_INTERRUPTED));
+    }
     Ok(ExitCode::SUCCESS)
 }
 
@@ -127,20 +161,28 @@ fn print_report(
         write!(std::io::stdout().lock(), "{}", format_tables(outcome))?;
     }
     let r = &outcome.result;
-    outln!(
-        "J on {}: start {:.6} -> tuned {:.6} ({:+.2} %)",
-        outcome.scenarios.join(" + "),
-        outcome.start_cost,
-        r.best_cost,
-        100.0 * (r.best_cost / outcome.start_cost - 1.0)
-    )?;
+    if outcome.start_cost.is_finite() {
+        outln!(
+            "J on {}: start {:.6} -> tuned {:.6} ({:+.2} %)",
+            outcome.scenarios.join(" + "),
+            outcome.start_cost,
+            r.best_cost,
+            100.0 * (r.best_cost / outcome.start_cost - 1.0)
+        )?;
+    } else {
+        outln!(
+            "J on {}: unknown, the start point's evaluation was cut short ({})",
+            outcome.scenarios.join(" + "),
+            outcome.stop_description()
+        )?;
+    }
     outln!(
         "{} evaluations, {} iterations in {:.2} s ({:.1} evaluations/s); stopped: {}",
         r.evaluations,
         r.iterations,
         r.elapsed.as_secs_f64(),
         outcome.evaluations_per_second(),
-        r.stop_reason.describe()
+        outcome.stop_description()
     )?;
     for s in &outcome.per_scenario {
         outln!(

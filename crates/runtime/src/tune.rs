@@ -19,17 +19,24 @@
 //! then costs +∞. Such a candidate could not have been accepted (acceptance needs a strictly
 //! lower cost, and the incumbent only decreases), so the search takes the same path, with the
 //! same result, as without the abort — only faster, and still independent of the thread count.
+//!
+//! Stops: the wall-time budget (`max_time`) and a termination signal (see [`crate::signals`])
+//! are checked inside every evaluation, every [`ABORT_CHECK_EVERY`] control steps, so a tuning
+//! stops within a fraction of a second of either, however long its runs. The evaluation under
+//! way then costs +∞ (it cannot be accepted), later ones are skipped, and the outcome keeps
+//! the best point found so far with the reason. Without a budget or a signal nothing is
+//! checked that could change the search's path.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::time::Duration;
+use std::sync::atomic::{AtomicI32, AtomicU64, AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
 
 use serde::Serialize;
 use stewart_fuzzy::Fis;
 use stewart_fuzzy::paper::{self, RuleTable};
 use stewart_tuning::{
     IterationRecord, PatternSearch, Polling, RuleConsequentProblem, RuleTables, SearchResult,
-    Start, System, TuningError, sanitize_cost, write_history_csv,
+    Start, StopReason, System, TuningError, sanitize_cost, write_history_csv,
 };
 
 use crate::component::{Component, ControllerConfig};
@@ -37,6 +44,7 @@ use crate::component::{from_table, parse_toml};
 use crate::config::RunConfig;
 use crate::controller::{FuzzySchedulerConfig, SlidingModeConfig, TableSpec};
 use crate::experiment::Experiment;
+use crate::signals;
 use crate::sim::{Run, run_loop};
 use crate::{ConfigError, RuntimeError};
 
@@ -49,8 +57,14 @@ pub const DEFAULT_MAX_EVALUATIONS: usize = 2000;
 /// the thread count, so the result does not depend on the machine).
 pub const DEFAULT_BATCH_SIZE: usize = 4;
 
-/// Control steps between two checks of the early-abort threshold.
-const ABORT_CHECK_EVERY: u64 = 64;
+/// Control steps between two checks of the early-abort threshold, the time budget and
+/// termination signals (64 ms of simulated time at the paper's dt = 1 ms).
+pub const ABORT_CHECK_EVERY: u64 = 64;
+
+/// `halted` of [`ClosedLoopObjective`]: not halted.
+const RUNNING: i32 = 0;
+/// `halted` of [`ClosedLoopObjective`]: the time budget is used up (a signal is > 0).
+const OUT_OF_TIME: i32 = -1;
 
 /// Errors of tuning: bad input (config, names, options), failed runs of the start point, files.
 #[derive(Debug, thiserror::Error)]
@@ -345,6 +359,9 @@ impl TuneSetup {
             configs,
             template,
             threshold: AtomicU64::new(f64::INFINITY.to_bits()),
+            deadline: None,
+            halted: AtomicI32::new(RUNNING),
+            skipped: AtomicUsize::new(0),
         };
         // Validate the candidates once, with the all-M tables, so bad configs fail up front.
         let tables = objective.problem.start_tables(Start::AllMedium);
@@ -438,6 +455,21 @@ pub struct ClosedLoopObjective {
     template: SlidingModeConfig,
     /// f64 bits of the early-abort threshold (+∞ = off).
     threshold: AtomicU64,
+    /// End of the wall-time budget, if there is one.
+    deadline: Option<Instant>,
+    /// Why evaluations stopped: [`RUNNING`], [`OUT_OF_TIME`] or the signal received.
+    halted: AtomicI32,
+    /// Evaluations asked for after the stop and not run (they cost +∞).
+    skipped: AtomicUsize,
+}
+
+/// Why a tuning stopped before its search ended on its own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Halt {
+    /// The wall-time budget was used up (within an evaluation or between two).
+    OutOfTime,
+    /// A termination signal (SIGINT, SIGTERM) was received.
+    Signal(i32),
 }
 
 impl ClosedLoopObjective {
@@ -522,13 +554,24 @@ impl ClosedLoopObjective {
     }
 
     /// J summed over the scenarios for a candidate's tables; +∞ on any failure, and +∞ as
-    /// soon as the partial sum exceeds the early-abort threshold (see the module docs).
+    /// soon as the partial sum exceeds the early-abort threshold (see the module docs). +∞
+    /// too once the objective is halted (see [`Self::halt`]): a run under way stops at its
+    /// next check, a new one is not started.
     pub fn cost_of_tables(&self, tables: &RuleTables) -> f64 {
+        if self.check_halt().is_some() {
+            self.skipped.fetch_add(1, Ordering::Relaxed);
+            return f64::INFINITY;
+        }
         let threshold = f64::from_bits(self.threshold.load(Ordering::Relaxed));
         let candidate = self.candidate(tables);
+        let halted = || self.check_halt().is_some();
         let mut total = 0.0;
         for cfg in &self.configs {
-            match run_cost_with(cfg, &candidate, threshold - total) {
+            let run = match Run::with_controller(cfg, &candidate) {
+                Ok(run) => run,
+                Err(_) => return f64::INFINITY,
+            };
+            match cost_of_run(run, threshold - total, &halted) {
                 Ok(Some(c)) => total += c,
                 Ok(None) | Err(_) => return f64::INFINITY,
             }
@@ -550,13 +593,48 @@ impl ClosedLoopObjective {
     pub fn set_abort_threshold(&self, threshold: f64) {
         self.threshold.store(threshold.to_bits(), Ordering::Relaxed);
     }
+
+    /// Sets the end of the wall-time budget (`None`: no budget, the default).
+    pub fn set_deadline(&mut self, deadline: Option<Instant>) {
+        self.deadline = deadline;
+    }
+
+    /// Why the objective stopped evaluating, if it did: the budget ran out or a signal came.
+    pub fn halt(&self) -> Option<Halt> {
+        match self.halted.load(Ordering::Relaxed) {
+            RUNNING => None,
+            OUT_OF_TIME => Some(Halt::OutOfTime),
+            sig => Some(Halt::Signal(sig)),
+        }
+    }
+
+    /// Evaluations asked for after the halt, which were not run.
+    pub fn skipped_evaluations(&self) -> usize {
+        self.skipped.load(Ordering::Relaxed)
+    }
+
+    /// Looks for a signal and the end of the budget; the first one seen halts the objective.
+    fn check_halt(&self) -> Option<Halt> {
+        if let Some(h) = self.halt() {
+            return Some(h);
+        }
+        let why = match (signals::received(), self.deadline) {
+            (Some(sig), _) => sig,
+            (None, Some(d)) if Instant::now() >= d => OUT_OF_TIME,
+            _ => return None,
+        };
+        let _ = self
+            .halted
+            .compare_exchange(RUNNING, why, Ordering::Relaxed, Ordering::Relaxed);
+        self.halt()
+    }
 }
 
 /// J of one closed-loop run of `cfg` (the runtime's [`MetricsAccumulator::cost`]); +∞ for a
 /// run that stops early or produces non-finite rows. `Ok(None)` when the partial J exceeded
 /// `abort_above` (the run was stopped there).
 pub fn run_cost(cfg: &RunConfig, abort_above: f64) -> Result<Option<f64>, RuntimeError> {
-    cost_of_run(Run::build(cfg)?, abort_above)
+    cost_of_run(Run::build(cfg)?, abort_above, &|| false)
 }
 
 /// [`run_cost`] with another controller in place of the config's `[controller]`.
@@ -565,10 +643,18 @@ pub fn run_cost_with(
     controller: &dyn ControllerConfig,
     abort_above: f64,
 ) -> Result<Option<f64>, RuntimeError> {
-    cost_of_run(Run::with_controller(cfg, controller)?, abort_above)
+    cost_of_run(Run::with_controller(cfg, controller)?, abort_above, &|| {
+        false
+    })
 }
 
-fn cost_of_run(run: Run, abort_above: f64) -> Result<Option<f64>, RuntimeError> {
+/// J of a run, `Ok(None)` once its partial J exceeds `abort_above` or `halted` says so
+/// (both checked every [`ABORT_CHECK_EVERY`] steps).
+fn cost_of_run(
+    run: Run,
+    abort_above: f64,
+    halted: &dyn Fn() -> bool,
+) -> Result<Option<f64>, RuntimeError> {
     let Run {
         mut plant,
         mut controller,
@@ -579,7 +665,7 @@ fn cost_of_run(run: Run, abort_above: f64) -> Result<Option<f64>, RuntimeError> 
     let outcome = run_loop(&mut plant, &mut controller, |row| {
         acc.push(row);
         k += 1;
-        if k % ABORT_CHECK_EVERY == 0 && acc.cost() > abort_above {
+        if k % ABORT_CHECK_EVERY == 0 && (acc.cost() > abort_above || halted()) {
             aborted = true;
             return Err(RuntimeError::Other("cost above the abort threshold".into()));
         }
@@ -719,11 +805,31 @@ pub struct TuneOutcome {
     pub result: SearchResult,
     /// J of the start point (iteration 0).
     pub start_cost: f64,
-    /// J of start and tuned tables in every scenario of the config.
+    /// J of start and tuned tables in every scenario of the config (empty after a halt:
+    /// those runs are not made).
     pub per_scenario: Vec<ScenarioCost>,
+    /// Why the tuning stopped early, if the budget or a signal stopped it mid-search.
+    pub halt: Option<Halt>,
 }
 
 impl TuneOutcome {
+    /// Why the search stopped: `interrupted by SIGINT` after a signal, else the optimiser's
+    /// reason (`time budget reached` also when the budget ran out within an evaluation).
+    pub fn stop_description(&self) -> String {
+        match self.halt {
+            Some(Halt::Signal(sig)) => format!("interrupted by {}", signals::name(sig)),
+            _ => self.result.stop_reason.describe().to_string(),
+        }
+    }
+
+    /// The signal that interrupted the tuning, if one did.
+    pub fn interrupted(&self) -> Option<i32> {
+        match self.halt {
+            Some(Halt::Signal(sig)) => Some(sig),
+            _ => None,
+        }
+    }
+
     /// Objective evaluations per second of wall time.
     pub fn evaluations_per_second(&self) -> f64 {
         let s = self.result.elapsed.as_secs_f64();
@@ -737,6 +843,12 @@ impl TuneOutcome {
 
 /// Tunes `options.system` by pattern search from `options.start`; `observer` sees every
 /// iteration (iteration 0 = the start). Fails if the start point has no finite cost.
+///
+/// `options.max_time` and termination signals are checked within the evaluations (see the
+/// module docs): either one ends the tuning within about [`ABORT_CHECK_EVERY`] steps of a run,
+/// with the best point found so far, the history up to the iteration under way, the
+/// evaluations actually run and [`TuneOutcome::halt`] set; the start point then may have no
+/// finite cost, and the per-scenario check runs are not made.
 pub fn tune(
     setup: &TuneSetup,
     options: &TuneOptions,
@@ -748,7 +860,10 @@ pub fn tune(
             reason: "must be at least 1".into(),
         });
     }
-    let objective = setup.objective(options.system, &options.scenario)?;
+    let mut objective = setup.objective(options.system, &options.scenario)?;
+    // A budget too large for the clock is no budget.
+    objective.set_deadline(options.max_time.and_then(|t| Instant::now().checked_add(t)));
+    let objective = objective;
     let problem = objective.problem();
     let start_tables = options.start.tables(&problem);
     let x0 = problem.encode(&start_tables)?;
@@ -759,19 +874,42 @@ pub fn tune(
     search_options.batch_size = DEFAULT_BATCH_SIZE;
     let search = PatternSearch::new(search_options)?;
     let early_abort = options.early_abort;
-    let result = search.minimize(
+    // Records seen by the observer; after a halt only the iteration under way is kept (the
+    // search goes on for a moment over skipped, +∞ evaluations).
+    let mut forwarded = 0;
+    let mut halt_recorded = false;
+    let mut result = search.minimize(
         |x: &[i64]| objective.cost(x),
         &x0,
         &mut |record: &IterationRecord| {
+            if halt_recorded {
+                return;
+            }
+            halt_recorded = objective.halt().is_some();
             // The incumbent only changes between polls: the threshold of the next poll.
             if early_abort {
                 objective.set_abort_threshold(record.best_cost);
             }
             observer(record);
+            forwarded += 1;
         },
     )?;
+    let halt = objective.halt();
+    if let Some(h) = halt {
+        result.history.truncate(forwarded.max(1));
+        result.evaluations = result
+            .evaluations
+            .saturating_sub(objective.skipped_evaluations());
+        if let Some(last) = result.history.last_mut() {
+            last.evaluations = last.evaluations.min(result.evaluations);
+        }
+        result.iterations = result.history.last().map_or(0, |r| r.iteration);
+        if h == Halt::OutOfTime {
+            result.stop_reason = StopReason::MaxTime;
+        }
+    }
     let start_cost = result.history.first().map_or(f64::NAN, |r| r.best_cost);
-    if !start_cost.is_finite() {
+    if !start_cost.is_finite() && halt.is_none() {
         return Err(TuneError::Run {
             scenario: objective.scenario_names().join("+"),
             reason: format!(
@@ -782,21 +920,24 @@ pub fn tune(
     }
     let tuned_tables = problem.decode(&result.best_x)?;
     let tuned_systems = objective.systems(&tuned_tables)?;
-    let everywhere = setup.objective(options.system, &ScenarioChoice::All)?;
-    let start_costs = everywhere.scenario_costs(&start_tables)?;
-    let tuned_costs = everywhere.scenario_costs(&tuned_tables)?;
     let tuned_on = objective.scenario_names();
-    let per_scenario = everywhere
-        .scenario_names()
-        .iter()
-        .zip(start_costs.iter().zip(&tuned_costs))
-        .map(|(name, (&start_cost, &tuned_cost))| ScenarioCost {
-            scenario: (*name).to_string(),
-            tuned_on: tuned_on.contains(name),
-            start_cost,
-            tuned_cost,
-        })
-        .collect();
+    let mut per_scenario = Vec::new();
+    if halt.is_none() {
+        let everywhere = setup.objective(options.system, &ScenarioChoice::All)?;
+        let start_costs = everywhere.scenario_costs(&start_tables)?;
+        let tuned_costs = everywhere.scenario_costs(&tuned_tables)?;
+        per_scenario = everywhere
+            .scenario_names()
+            .iter()
+            .zip(start_costs.iter().zip(&tuned_costs))
+            .map(|(name, (&start_cost, &tuned_cost))| ScenarioCost {
+                scenario: (*name).to_string(),
+                tuned_on: tuned_on.contains(name),
+                start_cost,
+                tuned_cost,
+            })
+            .collect();
+    }
     Ok(TuneOutcome {
         options: options.clone(),
         scenarios: tuned_on.iter().map(|s| s.to_string()).collect(),
@@ -806,6 +947,7 @@ pub fn tune(
         result,
         start_cost,
         per_scenario,
+        halt,
     })
 }
 
@@ -856,7 +998,8 @@ struct Summary<'a> {
     iterations: usize,
     evaluations_per_second: f64,
     elapsed_s: f64,
-    stop_reason: &'static str,
+    stop_reason: String,
+    interrupted: bool,
     alpha_table: Option<RuleTable>,
     gamma_table: Option<RuleTable>,
     per_scenario: &'a [ScenarioCost],
@@ -913,7 +1056,8 @@ pub fn write_results(outcome: &TuneOutcome, dir: &Path) -> Result<TuneFiles, Tun
         iterations: outcome.result.iterations,
         evaluations_per_second: outcome.evaluations_per_second(),
         elapsed_s: outcome.result.elapsed.as_secs_f64(),
-        stop_reason: outcome.result.stop_reason.describe(),
+        stop_reason: outcome.stop_description(),
+        interrupted: outcome.interrupted().is_some(),
         alpha_table: outcome.tuned_tables.alpha,
         gamma_table: outcome.tuned_tables.gamma,
         per_scenario: &outcome.per_scenario,

@@ -296,6 +296,19 @@ pub fn plot_scenario_with(
         .collect()
 }
 
+/// Every file name [`plot_scenario_with`] may write into its folder (some only for some
+/// runs), so that a command can remove the figures of its earlier run before it runs again.
+pub const SCENARIO_FIGURES: [&str; 8] = [
+    "tracking_error.png",
+    "tracking_error_settled.png",
+    "gamma.png",
+    "alpha.png",
+    "forces.png",
+    "legs.png",
+    "tracking_error_theta.png",
+    "tracking_error_theta_settled.png",
+];
+
 /// The figures of [`plot_scenario_with`], in its order.
 fn scenario_figures<'a>(
     dir: &Path,
