@@ -341,9 +341,15 @@ fn sigint_stops_tune_with_the_best_point_so_far_marked_interrupted() {
     let fields: Vec<&str> = last.split(',').collect();
     assert_eq!(
         fields[1].parse::<u64>().unwrap(),
-        s["evaluations"].as_u64().unwrap()
+        s["evaluations"].as_u64().unwrap(),
+        "{history}\n{s}"
     );
-    assert_eq!(fields[2].parse::<f64>().unwrap(), best);
+    // serde_json's default float parser may be one ulp off.
+    let logged = fields[2].parse::<f64>().unwrap();
+    assert!(
+        (logged - best).abs() <= 4.0 * f64::EPSILON * best,
+        "{logged} {best}"
+    );
     for f in [
         "tuned_alpha.fis",
         "tuned_gamma.fis",
