@@ -25,6 +25,8 @@ static RECEIVED: AtomicI32 = AtomicI32::new(0);
 static LAST_NS: AtomicI64 = AtomicI64::new(0);
 
 /// CLOCK_MONOTONIC now, ns; async-signal-safe (clock_gettime is on the POSIX list).
+// `time_t` and `c_long` are i64 here, but not on every target.
+#[allow(clippy::useless_conversion)]
 fn monotonic_ns() -> i64 {
     let mut ts = libc::timespec {
         tv_sec: 0,
