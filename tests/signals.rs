@@ -195,6 +195,25 @@ fn a_second_sigint_right_after_the_first_exits_at_once() {
 }
 
 #[test]
+fn a_second_signal_skips_the_clean_stop() {
+    // A clean stop of tune writes its results and then draws its figures, which takes a
+    // while; a second signal at once ends the process before the figures.
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write(tmp.path(), "long.toml", &paper_config(1000.0));
+    let out = tmp.path().join("tune");
+    let child = tune(&cfg, &out, &["--system", "both"]).spawn().unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    signal(&child, libc::SIGINT);
+    signal(&child, libc::SIGTERM);
+    let (status, _, err) = wait_within(child, Duration::from_secs(10));
+    assert_eq!(status.code(), Some(INTERRUPTED), "{err}");
+    assert!(
+        !out.join("convergence.png").exists(),
+        "the clean stop ran to the end"
+    );
+}
+
+#[test]
 fn sigterm_stops_an_experiment_skips_runs_not_started_and_replaces_old_tables() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = write(tmp.path(), "exp.toml", &experiment_config(1000.0));
