@@ -73,9 +73,11 @@ pub fn plot_latency_histogram(
         .map_err(|e| err(&e))?;
     let fill = series_colour(0);
     chart
-        .draw_series(used.iter().map(|&&(a, b, n)| {
-            Rectangle::new([(a, 0.5), (b, n as f64)], fill.mix(0.8).filled())
-        }))
+        .draw_series(
+            used.iter().map(|&&(a, b, n)| {
+                Rectangle::new([(a, 0.5), (b, n as f64)], fill.mix(0.8).filled())
+            }),
+        )
         .map_err(|e| err(&e))?
         .label("commands per bin")
         .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], fill.filled()));

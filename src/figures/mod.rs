@@ -8,8 +8,8 @@
 
 pub mod closed_loop;
 pub mod convergence;
-pub mod latency;
 mod error;
+pub mod latency;
 pub mod style;
 pub mod surface;
 

@@ -14,15 +14,16 @@ mod errors;
 pub mod execute;
 pub mod experiment;
 pub mod input;
-pub mod log_reader;
 #[cfg(feature = "ipc")]
 pub mod ipc;
+pub mod log_reader;
 pub mod messages;
 pub mod metrics;
 pub mod names;
 pub mod plant;
 pub mod reference;
 pub mod run_dir;
+pub mod signals;
 pub mod sim;
 pub mod trajectory;
 pub mod tune;

@@ -157,6 +157,8 @@ pub fn replay(cfg: &RunConfig, path: &Path) -> Result<RunResult, RuntimeError> {
         metrics: acc.finish(),
         error,
         log: path.to_path_buf(),
+        interrupted: None,
+        started: true,
     })
 }
 
@@ -192,7 +194,10 @@ mod tests {
 
     #[test]
     fn a_missing_column_is_named() {
-        let header = LogColumns::sliding_mode().header().join(",").replace("tau_3,", "");
+        let header = LogColumns::sliding_mode()
+            .header()
+            .join(",")
+            .replace("tau_3,", "");
         let Err(err) = Layout::from_header(&header, Path::new("log.csv")) else {
             panic!("a log without tau_3 was read");
         };

@@ -152,7 +152,11 @@ fn close_run(
         let path = run_dir.file("latency_histogram.csv");
         let written = std::fs::File::create(&path)
             .map(BufWriter::new)
-            .and_then(|mut f| s.latency_histogram.write_csv(&mut f).and_then(|()| f.flush()))
+            .and_then(|mut f| {
+                s.latency_histogram
+                    .write_csv(&mut f)
+                    .and_then(|()| f.flush())
+            })
             .map_err(|source| IpcError::Io { path, source });
         if run.is_ok() {
             written?;
