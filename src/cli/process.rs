@@ -7,8 +7,10 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
 use stewart_runtime::config::{Mode, RunConfig, Wait};
+use stewart_runtime::execute::write_tables;
 use stewart_runtime::ipc::supervisor::{ControllerProgram, describe, read_latency_csv};
 use stewart_runtime::ipc::{DeployPlan, Overrides, Settings};
+use stewart_runtime::metrics::MetricsTable;
 
 /// Exit code of a process stopped by Ctrl-C or SIGTERM (128 + SIGINT, the shell convention).
 const INTERRUPTED: u8 = 130;
@@ -262,9 +264,64 @@ fn print_summary(out: &Path, report: &stewart_runtime::ipc::DeployReport) -> std
     Ok(())
 }
 
+/// The report of a deploy, like `simulate`'s: the metrics of the plant's log (every row,
+/// marked incomplete for a partial log) in `metrics.md`/`metrics.csv`, the run's figures, and
+/// for a realtime run the latency histogram (`latency_histogram.png`).
+fn write_report(cfg: &RunConfig, out: &Path, mode: Mode) -> anyhow::Result<()> {
+    let log = out.join("trajectory.csv");
+    if !log.is_file() {
+        return Ok(());
+    }
+    let result = stewart_runtime::log_reader::replay(cfg, &log)
+        .with_context(|| format!("reading back {}", log.display()))?;
+    let mut table = MetricsTable::default();
+    table.push("deploy", "controller", result.metrics);
+    write_tables(&table, out)?;
+    outln!("{}", table.to_terminal())?;
+    let mut figures = crate::figures::closed_loop::plot_run(out, &result)?;
+    let histogram = out.join("latency_histogram.csv");
+    if mode == Mode::Realtime && histogram.is_file() {
+        let bins = crate::figures::latency::read_histogram(&histogram)?;
+        let note = read_latency_csv(out)
+            .map(|rows| {
+                let get = |k: &str| {
+                    rows.iter()
+                        .find(|(m, _)| m == k)
+                        .and_then(|(_, v)| v.parse::<f64>().ok())
+                        .map_or("?".to_string(), |v| {
+                            if v < 100.0 {
+                                format!("{v:.1}")
+                            } else {
+                                format!("{v:.0}")
+                            }
+                        })
+                };
+                format!(
+                    "p50 {}, p99 {}, p99.9 {}, max {} µs",
+                    get("latency_p50_us"),
+                    get("latency_p99_us"),
+                    get("latency_p99_9_us"),
+                    get("latency_max_us")
+                )
+            })
+            .unwrap_or_default();
+        let png = out.join("latency_histogram.png");
+        let budget_us = 0.5 * cfg.simulation.dt * 1e6;
+        crate::figures::latency::plot_latency_histogram(&bins, budget_us, &note, &png)?;
+        figures.push(png);
+    }
+    outln!(
+        "report: {}, {} and {} figures",
+        out.join("metrics.md").display(),
+        out.join("metrics.csv").display(),
+        figures.len()
+    )?;
+    Ok(())
+}
+
 /// Runs plant and controller under supervision.
 pub fn run_deploy(args: DeployArgs) -> anyhow::Result<ExitCode> {
-    let (_cfg, settings) = args.common.load()?;
+    let (cfg, settings) = args.common.load()?;
     let plan = DeployPlan {
         exe: std::env::current_exe().context("locating the stewart executable")?,
         config: args.common.config.clone(),
@@ -277,6 +334,7 @@ pub fn run_deploy(args: DeployArgs) -> anyhow::Result<ExitCode> {
     };
     let report = stewart_runtime::ipc::deploy(&plan, &settings)?;
     print_summary(&args.out, &report)?;
+    write_report(&cfg, &args.out, settings.mode)?;
     Ok(if report.success() {
         ExitCode::SUCCESS
     } else if report.interrupted.is_some() {

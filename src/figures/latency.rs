@@ -50,10 +50,7 @@ pub fn plot_latency_histogram(
     root.fill(&BACKGROUND).map_err(|e| err(&e))?;
     let t = CONVERGENCE_TEXT;
     let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("Realtime latency, state → command ({note})"),
-            (FONT, t.title),
-        )
+        .caption(format!("Latency state → command: {note}"), (FONT, t.title))
         .margin(16)
         .x_label_area_size(52)
         .y_label_area_size(80)
