@@ -17,6 +17,7 @@
 //! One module per family of subcommands. Output policy: a reader that stops early (a closed
 //! pipe, e.g. `stewart fis show F | head -1`) ends the command quietly with exit 0.
 
+pub mod animate;
 pub mod fis;
 pub mod kinematics;
 pub mod process;
@@ -52,6 +53,8 @@ enum Command {
     Paper(sim::PaperArgs),
     /// Tune the rule consequents of the alpha and/or Gamma systems by pattern search.
     Tune(tune::TuneArgs),
+    /// An animated GIF of the platform moving through a run's trajectory log.
+    Animate(animate::AnimateArgs),
     /// Run the plant as a process that talks to a controller over iceoryx2.
     Plant(process::PlantArgs),
     /// Run the controller as a process that talks to a plant over iceoryx2.
@@ -87,6 +90,7 @@ where
         Command::Experiment(args) => sim::run_experiment_cmd(args),
         Command::Paper(args) => sim::run_paper(args),
         Command::Tune(args) => tune::run(args),
+        Command::Animate(args) => animate::run(args),
         Command::Plant(args) => process::run_plant(args),
         Command::Controller(args) => process::run_controller(args),
         Command::Deploy(args) => process::run_deploy(args),

@@ -45,6 +45,15 @@ pub enum FigureError {
         /// What is wrong with it.
         reason: String,
     },
+    /// A data file read by a figure (e.g. a trajectory log) is missing columns or has a
+    /// malformed value.
+    #[error("{}: {reason}", path.display())]
+    BadInput {
+        /// The file, with the line in `reason` where it applies.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
     /// A control surface cannot be sampled from this fuzzy system.
     #[error("control surface of '{fis}': {reason}")]
     Surface {

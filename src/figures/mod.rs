@@ -6,6 +6,7 @@
 //! The runtime only computes: `stewart simulate`, `experiment`, `paper` and `tune` draw
 //! these figures from the results it returns.
 
+pub mod animation;
 pub mod closed_loop;
 pub mod convergence;
 mod error;
