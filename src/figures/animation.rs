@@ -84,7 +84,8 @@ pub struct AnimationOptions {
     pub every: Option<usize>,
     /// Draw the reference pose (`ref_*` columns) as a dashed ghost.
     pub reference: bool,
-    /// The leg-force colour scale spans ±this, N; `None` = ±max |τᵢ| over the whole log.
+    /// The leg-force colour scale spans ±this, N; `None` = ±max |τᵢ| over the whole log,
+    /// rounded up to 1, 1.2, 1.5, 2, 2.5, 3, 4, 5, 6 or 8 times a power of ten.
     pub force_range: Option<f64>,
     /// Output size, px (each in 200..=2000).
     pub size: (u32, u32),
@@ -131,7 +132,7 @@ pub fn write_animation(
     let samples = read_log(log, options)?;
     let force_range = match options.force_range {
         Some(f) => f,
-        None if samples.max_force > 0.0 => samples.max_force,
+        None if samples.max_force > 0.0 => nice_range(samples.max_force),
         None => 1.0,
     };
     let scene = Scene::new(geometry, &samples.frames, options);
@@ -617,7 +618,9 @@ impl Palette {
                 }
             }
         }
-        debug_assert!(colours.len() <= 256);
+        // Index 255 stays free for TRANSPARENT; padding repeats the background, which
+        // the nearest-colour search never picks over its first occurrence.
+        debug_assert!(colours.len() < 256);
         colours.resize(256, rgb(style::BACKGROUND));
         Self {
             rgb: colours.iter().flat_map(|&(r, g, b)| [r, g, b]).collect(),
@@ -678,15 +681,21 @@ fn draw_bar<DB: DrawingBackend>(
     ))
 }
 
-/// Draws a closed polygon's edges as dashes.
+/// Draws a polyline (closed: back to its first point) as dashes.
 fn draw_dashed<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     points: &[(f64, f64)],
+    closed: bool,
     dash: f64,
     width: f64,
     colour: RGBColor,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    for k in 0..points.len() {
+    let edges = if closed {
+        points.len()
+    } else {
+        points.len().saturating_sub(1)
+    };
+    for k in 0..edges {
         let (a, b) = (points[k], points[(k + 1) % points.len()]);
         let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
         let pieces = ((len / (2.0 * dash)).round() as usize).max(1);
@@ -720,16 +729,16 @@ fn draw_frame(
         draw_bar(&root, cam.pixel(a), cam.pixel(b), 1.0 * s, GRID).map_err(err)?;
     }
     let joints = platform_joints(&scene.platform, &sample.q);
-    // The platform's shadow straight down on the floor.
+    let base = scene.polygon(&scene.base, &scene.base_order);
+    root.draw(&Polygon::new(base.clone(), BASE_FILL.filled()))
+        .map_err(err)?;
+    // The platform's shadow straight down on the base plate.
     let shadow = joints.map(|p| Vector3::new(p.x, p.y, scene.floor_z));
     root.draw(&Polygon::new(
         scene.polygon(&shadow, &scene.platform_order),
         BLACK.mix(SHADOW_OPACITY).filled(),
     ))
     .map_err(err)?;
-    let base = scene.polygon(&scene.base, &scene.base_order);
-    root.draw(&Polygon::new(base.clone(), BASE_FILL.filled()))
-        .map_err(err)?;
     let mut outline = base.clone();
     outline.push(base[0]);
     root.draw(&PathElement::new(
@@ -798,7 +807,7 @@ fn draw_frame(
             .iter()
             .map(|&i| cam.pixel(&ghost[i]))
             .collect();
-        draw_dashed(&root, &points, 6.0 * s, 1.6 * s, GHOST).map_err(err)?;
+        draw_dashed(&root, &points, true, 6.0 * s, 1.6 * s, GHOST).map_err(err)?;
         let (cx, cy) = cam.pixel(&Vector3::new(r[0], r[1], r[2]));
         let arm = 5.0 * s;
         draw_bar(&root, (cx - arm, cy), (cx + arm, cy), 1.6 * s, GHOST).map_err(err)?;
@@ -839,6 +848,7 @@ fn draw_annotations<DB: DrawingBackend>(
         draw_dashed(
             root,
             &[(16.0 * s as f64, ly as f64), (52.0 * s as f64, ly as f64)],
+            false,
             6.0 * s as f64,
             1.6 * s as f64,
             GHOST,
@@ -872,6 +882,7 @@ fn draw_annotations<DB: DrawingBackend>(
         ((x0 + x1) / 2, y0 - 14 * s),
         text_style(LABEL_SIZE, &style::TEXT).pos(Pos::new(HPos::Center, VPos::Bottom)),
     ))?;
+    let digits = tick_digits(0.5 * force_range);
     for k in 0..=4 {
         let f = force_range * (1.0 - 0.5 * k as f64);
         let ty = y0 + ((y1 - y0) as f64 * k as f64 / 4.0).round() as i32;
@@ -880,7 +891,7 @@ fn draw_annotations<DB: DrawingBackend>(
             EDGE.stroke_width(SUPERSAMPLE),
         ))?;
         root.draw(&Text::new(
-            format_force(f),
+            format_force(f, digits),
             (x1 + 8 * s, ty),
             text_style(LABEL_SIZE, &style::TEXT).pos(Pos::new(HPos::Left, VPos::Center)),
         ))?;
@@ -888,24 +899,36 @@ fn draw_annotations<DB: DrawingBackend>(
     Ok(())
 }
 
-/// A tick label of the force scale: few digits, a true minus sign, a plain zero.
-fn format_force(f: f64) -> String {
-    let a = f.abs();
-    let digits = if a == 0.0 || a >= 10.0 {
-        0
-    } else if a >= 1.0 {
-        1
-    } else {
-        2
-    };
-    let text = format!("{a:.digits$}");
-    if f < 0.0 && text.bytes().any(|b| (b'1'..=b'9').contains(&b)) {
-        format!("\u{2212}{text}")
-    } else if f > 0.0 && text.bytes().any(|b| (b'1'..=b'9').contains(&b)) {
-        format!("+{text}")
-    } else {
-        text
+/// Decimals that show the tick step `step` exactly (at most 3).
+fn tick_digits(step: f64) -> usize {
+    (0..3)
+        .find(|&d| {
+            let scaled = step * 10f64.powi(d as i32);
+            (scaled - scaled.round()).abs() < 1e-6 * scaled.abs().max(1.0)
+        })
+        .unwrap_or(3)
+}
+
+/// A tick label of the force scale with `digits` decimals, a sign and a true minus.
+fn format_force(f: f64, digits: usize) -> String {
+    let text = format!("{:.digits$}", f.abs());
+    let zero = !text.bytes().any(|b| (b'1'..=b'9').contains(&b));
+    match (zero, f < 0.0) {
+        (true, _) => format!("{:.digits$}", 0.0),
+        (false, true) => format!("\u{2212}{text}"),
+        (false, false) => format!("+{text}"),
     }
+}
+
+/// The round force at or above `x` that the colour scale spans: 1, 1.2, 1.5, 2, 2.5, 3,
+/// 4, 5, 6 or 8 times a power of ten.
+fn nice_range(x: f64) -> f64 {
+    let p = 10f64.powf(x.log10().floor());
+    [1.0, 1.2, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0]
+        .iter()
+        .map(|m| m * p)
+        .find(|r| *r >= x * (1.0 - 1e-9))
+        .unwrap_or(10.0 * p)
 }
 
 /// Averages the render-size buffer down to the output size and maps it to palette indices.
@@ -928,6 +951,55 @@ fn reduce(render: &[u8], scene: &Scene, palette: &mut Palette, indices: &mut [u8
         }
         let avg = sum.map(|v| ((v + n / 2) / n) as u8);
         *index = palette.index(avg[0], avg[1], avg[2]);
+    }
+}
+
+/// The palette index never chosen for a colour; it marks pixels kept from the frame before.
+const TRANSPARENT: u8 = 255;
+
+/// The GIF frame that turns the image `previous` into `current` (both `width` px wide):
+/// the bounding box of the changed pixels, with unchanged ones transparent (a 1-px
+/// transparent frame if nothing changed). `patch` is reused for the pixels.
+fn delta_frame<'a>(
+    previous: &[u8],
+    current: &[u8],
+    width: usize,
+    patch: &'a mut Vec<u8>,
+    delay: u16,
+) -> gif::Frame<'a> {
+    let height = current.len() / width;
+    let (mut x0, mut y0, mut x1, mut y1) = (width, height, 0, 0);
+    for (k, (a, b)) in previous.iter().zip(current).enumerate() {
+        if a != b {
+            let (x, y) = (k % width, k / width);
+            (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x + 1), y1.max(y + 1));
+        }
+    }
+    patch.clear();
+    if x0 >= x1 {
+        (x0, y0, x1, y1) = (0, 0, 1, 1);
+        patch.push(TRANSPARENT);
+    } else {
+        for y in y0..y1 {
+            let row = y * width;
+            patch.extend(
+                previous[row + x0..row + x1]
+                    .iter()
+                    .zip(&current[row + x0..row + x1])
+                    .map(|(a, b)| if a == b { TRANSPARENT } else { *b }),
+            );
+        }
+    }
+    gif::Frame {
+        left: x0 as u16,
+        top: y0 as u16,
+        width: (x1 - x0) as u16,
+        height: (y1 - y0) as u16,
+        delay,
+        transparent: Some(TRANSPARENT),
+        dispose: gif::DisposalMethod::Keep,
+        buffer: Cow::Borrowed(patch.as_slice()),
+        ..gif::Frame::default()
     }
 }
 
@@ -957,17 +1029,14 @@ fn encode(
         .map_err(gif_error)?;
     let mut render = vec![0u8; 3 * scene.render.0 as usize * scene.render.1 as usize];
     let mut indices = vec![0u8; w as usize * h as usize];
+    let mut previous = vec![TRANSPARENT; indices.len()];
+    let mut patch = Vec::with_capacity(indices.len());
     for sample in frames {
         draw_frame(&mut render, scene, sample, options, force_range, out)?;
         reduce(&render, scene, &mut palette, &mut indices);
-        let frame = gif::Frame {
-            width: w as u16,
-            height: h as u16,
-            delay,
-            buffer: Cow::Borrowed(&indices),
-            ..gif::Frame::default()
-        };
+        let frame = delta_frame(&previous, &indices, w as usize, &mut patch, delay);
         encoder.write_frame(&frame).map_err(gif_error)?;
+        std::mem::swap(&mut previous, &mut indices);
     }
     let writer = encoder.into_inner().map_err(gif_error)?;
     writer
@@ -1026,6 +1095,11 @@ mod tests {
         }
         assert_eq!(hit(style::BACKGROUND), (255, 255, 255));
         assert_eq!(hit(RGBColor(0, 0, 0)), (0, 0, 0));
+        for v in (0..=255).step_by(17) {
+            for (r, g, b) in [(v, 255 - v, v / 2), (v, v, v), (255, v, 0)] {
+                assert_ne!(palette.index(r, g, b), TRANSPARENT);
+            }
+        }
     }
 
     #[test]
@@ -1054,12 +1128,48 @@ mod tests {
         assert_eq!(real_time_every(25.0, 1e-3), 40);
         assert_eq!(real_time_every(30.0, 1e-3), 33);
         assert_eq!(real_time_every(25.0, 0.1), 1);
-        assert_eq!(format_force(100.0), "+100");
-        assert_eq!(format_force(-50.0), "\u{2212}50");
-        assert_eq!(format_force(0.0), "0");
-        assert_eq!(format_force(-0.001), "0.00");
+        assert_eq!(format_force(100.0, 0), "+100");
+        assert_eq!(format_force(-50.0, 0), "\u{2212}50");
+        assert_eq!(format_force(0.0, 1), "0.0");
+        assert_eq!(format_force(-0.001, 2), "0.00");
+        assert_eq!(tick_digits(50.0), 0);
+        assert_eq!(tick_digits(0.6), 1);
+        assert_eq!(tick_digits(1.25), 2);
+        assert_eq!(nice_range(10.07), 12.0);
+        assert_eq!(nice_range(100.0), 100.0);
+        assert_eq!(nice_range(0.031), 0.04);
         assert_eq!(nice_step(0.05), 0.05);
         assert_eq!(nice_step(0.06), 0.1);
+    }
+
+    #[test]
+    fn delta_frames_rebuild_the_image() {
+        let width = 7;
+        let previous: Vec<u8> = (0..42).map(|k| (k % 5) as u8).collect();
+        let mut current = previous.clone();
+        current[7 * 2 + 3] = 9;
+        current[7 * 4 + 1] = 8;
+        let mut patch = Vec::new();
+        let frame = delta_frame(&previous, &current, width, &mut patch, 4);
+        assert_eq!(
+            (frame.left, frame.top, frame.width, frame.height),
+            (1, 2, 3, 3)
+        );
+        let mut rebuilt = previous.clone();
+        for (k, &p) in frame.buffer.iter().enumerate() {
+            let (x, y) = (frame.left as usize + k % 3, frame.top as usize + k / 3);
+            if p != TRANSPARENT {
+                rebuilt[y * width + x] = p;
+            }
+        }
+        assert_eq!(rebuilt, current);
+        assert_eq!(
+            frame.buffer.iter().filter(|&&p| p != TRANSPARENT).count(),
+            2
+        );
+        let still = delta_frame(&current, &current, width, &mut patch, 4);
+        assert_eq!((still.width, still.height), (1, 1));
+        assert_eq!(still.buffer[0], TRANSPARENT);
     }
 
     #[test]
