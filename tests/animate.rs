@@ -285,3 +285,38 @@ fn the_geometry_comes_from_the_config_beside_the_log() {
     assert_eq!(out.status.code(), Some(1));
     assert!(text(&out.stderr).contains("fps"), "{}", text(&out.stderr));
 }
+
+#[test]
+fn legs_take_the_colour_of_the_sign_of_their_force() {
+    let log = run_dir().join("trajectory.csv");
+    let mut reader = csv::Reader::from_path(&log).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    let first = reader.records().next().unwrap().unwrap();
+    let tau: Vec<f64> = (1..=6)
+        .map(|i| {
+            let c = headers
+                .iter()
+                .position(|h| h == format!("tau_{i}"))
+                .unwrap();
+            first[c].parse().unwrap()
+        })
+        .collect();
+    assert!(tau.iter().all(|&f| f > 0.01), "{tau:?}");
+    // On a ±0.01 N scale every leg of the first frame is saturated red.
+    let dir = tmp("colours");
+    let gif = dir.join("anim.gif");
+    let out = animate(&["--every", "500", "--force-range", "0.01"], &gif);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let decoded = decode(&gif);
+    let count = |rgb: [u8; 3]| {
+        decoded.frames[0]
+            .1
+            .chunks_exact(4)
+            .filter(|p| p[..3] == rgb)
+            .count()
+    };
+    let (red, blue) = (count([178, 18, 38]), count([44, 72, 180]));
+    // The colour bar has one band of each (about 18 × 17 px); the legs add thousands of red.
+    assert!(red > 3000, "red {red}");
+    assert!((100..1000).contains(&blue), "blue {blue}");
+}

@@ -1058,6 +1058,7 @@ pub fn default_config(log: &Path) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::FRAC_PI_2;
 
     #[test]
     fn force_scale_is_symmetric_and_saturates() {
@@ -1175,9 +1176,35 @@ mod tests {
     #[test]
     fn polygon_order_goes_round() {
         let g = Geometry::paper();
-        let order = angular_order(g.base_anchors());
-        let mut sorted = order;
-        sorted.sort();
-        assert_eq!(sorted, [0, 1, 2, 3, 4, 5]);
+        for points in [g.base_anchors(), g.platform_anchors()] {
+            let order = angular_order(points);
+            let mut sorted = order;
+            sorted.sort();
+            assert_eq!(sorted, [0, 1, 2, 3, 4, 5]);
+            // Every turn of the closed polygon is to the left: convex, counter-clockwise.
+            for k in 0..6 {
+                let (a, b, c) = (
+                    points[order[k]],
+                    points[order[(k + 1) % 6]],
+                    points[order[(k + 2) % 6]],
+                );
+                let turn = (b - a).xy().perp(&(c - b).xy());
+                assert!(turn > 0.0, "turn {k}: {turn}");
+            }
+        }
+    }
+
+    #[test]
+    fn platform_joints_follow_the_pose() {
+        let b = Vector3::new(0.1, 0.0, 0.0);
+        let anchors = [b; 6];
+        let level = platform_joints(&anchors, &[0.01, 0.02, 0.25, 0.0, 0.0, 0.0]);
+        assert!((level[0] - Vector3::new(0.11, 0.02, 0.25)).norm() < 1e-15);
+        // ψ = 90° turns the platform's x axis into frame A's y axis.
+        let yawed = platform_joints(&anchors, &[0.0, 0.0, 0.25, 0.0, 0.0, FRAC_PI_2]);
+        assert!((yawed[3] - Vector3::new(0.0, 0.1, 0.25)).norm() < 1e-15);
+        // θ = 90° about y: x goes to −z.
+        let pitched = platform_joints(&anchors, &[0.0, 0.0, 0.25, 0.0, FRAC_PI_2, 0.0]);
+        assert!((pitched[5] - Vector3::new(0.0, 0.0, 0.15)).norm() < 1e-15);
     }
 }
