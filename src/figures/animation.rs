@@ -82,7 +82,8 @@ pub struct AnimationOptions {
     /// Draw every N-th log row; `None` = the row step that plays the run in real time at
     /// `fps`, round(1 / (fps · dt)).
     pub every: Option<usize>,
-    /// Draw the reference pose (`ref_*` columns) as a dashed ghost.
+    /// Draw the reference pose (`ref_*` columns) as a dashed ghost, and print the position
+    /// and Euler-angle errors (Euclidean norms of q − ref) under the time.
     pub reference: bool,
     /// The leg-force colour scale spans ±this, N; `None` = ±max |τᵢ| over the whole log,
     /// rounded up to 1, 1.2, 1.5, 2, 2.5, 3, 4, 5, 6 or 8 times a power of ten.
@@ -843,6 +844,25 @@ fn draw_annotations<DB: DrawingBackend>(
         (16 * s, y),
         text_style(TIME_SIZE, &EDGE),
     ))?;
+    if let Some(r) = &sample.reference {
+        let position = (0..3)
+            .map(|i| (sample.q[i] - r[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let angle = (3..6)
+            .map(|i| (sample.q[i] - r[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        root.draw(&Text::new(
+            format!(
+                "tracking error {:.1} mm, {:.1} mrad",
+                1e3 * position,
+                1e3 * angle
+            ),
+            (16 * s, y + (TIME_SIZE as i32 + 8) * s),
+            text_style(LABEL_SIZE, &EDGE),
+        ))?;
+    }
     if options.reference {
         let ly = h - 22 * s;
         draw_dashed(
