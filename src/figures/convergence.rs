@@ -10,6 +10,7 @@ use stewart_tuning::{IterationRecord, System};
 use crate::figures::FigureError;
 use crate::figures::style::{
     BACKGROUND, CONVERGENCE_SIZE, CONVERGENCE_TEXT, FONT, MESH_BOLD, MESH_LIGHT, series_colour,
+    use_bundled_font,
 };
 use crate::figures::surface::{TUNED_SURFACE_POINTS, write_surface};
 
@@ -95,6 +96,7 @@ pub fn plot_convergence(
     title: &str,
     path: &Path,
 ) -> Result<(), FigureError> {
+    use_bundled_font(path)?;
     let err = |e: DrawingAreaErrorKind<_>| FigureError::drawing(path, e);
     let points: Vec<(f64, f64)> = history
         .iter()

@@ -1,10 +1,62 @@
 //! The look shared by every figure: font, palette, grid-line colours, text sizes and
 //! figure sizes. A figure takes its style from here, never from its own literals.
 
-use plotters::style::{RGBAColor, RGBColor};
+use std::path::Path;
+use std::sync::OnceLock;
 
-/// Font family; plotters' ttf backend resolves it through fontconfig (DejaVu Sans).
+use plotters::coord::Shift;
+use plotters::prelude::{DrawingArea, DrawingAreaErrorKind, DrawingBackend, Text};
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::{FontStyle, IntoFont, RGBAColor, RGBColor, TextStyle, register_font};
+
+use crate::figures::FigureError;
+
+/// Font family every figure names; [`use_bundled_font`] binds it to the bundled DejaVu Sans.
 pub const FONT: &str = "sans-serif";
+
+/// DejaVu Sans (Bitstream Vera licence, see `assets/fonts/DejaVuSans-LICENSE.txt`), compiled
+/// into the binary so that drawing needs no system font or font library.
+static FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// Registers the bundled font as [`FONT`] with plotters' pure-Rust rasteriser, once per
+/// process; every drawing function calls it before it draws text. `figure` names the file
+/// being drawn in the error (which only a corrupt bundled font could cause).
+pub fn use_bundled_font(figure: &Path) -> Result<(), FigureError> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok());
+    if ok {
+        Ok(())
+    } else {
+        Err(FigureError::drawing(
+            figure,
+            "the bundled font assets/fonts/DejaVuSans.ttf cannot be parsed",
+        ))
+    }
+}
+
+/// How far below its anchor text must be placed so that it looks centred there: plotters'
+/// pure-Rust rasteriser puts the glyphs of DejaVu Sans about 0.22 × the size higher than
+/// its layout box says. Text a figure places itself (titles, legends) adds this.
+pub fn text_drop(px: u32) -> i32 {
+    (0.22 * px as f64).round() as i32
+}
+
+/// Draws `title` centred in a band of `px`-px text at the top of `area`; returns the rest.
+pub fn titled<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    px: u32,
+) -> Result<DrawingArea<DB, Shift>, DrawingAreaErrorKind<DB::ErrorType>> {
+    let band = px * 3 / 2 + 6;
+    let (top, rest) = area.split_vertically(band);
+    let style = TextStyle::from((FONT, px).into_font()).pos(Pos::new(HPos::Center, VPos::Center));
+    let centre = (
+        top.dim_in_pixel().0 as i32 / 2,
+        band as i32 / 2 + text_drop(px),
+    );
+    top.draw(&Text::new(title.to_string(), centre, style))?;
+    Ok(rest)
+}
 
 /// Figure background.
 pub const BACKGROUND: RGBColor = RGBColor(255, 255, 255);
@@ -12,24 +64,76 @@ pub const BACKGROUND: RGBColor = RGBColor(255, 255, 255);
 /// Text of labels drawn inside a chart.
 pub const TEXT: RGBColor = RGBColor(0, 0, 0);
 
-/// Series colours (Tableau 10), assigned by a series' position in the input.
-pub const PALETTE: [RGBColor; 10] = [
+/// Series colours, assigned by a series' position in the input: eight hues far apart on a
+/// white background (Tableau's blue, orange, green, red, purple, brown, cyan and olive; its
+/// pink and grey are left out, too close to purple and to the grey reference lines).
+pub const PALETTE: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
     RGBColor(214, 39, 40),
     RGBColor(148, 103, 189),
     RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
-    RGBColor(188, 189, 34),
     RGBColor(23, 190, 207),
+    RGBColor(188, 189, 34),
 ];
 
-/// The colour of the `k`-th series (the palette repeats after ten).
+/// The colour of the `k`-th series (the palette repeats after eight).
 pub fn series_colour(k: usize) -> RGBColor {
     PALETTE[k % PALETTE.len()]
 }
+
+/// How a line is stroked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Dash {
+    /// A continuous line.
+    Solid,
+    /// Medium dashes.
+    Dashed,
+    /// Short dots.
+    Dotted,
+    /// Long dashes.
+    LongDashed,
+}
+
+impl Dash {
+    /// The styles in the order series take them.
+    pub const ALL: [Dash; 4] = [Dash::Solid, Dash::Dashed, Dash::Dotted, Dash::LongDashed];
+
+    /// (dash, gap) lengths in px for a line `width` px wide; `None` = solid.
+    pub fn pattern(self, width: u32) -> Option<(u32, u32)> {
+        let w = width.max(1);
+        match self {
+            Self::Solid => None,
+            Self::Dashed => Some((9 * w, 5 * w)),
+            Self::Dotted => Some((2 * w + 1, 3 * w + 1)),
+            Self::LongDashed => Some((22 * w, 6 * w)),
+        }
+    }
+}
+
+/// The look of one series: its colour and its line style.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SeriesStyle {
+    /// The line colour.
+    pub colour: RGBColor,
+    /// The line style.
+    pub dash: Dash,
+}
+
+/// The look of the `k`-th series. Colour and line style both change from one series to the
+/// next, and each round of eight colours shifts the styles by one, so the first 32 series
+/// all differ in (colour, style) and neighbours differ in both.
+pub fn series_style(k: usize) -> SeriesStyle {
+    let n = PALETTE.len();
+    SeriesStyle {
+        colour: series_colour(k),
+        dash: Dash::ALL[(k + k / n) % Dash::ALL.len()],
+    }
+}
+
+/// Colour of the reference in pose figures (drawn dashed).
+pub const REFERENCE_COLOUR: RGBColor = RGBColor(0, 0, 0);
 
 /// Colour of reference lines such as the actuator force limit.
 pub const LIMIT_COLOUR: RGBColor = RGBColor(60, 60, 60);
@@ -138,7 +242,8 @@ mod tests {
 
     #[test]
     fn palette_repeats_and_text_shrinks_with_the_figure() {
-        assert_eq!(series_colour(0), series_colour(10));
+        assert_eq!(series_colour(0), series_colour(8));
+        assert_ne!(series_style(0), series_style(8));
         assert_eq!(closed_loop_text(1600, true).title, 34);
         assert_eq!(closed_loop_text(1600, false).tick, 16);
         assert_eq!(closed_loop_text(800, true).axis, 13);

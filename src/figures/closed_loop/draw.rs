@@ -1,44 +1,67 @@
 //! Drawing one closed-loop figure: title, legend, then one chart per channel or actuator.
 
 use plotters::coord::Shift;
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use stewart_runtime::trajectory::Row;
 
-use super::Figure;
 use super::legend::Legend;
-use super::series::{decimate_by, tick_label, windowed, y_range};
+use super::series::{AxisTicks, data_range, decimate_by, windowed};
+use super::{Figure, Quantity};
 use crate::figures::FigureError;
 use crate::figures::style::{
-    BACKGROUND, FONT, LIMIT_COLOUR, MESH_BOLD, MESH_LIGHT, TextSizes, closed_loop_text,
+    BACKGROUND, Dash, FONT, LIMIT_COLOUR, MESH_BOLD, MESH_LIGHT, REFERENCE_COLOUR, SeriesStyle,
+    TextSizes, closed_loop_text, titled, use_bundled_font,
 };
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<Axis, Axis>>;
+
+/// The look of the dashed ±limit lines.
+const LIMIT_STYLE: SeriesStyle = SeriesStyle {
+    colour: LIMIT_COLOUR,
+    dash: Dash::Dashed,
+};
+
+/// The look of the reference in pose figures.
+const REFERENCE_STYLE: SeriesStyle = SeriesStyle {
+    colour: REFERENCE_COLOUR,
+    dash: Dash::Dashed,
+};
 
 /// What the panels of one figure share.
 struct Panels<'f, 'a> {
     figure: &'f Figure<'a>,
     /// The rows of each curve inside the figure's window.
     slices: Vec<&'a [Row]>,
-    /// The ±limit drawn, if any.
-    limit: Option<f64>,
-    /// The time axis [t0, t1], s.
-    time: (f64, f64),
+    /// The time axis.
+    time: AxisTicks,
     text: TextSizes,
     max_points: usize,
 }
 
 /// Draws `figure` into its PNG file, each series decimated to `max_points`.
 pub(super) fn draw_figure(figure: &Figure<'_>, max_points: usize) -> Result<(), FigureError> {
+    use_bundled_font(&figure.path)?;
     let err = |e: DrawingAreaErrorKind<_>| FigureError::drawing(&figure.path, e);
     let root = BitMapBackend::new(&figure.path, figure.size).into_drawing_area();
     root.fill(&BACKGROUND).map_err(err)?;
     let single = figure.indices.len() == 1;
     let text = closed_loop_text(figure.size.0, single);
-    let area = root
-        .titled(&figure.title, (FONT, text.title).into_font())
-        .map_err(err)?;
-    let limit = shown_limit(figure);
-    let legend = Legend::new(&area, figure, limit, text.axis).map_err(err)?;
+    let area = titled(&root, &figure.title, text.title).map_err(err)?;
+    let mut entries: Vec<(String, SeriesStyle)> = figure
+        .curves
+        .iter()
+        .map(|c| (c.name.to_string(), c.style))
+        .collect();
+    if figure.reference.is_some() {
+        entries.push(("reference".to_string(), REFERENCE_STYLE));
+    }
+    if let Some(l) = figure.limit {
+        entries.push((format!("±{l} N force limit"), LIMIT_STYLE));
+    }
+    let legend = Legend::new(&area, entries, text.axis).map_err(err)?;
     let (legend_area, body) = area.split_vertically(legend.height());
     legend.draw(&legend_area).map_err(err)?;
     let slices: Vec<&[Row]> = figure
@@ -46,12 +69,11 @@ pub(super) fn draw_figure(figure: &Figure<'_>, max_points: usize) -> Result<(), 
         .iter()
         .map(|c| windowed(&c.trajectory.rows, figure.window))
         .collect();
-    let time = time_axis(figure.window, &slices);
+    let (t0, t1) = time_span(figure.window, &slices);
     let shared = Panels {
         figure,
         slices,
-        limit,
-        time,
+        time: AxisTicks::spanning(t0, t1, if single { 12 } else { 7 }),
         text,
         max_points,
     };
@@ -66,23 +88,8 @@ pub(super) fn draw_figure(figure: &Figure<'_>, max_points: usize) -> Result<(), 
     root.present().map_err(err)
 }
 
-/// The figure's ±limit, kept (lines and legend entry) only when some curve comes within half
-/// of it; otherwise the lines would sit outside the axis range.
-fn shown_limit(figure: &Figure<'_>) -> Option<f64> {
-    figure.limit.filter(|l| {
-        figure.curves.iter().any(|c| {
-            windowed(&c.trajectory.rows, figure.window).iter().any(|r| {
-                figure
-                    .indices
-                    .iter()
-                    .any(|&i| figure.quantity.value(r, i).abs() > 0.5 * l)
-            })
-        })
-    })
-}
-
 /// The window, or the time span of the rows; [0, 1] when that is empty.
-fn time_axis(window: Option<(f64, f64)>, slices: &[&[Row]]) -> (f64, f64) {
+fn time_span(window: Option<(f64, f64)>, slices: &[&[Row]]) -> (f64, f64) {
     let (t0, t1) = window.unwrap_or_else(|| {
         slices
             .iter()
@@ -98,38 +105,52 @@ fn time_axis(window: Option<(f64, f64)>, slices: &[&[Row]]) -> (f64, f64) {
     }
 }
 
-/// One chart: channel or actuator `index` of every curve, with the dashed limit lines.
+/// `quantity` (drawn units) of channel `index` over `rows`, decimated to `max_points`.
+fn points(rows: &[Row], quantity: Quantity, index: usize, max_points: usize) -> Vec<(f64, f64)> {
+    decimate_by(
+        rows.len(),
+        |k| (rows[k].t, quantity.drawn_value(&rows[k], index)),
+        max_points,
+    )
+}
+
+/// One chart: channel or actuator `index` of every curve, with the dashed limit lines and
+/// the reference, if the figure has them.
 fn draw_panel(panel: &Area<'_>, shared: &Panels<'_, '_>, index: usize) -> Result<(), FigureError> {
     let figure = shared.figure;
     let err = |e: DrawingAreaErrorKind<_>| FigureError::drawing(&figure.path, e);
-    let series: Vec<Vec<(f64, f64)>> = shared
+    let mut series: Vec<Vec<(f64, f64)>> = shared
         .slices
         .iter()
-        .map(|rows| {
-            decimate_by(
-                rows.len(),
-                |k| (rows[k].t, figure.quantity.value(&rows[k], index)),
-                shared.max_points,
-            )
-        })
+        .map(|rows| points(rows, figure.quantity, index, shared.max_points))
         .collect();
-    let (lo, hi) = y_range(&series, shared.limit);
-    let (t0, t1) = shared.time;
+    let reference = figure.reference.and_then(|q| {
+        let rows = shared.slices.first()?;
+        Some(points(rows, q, index, shared.max_points))
+    });
+    if let Some(r) = &reference {
+        series.push(r.clone());
+    }
+    let (lo, hi) = data_range(&series, figure.limit);
+    let single = figure.indices.len() == 1;
+    let y = AxisTicks::new(lo, hi, if single { 9 } else { 7 });
+    let x = &shared.time;
     let text = shared.text;
     let mut chart = ChartBuilder::on(panel)
         .margin(12)
+        .margin_right(24)
         .x_label_area_size(text.axis * 2 + 14)
         .y_label_area_size(text.axis * 5)
-        .build_cartesian_2d(t0..t1, lo..hi)
+        .build_cartesian_2d(axis(x), axis(&y))
         .map_err(err)?;
-    let y_fmt = |v: &f64| tick_label(*v, hi - lo);
-    let x_fmt = |v: &f64| tick_label(*v, t1 - t0);
+    let y_fmt = |v: &f64| y.label(*v);
+    let x_fmt = |v: &f64| x.label(*v);
     chart
         .configure_mesh()
         .x_desc("t [s]")
         .y_desc(figure.quantity.label(index))
-        .x_labels(if figure.indices.len() == 1 { 12 } else { 8 })
-        .y_labels(7)
+        .x_labels(x.values.len())
+        .y_labels(y.values.len())
         .x_label_formatter(&x_fmt)
         .y_label_formatter(&y_fmt)
         .label_style((FONT, text.tick))
@@ -138,25 +159,75 @@ fn draw_panel(panel: &Area<'_>, shared: &Panels<'_, '_>, index: usize) -> Result
         .bold_line_style(MESH_BOLD)
         .draw()
         .map_err(err)?;
-    for y in shared.limit.into_iter().flat_map(|l| [l, -l]) {
-        if y > lo && y < hi {
-            chart
-                .draw_series(DashedLineSeries::new(
-                    [(t0, y), (t1, y)],
-                    10,
-                    6,
-                    LIMIT_COLOUR.stroke_width(1),
-                ))
-                .map_err(err)?;
+    let stroke = figure.stroke;
+    for l in figure.limit.into_iter().flat_map(|l| [l, -l]) {
+        draw_line(
+            &mut chart,
+            vec![(x.start, l), (x.end, l)],
+            LIMIT_STYLE,
+            stroke,
+        )
+        .map_err(err)?;
+    }
+    let n = figure.curves.len();
+    for (curve, points) in figure.curves.iter().zip(series.drain(..n)) {
+        draw_line(&mut chart, points, curve.style, stroke).map_err(err)?;
+    }
+    if let Some(r) = reference {
+        draw_line(&mut chart, r, REFERENCE_STYLE, stroke).map_err(err)?;
+    }
+    Ok(())
+}
+
+/// A linear coordinate over a ticked range whose key points are exactly the ticks (bold
+/// grid lines and labels) and the light points between them.
+struct Axis {
+    linear: RangedCoordf64,
+    ticks: Vec<f64>,
+    light: Vec<f64>,
+}
+
+impl Ranged for Axis {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        self.linear.map(value, limit)
+    }
+
+    fn key_points<Hint: KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            self.light.clone()
+        } else {
+            self.ticks.clone()
         }
     }
-    for (curve, points) in figure.curves.iter().zip(series) {
-        chart
-            .draw_series(LineSeries::new(
-                points,
-                curve.colour.stroke_width(figure.stroke),
-            ))
-            .map_err(err)?;
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.linear.range()
     }
+}
+
+/// The coordinate of a ticked axis.
+fn axis(ticks: &AxisTicks) -> Axis {
+    Axis {
+        linear: (ticks.start..ticks.end).into(),
+        ticks: ticks.values.clone(),
+        light: ticks.light_values(),
+    }
+}
+
+/// Draws `points` as one line of `style`, `width` px wide.
+fn draw_line(
+    chart: &mut Chart<'_, '_>,
+    points: Vec<(f64, f64)>,
+    style: SeriesStyle,
+    width: u32,
+) -> Result<(), DrawingAreaErrorKind<<BitMapBackend<'static> as DrawingBackend>::ErrorType>> {
+    let stroke = style.colour.stroke_width(width);
+    match style.dash.pattern(width) {
+        None => chart.draw_series(LineSeries::new(points, stroke))?,
+        Some((on, off)) => chart.draw_series(DashedLineSeries::new(points, on, off, stroke))?,
+    };
     Ok(())
 }

@@ -1,50 +1,47 @@
-//! The legend of a closed-loop figure: one entry per run plus the dashed force-limit
-//! entry, centred in lines that wrap at the figure width.
+//! The legend of a closed-loop figure: one entry per run, then the reference and the
+//! force-limit entries where the figure has them, centred in lines that wrap at the figure
+//! width.
 
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::Figure;
-use crate::figures::style::{FONT, LIMIT_COLOUR};
+use crate::figures::style::{FONT, SeriesStyle, text_drop};
 
 /// Legend geometry, px: line sample length, sample-to-text gap, entry spacing.
-const LEGEND_SAMPLE: i32 = 34;
+const LEGEND_SAMPLE: i32 = 52;
 const LEGEND_GAP: i32 = 8;
 const LEGEND_SPACING: i32 = 32;
 
-/// A figure's legend: one entry per curve plus the dashed force-limit entry, laid out in
-/// centred lines that wrap at the figure width.
+/// Width of the line samples, px.
+const SAMPLE_WIDTH: u32 = 2;
+
+/// A figure's legend, laid out in centred lines that wrap at the figure width.
 pub(super) struct Legend<'a> {
-    /// (label, colour; `None` = the dashed limit line, width of the label in px).
-    entries: Vec<(String, Option<RGBColor>, i32)>,
+    /// (label, look, width of the label in px).
+    entries: Vec<(String, SeriesStyle, i32)>,
     /// Entry indices per line.
     lines: Vec<Vec<usize>>,
     style: TextStyle<'a>,
     line_height: u32,
+    /// See [`text_drop`].
+    drop: i32,
 }
 
 impl<'a> Legend<'a> {
+    /// Lays out `labels` (text and line look) in text of `text_px` px for `area`'s width.
     pub(super) fn new<DB: DrawingBackend>(
         area: &DrawingArea<DB, Shift>,
-        figure: &Figure<'_>,
-        limit: Option<f64>,
+        labels: Vec<(String, SeriesStyle)>,
         text_px: u32,
     ) -> Result<Self, DrawingAreaErrorKind<DB::ErrorType>> {
         let style =
             TextStyle::from((FONT, text_px).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
-        let mut labels: Vec<(String, Option<RGBColor>)> = figure
-            .curves
-            .iter()
-            .map(|c| (c.name.to_string(), Some(c.colour)))
-            .collect();
-        if let Some(l) = limit {
-            labels.push((format!("±{l} N force limit"), None));
-        }
         let mut entries = Vec::with_capacity(labels.len());
-        for (label, colour) in labels {
+        for (label, look) in labels {
             let (w, _) = area.estimate_text_size(&label, &style)?;
-            entries.push((label, colour, w as i32));
+            entries.push((label, look, w as i32));
         }
         let available = area.dim_in_pixel().0 as i32 - 40;
         let mut lines: Vec<Vec<usize>> = Vec::new();
@@ -67,6 +64,7 @@ impl<'a> Legend<'a> {
             lines,
             style,
             line_height: text_px * 3 / 2 + 4,
+            drop: text_drop(text_px),
         })
     }
 
@@ -90,24 +88,22 @@ impl<'a> Legend<'a> {
             let mut x = ((width - total) / 2).max(4);
             let y = 4 + (self.line_height * row as u32 + self.line_height / 2) as i32;
             for &k in line {
-                let (label, colour, w) = &self.entries[k];
+                let (label, look, w) = &self.entries[k];
                 let end = x + LEGEND_SAMPLE;
-                match colour {
-                    Some(c) => {
-                        area.draw(&PathElement::new(vec![(x, y), (end, y)], c.stroke_width(3)))?
-                    }
-                    None => {
-                        for dash in (x..end).step_by(13) {
-                            area.draw(&PathElement::new(
-                                vec![(dash, y), ((dash + 8).min(end), y)],
-                                LIMIT_COLOUR.stroke_width(1),
-                            ))?;
-                        }
-                    }
+                let stroke = look.colour.stroke_width(SAMPLE_WIDTH);
+                // The dash lengths of a 1-px line, so that a sample shows a few of them.
+                match look.dash.pattern(1) {
+                    None => area.draw(&PathElement::new(vec![(x, y), (end, y)], stroke))?,
+                    Some((on, off)) => area.draw(&DashedPathElement::new(
+                        vec![(x, y), (end, y)],
+                        on,
+                        off,
+                        stroke,
+                    ))?,
                 }
                 area.draw(&Text::new(
                     label.clone(),
-                    (end + LEGEND_GAP, y),
+                    (end + LEGEND_GAP, y + self.drop),
                     self.style.clone(),
                 ))?;
                 x = end + LEGEND_GAP + w + LEGEND_SPACING;

@@ -1,6 +1,10 @@
 //! PNG figures of closed-loop runs in the paper's figure families: tracking error (paper
 //! Figs 18–23, 40–45), Γ and α over time (Figs 24–27, 46–49), actuator forces (Figs 28–33)
-//! and leg lengths (Figs 34–39), with the controllers overlaid.
+//! and leg lengths (Figs 34–39), with the controllers overlaid; plus the pose against its
+//! reference, the sliding variable σ and the disturbance wrench.
+//!
+//! Values are drawn in the units of the metric tables: mm and mrad (and mm/s, mrad/s) for
+//! poses, errors and rates, mm for leg lengths, N and N·m for forces and moments.
 //!
 //! Every series is decimated by min/max bucketing before drawing (spikes survive), so a
 //! figure costs the same for 10⁴ or 10⁶ rows. Non-finite values are skipped.
@@ -11,16 +15,15 @@ mod series;
 
 use std::path::{Path, PathBuf};
 
-use plotters::style::RGBColor;
 use rayon::prelude::*;
 use stewart_runtime::execute::RunResult;
 use stewart_runtime::experiment::Experiment;
 use stewart_runtime::trajectory::{LogColumns, Row, Trajectory};
 
 use crate::figures::FigureError;
-use crate::figures::style::series_colour;
+use crate::figures::style::{SeriesStyle, series_style};
 use draw::draw_figure;
-pub use series::decimate_min_max;
+pub use series::{AxisTicks, decimate_min_max};
 
 /// The quantity of a row drawn in a figure; `index` selects the channel or actuator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -45,10 +48,18 @@ pub enum Quantity {
     Pose,
     /// Reference q_ref (m, rad).
     Reference,
+    /// Disturbance wrench at P in frame A, [f_x, f_y, f_z, m_x, m_y, m_z] (N, N·m).
+    Disturbance,
 }
 
 /// Channel symbols of q = [x, y, z, φ, θ, ψ] for labels.
 const SYMBOLS: [&str; 6] = ["x", "y", "z", "φ", "θ", "ψ"];
+
+/// Component symbols of the disturbance wrench for labels.
+const WRENCH: [&str; 6] = ["fx", "fy", "fz", "mx", "my", "mz"];
+
+/// Drawn values per logged (SI) value: m → mm, rad → mrad.
+const MILLI: f64 = 1e3;
 
 impl Quantity {
     /// The value of this quantity in `row` for channel or actuator `i` (0-based).
@@ -65,6 +76,58 @@ impl Quantity {
             Self::Leg => row.legs[i],
             Self::Pose => row.q[i],
             Self::Reference => row.reference[i],
+            Self::Disturbance => row.disturbance[i],
+        }
+    }
+
+    /// The factor from the logged SI value to the drawn one (1000 for m → mm and
+    /// rad → mrad; 1 for forces, moments, α and Γ).
+    pub fn scale(self) -> f64 {
+        match self {
+            Self::Error
+            | Self::ErrorRate
+            | Self::Sigma
+            | Self::Leg
+            | Self::Pose
+            | Self::Reference => MILLI,
+            Self::Alpha | Self::Gamma | Self::Force | Self::ForceCommand | Self::Disturbance => 1.0,
+        }
+    }
+
+    /// The drawn value: [`Self::value`] × [`Self::scale`], in the unit of [`Self::unit`].
+    #[inline]
+    pub fn drawn_value(self, row: &Row, i: usize) -> f64 {
+        self.value(row, i) * self.scale()
+    }
+
+    /// The unit of drawn values of channel or actuator `i`, e.g. `mm` or `mrad/s`.
+    pub fn unit(self, i: usize) -> &'static str {
+        let rot = i >= 3;
+        match self {
+            Self::Error | Self::Pose | Self::Reference => {
+                if rot {
+                    "mrad"
+                } else {
+                    "mm"
+                }
+            }
+            Self::ErrorRate | Self::Sigma => {
+                if rot {
+                    "mrad/s"
+                } else {
+                    "mm/s"
+                }
+            }
+            Self::Alpha | Self::Gamma => "1/s",
+            Self::Force | Self::ForceCommand => "N",
+            Self::Leg => "mm",
+            Self::Disturbance => {
+                if rot {
+                    "N·m"
+                } else {
+                    "N"
+                }
+            }
         }
     }
 
@@ -97,22 +160,33 @@ impl Quantity {
         matches!(self, Self::Force | Self::ForceCommand | Self::Leg)
     }
 
-    /// Axis label with SI unit, e.g. `e_θ [rad]` or `τ_3 [N]`.
+    /// Axis label with the drawn unit, e.g. `e_θ [mrad]` or `τ_3 [N]`.
     pub fn label(self, i: usize) -> String {
-        let rot = i >= 3;
-        let sym = SYMBOLS[i.min(5)];
+        let i = i.min(5);
+        let sym = SYMBOLS[i];
         let n = i + 1;
+        let unit = self.unit(i);
         match self {
-            Self::Error => format!("e_{sym} [{}]", if rot { "rad" } else { "m" }),
-            Self::ErrorRate => format!("ė_{sym} [{}]", if rot { "rad/s" } else { "m/s" }),
-            Self::Sigma => format!("σ_{sym} [{}]", if rot { "rad/s" } else { "m/s" }),
-            Self::Alpha => format!("α_{sym} [1/s]"),
-            Self::Gamma => format!("Γ_{sym} [1/s]"),
-            Self::Force => format!("τ_{n} [N]"),
-            Self::ForceCommand => format!("τ_cmd,{n} [N]"),
-            Self::Leg => format!("l_{n} [m]"),
-            Self::Pose => format!("{sym} [{}]", if rot { "rad" } else { "m" }),
-            Self::Reference => format!("{sym}_ref [{}]", if rot { "rad" } else { "m" }),
+            Self::Error => format!("e_{sym} [{unit}]"),
+            Self::ErrorRate => format!("ė_{sym} [{unit}]"),
+            Self::Sigma => format!("σ_{sym} [{unit}]"),
+            Self::Alpha => format!("α_{sym} [{unit}]"),
+            Self::Gamma => format!("Γ_{sym} [{unit}]"),
+            Self::Force => format!("τ_{n} [{unit}]"),
+            Self::ForceCommand => format!("τ_cmd,{n} [{unit}]"),
+            Self::Leg => format!("l_{n} [{unit}]"),
+            Self::Pose => format!("{sym} [{unit}]"),
+            Self::Reference => format!("{sym}_ref [{unit}]"),
+            Self::Disturbance => format!("d_{} [{unit}]", WRENCH[i]),
+        }
+    }
+
+    /// The name of channel or actuator `i` in a title, e.g. `channel θ` or `actuator 3`.
+    fn component(self, i: usize) -> String {
+        match self {
+            Self::Force | Self::ForceCommand | Self::Leg => format!("actuator {}", i + 1),
+            Self::Disturbance => format!("component d_{}", WRENCH[i.min(5)]),
+            _ => format!("channel {}", SYMBOLS[i.min(5)]),
         }
     }
 
@@ -127,8 +201,9 @@ impl Quantity {
             Self::Force => "applied actuator forces τ",
             Self::ForceCommand => "commanded actuator forces τ_cmd",
             Self::Leg => "leg lengths l",
-            Self::Pose => "pose q",
+            Self::Pose => "pose q and reference q_ref",
             Self::Reference => "reference q_ref",
+            Self::Disturbance => "disturbance wrench d",
         }
     }
 }
@@ -204,11 +279,11 @@ impl PlotOptions {
     }
 }
 
-/// One drawn run: name, data and colour.
+/// One drawn run: name, data and look.
 struct Curve<'a> {
     name: &'a str,
     trajectory: &'a Trajectory,
-    colour: RGBColor,
+    style: SeriesStyle,
 }
 
 /// A figure to draw.
@@ -219,8 +294,10 @@ struct Figure<'a> {
     /// Channels/actuators, one panel each.
     indices: Vec<usize>,
     curves: Vec<Curve<'a>>,
-    /// Draw dashed ±limit lines at this value.
+    /// Draw dashed ±limit lines at this value (always inside the y range).
     limit: Option<f64>,
+    /// Also draw this quantity of the first curve, dashed black, as "reference".
+    reference: Option<Quantity>,
     /// Only rows with t in this window.
     window: Option<(f64, f64)>,
     size: (u32, u32),
@@ -245,7 +322,7 @@ fn curves<'a>(runs: &[(&'a str, &'a Trajectory)]) -> Vec<Curve<'a>> {
         .map(|(k, (name, trajectory))| Curve {
             name,
             trajectory,
-            colour: series_colour(k),
+            style: series_style(k),
         })
         .collect()
 }
@@ -276,10 +353,14 @@ pub fn plot_scenario(
 
 /// Writes, in parallel and in this order: `tracking_error.png` (e per channel, whole
 /// run), `tracking_error_settled.png` (the same for t ≥ settle_time, so steady-state
-/// differences show), `gamma.png` and `alpha.png` (only runs whose Γ / α vary; a file is
-/// skipped if none does), `forces.png` (applied τ with dashed ±force_limit), `legs.png`
-/// (leg lengths), `tracking_error_theta.png` and `tracking_error_theta_settled.png`
-/// (e_θ alone, larger). `options.window` is ignored here. Returns the files written.
+/// differences show), `pose.png` (q per channel with the reference q_ref dashed black),
+/// `sigma.png` (σ, only runs whose controller logs `sigma_*`; skipped if none does),
+/// `gamma.png` and `alpha.png` (only runs whose Γ / α vary; a file is skipped if none does),
+/// `forces.png` (applied τ with the dashed ±force_limit always in range), `legs.png` (leg
+/// lengths), `disturbance.png` (the wrench d, only if it is non-zero somewhere; drawn once
+/// when every run has the same one), `tracking_error_theta.png` and
+/// `tracking_error_theta_settled.png` (e_θ alone, larger). `options.window` is ignored here.
+/// Returns the files written.
 pub fn plot_scenario_with(
     dir: &Path,
     title_prefix: &str,
@@ -294,6 +375,41 @@ pub fn plot_scenario_with(
         .par_iter()
         .map(|f| draw_figure(f, options.max_points).map(|()| f.path.clone()))
         .collect()
+}
+
+/// The curves of a disturbance figure: none if the wrench is zero everywhere, the first run
+/// alone (named "all runs") if every run has the same wrench, else every run.
+fn disturbance_curves<'a>(runs: &[(&'a str, &'a Trajectory)]) -> Vec<Curve<'a>> {
+    let all = curves(runs);
+    let non_zero = all.iter().any(|c| {
+        c.trajectory
+            .rows
+            .iter()
+            .any(|r| r.disturbance.iter().any(|d| *d != 0.0))
+    });
+    if !non_zero {
+        return Vec::new();
+    }
+    let first = all[0].trajectory;
+    let same = all.iter().all(|c| {
+        c.trajectory.rows.len() == first.rows.len()
+            && c.trajectory
+                .rows
+                .iter()
+                .zip(&first.rows)
+                .all(|(a, b)| a.t == b.t && a.disturbance == b.disturbance)
+    });
+    if same {
+        all.into_iter()
+            .take(1)
+            .map(|c| Curve {
+                name: "all runs",
+                ..c
+            })
+            .collect()
+    } else {
+        all
+    }
 }
 
 /// The figures of [`plot_scenario_with`], in its order.
@@ -332,9 +448,22 @@ fn scenario_figures<'a>(
             opts,
         )
     };
+    let whole_panels = |file: &str, curves: Vec<Curve<'a>>, quantity: Quantity| {
+        panel_figure(dir.join(file), title_prefix, curves, quantity, &whole)
+    };
     let mut figures = vec![error_panels("tracking_error.png", title_prefix, &whole)];
     if let Some((title, after)) = &settled {
         figures.push(error_panels("tracking_error_settled.png", title, after));
+    }
+    let mut pose = whole_panels("pose.png", curves(runs), Quantity::Pose);
+    pose.reference = Some(Quantity::Reference);
+    figures.push(pose);
+    let sigma: Vec<Curve<'a>> = curves(runs)
+        .into_iter()
+        .filter(|c| Quantity::Sigma.logged_by(&c.trajectory.columns))
+        .collect();
+    if !sigma.is_empty() {
+        figures.push(whole_panels("sigma.png", sigma, Quantity::Sigma));
     }
     for (file, quantity) in [
         ("gamma.png", Quantity::Gamma),
@@ -345,22 +474,18 @@ fn scenario_figures<'a>(
             .filter(|c| varies(c.trajectory, quantity))
             .collect();
         if !varying.is_empty() {
-            figures.push(panel_figure(
-                dir.join(file),
-                title_prefix,
-                varying,
-                quantity,
-                &whole,
-            ));
+            figures.push(whole_panels(file, varying, quantity));
         }
     }
     for (file, quantity) in [("forces.png", Quantity::Force), ("legs.png", Quantity::Leg)] {
-        figures.push(panel_figure(
-            dir.join(file),
-            title_prefix,
-            curves(runs),
-            quantity,
-            &whole,
+        figures.push(whole_panels(file, curves(runs), quantity));
+    }
+    let disturbance = disturbance_curves(runs);
+    if !disturbance.is_empty() {
+        figures.push(whole_panels(
+            "disturbance.png",
+            disturbance,
+            Quantity::Disturbance,
         ));
     }
     figures.push(theta("tracking_error_theta.png", title_prefix, &whole));
@@ -388,6 +513,7 @@ fn panel_figure<'a>(
         indices: (0..6).collect(),
         curves,
         limit: force_limit(quantity, options),
+        reference: None,
         window: options.window,
         size: (options.width, options.height),
         stroke: 1,
@@ -402,18 +528,18 @@ fn channel_figure<'a>(
     index: usize,
     options: &PlotOptions,
 ) -> Figure<'a> {
-    let what = if quantity.per_actuator() {
-        format!("{}, actuator {}", quantity.title(), index + 1)
-    } else {
-        format!("{}, channel {}", quantity.title(), SYMBOLS[index])
-    };
     Figure {
         path,
-        title: format!("{title_prefix} — {what}"),
+        title: format!(
+            "{title_prefix} — {}, {}",
+            quantity.title(),
+            quantity.component(index)
+        ),
         quantity,
         indices: vec![index],
         curves,
         limit: force_limit(quantity, options),
+        reference: (quantity == Quantity::Pose).then_some(Quantity::Reference),
         window: options.window,
         size: (options.channel_width, options.channel_height),
         stroke: 2,
@@ -469,13 +595,23 @@ pub fn plot_panels(
     Ok(figure.path)
 }
 
-/// Writes the figures of one `stewart simulate` run into `dir`: [`plot_scenario`] with the
-/// title `run` and the run named `controller`. A run without rows has no figures.
+/// Writes the figures of one `stewart simulate` run into `dir`: [`plot_run_named`] with the
+/// run named `controller`. A run without rows has no figures.
 pub fn plot_run(dir: &Path, result: &RunResult) -> Result<Vec<PathBuf>, FigureError> {
+    plot_run_named(dir, "controller", result)
+}
+
+/// Writes the figures of one `stewart simulate` run into `dir`: [`plot_scenario`] with the
+/// title `run` and the run named `name` in the legends. A run without rows has no figures.
+pub fn plot_run_named(
+    dir: &Path,
+    name: &str,
+    result: &RunResult,
+) -> Result<Vec<PathBuf>, FigureError> {
     if result.trajectory.rows.is_empty() {
         return Ok(Vec::new());
     }
-    plot_scenario(dir, "run", &[("controller", &result.trajectory)])
+    plot_scenario(dir, "run", &[(name, &result.trajectory)])
 }
 
 /// Writes the figures of every scenario of `exp` into `out/<scenario>/`, scenarios in
@@ -525,11 +661,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn labels_carry_si_units() {
-        assert_eq!(Quantity::Error.label(4), "e_θ [rad]");
-        assert_eq!(Quantity::Error.label(0), "e_x [m]");
+    fn labels_carry_the_drawn_units() {
+        assert_eq!(Quantity::Error.label(4), "e_θ [mrad]");
+        assert_eq!(Quantity::Error.label(0), "e_x [mm]");
         assert_eq!(Quantity::Force.label(2), "τ_3 [N]");
-        assert_eq!(Quantity::Leg.label(5), "l_6 [m]");
+        assert_eq!(Quantity::Leg.label(5), "l_6 [mm]");
         assert_eq!(Quantity::Gamma.label(3), "Γ_φ [1/s]");
+        assert_eq!(Quantity::Sigma.label(5), "σ_ψ [mrad/s]");
+        assert_eq!(Quantity::Disturbance.label(0), "d_fx [N]");
+        assert_eq!(Quantity::Disturbance.label(4), "d_my [N·m]");
+        assert_eq!(Quantity::Pose.label(1), "y [mm]");
     }
 }

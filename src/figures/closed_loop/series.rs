@@ -56,49 +56,150 @@ pub(super) fn decimate_by(
     out
 }
 
-/// Tick label with as many decimals as the axis span needs.
-pub(super) fn tick_label(v: f64, span: f64) -> String {
-    let magnitude = span.abs().max(f64::MIN_POSITIVE);
-    if !(1e-3..1e5).contains(&magnitude) {
-        return format!("{v:.2e}");
+/// The ticks of one axis: a round step, the axis range widened to whole steps (so both ends
+/// carry a label) and the tick values, each an exact multiple of the step (so zero is 0,
+/// never a rounding residue such as −1.7e−21).
+#[derive(Clone, Debug, PartialEq)]
+pub struct AxisTicks {
+    /// Start of the axis, a multiple of `step`.
+    pub start: f64,
+    /// End of the axis, a multiple of `step`.
+    pub end: f64,
+    /// Distance between ticks: 1, 2 or 5 × 10^k.
+    pub step: f64,
+    /// The tick values from `start` to `end`.
+    pub values: Vec<f64>,
+}
+
+impl AxisTicks {
+    /// Ticks for data in [lo, hi] with at most about `max_ticks` (≥ 2) ticks. An empty or
+    /// non-finite range becomes a small one around its finite end (or [0, 1]).
+    pub fn new(lo: f64, hi: f64, max_ticks: usize) -> Self {
+        let (lo, hi) = match (lo.is_finite(), hi.is_finite()) {
+            (true, true) if hi > lo => (lo, hi),
+            (true, true) => {
+                let half = if lo == 0.0 { 1.0 } else { 0.05 * lo.abs() };
+                (lo - half, lo + half)
+            }
+            _ => (0.0, 1.0),
+        };
+        let intervals = max_ticks.max(2) as f64 - 1.0;
+        let raw = (hi - lo) / intervals;
+        let magnitude = 10f64.powf(raw.log10().floor());
+        let step = [1.0, 2.0, 5.0, 10.0]
+            .into_iter()
+            .map(|m| m * magnitude)
+            .find(|s| *s >= raw * (1.0 - 1e-9))
+            .unwrap_or(10.0 * magnitude);
+        // A tolerance keeps a bound that is a whole step up to rounding (9.999999999 s) on it.
+        let first = (lo / step + 1e-6).floor();
+        let last = (hi / step - 1e-6).ceil();
+        let values: Vec<f64> = (0..=(last - first) as i64)
+            .map(|k| (first + k as f64) * step)
+            .collect();
+        Self {
+            start: first * step,
+            end: last * step,
+            step,
+            values,
+        }
     }
-    let decimals = (-(magnitude / 8.0).log10().floor()).clamp(0.0, 6.0) as usize;
-    let s = format!("{v:.decimals$}");
-    if s.trim_start_matches('-')
-        .chars()
-        .all(|c| c == '0' || c == '.')
-    {
-        format!("{:.decimals$}", 0.0)
-    } else {
-        s
+
+    /// Ticks for a time axis over exactly [t0, t1]: whole steps inside it, and an end that
+    /// is within 2 % of the span of a whole step moves onto it (a run that ends at
+    /// 9.999 s ends at 10). An end that is not a whole step is a tick of its own (labelled
+    /// with the decimals it needs), unless it is within 0.4 steps of a whole one.
+    pub fn spanning(t0: f64, t1: f64, max_ticks: usize) -> Self {
+        let whole = Self::new(t0, t1, max_ticks);
+        let step = whole.step;
+        let span = (t1 - t0).max(0.0);
+        let snap = |t: f64| {
+            let near = (t / step).round() * step;
+            if (near - t).abs() <= 0.02 * span {
+                near
+            } else {
+                t
+            }
+        };
+        if !(t0.is_finite() && t1.is_finite() && t1 > t0) {
+            return whole;
+        }
+        let (start, end) = (snap(t0), snap(t1));
+        let mut values: Vec<f64> = whole
+            .values
+            .iter()
+            .copied()
+            .filter(|v| *v >= start - 1e-9 * step && *v <= end + 1e-9 * step)
+            .collect();
+        let far = |t: f64, v: &[f64]| v.iter().all(|w| (w - t).abs() >= 0.4 * step);
+        if far(start, &values) {
+            values.insert(0, start);
+        }
+        if far(end, &values) {
+            values.push(end);
+        }
+        Self {
+            start,
+            end,
+            step,
+            values,
+        }
+    }
+
+    /// Light grid points: four between each pair of ticks.
+    pub fn light_values(&self) -> Vec<f64> {
+        self.values
+            .windows(2)
+            .flat_map(|w| (1..5).map(move |j| w[0] + (w[1] - w[0]) * j as f64 / 5.0))
+            .collect()
+    }
+
+    /// The label of tick value `v`: as many decimals as the step needs (a value within a
+    /// millionth of a step of 0 is "0"); powers of ten for steps below 10⁻⁴ or values of 10⁶
+    /// and more.
+    pub fn label(&self, v: f64) -> String {
+        let v = if v.abs() < 1e-6 * self.step { 0.0 } else { v };
+        let step_exp = self.step.log10().floor();
+        let biggest = self.start.abs().max(self.end.abs());
+        if self.step < 1e-4 || biggest >= 1e6 {
+            if v == 0.0 {
+                return "0".to_string();
+            }
+            let digits = (v.abs().log10().floor() - step_exp).clamp(0.0, 6.0) as usize;
+            return format!("{v:.digits$e}");
+        }
+        // An end tick between whole steps gets the decimals it needs, up to three more.
+        let mut decimals = (-step_exp).max(0.0) as usize;
+        let most = decimals + 3;
+        while decimals < most && {
+            let scaled = v * 10f64.powi(decimals as i32);
+            (scaled - scaled.round()).abs() > 1e-6 * scaled.abs().max(1.0)
+        } {
+            decimals += 1;
+        }
+        format!("{v:.decimals$}")
     }
 }
 
-/// Padded finite (min, max) over the series and the ±limit lines when the data come
-/// within half of the limit.
-pub(super) fn y_range(series: &[Vec<(f64, f64)>], limit: Option<f64>) -> (f64, f64) {
+/// The data range (min, max) over the series, widened to ±limit when one is given, then
+/// padded by 3 % on each side; [0, 1] when no point is finite and there is no limit.
+pub(super) fn data_range(series: &[Vec<(f64, f64)>], limit: Option<f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for p in series.iter().flatten() {
         lo = lo.min(p.1);
         hi = hi.max(p.1);
     }
-    if !lo.is_finite() {
-        (lo, hi) = (0.0, 1.0);
-    }
     if let Some(l) = limit {
-        if lo.abs().max(hi.abs()) > 0.5 * l {
-            lo = lo.min(-l);
-            hi = hi.max(l);
-        }
+        lo = lo.min(-l);
+        hi = hi.max(l);
     }
-    let span = hi - lo;
-    let pad = if span > 0.0 {
-        0.05 * span
-    } else {
-        (0.05 * lo.abs()).max(1e-9_f64)
-    };
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = 0.03 * (hi - lo);
     (lo - pad, hi + pad)
 }
+
 /// The rows with t in `window` (rows are in time order), or all rows.
 pub(super) fn windowed(rows: &[Row], window: Option<(f64, f64)>) -> &[Row] {
     match window {
@@ -148,20 +249,52 @@ mod tests {
     }
 
     #[test]
-    fn tick_labels_follow_span() {
-        assert_eq!(tick_label(0.25, 0.05), "0.250");
-        assert_eq!(tick_label(-100.0, 200.0), "-100");
-        assert_eq!(tick_label(-0.0001, 0.1), "0.00");
-        assert_eq!(tick_label(2e-5, 1e-4), "2.00e-5");
+    fn ticks_are_whole_steps_and_reach_both_ends() {
+        let t = AxisTicks::new(0.0, 9.999, 12);
+        assert_eq!(t.step, 1.0);
+        assert_eq!((t.start, t.end), (0.0, 10.0));
+        assert_eq!(t.values.len(), 11);
+        assert_eq!(t.label(*t.values.last().unwrap()), "10");
+        // A near-zero lower bound: the zero tick is exactly 0 and prints as 0.
+        let t = AxisTicks::new(-1.69e-21 - 0.0043, 0.0121, 7);
+        assert_eq!(t.step, 0.005);
+        assert!(t.values.contains(&0.0));
+        assert_eq!(t.label(-1.69e-21), "0.000");
+        assert_eq!(t.label(t.start), "-0.005");
+        assert_eq!(t.label(t.end), "0.015");
+        assert_eq!(AxisTicks::new(-100.0, 100.0, 7).label(-100.0), "-100");
+        let tiny = AxisTicks::new(0.0, 3e-5, 7);
+        assert_eq!(tiny.step, 5e-6);
+        assert_eq!(tiny.label(2e-5), "2.0e-5");
+        assert_eq!(AxisTicks::new(f64::NAN, 1.0, 5).values, [0.0, 0.5, 1.0]);
+        assert_eq!(
+            AxisTicks::new(0.0, 0.0, 5).values,
+            [-1.0, -0.5, 0.0, 0.5, 1.0]
+        );
+        // A time axis keeps the span of the data and labels both of its ends.
+        let t = AxisTicks::spanning(1.0, 9.999, 7);
+        assert_eq!((t.start, t.end, t.step), (1.0, 10.0, 2.0));
+        assert_eq!(t.values, [1.0, 2.0, 4.0, 6.0, 8.0, 10.0]);
+        let t = AxisTicks::spanning(0.0, 9.5, 7);
+        assert_eq!(t.values, [0.0, 2.0, 4.0, 6.0, 8.0, 9.5]);
+        assert_eq!(t.label(9.5), "9.5");
+        assert_eq!(t.label(8.0), "8");
+        let t = AxisTicks::spanning(0.0, 8.5, 7);
+        assert_eq!(t.end, 8.5);
+        assert_eq!(
+            t.values.last(),
+            Some(&8.0),
+            "8.5 is too close to 8 for a label"
+        );
     }
 
     #[test]
-    fn y_range_includes_limits_only_near_saturation() {
+    fn data_range_always_holds_the_limit() {
         let far = vec![vec![(0.0, -10.0), (1.0, 20.0)]];
-        let (lo, hi) = y_range(&far, Some(100.0));
-        assert!((lo - -11.5).abs() < 1e-12 && (hi - 21.5).abs() < 1e-12);
-        let near = vec![vec![(0.0, -60.0), (1.0, 20.0)]];
-        let (lo, hi) = y_range(&near, Some(100.0));
-        assert!((lo - -110.0).abs() < 1e-12 && (hi - 110.0).abs() < 1e-12);
+        let (lo, hi) = data_range(&far, Some(100.0));
+        assert!((lo - -106.0).abs() < 1e-12 && (hi - 106.0).abs() < 1e-12);
+        let (lo, hi) = data_range(&far, None);
+        assert!((lo - -10.9).abs() < 1e-12 && (hi - 20.9).abs() < 1e-12);
+        assert_eq!(data_range(&[], None), (0.0, 1.0));
     }
 }

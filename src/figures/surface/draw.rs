@@ -12,7 +12,7 @@ use super::SurfaceGrid;
 use crate::figures::FigureError;
 use crate::figures::style::{
     BACKGROUND, CONTOUR, FONT, MESH_3D, SURFACE_FACE_OPACITY, SURFACE_SIZE, SURFACE_TEXT, TEXT,
-    scale_colour,
+    scale_colour, titled, use_bundled_font,
 };
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
@@ -62,12 +62,11 @@ impl Bounds {
 /// bar (right). The grid is checked first: at least 2 points per axis, and finite ranges.
 pub fn plot_surface_png(grid: &SurfaceGrid, title: &str, path: &Path) -> Result<(), FigureError> {
     check_grid(grid)?;
+    use_bundled_font(path)?;
     let err = |e: DrawingAreaErrorKind<_>| FigureError::drawing(path, e);
     let root = BitMapBackend::new(path, SURFACE_SIZE).into_drawing_area();
     root.fill(&BACKGROUND).map_err(err)?;
-    let root = root
-        .titled(title, (FONT, SURFACE_TEXT.title))
-        .map_err(err)?;
+    let root = titled(&root, title, SURFACE_TEXT.title).map_err(err)?;
     let (left, right) = root.split_horizontally(SURFACE_WIDTH);
     let (heat, bar) = right.split_horizontally(HEAT_MAP_WIDTH);
     let bounds = Bounds::of(grid);
