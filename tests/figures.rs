@@ -4,8 +4,10 @@
 use std::path::{Path, PathBuf};
 
 use stewart::figures::FigureError;
-use stewart::figures::closed_loop::{PlotOptions, Quantity, plot_channel, plot_scenario};
-use stewart::runtime::trajectory::{Row, Trajectory};
+use stewart::figures::closed_loop::{
+    AxisTicks, PlotOptions, Quantity, plot_channel, plot_scenario,
+};
+use stewart::runtime::trajectory::{LogColumns, Row, Trajectory};
 
 const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
 
@@ -106,6 +108,8 @@ fn scenario_figures_are_written_as_pngs() {
         [
             "tracking_error.png",
             "tracking_error_settled.png",
+            "pose.png",
+            "sigma.png",
             "gamma.png",
             "alpha.png",
             "forces.png",
@@ -135,8 +139,13 @@ fn gamma_and_alpha_figures_need_a_varying_run() {
             .iter()
             .all(|f| !f.ends_with("gamma.png") && !f.ends_with("alpha.png"))
     );
-    assert_eq!(files.len(), 6);
+    // tracking_error(_settled), pose, sigma, forces, legs, and the two e_θ figures.
+    assert_eq!(files.len(), 8);
     assert!(!dir.join("gamma.png").exists());
+    assert!(
+        !dir.join("disturbance.png").exists(),
+        "no disturbance anywhere"
+    );
 }
 
 #[test]
@@ -160,7 +169,7 @@ fn channel_figure_and_non_finite_values() {
     ];
     let named: Vec<(&str, &Trajectory)> = names.into_iter().zip(many.iter()).collect();
     let files = plot_scenario(&dir, "many", &named).unwrap();
-    assert_eq!(files.len(), 8);
+    assert_eq!(files.len(), 10);
     for file in &files {
         assert_eq!(&std::fs::read(file).unwrap()[..8], PNG_SIGNATURE);
     }
@@ -349,7 +358,7 @@ fn surface_files_hold_the_sampled_grid_and_bad_systems_are_refused() {
 
 #[test]
 fn experiment_figures_are_drawn_per_scenario_from_the_runs_results() {
-    use stewart::figures::closed_loop::{plot_experiment, plot_run};
+    use stewart::figures::closed_loop::{plot_experiment, plot_run, plot_run_named};
     use stewart::runtime::execute::run_experiment;
     use stewart::runtime::experiment::Experiment;
     let text = r#"
@@ -383,9 +392,16 @@ scheduler = { type = "fixed" }
     let files = plot_experiment(&out, &exp, &report.runs).unwrap();
     // Fixed gains: no α or Γ figure; runs shorter than the settle time: no settled figure;
     // the failed run (no rows) is left out of the legend.
-    assert_eq!(files.len(), 8);
+    // Per scenario: tracking_error, pose, sigma, forces, legs, tracking_error_theta.
+    assert_eq!(files.len(), 12);
     for scenario in ["calm", "windy"] {
-        for name in ["tracking_error.png", "forces.png", "legs.png"] {
+        for name in [
+            "tracking_error.png",
+            "pose.png",
+            "sigma.png",
+            "forces.png",
+            "legs.png",
+        ] {
             assert!(
                 files.contains(&out.join(scenario).join(name)),
                 "{scenario}/{name}"
@@ -404,5 +420,146 @@ scheduler = { type = "fixed" }
     assert!(failed.trajectory.rows.is_empty());
     assert!(plot_run(&out_dir("failed_run"), failed).unwrap().is_empty());
     let good = plot_run(&out_dir("good_run"), &report.runs[0]).unwrap();
-    assert_eq!(good.len(), 4);
+    assert_eq!(good.len(), 6);
+    // The name given to a `simulate` run only changes the legends: the same files.
+    let dir = out_dir("named_run");
+    let named = plot_run_named(&dir, "my-controller", &report.runs[0]).unwrap();
+    let names = |files: &[PathBuf]| -> Vec<String> {
+        files
+            .iter()
+            .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
+            .collect()
+    };
+    assert_eq!(names(&named), names(&good));
+    assert!(plot_run_named(&dir, "x", failed).unwrap().is_empty());
+}
+
+#[test]
+fn tick_labels_are_round_and_reach_the_axis_ends() {
+    // A 10-s run at 1 ms ends at 9.999 s: the time axis still ends on a labelled "10".
+    let t = AxisTicks::spanning(0.0, 9.999, 7);
+    assert_eq!((t.start, t.end), (0.0, 10.0));
+    let labels: Vec<String> = t.values.iter().map(|v| t.label(*v)).collect();
+    assert_eq!(labels, ["0", "2", "4", "6", "8", "10"]);
+    let t = AxisTicks::spanning(0.0, 9.999, 12);
+    assert_eq!(t.label(*t.values.last().unwrap()), "10");
+    assert_eq!(t.values.len(), 11);
+    // A settled window starts at its own labelled end, 1 s, not at 0.
+    let t = AxisTicks::spanning(1.0, 9.999, 7);
+    assert_eq!(t.label(t.values[0]), "1");
+    assert_eq!(t.label(*t.values.last().unwrap()), "10");
+    // Data whose minimum is a rounding residue below 0: every tick is an exact multiple of
+    // the step, the zero tick is 0 and no label is written in powers of ten.
+    let y = AxisTicks::new(-1.69e-21, 0.0123, 7);
+    assert_eq!(y.step, 0.005);
+    assert_eq!(y.start, 0.0);
+    assert!(y.end >= 0.0123 && y.end < 0.0123 + y.step);
+    for (k, v) in y.values.iter().enumerate() {
+        assert_eq!(*v, k as f64 * y.step);
+        let label = y.label(*v);
+        assert!(!label.contains('e'), "{label}");
+        assert_eq!(
+            label.parse::<f64>().unwrap(),
+            (v * 1e3).round() / 1e3,
+            "{label}"
+        );
+    }
+    assert_eq!(y.label(-1.69e-21), "0.000");
+    assert_eq!(y.label(y.values[1]), "0.005");
+    // Both ends of a y axis are ticks: the range is widened to whole steps.
+    let y = AxisTicks::new(-37.2, 88.1, 7);
+    assert_eq!((y.start, y.end, y.step), (-40.0, 100.0, 20.0));
+    assert_eq!(y.values.first(), Some(&y.start));
+    assert_eq!(y.values.last(), Some(&y.end));
+    assert_eq!(y.label(-40.0), "-40");
+}
+
+#[test]
+fn values_are_drawn_in_the_units_of_the_tables() {
+    let mut row = Row::default();
+    row.e = [0.0123, -0.002, 0.0, 0.004, -0.0005, 0.1];
+    row.q[2] = 0.25;
+    row.reference[5] = -0.3;
+    row.legs[0] = 0.812;
+    row.tau[3] = -42.5;
+    row.diagnostics[0] = 0.07; // σ_x, m/s
+    row.disturbance = [1.5, 0.0, 0.0, 0.0, 0.05, 0.0];
+    let cases = [
+        (Quantity::Error, 0, 12.3, "e_x [mm]"),
+        (Quantity::Error, 1, -2.0, "e_y [mm]"),
+        (Quantity::Error, 3, 4.0, "e_φ [mrad]"),
+        (Quantity::Error, 4, -0.5, "e_θ [mrad]"),
+        (Quantity::Pose, 2, 250.0, "z [mm]"),
+        (Quantity::Reference, 5, -300.0, "ψ_ref [mrad]"),
+        (Quantity::Leg, 0, 812.0, "l_1 [mm]"),
+        (Quantity::Force, 3, -42.5, "τ_4 [N]"),
+        (Quantity::Sigma, 0, 70.0, "σ_x [mm/s]"),
+        (Quantity::Disturbance, 0, 1.5, "d_fx [N]"),
+        (Quantity::Disturbance, 4, 0.05, "d_my [N·m]"),
+    ];
+    for (quantity, i, want, label) in cases {
+        let got = quantity.drawn_value(&row, i);
+        assert!(
+            (got - want).abs() <= 1e-12 * want.abs().max(1.0),
+            "{quantity:?}[{i}]: {got} vs {want}"
+        );
+        assert_eq!(quantity.label(i), label);
+    }
+}
+
+#[test]
+fn eight_runs_and_more_differ_in_colour_or_line_style() {
+    use stewart::figures::style::{Dash, series_style};
+    let styles: Vec<_> = (0..32).map(series_style).collect();
+    let key = |k: usize| (styles[k].colour, styles[k].dash);
+    for a in 0..32 {
+        for b in 0..a {
+            assert_ne!(key(a), key(b), "series {a} and {b} look alike");
+        }
+    }
+    // Among the first eight every colour is different, and neighbours differ in both.
+    for a in 0..8 {
+        for b in 0..a {
+            assert_ne!(styles[a].colour, styles[b].colour, "{a} vs {b}");
+        }
+    }
+    for k in 1..32 {
+        assert_ne!(styles[k].colour, styles[k - 1].colour);
+        assert_ne!(styles[k].dash, styles[k - 1].dash);
+    }
+    assert_eq!(styles[0].dash, Dash::Solid);
+    assert!(Dash::Solid.pattern(1).is_none());
+    assert!(Dash::ALL[1..].iter().all(|d| d.pattern(1).is_some()));
+}
+
+#[test]
+fn sigma_and_disturbance_figures_are_written_only_when_there_is_something_to_draw() {
+    // A run of a controller that logs no σ, and no disturbance anywhere: neither figure.
+    let mut other = synthetic(0.4, false);
+    other.columns = LogColumns::new(vec!["u_x".to_string()]).unwrap();
+    let dir = out_dir("no_sigma");
+    let files = plot_scenario(&dir, "plain", &[("PID", &other)]).unwrap();
+    assert!(dir.join("pose.png").exists());
+    assert!(!files.iter().any(|f| f.ends_with("sigma.png")));
+    assert!(!dir.join("sigma.png").exists() && !dir.join("disturbance.png").exists());
+    assert!(
+        !files
+            .iter()
+            .any(|f| f.ends_with("gamma.png") || f.ends_with("alpha.png"))
+    );
+    // A disturbance step in one run, and σ logged by the other: both figures, each a PNG.
+    let mut windy = synthetic(0.1, true);
+    for r in windy.rows.iter_mut().filter(|r| (2.0..8.0).contains(&r.t)) {
+        r.disturbance = [0.0, 0.0, 5.0, 0.05, 0.0, 0.0];
+    }
+    let dir = out_dir("disturbed");
+    let files = plot_scenario(&dir, "windy", &[("PID", &other), ("SMC", &windy)]).unwrap();
+    for name in ["sigma.png", "disturbance.png", "pose.png"] {
+        let path = dir.join(name);
+        assert!(files.contains(&path), "{name}");
+        assert_png(&path, 1600, 1000);
+    }
+    let position = |name: &str| files.iter().position(|f| f.ends_with(name)).unwrap();
+    assert!(position("legs.png") < position("disturbance.png"));
+    assert!(position("disturbance.png") < position("tracking_error_theta.png"));
 }

@@ -12,7 +12,7 @@ use super::{Figure, Quantity};
 use crate::figures::FigureError;
 use crate::figures::style::{
     BACKGROUND, Dash, FONT, LIMIT_COLOUR, MESH_BOLD, MESH_LIGHT, REFERENCE_COLOUR, SeriesStyle,
-    TextSizes, closed_loop_text, titled, use_bundled_font,
+    TextSizes, closed_loop_text, text_drop, titled, use_bundled_font,
 };
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
@@ -153,6 +153,7 @@ fn draw_panel(panel: &Area<'_>, shared: &Panels<'_, '_>, index: usize) -> Result
         .y_labels(y.values.len())
         .x_label_formatter(&x_fmt)
         .y_label_formatter(&y_fmt)
+        .y_label_offset(text_drop(text.tick))
         .label_style((FONT, text.tick))
         .axis_desc_style((FONT, text.axis))
         .light_line_style(MESH_LIGHT)

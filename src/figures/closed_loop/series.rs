@@ -85,12 +85,21 @@ impl AxisTicks {
         };
         let intervals = max_ticks.max(2) as f64 - 1.0;
         let raw = (hi - lo) / intervals;
-        let magnitude = 10f64.powf(raw.log10().floor());
-        let step = [1.0, 2.0, 5.0, 10.0]
+        // m × 10^e, divided rather than multiplied for e < 0 so that 5e-6 is the double
+        // nearest 5·10⁻⁶.
+        let exponent = raw.log10().floor() as i32;
+        let times_ten = |m: f64, e: i32| {
+            if e >= 0 {
+                m * 10f64.powi(e)
+            } else {
+                m / 10f64.powi(-e)
+            }
+        };
+        let step = [1.0, 2.0, 5.0]
             .into_iter()
-            .map(|m| m * magnitude)
+            .map(|m| times_ten(m, exponent))
             .find(|s| *s >= raw * (1.0 - 1e-9))
-            .unwrap_or(10.0 * magnitude);
+            .unwrap_or(times_ten(1.0, exponent + 1));
         // A tolerance keeps a bound that is a whole step up to rounding (9.999999999 s) on it.
         let first = (lo / step + 1e-6).floor();
         let last = (hi / step - 1e-6).ceil();
@@ -146,11 +155,16 @@ impl AxisTicks {
         }
     }
 
-    /// Light grid points: four between each pair of ticks.
+    /// Light grid points: the multiples of a fifth of the step inside the axis that are not
+    /// ticks.
     pub fn light_values(&self) -> Vec<f64> {
-        self.values
-            .windows(2)
-            .flat_map(|w| (1..5).map(move |j| w[0] + (w[1] - w[0]) * j as f64 / 5.0))
+        let fifth = self.step / 5.0;
+        let first = (self.start / fifth).ceil() as i64;
+        let last = (self.end / fifth).floor() as i64;
+        (first..=last)
+            .filter(|k| k % 5 != 0)
+            .map(|k| k as f64 * fifth)
+            .filter(|v| self.values.iter().all(|t| (t - v).abs() > 1e-6 * self.step))
             .collect()
     }
 
@@ -279,6 +293,15 @@ mod tests {
         assert_eq!(t.values, [0.0, 2.0, 4.0, 6.0, 8.0, 9.5]);
         assert_eq!(t.label(9.5), "9.5");
         assert_eq!(t.label(8.0), "8");
+        let light = t.light_values();
+        assert_eq!(
+            light.len(),
+            23 - 4,
+            "fifths of 2 s up to 9.5 s, ticks left out"
+        );
+        for (got, want) in light.iter().zip([0.4, 0.8, 1.2, 1.6, 2.4]) {
+            assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        }
         let t = AxisTicks::spanning(0.0, 8.5, 7);
         assert_eq!(t.end, 8.5);
         assert_eq!(
