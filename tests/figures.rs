@@ -468,10 +468,10 @@ fn tick_labels_are_round_and_reach_the_axis_ends() {
     assert_eq!(y.label(y.values[1]), "0.005");
     // Both ends of a y axis are ticks: the range is widened to whole steps.
     let y = AxisTicks::new(-37.2, 88.1, 7);
-    assert_eq!((y.start, y.end, y.step), (-40.0, 100.0, 20.0));
+    assert_eq!((y.start, y.end, y.step), (-50.0, 100.0, 50.0));
     assert_eq!(y.values.first(), Some(&y.start));
     assert_eq!(y.values.last(), Some(&y.end));
-    assert_eq!(y.label(-40.0), "-40");
+    assert_eq!(y.label(-50.0), "-50");
 }
 
 #[test]
