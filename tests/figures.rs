@@ -476,14 +476,16 @@ fn tick_labels_are_round_and_reach_the_axis_ends() {
 
 #[test]
 fn values_are_drawn_in_the_units_of_the_tables() {
-    let mut row = Row::default();
-    row.e = [0.0123, -0.002, 0.0, 0.004, -0.0005, 0.1];
-    row.q[2] = 0.25;
-    row.reference[5] = -0.3;
-    row.legs[0] = 0.812;
-    row.tau[3] = -42.5;
+    let mut row = Row {
+        e: [0.0123, -0.002, 0.0, 0.004, -0.0005, 0.1],
+        q: [0.0, 0.0, 0.25, 0.0, 0.0, 0.0],
+        reference: [0.0, 0.0, 0.0, 0.0, 0.0, -0.3],
+        legs: [0.812; 6],
+        tau: [0.0, 0.0, 0.0, -42.5, 0.0, 0.0],
+        disturbance: [1.5, 0.0, 0.0, 0.0, 0.05, 0.0],
+        ..Row::default()
+    };
     row.diagnostics[0] = 0.07; // σ_x, m/s
-    row.disturbance = [1.5, 0.0, 0.0, 0.0, 0.05, 0.0];
     let cases = [
         (Quantity::Error, 0, 12.3, "e_x [mm]"),
         (Quantity::Error, 1, -2.0, "e_y [mm]"),

@@ -8,9 +8,10 @@ use stewart_runtime::tune::TuneOutcome;
 use stewart_tuning::{IterationRecord, System};
 
 use crate::figures::FigureError;
+use crate::figures::closed_loop::AxisTicks;
 use crate::figures::style::{
     BACKGROUND, CONVERGENCE_SIZE, CONVERGENCE_TEXT, FONT, MESH_BOLD, MESH_LIGHT, series_colour,
-    use_bundled_font,
+    text_drop, use_bundled_font,
 };
 use crate::figures::surface::{TUNED_SURFACE_POINTS, write_surface};
 
@@ -105,6 +106,10 @@ pub fn plot_convergence(
         .collect();
     let last = points.last().map_or(1.0, |p| p.0).max(1.0);
     let (lo, hi) = cost_axis(&points);
+    // Whole iterations (at most one tick per iteration, so no two labels are the same) and
+    // round costs with as many decimals as their step needs.
+    let x = AxisTicks::spanning(0.0, last, (last as usize + 1).min(11));
+    let y = AxisTicks::new(lo, hi, 9);
     let root = BitMapBackend::new(path, CONVERGENCE_SIZE).into_drawing_area();
     root.fill(&BACKGROUND).map_err(err)?;
     let text = CONVERGENCE_TEXT;
@@ -113,17 +118,19 @@ pub fn plot_convergence(
         .margin(16)
         .x_label_area_size(48)
         .y_label_area_size(80)
-        .build_cartesian_2d(0.0..last, lo..hi)
+        .build_cartesian_2d(x.axis(), y.axis())
         .map_err(err)?;
-    let x_fmt = |v: &f64| format!("{v:.0}");
-    // At most one tick per iteration, so no two ticks round to the same label.
-    let x_ticks = (last as usize + 1).min(11);
+    let x_fmt = |v: &f64| x.label(*v);
+    let y_fmt = |v: &f64| y.label(*v);
     chart
         .configure_mesh()
         .x_desc("iteration")
-        .x_labels(x_ticks)
+        .x_labels(x.values.len())
         .x_label_formatter(&x_fmt)
         .y_desc("best cost J")
+        .y_labels(y.values.len())
+        .y_label_formatter(&y_fmt)
+        .y_label_offset(text_drop(text.tick))
         .label_style((FONT, text.tick))
         .axis_desc_style((FONT, text.axis))
         .light_line_style(MESH_LIGHT)

@@ -1,13 +1,11 @@
 //! Drawing one closed-loop figure: title, legend, then one chart per channel or actuator.
 
 use plotters::coord::Shift;
-use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
-use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use stewart_runtime::trajectory::Row;
 
 use super::legend::Legend;
-use super::series::{AxisTicks, data_range, decimate_by, windowed};
+use super::series::{AxisTicks, TickedAxis, data_range, decimate_by, windowed};
 use super::{Figure, Quantity};
 use crate::figures::FigureError;
 use crate::figures::style::{
@@ -16,7 +14,7 @@ use crate::figures::style::{
 };
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
-type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<Axis, Axis>>;
+type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<TickedAxis, TickedAxis>>;
 
 /// The look of the dashed ±limit lines.
 const LIMIT_STYLE: SeriesStyle = SeriesStyle {
@@ -141,7 +139,7 @@ fn draw_panel(panel: &Area<'_>, shared: &Panels<'_, '_>, index: usize) -> Result
         .margin_right(24)
         .x_label_area_size(text.axis * 2 + 14)
         .y_label_area_size(text.axis * 5)
-        .build_cartesian_2d(axis(x), axis(&y))
+        .build_cartesian_2d(x.axis(), y.axis())
         .map_err(err)?;
     let y_fmt = |v: &f64| y.label(*v);
     let x_fmt = |v: &f64| x.label(*v);
@@ -178,44 +176,6 @@ fn draw_panel(panel: &Area<'_>, shared: &Panels<'_, '_>, index: usize) -> Result
         draw_line(&mut chart, r, REFERENCE_STYLE, stroke).map_err(err)?;
     }
     Ok(())
-}
-
-/// A linear coordinate over a ticked range whose key points are exactly the ticks (bold
-/// grid lines and labels) and the light points between them.
-struct Axis {
-    linear: RangedCoordf64,
-    ticks: Vec<f64>,
-    light: Vec<f64>,
-}
-
-impl Ranged for Axis {
-    type FormatOption = DefaultFormatting;
-    type ValueType = f64;
-
-    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
-        self.linear.map(value, limit)
-    }
-
-    fn key_points<Hint: KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
-        if hint.weight().allow_light_points() {
-            self.light.clone()
-        } else {
-            self.ticks.clone()
-        }
-    }
-
-    fn range(&self) -> std::ops::Range<f64> {
-        self.linear.range()
-    }
-}
-
-/// The coordinate of a ticked axis.
-fn axis(ticks: &AxisTicks) -> Axis {
-    Axis {
-        linear: (ticks.start..ticks.end).into(),
-        ticks: ticks.values.clone(),
-        light: ticks.light_values(),
-    }
 }
 
 /// Draws `points` as one line of `style`, `width` px wide.

@@ -1,6 +1,8 @@
 //! The data side of closed-loop figures: rows in a time window, min/max decimation,
 //! y ranges and tick labels.
 
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
+use plotters::coord::types::RangedCoordf64;
 use stewart_runtime::trajectory::Row;
 
 /// Min/max bucket decimation of `points` to at most `max_points` (≥ 2) finite points.
@@ -192,6 +194,46 @@ impl AxisTicks {
             decimals += 1;
         }
         format!("{v:.decimals$}")
+    }
+}
+
+impl AxisTicks {
+    /// A plotters coordinate over [start, end] whose grid lines and labels are these ticks.
+    pub(crate) fn axis(&self) -> TickedAxis {
+        TickedAxis {
+            linear: (self.start..self.end).into(),
+            ticks: self.values.clone(),
+            light: self.light_values(),
+        }
+    }
+}
+
+/// A linear coordinate whose key points are exactly given ticks (bold grid lines and
+/// labels) and the light points between them.
+pub(crate) struct TickedAxis {
+    linear: RangedCoordf64,
+    ticks: Vec<f64>,
+    light: Vec<f64>,
+}
+
+impl Ranged for TickedAxis {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        self.linear.map(value, limit)
+    }
+
+    fn key_points<Hint: KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            self.light.clone()
+        } else {
+            self.ticks.clone()
+        }
+    }
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.linear.range()
     }
 }
 
