@@ -378,7 +378,7 @@ pub fn plot_scenario_with(
 }
 
 /// The curves of a disturbance figure: none if the wrench is zero everywhere, the first run
-/// alone (named "all runs") if every run has the same wrench, else every run.
+/// alone (named "all runs") if several runs all have the same wrench, else every run.
 fn disturbance_curves<'a>(runs: &[(&'a str, &'a Trajectory)]) -> Vec<Curve<'a>> {
     let all = curves(runs);
     let non_zero = all.iter().any(|c| {
@@ -391,14 +391,15 @@ fn disturbance_curves<'a>(runs: &[(&'a str, &'a Trajectory)]) -> Vec<Curve<'a>> 
         return Vec::new();
     }
     let first = all[0].trajectory;
-    let same = all.iter().all(|c| {
-        c.trajectory.rows.len() == first.rows.len()
-            && c.trajectory
-                .rows
-                .iter()
-                .zip(&first.rows)
-                .all(|(a, b)| a.t == b.t && a.disturbance == b.disturbance)
-    });
+    let same = all.len() > 1
+        && all.iter().all(|c| {
+            c.trajectory.rows.len() == first.rows.len()
+                && c.trajectory
+                    .rows
+                    .iter()
+                    .zip(&first.rows)
+                    .all(|(a, b)| a.t == b.t && a.disturbance == b.disturbance)
+        });
     if same {
         all.into_iter()
             .take(1)
