@@ -46,6 +46,7 @@ pub fn plot_latency_histogram(
     let lo = used.first().map_or(1.0, |b| b.0).min(budget_us) / 2.0;
     let hi = used.last().map_or(1e3, |b| b.1).max(budget_us) * 2.0;
     let top = used.iter().map(|b| b.2).max().unwrap_or(1) as f64;
+    crate::figures::style::use_bundled_font(path)?;
     let root = BitMapBackend::new(path, CONVERGENCE_SIZE).into_drawing_area();
     root.fill(&BACKGROUND).map_err(|e| err(&e))?;
     let t = CONVERGENCE_TEXT;
