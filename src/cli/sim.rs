@@ -5,7 +5,7 @@
 //! (marked incomplete) written, no figures are drawn, and the command exits with 130.
 
 use crate::cli::outln;
-use crate::figures::closed_loop::{SCENARIO_FIGURES, plot_experiment, plot_run};
+use crate::figures::closed_loop::{SCENARIO_FIGURES, plot_experiment, plot_run_named};
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use stewart_runtime::config::RunConfig;
 use stewart_runtime::execute::{ExperimentReport, run_experiment, simulate_to_dir};
-use stewart_runtime::experiment::Experiment;
+use stewart_runtime::experiment::{Experiment, write_config_table};
 use stewart_runtime::signals;
 
 /// `stewart simulate`.
@@ -22,9 +22,15 @@ pub struct SimulateArgs {
     /// Run config (TOML, SPEC §8).
     #[arg(long)]
     config: PathBuf,
-    /// Output folder: trajectory.csv, metrics.md/csv and figures.
+    /// Output folder: trajectory.csv, config.toml, metrics.md/csv and figures.
     #[arg(long)]
     out: PathBuf,
+    /// Override `[simulation] duration`, s.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// The run's name in the metrics table and the figures' legends.
+    #[arg(long, default_value = "controller")]
+    name: String,
 }
 
 /// `stewart experiment`.
@@ -98,14 +104,22 @@ fn interrupted_exit() -> ExitCode {
 
 pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     signals::install();
-    let cfg = RunConfig::load(&args.config)
-        .with_context(|| format!("config {}", args.config.display()))?;
+    if let Err(m) = stewart_runtime::names::check_name(&args.name) {
+        anyhow::bail!("--name: {m}");
+    }
+    let context = || format!("config {}", args.config.display());
+    let (config_table, base) =
+        RunConfig::load_table(&args.config, args.duration).with_context(context)?;
+    let cfg = RunConfig::from_table(config_table.clone(), &base).with_context(context)?;
     // The figures of an earlier run go first: a new run may not draw all of them (no
     // alpha.png for a fixed SMC), and an interrupted one draws none.
     remove_outputs(&args.out, SCENARIO_FIGURES)?;
     let bar = progress_bar(cfg.simulation.steps(), "simulate");
     let (result, table) =
-        simulate_to_dir(&cfg, &args.out, &|n| bar.inc(n)).context("simulation")?;
+        simulate_to_dir(&cfg, &args.out, &args.name, &|n| bar.inc(n)).context("simulation")?;
+    // The run's config beside its log (as an experiment's runs have), so `simulate --config
+    // DIR/config.toml` repeats it and `animate` finds its geometry.
+    write_config_table(&args.out, &config_table, &base)?;
     bar.finish_and_clear();
     if let Some(sig) = result.interrupted.or(signals::received()) {
         outln!("{}", table.to_terminal())?;
@@ -119,7 +133,7 @@ pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
         );
         return Ok(interrupted_exit());
     }
-    let figures = plot_run(&args.out, &result).context("figures")?;
+    let figures = plot_run_named(&args.out, &args.name, &result).context("figures")?;
     outln!("{}", table.to_terminal())?;
     outln!("log: {}", result.log.display())?;
     outln!("figures: {}", figures.len())?;

@@ -322,6 +322,35 @@ impl MetricsConfig {
     }
 }
 
+/// `[log]`: how much of the run `trajectory.csv` keeps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LogConfig {
+    /// Keep every n-th control step (rows 0, n, 2n, …); the metrics still see every step.
+    pub every: u64,
+}
+
+impl Default for LogConfig {
+    fn default() -> Self {
+        Self { every: 1 }
+    }
+}
+
+impl LogConfig {
+    /// Most steps between two kept rows.
+    pub const MAX_EVERY: u64 = 1_000_000_000;
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        if !(1..=Self::MAX_EVERY).contains(&self.every) {
+            return Err(ConfigError::new(
+                "log.every",
+                format!("must be in 1..={}, got {}", Self::MAX_EVERY, self.every),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The file layout of a run config, as serde sees it.
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -336,6 +365,14 @@ struct RunFile {
     runtime: RuntimeConfig,
     #[serde(default)]
     metrics: MetricsConfig,
+    #[serde(default, skip_serializing_if = "is_default_log")]
+    log: LogConfig,
+}
+
+/// True for `[log]` as it is when absent (left out of the canonical form, so the hash of a
+/// config without `[log]` does not change).
+fn is_default_log(log: &LogConfig) -> bool {
+    *log == LogConfig::default()
 }
 
 /// A parsed, validated run config (SPEC §8).
@@ -355,6 +392,8 @@ pub struct RunConfig {
     pub runtime: RuntimeConfig,
     /// `[metrics]`.
     pub metrics: MetricsConfig,
+    /// `[log]`.
+    pub log: LogConfig,
     /// Folder that relative paths (e.g. `.fis` files) are resolved against.
     pub base_dir: PathBuf,
     hash: u64,
@@ -394,6 +433,26 @@ impl RunConfig {
         Self::from_toml_str(&text, &base)
     }
 
+    /// Reads a config file as a TOML table with its folder (for relative paths), with
+    /// `[simulation] duration` replaced by `duration` if one is given (`simulate --duration`).
+    pub fn load_table(
+        path: &Path,
+        duration: Option<f64>,
+    ) -> Result<(toml::Table, PathBuf), ConfigError> {
+        let text = crate::input::read_text(path, "config")?;
+        let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        let mut table = parse_toml(&text)?;
+        if let Some(d) = duration {
+            match table.get_mut("simulation") {
+                Some(toml::Value::Table(sim)) => {
+                    sim.insert("duration".into(), toml::Value::Float(d));
+                }
+                _ => return Err(ConfigError::new("simulation", "missing table [simulation]")),
+            }
+        }
+        Ok((table, base))
+    }
+
     /// Parses and validates config text.
     pub fn from_toml_str(text: &str, base_dir: &Path) -> Result<RunConfig, ConfigError> {
         Self::from_table(parse_toml(text)?, base_dir)
@@ -424,6 +483,7 @@ impl RunConfig {
             controller: file.controller.0,
             runtime: file.runtime,
             metrics: file.metrics,
+            log: file.log,
             base_dir: base_dir.to_path_buf(),
             hash: fnv1a(&canonical),
         };
@@ -493,6 +553,7 @@ impl RunConfig {
         self.simulation.validate()?;
         self.runtime.validate()?;
         self.metrics.validate()?;
+        self.log.validate()?;
         drop(self.components()?);
         Ok(())
     }

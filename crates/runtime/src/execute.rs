@@ -65,7 +65,7 @@ pub fn run_to_dir(
     } = Run::build(cfg)?;
     let run_dir = RunDir::create(dir)?;
     let columns = plant.columns().clone();
-    let mut out = run_dir.open_log(&columns, &[])?;
+    let mut out = run_dir.open_log(&columns, &[])?.keep_every(cfg.log.every);
     let stride = plant.steps().div_ceil(MAX_KEPT_ROWS).max(1);
     let mut trajectory = Trajectory {
         columns,
@@ -259,11 +259,12 @@ pub fn write_tables(table: &MetricsTable, out: &Path) -> Result<(), RuntimeError
 pub fn simulate_to_dir(
     cfg: &RunConfig,
     dir: &Path,
+    name: &str,
     progress: Progress<'_>,
 ) -> Result<(RunResult, MetricsTable), RuntimeError> {
     let result = run_to_dir(cfg, dir, progress)?;
     let mut table = MetricsTable::default();
-    table.push("run", "controller", result.metrics);
+    table.push("run", name, result.metrics);
     write_tables(&table, dir)?;
     Ok((result, table))
 }

@@ -16,7 +16,14 @@ use std::path::{Path, PathBuf};
 pub const PAPER_EXPERIMENT: &str = include_str!("../../../configs/paper-experiment.toml");
 
 /// Tables of a run config that an experiment shares between all its runs.
-const SHARED: [&str; 5] = ["simulation", "plant", "reference", "runtime", "metrics"];
+const SHARED: [&str; 6] = [
+    "simulation",
+    "plant",
+    "reference",
+    "runtime",
+    "metrics",
+    "log",
+];
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -250,9 +257,19 @@ fn absolute_fis_paths(value: &mut toml::Value, base_dir: &Path) {
 /// Writes a run's config beside its log, so `stewart simulate --config` repeats it
 /// (relative `.fis` paths are made absolute).
 pub fn write_run_config(dir: &Path, run: &RunSpec) -> Result<(), RuntimeError> {
+    write_config_table(dir, &run.table, &run.config.base_dir)
+}
+
+/// Writes a config table as `dir/config.toml`, with relative `.fis` paths made absolute
+/// (against `base_dir`), so the run repeats from anywhere.
+pub fn write_config_table(
+    dir: &Path,
+    table: &toml::Table,
+    base_dir: &Path,
+) -> Result<(), RuntimeError> {
     let path = dir.join("config.toml");
-    let mut table = toml::Value::Table(run.table.clone());
-    absolute_fis_paths(&mut table, &run.config.base_dir);
+    let mut table = toml::Value::Table(table.clone());
+    absolute_fis_paths(&mut table, base_dir);
     let text = toml::to_string(&table)
         .map_err(|e| RuntimeError::Other(format!("cannot serialise the run config: {e}")))?;
     std::fs::write(&path, text).map_err(|e| RuntimeError::io(path, e))

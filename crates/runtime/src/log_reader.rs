@@ -109,7 +109,8 @@ impl Layout {
 }
 
 /// Replays the log of a run of `cfg` into its metrics, keeping every n-th row (at most
-/// [`MAX_KEPT_ROWS`]) for figures. A log that stops early (fewer rows than the config's
+/// [`MAX_KEPT_ROWS`]) for figures. With `[log] every = n > 1` the metrics are those of the
+/// kept rows, each standing for n control periods (the in-process run's use every step). A log that stops early (fewer rows than the config's
 /// steps) gives metrics marked incomplete; a row that cannot be read is an error with its
 /// line.
 pub fn replay(cfg: &RunConfig, path: &Path) -> Result<RunResult, RuntimeError> {
@@ -122,9 +123,17 @@ pub fn replay(cfg: &RunConfig, path: &Path) -> Result<RunResult, RuntimeError> {
         .map_err(io)?;
     let layout = Layout::from_header(&header, path)?;
     let components = cfg.components()?;
-    let mut acc: MetricsAccumulator =
-        cfg.metrics_accumulator(components.plant.model.force_limit())?;
-    let steps = cfg.simulation.steps();
+    // With `[log] every = n` the log holds every n-th step: its rows stand for n steps each.
+    let every = cfg.log.every;
+    let force_limit = components.plant.model.force_limit();
+    let mut acc = MetricsAccumulator::new(
+        cfg.simulation.dt * every as f64,
+        cfg.metrics.settle_time,
+        cfg.metrics.scales(force_limit),
+        cfg.metrics.weights(),
+    )
+    .map_err(|e| RuntimeError::Other(format!("metrics: {e}")))?;
+    let steps = cfg.simulation.steps().div_ceil(every);
     let stride = (steps as usize).div_ceil(MAX_KEPT_ROWS).max(1);
     let mut trajectory = Trajectory {
         columns: layout.columns.clone(),
@@ -148,7 +157,7 @@ pub fn replay(cfg: &RunConfig, path: &Path) -> Result<RunResult, RuntimeError> {
         }
         n += 1;
     }
-    let error = (n < steps).then(|| format!("the log holds {n} of {steps} steps"));
+    let error = (n < steps).then(|| format!("the log holds {n} of its {steps} rows"));
     if error.is_some() {
         acc.mark_incomplete();
     }

@@ -102,6 +102,8 @@ impl RunDir {
             line: Vec::with_capacity(4096),
             path,
             rows: 0,
+            offered: 0,
+            every: 1,
             next_flush: Instant::now() + FLUSH_EVERY,
         };
         writer.line.extend_from_slice(header.join(",").as_bytes());
@@ -195,10 +197,20 @@ pub struct LogWriter {
     line: Vec<u8>,
     path: PathBuf,
     rows: u64,
+    /// Rows handed to the writer (kept or not).
+    offered: u64,
+    /// Keep every n-th row offered (`[log] every`).
+    every: u64,
     next_flush: Instant,
 }
 
 impl LogWriter {
+    /// Keeps only every `every`-th row offered (rows 0, every, 2·every, …); 1 keeps all.
+    pub fn keep_every(mut self, every: u64) -> Self {
+        self.every = every.max(1);
+        self
+    }
+
     /// Appends one row.
     #[inline]
     pub fn write_row(&mut self, row: &Row) -> Result<(), RuntimeError> {
@@ -212,6 +224,11 @@ impl LogWriter {
         row: &Row,
         extra: impl FnOnce(&mut Vec<u8>) -> std::io::Result<()>,
     ) -> Result<(), RuntimeError> {
+        let keep = self.offered % self.every == 0;
+        self.offered += 1;
+        if !keep {
+            return self.flush_if_due();
+        }
         self.line.clear();
         self.columns
             .write_fields(row, &mut self.line)
@@ -270,6 +287,11 @@ impl LogWriter {
     /// Rows written so far (the header not counted).
     pub fn rows(&self) -> u64 {
         self.rows
+    }
+
+    /// Rows handed to the writer: the steps run, whether the log kept them or not.
+    pub fn steps(&self) -> u64 {
+        self.offered
     }
 
     /// The log's path.

@@ -70,7 +70,9 @@ pub fn run_plant(
     let run_dir = RunDir::create(out)?;
     let realtime_log = settings.mode == Mode::Realtime;
     let extra: &[&str] = if realtime_log { &REALTIME_COLUMNS } else { &[] };
-    let mut log = run_dir.open_log(plant.columns(), extra)?;
+    let mut log = run_dir
+        .open_log(plant.columns(), extra)?
+        .keep_every(cfg.log.every);
     let mut link: Link<StateMsg, CommandMsg> = Link::open(
         &node,
         &names.state,
@@ -119,7 +121,7 @@ fn close_run(
     steps: u64,
     stats: Option<&RealtimeStats>,
 ) -> Result<PlantReport, IpcError> {
-    let rows = log.rows();
+    let rows = log.steps();
     let log_path = log.path().to_path_buf();
     let closed = log.finish();
     let run = match (run, closed) {
@@ -398,7 +400,7 @@ fn realtime(
             stats.missed_deadlines += 1;
         }
     }
-    stats.steps = log.rows();
+    stats.steps = log.steps();
     stats.missing = stats.steps.saturating_sub(stats.on_time + stats.late);
     stats.latency_histogram = Histogram::of(&latency.values);
     stats.latency = latency.percentiles();
