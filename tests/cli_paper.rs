@@ -95,6 +95,18 @@ fn paper_writes_logs_figures_and_metrics() {
         ] {
             assert_png(&out.join(scenario).join(fig));
         }
+        // One short animation per scenario for each αΓ controller, and none for the rest.
+        for (controller, animated) in [
+            ("alphaGamma", true),
+            ("alphaGamma-tuned", true),
+            ("SMC", false),
+        ] {
+            let gif = out.join(scenario).join(controller).join("animation.gif");
+            assert_eq!(gif.exists(), animated, "{}", gif.display());
+            if animated {
+                assert!(std::fs::read(&gif).unwrap().starts_with(b"GIF89a"));
+            }
+        }
     }
     let md = std::fs::read_to_string(out.join("metrics.md")).unwrap();
     assert!(md.contains("rotational") && md.contains("vertical"));

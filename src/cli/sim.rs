@@ -147,7 +147,45 @@ pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn run_and_report(mut exp: Experiment, select: &Selection, out: &Path) -> anyhow::Result<ExitCode> {
+/// The controllers whose runs `stewart paper` animates, one GIF per scenario each.
+pub const PAPER_ANIMATED: [&str; 2] = ["alphaGamma", "alphaGamma-tuned"];
+
+/// Writes `DIR/<scenario>/<controller>/animation.gif` for the runs of `controllers`: a short
+/// GIF (10 frames/s of simulated time, 480×360, with the reference ghost), in parallel.
+fn write_animations(exp: &Experiment, out: &Path, controllers: &[&str]) -> anyhow::Result<usize> {
+    use crate::figures::animation::{AnimationOptions, write_animation};
+    use rayon::prelude::*;
+    let runs: Vec<_> = exp
+        .runs
+        .iter()
+        .filter(|r| controllers.contains(&r.controller.as_str()))
+        .collect();
+    runs.par_iter()
+        .map(|run| {
+            let dir = Experiment::run_dir(out, run);
+            let geometry = stewart_runtime::config::load_geometry(&dir.join("config.toml"))?;
+            let options = AnimationOptions {
+                fps: 10.0,
+                reference: true,
+                size: (480, 360),
+                title: Some(format!("{} — {}", run.scenario, run.controller)),
+                ..AnimationOptions::default()
+            };
+            let gif = dir.join("animation.gif");
+            write_animation(&dir.join("trajectory.csv"), &geometry, &options, &gif)
+                .with_context(|| format!("animating {}", gif.display()))?;
+            Ok(())
+        })
+        .collect::<anyhow::Result<Vec<()>>>()
+        .map(|v| v.len())
+}
+
+fn run_and_report(
+    mut exp: Experiment,
+    select: &Selection,
+    out: &Path,
+    animate: &[&str],
+) -> anyhow::Result<ExitCode> {
     exp.retain_scenarios(&select.scenarios)?;
     if let Some(d) = select.duration {
         exp.set_duration(d).context("--duration")?;
@@ -175,9 +213,14 @@ fn run_and_report(mut exp: Experiment, select: &Selection, out: &Path) -> anyhow
         return Ok(interrupted_exit());
     }
     let figures = plot_experiment(out, &exp, &report.runs).context("figures")?;
+    let animations = if report.partial.is_empty() {
+        write_animations(&exp, out, animate)?
+    } else {
+        0
+    };
     outln!("{}", report.table.to_terminal())?;
     outln!(
-        "wrote {} runs, {} figures, {} and {}",
+        "wrote {} runs, {} figures, {animations} animations, {} and {}",
         exp.runs.len(),
         figures.len(),
         out.join("metrics.md").display(),
@@ -196,10 +239,15 @@ pub fn run_experiment_cmd(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
     signals::install();
     let exp = Experiment::load(&args.config)
         .with_context(|| format!("experiment {}", args.config.display()))?;
-    run_and_report(exp, &args.select, &args.out)
+    run_and_report(exp, &args.select, &args.out, &[])
 }
 
 pub fn run_paper(args: PaperArgs) -> anyhow::Result<ExitCode> {
     signals::install();
-    run_and_report(Experiment::paper(), &args.select, &args.out)
+    run_and_report(
+        Experiment::paper(),
+        &args.select,
+        &args.out,
+        &PAPER_ANIMATED,
+    )
 }
