@@ -159,6 +159,9 @@ fn read(path: &Path) -> anyhow::Result<Fis> {
 }
 
 fn eval(a: EvalArgs) -> anyhow::Result<ExitCode> {
+    // The signal policy of long commands: on SIGINT/SIGTERM the rows done so far are flushed
+    // and the command exits 130.
+    stewart_runtime::signals::install();
     let fis = a.defuzz.apply(read(&a.file)?)?;
     let stdin = std::io::stdin();
     let mut reader = csv::ReaderBuilder::new()
@@ -197,8 +200,15 @@ fn eval(a: EvalArgs) -> anyhow::Result<ExitCode> {
     let mut x = vec![0.0; fis.num_inputs()];
     let mut y = vec![0.0; fis.num_outputs()];
     for (row, rec) in reader.records().enumerate() {
+        if stewart_runtime::signals::received().is_some() {
+            break;
+        }
         let line = row + 2;
-        let rec = rec.with_context(|| format!("stdin line {line}"))?;
+        let rec = match rec {
+            // A read cut short by a signal ends the input.
+            Err(_) if stewart_runtime::signals::received().is_some() => break,
+            other => other.with_context(|| format!("stdin line {line}"))?,
+        };
         for (k, &c) in columns.iter().enumerate() {
             let text = rec.get(c).unwrap_or("");
             x[k] = text.parse().with_context(|| {
@@ -216,6 +226,13 @@ fn eval(a: EvalArgs) -> anyhow::Result<ExitCode> {
         writeln!(out, "{}", fields.join(","))?;
     }
     out.flush()?;
+    if let Some(sig) = stewart_runtime::signals::received() {
+        eprintln!(
+            "fis eval: interrupted by {}; the rows before it are written",
+            stewart_runtime::signals::name(sig)
+        );
+        return Ok(ExitCode::from(stewart_runtime::signals::EXIT_INTERRUPTED));
+    }
     Ok(ExitCode::SUCCESS)
 }
 
