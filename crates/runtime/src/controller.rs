@@ -424,12 +424,15 @@ impl FuzzySchedulerConfig {
                 // The file error names the file and the line itself.
                 let fis = Fis::read_file(&full)
                     .map_err(|e| ConfigError::new(format!("{name}_fis"), e.to_string()))?;
-                stewart_smc::gain_input_order(&fis).map_err(|reason| {
-                    ConfigError::new(
-                        format!("{name}_fis"),
-                        format!("{}: {reason}", full.display()),
-                    )
-                })?;
+                // A system of another shape is refused by the scheduler with its shape.
+                if fis.input_names().len() == 2 {
+                    stewart_smc::gain_input_order(&fis).map_err(|reason| {
+                        ConfigError::new(
+                            format!("{name}_fis"),
+                            format!("{}: {reason}", full.display()),
+                        )
+                    })?;
+                }
                 for w in stewart_smc::gain_input_warnings(&fis) {
                     warn_once(&format!("{name}_fis: {}: {w}", full.display()));
                 }
