@@ -288,13 +288,14 @@ fn read_log(path: &Path, options: &AnimationOptions) -> Result<Samples, FigureEr
             ));
         }
         last_t = t;
-        let tau: [f64; 6] = {
-            let mut tau = [0.0; 6];
-            for (v, &c) in tau.iter_mut().zip(&columns.tau) {
+        let six = |cols: &[usize; 6]| -> Result<[f64; 6], FigureError> {
+            let mut out = [0.0; 6];
+            for (v, &c) in out.iter_mut().zip(cols) {
                 *v = value(c)?;
             }
-            tau
+            Ok(out)
         };
+        let tau = six(&columns.tau)?;
         max_force = tau.iter().fold(max_force, |m, v| m.max(v.abs()));
         // The real-time row step is known once the second row gives dt.
         let step = match (every, first_t) {
@@ -318,24 +319,10 @@ fn read_log(path: &Path, options: &AnimationOptions) -> Result<Samples, FigureEr
                     ),
                 ));
             }
-            let mut q = [0.0; 6];
-            for (v, &c) in q.iter_mut().zip(&columns.q) {
-                *v = value(c)?;
-            }
-            let reference = match &columns.reference {
-                Some(cols) => {
-                    let mut r = [0.0; 6];
-                    for (v, &c) in r.iter_mut().zip(cols) {
-                        *v = value(c)?;
-                    }
-                    Some(r)
-                }
-                None => None,
-            };
             frames.push(Sample {
                 t,
-                q,
-                reference,
+                q: six(&columns.q)?,
+                reference: columns.reference.as_ref().map(six).transpose()?,
                 tau,
             });
         }
@@ -724,101 +711,124 @@ fn draw_frame(
     let err = |e: DrawingAreaErrorKind<_>| FigureError::drawing(out, e);
     let root = BitMapBackend::with_buffer(buffer, scene.render).into_drawing_area();
     root.fill(&style::BACKGROUND).map_err(err)?;
+    let joints = platform_joints(&scene.platform, &sample.q);
+    draw_floor(&root, scene, &joints).map_err(err)?;
+    draw_legs(&root, scene, &joints, &sample.tau, force_range).map_err(err)?;
+    draw_platform(&root, scene, &joints, &sample.q).map_err(err)?;
+    if let Some(r) = &sample.reference {
+        draw_ghost(&root, scene, r).map_err(err)?;
+    }
+    draw_annotations(&root, scene, sample, options, force_range).map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// The floor grid, the base plate with its outline, and the platform's shadow on it.
+fn draw_floor<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    scene: &Scene,
+    joints: &[Vector3<f64>; 6],
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let s = SUPERSAMPLE as f64;
     let cam = &scene.camera;
-
     for (a, b) in &scene.grid {
-        draw_bar(&root, cam.pixel(a), cam.pixel(b), 1.0 * s, GRID).map_err(err)?;
+        draw_bar(root, cam.pixel(a), cam.pixel(b), 1.0 * s, GRID)?;
     }
-    let joints = platform_joints(&scene.platform, &sample.q);
     let base = scene.polygon(&scene.base, &scene.base_order);
-    root.draw(&Polygon::new(base.clone(), BASE_FILL.filled()))
-        .map_err(err)?;
+    root.draw(&Polygon::new(base.clone(), BASE_FILL.filled()))?;
     // The platform's shadow straight down on the base plate.
     let shadow = joints.map(|p| Vector3::new(p.x, p.y, scene.floor_z));
     root.draw(&Polygon::new(
         scene.polygon(&shadow, &scene.platform_order),
         BLACK.mix(SHADOW_OPACITY).filled(),
-    ))
-    .map_err(err)?;
+    ))?;
     let mut outline = base.clone();
     outline.push(base[0]);
     root.draw(&PathElement::new(
         outline,
         EDGE.stroke_width(2 * SUPERSAMPLE),
     ))
-    .map_err(err)?;
+}
 
-    // Legs, far to near, as outlined bars.
+/// The six legs, far to near, as outlined bars coloured by their force, with the base joints.
+fn draw_legs<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    scene: &Scene,
+    joints: &[Vector3<f64>; 6],
+    tau: &[f64; 6],
+    force_range: f64,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let s = SUPERSAMPLE as f64;
+    let cam = &scene.camera;
     let mut legs: Vec<usize> = (0..6).collect();
     let mid_depth = |i: usize| cam.depth(&(0.5 * (scene.base[i] + joints[i])));
     legs.sort_by(|&a, &b| mid_depth(b).total_cmp(&mid_depth(a)));
     for &i in &legs {
         let (a, b) = (cam.pixel(&scene.base[i]), cam.pixel(&joints[i]));
-        draw_bar(&root, a, b, 7.0 * s, EDGE).map_err(err)?;
-        draw_bar(
-            &root,
-            a,
-            b,
-            5.0 * s,
-            force_colour(sample.tau[i], force_range),
-        )
-        .map_err(err)?;
+        draw_bar(root, a, b, 7.0 * s, EDGE)?;
+        draw_bar(root, a, b, 5.0 * s, force_colour(tau[i], force_range))?;
         root.draw(&Circle::new(
             scene.pixel(&scene.base[i]),
             (4.0 * s) as i32,
             EDGE.filled(),
-        ))
-        .map_err(err)?;
+        ))?;
     }
+    Ok(())
+}
 
-    // The platform: a light fill over the legs, its outline, its joints and its centre.
-    let top = scene.polygon(&joints, &scene.platform_order);
+/// The platform: a light fill over the legs, its outline, its joints and its centre.
+fn draw_platform<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    scene: &Scene,
+    joints: &[Vector3<f64>; 6],
+    q: &[f64; 6],
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let s = SUPERSAMPLE as f64;
+    let top = scene.polygon(joints, &scene.platform_order);
     root.draw(&Polygon::new(
         top.clone(),
         PLATFORM.mix(PLATFORM_FILL_OPACITY).filled(),
-    ))
-    .map_err(err)?;
+    ))?;
     let mut rim = top.clone();
     rim.push(top[0]);
     root.draw(&PathElement::new(
         rim,
         PLATFORM.stroke_width(2 * SUPERSAMPLE),
-    ))
-    .map_err(err)?;
-    for p in &joints {
+    ))?;
+    for p in joints {
         root.draw(&Circle::new(
             scene.pixel(p),
             (3.5 * s) as i32,
             EDGE.filled(),
-        ))
-        .map_err(err)?;
+        ))?;
     }
-    let centre = Vector3::new(sample.q[0], sample.q[1], sample.q[2]);
+    let centre = Vector3::new(q[0], q[1], q[2]);
     root.draw(&Circle::new(
         scene.pixel(&centre),
         (2.5 * s) as i32,
         PLATFORM.filled(),
     ))
-    .map_err(err)?;
+}
 
-    if let Some(r) = &sample.reference {
-        let ghost = platform_joints(&scene.platform, r);
-        let points: Vec<(f64, f64)> = scene
-            .platform_order
-            .iter()
-            .map(|&i| cam.pixel(&ghost[i]))
-            .collect();
-        draw_dashed(&root, &points, true, 6.0 * s, 1.6 * s, GHOST).map_err(err)?;
-        let (cx, cy) = cam.pixel(&Vector3::new(r[0], r[1], r[2]));
-        let arm = 5.0 * s;
-        draw_bar(&root, (cx - arm, cy), (cx + arm, cy), 1.6 * s, GHOST).map_err(err)?;
-        draw_bar(&root, (cx, cy - arm), (cx, cy + arm), 1.6 * s, GHOST).map_err(err)?;
-    }
-
-    draw_annotations(&root, scene, sample, options, force_range).map_err(err)?;
-    root.present().map_err(err)?;
-    Ok(())
+/// The reference pose as a dashed outline with a cross at its centre.
+fn draw_ghost<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    scene: &Scene,
+    r: &[f64; 6],
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let s = SUPERSAMPLE as f64;
+    let cam = &scene.camera;
+    let ghost = platform_joints(&scene.platform, r);
+    let points: Vec<(f64, f64)> = scene
+        .platform_order
+        .iter()
+        .map(|&i| cam.pixel(&ghost[i]))
+        .collect();
+    draw_dashed(root, &points, true, 6.0 * s, 1.6 * s, GHOST)?;
+    let (cx, cy) = cam.pixel(&Vector3::new(r[0], r[1], r[2]));
+    let arm = 5.0 * s;
+    draw_bar(root, (cx - arm, cy), (cx + arm, cy), 1.6 * s, GHOST)?;
+    draw_bar(root, (cx, cy - arm), (cx, cy + arm), 1.6 * s, GHOST)
 }
 
 /// Title, time stamp, legend of the ghost and the force colour bar.

@@ -908,17 +908,7 @@ pub fn tune(
     )?;
     let halt = objective.halt();
     if let Some(h) = halt {
-        result.history.truncate(forwarded.max(1));
-        result.evaluations = result
-            .evaluations
-            .saturating_sub(objective.skipped_evaluations());
-        if let Some(last) = result.history.last_mut() {
-            last.evaluations = last.evaluations.min(result.evaluations);
-        }
-        result.iterations = result.history.last().map_or(0, |r| r.iteration);
-        if h == Halt::OutOfTime {
-            result.stop_reason = StopReason::MaxTime;
-        }
+        trim_after_halt(&mut result, h, forwarded, objective.skipped_evaluations());
     }
     let start_cost = result.history.first().map_or(f64::NAN, |r| r.best_cost);
     if !start_cost.is_finite() && halt.is_none() {
@@ -933,23 +923,17 @@ pub fn tune(
     let tuned_tables = problem.decode(&result.best_x)?;
     let tuned_systems = objective.systems(&tuned_tables)?;
     let tuned_on = objective.scenario_names();
-    let mut per_scenario = Vec::new();
-    if halt.is_none() {
-        let everywhere = setup.objective(options.system, &ScenarioChoice::All)?;
-        let start_costs = everywhere.scenario_costs(&start_tables)?;
-        let tuned_costs = everywhere.scenario_costs(&tuned_tables)?;
-        per_scenario = everywhere
-            .scenario_names()
-            .iter()
-            .zip(start_costs.iter().zip(&tuned_costs))
-            .map(|(name, (&start_cost, &tuned_cost))| ScenarioCost {
-                scenario: (*name).to_string(),
-                tuned_on: tuned_on.contains(name),
-                start_cost,
-                tuned_cost,
-            })
-            .collect();
-    }
+    let per_scenario = if halt.is_none() {
+        costs_everywhere(
+            setup,
+            options.system,
+            &tuned_on,
+            &start_tables,
+            &tuned_tables,
+        )?
+    } else {
+        Vec::new()
+    };
     Ok(TuneOutcome {
         options: options.clone(),
         scenarios: tuned_on.iter().map(|s| s.to_string()).collect(),
@@ -961,6 +945,45 @@ pub fn tune(
         per_scenario,
         halt,
     })
+}
+
+/// A search stopped by a halt went on for a moment over skipped (+∞) evaluations: keep the
+/// history up to the iteration under way, count only the evaluations that ran, and name the
+/// budget as the stop reason when it was the clock.
+fn trim_after_halt(result: &mut SearchResult, halt: Halt, forwarded: usize, skipped: usize) {
+    result.history.truncate(forwarded.max(1));
+    result.evaluations = result.evaluations.saturating_sub(skipped);
+    if let Some(last) = result.history.last_mut() {
+        last.evaluations = last.evaluations.min(result.evaluations);
+    }
+    result.iterations = result.history.last().map_or(0, |r| r.iteration);
+    if halt == Halt::OutOfTime {
+        result.stop_reason = StopReason::MaxTime;
+    }
+}
+
+/// J of the start and the tuned tables in every scenario of the setup.
+fn costs_everywhere(
+    setup: &TuneSetup,
+    system: System,
+    tuned_on: &[&str],
+    start: &RuleTables,
+    tuned: &RuleTables,
+) -> Result<Vec<ScenarioCost>, TuneError> {
+    let everywhere = setup.objective(system, &ScenarioChoice::All)?;
+    let start_costs = everywhere.scenario_costs(start)?;
+    let tuned_costs = everywhere.scenario_costs(tuned)?;
+    Ok(everywhere
+        .scenario_names()
+        .iter()
+        .zip(start_costs.iter().zip(&tuned_costs))
+        .map(|(name, (&start_cost, &tuned_cost))| ScenarioCost {
+            scenario: (*name).to_string(),
+            tuned_on: tuned_on.contains(name),
+            start_cost,
+            tuned_cost,
+        })
+        .collect())
 }
 
 /// The tuned table(s) next to the start table(s), printed like the paper's Tables 1–2.
