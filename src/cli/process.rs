@@ -31,6 +31,8 @@ enum WaitArg {
     Event,
     /// Busy-spin (lowest latency, burns a core).
     Spin,
+    /// Sleep on events until shortly before the next message is due, then poll.
+    Hybrid,
 }
 
 /// Flags shared by the three commands; each overrides the config's `[runtime]` table.
@@ -42,7 +44,7 @@ struct Common {
     /// Lockstep or realtime (default: `[runtime] mode`).
     #[arg(long, value_enum)]
     mode: Option<ModeArg>,
-    /// Event or spin wake-ups (default: `[runtime] wait`).
+    /// Event, spin or hybrid wake-ups (default: `[runtime] wait`).
     #[arg(long, value_enum)]
     wait: Option<WaitArg>,
     /// Instance name in the iceoryx2 service names (default: `[runtime] instance`).
@@ -54,6 +56,19 @@ struct Common {
     /// Seconds to wait for the other side before giving up.
     #[arg(long, default_value = "10", value_parser = parse_seconds)]
     timeout: Duration,
+    /// Override `[simulation] duration`, s (deploy hands its `--soak` to both sides with it).
+    #[arg(long, hide = true, value_parser = parse_duration)]
+    duration: Option<f64>,
+}
+
+/// A positive, finite number of seconds for `--duration` and `--soak`.
+fn parse_duration(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => stewart_runtime::input::seconds(v, "duration")
+            .map(|_| v)
+            .map_err(|e| e.message),
+        _ => Err(format!("`{s}` is not a positive number of seconds")),
+    }
 }
 
 /// A positive number of seconds, at most [`stewart_runtime::input::MAX_SECONDS`].
@@ -66,19 +81,41 @@ fn parse_seconds(s: &str) -> Result<Duration, String> {
 
 impl Common {
     fn load(&self) -> anyhow::Result<(RunConfig, Settings)> {
-        let cfg = RunConfig::load(&self.config)
-            .with_context(|| format!("loading {}", self.config.display()))?;
-        let overrides = Overrides {
-            mode: self.mode.map(|m| match m {
+        self.load_with(None)
+    }
+
+    /// Loads the config and settings; a `soak` of S seconds runs realtime for S seconds.
+    fn load_with(&self, soak: Option<f64>) -> anyhow::Result<(RunConfig, Settings)> {
+        let duration = soak.or(self.duration);
+        let context = || format!("loading {}", self.config.display());
+        let cfg = match duration {
+            None => RunConfig::load(&self.config).with_context(context)?,
+            Some(d) => {
+                let (table, base) =
+                    RunConfig::load_table(&self.config, Some(d)).with_context(context)?;
+                RunConfig::from_table(table, &base).with_context(context)?
+            }
+        };
+        let mode = match (soak, self.mode) {
+            (Some(_), Some(ModeArg::Lockstep)) => {
+                anyhow::bail!("--soak runs in realtime mode; it does not go with --mode lockstep")
+            }
+            (Some(_), _) => Some(Mode::Realtime),
+            (None, m) => m.map(|m| match m {
                 ModeArg::Lockstep => Mode::Lockstep,
                 ModeArg::Realtime => Mode::Realtime,
             }),
+        };
+        let overrides = Overrides {
+            mode,
             wait: self.wait.map(|w| match w {
                 WaitArg::Event => Wait::Event,
                 WaitArg::Spin => Wait::Spin,
+                WaitArg::Hybrid => Wait::Hybrid,
             }),
             instance: self.instance.clone(),
             priority: self.priority,
+            duration,
         };
         let settings = Settings::resolve(&cfg, &overrides)?;
         Ok((cfg, settings))
@@ -122,6 +159,11 @@ pub struct DeployArgs {
     /// STEWART_TIMEOUT, and is supervised (and restarted) like the built-in controller.
     #[arg(long, value_name = "CMD ARGS…", value_parser = parse_command_line)]
     controller_command: Option<CommandLine>,
+    /// Soak test: run realtime for this many seconds (replaces `[simulation] duration`) and
+    /// write the usual report: latency and jitter percentiles, late, missing and missed
+    /// counts, the longest run of missed deadlines, and the latency histogram.
+    #[arg(long, value_name = "SECONDS", value_parser = parse_duration)]
+    soak: Option<f64>,
 }
 
 /// A `--controller-command` split into the program and its arguments.
@@ -321,7 +363,7 @@ fn write_report(cfg: &RunConfig, out: &Path, mode: Mode) -> anyhow::Result<()> {
 
 /// Runs plant and controller under supervision.
 pub fn run_deploy(args: DeployArgs) -> anyhow::Result<ExitCode> {
-    let (cfg, settings) = args.common.load()?;
+    let (cfg, settings) = args.common.load_with(args.soak)?;
     let plan = DeployPlan {
         exe: std::env::current_exe().context("locating the stewart executable")?,
         config: args.common.config.clone(),

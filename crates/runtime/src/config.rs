@@ -146,6 +146,9 @@ pub enum Wait {
     Event,
     /// Busy-spin on the subscriber: lowest latency, burns a core.
     Spin,
+    /// Block on the event until shortly before the next message is due, then poll; falls
+    /// back to blocking when nothing comes (see `ipc::deadline`).
+    Hybrid,
 }
 
 /// `[runtime]`: the process deployment settings (SPEC §7).
@@ -160,7 +163,7 @@ pub struct RuntimeConfig {
     pub fallback: Fallback,
     /// Controller restart policy of `deploy`.
     pub restart: Restart,
-    /// Event or spin waiting.
+    /// Event, spin or hybrid waiting.
     pub wait: Wait,
     /// Instance name; part of every iceoryx2 service name.
     pub instance: String,

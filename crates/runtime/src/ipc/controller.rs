@@ -1,18 +1,41 @@
 //! `stewart controller`: the controller as a process. It answers each state from the plant
 //! with a command and its diagnostics, until the plant finishes or goes away (SPEC §7).
 
+use super::deadline::Phase;
 use super::errors::IpcError;
 use super::priority::set_fifo_priority;
 use super::settings::Settings;
 use super::signals;
 use super::transport::{Link, cleanup_dead_nodes, create_node, has_live_publisher};
-use crate::config::RunConfig;
+use crate::config::{Mode, RunConfig};
 use crate::messages::{CommandMsg, StateMsg};
 use crate::sim::ControllerSide;
 use std::time::{Duration, Instant};
 
 /// How often a controller that hears nothing checks whether its plant is still there.
 const LIVENESS_CHECK: Duration = Duration::from_millis(100);
+
+/// Test hook: a controller started with this environment variable set to a number of
+/// microseconds sleeps that long before it sends each command, to play a controller that
+/// answers late. Not meant for a deployment.
+pub const ENV_TEST_DELAY: &str = "STEWART_TEST_CONTROLLER_DELAY_US";
+
+/// The delay of [`ENV_TEST_DELAY`], if set to a whole number of microseconds.
+fn test_delay() -> Result<Option<Duration>, IpcError> {
+    let Ok(v) = std::env::var(ENV_TEST_DELAY) else {
+        return Ok(None);
+    };
+    v.trim()
+        .parse::<u64>()
+        .map(|us| Some(Duration::from_micros(us)))
+        .map_err(|_| IpcError::Process {
+            what: format!("reading {ENV_TEST_DELAY}"),
+            source: std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                format!("`{v}` is not a whole number of microseconds"),
+            ),
+        })
+}
 
 /// How the controller process ended.
 #[derive(Clone, Debug, PartialEq)]
@@ -67,7 +90,11 @@ pub fn run_controller(
     if let Some(p) = settings.priority {
         set_fifo_priority(p)?;
     }
+    let delay = test_delay()?;
     let mut controller = ControllerSide::new(cfg)?;
+    // Realtime states come every dt: the hybrid wait polls only shortly before the next.
+    let mut phase = (settings.mode == Mode::Realtime)
+        .then(|| Phase::new(Duration::from_secs_f64(cfg.simulation.dt)));
     let hash = cfg.hash();
     let node = create_node("stewart-controller")?;
     let names = &settings.names;
@@ -90,6 +117,7 @@ pub fn run_controller(
             newest = Some(s);
         }
         if let Some(state) = newest {
+            let arrived = Instant::now();
             if state.config_hash != hash {
                 return Err(IpcError::ConfigMismatch {
                     instance: names.instance.clone(),
@@ -110,7 +138,17 @@ pub fn run_controller(
                     c
                 }
             };
+            if let Some(d) = delay {
+                std::thread::sleep(d);
+            }
             link.send(&cmd)?;
+            // Step 0 is the handshake, before the plant's clock starts.
+            if let Some(p) = phase.as_mut().filter(|_| state.seq > 0) {
+                p.arrived(state.seq, arrived);
+                if let Some(next) = p.due(state.seq + 1) {
+                    link.expect_at(next);
+                }
+            }
             heard = Instant::now();
             continue;
         }

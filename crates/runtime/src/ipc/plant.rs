@@ -5,7 +5,7 @@
 //! bounded whatever the duration); the realtime latency and jitter percentiles come from a
 //! bounded sample (exact up to 2¹⁸ samples, estimated beyond: see `BoundedSample`).
 
-use super::deadline::{PeriodicClock, sleep_until};
+use super::deadline::{PeriodicClock, WakeMargin, sleep_until};
 use super::errors::IpcError;
 use super::priority::set_fifo_priority;
 use super::settings::Settings;
@@ -359,6 +359,8 @@ fn realtime(
     let clock = PeriodicClock::new(Instant::now(), period);
     let mut interrupted = None;
     let mut last_outage = false;
+    let mut margin = WakeMargin::new();
+    let mut missed_run = 0u64;
     while !plant.done() {
         if let Some(sig) = signals::received() {
             interrupted = Some(sig);
@@ -366,7 +368,7 @@ fn realtime(
         }
         let k = plant.step_index();
         let due = clock.deadline(k);
-        let woke = sleep_until(due);
+        let woke = sleep_until(due, &mut margin);
         jitter.push((woke - due).as_secs_f64() * 1e6);
         let state = plant.observe()?;
         link.send(&state)?;
@@ -398,6 +400,10 @@ fn realtime(
         })?;
         if Instant::now() > clock.deadline(k + 1) {
             stats.missed_deadlines += 1;
+            missed_run += 1;
+            stats.longest_missed_run = stats.longest_missed_run.max(missed_run);
+        } else {
+            missed_run = 0;
         }
     }
     stats.steps = log.steps();

@@ -17,6 +17,9 @@ pub struct Overrides {
     pub instance: Option<String>,
     /// `--priority`: SCHED_FIFO priority of plant and controller (not a config key).
     pub priority: Option<i32>,
+    /// `--duration` (or `deploy --soak`): `[simulation] duration` replaced, s; deploy hands it
+    /// to the plant and the built-in controller (the caller loads the config with it).
+    pub duration: Option<f64>,
 }
 
 /// Everything a plant, controller or deploy process needs to know about the deployment.
@@ -24,7 +27,7 @@ pub struct Overrides {
 pub struct Settings {
     /// Lockstep or realtime.
     pub mode: Mode,
-    /// Event or spin wake-ups.
+    /// Event, spin or hybrid wake-ups.
     pub wait: WaitMode,
     /// Service names of the instance.
     pub names: ServiceNames,
@@ -38,6 +41,8 @@ pub struct Settings {
     pub max_restarts: u32,
     /// SCHED_FIFO priority of plant and controller, if asked for.
     pub priority: Option<i32>,
+    /// The duration override the config was loaded with, if any.
+    pub duration: Option<f64>,
 }
 
 impl Settings {
@@ -48,6 +53,7 @@ impl Settings {
         let wait = match overrides.wait.unwrap_or(rt.wait) {
             Wait::Event => WaitMode::Event,
             Wait::Spin => WaitMode::Spin,
+            Wait::Hybrid => WaitMode::Hybrid,
         };
         Ok(Self {
             mode: overrides.mode.unwrap_or(rt.mode),
@@ -59,6 +65,7 @@ impl Settings {
             restart: rt.restart,
             max_restarts: rt.max_restarts,
             priority: overrides.priority,
+            duration: overrides.duration,
         })
     }
 
@@ -75,6 +82,7 @@ impl Settings {
         match self.wait {
             WaitMode::Event => "event",
             WaitMode::Spin => "spin",
+            WaitMode::Hybrid => "hybrid",
         }
     }
 }

@@ -98,6 +98,8 @@ pub struct RealtimeStats {
     pub fallback_steps: u64,
     /// Ticks whose work ended after the next tick's deadline.
     pub missed_deadlines: u64,
+    /// The longest run of consecutive ticks that missed their deadline.
+    pub longest_missed_run: u64,
     /// State published → command received, µs.
     pub latency: Percentiles,
     /// Tick wake-up minus its deadline, µs.
@@ -116,6 +118,7 @@ impl RealtimeStats {
             ("missing", self.missing as f64),
             ("fallback_steps", self.fallback_steps as f64),
             ("missed_deadlines", self.missed_deadlines as f64),
+            ("longest_missed_run", self.longest_missed_run as f64),
             ("latency_count", self.latency.count as f64),
             ("latency_p50_us", self.latency.p50),
             ("latency_p99_us", self.latency.p99),
@@ -141,7 +144,8 @@ impl RealtimeStats {
     /// A human summary of the run, a few lines.
     pub fn summary(&self) -> String {
         format!(
-            "realtime: {} steps, {} on time, {} late, {} missing, {} fallback steps, {} missed deadlines\n\
+            "realtime: {} steps, {} on time, {} late, {} missing, {} fallback steps, {} missed deadlines \
+             (longest run {})\n\
              latency (state -> command) us: p50 {:.1}  p99 {:.1}  p99.9 {:.1}  max {:.1}  (n = {})\n\
              jitter (wake-up - deadline) us: p50 {:.1}  p99 {:.1}  p99.9 {:.1}  max {:.1}",
             self.steps,
@@ -150,6 +154,7 @@ impl RealtimeStats {
             self.missing,
             self.fallback_steps,
             self.missed_deadlines,
+            self.longest_missed_run,
             self.latency.p50,
             self.latency.p99,
             self.latency.p999,

@@ -27,7 +27,8 @@ pub const ENV_INSTANCE: &str = "STEWART_INSTANCE";
 pub const ENV_CONFIG: &str = "STEWART_CONFIG";
 /// Environment variable holding the mode (`lockstep` or `realtime`), for an outside controller.
 pub const ENV_MODE: &str = "STEWART_MODE";
-/// Environment variable holding the wait mode (`event` or `spin`), for an outside controller.
+/// Environment variable holding the wait mode (`event` or `spin`; a hybrid deploy offers
+/// `event`), for an outside controller.
 pub const ENV_WAIT: &str = "STEWART_WAIT";
 /// Environment variable holding `--timeout` in seconds, for an outside controller.
 pub const ENV_TIMEOUT: &str = "STEWART_TIMEOUT";
@@ -140,7 +141,20 @@ fn stewart_command(role: &str, plan: &DeployPlan, settings: &Settings) -> Comman
     if let Some(p) = settings.priority {
         cmd.args(["--priority", &p.to_string()]);
     }
+    if let Some(d) = settings.duration {
+        cmd.arg("--duration").arg(d.to_string());
+    }
     cmd
+}
+
+/// The wait mode offered to an outside controller: `event` or `spin`. A hybrid plant raises
+/// the event after every state as in event mode, so an outside program told `event` works
+/// with it (it simply does not poll ahead of the next state).
+fn outside_wait_name(settings: &Settings) -> &'static str {
+    match settings.wait {
+        super::WaitMode::Spin => "spin",
+        super::WaitMode::Event | super::WaitMode::Hybrid => "event",
+    }
 }
 
 /// An outside controller program with the deployment in its environment.
@@ -164,7 +178,7 @@ fn outside_command(
         .env(ENV_INSTANCE, &settings.names.instance)
         .env(ENV_CONFIG, config)
         .env(ENV_MODE, settings.mode_name())
-        .env(ENV_WAIT, settings.wait_name())
+        .env(ENV_WAIT, outside_wait_name(settings))
         .env(ENV_TIMEOUT, plan.timeout.as_secs_f64().to_string());
     Ok(cmd)
 }

@@ -1,6 +1,7 @@
 //! The iceoryx2 side of a process: a quiet node, the per-instance services, and a [`Link`]
 //! that publishes one payload type, subscribes to the other, and waits for it.
 
+use super::deadline::WakeMargin;
 use super::errors::IpcError;
 use iceoryx2::node::NodeState;
 use iceoryx2::port::listener::{Listener, ListenerWaitError};
@@ -9,6 +10,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+use std::cell::Cell;
 use std::fmt::Debug;
 use std::time::{Duration, Instant};
 
@@ -19,7 +21,15 @@ pub enum WaitMode {
     Event,
     /// Busy-poll the subscriber (lowest latency, burns a core).
     Spin,
+    /// Block on the event until shortly before the next message is expected (a margin learned
+    /// from the measured wake-up latency, see [`super::deadline::WakeMargin`]), then poll for
+    /// at most [`SPIN_BUDGET`], then block again until it comes.
+    Hybrid,
 }
+
+/// Hybrid wait: how long a side polls past the moment its message was expected before it
+/// falls back to blocking on the event.
+pub const SPIN_BUDGET: Duration = Duration::from_micros(200);
 
 /// Event id raised after a new sample was published.
 pub const EVENT_SAMPLE: usize = 1;
@@ -172,6 +182,10 @@ pub struct Link<
     finished: bool,
     rx_name: String,
     spins: u32,
+    /// Hybrid: when the next message is expected (set by [`Self::send`] and [`Self::expect_at`]).
+    expected: Cell<Option<Instant>>,
+    /// Hybrid: the learned lead of the poll over the expected arrival.
+    margin: WakeMargin,
 }
 
 impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy + 'static>
@@ -225,10 +239,13 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
             finished: false,
             rx_name: rx.to_string(),
             spins: 0,
+            expected: Cell::new(None),
+            margin: WakeMargin::new(),
         })
     }
 
-    /// Publishes `msg` (zero-copy loan) and, in event mode, wakes the peer.
+    /// Publishes `msg` (zero-copy loan) and, in event and hybrid mode, wakes the peer. In
+    /// hybrid mode the answer is expected at once: a wait right after polls first.
     #[inline]
     pub fn send(&self, msg: &Tx) -> Result<(), IpcError> {
         let sample = self
@@ -239,10 +256,27 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
             .write_payload(*msg)
             .send()
             .map_err(|e| IpcError::iox("send", e))?;
-        if self.wait == WaitMode::Event {
-            self.notify(EVENT_SAMPLE)?;
+        match self.wait {
+            WaitMode::Event => self.notify(EVENT_SAMPLE)?,
+            WaitMode::Hybrid => {
+                self.notify(EVENT_SAMPLE)?;
+                self.expected.set(Some(Instant::now()));
+            }
+            WaitMode::Spin => {}
         }
         Ok(())
+    }
+
+    /// Hybrid: the next message is due at `at` (e.g. the next period of a periodic sender);
+    /// the wait blocks until the learned margin before it, then polls. Other modes ignore it.
+    #[inline]
+    pub fn expect_at(&self, at: Instant) {
+        self.expected.set(Some(at));
+    }
+
+    /// The hybrid wait's current margin (how long before an expected message it polls).
+    pub fn margin(&self) -> Duration {
+        self.margin.margin()
     }
 
     /// Raises event `id` on this side's event service.
@@ -264,40 +298,79 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
     }
 
     /// Waits until a message may be there or `deadline` passes (event: block on the
-    /// listener; spin: return at once). Returns early on the peer's finished event.
+    /// listener; spin: return at once; hybrid: block until the margin before the expected
+    /// message, poll until [`SPIN_BUDGET`] after it, then block). Returns early on the peer's
+    /// finished event.
     #[inline]
     pub fn wait_until(&mut self, deadline: Instant) -> Result<(), IpcError> {
         match self.wait {
             WaitMode::Spin => {
-                // On a machine with more runnable threads than cores a pure spin can hold the
-                // core the peer needs for a whole time slice; yield now and then.
-                self.spins = self.spins.wrapping_add(1);
-                if self.spins % SPINS_PER_YIELD == 0 {
-                    std::thread::yield_now();
+                self.spin_once();
+                Ok(())
+            }
+            WaitMode::Event => self.block_until(deadline).map(|_| ()),
+            WaitMode::Hybrid => {
+                let now = Instant::now();
+                let Some(expected) = self.expected.get() else {
+                    return self.block_until(deadline).map(|_| ());
+                };
+                let lead = self.margin.margin();
+                if now + lead < expected {
+                    // Too early: sleep on the event until the margin before it (a message that
+                    // comes sooner wakes us); a timed-out wake-up teaches the margin.
+                    let target = (expected - lead).min(deadline);
+                    if self.block_until(target)? {
+                        self.margin.record(target, Instant::now());
+                    }
+                } else if now < expected + SPIN_BUDGET {
+                    self.spin_once();
                 } else {
-                    std::hint::spin_loop();
+                    // Nothing came within the budget: fall back to blocking.
+                    self.expected.set(None);
+                    self.block_until(deadline)?;
                 }
                 Ok(())
             }
-            WaitMode::Event => {
-                // iceoryx2 0.10 hands the timeout to SO_RCVTIMEO in whole microseconds, and a
-                // zero timeval there means "block forever": never wait for less than 1 µs.
-                let now = Instant::now();
-                if deadline < now + MIN_EVENT_WAIT {
-                    return self.drain_events();
-                }
-                let mut finished = false;
-                let woke = self.listener.timed_wait(
-                    |ev| finished |= ev.id.as_value() == EVENT_FINISHED,
-                    deadline - now,
-                );
-                self.finished |= finished;
-                match woke {
-                    // A signal cut the wait short: the caller looks at `signals::received()`.
-                    Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
-                    Err(e) => Err(IpcError::iox("listener wait", e)),
-                }
-            }
+        }
+    }
+
+    /// One poll of the spin loop; on a machine with more runnable threads than cores a pure
+    /// spin can hold the core the peer needs for a whole time slice, so yield now and then.
+    #[inline]
+    fn spin_once(&mut self) {
+        self.spins = self.spins.wrapping_add(1);
+        if self.spins % SPINS_PER_YIELD == 0 {
+            std::thread::yield_now();
+        } else {
+            std::hint::spin_loop();
+        }
+    }
+
+    /// Blocks on the listener until an event or `deadline`; true if it timed out (no event).
+    #[inline]
+    fn block_until(&mut self, deadline: Instant) -> Result<bool, IpcError> {
+        // iceoryx2 0.10 hands the timeout to SO_RCVTIMEO in whole microseconds, and a
+        // zero timeval there means "block forever": never wait for less than 1 µs.
+        let now = Instant::now();
+        if deadline < now + MIN_EVENT_WAIT {
+            self.drain_events()?;
+            return Ok(false);
+        }
+        let mut finished = false;
+        let mut any = false;
+        let woke = self.listener.timed_wait(
+            |ev| {
+                any = true;
+                finished |= ev.id.as_value() == EVENT_FINISHED;
+            },
+            deadline - now,
+        );
+        self.finished |= finished;
+        match woke {
+            Ok(_) => Ok(!any),
+            // A signal cut the wait short: the caller looks at `signals::received()`.
+            Err(ListenerWaitError::InterruptSignal) => Ok(false),
+            Err(e) => Err(IpcError::iox("listener wait", e)),
         }
     }
 
