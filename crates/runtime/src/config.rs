@@ -146,8 +146,8 @@ pub enum Wait {
     Event,
     /// Busy-spin on the subscriber: lowest latency, burns a core.
     Spin,
-    /// Block on the event until shortly before the next message is due, then poll; falls
-    /// back to blocking when nothing comes (see `ipc::deadline`).
+    /// Sleep until shortly before the next message is due, then poll; falls back to
+    /// blocking on the event when nothing comes (see `ipc::deadline`).
     Hybrid,
 }
 

@@ -155,17 +155,24 @@ impl Phase {
     }
 }
 
-/// Sleeps until `margin` before `deadline`, then spins until it; records the sleep's
-/// overshoot in `margin` and returns the wake-up time (≥ `deadline`).
+/// Sleeps (`nanosleep`, a high-resolution timer) until `margin` before `due` and records the
+/// sleep's overshoot in `margin`; returns at once when `due` is closer than the margin.
 #[inline]
-pub fn sleep_until(deadline: Instant, margin: &mut WakeMargin) -> Instant {
+pub fn sleep_before(due: Instant, margin: &mut WakeMargin) {
     let now = Instant::now();
     let lead = margin.margin();
-    if deadline > now + lead {
-        let target = deadline - lead;
+    if due > now + lead {
+        let target = due - lead;
         std::thread::sleep(target - now);
         margin.record(target, Instant::now());
     }
+}
+
+/// Sleeps until `margin` before `deadline` ([`sleep_before`]), then spins until it; returns
+/// the wake-up time (≥ `deadline`).
+#[inline]
+pub fn sleep_until(deadline: Instant, margin: &mut WakeMargin) -> Instant {
+    sleep_before(deadline, margin);
     loop {
         let now = Instant::now();
         if now >= deadline {

@@ -1,7 +1,7 @@
 //! The iceoryx2 side of a process: a quiet node, the per-instance services, and a [`Link`]
 //! that publishes one payload type, subscribes to the other, and waits for it.
 
-use super::deadline::WakeMargin;
+use super::deadline::{WakeMargin, sleep_before};
 use super::errors::IpcError;
 use iceoryx2::node::NodeState;
 use iceoryx2::port::listener::{Listener, ListenerWaitError};
@@ -21,9 +21,10 @@ pub enum WaitMode {
     Event,
     /// Busy-poll the subscriber (lowest latency, burns a core).
     Spin,
-    /// Block on the event until shortly before the next message is expected (a margin learned
-    /// from the measured wake-up latency, see [`super::deadline::WakeMargin`]), then poll for
-    /// at most [`SPIN_BUDGET`], then block again until it comes.
+    /// Sleep until shortly before the next message is expected (a margin learned from the
+    /// measured wake-up latency, see [`super::deadline::WakeMargin`]), then poll for at most
+    /// [`SPIN_BUDGET`] past the expected time, then block on the event until it comes. With
+    /// no expected time (an idle side) it blocks on the event like [`WaitMode::Event`].
     Hybrid,
 }
 
@@ -315,13 +316,14 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
                     return self.block_until(deadline).map(|_| ());
                 };
                 let lead = self.margin.margin();
-                if now + lead < expected {
-                    // Too early: sleep on the event until the margin before it (a message that
-                    // comes sooner wakes us); a timed-out wake-up teaches the margin.
-                    let target = (expected - lead).min(deadline);
-                    if self.block_until(target)? {
-                        self.margin.record(target, Instant::now());
-                    }
+                if deadline + lead < expected {
+                    // The caller gives up before the message is due: an event wait.
+                    self.block_until(deadline)?;
+                } else if now + lead < expected {
+                    // Too early: sleep like the plant's clock until the margin before it. A
+                    // timed event wait would do, but its timeout (SO_RCVTIMEO) is rounded up
+                    // to the kernel tick, far coarser than the margin; nanosleep is not.
+                    sleep_before(expected, &mut self.margin);
                 } else if now < expected + SPIN_BUDGET {
                     self.spin_once();
                 } else {
