@@ -114,10 +114,14 @@ impl PeriodicClock {
     }
 }
 
+/// How much of the gap a later arrival moves the phase estimate: 1/4096 (a phase that really
+/// moved later is followed within a few thousand messages; a late wake-up hardly moves it).
+const PHASE_CREEP: u32 = 4096;
+
 /// The phase of a periodic sender seen from the receiver: the earliest arrival of message
 /// `seq` minus `seq · period`, which tells when message `seq + 1` is due. A message that
 /// arrived late (the receiver was slow to wake) does not move the estimate later at once; it
-/// creeps later by 1/256 of the difference per message so that a phase that really moved is
+/// creeps later by 1/4096 of the difference per message so that a phase that really moved is
 /// followed.
 #[derive(Clone, Copy, Debug)]
 pub struct Phase {
@@ -143,7 +147,7 @@ impl Phase {
             return;
         };
         self.base = Some(match self.base {
-            Some(b) if base >= b => b + (base - b) / 256,
+            Some(b) if base >= b => b + (base - b) / PHASE_CREEP,
             _ => base,
         });
     }

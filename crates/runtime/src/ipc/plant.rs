@@ -371,9 +371,11 @@ fn realtime(
         let woke = sleep_until(due, &mut margin);
         jitter.push((woke - due).as_secs_f64() * 1e6);
         let state = plant.observe()?;
-        link.send(&state)?;
+        // Timed from before the send: the send raises the event, and a peer woken on this
+        // core may answer before the send returns.
         let ring = published.len() as u64;
         published[(k % ring) as usize] = (k, Instant::now());
+        link.send(&state)?;
         let apply_by = due + budget;
         let mut arrivals = Arrivals {
             newest: &mut newest,

@@ -230,6 +230,12 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
             .listener_builder()
             .create()
             .map_err(|e| IpcError::iox(format!("listener on {rx_event:?}"), e))?;
+        if wait == WaitMode::Hybrid {
+            // The hybrid wait sleeps until a margin before the next message: the default timer
+            // slack of 50 µs would widen every sleep's overshoot, and so the margin spun away.
+            // SAFETY: PR_SET_TIMERSLACK only changes this thread's timer slack.
+            unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong) };
+        }
         Ok(Self {
             publisher,
             subscriber,
