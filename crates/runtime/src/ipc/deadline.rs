@@ -256,11 +256,11 @@ mod tests {
         assert_eq!(p.due(4), Some(t0 + us(4005)));
         p.arrived(4, t0 + us(4001));
         assert_eq!(p.due(5), Some(t0 + us(5001)), "an earlier arrival wins");
-        p.arrived(5, t0 + us(5257));
+        p.arrived(5, t0 + us(5001) + Duration::from_nanos(4096 * 300));
         assert_eq!(
             p.due(6),
-            Some(t0 + us(6002)),
-            "a late one moves it by 1/256"
+            Some(t0 + us(6001) + Duration::from_nanos(300)),
+            "a late one moves it by 1/4096"
         );
     }
 }
