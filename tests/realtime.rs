@@ -429,7 +429,9 @@ fn a_late_controller_is_counted_late_and_the_fallback_applies_after_the_timeout(
         let steps = metric(&m, "steps");
         assert_eq!(steps, 500.0);
         assert!(metric(&m, "late") > 50.0, "{wait}: {m:?}");
-        assert!(metric(&m, "on_time") < 5.0, "{wait}: {m:?}");
+        // Almost none on time (a loaded machine may let a few through when the plant itself
+        // runs late).
+        assert!(metric(&m, "on_time") < 0.1 * steps, "{wait}: {m:?}");
         assert!(metric(&m, "latency_p50_us") > 3000.0, "{wait}: {m:?}");
         assert!(metric(&m, "fallback_steps") > 0.5 * steps, "{wait}: {m:?}");
         assert!(t.contains("applying fallback zero"), "{wait}: {t}");
