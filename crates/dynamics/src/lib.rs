@@ -21,6 +21,7 @@
 //! # Ok::<(), stewart_dynamics::DynamicsError>(())
 //! ```
 
+mod actuator;
 mod disturbance;
 mod errors;
 mod integrator;
@@ -30,6 +31,10 @@ mod platform;
 #[cfg(feature = "proptest-support")]
 pub mod strategies;
 
+pub use actuator::{
+    ACTUATED_STATE_DIM, ActuatedPlatform, Actuator, ActuatorError, DEFAULT_VELOCITY_SCALE,
+    LegFriction, holding_forces,
+};
 pub use disturbance::{DisturbanceSchedule, DisturbanceSpec, WrenchComponent};
 pub use errors::DynamicsError;
 pub use integrator::Rk4;
