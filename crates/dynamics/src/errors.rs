@@ -25,6 +25,38 @@ pub enum DynamicsError {
         /// The value given, kg·m².
         value: f64,
     },
+    /// A component of the centre-of-mass offset is not finite.
+    #[error("com_offset[{axis}] must be finite, got {value}")]
+    NonFiniteComOffset {
+        /// Axis, 0-based (x, y, z of the platform frame).
+        axis: usize,
+        /// The value given, m.
+        value: f64,
+    },
+    /// An element of a full inertia matrix is not finite.
+    #[error("inertia[{row}][{col}] must be finite, got {value}")]
+    NonFiniteInertia {
+        /// Row, 0-based.
+        row: usize,
+        /// Column, 0-based.
+        col: usize,
+        /// The value given, kg·m².
+        value: f64,
+    },
+    /// A full inertia matrix is not symmetric.
+    #[error("inertia must be a symmetric matrix, but max |I - Iᵀ| = {asymmetry}")]
+    AsymmetricInertia {
+        /// The largest |Iᵢⱼ − Iⱼᵢ|, kg·m².
+        asymmetry: f64,
+    },
+    /// A full inertia matrix is not positive definite.
+    #[error(
+        "inertia must be positive definite, but its smallest eigenvalue is {smallest_eigenvalue}"
+    )]
+    InertiaNotPositiveDefinite {
+        /// The smallest eigenvalue, kg·m².
+        smallest_eigenvalue: f64,
+    },
     /// Gravity is not finite.
     #[error("gravity must be finite, got {gravity}")]
     InvalidGravity {
@@ -107,12 +139,17 @@ pub enum DynamicsError {
 
 impl DynamicsError {
     /// The rigid-body or geometry parameter the error is about (`mass`, `inertia[1]`,
-    /// `gravity`, `force_limit`, or a geometry field), if it is about one.
+    /// `inertia`, `com_offset[2]`, `gravity`, `force_limit`, or a geometry field), if it is about one.
     pub fn field(&self) -> Option<String> {
         match self {
             Self::InvalidMass { .. } => Some("mass".into()),
             Self::NonPositiveDefiniteInertia { axis, .. } => Some(format!("inertia[{axis}]")),
             Self::InvalidGravity { .. } => Some("gravity".into()),
+            Self::NonFiniteComOffset { axis, .. } => Some(format!("com_offset[{axis}]")),
+            Self::NonFiniteInertia { row, col, .. } => Some(format!("inertia[{row}][{col}]")),
+            Self::AsymmetricInertia { .. } | Self::InertiaNotPositiveDefinite { .. } => {
+                Some("inertia".into())
+            }
             Self::InvalidForceLimit { .. } => Some("force_limit".into()),
             Self::Kinematics(k) => k.field().map(String::from),
             _ => None,

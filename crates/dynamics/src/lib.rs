@@ -33,6 +33,6 @@ pub mod strategies;
 pub use disturbance::{DisturbanceSchedule, DisturbanceSpec, WrenchComponent};
 pub use errors::DynamicsError;
 pub use integrator::Rk4;
-pub use params::RigidBodyParams;
+pub use params::{Payload, RigidBodyParams};
 pub use plant::Plant;
 pub use platform::{DynamicsTerms, STATE_DIM, StewartPlatform};

@@ -51,6 +51,65 @@ impl RigidBodyParams {
     }
 }
 
+/// A payload body (SPEC §9): the centre of mass off P and a full inertia tensor about it.
+///
+/// The centre of mass is at P + R c; gravity acts there. The generalised coordinates stay the
+/// pose of P, and disturbance wrenches act at P.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Payload {
+    /// c, m, in the platform frame.
+    pub com_offset: Vector3<f64>,
+    /// I_c, kg·m², about the centre of mass in the platform frame (symmetric positive definite).
+    pub inertia: Matrix3<f64>,
+}
+
+/// Largest |I − Iᵀ| accepted as symmetric, relative to the largest |Iᵢⱼ|.
+const SYMMETRY_TOLERANCE: f64 = 1e-12;
+
+impl Payload {
+    /// A centre-of-mass offset with the principal moments `inertia` (a diagonal I_c).
+    pub fn principal(com_offset: Vector3<f64>, inertia: Vector3<f64>) -> Self {
+        Self {
+            com_offset,
+            inertia: Matrix3::from_diagonal(&inertia),
+        }
+    }
+
+    /// Checks a finite c and a finite, symmetric (to 1e-12 relative) positive-definite I_c;
+    /// returns the payload with I_c symmetrised exactly.
+    pub fn validate(&self) -> Result<Self, DynamicsError> {
+        if let Some(axis) = (0..3).find(|&i| !self.com_offset[i].is_finite()) {
+            return Err(DynamicsError::NonFiniteComOffset {
+                axis,
+                value: self.com_offset[axis],
+            });
+        }
+        if let Some(k) = (0..9).find(|&k| !self.inertia[(k / 3, k % 3)].is_finite()) {
+            let (row, col) = (k / 3, k % 3);
+            return Err(DynamicsError::NonFiniteInertia {
+                row,
+                col,
+                value: self.inertia[(row, col)],
+            });
+        }
+        let asymmetry = (self.inertia - self.inertia.transpose()).amax();
+        if asymmetry > SYMMETRY_TOLERANCE * self.inertia.amax() {
+            return Err(DynamicsError::AsymmetricInertia { asymmetry });
+        }
+        let inertia = (self.inertia + self.inertia.transpose()) * 0.5;
+        let smallest = inertia.symmetric_eigenvalues().min();
+        if inertia.cholesky().is_none() || !(smallest > 0.0) {
+            return Err(DynamicsError::InertiaNotPositiveDefinite {
+                smallest_eigenvalue: smallest,
+            });
+        }
+        Ok(Self {
+            com_offset: self.com_offset,
+            inertia,
+        })
+    }
+}
+
 impl Default for RigidBodyParams {
     /// [`RigidBodyParams::paper`].
     fn default() -> Self {
@@ -61,6 +120,44 @@ impl Default for RigidBodyParams {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn payload_validation_names_the_bad_parameter() {
+        let good = Payload::principal(Vector3::new(0.0, 0.01, -0.02), Vector3::new(1.0, 2.0, 3.0));
+        assert_eq!(good.validate(), Ok(good));
+        let bad = Payload {
+            com_offset: Vector3::new(0.0, f64::NAN, 0.0),
+            ..good
+        };
+        let err = bad.validate().unwrap_err();
+        assert_eq!(err.field().as_deref(), Some("com_offset[1]"));
+        let mut asym = good;
+        asym.inertia[(0, 1)] = 0.1;
+        let err = asym.validate().unwrap_err();
+        assert!(
+            matches!(err, DynamicsError::AsymmetricInertia { .. }),
+            "{err}"
+        );
+        assert_eq!(err.field().as_deref(), Some("inertia"));
+        // Symmetric, positive diagonal, but an eigenvalue of 1 − 2 < 0.
+        let indefinite = Payload {
+            com_offset: Vector3::zeros(),
+            inertia: Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+        };
+        let err = indefinite.validate().unwrap_err();
+        assert!(
+            matches!(err, DynamicsError::InertiaNotPositiveDefinite { smallest_eigenvalue }
+                if (smallest_eigenvalue + 1.0).abs() < 1e-12),
+            "{err}"
+        );
+        assert_eq!(err.field().as_deref(), Some("inertia"));
+        let mut inf = good;
+        inf.inertia[(2, 1)] = f64::INFINITY;
+        assert_eq!(
+            inf.validate().unwrap_err().field().as_deref(),
+            Some("inertia[2][1]")
+        );
+    }
 
     #[test]
     fn validation_names_the_bad_parameter() {

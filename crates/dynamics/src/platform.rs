@@ -1,8 +1,23 @@
 //! The rigid-body Stewart platform of SPEC §2: M(q) q̈ + C(q,q̇) q̇ + G = Jᵀ τ + Tᵀ w_d.
+//!
+//! With a [`Payload`] (SPEC §9) the body's centre of mass sits at P + r, r = R c, with the
+//! inertia I_A = R I_c Rᵀ about it. Writing the twist at P as V = [v; ω] = T q̇,
+//! T = blockdiag(I₃, E), Newton's law for the centre of mass, m(v̇ + α × r + ω × (ω × r)) = F,
+//! and Euler's law about P, I_A α + ω × I_A ω + r × m a_c = N_P, give
+//! M_P V̇ + b_P + G_P = W with
+//!
+//! - M_P = [[m I, −m[r]ₓ], [m[r]ₓ, I_P]], I_P = I_A − m[r]ₓ²;
+//! - b_P = [m ω × (ω × r); ω × I_A ω + m r × (ω × (ω × r))];
+//! - G_P = [m g ẑ; m g r × ẑ] (gravity acts at the centre of mass);
+//! - W = J₁ᵀ τ + w_d (legs and disturbance wrench at P).
+//!
+//! With V̇ = T q̈ + Ṫ q̇, Ṫ = blockdiag(0, Ė): M(q) = Tᵀ M_P T, C q̇ = Tᵀ(M_P Ṫ q̇ + b_P),
+//! G = Tᵀ G_P. With c = 0 these reduce to the SPEC §2 terms; without a payload the plant keeps
+//! the SPEC §2 code path unchanged.
 
 use crate::disturbance::DisturbanceSchedule;
 use crate::errors::DynamicsError;
-use crate::params::RigidBodyParams;
+use crate::params::{Payload, RigidBodyParams};
 use crate::plant::Plant;
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use stewart_kinematics::{EulerTrig, Geometry, Legs};
@@ -13,11 +28,11 @@ pub const STATE_DIM: usize = 12;
 /// The q-space model terms at one state (the controller's nominal model, SPEC §3).
 #[derive(Debug, Clone, PartialEq)]
 pub struct DynamicsTerms {
-    /// M(q) = blockdiag(m I₃, Eᵀ I_A E).
+    /// M(q) = blockdiag(m I₃, Eᵀ I_A E) (with a payload: Tᵀ M_P T, see the module docs).
     pub mass: Matrix6<f64>,
-    /// C(q, q̇) q̇ = [0; Eᵀ(I_A Ė η̇ + ω × I_A ω)].
+    /// C(q, q̇) q̇ = [0; Eᵀ(I_A Ė η̇ + ω × I_A ω)] (with a payload: Tᵀ(M_P Ṫ q̇ + b_P)).
     pub coriolis: Vector6<f64>,
-    /// G = [0, 0, m g, 0, 0, 0].
+    /// G = [0, 0, m g, 0, 0, 0] (with a payload: Tᵀ G_P, gravity at the centre of mass).
     pub gravity: Vector6<f64>,
     /// J(q) = J₁·blockdiag(I₃, E), so the actuators contribute Jᵀ τ.
     pub jacobian: Matrix6<f64>,
@@ -33,6 +48,19 @@ pub struct StewartPlatform {
     force_limit: f64,
     disturbance: DisturbanceSchedule,
     inertia_inv: Vector3<f64>,
+    payload: Option<PayloadBody>,
+}
+
+/// A validated payload with I_c⁻¹ precomputed.
+#[derive(Debug, Clone, PartialEq)]
+struct PayloadBody {
+    payload: Payload,
+    inertia_inv: Matrix3<f64>,
+}
+
+/// [v]ₓ, the cross-product matrix: [v]ₓ u = v × u.
+fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
 fn vec6(s: &[f64]) -> Vector6<f64> {
@@ -80,7 +108,32 @@ impl StewartPlatform {
             force_limit,
             disturbance,
             inertia_inv,
+            payload: None,
         })
+    }
+
+    /// The same platform carrying `payload` (SPEC §9): the centre of mass at P + R c and the
+    /// full inertia I_c about it, which replaces the principal moments of the parameters. The
+    /// general spatial-inertia terms are used from then on, even for c = 0.
+    pub fn with_payload(mut self, payload: Payload) -> Result<Self, DynamicsError> {
+        let payload = payload.validate()?;
+        let inertia_inv =
+            payload
+                .inertia
+                .try_inverse()
+                .ok_or(DynamicsError::InertiaNotPositiveDefinite {
+                    smallest_eigenvalue: 0.0,
+                })?;
+        self.payload = Some(PayloadBody {
+            payload,
+            inertia_inv,
+        });
+        Ok(self)
+    }
+
+    /// The payload, if one was given (otherwise the centre of mass is at P).
+    pub fn payload(&self) -> Option<&Payload> {
+        self.payload.as_ref().map(|b| &b.payload)
     }
 
     /// The SPEC §2 platform: paper geometry and parameters, |τᵢ| ≤ 100 N, no disturbance.
@@ -146,6 +199,18 @@ impl StewartPlatform {
         let jacobian = self.geometry.jacobian_from_legs(&legs, &eta);
         let e = trig.rate_map();
         let e_dot = trig.rate_map_dot(&eta_d);
+        if let Some(body) = &self.payload {
+            return Ok(Self::payload_terms(
+                body,
+                &self.params,
+                &r,
+                &e,
+                &e_dot,
+                &eta_d,
+                jacobian,
+                legs,
+            ));
+        }
         let inertia = self.inertia_frame_a(&r);
         let omega = e * eta_d;
         let m = self.params.mass;
@@ -164,6 +229,53 @@ impl StewartPlatform {
             jacobian,
             legs,
         })
+    }
+
+    /// The general spatial-inertia terms of a payload body (see the module documentation).
+    #[allow(clippy::too_many_arguments)]
+    fn payload_terms(
+        body: &PayloadBody,
+        params: &RigidBodyParams,
+        r: &Matrix3<f64>,
+        e: &Matrix3<f64>,
+        e_dot: &Matrix3<f64>,
+        eta_d: &Vector3<f64>,
+        jacobian: Matrix6<f64>,
+        legs: Legs,
+    ) -> DynamicsTerms {
+        let m = params.mass;
+        let arm = r * body.payload.com_offset;
+        let sk = skew(&arm);
+        let inertia_a = r * body.payload.inertia * r.transpose();
+        let inertia_p = inertia_a - sk * sk * m;
+        let omega = e * eta_d;
+        let mut mass = Matrix6::zeros();
+        mass.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(Matrix3::identity() * m));
+        let coupling = e.transpose() * sk * m;
+        mass.fixed_view_mut::<3, 3>(3, 0).copy_from(&coupling);
+        mass.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&coupling.transpose());
+        mass.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(e.transpose() * inertia_p * e));
+        let alpha_bias = e_dot * eta_d;
+        let centripetal = omega.cross(&omega.cross(&arm)) * m;
+        let force = centripetal - sk * alpha_bias * m;
+        let moment = e.transpose()
+            * (inertia_p * alpha_bias
+                + omega.cross(&(inertia_a * omega))
+                + arm.cross(&centripetal));
+        let coriolis = Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
+        let weight = m * params.gravity;
+        let g_moment = e.transpose() * arm.cross(&Vector3::z()) * weight;
+        let gravity = Vector6::new(0.0, 0.0, weight, g_moment.x, g_moment.y, g_moment.z);
+        DynamicsTerms {
+            mass,
+            coriolis,
+            gravity,
+            jacobian,
+            legs,
+        }
     }
 
     /// Generalised acceleration q̈ for applied (already saturated) leg forces τ and a wrench w_d.
@@ -191,6 +303,9 @@ impl StewartPlatform {
             force += f;
             moment += legs.arms[i].cross(&f);
         }
+        if let Some(body) = &self.payload {
+            return self.payload_acceleration(body, &trig, &r, &eta_d, &force, &moment);
+        }
         let m = self.params.mass;
         let p_dd = Vector3::new(force.x / m, force.y / m, force.z / m - self.params.gravity);
         let omega = trig.omega(&eta_d);
@@ -200,6 +315,36 @@ impl StewartPlatform {
         let omega_b_dot = (moment_b - omega_b.cross(&h_b)).component_mul(&self.inertia_inv);
         let omega_dot = r * omega_b_dot;
         let eta_dd = trig.rate_map_solve(&(omega_dot - trig.rate_map_dot(&eta_d) * eta_d))?;
+        Ok(Vector6::new(
+            p_dd.x, p_dd.y, p_dd.z, eta_dd.x, eta_dd.y, eta_dd.z,
+        ))
+    }
+
+    /// q̈ of a payload body under the external force and moment about P (legs and disturbance).
+    ///
+    /// Euler's law about the centre of mass, I_A α + ω × I_A ω = N_P − r × F (gravity has no
+    /// moment there), gives α; Newton's law m a_c = F − m g ẑ gives
+    /// v̇ = a_c − α × r − ω × (ω × r); then η̈ = E⁻¹(α − Ė η̇).
+    #[inline]
+    fn payload_acceleration(
+        &self,
+        body: &PayloadBody,
+        trig: &EulerTrig,
+        r: &Matrix3<f64>,
+        eta_d: &Vector3<f64>,
+        force: &Vector3<f64>,
+        moment: &Vector3<f64>,
+    ) -> Result<Vector6<f64>, DynamicsError> {
+        let m = self.params.mass;
+        let arm = r * body.payload.com_offset;
+        let omega = trig.omega(eta_d);
+        let omega_b = r.tr_mul(&omega);
+        let moment_b = r.tr_mul(&(moment - arm.cross(force)));
+        let h_b = body.payload.inertia * omega_b;
+        let alpha = r * (body.inertia_inv * (moment_b - omega_b.cross(&h_b)));
+        let a_c = Vector3::new(force.x / m, force.y / m, force.z / m - self.params.gravity);
+        let p_dd = a_c - alpha.cross(&arm) - omega.cross(&omega.cross(&arm));
+        let eta_dd = trig.rate_map_solve(&(alpha - trig.rate_map_dot(eta_d) * eta_d))?;
         Ok(Vector6::new(
             p_dd.x, p_dd.y, p_dd.z, eta_dd.x, eta_dd.y, eta_dd.z,
         ))
