@@ -324,3 +324,58 @@ fn long_offending_input_is_cut_in_the_message() {
     let e = stewart_runtime::ConfigError::new("a.b", "must be > 0, got -1");
     assert_eq!(e.to_string(), "a.b: must be > 0, got -1");
 }
+
+#[test]
+fn bad_payload_is_named() {
+    let with = |keys: &str| GOOD.replace("[plant]\n", &format!("[plant]\n{keys}\n"));
+    // Not symmetric.
+    let err = error_of(&with(
+        "inertia = [[0.003, 0.001, 0.0], [0.0, 0.003, 0.0], [0.0, 0.0, 0.005]]",
+    ));
+    assert_eq!(err.path, "plant.inertia", "{err}");
+    assert!(err.message.contains("symmetric"), "{err}");
+    // Symmetric with a positive diagonal, but indefinite (eigenvalue 0.003 − 0.004 < 0).
+    let err = error_of(&with(
+        "inertia = [[0.003, 0.004, 0.0], [0.004, 0.003, 0.0], [0.0, 0.0, 0.005]]",
+    ));
+    assert_eq!(err.path, "plant.inertia", "{err}");
+    assert!(err.message.contains("positive definite"), "{err}");
+    // A negative diagonal element of a full matrix is still about the matrix as a whole.
+    let err = error_of(&with(
+        "inertia = [[0.003, 0.0, 0.0], [0.0, -0.003, 0.0], [0.0, 0.0, 0.005]]",
+    ));
+    assert_eq!(err.path, "plant.inertia", "{err}");
+    let err = error_of(&with("com_offset = [0.0, nan, 0.0]"));
+    assert_eq!(err.path, "plant.com_offset[1]", "{err}");
+    let err = error_of(&with("com_offset = [0.0, 0.0, inf]"));
+    assert_eq!(err.path, "plant.com_offset[2]", "{err}");
+    // A malformed matrix names the key.
+    let err = error_of(&with("inertia = [[0.003, 0.0], [0.0, 0.003, 0.0]]"));
+    assert!(err.path.starts_with("plant"), "{err}");
+    assert!(err.to_string().contains("inertia"), "{err}");
+}
+
+#[test]
+fn payload_keys_build_the_payload_model() {
+    let model = |keys: &str| {
+        RunConfig::from_toml_str(
+            &GOOD.replace("[plant]\n", &format!("[plant]\n{keys}\n")),
+            Path::new("."),
+        )
+        .unwrap()
+        .components()
+        .unwrap()
+        .plant
+        .model
+    };
+    assert_eq!(model("").payload(), None);
+    assert_eq!(model("inertia = [0.003, 0.004, 0.005]").payload(), None);
+    let p = *model("com_offset = [0.0, 0.01, -0.02]").payload().unwrap();
+    assert_eq!(p.com_offset.as_slice(), &[0.0, 0.01, -0.02]);
+    assert_eq!(p.inertia.diagonal().as_slice(), &[0.0025, 0.0025, 0.005]);
+    let p = *model("inertia = [[0.003, 0.0001, 0.0], [0.0001, 0.003, 0.0], [0.0, 0.0, 0.005]]")
+        .payload()
+        .unwrap();
+    assert_eq!(p.com_offset.as_slice(), &[0.0, 0.0, 0.0]);
+    assert_eq!((p.inertia[(0, 1)], p.inertia[(1, 0)]), (0.0001, 0.0001));
+}
