@@ -98,7 +98,7 @@ impl Payload {
         }
         let inertia = (self.inertia + self.inertia.transpose()) * 0.5;
         let smallest = inertia.symmetric_eigenvalues().min();
-        if inertia.cholesky().is_none() || !(smallest > 0.0) {
+        if inertia.cholesky().is_none() || smallest.is_nan() || smallest <= 0.0 {
             return Err(DynamicsError::InertiaNotPositiveDefinite {
                 smallest_eigenvalue: smallest,
             });
