@@ -379,3 +379,24 @@ fn payload_keys_build_the_payload_model() {
     assert_eq!(p.com_offset.as_slice(), &[0.0, 0.0, 0.0]);
     assert_eq!((p.inertia[(0, 1)], p.inertia[(1, 0)]), (0.0001, 0.0001));
 }
+
+#[test]
+fn the_controllers_model_keeps_the_payload() {
+    let text = GOOD.replace(
+        "[plant]\n",
+        "[plant]\ncom_offset = [0.01, 0.0, -0.01]\ninertia = [[0.003, 0.0002, 0.0], [0.0002, 0.004, 0.0], [0.0, 0.0, 0.005]]\n",
+    );
+    let plant = RunConfig::from_toml_str(&text, Path::new("."))
+        .unwrap()
+        .components()
+        .unwrap()
+        .plant
+        .model;
+    let exact = stewart_smc::NominalModel::perturbed(&plant, 1.0, 1.0).unwrap();
+    assert_eq!(exact.platform().payload(), plant.payload());
+    let scaled = stewart_smc::NominalModel::perturbed(&plant, 1.1, 2.0).unwrap();
+    let p = scaled.platform().payload().unwrap();
+    assert_eq!(p.com_offset, plant.payload().unwrap().com_offset);
+    assert_eq!(p.inertia, plant.payload().unwrap().inertia * 2.0);
+    assert_eq!(scaled.platform().params().mass, plant.params().mass * 1.1);
+}

@@ -4,7 +4,7 @@ use crate::{
     ControlCommand, Controller, GainScheduler, PlatformState, ReachingLaw, Reference, SmcError,
 };
 use nalgebra::{Matrix6, Vector6};
-use stewart_dynamics::{DisturbanceSchedule, RigidBodyParams, StewartPlatform};
+use stewart_dynamics::{DisturbanceSchedule, Payload, RigidBodyParams, StewartPlatform};
 
 /// The controller's model of the plant: M̂, Ĉ, Ĝ and Ĵ.
 #[derive(Clone, Debug)]
@@ -51,6 +51,14 @@ impl NominalModel {
             plant.force_limit(),
             DisturbanceSchedule::default(),
         )?;
+        // A payload (centre-of-mass offset, full inertia) stays in the model, its inertia scaled.
+        let platform = match plant.payload() {
+            Some(p) => platform.with_payload(Payload {
+                com_offset: p.com_offset,
+                inertia: p.inertia * inertia_scale,
+            })?,
+            None => platform,
+        };
         Ok(Self::new(platform))
     }
 
