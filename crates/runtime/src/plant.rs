@@ -10,7 +10,10 @@ use stewart_kinematics::{Geometry, Matrix3, Vector3};
 /// `inertia`: principal moments `[Ixx, Iyy, Izz]` or a full symmetric positive-definite 3×3
 /// matrix `[[..], [..], [..]]` about the centre of mass, platform frame, kg·m² (SPEC §9).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+#[serde(
+    untagged,
+    expecting = "three principal moments [Ixx, Iyy, Izz] or a 3×3 matrix [[..], [..], [..]], kg·m²"
+)]
 pub enum InertiaConfig {
     /// Principal moments along the platform axes.
     Principal([f64; 3]),

@@ -353,6 +353,7 @@ fn bad_payload_is_named() {
     let err = error_of(&with("inertia = [[0.003, 0.0], [0.0, 0.003, 0.0]]"));
     assert!(err.path.starts_with("plant"), "{err}");
     assert!(err.to_string().contains("inertia"), "{err}");
+    assert!(err.message.contains("3×3 matrix"), "{err}");
 }
 
 #[test]
