@@ -28,6 +28,7 @@ mod integrator;
 mod params;
 mod plant;
 mod platform;
+pub mod regressor;
 #[cfg(feature = "proptest-support")]
 pub mod strategies;
 
