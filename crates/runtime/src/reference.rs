@@ -120,9 +120,222 @@ impl ReferenceConfig for Component<HoldReference> {
     }
 }
 
+/// Most sine components a multisine takes.
+pub const MAX_MULTISINE_FREQUENCIES: usize = 64;
+
+/// `type = "multisine"`: an excitation for identification (SPEC §11),
+/// q_c(t) = center_c + (amplitude_c/n) Σⱼ sin(2π fⱼ t + φ_cj),
+/// φ_cj = π j(j−1)/n + 2π c/6 (j = 1…n, c = 0…5 in channel order).
+///
+/// The Schroeder-like phases π j(j−1)/n keep the crest factor low; the channel shift 2π c/6
+/// decorrelates the six channels.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MultisineReference {
+    /// Centre pose [x, y, z, φ, θ, ψ], m and rad (6 values).
+    pub center: Vec<f64>,
+    /// Peak amplitude of each channel, m and rad (6 values, ≥ 0); the sum of n unit sines is
+    /// divided by n, so |q_c − center_c| ≤ amplitude_c.
+    pub amplitude: Vec<f64>,
+    /// Frequencies fⱼ, Hz (1 to 64 finite values > 0).
+    pub frequencies: Vec<f64>,
+}
+
+/// A validated multisine with its angular frequencies and phases precomputed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Multisine {
+    center: [f64; 6],
+    gain: [f64; 6],
+    omega: Vec<f64>,
+    phases: [Vec<f64>; 6],
+}
+
+impl MultisineReference {
+    /// Checks the sizes and values and precomputes ωⱼ = 2π fⱼ and φ_cj; errors name the key
+    /// (`center`, `amplitude[2]`, `frequencies`, ...) relative to `[reference]`.
+    pub fn validate(&self) -> Result<Multisine, ConfigError> {
+        let six = |key: &str, v: &[f64], nonneg: bool| -> Result<[f64; 6], ConfigError> {
+            if v.len() != 6 {
+                return Err(ConfigError::new(
+                    key,
+                    format!("needs 6 values (x, y, z, phi, theta, psi), got {}", v.len()),
+                ));
+            }
+            if let Some(i) = v
+                .iter()
+                .position(|x| !x.is_finite() || (nonneg && *x < 0.0))
+            {
+                let what = if nonneg { "finite and >= 0" } else { "finite" };
+                return Err(ConfigError::new(
+                    format!("{key}[{i}]"),
+                    format!("must be {what}, got {}", v[i]),
+                ));
+            }
+            let mut out = [0.0; 6];
+            out.copy_from_slice(v);
+            Ok(out)
+        };
+        let center = six("center", &self.center, false)?;
+        let amplitude = six("amplitude", &self.amplitude, true)?;
+        let n = self.frequencies.len();
+        if !(1..=MAX_MULTISINE_FREQUENCIES).contains(&n) {
+            return Err(ConfigError::new(
+                "frequencies",
+                format!("needs 1 to {MAX_MULTISINE_FREQUENCIES} frequencies (Hz), got {n}"),
+            ));
+        }
+        if let Some(j) = self
+            .frequencies
+            .iter()
+            .position(|f| !(f.is_finite() && *f > 0.0))
+        {
+            return Err(ConfigError::new(
+                format!("frequencies[{j}]"),
+                format!("must be finite and > 0 Hz, got {}", self.frequencies[j]),
+            ));
+        }
+        let nf = n as f64;
+        let phases = std::array::from_fn(|c| {
+            (1..=n)
+                .map(|j| {
+                    let j = j as f64;
+                    PI * j * (j - 1.0) / nf + 2.0 * PI * c as f64 / 6.0
+                })
+                .collect()
+        });
+        Ok(Multisine {
+            center,
+            gain: amplitude.map(|a| a / nf),
+            omega: self.frequencies.iter().map(|f| 2.0 * PI * f).collect(),
+            phases,
+        })
+    }
+}
+
+impl ReferenceTrajectory for Multisine {
+    fn sample(&self, t: f64) -> Reference {
+        let mut out = Reference::default();
+        for c in 0..6 {
+            let (mut q, mut qd, mut qdd) = (0.0, 0.0, 0.0);
+            for (w, phi) in self.omega.iter().zip(&self.phases[c]) {
+                let (s, co) = (w * t + phi).sin_cos();
+                q += s;
+                qd += w * co;
+                qdd -= w * w * s;
+            }
+            out.q[c] = self.center[c] + self.gain[c] * q;
+            out.qd[c] = self.gain[c] * qd;
+            out.qdd[c] = self.gain[c] * qdd;
+        }
+        out
+    }
+}
+
+#[typetag::serde(name = "multisine")]
+impl ReferenceConfig for Component<MultisineReference> {
+    fn build(&self) -> Result<Box<dyn ReferenceTrajectory>, ConfigError> {
+        Ok(Box::new(self.validate()?))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn multisine() -> MultisineReference {
+        MultisineReference {
+            center: vec![0.0, 0.0, 0.25, 0.0, 0.0, 0.0],
+            amplitude: vec![0.03, 0.03, 0.02, 0.2, 0.2, 0.3],
+            frequencies: vec![0.2, 0.45, 0.7, 1.1, 1.6],
+        }
+    }
+
+    /// The multisine's analytic derivatives match central finite differences.
+    #[test]
+    fn multisine_derivatives_match_finite_differences() {
+        let r = multisine().validate().unwrap();
+        let h = 1e-5;
+        for &t in &[0.0, 0.3, 1.7, 4.2, 9.9] {
+            let (m, p, c) = (r.sample(t - h), r.sample(t + h), r.sample(t));
+            let vd = (p.q - m.q) / (2.0 * h);
+            let ad = (p.qd - m.qd) / (2.0 * h);
+            assert!((vd - c.qd).amax() < 1e-8, "velocity at t={t}");
+            assert!((ad - c.qdd).amax() < 1e-7, "acceleration at t={t}");
+        }
+    }
+
+    /// The sample equals SPEC §11's formula evaluated term by term.
+    #[test]
+    fn multisine_follows_the_formula() {
+        let cfg = multisine();
+        let r = cfg.validate().unwrap();
+        let n = cfg.frequencies.len() as f64;
+        for &t in &[0.0, 0.77, 3.1] {
+            let s = r.sample(t);
+            for c in 0..6 {
+                let mut sum = 0.0;
+                for (idx, f) in cfg.frequencies.iter().enumerate() {
+                    let j = (idx + 1) as f64;
+                    let phase = std::f64::consts::PI * j * (j - 1.0) / n
+                        + 2.0 * std::f64::consts::PI * (c as f64) / 6.0;
+                    sum += (2.0 * std::f64::consts::PI * f * t + phase).sin();
+                }
+                let expected = cfg.center[c] + cfg.amplitude[c] / n * sum;
+                assert!((s.q[c] - expected).abs() < 1e-15, "t={t} c={c}");
+                assert!((s.q[c] - cfg.center[c]).abs() <= cfg.amplitude[c] + 1e-15);
+            }
+        }
+    }
+
+    /// Bad sizes and values name their key.
+    #[test]
+    fn multisine_validation_names_the_key() {
+        let check = |cfg: MultisineReference, key: &str| {
+            let err = cfg.validate().unwrap_err();
+            assert_eq!(err.path, key, "{err:?}");
+        };
+        check(
+            MultisineReference {
+                center: vec![0.0; 5],
+                ..multisine()
+            },
+            "center",
+        );
+        let mut a = multisine();
+        a.amplitude[3] = -0.1;
+        check(a, "amplitude[3]");
+        check(
+            MultisineReference {
+                frequencies: vec![],
+                ..multisine()
+            },
+            "frequencies",
+        );
+        check(
+            MultisineReference {
+                frequencies: vec![1.0; 65],
+                ..multisine()
+            },
+            "frequencies",
+        );
+        check(
+            MultisineReference {
+                frequencies: vec![1.0, f64::NAN],
+                ..multisine()
+            },
+            "frequencies[1]",
+        );
+        check(
+            MultisineReference {
+                frequencies: vec![0.0],
+                ..multisine()
+            },
+            "frequencies[0]",
+        );
+        let mut c = multisine();
+        c.center[2] = f64::INFINITY;
+        check(c, "center[2]");
+    }
 
     /// The analytic derivatives match central finite differences.
     #[test]
