@@ -1,0 +1,397 @@
+//! Dynamic identification: the payload body's 10 inertial parameters (and, optionally, the
+//! friction of each leg) by least squares on the Newton–Euler equations at P.
+//!
+//! Each control period [t_k, t_k+1) of a log gives six equations, in the wrench form of
+//! [`stewart_dynamics::regressor`] (frame A, force then moment about P):
+//!
+//! Y_W(q_m, q̇_m, q̈_m) π + Y_f(q_m, q̇_m) [b; f_c] = J₁(q_m)ᵀ f_m + w_d,k
+//!
+//! where the force f_m is the command `tau_k` held over the period (or, when the actuators have
+//! state, the mean (f_k + f_k+1)/2 of the logged `force_i`), q̈_m = (q̇_k+1 − q̇_k)/dt is the
+//! mean acceleration over the period, and (q_m, q̇_m) the state at its midpoint. Within a
+//! period the motion is smooth (the force is constant), so Δq̇/dt is the midpoint acceleration
+//! to second order in dt. For the true state the midpoint is the cubic Hermite interpolant of
+//! (q, q̇) at both ends, q_m = (q_k + q_k+1)/2 − dt (q̇_k+1 − q̇_k)/8,
+//! q̇_m = 3(q_k+1 − q_k)/(2 dt) − (q̇_k + q̇_k+1)/4 (fourth order); for estimates (noisy) it is
+//! the plain mean of both ends, which does not amplify noise.
+//!
+//! With `average` = n > 1, n consecutive periods are averaged into one equation (a boxcar
+//! filter and decimation applied to both sides alike, which keeps the equation exact and
+//! averages the noise of the differentiated velocity). With `weighted`, a first ordinary fit
+//! gives the residual spread σ̂_c of each of the six wrench components and the fit is repeated
+//! with every equation divided by its σ̂_c.
+
+use crate::data::LogData;
+use crate::errors::IdentifyError;
+use crate::lstsq::{LstsqAccumulator, LstsqSolution};
+use nalgebra::{SMatrix, Vector6};
+use stewart_dynamics::Payload;
+use stewart_dynamics::regressor::{
+    FRICTION_PARAMETER_NAMES, INERTIAL_PARAMETER_NAMES, INERTIAL_PARAMETERS, InertialParameters,
+    friction_regressor, legs_and_rates, wrench_regressor,
+};
+use stewart_kinematics::Geometry;
+
+/// Largest number of unknowns: 10 inertial + 12 friction.
+pub const MAX_PARAMETERS: usize = 22;
+
+/// Largest disagreement between a logged leg length and the config's geometry, m.
+pub const GEOMETRY_TOLERANCE: f64 = 1e-6;
+
+/// How to identify.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IdentifyOptions {
+    /// Also estimate b and f_c of every leg.
+    pub friction: bool,
+    /// The logged state is an estimate (noisy): midpoint by the plain mean.
+    pub estimated: bool,
+    /// Weighted least squares (each wrench component divided by its residual spread).
+    pub weighted: bool,
+    /// g, m/s² (from the config).
+    pub gravity: f64,
+    /// v_s of the smooth Coulomb term, m/s (from the config; 1e-3 by default).
+    pub velocity_scale: f64,
+    /// Periods averaged into one equation (≥ 1).
+    pub average: usize,
+    /// A direction of the column-scaled regressor whose singular value is below this fraction
+    /// of the largest is unidentifiable.
+    pub rank_tolerance: f64,
+}
+
+impl Default for IdentifyOptions {
+    fn default() -> Self {
+        Self {
+            friction: false,
+            estimated: false,
+            weighted: false,
+            gravity: 9.81,
+            velocity_scale: stewart_dynamics::DEFAULT_VELOCITY_SCALE,
+            average: 1,
+            rank_tolerance: 1e-4,
+        }
+    }
+}
+
+/// The result of an identification.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Identification {
+    /// Parameter names, in the order of `estimate`.
+    pub names: Vec<&'static str>,
+    /// π (and [b; f_c] with friction).
+    pub estimate: Vec<f64>,
+    /// Standard error of each estimate.
+    pub std_error: Vec<f64>,
+    /// Condition number of the column-scaled regressor.
+    pub condition_number: f64,
+    /// ‖Y θ − b‖ / ‖b‖ (of the weighted system with `weighted`).
+    pub relative_residual: f64,
+    /// RMS of the residual per equation (units of the equations; weighted with `weighted`).
+    pub residual_rms: f64,
+    /// Equations used.
+    pub equations: usize,
+    /// Control periods used.
+    pub periods: usize,
+    /// The weights 1/σ̂_c of the six wrench components, with `weighted`.
+    pub weights: Option<[f64; 6]>,
+    /// Mass and payload (c, I_c) of the estimate, or why it is not a physical body.
+    pub body: Result<(f64, Payload), String>,
+    /// Remarks a user should read (non-physical friction, ...).
+    pub warnings: Vec<String>,
+}
+
+impl Identification {
+    /// The estimated inertial parameters.
+    pub fn inertial(&self) -> InertialParameters {
+        let mut pi = [0.0; INERTIAL_PARAMETERS];
+        pi.copy_from_slice(&self.estimate[..INERTIAL_PARAMETERS]);
+        InertialParameters::from_vector(&pi)
+    }
+
+    /// (b, f_c) per leg, if friction was identified.
+    pub fn friction(&self) -> Option<([f64; 6], [f64; 6])> {
+        (self.estimate.len() == MAX_PARAMETERS).then(|| {
+            let e = &self.estimate[INERTIAL_PARAMETERS..];
+            (
+                std::array::from_fn(|i| e[i]),
+                std::array::from_fn(|i| e[6 + i]),
+            )
+        })
+    }
+}
+
+type Equations = (SMatrix<f64, 6, MAX_PARAMETERS>, Vector6<f64>);
+
+/// The six equations of period k of a log.
+fn period_equations(
+    log: &LogData,
+    k: usize,
+    geometry: &Geometry,
+    options: &IdentifyOptions,
+) -> Result<Equations, IdentifyError> {
+    let dt = log.t[k + 1] - log.t[k];
+    let (q0, q1, v0, v1) = (&log.q[k], &log.q[k + 1], &log.qd[k], &log.qd[k + 1]);
+    let (q, qd) = if options.estimated {
+        ((q0 + q1) * 0.5, (v0 + v1) * 0.5)
+    } else {
+        (
+            (q0 + q1) * 0.5 - (v1 - v0) * (dt / 8.0),
+            (q1 - q0) * (1.5 / dt) - (v0 + v1) * 0.25,
+        )
+    };
+    let qdd = (v1 - v0) / dt;
+    let force = if log.force_is_state {
+        (log.force[k] + log.force[k + 1]) * 0.5
+    } else {
+        log.force[k]
+    };
+    let (legs, rates) = legs_and_rates(geometry, &q, &qd).map_err(|e| IdentifyError::Pose {
+        file: log.name.clone(),
+        line: log.lines[k],
+        message: e.to_string(),
+    })?;
+    let mut a = SMatrix::<f64, 6, MAX_PARAMETERS>::zeros();
+    a.fixed_view_mut::<6, 10>(0, 0)
+        .copy_from(&wrench_regressor(&q, &qd, &qdd, options.gravity));
+    if options.friction {
+        a.fixed_view_mut::<6, 12>(0, 10)
+            .copy_from(&friction_regressor(&legs, &rates, options.velocity_scale));
+    }
+    let b = legs.j1().transpose() * force + log.wrench[k];
+    Ok((a, b))
+}
+
+/// Calls `sink` with every (averaged) equation block of the logs.
+fn for_each_equation(
+    logs: &[LogData],
+    geometry: &Geometry,
+    options: &IdentifyOptions,
+    mut sink: impl FnMut(&Equations),
+) -> Result<usize, IdentifyError> {
+    let n = options.average.max(1);
+    let mut periods = 0;
+    for log in logs {
+        let count = log.t.len().saturating_sub(1);
+        let mut sum: Equations = (SMatrix::zeros(), Vector6::zeros());
+        let mut in_sum = 0;
+        for k in 0..count {
+            let (a, b) = period_equations(log, k, geometry, options)?;
+            sum.0 += a;
+            sum.1 += b;
+            in_sum += 1;
+            periods += 1;
+            if in_sum == n {
+                let scale = 1.0 / n as f64;
+                sink(&(sum.0 * scale, sum.1 * scale));
+                sum = (SMatrix::zeros(), Vector6::zeros());
+                in_sum = 0;
+            }
+        }
+    }
+    Ok(periods)
+}
+
+/// Checks the logged leg lengths against the geometry at the logged true poses.
+fn check_geometry(log: &LogData, geometry: &Geometry) -> Result<(), IdentifyError> {
+    let Some((qs, ls)) = &log.true_legs else {
+        return Ok(());
+    };
+    let n = qs.len();
+    let step = (n / 50).max(1);
+    for k in (0..n).step_by(step).chain(n.checked_sub(1)) {
+        let pose_error = |message: String| IdentifyError::Pose {
+            file: log.name.clone(),
+            line: log.lines[k],
+            message,
+        };
+        let lengths = geometry
+            .leg_lengths(&qs[k])
+            .map_err(|e| pose_error(e.to_string()))?;
+        if let Some(i) = (0..6).find(|&i| (lengths[i] - ls[k][i]).abs() > GEOMETRY_TOLERANCE) {
+            return Err(pose_error(format!(
+                "leg {} is {} m in the log but {} m by the config's geometry: the config does \
+                 not describe the platform that wrote this log",
+                i + 1,
+                ls[k][i],
+                lengths[i]
+            )));
+        }
+    }
+    Ok(())
+}
+
+fn solve_pass(
+    logs: &[LogData],
+    geometry: &Geometry,
+    options: &IdentifyOptions,
+    p: usize,
+    weights: &[f64; 6],
+) -> Result<(LstsqSolution, usize), IdentifyError> {
+    let mut acc = LstsqAccumulator::new(p);
+    let periods = for_each_equation(logs, geometry, options, |(a, b)| {
+        for r in 0..6 {
+            let mut row = [0.0; MAX_PARAMETERS];
+            for (j, v) in row.iter_mut().take(p).enumerate() {
+                *v = a[(r, j)] * weights[r];
+            }
+            acc.push(&row[..p], b[r] * weights[r]);
+        }
+    })?;
+    let rows = acc.rows();
+    if rows <= p {
+        return Err(IdentifyError::TooFewRows {
+            rows,
+            parameters: p,
+            needed: p.div_ceil(6) * options.average.max(1) + 1,
+        });
+    }
+    let solution = acc
+        .solve(options.rank_tolerance)
+        .ok_or_else(|| IdentifyError::Solver("the SVD did not converge".into()))?;
+    Ok((solution, periods))
+}
+
+/// Identifies the parameters from the logs with the config's geometry.
+pub fn identify(
+    logs: &[LogData],
+    geometry: &Geometry,
+    options: &IdentifyOptions,
+) -> Result<Identification, IdentifyError> {
+    for log in logs {
+        check_geometry(log, geometry)?;
+    }
+    let p = if options.friction {
+        MAX_PARAMETERS
+    } else {
+        INERTIAL_PARAMETERS
+    };
+    let names: Vec<&'static str> = INERTIAL_PARAMETER_NAMES
+        .iter()
+        .chain(FRICTION_PARAMETER_NAMES.iter())
+        .take(p)
+        .copied()
+        .collect();
+    let (mut solution, mut periods) = solve_pass(logs, geometry, options, p, &[1.0; 6])?;
+    unidentifiable(&solution, &names, options.rank_tolerance)?;
+    let mut weights = None;
+    if options.weighted {
+        let w = component_weights(logs, geometry, options, &solution.x)?;
+        (solution, periods) = solve_pass(logs, geometry, options, p, &w)?;
+        weights = Some(w);
+    }
+    let mut estimate = solution.x.clone();
+    estimate.truncate(p);
+    let mut pi = [0.0; INERTIAL_PARAMETERS];
+    pi.copy_from_slice(&estimate[..INERTIAL_PARAMETERS]);
+    let body = InertialParameters::from_vector(&pi)
+        .to_body()
+        .map_err(|e| format!("the estimate is not a physical body: {e}"));
+    let mut warnings = Vec::new();
+    if options.friction {
+        for (j, v) in estimate[INERTIAL_PARAMETERS..].iter().enumerate() {
+            let se = solution.std_error[INERTIAL_PARAMETERS + j];
+            if *v < -3.0 * se {
+                warnings.push(format!(
+                    "{} = {v:.4e} is negative beyond 3 standard errors ({se:.1e}): friction cannot push",
+                    names[INERTIAL_PARAMETERS + j]
+                ));
+            }
+        }
+    }
+    Ok(Identification {
+        names,
+        std_error: solution.std_error.clone(),
+        condition_number: solution.condition_number(),
+        relative_residual: solution.residual_norm / solution.rhs_norm.max(f64::MIN_POSITIVE),
+        residual_rms: solution.residual_norm / (solution.rows as f64).sqrt(),
+        equations: solution.rows,
+        periods,
+        weights,
+        body,
+        warnings,
+        estimate,
+    })
+}
+
+/// Fails with the parameters of every direction the data leave undetermined.
+fn unidentifiable(
+    solution: &LstsqSolution,
+    names: &[&'static str],
+    tolerance: f64,
+) -> Result<(), IdentifyError> {
+    let smax = solution.singular_values.first().copied().unwrap_or(0.0);
+    let mut directions = Vec::new();
+    let mut involved: Vec<String> = Vec::new();
+    for (k, s) in solution.singular_values.iter().enumerate() {
+        let ratio = if smax > 0.0 { s / smax } else { 0.0 };
+        if ratio > tolerance {
+            continue;
+        }
+        let v = &solution.directions[k];
+        let mut weights: Vec<(String, f64)> = v
+            .iter()
+            .enumerate()
+            .filter(|(_, w)| w.abs() >= 0.1)
+            .map(|(j, w)| (names[j].to_string(), *w))
+            .collect();
+        weights.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+        for (n, _) in &weights {
+            if !involved.contains(n) {
+                involved.push(n.clone());
+            }
+        }
+        directions.push((ratio, weights));
+    }
+    if directions.is_empty() {
+        return Ok(());
+    }
+    involved.sort_by_key(|n| names.iter().position(|m| m == n));
+    Err(IdentifyError::Unidentifiable {
+        names: involved,
+        directions,
+    })
+}
+
+/// 1/σ̂_c for each wrench component c from the residuals of the estimate x.
+fn component_weights(
+    logs: &[LogData],
+    geometry: &Geometry,
+    options: &IdentifyOptions,
+    x: &[f64],
+) -> Result<[f64; 6], IdentifyError> {
+    let mut sum = [0.0; 6];
+    let mut count = 0usize;
+    for_each_equation(logs, geometry, options, |(a, b)| {
+        for (r, s) in sum.iter_mut().enumerate() {
+            let pred: f64 = x.iter().enumerate().map(|(j, v)| a[(r, j)] * v).sum();
+            *s += (pred - b[r]).powi(2);
+        }
+        count += 1;
+    })?;
+    let rms: Vec<f64> = sum.iter().map(|s| (s / count as f64).sqrt()).collect();
+    let floor = rms.iter().cloned().fold(0.0, f64::max) * 1e-12;
+    Ok(std::array::from_fn(|c| {
+        1.0 / rms[c].max(floor).max(f64::MIN_POSITIVE)
+    }))
+}
+
+/// The relative residual ‖Y θ − b‖/‖b‖ of an estimate on other logs (a validation set).
+pub fn validation_residual(
+    logs: &[LogData],
+    geometry: &Geometry,
+    options: &IdentifyOptions,
+    estimate: &[f64],
+) -> Result<f64, IdentifyError> {
+    let (mut rss, mut norm) = (0.0, 0.0);
+    for_each_equation(logs, geometry, options, |(a, b)| {
+        for r in 0..6 {
+            let pred: f64 = estimate
+                .iter()
+                .enumerate()
+                .map(|(j, v)| a[(r, j)] * v)
+                .sum();
+            rss += (pred - b[r]).powi(2);
+            norm += b[r] * b[r];
+        }
+    })?;
+    Ok((rss / norm.max(f64::MIN_POSITIVE)).sqrt())
+}

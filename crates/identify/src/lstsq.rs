@@ -1,0 +1,324 @@
+//! Linear least squares of a tall system streamed in blocks of rows, with faer.
+//!
+//! The augmented matrix [A | b] is reduced block by block: each block of rows is stacked
+//! under the current triangular factor and factored again (Householder QR), so memory stays
+//! bounded by one block however long the data. The final factor R = [[R₁₁, z], [0, ρ]] gives
+//! the solution R₁₁ x = z, the residual norm ρ = ‖A x − b‖, and, through the singular value
+//! decomposition of R₁₁ D⁻¹ (D the column norms of A, which are those of R₁₁), the singular
+//! values of the column-scaled regressor: its condition number and its null space. Every
+//! factorisation runs sequentially (`Par::Seq`), so results do not depend on the thread count.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::qr::no_pivoting::factor as qr;
+use faer::linalg::svd;
+use faer::{Mat, MatRef, Par};
+
+/// Rows of data taken per block.
+pub const BLOCK_ROWS: usize = 8192;
+
+/// Streams blocks of rows of [A | b] into a triangular factor.
+#[derive(Debug, Clone)]
+pub struct LstsqAccumulator {
+    columns: usize,
+    /// The current factor on top ((columns + 1) rows once any data came), then the block.
+    work: Mat<f64>,
+    filled: usize,
+    has_factor: bool,
+    rows: usize,
+}
+
+/// The solution of a least-squares problem and its statistics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LstsqSolution {
+    /// x minimising ‖A x − b‖ (with the null space of the scaled regressor removed).
+    pub x: Vec<f64>,
+    /// Standard errors √diag(σ̂² (AᵀA)⁻¹), σ̂² = ρ²/(rows − columns); ∞ along a null direction.
+    pub std_error: Vec<f64>,
+    /// Singular values of the column-scaled regressor A D⁻¹, largest first.
+    pub singular_values: Vec<f64>,
+    /// Right singular vectors of A D⁻¹ (columns, same order as the singular values), in the
+    /// scaled coordinates D x.
+    pub directions: Vec<Vec<f64>>,
+    /// ρ = ‖A x − b‖.
+    pub residual_norm: f64,
+    /// ‖b‖.
+    pub rhs_norm: f64,
+    /// Number of rows of A.
+    pub rows: usize,
+}
+
+impl LstsqSolution {
+    /// Condition number of the column-scaled regressor, σ_max/σ_min (∞ if rank deficient).
+    pub fn condition_number(&self) -> f64 {
+        let max = self.singular_values.first().copied().unwrap_or(0.0);
+        let min = self.singular_values.last().copied().unwrap_or(0.0);
+        if min > 0.0 { max / min } else { f64::INFINITY }
+    }
+}
+
+impl LstsqAccumulator {
+    /// An empty problem with `columns` unknowns.
+    pub fn new(columns: usize) -> Self {
+        Self {
+            columns,
+            work: Mat::zeros(BLOCK_ROWS + columns + 1, columns + 1),
+            filled: 0,
+            has_factor: false,
+            rows: 0,
+        }
+    }
+
+    /// Number of unknowns.
+    pub fn columns(&self) -> usize {
+        self.columns
+    }
+
+    /// Rows taken so far.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    fn top(&self) -> usize {
+        if self.has_factor { self.columns + 1 } else { 0 }
+    }
+
+    /// Appends one row a (length `columns`) with right-hand side b.
+    pub fn push(&mut self, a: &[f64], b: f64) {
+        debug_assert_eq!(a.len(), self.columns);
+        if self.filled == BLOCK_ROWS {
+            self.reduce();
+        }
+        let row = self.top() + self.filled;
+        for (j, v) in a.iter().enumerate() {
+            self.work[(row, j)] = *v;
+        }
+        self.work[(row, self.columns)] = b;
+        self.filled += 1;
+        self.rows += 1;
+    }
+
+    /// Factors the stacked [R; block] and keeps R on top.
+    fn reduce(&mut self) {
+        let n = self.columns + 1;
+        let m = self.top() + self.filled;
+        if m == 0 {
+            return;
+        }
+        let mut a = self.work.as_mut().subrows_mut(0, m);
+        let size = m.min(n);
+        let block = qr::recommended_block_size::<f64>(m, n);
+        let mut coeff = Mat::<f64>::zeros(block, size);
+        let mut buf = MemBuffer::new(qr::qr_in_place_scratch::<f64>(
+            m,
+            n,
+            block,
+            Par::Seq,
+            Default::default(),
+        ));
+        let copy = a.to_owned();
+        let info = qr::qr_in_place(
+            a.as_mut(),
+            coeff.as_mut(),
+            Par::Seq,
+            MemStack::new(&mut buf),
+            Default::default(),
+        );
+        if info.rank < size {
+            // faer drops (numerically) dependent columns and returns an echelon factor; an
+            // exactly dependent column is legitimate here (it is reported as a null direction),
+            // so this block is factored again keeping one row per column.
+            a.copy_from(&copy);
+            householder_aligned(a.as_mut());
+        }
+        // Keep the upper triangle (zero what the Householder vectors left below it).
+        for j in 0..n {
+            for i in (j + 1)..m {
+                a[(i, j)] = 0.0;
+            }
+        }
+        for i in m..n {
+            for j in 0..n {
+                self.work[(i, j)] = 0.0;
+            }
+        }
+        self.has_factor = true;
+        self.filled = 0;
+    }
+
+    /// Solves the problem; `None` if it has fewer rows than unknowns or the SVD fails.
+    ///
+    /// Directions whose scaled singular value is below `rank_tolerance`·σ_max are left out
+    /// of the solution (minimum-norm in scaled coordinates) and get an infinite standard error.
+    pub fn solve(mut self, rank_tolerance: f64) -> Option<LstsqSolution> {
+        let p = self.columns;
+        if self.rows <= p {
+            return None;
+        }
+        self.reduce();
+        let r = self.work.as_ref().submatrix(0, 0, p + 1, p + 1);
+        let norms: Vec<f64> = (0..p)
+            .map(|j| (0..p).map(|i| r[(i, j)].powi(2)).sum::<f64>().sqrt())
+            .collect();
+        let scale: Vec<f64> = norms
+            .iter()
+            .map(|n| if *n > 0.0 { *n } else { 1.0 })
+            .collect();
+        let scaled = Mat::from_fn(p, p, |i, j| r[(i, j)] / scale[j]);
+        let (s, u, v) = svd_of(scaled.as_ref())?;
+        let z: Vec<f64> = (0..p).map(|i| r[(i, p)]).collect();
+        let rho = r[(p, p)].abs();
+        let rhs_norm = (z.iter().map(|v| v * v).sum::<f64>() + rho * rho).sqrt();
+        let smax = s.first().copied().unwrap_or(0.0);
+        let keep: Vec<bool> = s.iter().map(|v| *v > rank_tolerance * smax).collect();
+        let dof = (self.rows - p) as f64;
+        let sigma2 = rho * rho / dof;
+        let mut x = vec![0.0; p];
+        let mut var = vec![0.0; p];
+        for k in 0..p {
+            if !keep[k] {
+                for (j, vr) in var.iter_mut().enumerate() {
+                    if v[(j, k)].abs() > 1e-8 {
+                        *vr = f64::INFINITY;
+                    }
+                }
+                continue;
+            }
+            let coef = (0..p).map(|i| u[(i, k)] * z[i]).sum::<f64>() / s[k];
+            for j in 0..p {
+                x[j] += v[(j, k)] * coef;
+                var[j] += (v[(j, k)] / s[k]).powi(2);
+            }
+        }
+        let x = x.iter().zip(&scale).map(|(x, d)| x / d).collect();
+        let std_error = var
+            .iter()
+            .zip(&scale)
+            .map(|(v, d)| (sigma2 * v).sqrt() / d)
+            .collect();
+        let directions = (0..p)
+            .map(|k| (0..p).map(|j| v[(j, k)]).collect())
+            .collect();
+        Some(LstsqSolution {
+            x,
+            std_error,
+            singular_values: s,
+            directions,
+            residual_norm: rho,
+            rhs_norm,
+            rows: self.rows,
+        })
+    }
+}
+
+/// Householder QR in place that keeps row j as the pivot row of column j even where the
+/// column has nothing left below the diagonal (then no reflection is applied).
+fn householder_aligned(mut a: faer::MatMut<'_, f64>) {
+    let (m, n) = (a.nrows(), a.ncols());
+    for j in 0..n.min(m) {
+        let norm = (j..m).map(|i| a[(i, j)].powi(2)).sum::<f64>().sqrt();
+        let below = (j + 1..m).map(|i| a[(i, j)].powi(2)).sum::<f64>();
+        if norm == 0.0 || below == 0.0 {
+            continue;
+        }
+        let alpha = if a[(j, j)] > 0.0 { -norm } else { norm };
+        let mut v: Vec<f64> = (j..m).map(|i| a[(i, j)]).collect();
+        v[0] -= alpha;
+        let vnorm2: f64 = v.iter().map(|x| x * x).sum();
+        for c in j..n {
+            let dot: f64 = v.iter().enumerate().map(|(k, vk)| vk * a[(j + k, c)]).sum();
+            let f = 2.0 * dot / vnorm2;
+            for (k, vk) in v.iter().enumerate() {
+                a[(j + k, c)] -= f * vk;
+            }
+        }
+    }
+}
+
+/// Singular values (nonincreasing), U and V of a small square matrix, sequentially.
+fn svd_of(a: MatRef<'_, f64>) -> Option<(Vec<f64>, Mat<f64>, Mat<f64>)> {
+    let n = a.nrows();
+    let mut s = faer::diag::Diag::<f64>::zeros(n);
+    let mut u = Mat::<f64>::zeros(n, n);
+    let mut v = Mat::<f64>::zeros(n, n);
+    let mut buf = MemBuffer::new(svd::svd_scratch::<f64>(
+        n,
+        n,
+        svd::ComputeSvdVectors::Full,
+        svd::ComputeSvdVectors::Full,
+        Par::Seq,
+        Default::default(),
+    ));
+    svd::svd(
+        a,
+        s.as_mut(),
+        Some(u.as_mut()),
+        Some(v.as_mut()),
+        Par::Seq,
+        MemStack::new(&mut buf),
+        Default::default(),
+    )
+    .ok()?;
+    let values = (0..n).map(|i| s[i]).collect();
+    Some((values, u, v))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A problem spread over several blocks matches the normal equations solved directly.
+    #[test]
+    fn streamed_solution_matches_the_normal_equations() {
+        let p = 4;
+        let mut acc = LstsqAccumulator::new(p);
+        let mut ata = nalgebra::DMatrix::<f64>::zeros(p, p);
+        let mut atb = nalgebra::DVector::<f64>::zeros(p);
+        let truth = [1.5, -2.0, 0.25, 3.0];
+        let rows = 2 * BLOCK_ROWS + 123;
+        let mut rss = 0.0;
+        let mut predicted = Vec::new();
+        for k in 0..rows {
+            let t = k as f64 * 1e-3;
+            let a = [1.0, t.sin(), (3.0 * t).cos(), t * t];
+            let noise = ((k * 7919) % 1000) as f64 / 1000.0 - 0.5;
+            let b = a.iter().zip(&truth).map(|(a, x)| a * x).sum::<f64>() + 1e-3 * noise;
+            acc.push(&a, b);
+            let av = nalgebra::DVector::from_row_slice(&a);
+            ata += &av * av.transpose();
+            atb += &av * b;
+            predicted.push((a, b));
+        }
+        let sol = acc.solve(1e-12).unwrap();
+        let x = ata.clone().lu().solve(&atb).unwrap();
+        for j in 0..p {
+            assert!((sol.x[j] - x[j]).abs() < 1e-9 * x[j].abs().max(1.0), "{j}");
+        }
+        for (a, b) in predicted {
+            let r = a.iter().zip(&sol.x).map(|(a, x)| a * x).sum::<f64>() - b;
+            rss += r * r;
+        }
+        assert!((sol.residual_norm - rss.sqrt()).abs() < 1e-9 * rss.sqrt());
+        let cov = ata.try_inverse().unwrap() * (rss / (rows - p) as f64);
+        for j in 0..p {
+            let se = cov[(j, j)].sqrt();
+            assert!((sol.std_error[j] - se).abs() < 1e-6 * se, "{j}");
+        }
+    }
+
+    /// A column that is a combination of others shows as a null direction.
+    #[test]
+    fn dependent_columns_have_a_null_direction() {
+        let mut acc = LstsqAccumulator::new(3);
+        for k in 0..100 {
+            let t = k as f64 * 0.1;
+            acc.push(&[t.sin(), t.cos(), 2.0 * t.sin()], t);
+        }
+        let sol = acc.solve(1e-9).unwrap();
+        assert!(sol.condition_number() > 1e12);
+        let null = &sol.directions[2];
+        assert!(null[1].abs() < 1e-8);
+        assert!((null[0].abs() - null[2].abs()).abs() < 1e-8);
+        assert!(sol.std_error[0].is_infinite() && sol.std_error[2].is_infinite());
+        assert!(sol.std_error[1].is_finite());
+    }
+}

@@ -1,0 +1,88 @@
+//! The files identification and calibration write: `[nominal]` (what
+//! `[controller.nominal] from = "model.toml"` reads) with a `[report]`, and `[plant]`
+//! geometry keys (`base_anchors`, `platform_anchors`, `leg_offsets`).
+
+use crate::calibration::Calibration;
+use crate::dynamic::Identification;
+use std::fmt::Write as _;
+
+fn list(values: &[f64]) -> String {
+    let items: Vec<String> = values.iter().map(|v| format!("{v:?}")).collect();
+    format!("[{}]", items.join(", "))
+}
+
+fn rows3(rows: &[[f64; 3]]) -> String {
+    let items: Vec<String> = rows.iter().map(|r| list(r)).collect();
+    format!("[{}]", items.join(", "))
+}
+
+/// `model.toml` of an identification: `[nominal]` with `mass`, `com_offset`, `inertia` (3×3
+/// about the centre of mass) and, with friction, `friction = { viscous, coulomb }` per leg;
+/// `[report]` with the parameters, their estimates and standard errors, the condition number
+/// and the residual. Fails if the estimate is not a physical body.
+pub fn model_toml(id: &Identification, sources: &[String]) -> Result<String, String> {
+    let (mass, payload) = id.body.clone()?;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "# Identified by `stewart identify` from {}",
+        sources.join(", ")
+    );
+    let _ = writeln!(out, "[nominal]");
+    let _ = writeln!(out, "mass = {mass:?}");
+    let c = payload.com_offset;
+    let _ = writeln!(out, "com_offset = {}", list(&[c.x, c.y, c.z]));
+    let i = payload.inertia;
+    let rows: Vec<[f64; 3]> = (0..3).map(|r| [i[(r, 0)], i[(r, 1)], i[(r, 2)]]).collect();
+    let _ = writeln!(out, "inertia = {}", rows3(&rows));
+    if let Some((b, fc)) = id.friction() {
+        let _ = writeln!(
+            out,
+            "friction = {{ viscous = {}, coulomb = {} }}",
+            list(&b),
+            list(&fc)
+        );
+    }
+    let _ = writeln!(out, "\n[report]");
+    let names: Vec<String> = id.names.iter().map(|n| format!("{n:?}")).collect();
+    let _ = writeln!(out, "parameters = [{}]", names.join(", "));
+    let _ = writeln!(out, "estimate = {}", list(&id.estimate));
+    let _ = writeln!(out, "std_error = {}", list(&id.std_error));
+    let _ = writeln!(out, "condition_number = {:?}", id.condition_number);
+    let _ = writeln!(out, "relative_residual = {:?}", id.relative_residual);
+    let _ = writeln!(out, "residual_rms = {:?}", id.residual_rms);
+    let _ = writeln!(out, "equations = {}", id.equations);
+    Ok(out)
+}
+
+/// `geometry.toml` of a calibration: `[plant]` `base_anchors`, `platform_anchors` (6×3, m)
+/// and `leg_offsets` (6, m), and a `[report]` with standard errors and residuals.
+pub fn geometry_toml(cal: &Calibration, source: &str) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "# Calibrated by `stewart calibrate` from {source}");
+    let _ = writeln!(out, "[plant]");
+    let base: Vec<[f64; 3]> = cal.base_anchors.iter().map(|a| [a.x, a.y, a.z]).collect();
+    let platform: Vec<[f64; 3]> = cal
+        .platform_anchors
+        .iter()
+        .map(|b| [b.x, b.y, b.z])
+        .collect();
+    let _ = writeln!(out, "base_anchors = {}", rows3(&base));
+    let _ = writeln!(out, "platform_anchors = {}", rows3(&platform));
+    let _ = writeln!(out, "leg_offsets = {}", list(&cal.leg_offsets));
+    let _ = writeln!(out, "\n[report]");
+    let se = |range: std::ops::Range<usize>| -> Vec<[f64; 3]> {
+        cal.std_error
+            .iter()
+            .map(|s| [s[range.start], s[range.start + 1], s[range.start + 2]])
+            .collect()
+    };
+    let _ = writeln!(out, "base_anchors_std_error = {}", rows3(&se(0..3)));
+    let _ = writeln!(out, "platform_anchors_std_error = {}", rows3(&se(3..6)));
+    let offsets: Vec<f64> = cal.std_error.iter().map(|s| s[6]).collect();
+    let _ = writeln!(out, "leg_offsets_std_error = {}", list(&offsets));
+    let _ = writeln!(out, "rms_before = {:?}", cal.rms_before);
+    let _ = writeln!(out, "rms_after = {:?}", cal.rms_after);
+    let _ = writeln!(out, "poses = {}", cal.poses);
+    out
+}
