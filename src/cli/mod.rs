@@ -19,6 +19,7 @@
 
 pub mod animate;
 pub mod fis;
+pub mod identify;
 pub mod kinematics;
 pub mod process;
 pub mod sim;
@@ -61,6 +62,12 @@ enum Command {
     Controller(process::ControllerArgs),
     /// Start plant and controller processes, supervise them and summarise the run.
     Deploy(process::DeployArgs),
+    /// Identify the payload's inertial parameters (and leg friction) from trajectory logs.
+    Identify(identify::IdentifyArgs),
+    /// Calibrate the anchors and encoder offsets from tracker poses and leg lengths.
+    Calibrate(identify::CalibrateArgs),
+    /// Write synthetic calibration data measured on a perturbed geometry.
+    CalibrationData(identify::CalibrationDataArgs),
 }
 
 /// Runs the command line on the process's own arguments.
@@ -94,6 +101,9 @@ where
         Command::Plant(args) => process::run_plant(args),
         Command::Controller(args) => process::run_controller(args),
         Command::Deploy(args) => process::run_deploy(args),
+        Command::Identify(args) => identify::run_identify(args),
+        Command::Calibrate(args) => identify::run_calibrate(args),
+        Command::CalibrationData(args) => identify::run_calibration_data(args),
     };
     match result {
         Ok(code) => code,

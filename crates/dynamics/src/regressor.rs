@@ -224,3 +224,41 @@ pub fn legs_and_rates(
     let rates = geometry.jacobian_from_legs(&legs, &eta) * qd;
     Ok((legs, rates))
 }
+
+/// K with [L; H_P] = K(q, q̇) π: the linear momentum L = m v + ω × R h and the angular
+/// momentum about P, H_P = R I_P Rᵀ ω + R h × v, in frame A.
+///
+/// With [`momentum_bias_regressor`] N: Y_W π = d/dt(K π) + N π, the wrench at P written with
+/// the momentum's rate instead of the acceleration (F − m g ẑ = L̇ and
+/// N_P = Ḣ_P + v × L + g R h × ẑ), so that over a period the acceleration terms integrate
+/// exactly to the change of momentum.
+pub fn momentum_regressor(q: &Vector6<f64>, qd: &Vector6<f64>) -> InertialRegressor {
+    let mo = motion(q, qd, &Vector6::zeros());
+    let v = Vector3::new(qd[0], qd[1], qd[2]);
+    let w_b = mo.r.transpose() * mo.omega;
+    let mut k = InertialRegressor::zeros();
+    k.fixed_view_mut::<3, 1>(0, 0).copy_from(&v);
+    k.fixed_view_mut::<3, 3>(0, 1)
+        .copy_from(&(skew(&mo.omega) * mo.r));
+    k.fixed_view_mut::<3, 3>(3, 1)
+        .copy_from(&(-skew(&v) * mo.r));
+    k.fixed_view_mut::<3, 6>(3, 4)
+        .copy_from(&(mo.r * inertia_map(&w_b)));
+    k
+}
+
+/// N with Y_W π = d/dt(K π) + N π (see [`momentum_regressor`]): gravity m g ẑ on the force
+/// rows, v × (ω × R h) + g R h × ẑ on the moment rows.
+pub fn momentum_bias_regressor(
+    q: &Vector6<f64>,
+    qd: &Vector6<f64>,
+    gravity: f64,
+) -> InertialRegressor {
+    let mo = motion(q, qd, &Vector6::zeros());
+    let v = Vector3::new(qd[0], qd[1], qd[2]);
+    let mut n = InertialRegressor::zeros();
+    n[(2, 0)] = gravity;
+    let moment = (skew(&v) * skew(&mo.omega) - skew(&Vector3::z()) * gravity) * mo.r;
+    n.fixed_view_mut::<3, 3>(3, 1).copy_from(&moment);
+    n
+}

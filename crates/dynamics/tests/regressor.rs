@@ -182,3 +182,27 @@ fn non_physical_parameters_are_rejected() {
     v[4] = -0.01;
     assert!(InertialParameters::from_vector(&v).to_body().is_err());
 }
+
+/// The momentum form: d/dt(K π) along a motion (central differences) plus N π equals Y_W π.
+#[test]
+fn momentum_form_matches_the_wrench_regressor() {
+    use stewart_dynamics::regressor::{momentum_bias_regressor, momentum_regressor};
+    let payload = Payload {
+        com_offset: Vector3::new(0.01, -0.02, 0.03),
+        inertia: spd([0.3, 0.1, -0.2, 0.0, 0.4, 0.1, 0.2, -0.1, 0.5]),
+    };
+    let pi = nalgebra::SVector::<f64, 10>::from(
+        InertialParameters::from_body(1.7, &payload).to_vector(),
+    );
+    let q0 = vec6(&[0.01, -0.02, 0.26, 0.2, -0.15, 0.3]);
+    let v0 = vec6(&[0.05, -0.03, 0.02, 0.4, 0.3, -0.5]);
+    let a0 = vec6(&[0.5, 1.0, -0.7, 3.0, -2.0, 1.5]);
+    let state = |t: f64| (q0 + v0 * t + a0 * (t * t / 2.0), v0 + a0 * t);
+    let h = 1e-5;
+    let (qp, vp) = state(h);
+    let (qm, vm) = state(-h);
+    let dk = (momentum_regressor(&qp, &vp) - momentum_regressor(&qm, &vm)) / (2.0 * h);
+    let lhs = dk * pi + momentum_bias_regressor(&q0, &v0, 9.81) * pi;
+    let rhs = wrench_regressor(&q0, &v0, &a0, 9.81) * pi;
+    assert!((lhs - rhs).amax() < 1e-7 * rhs.amax(), "{lhs:?} vs {rhs:?}");
+}

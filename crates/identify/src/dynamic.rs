@@ -1,19 +1,25 @@
 //! Dynamic identification: the payload body's 10 inertial parameters (and, optionally, the
 //! friction of each leg) by least squares on the Newton–Euler equations at P.
 //!
-//! Each control period [t_k, t_k+1) of a log gives six equations, in the wrench form of
-//! [`stewart_dynamics::regressor`] (frame A, force then moment about P):
+//! Each control period [t_k, t_k+1) of a log gives six equations: the Newton–Euler equations
+//! at P in frame A (force, then moment about P), in their momentum form (see
+//! [`stewart_dynamics::regressor::momentum_regressor`]), Y_W π = d/dt(K π) + N π, averaged
+//! over the period:
 //!
-//! Y_W(q_m, q̇_m, q̈_m) π + Y_f(q_m, q̇_m) [b; f_c] = J₁(q_m)ᵀ f_m + w_d,k
+//! [(K_k+1 − K_k)/dt + S(N)] π + S(Y_f) [b; f_c] = S(J₁ᵀ f) + w_d,k
 //!
-//! where the force f_m is the command `tau_k` held over the period (or, when the actuators have
-//! state, the mean (f_k + f_k+1)/2 of the logged `force_i`), q̈_m = (q̇_k+1 − q̇_k)/dt is the
-//! mean acceleration over the period, and (q_m, q̇_m) the state at its midpoint. Within a
-//! period the motion is smooth (the force is constant), so Δq̇/dt is the midpoint acceleration
-//! to second order in dt. For the true state the midpoint is the cubic Hermite interpolant of
+//! The acceleration enters only through the velocity differentiated over the period: the
+//! momentum K(q, q̇) π is linear in the velocity, and its difference over the period divided
+//! by dt is exactly the period's mean of its rate, whatever the motion inside. The other
+//! terms have no acceleration and are averaged by Simpson's rule
+//! S(x) = (x_k + 4 x_m + x_k+1)/6 with the midpoint state (q_m, q̇_m); the force is the command
+//! `tau_k` held over the period (or, with actuator state, `force_i` at both ends and their
+//! mean at the midpoint). For the true state the midpoint is the cubic Hermite interpolant of
 //! (q, q̇) at both ends, q_m = (q_k + q_k+1)/2 − dt (q̇_k+1 − q̇_k)/8,
-//! q̇_m = 3(q_k+1 − q_k)/(2 dt) − (q̇_k + q̇_k+1)/4 (fourth order); for estimates (noisy) it is
-//! the plain mean of both ends, which does not amplify noise.
+//! q̇_m = 3(q_k+1 − q_k)/(2 dt) − (q̇_k + q̇_k+1)/4; for estimates (noisy) it is the plain mean
+//! of both ends, which does not amplify noise. Pairing the period's force with the midpoint
+//! state and Δq̇/dt would be second-order accurate; this form is fourth-order in dt for the
+//! terms Simpson averages and exact for the acceleration terms.
 //!
 //! With `average` = n > 1, n consecutive periods are averaged into one equation (a boxcar
 //! filter and decimation applied to both sides alike, which keeps the equation exact and
@@ -24,11 +30,12 @@
 use crate::data::LogData;
 use crate::errors::IdentifyError;
 use crate::lstsq::{LstsqAccumulator, LstsqSolution};
-use nalgebra::{SMatrix, Vector6};
+use nalgebra::{Matrix6, SMatrix, Vector6};
 use stewart_dynamics::Payload;
 use stewart_dynamics::regressor::{
-    FRICTION_PARAMETER_NAMES, INERTIAL_PARAMETER_NAMES, INERTIAL_PARAMETERS, InertialParameters,
-    friction_regressor, legs_and_rates, wrench_regressor,
+    FRICTION_PARAMETER_NAMES, FrictionRegressor, INERTIAL_PARAMETER_NAMES, INERTIAL_PARAMETERS,
+    InertialParameters, InertialRegressor, friction_regressor, legs_and_rates,
+    momentum_bias_regressor, momentum_regressor,
 };
 use stewart_kinematics::Geometry;
 
@@ -121,10 +128,39 @@ impl Identification {
 
 type Equations = (SMatrix<f64, 6, MAX_PARAMETERS>, Vector6<f64>);
 
-/// The six equations of period k of a log.
+/// The state-dependent terms at one instant: K (momentum), N (bias), J₁ and the friction
+/// columns.
+struct Point {
+    momentum: InertialRegressor,
+    bias: InertialRegressor,
+    j1t: Matrix6<f64>,
+    friction: FrictionRegressor,
+}
+
+fn point(
+    q: &Vector6<f64>,
+    qd: &Vector6<f64>,
+    geometry: &Geometry,
+    options: &IdentifyOptions,
+) -> Result<Point, String> {
+    let (legs, rates) = legs_and_rates(geometry, q, qd).map_err(|e| e.to_string())?;
+    Ok(Point {
+        momentum: momentum_regressor(q, qd),
+        bias: momentum_bias_regressor(q, qd, options.gravity),
+        j1t: legs.j1().transpose(),
+        friction: if options.friction {
+            friction_regressor(&legs, &rates, options.velocity_scale)
+        } else {
+            FrictionRegressor::zeros()
+        },
+    })
+}
+
+/// The six equations of period k of a log, given the points at both ends.
 fn period_equations(
     log: &LogData,
     k: usize,
+    ends: (&Point, &Point),
     geometry: &Geometry,
     options: &IdentifyOptions,
 ) -> Result<Equations, IdentifyError> {
@@ -138,26 +174,28 @@ fn period_equations(
             (q1 - q0) * (1.5 / dt) - (v0 + v1) * 0.25,
         )
     };
-    let qdd = (v1 - v0) / dt;
-    let force = if log.force_is_state {
-        (log.force[k] + log.force[k + 1]) * 0.5
-    } else {
-        log.force[k]
-    };
-    let (legs, rates) = legs_and_rates(geometry, &q, &qd).map_err(|e| IdentifyError::Pose {
+    let mid = point(&q, &qd, geometry, options).map_err(|message| IdentifyError::Pose {
         file: log.name.clone(),
         line: log.lines[k],
-        message: e.to_string(),
+        message,
     })?;
+    let (p0, p1) = ends;
+    let simpson = 1.0 / 6.0;
     let mut a = SMatrix::<f64, 6, MAX_PARAMETERS>::zeros();
-    a.fixed_view_mut::<6, 10>(0, 0)
-        .copy_from(&wrench_regressor(&q, &qd, &qdd, options.gravity));
+    a.fixed_view_mut::<6, 10>(0, 0).copy_from(
+        &((p1.momentum - p0.momentum) / dt + (p0.bias + mid.bias * 4.0 + p1.bias) * simpson),
+    );
     if options.friction {
         a.fixed_view_mut::<6, 12>(0, 10)
-            .copy_from(&friction_regressor(&legs, &rates, options.velocity_scale));
+            .copy_from(&((p0.friction + mid.friction * 4.0 + p1.friction) * simpson));
     }
-    let b = legs.j1().transpose() * force + log.wrench[k];
-    Ok((a, b))
+    let b = if log.force_is_state {
+        let (f0, f1) = (&log.force[k], &log.force[k + 1]);
+        (p0.j1t * f0 + mid.j1t * (f0 + f1) * 2.0 + p1.j1t * f1) * simpson
+    } else {
+        (p0.j1t + mid.j1t * 4.0 + p1.j1t) * log.force[k] * simpson
+    };
+    Ok((a, b + log.wrench[k]))
 }
 
 /// Calls `sink` with every (averaged) equation block of the logs.
@@ -170,11 +208,23 @@ fn for_each_equation(
     let n = options.average.max(1);
     let mut periods = 0;
     for log in logs {
-        let count = log.t.len().saturating_sub(1);
+        if log.t.len() < 2 {
+            continue;
+        }
+        let at = |k: usize| {
+            point(&log.q[k], &log.qd[k], geometry, options).map_err(|message| IdentifyError::Pose {
+                file: log.name.clone(),
+                line: log.lines[k],
+                message,
+            })
+        };
         let mut sum: Equations = (SMatrix::zeros(), Vector6::zeros());
         let mut in_sum = 0;
-        for k in 0..count {
-            let (a, b) = period_equations(log, k, geometry, options)?;
+        let mut start = at(0)?;
+        for k in 0..log.t.len() - 1 {
+            let end = at(k + 1)?;
+            let (a, b) = period_equations(log, k, (&start, &end), geometry, options)?;
+            start = end;
             sum.0 += a;
             sum.1 += b;
             in_sum += 1;

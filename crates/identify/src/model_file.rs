@@ -4,6 +4,7 @@
 
 use crate::calibration::Calibration;
 use crate::dynamic::Identification;
+use crate::synthetic::SyntheticTruth;
 use std::fmt::Write as _;
 
 fn list(values: &[f64]) -> String {
@@ -60,16 +61,12 @@ pub fn model_toml(id: &Identification, sources: &[String]) -> Result<String, Str
 pub fn geometry_toml(cal: &Calibration, source: &str) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "# Calibrated by `stewart calibrate` from {source}");
-    let _ = writeln!(out, "[plant]");
-    let base: Vec<[f64; 3]> = cal.base_anchors.iter().map(|a| [a.x, a.y, a.z]).collect();
-    let platform: Vec<[f64; 3]> = cal
-        .platform_anchors
-        .iter()
-        .map(|b| [b.x, b.y, b.z])
-        .collect();
-    let _ = writeln!(out, "base_anchors = {}", rows3(&base));
-    let _ = writeln!(out, "platform_anchors = {}", rows3(&platform));
-    let _ = writeln!(out, "leg_offsets = {}", list(&cal.leg_offsets));
+    plant_table(
+        &mut out,
+        &cal.base_anchors,
+        &cal.platform_anchors,
+        &cal.leg_offsets,
+    );
     let _ = writeln!(out, "\n[report]");
     let se = |range: std::ops::Range<usize>| -> Vec<[f64; 3]> {
         cal.std_error
@@ -84,5 +81,32 @@ pub fn geometry_toml(cal: &Calibration, source: &str) -> String {
     let _ = writeln!(out, "rms_before = {:?}", cal.rms_before);
     let _ = writeln!(out, "rms_after = {:?}", cal.rms_after);
     let _ = writeln!(out, "poses = {}", cal.poses);
+    out
+}
+
+fn plant_table(
+    out: &mut String,
+    base: &[nalgebra::Vector3<f64>; 6],
+    platform: &[nalgebra::Vector3<f64>; 6],
+    offsets: &[f64; 6],
+) {
+    let rows = |v: &[nalgebra::Vector3<f64>; 6]| -> Vec<[f64; 3]> {
+        v.iter().map(|a| [a.x, a.y, a.z]).collect()
+    };
+    let _ = writeln!(out, "[plant]");
+    let _ = writeln!(out, "base_anchors = {}", rows3(&rows(base)));
+    let _ = writeln!(out, "platform_anchors = {}", rows3(&rows(platform)));
+    let _ = writeln!(out, "leg_offsets = {}", list(offsets));
+}
+
+/// The `[plant]` geometry of synthetic data's hidden truth.
+pub fn truth_toml(truth: &SyntheticTruth) -> String {
+    let mut out = String::from("# The perturbed geometry behind `stewart calibration-data`\n");
+    plant_table(
+        &mut out,
+        truth.geometry.base_anchors(),
+        truth.geometry.platform_anchors(),
+        &truth.leg_offsets,
+    );
     out
 }

@@ -1,0 +1,268 @@
+//! `stewart identify`, `stewart calibrate` and `stewart calibration-data`: fitting the model to
+//! the machine (SPEC §11).
+
+use crate::cli::outln;
+use anyhow::{Context, bail};
+use clap::Args;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use stewart_identify::model_file::{geometry_toml, model_toml, truth_toml};
+use stewart_identify::synthetic::{SyntheticSpec, poses_csv, synthetic_poses};
+use stewart_identify::{IdentifyOptions, calibrate, identify, parse_log, parse_poses};
+use stewart_kinematics::Geometry;
+use stewart_runtime::config::RunConfig;
+use stewart_runtime::input::read_text;
+
+/// `stewart identify`.
+#[derive(Args)]
+pub struct IdentifyArgs {
+    /// Trajectory log(s) of an exciting run (repeatable).
+    #[arg(long = "log", required = true)]
+    logs: Vec<PathBuf>,
+    /// The run config whose geometry, gravity and friction velocity scale the logs used.
+    #[arg(long)]
+    config: PathBuf,
+    /// Where to write the identified model (`[nominal]` and `[report]`).
+    #[arg(long)]
+    out: PathBuf,
+    /// Also identify the viscous and Coulomb friction of every leg.
+    #[arg(long)]
+    friction: bool,
+    /// Use the controller's estimates (`qhat_`, `qdhat_`) instead of the true state.
+    #[arg(long)]
+    estimated: bool,
+    /// Weighted least squares: each wrench component divided by its residual spread.
+    #[arg(long)]
+    weighted: bool,
+    /// Control periods averaged into one equation (default 1; 10 with --estimated).
+    #[arg(long)]
+    average: Option<usize>,
+    /// Log(s) held out of the fit: their relative residual is printed (repeatable).
+    #[arg(long = "validate")]
+    validate: Vec<PathBuf>,
+    /// Singular-value ratio below which a direction counts as unidentifiable.
+    #[arg(long, default_value_t = 1e-4)]
+    rank_tolerance: f64,
+}
+
+/// `stewart calibrate`.
+#[derive(Args)]
+pub struct CalibrateArgs {
+    /// Poses and encoder lengths: columns x,y,z,phi,theta,psi,l1..l6.
+    #[arg(long)]
+    data: PathBuf,
+    /// The run config whose geometry is the starting point.
+    #[arg(long)]
+    config: PathBuf,
+    /// Where to write the calibrated `[plant]` geometry.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// `stewart calibration-data`: synthetic calibration data from a perturbed geometry.
+#[derive(Args)]
+pub struct CalibrationDataArgs {
+    /// The run config whose geometry is perturbed.
+    #[arg(long)]
+    config: PathBuf,
+    /// Where to write the poses (CSV: x,y,z,phi,theta,psi,l1..l6).
+    #[arg(long)]
+    out: PathBuf,
+    /// Where to write the hidden truth (`[plant]` anchors and offsets), for comparison.
+    #[arg(long)]
+    truth: Option<PathBuf>,
+    /// Number of poses.
+    #[arg(long, default_value_t = 200)]
+    poses: usize,
+    /// Standard deviation of every anchor coordinate's and offset's perturbation, m.
+    #[arg(long, default_value_t = 1e-3)]
+    perturbation: f64,
+    /// Standard deviation of the encoder noise, m.
+    #[arg(long, default_value_t = 1e-6)]
+    noise: f64,
+    /// Seed of the random stream.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+/// Most logs or poses accepted per command.
+const MAX_POSES: usize = 1_000_000;
+
+/// The plant's geometry and gravity, and the friction velocity scale, of a run config.
+fn plant_of(config: &Path) -> anyhow::Result<(Geometry, f64, f64)> {
+    let run = RunConfig::load(config).with_context(|| format!("{}", config.display()))?;
+    let parts = run
+        .components()
+        .with_context(|| format!("{}", config.display()))?;
+    let model = parts.plant.model;
+    let (table, _) = RunConfig::load_table(config, None)?;
+    let scale = table
+        .get("plant")
+        .and_then(|p| p.get("friction"))
+        .and_then(|f| f.get("velocity_scale"))
+        .and_then(|v| v.as_float())
+        .unwrap_or(stewart_dynamics::DEFAULT_VELOCITY_SCALE);
+    Ok((model.geometry().clone(), model.params().gravity, scale))
+}
+
+/// Runs `stewart identify`.
+pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
+    if !(args.rank_tolerance.is_finite() && args.rank_tolerance > 0.0 && args.rank_tolerance < 1.0)
+    {
+        bail!(
+            "--rank-tolerance must be in (0, 1), got {}",
+            args.rank_tolerance
+        );
+    }
+    let (geometry, gravity, velocity_scale) = plant_of(&args.config)?;
+    let average = args.average.unwrap_or(if args.estimated { 10 } else { 1 });
+    if average == 0 || average > 10_000 {
+        bail!("--average must be in 1..=10000, got {average}");
+    }
+    let options = IdentifyOptions {
+        friction: args.friction,
+        estimated: args.estimated,
+        weighted: args.weighted,
+        gravity,
+        velocity_scale,
+        average,
+        rank_tolerance: args.rank_tolerance,
+    };
+    let read = |paths: &[PathBuf]| -> anyhow::Result<Vec<_>> {
+        paths
+            .iter()
+            .map(|p| {
+                let text = read_text(p, "log")?;
+                Ok(parse_log(&text, &p.display().to_string(), args.estimated)?)
+            })
+            .collect()
+    };
+    let logs = read(&args.logs)?;
+    let id = identify(&logs, &geometry, &options)?;
+    outln!(
+        "{} equations from {} control periods of {} log(s){}",
+        id.equations,
+        id.periods,
+        logs.len(),
+        if args.weighted { ", weighted" } else { "" }
+    )?;
+    outln!("{:<8} {:>14} {:>12}", "param", "estimate", "std error")?;
+    for ((n, v), se) in id.names.iter().zip(&id.estimate).zip(&id.std_error) {
+        outln!("{n:<8} {v:>14.6e} {se:>12.2e}")?;
+    }
+    outln!(
+        "condition number (column-scaled regressor): {:.3e}",
+        id.condition_number
+    )?;
+    outln!(
+        "relative residual: {:.3e}, residual RMS: {:.3e}",
+        id.relative_residual,
+        id.residual_rms
+    )?;
+    if let Ok((m, body)) = &id.body {
+        let c = body.com_offset;
+        outln!(
+            "mass {m:.6} kg, com_offset [{:.6e}, {:.6e}, {:.6e}] m",
+            c.x,
+            c.y,
+            c.z
+        )?;
+    }
+    for w in &id.warnings {
+        eprintln!("warning: {w}");
+    }
+    if !args.validate.is_empty() {
+        let held_out = read(&args.validate)?;
+        let r = stewart_identify::dynamic::validation_residual(
+            &held_out,
+            &geometry,
+            &options,
+            &id.estimate,
+        )?;
+        outln!(
+            "validation relative residual ({} log(s) not fitted): {r:.3e}",
+            held_out.len()
+        )?;
+    }
+    let sources: Vec<String> = args.logs.iter().map(|p| p.display().to_string()).collect();
+    let text = model_toml(&id, &sources).map_err(anyhow::Error::msg)?;
+    std::fs::write(&args.out, text).with_context(|| format!("writing {}", args.out.display()))?;
+    outln!("wrote {}", args.out.display())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Runs `stewart calibrate`.
+pub fn run_calibrate(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
+    let (geometry, _, _) = plant_of(&args.config)?;
+    let text = read_text(&args.data, "pose")?;
+    let poses = parse_poses(&text, &args.data.display().to_string())?;
+    if poses.len() > MAX_POSES {
+        bail!("{}: more than {MAX_POSES} poses", args.data.display());
+    }
+    let cal = calibrate(&poses, &geometry, &[0.0; 6])?;
+    outln!(
+        "{} poses, 42 parameters (a_i, b_i, delta_i per leg)",
+        cal.poses
+    )?;
+    outln!(
+        "RMS residual before: {:.3e} m, after: {:.3e} m",
+        cal.rms_before,
+        cal.rms_after
+    )?;
+    outln!(
+        "{:<4} {:>28} {:>28} {:>22}",
+        "leg",
+        "a_i (frame A) ± se, mm",
+        "b_i (platform) ± se, mm",
+        "delta_i ± se, µm"
+    )?;
+    for i in 0..6 {
+        let (a, b, se) = (
+            cal.base_anchors[i],
+            cal.platform_anchors[i],
+            cal.std_error[i],
+        );
+        let fmt = |v: f64, s: f64| format!("{:.4}±{:.4}", v * 1e3, s * 1e3);
+        outln!(
+            "{:<4} {} {} {} | {} {} {} | {:.2}±{:.2}",
+            i + 1,
+            fmt(a.x, se[0]),
+            fmt(a.y, se[1]),
+            fmt(a.z, se[2]),
+            fmt(b.x, se[3]),
+            fmt(b.y, se[4]),
+            fmt(b.z, se[5]),
+            cal.leg_offsets[i] * 1e6,
+            se[6] * 1e6
+        )?;
+    }
+    let text = geometry_toml(&cal, &args.data.display().to_string());
+    std::fs::write(&args.out, text).with_context(|| format!("writing {}", args.out.display()))?;
+    outln!("wrote {}", args.out.display())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Runs `stewart calibration-data`.
+pub fn run_calibration_data(args: CalibrationDataArgs) -> anyhow::Result<ExitCode> {
+    if args.poses == 0 || args.poses > MAX_POSES {
+        bail!("--poses must be in 1..={MAX_POSES}, got {}", args.poses);
+    }
+    let (geometry, _, _) = plant_of(&args.config)?;
+    let spec = SyntheticSpec {
+        poses: args.poses,
+        perturbation: args.perturbation,
+        noise_std: args.noise,
+        seed: args.seed,
+        ..SyntheticSpec::default()
+    };
+    let (poses, truth) = synthetic_poses(&geometry, &spec).map_err(anyhow::Error::msg)?;
+    std::fs::write(&args.out, poses_csv(&poses))
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    outln!("wrote {} poses to {}", poses.len(), args.out.display())?;
+    if let Some(path) = &args.truth {
+        std::fs::write(path, truth_toml(&truth))
+            .with_context(|| format!("writing {}", path.display()))?;
+        outln!("wrote the truth to {}", path.display())?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
