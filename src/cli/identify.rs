@@ -41,7 +41,7 @@ pub struct IdentifyArgs {
     #[arg(long = "validate")]
     validate: Vec<PathBuf>,
     /// Singular-value ratio below which a direction counts as unidentifiable.
-    #[arg(long, default_value_t = 1e-4)]
+    #[arg(long, default_value_t = 1e-5)]
     rank_tolerance: f64,
 }
 
@@ -89,7 +89,7 @@ pub struct CalibrationDataArgs {
 const MAX_POSES: usize = 1_000_000;
 
 /// The plant's geometry and gravity, and the friction velocity scale, of a run config.
-fn plant_of(config: &Path) -> anyhow::Result<(Geometry, f64, f64)> {
+fn plant_of(config: &Path) -> anyhow::Result<(Geometry, f64, f64, f64)> {
     let run = RunConfig::load(config).with_context(|| format!("{}", config.display()))?;
     let parts = run
         .components()
@@ -102,7 +102,8 @@ fn plant_of(config: &Path) -> anyhow::Result<(Geometry, f64, f64)> {
         .and_then(|f| f.get("velocity_scale"))
         .and_then(|v| v.as_float())
         .unwrap_or(stewart_dynamics::DEFAULT_VELOCITY_SCALE);
-    Ok((model.geometry().clone(), model.params().gravity, scale))
+    let params = model.params();
+    Ok((model.geometry().clone(), params.gravity, scale, params.mass))
 }
 
 /// Runs `stewart identify`.
@@ -114,7 +115,7 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
             args.rank_tolerance
         );
     }
-    let (geometry, gravity, velocity_scale) = plant_of(&args.config)?;
+    let (geometry, gravity, velocity_scale, mass) = plant_of(&args.config)?;
     let average = args.average.unwrap_or(if args.estimated { 10 } else { 1 });
     if average == 0 || average > 10_000 {
         bail!("--average must be in 1..=10000, got {average}");
@@ -127,6 +128,7 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
         velocity_scale,
         average,
         rank_tolerance: args.rank_tolerance,
+        typical_mass: mass,
     };
     let read = |paths: &[PathBuf]| -> anyhow::Result<Vec<_>> {
         paths
@@ -151,7 +153,7 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
         outln!("{n:<8} {v:>14.6e} {se:>12.2e}")?;
     }
     outln!(
-        "condition number (column-scaled regressor): {:.3e}",
+        "condition number (regressor scaled by typical parameter magnitudes): {:.3e}",
         id.condition_number
     )?;
     outln!(
@@ -193,7 +195,7 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
 
 /// Runs `stewart calibrate`.
 pub fn run_calibrate(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
-    let (geometry, _, _) = plant_of(&args.config)?;
+    let (geometry, ..) = plant_of(&args.config)?;
     let text = read_text(&args.data, "pose")?;
     let poses = parse_poses(&text, &args.data.display().to_string())?;
     if poses.len() > MAX_POSES {
@@ -247,7 +249,7 @@ pub fn run_calibration_data(args: CalibrationDataArgs) -> anyhow::Result<ExitCod
     if args.poses == 0 || args.poses > MAX_POSES {
         bail!("--poses must be in 1..={MAX_POSES}, got {}", args.poses);
     }
-    let (geometry, _, _) = plant_of(&args.config)?;
+    let (geometry, ..) = plant_of(&args.config)?;
     let spec = SyntheticSpec {
         poses: args.poses,
         perturbation: args.perturbation,

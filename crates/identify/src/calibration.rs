@@ -147,7 +147,7 @@ fn damped_step(
             acc.push(&row, 0.0);
         }
     }
-    acc.solve(0.0)
+    acc.solve(0.0, None)
         .ok_or_else(|| CalibrationError::Solver("the SVD did not converge".into()))
 }
 

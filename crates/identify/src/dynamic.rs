@@ -60,9 +60,11 @@ pub struct IdentifyOptions {
     pub velocity_scale: f64,
     /// Periods averaged into one equation (≥ 1).
     pub average: usize,
-    /// A direction of the column-scaled regressor whose singular value is below this fraction
-    /// of the largest is unidentifiable.
+    /// A direction of the scaled regressor (parameters at their typical magnitudes) whose
+    /// singular value is below this fraction of the largest is unidentifiable.
     pub rank_tolerance: f64,
+    /// The typical mass m_s that scales the parameters (the config's mass), kg.
+    pub typical_mass: f64,
 }
 
 impl Default for IdentifyOptions {
@@ -74,7 +76,8 @@ impl Default for IdentifyOptions {
             gravity: 9.81,
             velocity_scale: stewart_dynamics::DEFAULT_VELOCITY_SCALE,
             average: 1,
-            rank_tolerance: 1e-4,
+            rank_tolerance: 1e-5,
+            typical_mass: 1.0,
         }
     }
 }
@@ -88,7 +91,7 @@ pub struct Identification {
     pub estimate: Vec<f64>,
     /// Standard error of each estimate.
     pub std_error: Vec<f64>,
-    /// Condition number of the column-scaled regressor.
+    /// Condition number of the scaled regressor (parameters at their typical magnitudes).
     pub condition_number: f64,
     /// ‖Y θ − b‖ / ‖b‖ (of the weighted system with `weighted`).
     pub relative_residual: f64,
@@ -294,10 +297,30 @@ fn solve_pass(
             needed: p.div_ceil(6) * options.average.max(1) + 1,
         });
     }
+    let scale = parameter_scale(geometry, options, p);
     let solution = acc
-        .solve(options.rank_tolerance)
+        .solve(options.rank_tolerance, Some(&scale))
         .ok_or_else(|| IdentifyError::Solver("the SVD did not converge".into()))?;
     Ok((solution, periods))
+}
+
+/// Typical magnitudes of the parameters: m_s, m_s r_s (first moments), m_s r_s² (inertia),
+/// and friction comparable to the weight, m_s g at 1 m/s (b) and m_s g (f_c); r_s is the
+/// platform radius (the largest platform anchor distance from P).
+fn parameter_scale(geometry: &Geometry, options: &IdentifyOptions, p: usize) -> Vec<f64> {
+    let m = options.typical_mass;
+    let r = geometry
+        .platform_anchors()
+        .iter()
+        .map(|b| b.norm())
+        .fold(0.0, f64::max)
+        .max(1e-3);
+    let weight = m * options.gravity.abs().max(1.0);
+    let mut d = vec![m, m * r, m * r, m * r];
+    d.extend([m * r * r; 6]);
+    d.extend([weight; 12]);
+    d.truncate(p);
+    d
 }
 
 /// Identifies the parameters from the logs with the config's geometry.

@@ -34,10 +34,10 @@ pub struct LstsqSolution {
     pub x: Vec<f64>,
     /// Standard errors √diag(σ̂² (AᵀA)⁻¹), σ̂² = ρ²/(rows − columns); ∞ along a null direction.
     pub std_error: Vec<f64>,
-    /// Singular values of the column-scaled regressor A D⁻¹, largest first.
+    /// Singular values of the column-scaled regressor, largest first.
     pub singular_values: Vec<f64>,
-    /// Right singular vectors of A D⁻¹ (columns, same order as the singular values), in the
-    /// scaled coordinates D x.
+    /// Right singular vectors of the scaled regressor (same order as the singular values), in
+    /// the scaled coordinates.
     pub directions: Vec<Vec<f64>>,
     /// ρ = ‖A x − b‖.
     pub residual_norm: f64,
@@ -149,20 +149,30 @@ impl LstsqAccumulator {
     ///
     /// Directions whose scaled singular value is below `rank_tolerance`·σ_max are left out
     /// of the solution (minimum-norm in scaled coordinates) and get an infinite standard error.
-    pub fn solve(mut self, rank_tolerance: f64) -> Option<LstsqSolution> {
+    ///
+    /// The regressor is scaled by columns before its singular values are taken: by
+    /// `parameter_scale` (A D with D = diag of typical parameter magnitudes, so that a singular
+    /// value says how much a direction moves the data at typical magnitudes) or, with `None`,
+    /// by the inverse column norms.
+    pub fn solve(
+        mut self,
+        rank_tolerance: f64,
+        parameter_scale: Option<&[f64]>,
+    ) -> Option<LstsqSolution> {
         let p = self.columns;
         if self.rows <= p {
             return None;
         }
         self.reduce();
         let r = self.work.as_ref().submatrix(0, 0, p + 1, p + 1);
-        let norms: Vec<f64> = (0..p)
-            .map(|j| (0..p).map(|i| r[(i, j)].powi(2)).sum::<f64>().sqrt())
-            .collect();
-        let scale: Vec<f64> = norms
-            .iter()
-            .map(|n| if *n > 0.0 { *n } else { 1.0 })
-            .collect();
+        // x = D y with y the solution of the scaled problem; stored as 1/d to share the code.
+        let scale: Vec<f64> = match parameter_scale {
+            Some(d) => d.iter().map(|d| 1.0 / d).collect(),
+            None => (0..p)
+                .map(|j| (0..p).map(|i| r[(i, j)].powi(2)).sum::<f64>().sqrt())
+                .map(|n| if n > 0.0 { n } else { 1.0 })
+                .collect(),
+        };
         let scaled = Mat::from_fn(p, p, |i, j| r[(i, j)] / scale[j]);
         let (s, u, v) = svd_of(scaled.as_ref())?;
         let z: Vec<f64> = (0..p).map(|i| r[(i, p)]).collect();
@@ -288,7 +298,7 @@ mod tests {
             atb += &av * b;
             predicted.push((a, b));
         }
-        let sol = acc.solve(1e-12).unwrap();
+        let sol = acc.solve(1e-12, None).unwrap();
         let x = ata.clone().lu().solve(&atb).unwrap();
         for j in 0..p {
             assert!((sol.x[j] - x[j]).abs() < 1e-9 * x[j].abs().max(1.0), "{j}");
@@ -313,7 +323,7 @@ mod tests {
             let t = k as f64 * 0.1;
             acc.push(&[t.sin(), t.cos(), 2.0 * t.sin()], t);
         }
-        let sol = acc.solve(1e-9).unwrap();
+        let sol = acc.solve(1e-9, None).unwrap();
         assert!(sol.condition_number() > 1e12);
         let null = &sol.directions[2];
         assert!(null[1].abs() < 1e-8);

@@ -1,0 +1,300 @@
+//! `stewart identify` end to end: simulate an excitation, identify the payload body from the
+//! log, and check the estimates against the config's true body (computed independently here
+//! through the parallel-axis theorem); unidentifiable excitations and bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn stewart() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_stewart"))
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn excite() -> PathBuf {
+    root().join("configs/identify/excite.toml")
+}
+
+fn run(args: &[&str]) -> Output {
+    stewart().args(args).output().unwrap()
+}
+
+fn ok(out: Output) -> String {
+    assert!(
+        out.status.success(),
+        "stdout: {}\nstderr: {}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn fails(out: Output) -> String {
+    assert!(
+        !out.status.success(),
+        "expected a failure, got: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+fn simulate(config: &Path, out: &Path, duration: &str) -> PathBuf {
+    ok(run(&[
+        "simulate",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--duration",
+        duration,
+    ]));
+    out.join("trajectory.csv")
+}
+
+fn identify(log: &Path, config: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "identify",
+        "--log",
+        log.to_str().unwrap(),
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
+/// The numbers of a `key = [..]` line (nested brackets flattened) of a TOML file we wrote.
+fn array(text: &str, key: &str) -> Vec<f64> {
+    let line = text
+        .lines()
+        .find(|l| l.starts_with(&format!("{key} = ")))
+        .unwrap_or_else(|| panic!("no `{key}` in\n{text}"));
+    line.split_once('=')
+        .unwrap()
+        .1
+        .replace(['[', ']'], " ")
+        .split(',')
+        .map(|s| s.trim().parse().unwrap())
+        .collect()
+}
+
+/// π of the excitation config's body: m, m c, I_P = I_c + m(|c|² I − c cᵀ).
+fn true_parameters() -> Vec<f64> {
+    let m = 1.8;
+    let c = [0.008, -0.005, 0.025];
+    let ic = [
+        [0.0062, 0.0003, -0.0002],
+        [0.0003, 0.0071, 0.0004],
+        [-0.0002, 0.0004, 0.0093],
+    ];
+    let c2 = c.iter().map(|x| x * x).sum::<f64>();
+    let ip = |i: usize, j: usize| ic[i][j] + m * (if i == j { c2 } else { 0.0 } - c[i] * c[j]);
+    vec![
+        m,
+        m * c[0],
+        m * c[1],
+        m * c[2],
+        ip(0, 0),
+        ip(0, 1),
+        ip(0, 2),
+        ip(1, 1),
+        ip(1, 2),
+        ip(2, 2),
+    ]
+}
+
+/// Noise-free data recovers all 10 parameters to 1e-6 relative, the `[nominal]` body to the
+/// config's, and the run is deterministic (same log, same model bytes).
+#[test]
+fn noise_free_excitation_recovers_the_body() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = simulate(&excite(), &dir.path().join("excite"), "8");
+    let model = dir.path().join("model.toml");
+    let stdout = ok(identify(&log, &excite(), &model, &[]));
+    assert!(stdout.contains("condition number"), "{stdout}");
+    let text = std::fs::read_to_string(&model).unwrap();
+    let estimate = array(&text, "estimate");
+    let se = array(&text, "std_error");
+    for (k, (e, t)) in estimate.iter().zip(true_parameters()).enumerate() {
+        assert!((e - t).abs() <= 1e-6 * t.abs(), "parameter {k}: {e} vs {t}");
+        assert!(
+            se[k] > 0.0 && se[k] < 1e-6 * t.abs().max(1e-3),
+            "se {k}: {}",
+            se[k]
+        );
+    }
+    assert!((array(&text, "mass")[0] - 1.8).abs() < 1e-9);
+    let com = array(&text, "com_offset");
+    for (a, b) in com.iter().zip([0.008, -0.005, 0.025]) {
+        assert!((a - b).abs() < 1e-9, "{com:?}");
+    }
+    let inertia = array(&text, "inertia");
+    let expected = [
+        0.0062, 0.0003, -0.0002, 0.0003, 0.0071, 0.0004, -0.0002, 0.0004, 0.0093,
+    ];
+    for (a, b) in inertia.iter().zip(expected) {
+        assert!((a - b).abs() < 1e-9, "{inertia:?}");
+    }
+    assert!(array(&text, "relative_residual")[0] < 1e-9);
+    // Weighted least squares agrees on exact data; a second run writes the same bytes.
+    let weighted = dir.path().join("weighted.toml");
+    ok(identify(&log, &excite(), &weighted, &["--weighted"]));
+    let w = array(&std::fs::read_to_string(&weighted).unwrap(), "estimate");
+    for (a, b) in w.iter().zip(&estimate) {
+        assert!((a - b).abs() <= 1e-7 * b.abs(), "{a} vs {b}");
+    }
+    let again = dir.path().join("again.toml");
+    ok(identify(&log, &excite(), &again, &[]));
+    assert_eq!(
+        std::fs::read(&again).unwrap(),
+        std::fs::read(&model).unwrap()
+    );
+}
+
+/// An excitation that only turns about z cannot separate the roll/pitch inertia entries: the
+/// command fails, names them, and writes no model.
+#[test]
+fn an_excitation_without_roll_and_pitch_names_the_unidentifiable_parameters() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(excite()).unwrap().replace(
+        "amplitude = [0.03, 0.03, 0.02, 0.25, 0.25, 0.3]",
+        "amplitude = [0.03, 0.03, 0.02, 0.0, 0.0, 0.3]",
+    );
+    assert!(text.contains("0.0, 0.0, 0.3]"));
+    let config = dir.path().join("yaw-only.toml");
+    std::fs::write(&config, text).unwrap();
+    let log = simulate(&config, &dir.path().join("run"), "4");
+    let model = dir.path().join("model.toml");
+    let err = fails(identify(&log, &config, &model, &[]));
+    assert!(err.contains("cannot identify"), "{err}");
+    for name in ["Ixx_P", "Ixy_P", "Iyy_P"] {
+        assert!(err.contains(name), "{name} missing from: {err}");
+    }
+    assert!(!err.contains("Izz_P,") && !err.contains("m*cz,"), "{err}");
+    assert!(!model.exists());
+}
+
+/// A log written by another geometry, a log without forces, NaN cells, missing columns and
+/// too short a log are errors that name the file (and line), never a panic.
+#[test]
+fn bad_logs_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = simulate(&excite(), &dir.path().join("run"), "0.2");
+    let model = dir.path().join("model.toml");
+    let text = std::fs::read_to_string(&log).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let write = |name: &str, body: String| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, body).unwrap();
+        p
+    };
+    // Another geometry: the logged legs disagree with the config's.
+    let other = dir.path().join("other.toml");
+    std::fs::write(
+        &other,
+        std::fs::read_to_string(excite()).unwrap().replace(
+            "type = \"stewart_platform\"",
+            "type = \"stewart_platform\"\nbase_radius = 0.21",
+        ),
+    )
+    .unwrap();
+    let err = fails(identify(&log, &other, &model, &[]));
+    assert!(err.contains("does not describe the platform"), "{err}");
+    assert!(err.contains(":2:"), "{err}");
+    // NaN in a row: file and line.
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let mut cells: Vec<String> = lines[5].split(',').map(String::from).collect();
+    cells[col("tau_3")] = "NaN".into();
+    lines[5] = cells.join(",");
+    let nan = write("nan.csv", lines.join("\n"));
+    let err = fails(identify(&nan, &excite(), &model, &[]));
+    assert!(err.contains("nan.csv:6: column `tau_3` is NaN"), "{err}");
+    // Non-numeric cell.
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let mut cells: Vec<String> = lines[3].split(',').map(String::from).collect();
+    cells[col("qd_z")] = "fast".into();
+    lines[3] = cells.join(",");
+    let word = write("word.csv", lines.join("\n"));
+    let err = fails(identify(&word, &excite(), &model, &[]));
+    assert!(
+        err.contains("word.csv:4: column `qd_z`: `fast` is not a number"),
+        "{err}"
+    );
+    // No forces: drop tau_i.
+    let keep: Vec<usize> = (0..header.len())
+        .filter(|&i| !header[i].starts_with("tau_") || header[i].starts_with("tau_cmd"))
+        .collect();
+    let project = |line: &str| {
+        let cells: Vec<&str> = line.split(',').collect();
+        keep.iter().map(|&i| cells[i]).collect::<Vec<_>>().join(",")
+    };
+    let no_forces = write(
+        "no-forces.csv",
+        text.lines().map(project).collect::<Vec<_>>().join("\n"),
+    );
+    let err = fails(identify(&no_forces, &excite(), &model, &[]));
+    assert!(
+        err.contains("no-forces.csv") && err.contains("tau_1"),
+        "{err}"
+    );
+    assert!(err.contains("no leg forces"), "{err}");
+    // --estimated on a log without estimates names the columns.
+    let err = fails(identify(&log, &excite(), &model, &["--estimated"]));
+    assert!(
+        err.contains("qhat_x") && err.contains("--estimated"),
+        "{err}"
+    );
+    // Fewer rows than parameters.
+    let short = write(
+        "short.csv",
+        text.lines().take(2).collect::<Vec<_>>().join("\n"),
+    );
+    let err = fails(identify(&short, &excite(), &model, &[]));
+    assert!(
+        err.contains("parameters") && err.contains("more rows"),
+        "{err}"
+    );
+    assert!(!model.exists());
+}
+
+/// A multisine with bad keys names the key path.
+#[test]
+fn multisine_errors_name_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    for (from, to, key) in [
+        (
+            "frequencies = [0.1, 0.23, 0.37, 0.53, 0.71, 0.97, 1.3, 1.7]",
+            "frequencies = []",
+            "reference.frequencies",
+        ),
+        (
+            "center = [0.0, 0.0, 0.25, 0.0, 0.0, 0.0]",
+            "center = [0.0, 0.25]",
+            "reference.center",
+        ),
+        (
+            "amplitude = [0.03, 0.03, 0.02, 0.25, 0.25, 0.3]",
+            "amplitude = [0.03, 0.03, 0.02, -0.25, 0.25, 0.3]",
+            "reference.amplitude[3]",
+        ),
+    ] {
+        let text = std::fs::read_to_string(excite()).unwrap().replace(from, to);
+        let config = dir.path().join("bad.toml");
+        std::fs::write(&config, text).unwrap();
+        let err = fails(run(&[
+            "simulate",
+            "--config",
+            config.to_str().unwrap(),
+            "--out",
+            dir.path().join("o").to_str().unwrap(),
+        ]));
+        assert!(err.contains(key), "{key}: {err}");
+    }
+}
