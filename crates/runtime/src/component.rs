@@ -23,6 +23,15 @@ pub struct PlantParts {
     pub plant: Box<dyn Plant>,
     /// The rigid-body model: geometry, parameters, force limit; the controllers' default nominal model.
     pub model: StewartPlatform,
+    /// What makes the plant behave like hardware (SPEC §9); the default is the ideal plant.
+    pub hardware: PlantHardware,
+}
+
+/// The hardware effects of a plant beyond its rigid body (SPEC §9).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PlantHardware {
+    /// Encoder offsets δᵢ, m: leg encoders read lᵢ + δᵢ.
+    pub leg_offsets: [f64; 6],
 }
 
 /// A `[plant]` table; `type` selects the implementation.

@@ -402,13 +402,16 @@ pub struct RunConfig {
     hash: u64,
 }
 
-/// The string values of keys ending in `_fis`, anywhere in a TOML value, in document order.
+/// The string values of keys ending in `_fis` and of `from` keys (nominal-model files),
+/// anywhere in a TOML value, in document order.
 fn collect_fis_paths(value: &toml::Value, out: &mut Vec<String>) {
     match value {
         toml::Value::Table(t) => {
             for (k, v) in t {
                 match v {
-                    toml::Value::String(s) if k.ends_with("_fis") => out.push(s.clone()),
+                    toml::Value::String(s) if k.ends_with("_fis") || k == "from" => {
+                        out.push(s.clone())
+                    }
                     _ => collect_fis_paths(v, out),
                 }
             }

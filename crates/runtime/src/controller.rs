@@ -6,32 +6,14 @@ pub use crate::component::{BuildContext, ControllerConfig, SchedulerConfig};
 use nalgebra::Vector6;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use stewart_dynamics::StewartPlatform;
+mod nominal;
+pub use nominal::{NominalConfig, NominalFile, NominalFriction, NominalKeys};
 use stewart_fuzzy::paper::{self, RuleTable};
 use stewart_fuzzy::{Defuzz, Fis};
 use stewart_smc::{
-    Controller, FixedGains, FuzzyGains, FuzzyScaling, GainScheduler, NominalModel, ReachingLaw,
-    SlidingMode, SmcError, SuperTwisting,
+    Controller, FixedGains, FuzzyGains, FuzzyScaling, GainScheduler, ReachingLaw, SlidingMode,
+    SmcError, SuperTwisting,
 };
-
-/// `nominal = { mass_scale, inertia_scale }`: the controller's model error, for robustness runs.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct NominalConfig {
-    /// M̂ uses mass × mass_scale.
-    pub mass_scale: f64,
-    /// M̂ uses inertia × inertia_scale.
-    pub inertia_scale: f64,
-}
-
-impl Default for NominalConfig {
-    fn default() -> Self {
-        Self {
-            mass_scale: 1.0,
-            inertia_scale: 1.0,
-        }
-    }
-}
 
 /// `type = "sliding_mode"`: SPEC §3's sliding mode controller.
 #[derive(Debug, Serialize, Deserialize)]
@@ -62,18 +44,10 @@ pub fn smc_config_error(e: SmcError) -> ConfigError {
     }
 }
 
-impl NominalConfig {
-    /// The controller's model: the plant's, with this table's scales.
-    pub fn model(&self, plant: &StewartPlatform) -> Result<NominalModel, ConfigError> {
-        NominalModel::perturbed(plant, self.mass_scale, self.inertia_scale)
-            .map_err(|e| smc_config_error(e).within("nominal"))
-    }
-}
-
 #[typetag::serde(name = "sliding_mode")]
 impl ControllerConfig for Component<SlidingModeConfig> {
     fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ConfigError> {
-        let model = self.nominal.model(ctx.plant)?;
+        let model = self.nominal.model(ctx)?;
         let scheduler = self
             .scheduler
             .build(ctx)
@@ -115,7 +89,7 @@ pub struct SuperTwistingConfig {
 impl ControllerConfig for Component<SuperTwistingConfig> {
     fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ConfigError> {
         let controller = SuperTwisting::new(
-            self.nominal.model(ctx.plant)?,
+            self.nominal.model(ctx)?,
             Vector6::from(self.alpha),
             Vector6::from(self.k1),
             Vector6::from(self.k2),

@@ -483,7 +483,7 @@ impl ClosedLoopObjective {
         Component(SlidingModeConfig {
             reaching_law: self.template.reaching_law,
             scheduler: Box::new(Component(scheduler)),
-            nominal: self.template.nominal,
+            nominal: self.template.nominal.clone(),
             force_limit: self.template.force_limit,
             hold_compensation: self.template.hold_compensation,
         })

@@ -81,7 +81,7 @@ impl ControllerConfig for PdGravityConfig {
             }
         }
         Ok(Box::new(PdGravity {
-            model: self.nominal.model(ctx.plant)?,
+            model: self.nominal.model(ctx)?,
             kp: Vector6::from(self.kp),
             kd: Vector6::from(self.kd),
             force_limit: ctx.plant.force_limit(),

@@ -1,0 +1,403 @@
+//! `[controller.nominal]`: the controller's model of the plant (SPEC §9).
+//!
+//! Absolute keys (`mass`, `inertia`, `com_offset`, `gravity`, the layout or the anchors,
+//! `leg_offsets`) replace the plant's values; an absent key takes the plant's value from
+//! [`BuildContext::plant`]. `from = "FILE.toml"` reads the same keys from the file's
+//! `[nominal]` table (what identification writes); keys given directly take precedence over
+//! the file's. The relative `mass_scale` and `inertia_scale` apply on top.
+
+use crate::ConfigError;
+use crate::component::{BuildContext, from_table, marked_error, parse_toml};
+use crate::plant::{
+    Anchors, InertiaConfig, LAYOUT_KEYS, MassKeys, body_model, check_leg_offsets,
+    geometry_from_anchors, geometry_from_radii, mass_keys_of,
+};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use stewart_dynamics::{DisturbanceSchedule, StewartPlatform};
+use stewart_kinematics::Geometry;
+use stewart_smc::NominalModel;
+
+/// The absolute model keys of `[controller.nominal]` and of a nominal file's `[nominal]`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NominalKeys {
+    /// m, kg.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass: Option<f64>,
+    /// Principal moments or a full symmetric positive-definite 3×3 about the centre of mass, kg·m².
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia: Option<InertiaConfig>,
+    /// c, m, platform frame.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub com_offset: Option<[f64; 3]>,
+    /// g, m/s².
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity: Option<f64>,
+    /// ra, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_radius: Option<f64>,
+    /// rb, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub platform_radius: Option<f64>,
+    /// θA, degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_joint_spacing_deg: Option<f64>,
+    /// θB, degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub platform_joint_spacing_deg: Option<f64>,
+    /// aᵢ in frame A, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_anchors: Option<Anchors>,
+    /// bᵢᴮ in the platform frame, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub platform_anchors: Option<Anchors>,
+    /// Encoder offsets δᵢ the controller believes in, m (its estimator reads lᵢ = l̃ᵢ − δᵢ).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub leg_offsets: Option<[f64; 6]>,
+}
+
+impl NominalKeys {
+    fn layout(&self) -> [Option<f64>; 4] {
+        [
+            self.base_radius,
+            self.platform_radius,
+            self.base_joint_spacing_deg,
+            self.platform_joint_spacing_deg,
+        ]
+    }
+
+    /// Whether any geometry key (layout or anchors) is given.
+    fn has_geometry(&self) -> bool {
+        self.layout().iter().any(Option::is_some)
+            || self.base_anchors.is_some()
+            || self.platform_anchors.is_some()
+    }
+
+    /// These keys with the absent ones taken from `other`; the geometry keys go as a group
+    /// (any geometry key here hides all of `other`'s).
+    fn or(&self, other: &NominalKeys) -> NominalKeys {
+        let geometry = if self.has_geometry() { self } else { other };
+        NominalKeys {
+            mass: self.mass.or(other.mass),
+            inertia: self.inertia.clone().or_else(|| other.inertia.clone()),
+            com_offset: self.com_offset.or(other.com_offset),
+            gravity: self.gravity.or(other.gravity),
+            base_radius: geometry.base_radius,
+            platform_radius: geometry.platform_radius,
+            base_joint_spacing_deg: geometry.base_joint_spacing_deg,
+            platform_joint_spacing_deg: geometry.platform_joint_spacing_deg,
+            base_anchors: geometry.base_anchors,
+            platform_anchors: geometry.platform_anchors,
+            leg_offsets: self.leg_offsets.or(other.leg_offsets),
+        }
+    }
+
+    /// The geometry: the plant's, with the given layout keys or anchors in place of its own.
+    pub fn geometry(&self, plant: &Geometry) -> Result<Geometry, ConfigError> {
+        let layout = self.layout();
+        let anchors = self.base_anchors.is_some() || self.platform_anchors.is_some();
+        if let Some(i) = layout.iter().position(Option::is_some) {
+            if anchors {
+                return Err(ConfigError::new(
+                    LAYOUT_KEYS[i],
+                    "give either base_anchors/platform_anchors or the radii and joint spacings, not both",
+                ));
+            }
+            let Some(own) = plant.layout() else {
+                return Err(ConfigError::new(
+                    LAYOUT_KEYS[i],
+                    "the plant's geometry is given by anchors: give base_anchors/platform_anchors instead",
+                ));
+            };
+            let own = [
+                own.base_radius,
+                own.platform_radius,
+                own.base_spacing.to_degrees(),
+                own.platform_spacing.to_degrees(),
+            ];
+            return geometry_from_radii([0, 1, 2, 3].map(|k| layout[k].unwrap_or(own[k])));
+        }
+        if !anchors {
+            return Ok(plant.clone());
+        }
+        let rows = |a: &[stewart_kinematics::Vector3<f64>; 6]| a.map(|v| [v.x, v.y, v.z]);
+        let base = self
+            .base_anchors
+            .unwrap_or_else(|| rows(plant.base_anchors()));
+        let platform = self
+            .platform_anchors
+            .unwrap_or_else(|| rows(plant.platform_anchors()));
+        geometry_from_anchors(&base, &platform)
+    }
+
+    /// The rigid-body model: these keys over the plant's values.
+    pub fn model(&self, plant: &StewartPlatform) -> Result<StewartPlatform, ConfigError> {
+        let own = mass_keys_of(plant);
+        // A com_offset or inertia given alone keeps the plant's other payload term.
+        let keys = MassKeys {
+            mass: self.mass.unwrap_or(own.mass),
+            inertia: self.inertia.clone().unwrap_or(own.inertia),
+            com_offset: self.com_offset.or(own.com_offset),
+            gravity: self.gravity.unwrap_or(own.gravity),
+        };
+        if let Some(offsets) = &self.leg_offsets {
+            check_leg_offsets(offsets)?;
+        }
+        let geometry = self.geometry(plant.geometry())?;
+        body_model(
+            geometry,
+            &keys,
+            plant.force_limit(),
+            DisturbanceSchedule::default(),
+        )
+    }
+}
+
+/// Leg friction coefficients in a nominal file: one value for all legs or six.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged, expecting = "a number or six numbers")]
+pub enum FrictionValues {
+    /// The same value for every leg.
+    All(f64),
+    /// One value per leg.
+    PerLeg([f64; 6]),
+}
+
+impl FrictionValues {
+    /// The six values.
+    pub fn per_leg(&self) -> [f64; 6] {
+        match self {
+            Self::All(v) => [*v; 6],
+            Self::PerLeg(v) => *v,
+        }
+    }
+}
+
+/// `friction = { viscous, coulomb }` of a nominal file: identified leg friction (stored; the
+/// controllers do not compensate friction).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NominalFriction {
+    /// b, N·s/m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscous: Option<FrictionValues>,
+    /// f_c, N.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coulomb: Option<FrictionValues>,
+}
+
+impl NominalFriction {
+    fn validate(&self) -> Result<(), ConfigError> {
+        for (key, v) in [("viscous", &self.viscous), ("coulomb", &self.coulomb)] {
+            let Some(v) = v else { continue };
+            let values = v.per_leg();
+            if let Some(i) = values.iter().position(|x| !(x.is_finite() && *x >= 0.0)) {
+                let at = match v {
+                    FrictionValues::All(_) => format!("friction.{key}"),
+                    FrictionValues::PerLeg(_) => format!("friction.{key}[{i}]"),
+                };
+                return Err(ConfigError::new(
+                    at,
+                    format!("must be finite and >= 0, got {}", values[i]),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A nominal-model file (`from = "FILE.toml"`): a `[nominal]` table of [`NominalKeys`] and
+/// an optional `friction`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct NominalFile {
+    /// The model keys.
+    pub keys: NominalKeys,
+    /// Identified leg friction, if the file gives it.
+    pub friction: Option<NominalFriction>,
+}
+
+impl NominalFile {
+    /// Most bytes a nominal file may have.
+    pub const MAX_BYTES: u64 = 1024 * 1024;
+
+    /// Parses the text of a nominal file; errors name the key below `nominal`.
+    pub fn parse(text: &str) -> Result<NominalFile, ConfigError> {
+        let mut table = parse_toml(text)?;
+        let nominal = match table.remove("nominal") {
+            Some(toml::Value::Table(t)) => t,
+            Some(_) => return Err(ConfigError::new("nominal", "must be a table")),
+            None => return Err(ConfigError::new("nominal", "missing table [nominal]")),
+        };
+        if let Some(key) = table.keys().next() {
+            return Err(ConfigError::new(
+                key.as_str(),
+                "unknown table; a nominal file holds only [nominal]",
+            ));
+        }
+        Self::from_nominal_table(nominal).map_err(|e| e.within("nominal"))
+    }
+
+    fn from_nominal_table(mut nominal: toml::Table) -> Result<NominalFile, ConfigError> {
+        let friction = match nominal.remove("friction") {
+            Some(toml::Value::Table(t)) => {
+                let f: NominalFriction = from_table(t).map_err(|e| e.within("friction"))?;
+                f.validate()?;
+                Some(f)
+            }
+            Some(_) => {
+                return Err(ConfigError::new(
+                    "friction",
+                    "must be a table { viscous, coulomb }",
+                ));
+            }
+            None => None,
+        };
+        let keys: NominalKeys = from_table(nominal)?;
+        Ok(NominalFile { keys, friction })
+    }
+
+    /// Reads a nominal file (bounded); errors name the file and the key.
+    pub fn read(path: &Path) -> Result<NominalFile, ConfigError> {
+        let text = crate::input::read_text(path, "nominal")?;
+        if text.len() as u64 > Self::MAX_BYTES {
+            return Err(ConfigError::new(
+                "file",
+                format!("{}: larger than {} bytes", path.display(), Self::MAX_BYTES),
+            ));
+        }
+        Self::parse(&text).map_err(|e| {
+            ConfigError::new(
+                "file",
+                format!("{}: {}: {}", path.display(), e.path, e.message),
+            )
+        })
+    }
+
+    /// The file as TOML text (a `[nominal]` table), the form [`NominalFile::parse`] reads.
+    pub fn to_toml(&self) -> Result<String, String> {
+        #[derive(Serialize)]
+        struct Table<'a> {
+            #[serde(flatten)]
+            keys: &'a NominalKeys,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            friction: &'a Option<NominalFriction>,
+        }
+        #[derive(Serialize)]
+        struct File<'a> {
+            nominal: Table<'a>,
+        }
+        toml::to_string(&File {
+            nominal: Table {
+                keys: &self.keys,
+                friction: &self.friction,
+            },
+        })
+        .map_err(|e| e.to_string())
+    }
+}
+
+/// `[controller.nominal]`: the controller's model (SPEC §9).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct NominalConfig {
+    /// Absolute keys given directly.
+    #[serde(flatten)]
+    pub keys: NominalKeys,
+    /// A nominal file, relative to the config file.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub from: Option<PathBuf>,
+    /// M̂ uses mass × mass_scale.
+    pub mass_scale: f64,
+    /// M̂ uses inertia × inertia_scale.
+    pub inertia_scale: f64,
+}
+
+impl Default for NominalConfig {
+    fn default() -> Self {
+        Self {
+            keys: NominalKeys::default(),
+            from: None,
+            mass_scale: 1.0,
+            inertia_scale: 1.0,
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for NominalConfig {
+    /// One table: `from`, the scales and the absolute keys.
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let table = toml::Table::deserialize(d)?;
+        Self::from_toml(table).map_err(|e| D::Error::custom(marked_error(&e)))
+    }
+}
+
+fn number(value: &toml::Value, key: &str) -> Result<f64, ConfigError> {
+    value
+        .as_float()
+        .or_else(|| value.as_integer().map(|i| i as f64))
+        .ok_or_else(|| ConfigError::new(key, "must be a number"))
+}
+
+impl NominalConfig {
+    fn from_toml(mut table: toml::Table) -> Result<Self, ConfigError> {
+        let mut out = Self::default();
+        if let Some(v) = table.remove("mass_scale") {
+            out.mass_scale = number(&v, "mass_scale")?;
+        }
+        if let Some(v) = table.remove("inertia_scale") {
+            out.inertia_scale = number(&v, "inertia_scale")?;
+        }
+        match table.remove("from") {
+            Some(toml::Value::String(s)) => out.from = Some(PathBuf::from(s)),
+            Some(_) => return Err(ConfigError::new("from", "must be a file name (string)")),
+            None => {}
+        }
+        out.keys = from_table(table)?;
+        Ok(out)
+    }
+
+    /// The absolute keys in effect: the direct ones over the `from` file's.
+    pub fn resolved_keys(&self, base_dir: &Path) -> Result<NominalKeys, ConfigError> {
+        match &self.from {
+            None => Ok(self.keys.clone()),
+            Some(path) => {
+                let file = NominalFile::read(&base_dir.join(path))
+                    .map_err(|e| ConfigError::new("nominal.from", e.message))?;
+                Ok(self.keys.or(&file.keys))
+            }
+        }
+    }
+
+    /// The controller's rigid-body model (before the scales), with its key-path errors.
+    pub fn platform(&self, ctx: &BuildContext<'_>) -> Result<StewartPlatform, ConfigError> {
+        let keys = self.resolved_keys(ctx.base_dir)?;
+        keys.model(ctx.plant).map_err(|e| {
+            if e.path.starts_with("nominal") {
+                e
+            } else {
+                e.within("nominal")
+            }
+        })
+    }
+
+    /// The controller's model: the absolute keys over the plant's, then the scales.
+    pub fn model(&self, ctx: &BuildContext<'_>) -> Result<NominalModel, ConfigError> {
+        let platform = self.platform(ctx)?;
+        NominalModel::perturbed(&platform, self.mass_scale, self.inertia_scale)
+            .map_err(|e| super::smc_config_error(e).within("nominal"))
+    }
+
+    /// The geometry and encoder offsets the controller's estimator uses (its own model's;
+    /// `None` offsets take the plant's).
+    pub fn sensing(
+        &self,
+        ctx: &BuildContext<'_>,
+    ) -> Result<(Geometry, Option<[f64; 6]>), ConfigError> {
+        let keys = self.resolved_keys(ctx.base_dir)?;
+        let geometry = keys
+            .geometry(ctx.plant.geometry())
+            .map_err(|e| e.within("nominal"))?;
+        Ok((geometry, keys.leg_offsets))
+    }
+}
