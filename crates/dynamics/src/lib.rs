@@ -28,6 +28,7 @@ mod integrator;
 mod params;
 mod plant;
 mod platform;
+mod sensor;
 #[cfg(feature = "proptest-support")]
 pub mod strategies;
 
@@ -41,3 +42,6 @@ pub use integrator::Rk4;
 pub use params::{Payload, RigidBodyParams};
 pub use plant::Plant;
 pub use platform::{DynamicsTerms, STATE_DIM, StewartPlatform};
+pub use sensor::{
+    DEFAULT_RESOLUTION, LegEncoders, NoisyState, SENSOR_TYPES, Sensor, SensorError, SensorParams,
+};

@@ -19,6 +19,7 @@
 
 mod conditioning;
 mod errors;
+mod estimator;
 mod forward;
 mod geometry;
 mod jacobian;
@@ -30,6 +31,7 @@ pub mod strategies;
 
 pub use conditioning::{StrokeWindow, condition_number};
 pub use errors::KinematicsError;
+pub use estimator::{EstimatorConfig, EstimatorError, StateEstimator, velocity_filter_gain};
 pub use forward::{FkOptions, FkSolution};
 pub use geometry::{ARCHITECTURE_CONDITION_LIMIT, Geometry, JointAngles};
 pub use legs::{Legs, MIN_LEG_LENGTH};

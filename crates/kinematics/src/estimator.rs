@@ -1,0 +1,253 @@
+//! The controller's state estimate from measured leg lengths (SPEC §9 "Sensing").
+//!
+//! Pose: forward kinematics of the measured lengths less the known offsets, q̂_k = FK(l̃_k − δ),
+//! by Newton–Raphson warm-started from the previous estimate (the first from the initial pose).
+//! Velocity: a first-order low-pass of the backward difference,
+//! v_k = v_{k−1} + a((q̂_k − q̂_{k−1})/dt − v_{k−1}), a = 1 − exp(−2π f_c dt), with v₀ the
+//! initial velocity; f_c = 0 means the raw difference (a = 1).
+
+use crate::errors::KinematicsError;
+use crate::forward::FkOptions;
+use crate::geometry::Geometry;
+use nalgebra::Vector6;
+use thiserror::Error;
+
+/// The velocity-filter gain a = 1 − exp(−2π f_c dt); f_c = 0 gives a = 1 (no filtering).
+pub fn velocity_filter_gain(cutoff_hz: f64, dt: f64) -> f64 {
+    if cutoff_hz == 0.0 {
+        1.0
+    } else {
+        1.0 - (-2.0 * std::f64::consts::PI * cutoff_hz * dt).exp()
+    }
+}
+
+/// An invalid estimator parameter, or a measurement the estimator cannot invert.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum EstimatorError {
+    /// The control period is not finite and > 0.
+    #[error("simulation.dt must be finite and > 0 s, got {dt}")]
+    InvalidDt {
+        /// The value given, s.
+        dt: f64,
+    },
+    /// The velocity-filter cutoff is negative or not finite.
+    #[error("sensor.velocity_filter_hz must be finite and >= 0 Hz (0 = raw difference), got {hz}")]
+    InvalidCutoff {
+        /// The value given, Hz.
+        hz: f64,
+    },
+    /// A leg offset δᵢ is not finite.
+    #[error("controller.nominal.leg_offsets[{index}] must be finite, got {offset} m")]
+    InvalidOffset {
+        /// Leg index, 0-based.
+        index: usize,
+        /// The value given, m.
+        offset: f64,
+    },
+    /// The initial pose or velocity has a non-finite component.
+    #[error("{key}[{index}] must be finite, got {value}")]
+    NonFiniteInitial {
+        /// `initial_pose` or `initial_velocity`.
+        key: &'static str,
+        /// Component index, 0-based.
+        index: usize,
+        /// The value given.
+        value: f64,
+    },
+    /// The forward-kinematics options are invalid.
+    #[error("estimator forward-kinematics options: {0}")]
+    InvalidFkOptions(KinematicsError),
+    /// Forward kinematics of a measurement failed (divergence, no convergence, non-finite input).
+    #[error(
+        "state estimate failed at step {step}: forward kinematics of the measured legs {measured:?} m: {source}"
+    )]
+    ForwardKinematics {
+        /// Index of the failing step (0 = the first measurement).
+        step: u64,
+        /// The measured leg lengths l̃, m.
+        measured: [f64; 6],
+        /// Why forward kinematics failed.
+        source: KinematicsError,
+    },
+}
+
+impl EstimatorError {
+    /// The config key path the error is about, if it is about one.
+    pub fn key(&self) -> Option<&'static str> {
+        match self {
+            Self::InvalidDt { .. } => Some("simulation.dt"),
+            Self::InvalidCutoff { .. } => Some("sensor.velocity_filter_hz"),
+            Self::InvalidOffset { .. } => Some("controller.nominal.leg_offsets"),
+            Self::NonFiniteInitial { key, .. } => Some(key),
+            Self::InvalidFkOptions(_) | Self::ForwardKinematics { .. } => None,
+        }
+    }
+}
+
+/// The parameters of a [`StateEstimator`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorConfig {
+    /// Control period dt, s (> 0).
+    pub dt: f64,
+    /// The encoders' constant offsets δ the controller knows, m (subtracted before FK).
+    pub leg_offsets: [f64; 6],
+    /// Velocity-filter cutoff f_c, Hz (≥ 0; 0 = the raw backward difference).
+    pub velocity_filter_hz: f64,
+    /// The pose the first FK starts from (SPEC `initial_pose`).
+    pub initial_pose: Vector6<f64>,
+    /// The velocity estimate before any difference exists, v₀ (SPEC `initial_velocity`).
+    pub initial_velocity: Vector6<f64>,
+    /// Stopping rules of the Newton–Raphson FK.
+    pub fk: FkOptions,
+}
+
+impl EstimatorConfig {
+    /// A config with no offsets, SPEC's default 200 Hz cutoff, zero initial velocity and
+    /// default FK options.
+    pub fn new(dt: f64, initial_pose: Vector6<f64>) -> Self {
+        Self {
+            dt,
+            leg_offsets: [0.0; 6],
+            velocity_filter_hz: 200.0,
+            initial_pose,
+            initial_velocity: Vector6::zeros(),
+            fk: FkOptions::default(),
+        }
+    }
+}
+
+/// Pose by warm-started FK of the measured legs, velocity by the filtered backward difference.
+#[derive(Debug, Clone)]
+pub struct StateEstimator {
+    geometry: Geometry,
+    config: EstimatorConfig,
+    offsets: Vector6<f64>,
+    gain: f64,
+    q: Vector6<f64>,
+    qd: Vector6<f64>,
+    steps: u64,
+    iterations: usize,
+}
+
+impl StateEstimator {
+    /// An estimator of the platform `geometry` with the given parameters (validated here).
+    pub fn new(geometry: Geometry, config: EstimatorConfig) -> Result<Self, EstimatorError> {
+        let EstimatorConfig { dt, .. } = config;
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(EstimatorError::InvalidDt { dt });
+        }
+        let hz = config.velocity_filter_hz;
+        if !(hz.is_finite() && hz >= 0.0) {
+            return Err(EstimatorError::InvalidCutoff { hz });
+        }
+        if let Some(index) = config.leg_offsets.iter().position(|d| !d.is_finite()) {
+            return Err(EstimatorError::InvalidOffset {
+                index,
+                offset: config.leg_offsets[index],
+            });
+        }
+        for (key, v) in [
+            ("initial_pose", &config.initial_pose),
+            ("initial_velocity", &config.initial_velocity),
+        ] {
+            if let Some(index) = v.iter().position(|c| !c.is_finite()) {
+                return Err(EstimatorError::NonFiniteInitial {
+                    key,
+                    index,
+                    value: v[index],
+                });
+            }
+        }
+        let tol = config.fk.tolerance;
+        if !(tol.is_finite() && tol > 0.0) {
+            return Err(EstimatorError::InvalidFkOptions(
+                KinematicsError::InvalidFkOption {
+                    field: "tolerance",
+                    value: tol,
+                },
+            ));
+        }
+        Ok(Self {
+            geometry,
+            offsets: Vector6::from(config.leg_offsets),
+            gain: velocity_filter_gain(hz, dt),
+            q: config.initial_pose,
+            qd: config.initial_velocity,
+            steps: 0,
+            iterations: 0,
+            config,
+        })
+    }
+
+    /// One measurement l̃_k in, the estimate (q̂_k, q̂̇_k) out.
+    ///
+    /// q̂_k = FK(l̃_k − δ) warm-started from q̂_{k−1} (from the initial pose at k = 0). At k = 0
+    /// the velocity estimate is v₀, the initial velocity (there is no difference yet); after,
+    /// v_k = v_{k−1} + a((q̂_k − q̂_{k−1})/dt − v_{k−1}). A failed FK is a typed error that
+    /// leaves the estimator's state as it was. Does not allocate.
+    pub fn step(
+        &mut self,
+        measured: &[f64; 6],
+    ) -> Result<(Vector6<f64>, Vector6<f64>), EstimatorError> {
+        let lengths = Vector6::from(*measured) - self.offsets;
+        let fail = |source| EstimatorError::ForwardKinematics {
+            step: self.steps,
+            measured: *measured,
+            source,
+        };
+        let sol = self
+            .geometry
+            .forward(&lengths, &self.q, &self.config.fk)
+            .map_err(fail)?;
+        if self.steps > 0 {
+            let raw = (sol.q - self.q) / self.config.dt;
+            if self.gain == 1.0 {
+                self.qd = raw;
+            } else {
+                self.qd += (raw - self.qd) * self.gain;
+            }
+        }
+        self.q = sol.q;
+        self.iterations = sol.iterations;
+        self.steps += 1;
+        Ok((self.q, self.qd))
+    }
+
+    /// The latest pose estimate q̂ (the initial pose before the first step).
+    pub fn pose(&self) -> &Vector6<f64> {
+        &self.q
+    }
+
+    /// The latest velocity estimate q̂̇ (the initial velocity before the second step).
+    pub fn velocity(&self) -> &Vector6<f64> {
+        &self.qd
+    }
+
+    /// The velocity-filter gain a.
+    pub fn gain(&self) -> f64 {
+        self.gain
+    }
+
+    /// Measurements taken so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Newton steps of the latest successful FK.
+    pub fn last_iterations(&self) -> usize {
+        self.iterations
+    }
+
+    /// The parameters the estimator was built with.
+    pub fn config(&self) -> &EstimatorConfig {
+        &self.config
+    }
+
+    /// Back to the state before the first measurement.
+    pub fn reset(&mut self) {
+        self.q = self.config.initial_pose;
+        self.qd = self.config.initial_velocity;
+        self.steps = 0;
+        self.iterations = 0;
+    }
+}
