@@ -5,12 +5,20 @@
 //! Velocity: a first-order low-pass of the backward difference,
 //! v_k = v_{k−1} + a((q̂_k − q̂_{k−1})/dt − v_{k−1}), a = 1 − exp(−2π f_c dt), with v₀ the
 //! initial velocity; f_c = 0 means the raw difference (a = 1).
+//!
+//! A solution farther than a plausibility limit from the previous estimate (default
+//! [`DEFAULT_MAX_POSE_JUMP`] per component) is rejected: Newton–Raphson can converge to another
+//! assembly of the same leg lengths (six 10 m legs close the chain ten metres up), and a real
+//! platform does not move 10 cm between two samples.
 
 use crate::errors::KinematicsError;
 use crate::forward::FkOptions;
 use crate::geometry::Geometry;
 use nalgebra::Vector6;
 use thiserror::Error;
+
+/// Default plausibility limit of one estimate's change, max |q̂_k − q̂_{k−1}| (m or rad).
+pub const DEFAULT_MAX_POSE_JUMP: f64 = 0.1;
 
 /// The velocity-filter gain a = 1 − exp(−2π f_c dt); f_c = 0 gives a = 1 (no filtering).
 pub fn velocity_filter_gain(cutoff_hz: f64, dt: f64) -> f64 {
@@ -69,6 +77,26 @@ pub enum EstimatorError {
         /// Why forward kinematics failed.
         source: KinematicsError,
     },
+    /// Forward kinematics converged to a pose implausibly far from the previous estimate.
+    #[error(
+        "state estimate failed at step {step}: the measured legs {measured:?} m put the pose {jump} (m or rad) from the previous estimate, more than the limit {limit}"
+    )]
+    PoseJump {
+        /// Index of the failing step (0 = the first measurement).
+        step: u64,
+        /// The measured leg lengths l̃, m.
+        measured: [f64; 6],
+        /// max |q̂_k − q̂_{k−1}| of the rejected solution.
+        jump: f64,
+        /// The plausibility limit.
+        limit: f64,
+    },
+    /// The plausibility limit is not finite and > 0.
+    #[error("estimator pose-jump limit must be finite and > 0, got {limit}")]
+    InvalidJumpLimit {
+        /// The value given.
+        limit: f64,
+    },
 }
 
 impl EstimatorError {
@@ -79,7 +107,10 @@ impl EstimatorError {
             Self::InvalidCutoff { .. } => Some("sensor.velocity_filter_hz"),
             Self::InvalidOffset { .. } => Some("controller.nominal.leg_offsets"),
             Self::NonFiniteInitial { key, .. } => Some(key),
-            Self::InvalidFkOptions(_) | Self::ForwardKinematics { .. } => None,
+            Self::InvalidFkOptions(_)
+            | Self::ForwardKinematics { .. }
+            | Self::PoseJump { .. }
+            | Self::InvalidJumpLimit { .. } => None,
         }
     }
 }
@@ -125,6 +156,7 @@ pub struct StateEstimator {
     gain: f64,
     q: Vector6<f64>,
     qd: Vector6<f64>,
+    max_jump: f64,
     steps: u64,
     iterations: usize,
 }
@@ -173,18 +205,34 @@ impl StateEstimator {
             gain: velocity_filter_gain(hz, dt),
             q: config.initial_pose,
             qd: config.initial_velocity,
+            max_jump: DEFAULT_MAX_POSE_JUMP,
             steps: 0,
             iterations: 0,
             config,
         })
     }
 
+    /// The same estimator with another plausibility limit on max |q̂_k − q̂_{k−1}| (m or rad).
+    pub fn with_max_jump(mut self, limit: f64) -> Result<Self, EstimatorError> {
+        if !(limit.is_finite() && limit > 0.0) {
+            return Err(EstimatorError::InvalidJumpLimit { limit });
+        }
+        self.max_jump = limit;
+        Ok(self)
+    }
+
+    /// The plausibility limit on max |q̂_k − q̂_{k−1}| (m or rad).
+    pub fn max_jump(&self) -> f64 {
+        self.max_jump
+    }
+
     /// One measurement l̃_k in, the estimate (q̂_k, q̂̇_k) out.
     ///
     /// q̂_k = FK(l̃_k − δ) warm-started from q̂_{k−1} (from the initial pose at k = 0). At k = 0
     /// the velocity estimate is v₀, the initial velocity (there is no difference yet); after,
-    /// v_k = v_{k−1} + a((q̂_k − q̂_{k−1})/dt − v_{k−1}). A failed FK is a typed error that
-    /// leaves the estimator's state as it was. Does not allocate.
+    /// v_k = v_{k−1} + a((q̂_k − q̂_{k−1})/dt − v_{k−1}). A failed FK, or a solution more than
+    /// [`Self::max_jump`] from q̂_{k−1}, is a typed error that leaves the estimator's state as it
+    /// was. Does not allocate.
     pub fn step(
         &mut self,
         measured: &[f64; 6],
@@ -199,6 +247,15 @@ impl StateEstimator {
             .geometry
             .forward(&lengths, &self.q, &self.config.fk)
             .map_err(fail)?;
+        let jump = (sol.q - self.q).amax();
+        if !(jump <= self.max_jump) {
+            return Err(EstimatorError::PoseJump {
+                step: self.steps,
+                measured: *measured,
+                jump,
+                limit: self.max_jump,
+            });
+        }
         if self.steps > 0 {
             let raw = (sol.q - self.q) / self.config.dt;
             if self.gain == 1.0 {
@@ -222,6 +279,9 @@ impl StateEstimator {
     pub fn velocity(&self) -> &Vector6<f64> {
         &self.qd
     }
+
+    /// Default plausibility limit of one estimate's change, max |q̂_k − q̂_{k−1}| (m or rad).
+    pub const DEFAULT_MAX_POSE_JUMP: f64 = 0.1;
 
     /// The velocity-filter gain a.
     pub fn gain(&self) -> f64 {

@@ -31,7 +31,9 @@ pub mod strategies;
 
 pub use conditioning::{StrokeWindow, condition_number};
 pub use errors::KinematicsError;
-pub use estimator::{EstimatorConfig, EstimatorError, StateEstimator, velocity_filter_gain};
+pub use estimator::{
+    DEFAULT_MAX_POSE_JUMP, EstimatorConfig, EstimatorError, StateEstimator, velocity_filter_gain,
+};
 pub use forward::{FkOptions, FkSolution};
 pub use geometry::{ARCHITECTURE_CONDITION_LIMIT, Geometry, JointAngles};
 pub use legs::{Legs, MIN_LEG_LENGTH};

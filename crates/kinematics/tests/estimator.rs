@@ -1,0 +1,437 @@
+//! The SPEC §9 state estimator: FK of the measured legs, the filtered backward difference,
+//! offsets, failures, and that a step does not allocate.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use stewart_kinematics::{
+    DEFAULT_MAX_POSE_JUMP, EstimatorConfig, EstimatorError, Geometry, KinematicsError, Matrix6,
+    StateEstimator, Vector6, velocity_filter_gain,
+};
+
+/// Counts the allocations of the current thread only (tests run in parallel).
+struct Counting;
+
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCS.with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+const DT: f64 = 1e-3;
+
+fn home() -> Vector6<f64> {
+    Vector6::new(0.0, 0.0, 0.25, 0.0, 0.0, 0.0)
+}
+
+/// A smooth six-axis motion around the neutral pose (m, rad).
+fn wave(t: f64) -> Vector6<f64> {
+    let w = 2.0 * std::f64::consts::PI;
+    Vector6::new(
+        0.02 * (w * 0.5 * t).sin(),
+        -0.015 * (w * 0.7 * t).sin(),
+        0.25 + 0.01 * (w * 0.3 * t).cos() - 0.01,
+        0.1 * (w * 0.4 * t).sin(),
+        -0.08 * (w * 0.6 * t).sin(),
+        0.15 * (w * 0.2 * t).sin(),
+    )
+}
+
+fn legs_of(g: &Geometry, q: &Vector6<f64>) -> [f64; 6] {
+    g.leg_lengths(q).unwrap().into()
+}
+
+fn estimator(cutoff: f64, q0: Vector6<f64>, v0: Vector6<f64>) -> StateEstimator {
+    let config = EstimatorConfig {
+        velocity_filter_hz: cutoff,
+        initial_velocity: v0,
+        ..EstimatorConfig::new(DT, q0)
+    };
+    StateEstimator::new(Geometry::paper(), config).unwrap()
+}
+
+#[test]
+fn exact_lengths_give_the_true_pose() {
+    let g = Geometry::paper();
+    let mut est = estimator(200.0, home(), Vector6::zeros());
+    for k in 0..2000 {
+        let q = wave(k as f64 * DT);
+        let (qh, _) = est.step(&legs_of(&g, &q)).unwrap();
+        assert!(
+            (qh - q).amax() <= 1e-12,
+            "step {k}: error {:e}",
+            (qh - q).amax()
+        );
+        if k > 0 {
+            assert!(
+                est.last_iterations() <= 4,
+                "warm start took {}",
+                est.last_iterations()
+            );
+        }
+    }
+    assert_eq!(est.steps(), 2000);
+}
+
+/// dl/dq by central differences of the inverse kinematics (independent of the analytic J).
+fn jacobian_fd(g: &Geometry, q: &Vector6<f64>) -> Matrix6<f64> {
+    let h = 1e-6;
+    let mut j = Matrix6::zeros();
+    for c in 0..6 {
+        let mut qp = *q;
+        let mut qm = *q;
+        qp[c] += h;
+        qm[c] -= h;
+        let d = (g.leg_lengths(&qp).unwrap() - g.leg_lengths(&qm).unwrap()) / (2.0 * h);
+        j.set_column(c, &d);
+    }
+    j
+}
+
+#[test]
+fn quantisation_error_is_bounded_through_the_inverse_jacobian() {
+    let g = Geometry::paper();
+    let res = 1e-6;
+    let mut est = estimator(200.0, home(), Vector6::zeros());
+    let mut worst_ratio: f64 = 0.0;
+    for k in 0..1500 {
+        let q = wave(k as f64 * 2.0 * DT);
+        let l = legs_of(&g, &q);
+        let measured = l.map(|x| res * (x / res).round());
+        let (qh, _) = est.step(&measured).unwrap();
+        let jinv_norm = 1.0 / jacobian_fd(&g, &q).singular_values().min();
+        // ‖Δl‖₂ ≤ √6·res/2, the FK residual adds ≤ √6·tolerance; 1e-3 of slack for the
+        // finite-difference J and the second-order term.
+        let bound = jinv_norm * 6f64.sqrt() * (res / 2.0 + 1e-13) * (1.0 + 1e-3);
+        let err = (qh - q).norm();
+        assert!(err <= bound, "step {k}: |q̂ − q| = {err:e} > {bound:e}");
+        worst_ratio = worst_ratio.max(err / bound);
+    }
+    // The quantisation does act: the error is a visible fraction of its bound.
+    assert!(worst_ratio > 0.05, "worst error/bound only {worst_ratio}");
+}
+
+#[test]
+fn the_velocity_follows_the_filter_recursion() {
+    let g = Geometry::paper();
+    let cutoff = 50.0;
+    let v0 = Vector6::new(0.01, 0.0, -0.02, 0.1, 0.0, 0.05);
+    let mut est = estimator(cutoff, home(), v0);
+    let a = 1.0 - (-2.0 * std::f64::consts::PI * cutoff * DT).exp();
+    assert_eq!(est.gain(), a);
+    let (mut q_prev, mut v) = (Vector6::zeros(), v0);
+    let (mut q_true_prev, mut v_true) = (Vector6::zeros(), v0);
+    for k in 0..1000 {
+        let q = wave(k as f64 * DT);
+        let (qh, vh) = est.step(&legs_of(&g, &q)).unwrap();
+        if k == 0 {
+            assert_eq!(
+                vh, v0,
+                "the first velocity estimate is the initial velocity"
+            );
+        } else {
+            for c in 0..6 {
+                v[c] += a * ((qh[c] - q_prev[c]) / DT - v[c]);
+                v_true[c] += a * ((q[c] - q_true_prev[c]) / DT - v_true[c]);
+            }
+            // Against the estimator's own poses: the same arithmetic, to rounding.
+            let tol = 4.0 * f64::EPSILON * v.amax().max(1.0);
+            assert!((vh - v).amax() <= tol, "step {k}: {:e}", (vh - v).amax());
+            // Against the true poses: FK errors of 1e-12 m divided by dt.
+            assert!((vh - v_true).amax() <= 5e-9, "step {k}");
+        }
+        q_prev = qh;
+        q_true_prev = q;
+    }
+}
+
+#[test]
+fn zero_cutoff_is_exactly_the_backward_difference() {
+    let g = Geometry::paper();
+    let mut est = estimator(0.0, home(), Vector6::repeat(0.3));
+    assert_eq!(est.gain(), 1.0);
+    let mut q_prev = Vector6::zeros();
+    for k in 0..300 {
+        let (qh, vh) = est.step(&legs_of(&g, &wave(k as f64 * DT))).unwrap();
+        if k == 0 {
+            assert_eq!(vh, Vector6::repeat(0.3));
+        } else {
+            assert_eq!(vh, (qh - q_prev) / DT, "step {k}");
+        }
+        q_prev = qh;
+    }
+}
+
+#[test]
+fn the_gain_discretises_the_continuous_first_order_lag() {
+    for (f, dt) in [(200.0, 1e-3), (20.0, 1e-3), (1.0, 1e-4), (1e3, 1e-3)] {
+        let a = velocity_filter_gain(f, dt);
+        assert_eq!(a, 1.0 - (-2.0 * std::f64::consts::PI * f * dt).exp());
+        assert!(a > 0.0 && a < 1.0);
+    }
+    assert_eq!(velocity_filter_gain(0.0, 1e-3), 1.0);
+    // A velocity step c from v₀ = 0: v_k = c(1 − (1 − a)^k) must equal the continuous
+    // first-order response c(1 − exp(−2π f_c t_k)) at the samples t_k = k·dt.
+    let g = Geometry::paper();
+    let cutoff = 30.0;
+    let c = Vector6::new(0.02, -0.01, 0.015, 0.1, -0.05, 0.08);
+    let mut est = estimator(cutoff, home(), Vector6::zeros());
+    for k in 0..400 {
+        let t = k as f64 * DT;
+        let (_, vh) = est.step(&legs_of(&g, &(home() + c * t))).unwrap();
+        let expected = c * (1.0 - (-2.0 * std::f64::consts::PI * cutoff * t).exp());
+        assert!(
+            (vh - expected).amax() <= 2e-9,
+            "step {k}: {:e}",
+            (vh - expected).amax()
+        );
+    }
+}
+
+#[test]
+fn a_velocity_ramp_is_tracked_with_the_first_order_lag() {
+    let g = Geometry::paper();
+    let cutoff = 20.0;
+    let alpha = Vector6::new(0.1, -0.05, 0.08, 0.5, -0.3, 0.4);
+    let mut est = estimator(cutoff, home(), Vector6::zeros());
+    let a = velocity_filter_gain(cutoff, DT);
+    // Raw differences of q = q₀ + ½αt²: r_k = α·dt·(k − ½), a ramp of slope β = α·dt per step.
+    // The recursion's exact solution: v_k = r_k − s + (1 − a)^k (v₀ − r₀ + s), s = β(1 − a)/a.
+    let beta = alpha * DT;
+    let s = beta * ((1.0 - a) / a);
+    let r = |k: f64| alpha * (DT * (k - 0.5));
+    for k in 0..300 {
+        let t = k as f64 * DT;
+        let (_, vh) = est
+            .step(&legs_of(&g, &(home() + alpha * (0.5 * t * t))))
+            .unwrap();
+        if k == 0 {
+            continue;
+        }
+        let kf = k as f64;
+        let exact = r(kf) - s + (-r(0.0) + s) * (1.0 - a).powi(k);
+        assert!(
+            (vh - exact).amax() <= 2e-9,
+            "step {k}: {:e}",
+            (vh - exact).amax()
+        );
+    }
+    // After the transient the estimate lags the true velocity αt by τ = dt/2 + dt(1 − a)/a,
+    // close to the continuous filter's 1/(2π f_c).
+    let t = 299.0 * DT;
+    let lag_time = (alpha * t - est.velocity()).component_div(&alpha);
+    let tau = DT / 2.0 + DT * (1.0 - a) / a;
+    assert!(
+        (lag_time.add_scalar(-tau)).amax() <= 1e-6,
+        "{lag_time:?} vs {tau}"
+    );
+    let continuous = 1.0 / (2.0 * std::f64::consts::PI * cutoff);
+    assert!(
+        (tau - continuous).abs() <= 0.01 * continuous,
+        "{tau} vs {continuous}"
+    );
+}
+
+#[test]
+fn a_known_constant_offset_is_removed_exactly() {
+    let g = Geometry::paper();
+    let offsets = [1e-3, -2e-3, 5e-4, 0.0, 3e-3, -7.5e-4];
+    let config = EstimatorConfig {
+        leg_offsets: offsets,
+        ..EstimatorConfig::new(DT, home())
+    };
+    let mut with = StateEstimator::new(g.clone(), config).unwrap();
+    let mut plain = estimator(200.0, home(), Vector6::zeros());
+    let mut unaware = estimator(200.0, home(), Vector6::zeros());
+    for k in 0..500 {
+        let q = wave(k as f64 * DT);
+        let l = legs_of(&g, &q);
+        let shifted: [f64; 6] = std::array::from_fn(|i| l[i] + offsets[i]);
+        let (qw, vw) = with.step(&shifted).unwrap();
+        let (qp, vp) = plain.step(&l).unwrap();
+        let (qu, _) = unaware.step(&shifted).unwrap();
+        assert!((qw - q).amax() <= 1e-12, "step {k}");
+        assert!(
+            (qw - qp).amax() <= 1e-12 && (vw - vp).amax() <= 2e-9,
+            "step {k}"
+        );
+        assert!(
+            (qu - q).amax() > 1e-4,
+            "an ignored offset must show, step {k}"
+        );
+    }
+}
+
+fn fk_failure(result: Result<(Vector6<f64>, Vector6<f64>), EstimatorError>) -> (u64, [f64; 6]) {
+    match result {
+        Err(EstimatorError::ForwardKinematics { step, measured, .. })
+        | Err(EstimatorError::PoseJump { step, measured, .. }) => (step, measured),
+        other => panic!("expected an FK failure, got {other:?}"),
+    }
+}
+
+#[test]
+fn impossible_legs_are_typed_errors_not_nan() {
+    let g = Geometry::paper();
+    // |lᵢ − lⱼ| ≤ |aᵢ − aⱼ| + |bᵢ − bⱼ| ≤ 0.4 + 0.2 m for this geometry, so these cannot close.
+    let beyond = [0.3, 0.3, 0.3, 0.3, 0.3, 1.5];
+    let cases: [[f64; 6]; 4] = [
+        beyond,
+        [0.3, 10.0, 0.3, 10.0, 0.3, 10.0],
+        [0.3, 0.3, f64::NAN, 0.3, 0.3, 0.3],
+        [0.3, 0.3, 0.3, -0.1, 0.3, 0.3],
+    ];
+    for legs in cases {
+        let mut est = estimator(200.0, home(), Vector6::zeros());
+        let (step, measured) = fk_failure(est.step(&legs));
+        assert_eq!(step, 0);
+        assert_eq!(measured.map(f64::to_bits), legs.map(f64::to_bits));
+        assert_eq!(
+            est.pose(),
+            &home(),
+            "a failure leaves the estimate as it was"
+        );
+        assert_eq!(est.steps(), 0);
+    }
+    // Mid-run: the error names the step and the lengths, and the run can go on.
+    let mut est = estimator(200.0, home(), Vector6::zeros());
+    for k in 0..5 {
+        est.step(&legs_of(&g, &wave(k as f64 * DT))).unwrap();
+    }
+    let before = (*est.pose(), *est.velocity());
+    let err = est.step(&beyond).unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("step 5") && msg.contains("1.5"), "{msg}");
+    assert_eq!((*est.pose(), *est.velocity()), before);
+    let (qh, vh) = est.step(&legs_of(&g, &wave(5.0 * DT))).unwrap();
+    assert!((qh - wave(5.0 * DT)).amax() <= 1e-12);
+    assert!(vh.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn all_legs_ten_metres_is_rejected_as_an_implausible_jump() {
+    // Six equal 10 m legs do close the chain, with the platform ten metres up: Newton from the
+    // neutral pose finds that assembly, and the plausibility limit rejects it.
+    let g = Geometry::paper();
+    let mut est = estimator(200.0, home(), Vector6::zeros());
+    assert_eq!(est.max_jump(), DEFAULT_MAX_POSE_JUMP);
+    match est.step(&[10.0; 6]) {
+        Err(EstimatorError::PoseJump {
+            step: 0,
+            measured,
+            jump,
+            limit,
+        }) => {
+            assert_eq!(measured, [10.0; 6]);
+            assert!(jump > 9.0 && jump.is_finite(), "{jump}");
+            assert_eq!(limit, DEFAULT_MAX_POSE_JUMP);
+        }
+        other => panic!("expected a pose jump, got {other:?}"),
+    }
+    assert_eq!(est.pose(), &home());
+    // Without the limit the solution is a genuine one: its legs are 10 m.
+    let mut lax = estimator(200.0, home(), Vector6::zeros())
+        .with_max_jump(100.0)
+        .unwrap();
+    let (q, v) = lax.step(&[10.0; 6]).unwrap();
+    let l = g.leg_lengths(&q).unwrap();
+    assert!((l - Vector6::repeat(10.0)).amax() <= 1e-12, "{q:?}");
+    assert!(q[2] > 9.0 && v == Vector6::zeros());
+    // A real motion step passes the default limit untouched.
+    let q1 = home() + Vector6::new(5e-3, -5e-3, 5e-3, 0.05, -0.05, 0.05);
+    let (q1h, _) = est.step(&legs_of(&g, &q1)).unwrap();
+    assert!((q1h - q1).amax() <= 1e-12);
+    for limit in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let e = estimator(200.0, home(), Vector6::zeros())
+            .with_max_jump(limit)
+            .unwrap_err();
+        assert!(
+            matches!(e, EstimatorError::InvalidJumpLimit { .. }),
+            "{e:?}"
+        );
+    }
+}
+
+#[test]
+fn bad_parameters_are_typed_errors_with_their_keys() {
+    let g = Geometry::paper();
+    let build = |f: &dyn Fn(&mut EstimatorConfig)| {
+        let mut c = EstimatorConfig::new(DT, home());
+        f(&mut c);
+        StateEstimator::new(g.clone(), c).unwrap_err()
+    };
+    assert_eq!(build(&|c| c.dt = 0.0).key(), Some("simulation.dt"));
+    assert_eq!(build(&|c| c.dt = f64::NAN).key(), Some("simulation.dt"));
+    let e = build(&|c| c.velocity_filter_hz = -1.0);
+    assert_eq!(e.key(), Some("sensor.velocity_filter_hz"));
+    assert!(e.to_string().starts_with("sensor.velocity_filter_hz"));
+    assert_eq!(
+        build(&|c| c.velocity_filter_hz = f64::INFINITY).key(),
+        Some("sensor.velocity_filter_hz")
+    );
+    let e = build(&|c| c.leg_offsets[2] = f64::NAN);
+    assert!(matches!(e, EstimatorError::InvalidOffset { index: 2, .. }));
+    assert_eq!(e.key(), Some("controller.nominal.leg_offsets"));
+    let e = build(&|c| c.initial_pose[4] = f64::INFINITY);
+    assert_eq!(e.key(), Some("initial_pose"));
+    assert_eq!(
+        build(&|c| c.initial_velocity[0] = f64::NAN).key(),
+        Some("initial_velocity")
+    );
+    let e = build(&|c| c.fk.tolerance = 0.0);
+    assert!(matches!(
+        e,
+        EstimatorError::InvalidFkOptions(KinematicsError::InvalidFkOption {
+            field: "tolerance",
+            ..
+        })
+    ));
+}
+
+#[test]
+fn reset_returns_to_the_initial_state() {
+    let g = Geometry::paper();
+    let mut est = estimator(100.0, home(), Vector6::repeat(0.01));
+    let run = |est: &mut StateEstimator| {
+        (0..50)
+            .map(|k| est.step(&legs_of(&g, &wave(k as f64 * DT))).unwrap())
+            .collect::<Vec<_>>()
+    };
+    let first = run(&mut est);
+    est.reset();
+    assert_eq!(
+        (est.pose(), est.velocity(), est.steps()),
+        (&home(), &Vector6::repeat(0.01), 0)
+    );
+    assert_eq!(run(&mut est), first);
+}
+
+#[test]
+fn a_step_does_not_allocate() {
+    let g = Geometry::paper();
+    let measured: Vec<[f64; 6]> = (0..1000)
+        .map(|k| legs_of(&g, &wave(k as f64 * DT)).map(|x| 1e-6 * (x / 1e-6).round()))
+        .collect();
+    let mut est = estimator(200.0, home(), Vector6::zeros());
+    let before = ALLOCS.with(|c| c.get());
+    let mut last = Vector6::zeros();
+    for l in &measured {
+        last = est.step(l).unwrap().0;
+    }
+    assert_eq!(ALLOCS.with(|c| c.get()) - before, 0);
+    assert!((last - wave(999.0 * DT)).amax() < 1e-4);
+}
