@@ -248,7 +248,7 @@ impl StateEstimator {
             .forward(&lengths, &self.q, &self.config.fk)
             .map_err(fail)?;
         let jump = (sol.q - self.q).amax();
-        if !(jump <= self.max_jump) {
+        if jump > self.max_jump {
             return Err(EstimatorError::PoseJump {
                 step: self.steps,
                 measured: *measured,
