@@ -54,7 +54,8 @@ class StateMsg(ctypes.Structure):
 
 
 class CommandMsg(ctypes.Structure):
-    """Controller -> plant: the command for step `seq` and its diagnostics (264 bytes)."""
+    """Controller -> plant: the command for step `seq`, its diagnostics and the state
+    estimate it used (360 bytes; this controller reads the true state, so no estimate: NaN)."""
 
     _fields_ = [
         ("seq", ctypes.c_uint64),
@@ -65,6 +66,8 @@ class CommandMsg(ctypes.Structure):
         ("sigma", F64x6),
         ("alpha", F64x6),
         ("gamma", F64x6),
+        ("qhat", F64x6),
+        ("qdhat", F64x6),
     ]
 
     @staticmethod
@@ -74,8 +77,9 @@ class CommandMsg(ctypes.Structure):
 
 
 assert ctypes.sizeof(StateMsg) == 168 and ctypes.alignment(StateMsg) == 8
-assert ctypes.sizeof(CommandMsg) == 264 and ctypes.alignment(CommandMsg) == 8
+assert ctypes.sizeof(CommandMsg) == 360 and ctypes.alignment(CommandMsg) == 8
 assert CommandMsg.sigma.offset == 120 and CommandMsg.gamma.offset == 216
+assert CommandMsg.qhat.offset == 264 and CommandMsg.qdhat.offset == 312
 
 EVENT_SAMPLE = 1  # raised after each published sample (event wait mode)
 EVENT_FINISHED = 2  # raised by the plant once its run is over
@@ -512,6 +516,8 @@ def command(law, state):
     cmd.sigma[:] = sigma.tolist()
     cmd.alpha[:] = law.p.alpha.tolist()
     cmd.gamma[:] = law.p.gamma.tolist()
+    cmd.qhat[:] = [float("nan")] * 6
+    cmd.qdhat[:] = [float("nan")] * 6
     return cmd
 
 

@@ -14,7 +14,8 @@
 use crate::ConfigError;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-use stewart_dynamics::{DisturbanceSchedule, Plant, StewartPlatform};
+use stewart_dynamics::{ActuatedPlatform, DisturbanceSchedule, Plant, StewartPlatform};
+use stewart_kinematics::Geometry;
 use stewart_smc::{Controller, GainScheduler, Reference};
 
 /// What a plant config builds: the model to integrate and its rigid-body description.
@@ -32,6 +33,23 @@ pub struct PlantParts {
 pub struct PlantHardware {
     /// Encoder offsets δᵢ, m: leg encoders read lᵢ + δᵢ.
     pub leg_offsets: [f64; 6],
+    /// The body driven through actuators and friction, when `[plant.actuator]` or
+    /// `[plant.friction]` is given (then it is also [`PlantParts::plant`]).
+    pub actuated: Option<ActuatedPlatform>,
+    /// Whether an actuator model is configured (the log gets `force_i` columns).
+    pub actuator_model: bool,
+    /// Transport delay N, control periods.
+    pub delay_steps: usize,
+}
+
+/// The geometry and encoder offsets a controller's state estimator assumes: its own
+/// model's; `None` takes the plant's.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SensingModel {
+    /// The joint geometry the controller believes in.
+    pub geometry: Option<Geometry>,
+    /// The encoder offsets δ the controller believes in, m.
+    pub leg_offsets: Option<[f64; 6]>,
 }
 
 /// A `[plant]` table; `type` selects the implementation.
@@ -51,6 +69,10 @@ pub struct Components {
     pub controller_reference: Box<dyn ReferenceTrajectory>,
     /// The controller.
     pub controller: Box<dyn Controller>,
+    /// The geometry the controller-side estimator uses (the controller's model's).
+    pub estimator_geometry: Geometry,
+    /// The encoder offsets the controller-side estimator subtracts, m.
+    pub estimator_offsets: [f64; 6],
 }
 
 /// A desired trajectory, sampled at any time.
@@ -82,6 +104,13 @@ pub struct BuildContext<'a> {
 pub trait ControllerConfig: std::fmt::Debug + Send + Sync {
     /// Builds the controller; errors name keys below `controller`.
     fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ConfigError>;
+
+    /// The geometry and encoder offsets of the controller's own model, which its state
+    /// estimator uses with leg encoders; the default (`None`s) takes the plant's.
+    fn sensing(&self, ctx: &BuildContext<'_>) -> Result<SensingModel, ConfigError> {
+        let _ = ctx;
+        Ok(SensingModel::default())
+    }
 }
 
 /// A `[controller.scheduler]` table; `type` selects the implementation.

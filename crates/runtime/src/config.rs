@@ -354,6 +354,119 @@ impl LogConfig {
     }
 }
 
+/// `[sensor]`: what the controller measures (SPEC §9). The keys of another type than the
+/// one chosen are refused.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorConfig {
+    /// `"ideal"` (default), `"noisy_state"` or `"leg_encoders"`.
+    #[serde(rename = "type", default, skip_serializing_if = "Option::is_none")]
+    pub kind: Option<String>,
+    /// Encoder resolution, m (0 = none, default 1e-6); `leg_encoders`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resolution: Option<f64>,
+    /// Encoder noise standard deviation, m (default 0); `leg_encoders`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_std: Option<f64>,
+    /// Cutoff of the controller's velocity filter, Hz (default 200; 0 = raw difference); `leg_encoders`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_filter_hz: Option<f64>,
+    /// Pose-noise standard deviations, m and rad; `noisy_state`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q_noise_std: Option<[f64; 6]>,
+    /// Velocity-noise standard deviations, m/s and rad/s; `noisy_state`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub qd_noise_std: Option<[f64; 6]>,
+    /// Seed of the sensor's random stream (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+}
+
+/// The sensor types `[sensor] type` accepts.
+pub const SENSOR_TYPES: [&str; 3] = stewart_dynamics::SENSOR_TYPES;
+
+/// Default cutoff of the controller's velocity filter, Hz.
+pub const DEFAULT_VELOCITY_FILTER_HZ: f64 = 200.0;
+
+impl SensorConfig {
+    /// The sensor type (`ideal` when absent).
+    pub fn kind(&self) -> &str {
+        self.kind.as_deref().unwrap_or("ideal")
+    }
+
+    /// The velocity-filter cutoff, Hz.
+    pub fn velocity_filter_hz(&self) -> f64 {
+        self.velocity_filter_hz
+            .unwrap_or(DEFAULT_VELOCITY_FILTER_HZ)
+    }
+
+    /// The plant's sensor with the plant's true encoder offsets; errors name the key.
+    pub fn build(&self, offsets: [f64; 6]) -> Result<stewart_dynamics::Sensor, ConfigError> {
+        let kind = self.kind();
+        let own: &[&str] = match kind {
+            "ideal" => &[],
+            "noisy_state" => &["q_noise_std", "qd_noise_std", "seed"],
+            "leg_encoders" => &["resolution", "noise_std", "velocity_filter_hz", "seed"],
+            other => {
+                return Err(ConfigError::new(
+                    "sensor.type",
+                    format!(
+                        "unknown sensor type `{other}`; valid: {}",
+                        SENSOR_TYPES.map(|t| format!("\"{t}\"")).join(", ")
+                    ),
+                ));
+            }
+        };
+        let given = [
+            ("resolution", self.resolution.is_some()),
+            ("noise_std", self.noise_std.is_some()),
+            ("velocity_filter_hz", self.velocity_filter_hz.is_some()),
+            ("q_noise_std", self.q_noise_std.is_some()),
+            ("qd_noise_std", self.qd_noise_std.is_some()),
+            ("seed", self.seed.is_some()),
+        ];
+        if let Some((key, _)) = given.iter().find(|(k, g)| *g && !own.contains(k)) {
+            return Err(ConfigError::new(
+                format!("sensor.{key}"),
+                format!(
+                    "does not apply to type = \"{kind}\"; its keys: {}",
+                    own.join(", ")
+                ),
+            ));
+        }
+        let hz = self.velocity_filter_hz();
+        if !(hz.is_finite() && hz >= 0.0) {
+            return Err(ConfigError::new(
+                "sensor.velocity_filter_hz",
+                format!("must be finite and >= 0 Hz (0 = raw difference), got {hz}"),
+            ));
+        }
+        let defaults = stewart_dynamics::SensorParams::default();
+        let params = stewart_dynamics::SensorParams {
+            resolution: self.resolution.unwrap_or(defaults.resolution),
+            noise_std: self.noise_std.unwrap_or(defaults.noise_std),
+            offsets,
+            q_noise_std: self.q_noise_std.unwrap_or(defaults.q_noise_std),
+            qd_noise_std: self.qd_noise_std.unwrap_or(defaults.qd_noise_std),
+        };
+        stewart_dynamics::Sensor::new(kind, &params, self.seed.unwrap_or(0)).map_err(|e| {
+            let path = match &e {
+                stewart_dynamics::SensorError::InvalidQNoiseStd { index, .. } => {
+                    format!("sensor.q_noise_std[{index}]")
+                }
+                stewart_dynamics::SensorError::InvalidQdNoiseStd { index, .. } => {
+                    format!("sensor.qd_noise_std[{index}]")
+                }
+                stewart_dynamics::SensorError::InvalidOffset { index, .. } => {
+                    format!("plant.leg_offsets[{index}]")
+                }
+                other => other.key().to_string(),
+            };
+            ConfigError::new(path, e.to_string())
+        })
+    }
+}
+
 /// The file layout of a run config, as serde sees it.
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -370,6 +483,8 @@ struct RunFile {
     metrics: MetricsConfig,
     #[serde(default, skip_serializing_if = "is_default_log")]
     log: LogConfig,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    sensor: Option<SensorConfig>,
 }
 
 /// True for `[log]` as it is when absent (left out of the canonical form, so the hash of a
@@ -397,6 +512,8 @@ pub struct RunConfig {
     pub metrics: MetricsConfig,
     /// `[log]`.
     pub log: LogConfig,
+    /// `[sensor]` (the ideal sensor when absent).
+    pub sensor: SensorConfig,
     /// Folder that relative paths (e.g. `.fis` files) are resolved against.
     pub base_dir: PathBuf,
     hash: u64,
@@ -490,6 +607,7 @@ impl RunConfig {
             runtime: file.runtime,
             metrics: file.metrics,
             log: file.log,
+            sensor: file.sensor.unwrap_or_default(),
             base_dir: base_dir.to_path_buf(),
             hash: fnv1a(&canonical),
         };
@@ -545,12 +663,21 @@ impl RunConfig {
             plant: &plant.model,
             dt: self.simulation.dt,
         };
-        let controller = controller.build(&ctx).map_err(|e| e.within("controller"))?;
+        let built = controller.build(&ctx).map_err(|e| e.within("controller"))?;
+        let sensing = controller
+            .sensing(&ctx)
+            .map_err(|e| e.within("controller"))?;
+        let estimator_geometry = sensing
+            .geometry
+            .unwrap_or_else(|| plant.model.geometry().clone());
+        let estimator_offsets = sensing.leg_offsets.unwrap_or(plant.hardware.leg_offsets);
         Ok(Components {
             plant,
             reference,
             controller_reference,
-            controller,
+            controller: built,
+            estimator_geometry,
+            estimator_offsets,
         })
     }
 
@@ -560,7 +687,8 @@ impl RunConfig {
         self.runtime.validate()?;
         self.metrics.validate()?;
         self.log.validate()?;
-        drop(self.components()?);
+        let parts = self.components()?;
+        self.sensor.build(parts.plant.hardware.leg_offsets)?;
         Ok(())
     }
 }

@@ -2,7 +2,7 @@
 
 use crate::ConfigError;
 use crate::component::Component;
-pub use crate::component::{BuildContext, ControllerConfig, SchedulerConfig};
+pub use crate::component::{BuildContext, ControllerConfig, SchedulerConfig, SensingModel};
 use nalgebra::Vector6;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -63,6 +63,10 @@ impl ControllerConfig for Component<SlidingModeConfig> {
         };
         Ok(Box::new(smc))
     }
+
+    fn sensing(&self, ctx: &BuildContext<'_>) -> Result<SensingModel, ConfigError> {
+        self.nominal.sensing(ctx)
+    }
 }
 
 /// `type = "super_twisting"`: the super-twisting sliding mode controller on σ = α∘e + ė,
@@ -98,6 +102,10 @@ impl ControllerConfig for Component<SuperTwistingConfig> {
         )
         .map_err(smc_config_error)?;
         Ok(Box::new(controller))
+    }
+
+    fn sensing(&self, ctx: &BuildContext<'_>) -> Result<SensingModel, ConfigError> {
+        self.nominal.sensing(ctx)
     }
 }
 

@@ -49,6 +49,15 @@ pub enum RuntimeError {
         /// The controller's error.
         source: stewart_smc::SmcError,
     },
+    /// The controller's state estimator failed (forward kinematics of the measured legs did
+    /// not converge, or jumped implausibly far).
+    #[error("state estimator failed at t = {t} s: {source}")]
+    Estimator {
+        /// Time of the failing step, s.
+        t: f64,
+        /// The estimator's error.
+        source: stewart_kinematics::EstimatorError,
+    },
     /// The plant model failed (non-finite state, unreachable pose, ...).
     #[error("plant failed at t = {t} s: {source}")]
     Plant {

@@ -10,6 +10,10 @@ use iceoryx2::prelude::ZeroCopySend;
 use stewart_smc::MAX_DIAGNOSTICS;
 
 /// Plant → controller: the measured state at control step `seq`.
+///
+/// With the ideal sensor the true q, q̇ and leg lengths; with a non-ideal sensor only what
+/// the sensor gives (SPEC §9): `leg_encoders` fills `legs` with the readings l̃ and sets q,
+/// q̇ to NaN; `noisy_state` fills q, q̇ with the noisy values and sets `legs` to NaN.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("stewart::StateMsg"))]
 #[repr(C)]
@@ -50,6 +54,11 @@ pub struct CommandMsg {
     /// The controller's diagnostics, in the order it declares them (the log's columns after
     /// `ed_*`); for the sliding mode controller σ[6], α[6], Γ[6]. Unused entries are 0.
     pub diagnostics: [f64; MAX_DIAGNOSTICS],
+    /// The controller's estimate q̂ of the pose it computed the command from (the log's
+    /// `qhat_*` with a non-ideal sensor); NaN when the controller uses the true state.
+    pub qhat: [f64; 6],
+    /// The controller's estimate of q̇ (the log's `qdhat_*`); NaN when it has none.
+    pub qdhat: [f64; 6],
 }
 
 impl Default for CommandMsg {
@@ -61,6 +70,8 @@ impl Default for CommandMsg {
             tau: [0.0; 6],
             tau_cmd: [0.0; 6],
             diagnostics: [0.0; MAX_DIAGNOSTICS],
+            qhat: [f64::NAN; 6],
+            qdhat: [f64::NAN; 6],
         }
     }
 }

@@ -4,7 +4,10 @@ use crate::ConfigError;
 use crate::component::Component;
 pub use crate::component::{PlantConfig, PlantHardware, PlantParts};
 use serde::{Deserialize, Serialize};
-use stewart_dynamics::{DisturbanceSchedule, Payload, RigidBodyParams, StewartPlatform};
+use stewart_dynamics::{
+    ActuatedPlatform, Actuator, ActuatorError, DisturbanceSchedule, LegFriction, Payload,
+    RigidBodyParams, StewartPlatform,
+};
 use stewart_kinematics::{Geometry, Matrix3, Vector3};
 
 /// `inertia`: principal moments `[Ixx, Iyy, Izz]` or a full symmetric positive-definite 3×3
@@ -66,6 +69,70 @@ pub struct StewartPlatformConfig {
     /// Actuator saturation |τᵢ| ≤ force_limit, N.
     #[serde(default = "defaults::force_limit")]
     pub force_limit: f64,
+    /// `[plant.actuator]`: how the leg force follows the clamped command (SPEC §9).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub actuator: Option<ActuatorConfig>,
+    /// `[plant.friction]`: viscous and smooth-Coulomb leg friction (SPEC §9).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<FrictionConfig>,
+    /// Transport delay N (control periods, integer ≥ 0): the command answering step k acts
+    /// over [t_{k+N}, t_{k+N+1}).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "delay_steps"
+    )]
+    pub delay_steps: Option<usize>,
+}
+
+/// Largest `delay_steps` accepted (10 s at 1 kHz).
+pub const MAX_DELAY_STEPS: usize = 10_000;
+
+/// `delay_steps`: an integer in 0..=[`MAX_DELAY_STEPS`].
+fn delay_steps<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<usize>, D::Error> {
+    use serde::de::Error;
+    let value = toml::Value::deserialize(d)?;
+    match value {
+        toml::Value::Integer(n) if (0..=MAX_DELAY_STEPS as i64).contains(&n) => {
+            Ok(Some(n as usize))
+        }
+        other => Err(D::Error::custom(format!(
+            "must be an integer number of control periods in 0..={MAX_DELAY_STEPS}, got {other}"
+        ))),
+    }
+}
+
+/// `[plant.actuator]`: `type = "ideal"` (the applied force is the clamped command) or
+/// `type = "first_order"` with `time_constant` T > 0 s: ḟ = (u − f)/T.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ActuatorConfig {
+    /// f = u.
+    Ideal,
+    /// ḟ = (u − f)/T.
+    FirstOrder {
+        /// T, s.
+        time_constant: f64,
+    },
+}
+
+/// `[plant.friction]`: leg friction b l̇ + f_c tanh(l̇/v_s).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionConfig {
+    /// b, N·s/m (default 0).
+    #[serde(default)]
+    pub viscous: f64,
+    /// f_c, N (default 0).
+    #[serde(default)]
+    pub coulomb: f64,
+    /// v_s, m/s (default 1e-3).
+    #[serde(default = "velocity_scale")]
+    pub velocity_scale: f64,
+}
+
+fn velocity_scale() -> f64 {
+    stewart_dynamics::DEFAULT_VELOCITY_SCALE
 }
 
 mod defaults {
@@ -102,6 +169,9 @@ impl Default for StewartPlatformConfig {
             com_offset: None,
             gravity: defaults::gravity(),
             force_limit: defaults::force_limit(),
+            actuator: None,
+            friction: None,
+            delay_steps: None,
         }
     }
 }
@@ -285,6 +355,36 @@ impl StewartPlatformConfig {
         Ok(offsets)
     }
 
+    /// The body with actuator lag and leg friction, if `[plant.actuator]` or
+    /// `[plant.friction]` is given; errors name the key below `plant`.
+    pub fn actuated(
+        &self,
+        model: &StewartPlatform,
+    ) -> Result<Option<ActuatedPlatform>, ConfigError> {
+        if self.actuator.is_none() && self.friction.is_none() {
+            return Ok(None);
+        }
+        let key = |e: ActuatorError| {
+            let path = e
+                .key()
+                .map_or("actuator", |k| k.trim_start_matches("plant."));
+            ConfigError::new(path, e.to_string())
+        };
+        let actuator = match self.actuator {
+            None | Some(ActuatorConfig::Ideal) => Actuator::Ideal,
+            Some(ActuatorConfig::FirstOrder { time_constant }) => {
+                Actuator::FirstOrder { time_constant }
+            }
+        };
+        let friction = match self.friction {
+            None => LegFriction::none(),
+            Some(f) => LegFriction::new(f.viscous, f.coulomb, f.velocity_scale).map_err(key)?,
+        };
+        ActuatedPlatform::new(model.clone(), actuator, friction)
+            .map(Some)
+            .map_err(key)
+    }
+
     /// The rigid-body model this table describes.
     pub fn model(&self, disturbance: DisturbanceSchedule) -> Result<StewartPlatform, ConfigError> {
         if !(self.force_limit.is_finite() && self.force_limit > 0.0) {
@@ -317,11 +417,19 @@ pub(crate) fn plant_key(field: Option<String>) -> String {
 impl PlantConfig for Component<StewartPlatformConfig> {
     fn build(&self, disturbance: DisturbanceSchedule) -> Result<PlantParts, ConfigError> {
         let model = self.model(disturbance)?;
+        let actuated = self.actuated(&model)?;
+        let plant: Box<dyn stewart_dynamics::Plant> = match &actuated {
+            Some(a) => Box::new(a.clone()),
+            None => Box::new(model.clone()),
+        };
         let hardware = PlantHardware {
             leg_offsets: self.leg_offsets()?,
+            actuated,
+            actuator_model: self.actuator.is_some(),
+            delay_steps: self.delay_steps.unwrap_or(0),
         };
         Ok(PlantParts {
-            plant: Box::new(model.clone()),
+            plant,
             model,
             hardware,
         })

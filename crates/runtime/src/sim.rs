@@ -7,10 +7,13 @@ use crate::component::{Components, ControllerConfig, PlantParts, ReferenceTrajec
 use crate::config::RunConfig;
 use crate::messages::{CommandMsg, StateMsg};
 use crate::metrics::MetricsAccumulator;
-use crate::trajectory::{LogColumns, Row};
+use crate::trajectory::{HardwareColumns, LogColumns, Row};
 use crate::{ConfigError, RuntimeError};
 use nalgebra::Vector6;
-use stewart_dynamics::{Plant, Rk4, StewartPlatform};
+use stewart_dynamics::{
+    ActuatedPlatform, ActuatorError, Plant, Rk4, Sensor, StewartPlatform, holding_forces,
+};
+use stewart_kinematics::{EstimatorConfig, Geometry, StateEstimator};
 use stewart_smc::{ControlCommand, Controller, PlatformState};
 
 /// A run ready to go: both sides of the loop and the metrics accumulator of its config.
@@ -43,9 +46,16 @@ impl Run {
         let columns = LogColumns::new(parts.controller.diagnostics())
             .map_err(|m| ConfigError::new("controller", m))?;
         let mut plant = PlantSide::from_parts(cfg, parts.plant, parts.reference)?;
-        plant.columns = columns;
-        let controller =
+        plant.set_diagnostics(columns);
+        let mut controller =
             ControllerSide::from_parts(cfg, parts.controller, parts.controller_reference);
+        if cfg.sensor.kind() == "leg_encoders" {
+            controller = controller.with_estimator(
+                cfg,
+                parts.estimator_geometry,
+                parts.estimator_offsets,
+            )?;
+        }
         Ok(Run {
             plant,
             controller,
@@ -55,17 +65,60 @@ impl Run {
 }
 
 /// The plant side of the loop: integrates the model and writes the authoritative log rows.
+///
+/// It owns the hardware of SPEC §9: the actuators and friction are part of the plant model,
+/// the transport delay is a ring of the last N commands, and the sensor reads the state once
+/// per control step (the reading is cached, so the state message and the log row of a step
+/// see the same draw).
 pub struct PlantSide {
     plant: Box<dyn Plant>,
+    actuated: Option<ActuatedPlatform>,
     model: StewartPlatform,
     reference: Box<dyn ReferenceTrajectory>,
     rk4: Rk4,
-    state: [f64; 12],
+    state: Vec<f64>,
+    delay: DelayLine,
+    sensor: Sensor,
+    /// The sensor's reading of step `sensed`, and the true leg lengths then.
+    measured: StateMsg,
+    true_legs: [f64; 6],
+    sensed: Option<u64>,
     k: u64,
     steps: u64,
     dt: f64,
     config_hash: u64,
     columns: LogColumns,
+}
+
+/// The commands of the last N steps (SPEC §9 transport delay): the one computed N steps
+/// earlier is applied; the static holding forces fill the first N periods.
+struct DelayLine {
+    ring: Vec<[f64; 6]>,
+    head: usize,
+}
+
+impl DelayLine {
+    fn new(steps: usize, hold: [f64; 6]) -> Self {
+        Self {
+            ring: vec![hold; steps],
+            head: 0,
+        }
+    }
+
+    /// The command the actuators receive now for the newest command `cmd`.
+    #[inline]
+    fn applied<'a>(&'a self, cmd: &'a [f64; 6]) -> &'a [f64; 6] {
+        self.ring.get(self.head).unwrap_or(cmd)
+    }
+
+    /// Stores `cmd` and moves on one step.
+    #[inline]
+    fn push(&mut self, cmd: &[f64; 6]) {
+        if let Some(slot) = self.ring.get_mut(self.head) {
+            *slot = *cmd;
+            self.head = (self.head + 1) % self.ring.len();
+        }
+    }
 }
 
 impl PlantSide {
@@ -80,22 +133,56 @@ impl PlantSide {
         plant: PlantParts,
         reference: Box<dyn ReferenceTrajectory>,
     ) -> Result<PlantSide, RuntimeError> {
-        let mut state = [0.0; 12];
-        state[..6].copy_from_slice(&cfg.simulation.initial_pose);
-        state[6..].copy_from_slice(&cfg.simulation.initial_velocity);
-        let rk4 = Rk4::new(12, cfg.simulation.substeps as usize)
+        let n = plant.plant.state_dim();
+        let q0 = Vector6::from(cfg.simulation.initial_pose);
+        let qd0 = Vector6::from(cfg.simulation.initial_velocity);
+        let mut state = vec![0.0; n];
+        let hw = &plant.hardware;
+        let hold_error = |e: ActuatorError| {
+            ConfigError::new(
+                "simulation.initial_pose",
+                format!("the actuators cannot start from it: {e}"),
+            )
+        };
+        match &hw.actuated {
+            Some(a) => a.initial_state(&q0, &qd0, &mut state).map_err(hold_error)?,
+            None => {
+                state[..6].copy_from_slice(q0.as_slice());
+                state[6..12].copy_from_slice(qd0.as_slice());
+            }
+        }
+        let hold = if hw.delay_steps > 0 {
+            holding_forces(&plant.model, &q0)
+                .map_err(hold_error)?
+                .into()
+        } else {
+            [0.0; 6]
+        };
+        let rk4 = Rk4::new(n, cfg.simulation.substeps as usize)
             .map_err(|e| ConfigError::new("simulation.substeps", e.to_string()))?;
+        let sensor = cfg.sensor.build(hw.leg_offsets)?;
+        let hardware_columns = HardwareColumns {
+            force: hw.actuator_model,
+            estimate: !sensor.is_ideal(),
+            encoders: sensor.measures_legs(),
+        };
         Ok(PlantSide {
             rk4,
             plant: plant.plant,
+            actuated: plant.hardware.actuated.clone(),
             model: plant.model,
             reference,
             state,
+            delay: DelayLine::new(plant.hardware.delay_steps, hold),
+            sensor,
+            measured: StateMsg::default(),
+            true_legs: [0.0; 6],
+            sensed: None,
             k: 0,
             steps: cfg.simulation.steps(),
             dt: cfg.simulation.dt,
             config_hash: cfg.hash(),
-            columns: LogColumns::default(),
+            columns: LogColumns::default().with_hardware(hardware_columns),
         })
     }
 
@@ -104,14 +191,22 @@ impl PlantSide {
         &self.columns
     }
 
+    /// Sets the controller's diagnostic columns, keeping the SPEC §9 column groups.
+    fn set_diagnostics(&mut self, columns: LogColumns) {
+        self.columns = columns.with_hardware(self.columns.hardware());
+    }
+
     /// Time of control step k: k·dt (not accumulated, so it does not drift).
     #[inline]
     fn time(&self) -> f64 {
         self.k as f64 * self.dt
     }
 
-    /// The measured state at the current step k.
-    pub fn observe(&self) -> Result<StateMsg, RuntimeError> {
+    /// Reads the sensor at step k, once: later calls of the same step return the same reading.
+    fn sense(&mut self) -> Result<(), RuntimeError> {
+        if self.sensed == Some(self.k) {
+            return Ok(());
+        }
         let t = self.time();
         let mut legs = [0.0; 6];
         self.plant
@@ -120,15 +215,37 @@ impl PlantSide {
         let mut q = [0.0; 6];
         let mut qd = [0.0; 6];
         q.copy_from_slice(&self.state[..6]);
-        qd.copy_from_slice(&self.state[6..]);
-        Ok(StateMsg {
+        qd.copy_from_slice(&self.state[6..12]);
+        let mut msg = StateMsg {
             seq: self.k,
             config_hash: self.config_hash,
             t,
             q,
             qd,
             legs,
-        })
+        };
+        match &mut self.sensor {
+            Sensor::Ideal => {}
+            Sensor::NoisyState(s) => {
+                s.read(&q, &qd, &mut msg.q, &mut msg.qd);
+                msg.legs = [f64::NAN; 6];
+            }
+            Sensor::LegEncoders(s) => {
+                s.read(&legs, &mut msg.legs);
+                msg.q = [f64::NAN; 6];
+                msg.qd = [f64::NAN; 6];
+            }
+        }
+        self.measured = msg;
+        self.true_legs = legs;
+        self.sensed = Some(self.k);
+        Ok(())
+    }
+
+    /// What the sensor gives at the current step k (read once per step).
+    pub fn observe(&mut self) -> Result<StateMsg, RuntimeError> {
+        self.sense()?;
+        Ok(self.measured)
     }
 
     /// Logs row k with `cmd` and integrates over [t_k, t_k + dt) with `cmd.tau` held.
@@ -138,38 +255,54 @@ impl PlantSide {
         Ok(row)
     }
 
-    /// Row k of the log: the state at t_k with the command `cmd` that answers it.
-    pub fn row(&self, cmd: &CommandMsg) -> Result<Row, RuntimeError> {
-        let obs = self.observe()?;
-        let t = obs.t;
+    /// Row k of the log: the true state at t_k with the command `cmd` that answers it.
+    pub fn row(&mut self, cmd: &CommandMsg) -> Result<Row, RuntimeError> {
+        self.sense()?;
+        let t = self.time();
+        let mut q = [0.0; 6];
+        let mut qd = [0.0; 6];
+        q.copy_from_slice(&self.state[..6]);
+        qd.copy_from_slice(&self.state[6..12]);
+        let applied = self.delay.applied(&cmd.tau);
         let mut tau = [0.0; 6];
-        self.plant.saturate(&cmd.tau, &mut tau);
+        self.plant.saturate(applied, &mut tau);
+        let mut force = [0.0; 6];
+        if let Some(a) = &self.actuated {
+            a.actuator_forces(&self.state, applied, &mut force)
+                .map_err(|source| RuntimeError::Plant { t, source })?;
+        }
         let r = self.reference.sample(t);
-        let q = Vector6::from(obs.q);
-        let qd = Vector6::from(obs.qd);
+        let (qv, qdv) = (Vector6::from(q), Vector6::from(qd));
         Ok(Row {
             t,
-            q: obs.q,
-            qd: obs.qd,
+            q,
+            qd,
             reference: r.q.into(),
             reference_d: r.qd.into(),
             reference_dd: r.qdd.into(),
-            e: (r.q - q).into(),
-            ed: (r.qd - qd).into(),
+            e: (r.q - qv).into(),
+            ed: (r.qd - qdv).into(),
             diagnostics: cmd.diagnostics,
             tau_cmd: cmd.tau_cmd,
             tau,
-            legs: obs.legs,
+            legs: self.true_legs,
             disturbance: self.model.disturbance().wrench(t).into(),
+            force,
+            qhat: cmd.qhat,
+            qdhat: cmd.qdhat,
+            lmeas: self.measured.legs,
         })
     }
 
-    /// Integrates from t_k to t_{k+1} with `cmd.tau` held; on error the state stays at t_k.
+    /// Integrates from t_k to t_{k+1} with the applied command held (`cmd.tau`, or with a
+    /// delay the one of N steps earlier); on error the state stays at t_k.
     pub fn integrate(&mut self, cmd: &CommandMsg) -> Result<(), RuntimeError> {
         let t = self.time();
+        let applied = *self.delay.applied(&cmd.tau);
         self.rk4
-            .step(self.plant.as_ref(), t, self.dt, &mut self.state, &cmd.tau)
+            .step(self.plant.as_ref(), t, self.dt, &mut self.state, &applied)
             .map_err(|source| RuntimeError::Plant { t, source })?;
+        self.delay.push(&cmd.tau);
         self.k += 1;
         Ok(())
     }
@@ -205,12 +338,23 @@ impl PlantSide {
     }
 }
 
+/// How the controller side turns a state message into the state its law uses.
+enum Sensing {
+    /// The message's q, q̇ are the true state.
+    Truth,
+    /// The message's q, q̇ are noisy measurements, used as they are (and logged as q̂).
+    Noisy,
+    /// The message carries leg readings; the estimator gives q̂, q̂̇.
+    Encoders(Box<StateEstimator>),
+}
+
 /// The controller side of the loop: state in, command with diagnostics out.
 pub struct ControllerSide {
     controller: Box<dyn Controller>,
     reference: Box<dyn ReferenceTrajectory>,
     config_hash: u64,
     command: ControlCommand,
+    sensing: Sensing,
 }
 
 impl ControllerSide {
@@ -219,18 +363,44 @@ impl ControllerSide {
         Ok(Run::build(cfg)?.controller)
     }
 
-    /// The controller side from an already built controller (e.g. one being tuned).
+    /// The controller side from an already built controller (e.g. one being tuned); with
+    /// the ideal sensor (see [`ControllerSide::with_estimator`] for encoders).
     pub fn from_parts(
         cfg: &RunConfig,
         controller: Box<dyn Controller>,
         reference: Box<dyn ReferenceTrajectory>,
     ) -> ControllerSide {
+        let sensing = match cfg.sensor.kind() {
+            "noisy_state" => Sensing::Noisy,
+            _ => Sensing::Truth,
+        };
         ControllerSide {
             controller,
             reference,
             config_hash: cfg.hash(),
             command: ControlCommand::default(),
+            sensing,
         }
+    }
+
+    /// The same side estimating the state from leg readings: warm-started FK of the
+    /// readings less `offsets` on `geometry` (the controller's model), and the filtered
+    /// backward difference of `[sensor] velocity_filter_hz`, from the run's initial state.
+    pub fn with_estimator(
+        mut self,
+        cfg: &RunConfig,
+        geometry: Geometry,
+        offsets: [f64; 6],
+    ) -> Result<ControllerSide, ConfigError> {
+        let sim = &cfg.simulation;
+        let mut config = EstimatorConfig::new(sim.dt, Vector6::from(sim.initial_pose));
+        config.leg_offsets = offsets;
+        config.initial_velocity = Vector6::from(sim.initial_velocity);
+        config.velocity_filter_hz = cfg.sensor.velocity_filter_hz();
+        let estimator = StateEstimator::new(geometry, config)
+            .map_err(|e| ConfigError::new(e.key().unwrap_or("sensor"), e.to_string()))?;
+        self.sensing = Sensing::Encoders(Box::new(estimator));
+        Ok(self)
     }
 
     /// The command for a state; refuses a state from a plant with another config.
@@ -243,14 +413,37 @@ impl ControllerSide {
         }
         let t = state.t;
         let reference = self.reference.sample(t);
-        let ps = PlatformState {
-            q: Vector6::from(state.q),
-            qd: Vector6::from(state.qd),
+        let (ps, estimate) = match &mut self.sensing {
+            Sensing::Truth => (
+                PlatformState {
+                    q: Vector6::from(state.q),
+                    qd: Vector6::from(state.qd),
+                },
+                false,
+            ),
+            Sensing::Noisy => (
+                PlatformState {
+                    q: Vector6::from(state.q),
+                    qd: Vector6::from(state.qd),
+                },
+                true,
+            ),
+            Sensing::Encoders(est) => {
+                let (q, qd) = est
+                    .step(&state.legs)
+                    .map_err(|source| RuntimeError::Estimator { t, source })?;
+                (PlatformState { q, qd }, true)
+            }
         };
         self.controller
             .step(t, &ps, &reference, &mut self.command)
             .map_err(|source| RuntimeError::Controller { t, source })?;
         let c = &self.command;
+        let (qhat, qdhat) = if estimate {
+            (ps.q.into(), ps.qd.into())
+        } else {
+            ([f64::NAN; 6], [f64::NAN; 6])
+        };
         Ok(CommandMsg {
             seq: state.seq,
             config_hash: self.config_hash,
@@ -258,6 +451,8 @@ impl ControllerSide {
             tau: c.tau.into(),
             tau_cmd: c.tau_cmd.into(),
             diagnostics: c.diagnostics,
+            qhat,
+            qdhat,
         })
     }
 }

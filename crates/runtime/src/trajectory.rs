@@ -40,6 +40,14 @@ pub struct Row {
     pub legs: [f64; 6],
     /// Disturbance wrench at P in frame A: [fx, fy, fz, mx, my, mz].
     pub disturbance: [f64; 6],
+    /// Actuator forces f at t_k, N (the log's `force_i`, with an actuator model).
+    pub force: [f64; 6],
+    /// The controller's pose estimate q̂ (`qhat_*`, with a non-ideal sensor).
+    pub qhat: [f64; 6],
+    /// The controller's velocity estimate (`qdhat_*`, with a non-ideal sensor).
+    pub qdhat: [f64; 6],
+    /// The encoder readings l̃, m (`lmeas_i`, with leg encoders).
+    pub lmeas: [f64; 6],
 }
 
 impl Default for Row {
@@ -58,7 +66,53 @@ impl Default for Row {
             tau: [0.0; 6],
             legs: [0.0; 6],
             disturbance: [0.0; 6],
+            force: [0.0; 6],
+            qhat: [0.0; 6],
+            qdhat: [0.0; 6],
+            lmeas: [0.0; 6],
         }
+    }
+}
+
+/// Which SPEC §9 column groups a log has after SPEC §5's columns.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct HardwareColumns {
+    /// `force_1..6`: an actuator model is configured.
+    pub force: bool,
+    /// `qhat_*`, `qdhat_*`: the sensor is not ideal.
+    pub estimate: bool,
+    /// `lmeas_1..6`: the sensor is leg encoders.
+    pub encoders: bool,
+}
+
+impl HardwareColumns {
+    /// The column names, in order.
+    pub fn names(&self) -> Vec<String> {
+        let mut cols = Vec::new();
+        if self.force {
+            cols.extend((1..=6).map(|i| format!("force_{i}")));
+        }
+        if self.estimate {
+            cols.extend(stewart_smc::channel_columns("qhat"));
+            cols.extend(stewart_smc::channel_columns("qdhat"));
+        }
+        if self.encoders {
+            cols.extend((1..=6).map(|i| format!("lmeas_{i}")));
+        }
+        cols
+    }
+
+    /// The blocks of a row these columns hold, in order.
+    fn blocks<'a>(&self, row: &'a Row) -> impl Iterator<Item = &'a [f64; 6]> {
+        let take = [self.force, self.estimate, self.estimate, self.encoders];
+        [&row.force, &row.qhat, &row.qdhat, &row.lmeas]
+            .into_iter()
+            .zip(take)
+            .filter_map(|(b, t)| t.then_some(b))
+    }
+
+    fn len(&self) -> usize {
+        6 * (usize::from(self.force) + 2 * usize::from(self.estimate) + usize::from(self.encoders))
     }
 }
 
@@ -66,6 +120,7 @@ impl Default for Row {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct LogColumns {
     diagnostics: Vec<String>,
+    hardware: HardwareColumns,
 }
 
 impl LogColumns {
@@ -86,7 +141,21 @@ impl LogColumns {
                 return Err(format!("diagnostic name `{name}` repeats a column"));
             }
         }
-        Ok(Self { diagnostics })
+        Ok(Self {
+            diagnostics,
+            hardware: HardwareColumns::default(),
+        })
+    }
+
+    /// The same columns with SPEC §9's groups after SPEC §5's columns.
+    pub fn with_hardware(mut self, hardware: HardwareColumns) -> Self {
+        self.hardware = hardware;
+        self
+    }
+
+    /// The SPEC §9 column groups of this log.
+    pub fn hardware(&self) -> HardwareColumns {
+        self.hardware
     }
 
     /// The sliding mode controller's columns: `sigma_*`, `alpha_*`, `gamma_*` (SPEC §5).
@@ -95,7 +164,10 @@ impl LogColumns {
             .iter()
             .flat_map(|p| stewart_smc::channel_columns(p))
             .collect();
-        Self { diagnostics: names }
+        Self {
+            diagnostics: names,
+            hardware: HardwareColumns::default(),
+        }
     }
 
     /// The diagnostic names, in order.
@@ -127,12 +199,13 @@ impl LogColumns {
             cols.push(format!("leg_{i}"));
         }
         cols.extend(WRENCH.iter().map(|w| format!("d_{w}")));
+        cols.extend(self.hardware.names());
         cols
     }
 
     /// Number of columns.
     pub fn len(&self) -> usize {
-        1 + 7 * 6 + self.diagnostics.len() + 18 + 6
+        1 + 7 * 6 + self.diagnostics.len() + 18 + 6 + self.hardware.len()
     }
 
     /// Never true: a log always has its time and state columns.
@@ -171,6 +244,11 @@ impl LogColumns {
         for v in &row.disturbance {
             write!(out, ",{v}")?;
         }
+        for block in self.hardware.blocks(row) {
+            for v in block {
+                write!(out, ",{v}")?;
+            }
+        }
         Ok(())
     }
 }
@@ -180,6 +258,7 @@ impl Default for LogColumns {
     fn default() -> Self {
         Self {
             diagnostics: Vec::new(),
+            hardware: HardwareColumns::default(),
         }
     }
 }

@@ -7,7 +7,7 @@
 //! the file's. The relative `mass_scale` and `inertia_scale` apply on top.
 
 use crate::ConfigError;
-use crate::component::{BuildContext, from_table, marked_error, parse_toml};
+use crate::component::{BuildContext, SensingModel, from_table, marked_error, parse_toml};
 use crate::plant::{
     Anchors, InertiaConfig, LAYOUT_KEYS, MassKeys, body_model, check_leg_offsets,
     geometry_from_anchors, geometry_from_radii, mass_keys_of,
@@ -390,14 +390,14 @@ impl NominalConfig {
 
     /// The geometry and encoder offsets the controller's estimator uses (its own model's;
     /// `None` offsets take the plant's).
-    pub fn sensing(
-        &self,
-        ctx: &BuildContext<'_>,
-    ) -> Result<(Geometry, Option<[f64; 6]>), ConfigError> {
+    pub fn sensing(&self, ctx: &BuildContext<'_>) -> Result<SensingModel, ConfigError> {
         let keys = self.resolved_keys(ctx.base_dir)?;
         let geometry = keys
             .geometry(ctx.plant.geometry())
             .map_err(|e| e.within("nominal"))?;
-        Ok((geometry, keys.leg_offsets))
+        Ok(SensingModel {
+            geometry: Some(geometry),
+            leg_offsets: keys.leg_offsets,
+        })
     }
 }

@@ -54,7 +54,7 @@ mod tests {
         assert_eq!(offset_of!(StateMsg, legs), 120);
         assert_eq!(
             (size_of::<CommandMsg>(), align_of::<CommandMsg>()),
-            (264, 8)
+            (360, 8)
         );
         assert_eq!(offset_of!(CommandMsg, seq), 0);
         assert_eq!(offset_of!(CommandMsg, config_hash), 8);
@@ -63,6 +63,9 @@ mod tests {
         assert_eq!(offset_of!(CommandMsg, tau_cmd), 72);
         // The diagnostics block: σ at 120, α at 168, Γ at 216 for the sliding mode controller.
         assert_eq!(offset_of!(CommandMsg, diagnostics), 120);
+        // The controller's estimate (NaN without one).
+        assert_eq!(offset_of!(CommandMsg, qhat), 264);
+        assert_eq!(offset_of!(CommandMsg, qdhat), 312);
     }
 
     #[test]
