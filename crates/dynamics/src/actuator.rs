@@ -8,7 +8,8 @@
 use crate::errors::DynamicsError;
 use crate::plant::Plant;
 use crate::platform::{STATE_DIM, StewartPlatform};
-use nalgebra::Vector6;
+use nalgebra::{Vector3, Vector6};
+use stewart_kinematics::EulerTrig;
 use thiserror::Error;
 
 /// Length of the [`ActuatedPlatform`] state with a first-order actuator, [q, q̇, f].
@@ -350,9 +351,15 @@ impl Plant for ActuatedPlatform {
             }
         };
         if !self.friction.is_none() {
-            let leg_rates = self.body.geometry().leg_rates(&q, &qd)?;
+            // l̇ᵢ = ŝᵢ·(ṗ + ω × bᵢ) = (J₁ [ṗ; ω])ᵢ, without building the 6×6 Jacobian.
+            let trig = EulerTrig::new(&Vector3::new(q[3], q[4], q[5]));
+            let p = Vector3::new(q[0], q[1], q[2]);
+            let legs = self.body.geometry().legs_at(&p, &trig.rotation())?;
+            let v = Vector3::new(qd[0], qd[1], qd[2]);
+            let omega = trig.omega(&Vector3::new(qd[3], qd[4], qd[5]));
             for i in 0..6 {
-                net[i] -= self.friction.force(leg_rates[i]);
+                let rate = legs.units[i].dot(&(v + omega.cross(&legs.arms[i])));
+                net[i] -= self.friction.force(rate);
             }
         }
         let wrench = self.body.disturbance().wrench(t);
