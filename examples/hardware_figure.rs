@@ -17,7 +17,7 @@ use stewart::runtime::sim::{Run, run_loop};
 use stewart::runtime::trajectory::Trajectory;
 
 /// `text` without the tables named in `tables` and without the lines starting with a key
-/// of `keys`; `mass` lines are replaced by the unloaded mass.
+/// of `keys`.
 fn strip(text: &str, tables: &[&str], keys: &[&str]) -> String {
     let mut out = String::new();
     let mut skip = false;
@@ -28,11 +28,6 @@ fn strip(text: &str, tables: &[&str], keys: &[&str]) -> String {
         if skip || keys.iter().any(|k| line.starts_with(k)) {
             continue;
         }
-        let line = if line.starts_with("mass = 1.24564") {
-            "mass = 1.1324"
-        } else {
-            line
-        };
         out.push_str(line);
         out.push('\n');
     }
@@ -81,7 +76,9 @@ fn main() {
             "[controller.nominal]",
         ],
         &["delay_steps", "com_offset"],
-    );
+    )
+    // The platform without the payload.
+    .replace("mass = 1.24564", "mass = 1.1324");
     let tuned = std::fs::read_to_string(dir.join("hardware-tuned.toml")).unwrap();
     let specs = [
         ("SMC, ideal", fixed(&ideal)),
