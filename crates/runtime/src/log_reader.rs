@@ -1,6 +1,6 @@
 //! Reading a trajectory log back: the rows of a `trajectory.csv` (SPEC §5 columns by header
-//! name, the controller's diagnostics between `ed_psi` and `tau_cmd_1`, extra columns after
-//! `d_mz` ignored), replayed into the metrics of its config and a bounded copy for figures.
+//! name, the controller's diagnostics between `ed_psi` and `tau_cmd_1`, SPEC §9's `force_i`,
+//! `qhat_*`, `qdhat_*`, `lmeas_i` when present, other extra columns after `d_mz` ignored), replayed into the metrics of its config and a bounded copy for figures.
 //!
 //! This is how `deploy` reports on the run its plant process logged: the same metrics as
 //! `simulate` computes while it runs, from every row, and every n-th row kept for figures.
@@ -9,7 +9,9 @@ use crate::RuntimeError;
 use crate::config::RunConfig;
 use crate::execute::RunResult;
 use crate::metrics::MetricsAccumulator;
-use crate::trajectory::{CHANNELS, LogColumns, MAX_DIAGNOSTICS, Row, Trajectory, WRENCH};
+use crate::trajectory::{
+    CHANNELS, HardwareColumns, LogColumns, MAX_DIAGNOSTICS, Row, Trajectory, WRENCH,
+};
 use std::io::BufRead;
 use std::path::Path;
 
@@ -25,7 +27,13 @@ struct Layout {
     /// tau_cmd_i, tau_i, leg_i for i = 1…6.
     legs: Vec<usize>,
     wrench: Vec<usize>,
+    /// The SPEC §9 groups (force, q̂, q̂̇, l̃) found in the header, six columns each.
+    hardware: Vec<(usize, Vec<usize>)>,
 }
+
+/// The SPEC §9 column groups a log may have, as (block index, first column name, prefix).
+const HARDWARE_GROUPS: [(usize, &str); 4] =
+    [(0, "force_"), (1, "qhat_"), (2, "qdhat_"), (3, "lmeas_")];
 
 impl Layout {
     fn from_header(header: &str, path: &Path) -> Result<Self, RuntimeError> {
@@ -64,7 +72,29 @@ impl Layout {
             .iter()
             .map(|w| find(&format!("d_{w}")))
             .collect::<Result<_, _>>()?;
+        let mut hardware = Vec::new();
+        for (block, prefix) in HARDWARE_GROUPS {
+            let names6: Vec<String> = if block == 0 || block == 3 {
+                (1..=6).map(|i| format!("{prefix}{i}")).collect()
+            } else {
+                CHANNELS.iter().map(|c| format!("{prefix}{c}")).collect()
+            };
+            let found: Vec<Option<usize>> = names6
+                .iter()
+                .map(|n| names.iter().position(|h| h == n))
+                .collect();
+            if found.iter().all(Option::is_some) {
+                hardware.push((block, found.into_iter().flatten().collect()));
+            }
+        }
+        let has = |b: usize| hardware.iter().any(|(k, _)| *k == b);
+        let columns = columns.with_hardware(HardwareColumns {
+            force: has(0),
+            estimate: has(1) && has(2),
+            encoders: has(3),
+        });
         Ok(Self {
+            hardware,
             columns,
             head,
             diagnostics: (first..last).collect(),
@@ -103,6 +133,17 @@ impl Layout {
         }
         for (k, &i) in self.wrench.iter().enumerate() {
             row.disturbance[k] = v(i)?;
+        }
+        for (block, idx) in &self.hardware {
+            let target = match block {
+                0 => &mut row.force,
+                1 => &mut row.qhat,
+                2 => &mut row.qdhat,
+                _ => &mut row.lmeas,
+            };
+            for (k, &i) in idx.iter().enumerate() {
+                target[k] = v(i)?;
+            }
         }
         Some(row)
     }
@@ -199,6 +240,46 @@ mod tests {
         let fields: Vec<&str> = line.trim_end().split(',').collect();
         assert_eq!(layout.row(&fields), Some(row));
         assert_eq!(layout.columns, columns);
+    }
+
+    #[test]
+    fn the_hardware_columns_read_back_exactly() {
+        let groups = [
+            (true, false, false),
+            (true, true, true),
+            (false, true, false),
+        ];
+        for (force, estimate, encoders) in groups {
+            let hw = HardwareColumns {
+                force,
+                estimate,
+                encoders,
+            };
+            let columns = LogColumns::sliding_mode().with_hardware(hw);
+            let mut row = Row {
+                t: 0.5,
+                ..Row::default()
+            };
+            for i in 0..6 {
+                row.force[i] = if force { 3.0 + i as f64 } else { 0.0 };
+                row.qhat[i] = if estimate {
+                    0.25 / (i as f64 + 1.0)
+                } else {
+                    0.0
+                };
+                row.qdhat[i] = if estimate { -0.5 * i as f64 } else { 0.0 };
+                row.lmeas[i] = if encoders { 0.3 + 1e-6 * i as f64 } else { 0.0 };
+            }
+            let mut text = Vec::new();
+            columns.write_row(&row, &mut text).unwrap();
+            let header = columns.header().join(",");
+            let layout = Layout::from_header(&header, Path::new("log.csv")).unwrap();
+            let line = String::from_utf8(text).unwrap();
+            let fields: Vec<&str> = line.trim_end().split(',').collect();
+            assert_eq!(fields.len(), columns.len());
+            assert_eq!(layout.row(&fields), Some(row));
+            assert_eq!(layout.columns, columns);
+        }
     }
 
     #[test]

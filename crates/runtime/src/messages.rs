@@ -70,8 +70,8 @@ impl Default for CommandMsg {
             tau: [0.0; 6],
             tau_cmd: [0.0; 6],
             diagnostics: [0.0; MAX_DIAGNOSTICS],
-            qhat: [f64::NAN; 6],
-            qdhat: [f64::NAN; 6],
+            qhat: [0.0; 6],
+            qdhat: [0.0; 6],
         }
     }
 }

@@ -273,6 +273,9 @@ impl PlantSide {
         }
         let r = self.reference.sample(t);
         let (qv, qdv) = (Vector6::from(q), Vector6::from(qd));
+        // Groups the log does not have stay zero (a row compares equal to itself).
+        let hw = self.columns.hardware();
+        let pick = |on: bool, v: &[f64; 6]| if on { *v } else { [0.0; 6] };
         Ok(Row {
             t,
             q,
@@ -288,9 +291,9 @@ impl PlantSide {
             legs: self.true_legs,
             disturbance: self.model.disturbance().wrench(t).into(),
             force,
-            qhat: cmd.qhat,
-            qdhat: cmd.qdhat,
-            lmeas: self.measured.legs,
+            qhat: pick(hw.estimate, &cmd.qhat),
+            qdhat: pick(hw.estimate, &cmd.qdhat),
+            lmeas: pick(hw.encoders, &self.measured.legs),
         })
     }
 
