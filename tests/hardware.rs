@@ -527,3 +527,46 @@ fn a_lockstep_deploy_of_a_hardware_like_config_writes_the_bytes_of_simulate() {
     assert!(a == b, "the lockstep log differs from simulate's");
     assert_eq!(a.iter().filter(|&&c| c == b'\n').count(), 501);
 }
+
+#[test]
+fn the_bundled_hardware_configs_run() {
+    let dir = scratch("bundled");
+    let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
+    let limit = Duration::from_secs(120);
+    // The tuned αΓ keeps the platform through the whole run.
+    let tuned = configs.join("hardware-tuned.toml");
+    let out = dir.join("tuned");
+    let (ok, msg) = stewart(
+        &[
+            "simulate",
+            "--config",
+            tuned.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        limit,
+    );
+    assert!(ok, "{msg}");
+    let log = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let header = log.lines().next().unwrap();
+    for group in ["force_1", "qhat_x", "qdhat_psi", "lmeas_6"] {
+        assert!(header.split(',').any(|c| c == group), "{group}");
+    }
+    assert_eq!(log.lines().count(), 10_001);
+    // The paper's αΓ runs until the disturbance drives the platform off (see the README).
+    let paper = configs.join("hardware.toml");
+    let out = dir.join("paper");
+    let (ok, msg) = stewart(
+        &[
+            "simulate",
+            "--config",
+            paper.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--duration",
+            "2.0",
+        ],
+        limit,
+    );
+    assert!(ok, "{msg}");
+}
