@@ -329,6 +329,24 @@ fn bad_hardware_keys_are_typed_errors_with_their_key_path() {
         ),
         (
             "",
+            "[plant.actuator]\ntype = \"ideal\"\ntime_constant = 0.005\n",
+            "plant.actuator.time_constant",
+            "first_order",
+        ),
+        (
+            "",
+            "[plant.actuator]\ntype = \"first_order\"\n",
+            "plant.actuator.time_constant",
+            "missing",
+        ),
+        (
+            "",
+            "[plant.actuator]\ntype = \"ideal\"\ntau = 1.0\n",
+            "plant.actuator.tau",
+            "unknown field",
+        ),
+        (
+            "",
             "[plant.friction]\nviscous = -1.0\n",
             "plant.friction.viscous",
             ">= 0",

@@ -4,6 +4,10 @@
 //! host byte order, so a controller written in another iceoryx2 language can take part.
 //! With the `ipc` feature they travel over iceoryx2 under the type names `stewart::StateMsg`
 //! and `stewart::CommandMsg`; without it they are plain structs of the in-process loop.
+//!
+//! Layout (alignment 8, no padding): StateMsg is 168 bytes — `seq` 0, `config_hash` 8, `t` 16,
+//! `q` 24, `qd` 72, `legs` 120. CommandMsg is 360 bytes — `seq` 0, `config_hash` 8, `t` 16,
+//! `tau` 24, `tau_cmd` 72, `diagnostics` 120 (18 f64), `qhat` 264, `qdhat` 312.
 
 #[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;

@@ -105,15 +105,44 @@ fn delay_steps<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<usize>, 
 /// `[plant.actuator]`: `type = "ideal"` (the applied force is the clamped command) or
 /// `type = "first_order"` with `time_constant` T > 0 s: ḟ = (u − f)/T.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum ActuatorConfig {
+#[serde(deny_unknown_fields)]
+pub struct ActuatorConfig {
+    /// The actuator model.
+    #[serde(rename = "type")]
+    pub kind: ActuatorKind,
+    /// T, s (`first_order` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_constant: Option<f64>,
+}
+
+/// `[plant.actuator] type`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ActuatorKind {
     /// f = u.
     Ideal,
     /// ḟ = (u − f)/T.
-    FirstOrder {
-        /// T, s.
-        time_constant: f64,
-    },
+    FirstOrder,
+}
+
+impl ActuatorConfig {
+    /// The actuator model; errors name the key below `plant`.
+    pub fn actuator(&self) -> Result<Actuator, ConfigError> {
+        match (self.kind, self.time_constant) {
+            (ActuatorKind::Ideal, None) => Ok(Actuator::Ideal),
+            (ActuatorKind::Ideal, Some(_)) => Err(ConfigError::new(
+                "actuator.time_constant",
+                "applies only to type = \"first_order\"",
+            )),
+            (ActuatorKind::FirstOrder, Some(time_constant)) => {
+                Ok(Actuator::FirstOrder { time_constant })
+            }
+            (ActuatorKind::FirstOrder, None) => Err(ConfigError::new(
+                "actuator.time_constant",
+                "missing: type = \"first_order\" needs time_constant (s, > 0)",
+            )),
+        }
+    }
 }
 
 /// `[plant.friction]`: leg friction b l̇ + f_c tanh(l̇/v_s).
@@ -370,11 +399,9 @@ impl StewartPlatformConfig {
                 .map_or("actuator", |k| k.trim_start_matches("plant."));
             ConfigError::new(path, e.to_string())
         };
-        let actuator = match self.actuator {
-            None | Some(ActuatorConfig::Ideal) => Actuator::Ideal,
-            Some(ActuatorConfig::FirstOrder { time_constant }) => {
-                Actuator::FirstOrder { time_constant }
-            }
+        let actuator = match &self.actuator {
+            None => Actuator::Ideal,
+            Some(a) => a.actuator()?,
         };
         let friction = match self.friction {
             None => LegFriction::none(),
