@@ -435,3 +435,82 @@ fn a_step_does_not_allocate() {
     assert_eq!(ALLOCS.with(|c| c.get()) - before, 0);
     assert!((last - wave(999.0 * DT)).amax() < 1e-4);
 }
+
+/// A small seeded normal generator for the tests (xorshift64* and Box–Muller), so this crate
+/// needs no random-number dependency.
+struct Gauss(u64);
+
+impl Gauss {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let x = self.0.wrapping_mul(0x2545_f491_4f6c_dd1d);
+        ((x >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+
+    fn normal(&mut self) -> f64 {
+        let (u, v) = (self.uniform(), self.uniform());
+        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+    }
+}
+
+/// Per-component variances of the estimate when the legs of a resting platform carry white
+/// noise of variance `leg_var`, against the linearised prediction: pose Σ_q = leg_var·J⁻¹J⁻ᵀ,
+/// velocity Σ_q·2a²/((2 − a)dt²) (the filtered difference's noise gain Σ g_k², g the impulse
+/// response a, −a²(1 − a)^(k−1)). Returns the velocity standard deviations.
+fn check_noise_gain(res: f64, noise_std: f64, cutoff: f64, tolerance: f64) -> Vector6<f64> {
+    let g = Geometry::paper();
+    let q = Vector6::new(0.01, -0.02, 0.27, 0.1, -0.05, 0.2);
+    let l = legs_of(&g, &q);
+    let mut est = estimator(cutoff, q, Vector6::zeros());
+    let a = est.gain();
+    let mut gauss = Gauss(0x9e37_79b9_7f4a_7c15);
+    let (skip, n) = (100, 40_000);
+    let (mut sq, mut sv) = (Vector6::<f64>::zeros(), Vector6::<f64>::zeros());
+    for k in 0..skip + n {
+        let measured = l.map(|x| {
+            let y = x + noise_std * gauss.normal();
+            if res > 0.0 {
+                res * (y / res).round()
+            } else {
+                y
+            }
+        });
+        let (qh, vh) = est.step(&measured).unwrap();
+        if k >= skip {
+            sq += (qh - q).map(|e| e * e);
+            sv += vh.map(|e| e * e);
+        }
+    }
+    let (sq, sv) = (sq / n as f64, sv / n as f64);
+    let jinv = jacobian_fd(&g, &q).try_inverse().unwrap();
+    let leg_var = noise_std * noise_std + res * res / 12.0;
+    let cov = jinv * jinv.transpose() * leg_var;
+    let gain = 2.0 * a * a / ((2.0 - a) * DT * DT);
+    for c in 0..6 {
+        let (pq, pv) = (cov[(c, c)], cov[(c, c)] * gain);
+        assert!(
+            (sq[c] / pq - 1.0).abs() <= tolerance,
+            "q[{c}]: {} vs {pq}",
+            sq[c]
+        );
+        assert!(
+            (sv[c] / pv - 1.0).abs() <= tolerance,
+            "qd[{c}]: {} vs {pv}",
+            sv[c]
+        );
+    }
+    sv.map(f64::sqrt)
+}
+
+#[test]
+fn leg_noise_reaches_the_estimate_through_the_inverse_jacobian_and_the_filter() {
+    check_noise_gain(0.0, 0.5e-6, 200.0, 0.05);
+    check_noise_gain(0.0, 0.5e-6, 20.0, 0.08);
+    check_noise_gain(0.0, 0.5e-6, 0.0, 0.05);
+    // The bundled hardware-like sensor: 1 µm steps dithered by 0.5 µm noise act as white leg
+    // noise of variance σ² + res²/12.
+    let sd = check_noise_gain(1e-6, 0.5e-6, 200.0, 0.08);
+    println!("velocity noise std, 1 µm encoders with 0.5 µm noise, 200 Hz filter: {sd:?}");
+}
