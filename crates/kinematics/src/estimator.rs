@@ -280,9 +280,6 @@ impl StateEstimator {
         &self.qd
     }
 
-    /// Default plausibility limit of one estimate's change, max |q̂_k − q̂_{k−1}| (m or rad).
-    pub const DEFAULT_MAX_POSE_JUMP: f64 = 0.1;
-
     /// The velocity-filter gain a.
     pub fn gain(&self) -> f64 {
         self.gain
