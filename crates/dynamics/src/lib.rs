@@ -29,6 +29,7 @@ mod params;
 mod plant;
 mod platform;
 pub mod regressor;
+mod sensor;
 #[cfg(feature = "proptest-support")]
 pub mod strategies;
 
@@ -42,3 +43,6 @@ pub use integrator::Rk4;
 pub use params::{Payload, RigidBodyParams};
 pub use plant::Plant;
 pub use platform::{DynamicsTerms, STATE_DIM, StewartPlatform};
+pub use sensor::{
+    DEFAULT_RESOLUTION, LegEncoders, NoisyState, SENSOR_TYPES, Sensor, SensorError, SensorParams,
+};
