@@ -88,22 +88,34 @@ pub struct CalibrationDataArgs {
 /// Most logs or poses accepted per command.
 const MAX_POSES: usize = 1_000_000;
 
-/// The plant's geometry and gravity, and the friction velocity scale, of a run config.
-fn plant_of(config: &Path) -> anyhow::Result<(Geometry, f64, f64, f64)> {
+/// What identification and calibration take from a run config's plant.
+struct PlantFacts {
+    geometry: Geometry,
+    gravity: f64,
+    mass: f64,
+    velocity_scale: f64,
+    leg_offsets: [f64; 6],
+}
+
+/// The plant's geometry, gravity, mass, friction velocity scale and encoder offsets.
+fn plant_of(config: &Path) -> anyhow::Result<PlantFacts> {
     let run = RunConfig::load(config).with_context(|| format!("{}", config.display()))?;
     let parts = run
         .components()
         .with_context(|| format!("{}", config.display()))?;
     let model = parts.plant.model;
-    let (table, _) = RunConfig::load_table(config, None)?;
-    let scale = table
-        .get("plant")
-        .and_then(|p| p.get("friction"))
-        .and_then(|f| f.get("velocity_scale"))
-        .and_then(|v| v.as_float())
+    let hardware = parts.plant.hardware;
+    let velocity_scale = hardware
+        .actuated
+        .map(|a| a.friction().velocity_scale())
         .unwrap_or(stewart_dynamics::DEFAULT_VELOCITY_SCALE);
-    let params = model.params();
-    Ok((model.geometry().clone(), params.gravity, scale, params.mass))
+    Ok(PlantFacts {
+        geometry: model.geometry().clone(),
+        gravity: model.params().gravity,
+        mass: model.params().mass,
+        velocity_scale,
+        leg_offsets: hardware.leg_offsets,
+    })
 }
 
 /// Runs `stewart identify`.
@@ -115,7 +127,8 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
             args.rank_tolerance
         );
     }
-    let (geometry, gravity, velocity_scale, mass) = plant_of(&args.config)?;
+    let plant = plant_of(&args.config)?;
+    let geometry = plant.geometry;
     let average = args.average.unwrap_or(if args.estimated { 10 } else { 1 });
     if average == 0 || average > 10_000 {
         bail!("--average must be in 1..=10000, got {average}");
@@ -124,11 +137,11 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
         friction: args.friction,
         estimated: args.estimated,
         weighted: args.weighted,
-        gravity,
-        velocity_scale,
+        gravity: plant.gravity,
+        velocity_scale: plant.velocity_scale,
         average,
         rank_tolerance: args.rank_tolerance,
-        typical_mass: mass,
+        typical_mass: plant.mass,
     };
     let read = |paths: &[PathBuf]| -> anyhow::Result<Vec<_>> {
         paths
@@ -195,13 +208,13 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
 
 /// Runs `stewart calibrate`.
 pub fn run_calibrate(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
-    let (geometry, ..) = plant_of(&args.config)?;
+    let plant = plant_of(&args.config)?;
     let text = read_text(&args.data, "pose")?;
     let poses = parse_poses(&text, &args.data.display().to_string())?;
     if poses.len() > MAX_POSES {
         bail!("{}: more than {MAX_POSES} poses", args.data.display());
     }
-    let cal = calibrate(&poses, &geometry, &[0.0; 6])?;
+    let cal = calibrate(&poses, &plant.geometry, &plant.leg_offsets)?;
     outln!(
         "{} poses, 42 parameters (a_i, b_i, delta_i per leg)",
         cal.poses
@@ -249,7 +262,7 @@ pub fn run_calibration_data(args: CalibrationDataArgs) -> anyhow::Result<ExitCod
     if args.poses == 0 || args.poses > MAX_POSES {
         bail!("--poses must be in 1..={MAX_POSES}, got {}", args.poses);
     }
-    let (geometry, ..) = plant_of(&args.config)?;
+    let geometry = plant_of(&args.config)?.geometry;
     let spec = SyntheticSpec {
         poses: args.poses,
         perturbation: args.perturbation,

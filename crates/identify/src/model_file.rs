@@ -37,6 +37,8 @@ pub fn model_toml(id: &Identification, sources: &[String]) -> Result<String, Str
     let rows: Vec<[f64; 3]> = (0..3).map(|r| [i[(r, 0)], i[(r, 1)], i[(r, 2)]]).collect();
     let _ = writeln!(out, "inertia = {}", rows3(&rows));
     if let Some((b, fc)) = id.friction() {
+        // Friction cannot be negative; an estimate below zero (within its noise) is written as 0.
+        let (b, fc) = (b.map(|v| v.max(0.0)), fc.map(|v| v.max(0.0)));
         let _ = writeln!(
             out,
             "friction = {{ viscous = {}, coulomb = {} }}",

@@ -229,10 +229,12 @@ impl NominalFile {
             Some(_) => return Err(ConfigError::new("nominal", "must be a table")),
             None => return Err(ConfigError::new("nominal", "missing table [nominal]")),
         };
+        // Identification writes its statistics beside the model; they are for the reader.
+        table.remove("report");
         if let Some(key) = table.keys().next() {
             return Err(ConfigError::new(
                 key.as_str(),
-                "unknown table; a nominal file holds only [nominal]",
+                "unknown table; a nominal file holds only [nominal] (and [report])",
             ));
         }
         Self::from_nominal_table(nominal).map_err(|e| e.within("nominal"))
