@@ -34,7 +34,7 @@ pub struct IdentifyArgs {
     /// Weighted least squares: each wrench component divided by its residual spread.
     #[arg(long)]
     weighted: bool,
-    /// Control periods averaged into one equation (default 1; 10 with --estimated).
+    /// Control periods averaged into one equation (default 1; 100 with --estimated).
     #[arg(long)]
     average: Option<usize>,
     /// Log(s) held out of the fit: their relative residual is printed (repeatable).
@@ -129,7 +129,7 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
     }
     let plant = plant_of(&args.config)?;
     let geometry = plant.geometry;
-    let average = args.average.unwrap_or(if args.estimated { 10 } else { 1 });
+    let average = args.average.unwrap_or(if args.estimated { 100 } else { 1 });
     if average == 0 || average > 10_000 {
         bail!("--average must be in 1..=10000, got {average}");
     }
@@ -200,7 +200,17 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
         )?;
     }
     let sources: Vec<String> = args.logs.iter().map(|p| p.display().to_string()).collect();
-    let text = model_toml(&id, &sources).map_err(anyhow::Error::msg)?;
+    let text = model_toml(&id, &sources).map_err(|e| {
+        let hint = if args.friction {
+            ""
+        } else {
+            "; if the legs have friction, identify it too (--friction)"
+        };
+        anyhow::anyhow!(
+            "{e}; no model written (relative residual {:.2e}{hint})",
+            id.relative_residual
+        )
+    })?;
     std::fs::write(&args.out, text).with_context(|| format!("writing {}", args.out.display()))?;
     outln!("wrote {}", args.out.display())?;
     Ok(ExitCode::SUCCESS)

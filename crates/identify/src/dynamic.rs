@@ -16,8 +16,10 @@
 //! `tau_k` held over the period (or, with actuator state, `force_i` at both ends and their
 //! mean at the midpoint). For the true state the midpoint is the cubic Hermite interpolant of
 //! (q, q̇) at both ends, q_m = (q_k + q_k+1)/2 − dt (q̇_k+1 − q̇_k)/8,
-//! q̇_m = 3(q_k+1 − q_k)/(2 dt) − (q̇_k + q̇_k+1)/4; for estimates (noisy) it is the plain mean
-//! of both ends, which does not amplify noise. Pairing the period's force with the midpoint
+//! q̇_m = 3(q_k+1 − q_k)/(2 dt) − (q̇_k + q̇_k+1)/4. With estimates (`estimated`), the
+//! controller's filtered velocity lags the pose by about a period, so the velocities are
+//! taken from the estimated pose instead: q̇_k by central differences, and at the midpoint
+//! q_m = (q_k + q_k+1)/2, q̇_m = (q_k+1 − q_k)/dt. Pairing the period's force with the midpoint
 //! state and Δq̇/dt would be second-order accurate; this form is fourth-order in dt for the
 //! terms Simpson averages and exact for the acceleration terms.
 //!
@@ -50,7 +52,7 @@ pub const GEOMETRY_TOLERANCE: f64 = 1e-6;
 pub struct IdentifyOptions {
     /// Also estimate b and f_c of every leg.
     pub friction: bool,
-    /// The logged state is an estimate (noisy): midpoint by the plain mean.
+    /// The logged state is an estimate (noisy): velocities from differences of the pose.
     pub estimated: bool,
     /// Weighted least squares (each wrench component divided by its residual spread).
     pub weighted: bool,
@@ -170,7 +172,7 @@ fn period_equations(
     let dt = log.t[k + 1] - log.t[k];
     let (q0, q1, v0, v1) = (&log.q[k], &log.q[k + 1], &log.qd[k], &log.qd[k + 1]);
     let (q, qd) = if options.estimated {
-        ((q0 + q1) * 0.5, (v0 + v1) * 0.5)
+        ((q0 + q1) * 0.5, (q1 - q0) / dt)
     } else {
         (
             (q0 + q1) * 0.5 - (v1 - v0) * (dt / 8.0),
@@ -343,6 +345,13 @@ pub fn identify(
         .take(p)
         .copied()
         .collect();
+    let differentiated: Vec<LogData>;
+    let logs = if options.estimated {
+        differentiated = logs.iter().map(central_velocities).collect();
+        &differentiated[..]
+    } else {
+        logs
+    };
     let (mut solution, mut periods) = solve_pass(logs, geometry, options, p, &[1.0; 6])?;
     unidentifiable(&solution, &names, options.rank_tolerance)?;
     let mut weights = None;
@@ -383,6 +392,21 @@ pub fn identify(
         warnings,
         estimate,
     })
+}
+
+/// The log with q̇_k replaced by central differences of the pose, (q_k+1 − q_k−1)/(t_k+1 − t_k−1)
+/// (one-sided at the ends): estimated velocities are filtered and lag the pose by about a
+/// period, which would bias the fit; the difference of the estimated pose does not lag.
+fn central_velocities(log: &LogData) -> LogData {
+    let n = log.t.len();
+    let mut out = log.clone();
+    for k in 0..n {
+        let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+        if b > a {
+            out.qd[k] = (log.q[b] - log.q[a]) / (log.t[b] - log.t[a]);
+        }
+    }
+    out
 }
 
 /// Fails with the parameters of every direction the data leave undetermined.

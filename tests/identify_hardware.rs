@@ -1,0 +1,239 @@
+//! Identification on a plant that behaves like hardware (SPEC §9): leg-encoder noise with the
+//! controller's estimates (`--estimated`) over several seeds, leg friction (`--friction`), and
+//! the closed loop with the identified model against the unloaded and true models.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn stewart() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_stewart"))
+}
+
+fn config(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("configs/identify")
+        .join(name)
+}
+
+fn ok(out: Output) -> String {
+    assert!(
+        out.status.success(),
+        "stdout: {}\nstderr: {}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn simulate(config: &Path, out: &Path) -> PathBuf {
+    ok(stewart()
+        .args(["simulate", "--config"])
+        .arg(config)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap());
+    out.join("trajectory.csv")
+}
+
+fn identify(log: &Path, config: &Path, out: &Path, extra: &[&str]) -> String {
+    let text = ok(stewart()
+        .args(["identify", "--log"])
+        .arg(log)
+        .arg("--config")
+        .arg(config)
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap());
+    assert!(text.contains("wrote"), "{text}");
+    std::fs::read_to_string(out).unwrap()
+}
+
+fn array(text: &str, key: &str) -> Vec<f64> {
+    let line = text
+        .lines()
+        .find(|l| l.starts_with(&format!("{key} = ")))
+        .unwrap_or_else(|| panic!("no `{key}` in\n{text}"));
+    line.split_once('=')
+        .unwrap()
+        .1
+        .replace(['[', ']', '{', '}'], " ")
+        .replace("viscous =", "")
+        .replace("coulomb =", "")
+        .split(',')
+        .map(|s| s.trim().parse().unwrap())
+        .collect()
+}
+
+/// The excitation config with extra tables appended (and the duration replaced).
+fn variant(dir: &Path, name: &str, duration: &str, extra: &str) -> PathBuf {
+    let text = std::fs::read_to_string(config("excite.toml"))
+        .unwrap()
+        .replace("duration = 20.0", &format!("duration = {duration}"));
+    let path = dir.join(name);
+    std::fs::write(&path, format!("{text}\n{extra}")).unwrap();
+    path
+}
+
+/// π of excite.toml's body (m, m c, I_P by the parallel-axis theorem).
+fn truth() -> [f64; 10] {
+    let m = 1.8;
+    let c = [0.008, -0.005, 0.025];
+    let ic = [
+        [0.0062, 0.0003, -0.0002],
+        [0.0003, 0.0071, 0.0004],
+        [-0.0002, 0.0004, 0.0093],
+    ];
+    let c2: f64 = c.iter().map(|x| x * x).sum();
+    let ip = |i: usize, j: usize| ic[i][j] + m * (if i == j { c2 } else { 0.0 } - c[i] * c[j]);
+    [
+        m,
+        m * c[0],
+        m * c[1],
+        m * c[2],
+        ip(0, 0),
+        ip(0, 1),
+        ip(0, 2),
+        ip(1, 1),
+        ip(1, 2),
+        ip(2, 2),
+    ]
+}
+
+/// 1 µm encoders with 1 µm noise, four seeds: the mass within 0.1 %, every parameter within
+/// 4 reported standard errors, and the reported standard errors not smaller than the spread
+/// of the estimates across seeds (ratio ≥ 0.5 allowing for four samples).
+#[test]
+fn encoder_noise_accuracy_over_seeds() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut estimates = Vec::new();
+    let mut errors = Vec::new();
+    for seed in 1..=4 {
+        let sensor = format!(
+            "[sensor]\ntype = \"leg_encoders\"\nresolution = 1e-6\nnoise_std = 1e-6\nseed = {seed}\n"
+        );
+        let cfg = variant(dir.path(), &format!("noisy{seed}.toml"), "20.0", &sensor);
+        let log = simulate(&cfg, &dir.path().join(format!("run{seed}")));
+        let model = dir.path().join(format!("model{seed}.toml"));
+        let text = identify(&log, &cfg, &model, &["--estimated"]);
+        let (est, se) = (array(&text, "estimate"), array(&text, "std_error"));
+        for (k, t) in truth().iter().enumerate() {
+            assert!(
+                (est[k] - t).abs() <= 4.0 * se[k],
+                "seed {seed}, parameter {k}: {} vs {t} (se {})",
+                est[k],
+                se[k]
+            );
+        }
+        assert!((est[0] - 1.8).abs() <= 1e-3 * 1.8, "mass {}", est[0]);
+        estimates.push(est);
+        errors.push(se);
+    }
+    for k in 0..10 {
+        let mean = estimates.iter().map(|e| e[k]).sum::<f64>() / 4.0;
+        let spread = (estimates.iter().map(|e| (e[k] - mean).powi(2)).sum::<f64>() / 3.0).sqrt();
+        let se = errors.iter().map(|e| e[k]).sum::<f64>() / 4.0;
+        assert!(
+            se >= 0.5 * spread,
+            "parameter {k}: se {se:.3e}, spread {spread:.3e}"
+        );
+    }
+}
+
+/// On a plant with leg friction and first-order actuators (`force_i` logged), `--friction`
+/// recovers b and f_c of every leg, and the body; without it the fit is refused.
+#[test]
+fn friction_is_recovered() {
+    let dir = tempfile::tempdir().unwrap();
+    let extra = "[plant.actuator]\ntype = \"first_order\"\ntime_constant = 0.005\n\n\
+                 [plant.friction]\nviscous = 2.0\ncoulomb = 0.3\nvelocity_scale = 0.001\n";
+    let cfg = variant(dir.path(), "friction.toml", "10.0", extra);
+    let log = simulate(&cfg, &dir.path().join("run"));
+    let header = std::fs::read_to_string(&log).unwrap();
+    assert!(header.lines().next().unwrap().contains("force_1"));
+    let text = identify(&log, &cfg, &dir.path().join("model.toml"), &["--friction"]);
+    let est = array(&text, "estimate");
+    for k in 0..6 {
+        assert!(
+            (est[10 + k] - 2.0).abs() < 0.01 * 2.0,
+            "b{}: {}",
+            k + 1,
+            est[10 + k]
+        );
+        assert!(
+            (est[16 + k] - 0.3).abs() < 0.01 * 0.3,
+            "fc{}: {}",
+            k + 1,
+            est[16 + k]
+        );
+    }
+    for (k, t) in truth().iter().enumerate() {
+        assert!(
+            (est[k] - t).abs() < 1e-3 * truth()[9].max(t.abs()),
+            "{k}: {} vs {t}",
+            est[k]
+        );
+    }
+    let friction = array(&text, "friction");
+    assert_eq!(friction.len(), 12);
+    let out = stewart()
+        .args(["identify", "--log"])
+        .arg(&log)
+        .arg("--config")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(dir.path().join("no-friction.toml"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("--friction"), "{err}");
+}
+
+/// The loop: identify from the excitation, then run the paper's scenario on the payload
+/// platform with the unloaded, identified and true models: the identified model's J is within
+/// 5 % of the true model's, and clearly better than the unloaded model's.
+#[test]
+fn identified_model_tracks_like_the_true_model() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in [
+        "excite.toml",
+        "loop-unloaded.toml",
+        "loop-identified.toml",
+        "loop-true.toml",
+    ] {
+        std::fs::copy(config(name), dir.path().join(name)).unwrap();
+    }
+    let log = simulate(&dir.path().join("excite.toml"), &dir.path().join("excite"));
+    identify(
+        &log,
+        &dir.path().join("excite.toml"),
+        &dir.path().join("model.toml"),
+        &[],
+    );
+    let cost = |name: &str| -> f64 {
+        let out = dir.path().join(name);
+        simulate(&dir.path().join(format!("{name}.toml")), &out);
+        let text = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let row: Vec<&str> = lines.next().unwrap().split(',').collect();
+        row[header.iter().position(|h| *h == "cost").unwrap()]
+            .parse()
+            .unwrap()
+    };
+    let (unloaded, identified, truth) = (
+        cost("loop-unloaded"),
+        cost("loop-identified"),
+        cost("loop-true"),
+    );
+    assert!(
+        (identified - truth).abs() <= 0.05 * truth,
+        "{identified} vs {truth}"
+    );
+    assert!(
+        unloaded > 2.0 * identified,
+        "unloaded {unloaded}, identified {identified}"
+    );
+}
