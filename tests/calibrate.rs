@@ -1,0 +1,192 @@
+//! `stewart calibrate` end to end: data from `stewart calibration-data` (a geometry perturbed
+//! by about 1 mm, 1 µm encoder noise) recovers every anchor coordinate and offset within 4
+//! standard errors; too few poses, poses of one orientation and bad cells are clear errors;
+//! the calibrated geometry is accepted by `[plant]`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn stewart() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_stewart"))
+}
+
+fn config() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/identify/excite.toml")
+}
+
+fn run(args: &[&str]) -> Output {
+    stewart().args(args).output().unwrap()
+}
+
+fn ok(out: Output) -> String {
+    assert!(
+        out.status.success(),
+        "stdout: {}\nstderr: {}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn fails(out: Output) -> String {
+    assert!(!out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+fn array(text: &str, key: &str) -> Vec<f64> {
+    let line = text
+        .lines()
+        .find(|l| l.starts_with(&format!("{key} = ")))
+        .unwrap_or_else(|| panic!("no `{key}` in\n{text}"));
+    line.split_once('=')
+        .unwrap()
+        .1
+        .replace(['[', ']'], " ")
+        .split(',')
+        .map(|s| s.trim().parse().unwrap())
+        .collect()
+}
+
+fn generate(dir: &Path, seed: &str, poses: &str) -> (PathBuf, PathBuf) {
+    let (data, truth) = (dir.join("poses.csv"), dir.join("truth.toml"));
+    ok(run(&[
+        "calibration-data",
+        "--config",
+        config().to_str().unwrap(),
+        "--out",
+        data.to_str().unwrap(),
+        "--truth",
+        truth.to_str().unwrap(),
+        "--poses",
+        poses,
+        "--seed",
+        seed,
+    ]));
+    (data, truth)
+}
+
+fn calibrate(data: &Path, out: &Path) -> Output {
+    run(&[
+        "calibrate",
+        "--data",
+        data.to_str().unwrap(),
+        "--config",
+        config().to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ])
+}
+
+/// Every anchor coordinate and offset within 4 standard errors of the truth, for three seeds;
+/// the residual falls from the perturbation's millimetres to the noise's micrometre.
+#[test]
+fn calibration_recovers_the_perturbed_geometry() {
+    for seed in ["1", "2", "3"] {
+        let dir = tempfile::tempdir().unwrap();
+        let (data, truth) = generate(dir.path(), seed, "200");
+        let out = dir.path().join("geometry.toml");
+        let stdout = ok(calibrate(&data, &out));
+        assert!(stdout.contains("RMS residual before"), "{stdout}");
+        let (cal, truth) = (
+            std::fs::read_to_string(&out).unwrap(),
+            std::fs::read_to_string(&truth).unwrap(),
+        );
+        for (key, se_key) in [
+            ("base_anchors", "base_anchors_std_error"),
+            ("platform_anchors", "platform_anchors_std_error"),
+            ("leg_offsets", "leg_offsets_std_error"),
+        ] {
+            let (est, tru, se) = (array(&cal, key), array(&truth, key), array(&cal, se_key));
+            assert_eq!(est.len(), tru.len());
+            for k in 0..est.len() {
+                assert!(se[k] > 0.0 && se[k] < 1e-4, "{key}[{k}] se {}", se[k]);
+                assert!(
+                    (est[k] - tru[k]).abs() <= 4.0 * se[k],
+                    "seed {seed} {key}[{k}]: {} vs {} (se {})",
+                    est[k],
+                    tru[k],
+                    se[k]
+                );
+            }
+        }
+        let (before, after) = (array(&cal, "rms_before")[0], array(&cal, "rms_after")[0]);
+        assert!(before > 3e-4 && after < 1.5e-6, "{before} → {after}");
+    }
+}
+
+/// The calibrated file's `[plant]` keys are accepted by a run config's `[plant]`.
+#[test]
+fn calibrated_geometry_is_a_plant_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let (data, _) = generate(dir.path(), "4", "60");
+    let out = dir.path().join("geometry.toml");
+    ok(calibrate(&data, &out));
+    let cal = std::fs::read_to_string(&out).unwrap();
+    let plant: String = cal
+        .lines()
+        .skip_while(|l| *l != "[plant]")
+        .skip(1)
+        .take_while(|l| !l.starts_with('['))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let text = std::fs::read_to_string(config())
+        .unwrap()
+        .replace("type = \"stewart_platform\"\n", &format!("type = \"stewart_platform\"\n{plant}"))
+        .replace("duration = 20.0", "duration = 0.05");
+    let cfg = dir.path().join("calibrated.toml");
+    std::fs::write(&cfg, text).unwrap();
+    ok(run(&[
+        "simulate",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        dir.path().join("run").to_str().unwrap(),
+    ]));
+}
+
+/// Too few poses, poses of a single orientation, NaN and non-numeric cells and missing columns.
+#[test]
+fn bad_pose_data_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("geometry.toml");
+    let (data, _) = generate(dir.path(), "5", "8");
+    let err = fails(calibrate(&data, &out));
+    assert!(err.contains("8 poses") && err.contains("at least"), "{err}");
+    // One orientation: keep the generated lengths but make every pose the same attitude by
+    // regenerating lengths from the paper geometry at varied positions.
+    let geometry = stewart_kinematics::Geometry::paper();
+    let mut text = String::from("x,y,z,phi,theta,psi,l1,l2,l3,l4,l5,l6\n");
+    for k in 0..40 {
+        let t = k as f64;
+        let q = nalgebra::Vector6::new(
+            0.02 * (0.7 * t).sin(),
+            0.02 * (1.3 * t).cos(),
+            0.25 + 0.02 * (0.4 * t).sin(),
+            0.1,
+            -0.05,
+            0.2,
+        );
+        let l = geometry.leg_lengths(&q).unwrap();
+        let cells: Vec<String> = q.iter().chain(l.iter()).map(|v| format!("{v:?}")).collect();
+        text.push_str(&cells.join(","));
+        text.push('\n');
+    }
+    let fixed = dir.path().join("fixed.csv");
+    std::fs::write(&fixed, &text).unwrap();
+    let err = fails(calibrate(&fixed, &out));
+    assert!(err.contains("do not vary the orientation"), "{err}");
+    let mut lines: Vec<&str> = text.lines().collect();
+    let nan_line = lines[3].replacen("0.1,", "NaN,", 1);
+    lines[3] = &nan_line;
+    let nan = dir.path().join("nan.csv");
+    std::fs::write(&nan, lines.join("\n")).unwrap();
+    let err = fails(calibrate(&nan, &out));
+    assert!(err.contains("nan.csv:4: column `phi` is NaN"), "{err}");
+    let missing = dir.path().join("missing.csv");
+    std::fs::write(&missing, "x,y,z,phi,theta,psi,l1\n0,0,0,0,0,0,1\n").unwrap();
+    let err = fails(calibrate(&missing, &out));
+    assert!(err.contains("missing column(s) l2, l3, l4, l5, l6"), "{err}");
+    assert!(!out.exists());
+}
