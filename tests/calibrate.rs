@@ -29,7 +29,11 @@ fn ok(out: Output) -> String {
 }
 
 fn fails(out: Output) -> String {
-    assert!(!out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
+    assert!(
+        !out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(!err.contains("panicked"), "{err}");
     err
@@ -133,7 +137,10 @@ fn calibrated_geometry_is_a_plant_table() {
         .collect();
     let text = std::fs::read_to_string(config())
         .unwrap()
-        .replace("type = \"stewart_platform\"\n", &format!("type = \"stewart_platform\"\n{plant}"))
+        .replace(
+            "type = \"stewart_platform\"\n",
+            &format!("type = \"stewart_platform\"\n{plant}"),
+        )
         .replace("duration = 20.0", "duration = 0.05");
     let cfg = dir.path().join("calibrated.toml");
     std::fs::write(&cfg, text).unwrap();
@@ -187,6 +194,9 @@ fn bad_pose_data_is_a_clear_error() {
     let missing = dir.path().join("missing.csv");
     std::fs::write(&missing, "x,y,z,phi,theta,psi,l1\n0,0,0,0,0,0,1\n").unwrap();
     let err = fails(calibrate(&missing, &out));
-    assert!(err.contains("missing column(s) l2, l3, l4, l5, l6"), "{err}");
+    assert!(
+        err.contains("missing column(s) l2, l3, l4, l5, l6"),
+        "{err}"
+    );
     assert!(!out.exists());
 }

@@ -262,3 +262,61 @@ pub fn momentum_bias_regressor(
     n.fixed_view_mut::<3, 3>(3, 1).copy_from(&moment);
     n
 }
+
+/// Everything the period equations need at one state, from one evaluation of the rotation:
+/// K and N of [`momentum_regressor`] and [`momentum_bias_regressor`], J₁ᵀ and (with a
+/// velocity scale) the friction columns of [`friction_regressor`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct MomentumTerms {
+    /// K(q, q̇).
+    pub momentum: InertialRegressor,
+    /// N(q, q̇).
+    pub bias: InertialRegressor,
+    /// J₁(q)ᵀ: leg forces to the wrench at P.
+    pub j1t: nalgebra::Matrix6<f64>,
+    /// The friction columns (zero without a velocity scale).
+    pub friction: FrictionRegressor,
+}
+
+/// [`MomentumTerms`] at (q, q̇); `velocity_scale` = `None` skips the friction columns.
+pub fn momentum_terms(
+    geometry: &Geometry,
+    q: &Vector6<f64>,
+    qd: &Vector6<f64>,
+    gravity: f64,
+    velocity_scale: Option<f64>,
+) -> Result<MomentumTerms, DynamicsError> {
+    let eta_d = Vector3::new(qd[3], qd[4], qd[5]);
+    let trig = EulerTrig::new(&Vector3::new(q[3], q[4], q[5]));
+    let r = trig.rotation();
+    let omega = trig.rate_map() * eta_d;
+    let v = Vector3::new(qd[0], qd[1], qd[2]);
+    let legs = geometry.legs_at(&Vector3::new(q[0], q[1], q[2]), &r)?;
+    let w_b = r.transpose() * omega;
+    let (sv, sw) = (skew(&v), skew(&omega));
+    let mut k = InertialRegressor::zeros();
+    k.fixed_view_mut::<3, 1>(0, 0).copy_from(&v);
+    k.fixed_view_mut::<3, 3>(0, 1).copy_from(&(sw * r));
+    k.fixed_view_mut::<3, 3>(3, 1).copy_from(&(-sv * r));
+    k.fixed_view_mut::<3, 6>(3, 4)
+        .copy_from(&(r * inertia_map(&w_b)));
+    let mut n = InertialRegressor::zeros();
+    n[(2, 0)] = gravity;
+    n.fixed_view_mut::<3, 3>(3, 1)
+        .copy_from(&((sv * sw - skew(&Vector3::z()) * gravity) * r));
+    let j1t = legs.j1().transpose();
+    let friction = match velocity_scale {
+        Some(vs) => {
+            let twist = Vector6::new(v.x, v.y, v.z, omega.x, omega.y, omega.z);
+            let rates = j1t.transpose() * twist;
+            friction_regressor(&legs, &rates, vs)
+        }
+        None => FrictionRegressor::zeros(),
+    };
+    Ok(MomentumTerms {
+        momentum: k,
+        bias: n,
+        j1t,
+        friction,
+    })
+}

@@ -206,3 +206,20 @@ fn momentum_form_matches_the_wrench_regressor() {
     let rhs = wrench_regressor(&q0, &v0, &a0, 9.81) * pi;
     assert!((lhs - rhs).amax() < 1e-7 * rhs.amax(), "{lhs:?} vs {rhs:?}");
 }
+
+/// The one-pass terms equal the separate regressors (independent evaluations).
+#[test]
+fn momentum_terms_equal_the_separate_regressors() {
+    use stewart_dynamics::regressor::{
+        momentum_bias_regressor, momentum_regressor, momentum_terms,
+    };
+    let geometry = Geometry::paper();
+    let q = vec6(&[0.01, -0.02, 0.26, 0.2, -0.15, 0.3]);
+    let qd = vec6(&[0.05, -0.03, 0.02, 0.4, 0.3, -0.5]);
+    let t = momentum_terms(&geometry, &q, &qd, 9.81, Some(2e-3)).unwrap();
+    assert!((t.momentum - momentum_regressor(&q, &qd)).amax() < 1e-15);
+    assert!((t.bias - momentum_bias_regressor(&q, &qd, 9.81)).amax() < 1e-14);
+    let (legs, rates) = legs_and_rates(&geometry, &q, &qd).unwrap();
+    assert!((t.j1t - legs.j1().transpose()).amax() < 1e-15);
+    assert!((t.friction - friction_regressor(&legs, &rates, 2e-3)).amax() < 1e-12);
+}

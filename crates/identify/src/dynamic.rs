@@ -32,12 +32,11 @@
 use crate::data::LogData;
 use crate::errors::IdentifyError;
 use crate::lstsq::{LstsqAccumulator, LstsqSolution};
-use nalgebra::{Matrix6, SMatrix, Vector6};
+use nalgebra::{SMatrix, Vector6};
 use stewart_dynamics::Payload;
 use stewart_dynamics::regressor::{
-    FRICTION_PARAMETER_NAMES, FrictionRegressor, INERTIAL_PARAMETER_NAMES, INERTIAL_PARAMETERS,
-    InertialParameters, InertialRegressor, friction_regressor, legs_and_rates,
-    momentum_bias_regressor, momentum_regressor,
+    FRICTION_PARAMETER_NAMES, INERTIAL_PARAMETER_NAMES, INERTIAL_PARAMETERS, InertialParameters,
+    MomentumTerms, momentum_terms,
 };
 use stewart_kinematics::Geometry;
 
@@ -133,14 +132,7 @@ impl Identification {
 
 type Equations = (SMatrix<f64, 6, MAX_PARAMETERS>, Vector6<f64>);
 
-/// The state-dependent terms at one instant: K (momentum), N (bias), J₁ and the friction
-/// columns.
-struct Point {
-    momentum: InertialRegressor,
-    bias: InertialRegressor,
-    j1t: Matrix6<f64>,
-    friction: FrictionRegressor,
-}
+type Point = MomentumTerms;
 
 fn point(
     q: &Vector6<f64>,
@@ -148,17 +140,8 @@ fn point(
     geometry: &Geometry,
     options: &IdentifyOptions,
 ) -> Result<Point, String> {
-    let (legs, rates) = legs_and_rates(geometry, q, qd).map_err(|e| e.to_string())?;
-    Ok(Point {
-        momentum: momentum_regressor(q, qd),
-        bias: momentum_bias_regressor(q, qd, options.gravity),
-        j1t: legs.j1().transpose(),
-        friction: if options.friction {
-            friction_regressor(&legs, &rates, options.velocity_scale)
-        } else {
-            FrictionRegressor::zeros()
-        },
-    })
+    let scale = options.friction.then_some(options.velocity_scale);
+    momentum_terms(geometry, q, qd, options.gravity, scale).map_err(|e| e.to_string())
 }
 
 /// The six equations of period k of a log, given the points at both ends.
