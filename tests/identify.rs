@@ -149,6 +149,25 @@ fn noise_free_excitation_recovers_the_body() {
     for (a, b) in w.iter().zip(&estimate) {
         assert!((a - b).abs() <= 1e-7 * b.abs(), "{a} vs {b}");
     }
+    // A validation run not used for fitting (the paper's reference on the same platform).
+    let other = simulate(
+        &root().join("configs/identify/loop-true.toml"),
+        &dir.path().join("validation"),
+        "2",
+    );
+    let checked = dir.path().join("checked.toml");
+    let stdout = ok(identify(
+        &log,
+        &excite(),
+        &checked,
+        &["--validate", other.to_str().unwrap()],
+    ));
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("validation relative residual"))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    let residual: f64 = line.rsplit(' ').next().unwrap().parse().unwrap();
+    assert!(residual < 1e-9, "{line}");
     let again = dir.path().join("again.toml");
     ok(identify(&log, &excite(), &again, &[]));
     assert_eq!(
@@ -158,11 +177,13 @@ fn noise_free_excitation_recovers_the_body() {
 }
 
 /// An excitation that only turns about z cannot separate the roll/pitch inertia entries: the
-/// command fails, names them, and writes no model.
+/// command fails, names them, and writes no model. (The controller keeps the plant's own model
+/// here, so roll and pitch stay within about 4e-5 rad of zero.)
 #[test]
 fn an_excitation_without_roll_and_pitch_names_the_unidentifiable_parameters() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(excite()).unwrap().replace(
+    let full = std::fs::read_to_string(excite()).unwrap();
+    let text = full[..full.find("[controller.nominal]").unwrap()].replace(
         "amplitude = [0.03, 0.03, 0.02, 0.25, 0.25, 0.3]",
         "amplitude = [0.03, 0.03, 0.02, 0.0, 0.0, 0.3]",
     );
