@@ -45,7 +45,8 @@ pub struct LogData {
 struct Table<'a> {
     name: &'a str,
     header: Vec<&'a str>,
-    rows: Vec<(usize, Vec<&'a str>)>,
+    /// Data lines (split one at a time, so a large file is not held as millions of fields).
+    rows: Vec<(usize, &'a str)>,
 }
 
 impl<'a> Table<'a> {
@@ -67,17 +68,26 @@ impl<'a> Table<'a> {
                     format!("more than {MAX_ROWS} data rows"),
                 ));
             }
-            let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-            if fields.len() != header.len() {
-                return Err(DataError::at(
-                    name,
-                    i + 1,
-                    format!("{} fields, the header has {}", fields.len(), header.len()),
-                ));
-            }
-            rows.push((i + 1, fields));
+            rows.push((i + 1, line));
         }
         Ok(Self { name, header, rows })
+    }
+
+    /// The fields of a data line, checked against the header's width.
+    fn fields(&self, line: usize, text: &'a str) -> Result<Vec<&'a str>, DataError> {
+        let fields: Vec<&str> = text.split(',').map(str::trim).collect();
+        if fields.len() != self.header.len() {
+            return Err(DataError::at(
+                self.name,
+                line,
+                format!(
+                    "{} fields, the header has {}",
+                    fields.len(),
+                    self.header.len()
+                ),
+            ));
+        }
+        Ok(fields)
     }
 
     fn find(&self, column: &str) -> Option<usize> {
@@ -185,7 +195,8 @@ pub fn parse_log(text: &str, name: &str, estimated: bool) -> Result<LogData, Dat
         wrench: Vec::with_capacity(n),
         true_legs: check_idx.as_ref().map(|_| (Vec::new(), Vec::new())),
     };
-    for (line, fields) in &table.rows {
+    for (line, text) in &table.rows {
+        let fields = &table.fields(*line, text)?;
         let t = table.number(*line, fields, t_idx)?;
         if let Some(&prev) = data.t.last() {
             if t <= prev {
@@ -231,7 +242,8 @@ pub fn parse_poses(text: &str, name: &str) -> Result<Vec<PoseMeasurement>, DataE
     table
         .rows
         .iter()
-        .map(|(line, fields)| {
+        .map(|(line, text)| {
+            let fields = &table.fields(*line, text)?;
             Ok(PoseMeasurement {
                 line: *line,
                 pose: table.vec6(*line, fields, &p_idx)?,
