@@ -33,6 +33,7 @@ use crate::data::LogData;
 use crate::errors::IdentifyError;
 use crate::lstsq::{LstsqAccumulator, LstsqSolution};
 use nalgebra::{SMatrix, Vector6};
+use rayon::prelude::*;
 use stewart_dynamics::Payload;
 use stewart_dynamics::regressor::{
     FRICTION_PARAMETER_NAMES, INERTIAL_PARAMETER_NAMES, INERTIAL_PARAMETERS, InertialParameters,
@@ -186,7 +187,53 @@ fn period_equations(
     Ok((a, b + log.wrench[k]))
 }
 
-/// Calls `sink` with every (averaged) equation block of the logs.
+/// Periods per chunk built in parallel (rounded up to a multiple of the averaging).
+const CHUNK_PERIODS: usize = 2048;
+
+/// Chunks built at once (bounds the memory of the equations waiting to be reduced).
+const WAVE_CHUNKS: usize = 16;
+
+/// The averaged equation blocks of the periods in `range` of a log (`range.start` is a
+/// multiple of `n`; a partial block at the end is dropped).
+fn chunk_equations(
+    log: &LogData,
+    range: std::ops::Range<usize>,
+    n: usize,
+    geometry: &Geometry,
+    options: &IdentifyOptions,
+) -> Result<Vec<Equations>, IdentifyError> {
+    let at = |k: usize| {
+        point(&log.q[k], &log.qd[k], geometry, options).map_err(|message| IdentifyError::Pose {
+            file: log.name.clone(),
+            line: log.lines[k],
+            message,
+        })
+    };
+    let mut out = Vec::with_capacity(range.len() / n + 1);
+    let mut sum: Equations = (SMatrix::zeros(), Vector6::zeros());
+    let mut in_sum = 0;
+    let mut start = at(range.start)?;
+    for k in range {
+        let end = at(k + 1)?;
+        let (a, b) = period_equations(log, k, (&start, &end), geometry, options)?;
+        start = end;
+        sum.0 += a;
+        sum.1 += b;
+        in_sum += 1;
+        if in_sum == n {
+            let scale = 1.0 / n as f64;
+            out.push((sum.0 * scale, sum.1 * scale));
+            sum = (SMatrix::zeros(), Vector6::zeros());
+            in_sum = 0;
+        }
+    }
+    Ok(out)
+}
+
+/// Calls `sink` with every (averaged) equation block of the logs, in log and time order.
+///
+/// The blocks are built in parallel chunks and handed to `sink` in order, so the result does
+/// not depend on the number of threads.
 fn for_each_equation(
     logs: &[LogData],
     geometry: &Geometry,
@@ -194,36 +241,21 @@ fn for_each_equation(
     mut sink: impl FnMut(&Equations),
 ) -> Result<usize, IdentifyError> {
     let n = options.average.max(1);
+    let chunk = CHUNK_PERIODS.div_ceil(n) * n;
     let mut periods = 0;
     for log in logs {
-        if log.t.len() < 2 {
-            continue;
-        }
-        let at = |k: usize| {
-            point(&log.q[k], &log.qd[k], geometry, options).map_err(|message| IdentifyError::Pose {
-                file: log.name.clone(),
-                line: log.lines[k],
-                message,
-            })
-        };
-        let mut sum: Equations = (SMatrix::zeros(), Vector6::zeros());
-        let mut in_sum = 0;
-        let mut start = at(0)?;
-        for k in 0..log.t.len() - 1 {
-            let end = at(k + 1)?;
-            let (a, b) = period_equations(log, k, (&start, &end), geometry, options)?;
-            start = end;
-            sum.0 += a;
-            sum.1 += b;
-            in_sum += 1;
-            periods += 1;
-            if in_sum == n {
-                let scale = 1.0 / n as f64;
-                sink(&(sum.0 * scale, sum.1 * scale));
-                sum = (SMatrix::zeros(), Vector6::zeros());
-                in_sum = 0;
+        let count = log.t.len().saturating_sub(1);
+        let starts: Vec<usize> = (0..count).step_by(chunk).collect();
+        for wave in starts.chunks(WAVE_CHUNKS) {
+            let built: Vec<Result<Vec<Equations>, IdentifyError>> = wave
+                .par_iter()
+                .map(|&s| chunk_equations(log, s..(s + chunk).min(count), n, geometry, options))
+                .collect();
+            for equations in built {
+                equations?.iter().for_each(&mut sink);
             }
         }
+        periods += count;
     }
     Ok(periods)
 }
