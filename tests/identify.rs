@@ -174,6 +174,20 @@ fn noise_free_excitation_recovers_the_body() {
         std::fs::read(&again).unwrap(),
         std::fs::read(&model).unwrap()
     );
+    // One thread builds the same equations in the same order: the same bytes.
+    let single = dir.path().join("single.toml");
+    ok(stewart()
+        .env("RAYON_NUM_THREADS", "1")
+        .args(["identify", "--log", log.to_str().unwrap(), "--config"])
+        .arg(excite())
+        .arg("--out")
+        .arg(&single)
+        .output()
+        .unwrap());
+    assert_eq!(
+        std::fs::read(&single).unwrap(),
+        std::fs::read(&model).unwrap()
+    );
 }
 
 /// An excitation that only turns about z cannot separate the roll/pitch inertia entries: the
