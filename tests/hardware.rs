@@ -272,6 +272,18 @@ fn the_law_uses_the_estimate_and_the_nominal_model_while_the_errors_are_true() {
         bias > 1e-4,
         "the unknown offsets must bias the estimate ({bias})"
     );
+    // The estimator uses the controller's geometry: a base 1 mm larger than the plant's
+    // gives another pose for the same readings.
+    let wider = format!("{text}\n[controller.nominal]\nbase_radius = 0.201\n");
+    let (_, skewed) = run_rows(&load(&wider).unwrap());
+    assert_eq!(skewed[0].lmeas, rows[0].lmeas, "the same readings");
+    let shift = (0..6)
+        .map(|i| (skewed[0].qhat[i] - rows[0].qhat[i]).abs())
+        .fold(0.0f64, f64::max);
+    assert!(
+        shift > 1e-4,
+        "the nominal geometry must move the estimate ({shift})"
+    );
     // The law uses the nominal model: a different nominal mass changes the command.
     let heavier = format!("{text}\n[controller.nominal]\nmass = 1.5\n");
     let (_, other) = run_rows(&load(&heavier).unwrap());

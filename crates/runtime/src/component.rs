@@ -95,6 +95,8 @@ pub struct BuildContext<'a> {
     pub base_dir: &'a Path,
     /// The plant's rigid-body model (the default nominal model).
     pub plant: &'a StewartPlatform,
+    /// The plant's encoder offsets δ (the default of the controller's), m.
+    pub leg_offsets: [f64; 6],
     /// Control period, s.
     pub dt: f64,
 }

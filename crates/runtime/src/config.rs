@@ -661,6 +661,7 @@ impl RunConfig {
         let ctx = BuildContext {
             base_dir: &self.base_dir,
             plant: &plant.model,
+            leg_offsets: plant.hardware.leg_offsets,
             dt: self.simulation.dt,
         };
         let built = controller.build(&ctx).map_err(|e| e.within("controller"))?;
@@ -669,8 +670,8 @@ impl RunConfig {
             .map_err(|e| e.within("controller"))?;
         let estimator_geometry = sensing
             .geometry
-            .unwrap_or_else(|| plant.model.geometry().clone());
-        let estimator_offsets = sensing.leg_offsets.unwrap_or(plant.hardware.leg_offsets);
+            .unwrap_or_else(|| ctx.plant.geometry().clone());
+        let estimator_offsets = sensing.leg_offsets.unwrap_or(ctx.leg_offsets);
         Ok(Components {
             plant,
             reference,
