@@ -53,7 +53,9 @@ pub enum TuningError {
         value: i64,
     },
     /// The mesh tolerance is not a finite number of at least 1.
-    #[error("mesh_tolerance must be finite and at least 1, got {value}")]
+    #[error(
+        "mesh_tolerance must be finite and at least 1 / max(scale) (1 for integer variables), got {value}"
+    )]
     InvalidMeshTolerance {
         /// The rejected value.
         value: f64,
@@ -145,6 +147,22 @@ pub enum TuningError {
     NotARuleTable {
         /// Which system (`alpha` or `gamma`).
         table: &'static str,
+    },
+    /// A fuzzy system cannot be tuned as it is (outputs, rules or consequents).
+    #[error("the {system} system {reason}")]
+    SystemShape {
+        /// Which system.
+        system: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// The bounds of a tuned output range do not fit the system.
+    #[error("output range of the {system} system: {reason}")]
+    RangeBounds {
+        /// Which system.
+        system: String,
+        /// What is wrong.
+        reason: String,
     },
     /// Building a fuzzy system from a table failed.
     #[error(transparent)]

@@ -3,6 +3,8 @@
 //! The crate knows nothing of robots: it minimises a black-box cost over an integer box
 //! ([`PatternSearch`], [`SimulatedAnnealing`], both [`Optimizer`]s), encodes the 25 (or 50)
 //! rule consequents of 5×5 fuzzy rule tables as such a vector ([`RuleConsequentProblem`]),
+//! and those of any single-output fuzzy systems, with their output-range tops as continuous
+//! variables on a fine grid ([`FisProblem`]),
 //! and offers the quadratic tracking cost of the paper as an allocation-free accumulator
 //! ([`QuadraticCost`]). The closed-loop simulation that produces the cost lives elsewhere.
 //!
@@ -29,8 +31,10 @@ mod bounds;
 mod cost;
 pub mod errors;
 mod evaluation;
+mod fis_consequents;
 mod history;
 mod optimizer;
+mod output_range;
 mod pattern_search;
 mod random;
 mod rule_consequents;
@@ -39,8 +43,10 @@ pub use annealing::{SimulatedAnnealing, SimulatedAnnealingOptions};
 pub use cost::{CostWeights, QuadraticCost};
 pub use errors::TuningError;
 pub use evaluation::sanitize_cost;
+pub use fis_consequents::{FisProblem, RANGE_TICKS_PER_UNIT, RangeBounds};
 pub use history::{IterationRecord, SearchResult, StopReason, write_history_csv};
 pub use optimizer::{Objective, Optimizer};
+pub use output_range::with_output_top;
 pub use pattern_search::{PatternSearch, PatternSearchOptions, Polling};
 pub use random::SplitMix64;
 pub use rule_consequents::{

@@ -1,9 +1,16 @@
 //! Generalised pattern search (GPS) over a bounded integer box, with the semantics of
 //! MATLAB's `patternsearch` (`PollMethod = GPSPositiveBasis2N`), as used by `tunefis`.
 //!
-//! One iteration polls the 2N points `x ± s·eᵢ` in the fixed order `+e₁ … +e_N, −e₁ … −e_N`,
-//! where the step `s = ⌊mesh⌋`. A poll point outside the bounds is skipped, never evaluated
-//! and never projected. A poll is *successful* when a point with a strictly lower cost is
+//! One iteration polls the 2N points `x ± sᵢ·eᵢ` in the fixed order `+e₁ … +e_N, −e₁ … −e_N`,
+//! where the step of variable i is `sᵢ = ⌊mesh·scaleᵢ⌋` (`scale` = 1 everywhere by default,
+//! so `sᵢ = ⌊mesh⌋`). A poll point outside the bounds, or of a variable whose step is 0, is
+//! skipped, never evaluated and never projected.
+//!
+//! Mixed integer/continuous problems: a continuous variable lives on a fine integer grid
+//! (its value is an affine function of the grid index) and gets a scale > 1, the number of
+//! grid ticks of one mesh unit. Once the mesh falls below 1 the integer variables (scale 1)
+//! are no longer polled while the continuous ones keep refining, down to one tick at
+//! `mesh_tolerance = 1 / max(scale)`. A poll is *successful* when a point with a strictly lower cost is
 //! found: the search moves there and the mesh is multiplied by `expansion_factor`;
 //! otherwise the mesh is multiplied by `contraction_factor`. The search stops when the mesh
 //! falls below `mesh_tolerance` (1 by default: no integer step is left) or a budget is used up.
@@ -41,6 +48,10 @@ pub struct PatternSearchOptions {
     pub lower: Vec<i64>,
     /// Upper bounds, inclusive.
     pub upper: Vec<i64>,
+    /// Grid ticks per mesh unit of each variable, ≥ 1: the step of variable i is
+    /// ⌊mesh·scaleᵢ⌋. Default 1 everywhere (integer variables); a continuous variable on a
+    /// grid of 1/k of its unit step has scale k.
+    pub scale: Vec<i64>,
     /// Initial mesh size, ≥ 1. Default 1 (MATLAB's `InitialMeshSize`); the rule-consequent
     /// problems use 2 (see [`crate::RuleConsequentProblem::search_options`]).
     pub initial_mesh_size: i64,
@@ -48,7 +59,8 @@ pub struct PatternSearchOptions {
     pub expansion_factor: f64,
     /// Mesh multiplier after a failed poll, in (0, 1). Default 0.5.
     pub contraction_factor: f64,
-    /// Stop once the mesh is below this, ≥ 1. Default 1.
+    /// Stop once the mesh is below this; `mesh_tolerance·max(scale)` must be ≥ 1 (no step
+    /// below one tick). Default 1.
     pub mesh_tolerance: f64,
     /// Complete or opportunistic polling. Default opportunistic (MATLAB's default).
     pub polling: Polling,
@@ -70,6 +82,7 @@ impl PatternSearchOptions {
     pub fn new(lower: Vec<i64>, upper: Vec<i64>) -> Self {
         let n = lower.len().max(1);
         Self {
+            scale: vec![1; lower.len()],
             lower,
             upper,
             initial_mesh_size: 1,
@@ -103,7 +116,22 @@ impl PatternSearchOptions {
                 value: self.contraction_factor,
             });
         }
-        if !(self.mesh_tolerance.is_finite() && self.mesh_tolerance >= 1.0) {
+        if self.scale.len() != self.lower.len() {
+            return Err(TuningError::InvalidOption {
+                option: "scale",
+                value: self.scale.len() as f64,
+                requirement: "needs one entry per variable",
+            });
+        }
+        if let Some(&bad) = self.scale.iter().find(|&&k| k < 1) {
+            return Err(TuningError::InvalidOption {
+                option: "scale",
+                value: bad as f64,
+                requirement: "every entry must be at least 1",
+            });
+        }
+        let finest = self.scale.iter().copied().max().unwrap_or(1) as f64;
+        if !(self.mesh_tolerance.is_finite() && self.mesh_tolerance * finest >= 1.0) {
             return Err(TuningError::InvalidMeshTolerance {
                 value: self.mesh_tolerance,
             });
@@ -198,9 +226,7 @@ impl PatternSearch {
                 break StopReason::MaxTime;
             }
             iteration += 1;
-            // `as` saturates, so a huge mesh gives a huge step whose points are all infeasible.
-            let step = mesh.floor() as i64;
-            let poll = self.poll_set(&x, step);
+            let poll = self.poll_set(&x, mesh);
             let outcome = match o.polling {
                 Polling::Complete => self.poll_complete(&mut cache, &poll, fx),
                 Polling::Opportunistic => {
@@ -230,13 +256,19 @@ impl PatternSearch {
         })
     }
 
-    /// The feasible points of the positive basis 2N scaled by `step`, in poll order
-    /// `+e₁ … +e_N, −e₁ … −e_N`; infeasible points (and overflowing ones) are left out.
-    fn poll_set(&self, x: &[i64], step: i64) -> Vec<Vec<i64>> {
+    /// The feasible points of the positive basis 2N scaled by the steps ⌊mesh·scaleᵢ⌋, in
+    /// poll order `+e₁ … +e_N, −e₁ … −e_N`; infeasible points (and overflowing ones) and
+    /// variables of step 0 are left out.
+    fn poll_set(&self, x: &[i64], mesh: f64) -> Vec<Vec<i64>> {
         let n = x.len();
         let mut points = Vec::with_capacity(2 * n);
         for direction in 0..2 * n {
             let i = direction % n;
+            // `as` saturates, so a huge mesh gives a huge step whose points are all infeasible.
+            let step = (mesh * self.options.scale[i] as f64).floor() as i64;
+            if step < 1 {
+                continue;
+            }
             let moved = if direction < n {
                 x[i].checked_add(step)
             } else {
