@@ -551,6 +551,30 @@ impl RunConfig {
         })
     }
 
+    /// The components of this (perturbed) config with the controller built on the rigid-body
+    /// model of `nominal`'s `[plant]` (and its disturbance schedule), so that perturbing the
+    /// plant never changes the controller's model (SPEC §10).
+    pub fn components_with_nominal(
+        &self,
+        nominal: &RunConfig,
+        controller: &dyn ControllerConfig,
+    ) -> Result<Components, ConfigError> {
+        let mut parts = self.components_with(controller)?;
+        let schedule = stewart_dynamics::DisturbanceSchedule::new(nominal.disturbance.clone())
+            .map_err(|e| ConfigError::new("disturbance", e.to_string()))?;
+        let model = nominal
+            .plant
+            .build(schedule)
+            .map_err(|e| e.within("plant"))?;
+        let ctx = BuildContext {
+            base_dir: &self.base_dir,
+            plant: &model.model,
+            dt: self.simulation.dt,
+        };
+        parts.controller = controller.build(&ctx).map_err(|e| e.within("controller"))?;
+        Ok(parts)
+    }
+
     /// Checks everything that can be checked without running: builds each component once.
     fn validate(&self) -> Result<(), ConfigError> {
         self.simulation.validate()?;

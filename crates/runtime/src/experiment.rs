@@ -5,9 +5,13 @@
 //! `disturbance` list) and a list of `[[controllers]]` (a name and a `controller` table).
 //! Each pair becomes an ordinary run config, written next to its log, so any single run can
 //! be repeated with `stewart simulate`.
+//!
+//! A `[montecarlo]` table (SPEC §10, [`crate::montecarlo`]) turns every run into a series of
+//! draws; its key paths are checked against every run table when the file is read.
 
 use crate::component::{from_table, parse_toml};
 use crate::config::RunConfig;
+use crate::montecarlo::MonteCarloSpec;
 use crate::{ConfigError, RuntimeError};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -16,13 +20,14 @@ use std::path::{Path, PathBuf};
 pub const PAPER_EXPERIMENT: &str = include_str!("../../../configs/paper-experiment.toml");
 
 /// Tables of a run config that an experiment shares between all its runs.
-const SHARED: [&str; 6] = [
+const SHARED: [&str; 7] = [
     "simulation",
     "plant",
     "reference",
     "runtime",
     "metrics",
     "log",
+    "sensor",
 ];
 
 #[derive(Debug, Deserialize)]
@@ -62,6 +67,8 @@ pub struct Experiment {
     pub controllers: Vec<String>,
     /// All runs.
     pub runs: Vec<RunSpec>,
+    /// The `[montecarlo]` table, if the file has one.
+    montecarlo: Option<MonteCarloSpec>,
 }
 
 impl Experiment {
@@ -80,6 +87,8 @@ impl Experiment {
     /// Parses experiment text.
     pub fn from_toml_str(text: &str, base_dir: &Path) -> Result<Experiment, ConfigError> {
         let mut table = parse_toml(text)?;
+        let montecarlo = MonteCarloSpec::from_table(&table)?;
+        table.remove("montecarlo");
         let scenarios = match table.remove("scenario") {
             Some(v) => from_array::<ScenarioFile>(v, "scenario")?,
             None => {
@@ -102,7 +111,7 @@ impl Experiment {
             return Err(ConfigError::new(
                 key.clone(),
                 format!(
-                    "unknown key; an experiment has {}, [[scenario]] and [[controllers]]",
+                    "unknown key; an experiment has {}, [[scenario]], [[controllers]] and [montecarlo]",
                     SHARED.join(", ")
                 ),
             ));
@@ -140,6 +149,17 @@ impl Experiment {
                     };
                     ConfigError::new(path, e.message)
                 })?;
+                if let Some(mc) = &montecarlo {
+                    mc.check(&run).map_err(|e| {
+                        ConfigError::new(
+                            e.path,
+                            format!(
+                                "{} (scenario `{}`, controller `{}`)",
+                                e.message, s.name, c.name
+                            ),
+                        )
+                    })?;
+                }
                 runs.push(RunSpec {
                     scenario: s.name.clone(),
                     controller: c.name.clone(),
@@ -152,6 +172,41 @@ impl Experiment {
             scenarios: scenarios.into_iter().map(|s| s.name).collect(),
             controllers: controllers.into_iter().map(|c| c.name).collect(),
             runs,
+            montecarlo,
+        })
+    }
+
+    /// The `[montecarlo]` table, if the file has one.
+    pub fn montecarlo(&self) -> Option<&MonteCarloSpec> {
+        self.montecarlo.as_ref()
+    }
+
+    /// The runs of one scenario, in controller order (each with its unperturbed run table
+    /// and config, the input of [`MonteCarloSpec::perturb`] and the nominal model of
+    /// [`crate::sim::Run::with_nominal`]).
+    pub fn scenario_runs<'a>(&'a self, scenario: &'a str) -> impl Iterator<Item = &'a RunSpec> {
+        self.runs.iter().filter(move |r| r.scenario == scenario)
+    }
+
+    /// Overrides `[montecarlo] runs` (`--runs`); an error without `[montecarlo]` or out of range.
+    pub fn set_montecarlo_runs(&mut self, runs: u64) -> Result<(), ConfigError> {
+        MonteCarloSpec::check_runs(runs, "--runs")?;
+        self.montecarlo_mut("--runs")?.runs = runs;
+        Ok(())
+    }
+
+    /// Overrides `[montecarlo] seed` (`--seed`); an error without `[montecarlo]`.
+    pub fn set_montecarlo_seed(&mut self, seed: u64) -> Result<(), ConfigError> {
+        self.montecarlo_mut("--seed")?.seed = seed;
+        Ok(())
+    }
+
+    fn montecarlo_mut(&mut self, flag: &str) -> Result<&mut MonteCarloSpec, ConfigError> {
+        self.montecarlo.as_mut().ok_or_else(|| {
+            ConfigError::new(
+                flag,
+                "the experiment has no [montecarlo] table (add one with runs, seed and [[montecarlo.vary]])",
+            )
         })
     }
 

@@ -19,6 +19,7 @@ pub mod ipc;
 pub mod log_reader;
 pub mod messages;
 pub mod metrics;
+pub mod montecarlo;
 pub mod names;
 pub mod plant;
 pub mod reference;

@@ -38,6 +38,18 @@ impl Run {
         Self::from_components(cfg, cfg.components_with(controller)?)
     }
 
+    /// Builds a run of `cfg` (plant, reference, disturbance) whose controller is built on the
+    /// model of `nominal`'s `[plant]` (a Monte Carlo draw against its unperturbed config);
+    /// `controller` replaces `[controller]` as in [`Run::with_controller`].
+    pub fn with_nominal(
+        cfg: &RunConfig,
+        nominal: &RunConfig,
+        controller: Option<&dyn ControllerConfig>,
+    ) -> Result<Run, RuntimeError> {
+        let controller = controller.unwrap_or(cfg.controller.as_ref());
+        Self::from_components(cfg, cfg.components_with_nominal(nominal, controller)?)
+    }
+
     fn from_components(cfg: &RunConfig, parts: Components) -> Result<Run, RuntimeError> {
         let metrics = cfg.metrics_accumulator(parts.plant.model.force_limit())?;
         let columns = LogColumns::new(parts.controller.diagnostics())

@@ -1,0 +1,517 @@
+//! The `[montecarlo]` table: parsing, validation with key paths, and the draws.
+
+use super::key_path::{self, Segment};
+use crate::ConfigError;
+use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::{Rng, SeedableRng};
+use rand_distr::Distribution as _;
+
+/// Most draws a `[montecarlo]` table may ask for (`runs`, `--runs`).
+pub const MAX_RUNS: u64 = 100_000;
+/// Most `[[montecarlo.vary]]` entries.
+pub const MAX_VARY: usize = 1_000;
+/// Most values of a `choice` distribution.
+pub const MAX_CHOICES: usize = 10_000;
+
+/// The distributions a vary entry draws from.
+const DISTRIBUTIONS: &str = "uniform (low, high), normal (mean, std), choice (values)";
+
+/// The keys of a `[[montecarlo.vary]]` entry.
+const VARY_KEYS: [&str; 9] = [
+    "key",
+    "distribution",
+    "low",
+    "high",
+    "mean",
+    "std",
+    "values",
+    "relative",
+    "deliberate",
+];
+
+/// The keys of `[montecarlo]`.
+const SPEC_KEYS: [&str; 4] = ["runs", "seed", "keep_logs", "vary"];
+
+/// A distribution of one drawn value.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Distribution {
+    /// Uniform on [low, high).
+    Uniform {
+        /// Lower end.
+        low: f64,
+        /// Upper end (≥ low).
+        high: f64,
+    },
+    /// Normal with this mean and standard deviation.
+    Normal {
+        /// Mean.
+        mean: f64,
+        /// Standard deviation (≥ 0).
+        std: f64,
+    },
+    /// One of these values, each equally likely.
+    Choice(Vec<f64>),
+}
+
+impl Distribution {
+    /// One value drawn from `rng`.
+    pub fn sample(&self, rng: &mut ChaCha8Rng) -> f64 {
+        match self {
+            Distribution::Uniform { low, high } => {
+                let u: f64 = rng.random();
+                low + (high - low) * u
+            }
+            Distribution::Normal { mean, std } => {
+                let z: f64 = rand_distr::StandardNormal.sample(rng);
+                mean + std * z
+            }
+            Distribution::Choice(values) => values[rng.random_range(0..values.len())],
+        }
+    }
+
+    /// True if every value it can give is an integer (for integer keys).
+    fn integral(&self) -> bool {
+        matches!(self, Distribution::Choice(v) if v.iter().all(|x| x.fract() == 0.0 && x.abs() < 9e15))
+    }
+}
+
+/// One `[[montecarlo.vary]]` entry: a key path of the run config and how its value is drawn.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Vary {
+    /// The key path as written (`plant.inertia[2]`, `disturbance[*].amplitude`).
+    pub key: String,
+    segments: Vec<Segment>,
+    /// The distribution of the drawn value.
+    pub distribution: Distribution,
+    /// The drawn value multiplies the config's own value (else it replaces it).
+    pub relative: bool,
+    /// Set to vary a `controller.*` key: that changes the controller, not the plant.
+    pub deliberate: bool,
+}
+
+/// The parsed `[montecarlo]` table of an experiment (SPEC §10).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MonteCarloSpec {
+    /// Number of draws, 1..=[`MAX_RUNS`].
+    pub runs: u64,
+    /// Seed of every draw's random stream.
+    pub seed: u64,
+    /// Write every draw's `trajectory.csv` too.
+    pub keep_logs: bool,
+    /// What each draw varies, in file order (the order of the drawn values).
+    pub vary: Vec<Vary>,
+}
+
+fn number(v: &toml::Value, path: &str) -> Result<f64, ConfigError> {
+    let x = match v {
+        toml::Value::Float(f) => *f,
+        toml::Value::Integer(i) => *i as f64,
+        other => {
+            return Err(ConfigError::new(
+                path,
+                format!("must be a number, got a {}", other.type_str()),
+            ));
+        }
+    };
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(ConfigError::new(path, format!("must be finite, got {x}")))
+    }
+}
+
+fn boolean(t: &toml::Table, key: &str, path: &str) -> Result<bool, ConfigError> {
+    match t.get(key) {
+        None => Ok(false),
+        Some(toml::Value::Boolean(b)) => Ok(*b),
+        Some(other) => Err(ConfigError::new(
+            format!("{path}.{key}"),
+            format!("must be true or false, got a {}", other.type_str()),
+        )),
+    }
+}
+
+fn count(t: &toml::Table, key: &str, path: &str, max: u64) -> Result<Option<u64>, ConfigError> {
+    let path = format!("{path}.{key}");
+    match t.get(key) {
+        None => Ok(None),
+        Some(toml::Value::Integer(i)) if (0..=max as i64).contains(i) => Ok(Some(*i as u64)),
+        Some(toml::Value::Integer(i)) => Err(ConfigError::new(
+            path,
+            format!("must be in 0..={max}, got {i}"),
+        )),
+        Some(other) => Err(ConfigError::new(
+            path,
+            format!("must be an integer, got a {}", other.type_str()),
+        )),
+    }
+}
+
+fn unknown_key(t: &toml::Table, known: &[&str], path: &str) -> Result<(), ConfigError> {
+    match t.keys().find(|k| !known.contains(&k.as_str())) {
+        Some(k) => Err(ConfigError::new(
+            format!("{path}.{k}"),
+            format!("unknown key; known: {}", known.join(", ")),
+        )),
+        None => Ok(()),
+    }
+}
+
+impl Distribution {
+    /// Reads the distribution of a vary entry at `path` (`montecarlo.vary[i]`).
+    fn from_entry(t: &toml::Table, path: &str) -> Result<Distribution, ConfigError> {
+        let name = match t.get("distribution") {
+            Some(toml::Value::String(s)) => s.as_str(),
+            Some(other) => {
+                return Err(ConfigError::new(
+                    format!("{path}.distribution"),
+                    format!(
+                        "must be a string, got a {}; one of {DISTRIBUTIONS}",
+                        other.type_str()
+                    ),
+                ));
+            }
+            None => {
+                return Err(ConfigError::new(
+                    format!("{path}.distribution"),
+                    format!("missing; one of {DISTRIBUTIONS}"),
+                ));
+            }
+        };
+        let params: &[&str] = match name {
+            "uniform" => &["low", "high"],
+            "normal" => &["mean", "std"],
+            "choice" => &["values"],
+            other => {
+                return Err(ConfigError::new(
+                    format!("{path}.distribution"),
+                    format!("unknown distribution `{other}`; one of {DISTRIBUTIONS}"),
+                ));
+            }
+        };
+        for p in ["low", "high", "mean", "std", "values"] {
+            if t.contains_key(p) && !params.contains(&p) {
+                return Err(ConfigError::new(
+                    format!("{path}.{p}"),
+                    format!(
+                        "is not a parameter of `{name}`, which takes {}",
+                        params.join(", ")
+                    ),
+                ));
+            }
+        }
+        let get = |key: &str| -> Result<f64, ConfigError> {
+            let key_path = format!("{path}.{key}");
+            match t.get(key) {
+                Some(v) => number(v, &key_path),
+                None => Err(ConfigError::new(
+                    key_path,
+                    format!("missing: `{name}` takes {}", params.join(", ")),
+                )),
+            }
+        };
+        match name {
+            "uniform" => {
+                let (low, high) = (get("low")?, get("high")?);
+                if low > high {
+                    return Err(ConfigError::new(
+                        format!("{path}.low"),
+                        format!("low = {low} is above high = {high}"),
+                    ));
+                }
+                Ok(Distribution::Uniform { low, high })
+            }
+            "normal" => {
+                let (mean, std) = (get("mean")?, get("std")?);
+                if std < 0.0 {
+                    return Err(ConfigError::new(
+                        format!("{path}.std"),
+                        format!("must be >= 0, got {std}"),
+                    ));
+                }
+                Ok(Distribution::Normal { mean, std })
+            }
+            _ => Self::choice(t, path),
+        }
+    }
+
+    fn choice(t: &toml::Table, path: &str) -> Result<Distribution, ConfigError> {
+        let key_path = format!("{path}.values");
+        let items = match t.get("values") {
+            Some(toml::Value::Array(items)) => items,
+            Some(other) => {
+                return Err(ConfigError::new(
+                    key_path,
+                    format!("must be an array of numbers, got a {}", other.type_str()),
+                ));
+            }
+            None => return Err(ConfigError::new(key_path, "missing: `choice` takes values")),
+        };
+        if items.is_empty() {
+            return Err(ConfigError::new(
+                key_path,
+                "is empty: give at least one value",
+            ));
+        }
+        if items.len() > MAX_CHOICES {
+            return Err(ConfigError::new(
+                key_path,
+                format!(
+                    "{} values, more than the limit of {MAX_CHOICES}",
+                    items.len()
+                ),
+            ));
+        }
+        let values = items
+            .iter()
+            .enumerate()
+            .map(|(i, v)| number(v, &format!("{key_path}[{i}]")))
+            .collect::<Result<Vec<f64>, ConfigError>>()?;
+        Ok(Distribution::Choice(values))
+    }
+}
+
+impl Vary {
+    fn from_entry(v: &toml::Value, i: usize) -> Result<Vary, ConfigError> {
+        let path = format!("montecarlo.vary[{i}]");
+        let toml::Value::Table(t) = v else {
+            return Err(ConfigError::new(
+                path,
+                "must be a table ([[montecarlo.vary]])",
+            ));
+        };
+        unknown_key(t, &VARY_KEYS, &path)?;
+        let key = match t.get("key") {
+            Some(toml::Value::String(s)) => s.clone(),
+            Some(other) => {
+                return Err(ConfigError::new(
+                    format!("{path}.key"),
+                    format!(
+                        "must be a string (a key path such as `plant.mass`), got a {}",
+                        other.type_str()
+                    ),
+                ));
+            }
+            None => {
+                return Err(ConfigError::new(
+                    format!("{path}.key"),
+                    "missing: a key path of the run config such as `plant.mass` or `plant.inertia[2]`",
+                ));
+            }
+        };
+        let segments =
+            key_path::parse(&key).map_err(|m| ConfigError::new(format!("{path}.key"), m))?;
+        let deliberate = boolean(t, "deliberate", &path)?;
+        if segments.first() == Some(&Segment::Key("controller".into())) && !deliberate {
+            return Err(ConfigError::new(
+                format!("{path}.key"),
+                format!(
+                    "`{key}` varies the controller (its gains or its model), not the plant; \
+                     the controller's model is the unperturbed config's. Set deliberate = true \
+                     to vary the controller on purpose"
+                ),
+            ));
+        }
+        Ok(Vary {
+            key,
+            segments,
+            distribution: Distribution::from_entry(t, &path)?,
+            relative: boolean(t, "relative", &path)?,
+            deliberate,
+        })
+    }
+
+    /// Writes `x` (or the config's value × `x`) into every number the key leads to.
+    fn apply(&self, table: &mut toml::Table, x: f64, i: usize) -> Result<usize, ConfigError> {
+        let relative = self.relative;
+        let mut set = |v: &mut toml::Value, at: &str| -> Result<(), String> {
+            match v {
+                toml::Value::Float(f) if relative && *f == 0.0 => Err(format!(
+                    "`{at}` is 0 in the run config, so a relative factor cannot change it; \
+                     use absolute values (relative = false)"
+                )),
+                toml::Value::Float(f) => {
+                    *f = if relative { *f * x } else { x };
+                    Ok(())
+                }
+                toml::Value::Integer(n) if !relative && x.fract() == 0.0 && x.abs() < 9e15 => {
+                    *n = x as i64;
+                    Ok(())
+                }
+                toml::Value::Integer(_) => Err(format!(
+                    "`{at}` is an integer: vary it with distribution = \"choice\" of integer values and relative = false"
+                )),
+                _ => Err(format!("`{at}` is not a number")),
+            }
+        };
+        key_path::for_each_number(table, &self.segments, &mut set).map_err(|u| {
+            ConfigError::new(
+                format!("montecarlo.vary[{i}].key"),
+                if u.at.is_empty() {
+                    u.message
+                } else {
+                    format!("`{}`: {} {}", self.key, u.at, u.message)
+                },
+            )
+        })
+    }
+}
+
+impl MonteCarloSpec {
+    /// The `[montecarlo]` table of an experiment's top-level table, parsed and validated
+    /// (`None` if there is none). Key paths are checked against the run tables by
+    /// [`MonteCarloSpec::check`].
+    pub fn from_table(experiment: &toml::Table) -> Result<Option<MonteCarloSpec>, ConfigError> {
+        let Some(v) = experiment.get("montecarlo") else {
+            return Ok(None);
+        };
+        let toml::Value::Table(t) = v else {
+            return Err(ConfigError::new("montecarlo", "must be a table"));
+        };
+        unknown_key(t, &SPEC_KEYS, "montecarlo")?;
+        let runs = count(t, "runs", "montecarlo", i64::MAX as u64)?
+            .ok_or_else(|| ConfigError::new("montecarlo.runs", "missing: the number of draws"))?;
+        Self::check_runs(runs, "montecarlo.runs")?;
+        let seed = count(t, "seed", "montecarlo", i64::MAX as u64)?.unwrap_or(0);
+        let vary = match t.get("vary") {
+            None => Vec::new(),
+            Some(toml::Value::Array(items)) if items.len() <= MAX_VARY => items
+                .iter()
+                .enumerate()
+                .map(|(i, v)| Vary::from_entry(v, i))
+                .collect::<Result<_, _>>()?,
+            Some(toml::Value::Array(items)) => {
+                return Err(ConfigError::new(
+                    "montecarlo.vary",
+                    format!("{} entries, more than the limit of {MAX_VARY}", items.len()),
+                ));
+            }
+            Some(_) => {
+                return Err(ConfigError::new(
+                    "montecarlo.vary",
+                    "must be an array of tables ([[montecarlo.vary]])",
+                ));
+            }
+        };
+        let vary: Vec<Vary> = vary;
+        for (i, v) in vary.iter().enumerate() {
+            if vary[..i].iter().any(|w| w.key == v.key) {
+                return Err(ConfigError::new(
+                    format!("montecarlo.vary[{i}].key"),
+                    format!("`{}` is varied twice", v.key),
+                ));
+            }
+        }
+        Ok(Some(MonteCarloSpec {
+            runs,
+            seed,
+            keep_logs: boolean(t, "keep_logs", "montecarlo")?,
+            vary,
+        }))
+    }
+
+    /// Checks a number of draws (`runs` or `--runs`, named by `what`): 1..=[`MAX_RUNS`].
+    pub fn check_runs(runs: u64, what: &str) -> Result<(), ConfigError> {
+        if (1..=MAX_RUNS).contains(&runs) {
+            Ok(())
+        } else {
+            Err(ConfigError::new(
+                what,
+                format!("must be in 1..={MAX_RUNS} draws, got {runs}"),
+            ))
+        }
+    }
+
+    /// Checks every key path against a run table (each leads to a number, a relative one
+    /// to a non-zero number; an integer key takes integer choices) by applying draw 0.
+    pub fn check(&self, run: &toml::Table) -> Result<(), ConfigError> {
+        let mut table = run.clone();
+        for (i, v) in self.vary.iter().enumerate() {
+            if let toml::Value::Integer(_) = Self::first_number(run, v) {
+                if !v.distribution.integral() || v.relative {
+                    return Err(ConfigError::new(
+                        format!("montecarlo.vary[{i}].distribution"),
+                        format!(
+                            "`{}` is an integer: vary it with distribution = \"choice\" of integer values and relative = false",
+                            v.key
+                        ),
+                    ));
+                }
+            }
+            let x = match &v.distribution {
+                Distribution::Uniform { low, .. } => *low,
+                Distribution::Normal { mean, .. } => *mean,
+                Distribution::Choice(values) => values[0],
+            };
+            v.apply(&mut table, x, i)?;
+        }
+        Ok(())
+    }
+
+    /// The first number a vary's key leads to (Float(0) if none: then `apply` reports why).
+    fn first_number(run: &toml::Table, v: &Vary) -> toml::Value {
+        let mut table = run.clone();
+        let mut first = None;
+        let _ = key_path::for_each_number(&mut table, &v.segments, &mut |x, _| {
+            first.get_or_insert_with(|| x.clone());
+            Ok(())
+        });
+        first.unwrap_or(toml::Value::Float(0.0))
+    }
+
+    /// The random stream of draw `draw`'s values: ChaCha8 seeded with `seed`, stream 2·draw.
+    fn value_stream(&self, draw: u64) -> ChaCha8Rng {
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        rng.set_stream(draw.wrapping_mul(2));
+        rng
+    }
+
+    /// The sensor seed of draw `draw` (from stream 2·draw + 1; below 2⁶³ so TOML holds it).
+    pub fn sensor_seed(&self, draw: u64) -> u64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        rng.set_stream(draw.wrapping_mul(2).wrapping_add(1));
+        rng.next_u64() >> 1
+    }
+
+    /// The values of draw `draw`, in vary order.
+    pub fn draw_values(&self, draw: u64) -> Vec<f64> {
+        let mut rng = self.value_stream(draw);
+        self.vary
+            .iter()
+            .map(|v| v.distribution.sample(&mut rng))
+            .collect()
+    }
+
+    /// The run table with draw `draw` applied, and the drawn values in vary order.
+    ///
+    /// A non-ideal `[sensor]` gets the seed [`MonteCarloSpec::sensor_seed`] (before the vary
+    /// entries apply, so a vary of `sensor.seed` wins).
+    pub fn perturb(
+        &self,
+        run: &toml::Table,
+        draw: u64,
+    ) -> Result<(toml::Table, Vec<f64>), ConfigError> {
+        let values = self.draw_values(draw);
+        let mut table = run.clone();
+        if let Some(toml::Value::Table(sensor)) = table.get_mut("sensor") {
+            let ideal = sensor.get("type").is_none()
+                || matches!(sensor.get("type"), Some(toml::Value::String(s)) if s == "ideal");
+            if !ideal {
+                sensor.insert(
+                    "seed".into(),
+                    toml::Value::Integer(self.sensor_seed(draw) as i64),
+                );
+            }
+        }
+        for (i, (v, x)) in self.vary.iter().zip(&values).enumerate() {
+            v.apply(&mut table, *x, i)?;
+        }
+        Ok((table, values))
+    }
+
+    /// The CSV column names of the drawn values: the key paths, in vary order.
+    pub fn columns(&self) -> Vec<String> {
+        self.vary.iter().map(|v| v.key.clone()).collect()
+    }
+}
