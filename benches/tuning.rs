@@ -33,7 +33,7 @@ fn bench(c: &mut Criterion) {
         ),
     ] {
         let objective = setup.objective(system, &rotational).unwrap();
-        let x = objective.problem().encode(&tables).unwrap();
+        let x = objective.encode_tables(&tables).unwrap();
         group.bench_function(name, |b| {
             b.iter(|| {
                 let cost = objective.cost(black_box(&x));

@@ -139,7 +139,10 @@ fn bad_arguments_give_clear_errors() {
     let dir = tempfile::tempdir().unwrap();
     let cases: [(&[&str], &str); 8] = [
         (&["--system", "beta"], "system"),
-        (&["--system", "alpha", "--start", "middle"], "start"),
+        (
+            &["--system", "alpha", "--start", "middle"],
+            "known: config, paper, all-m, all-vb",
+        ),
         (
             &["--system", "alpha", "--scenario", "sideways"],
             "no scenario `sideways`",
@@ -154,7 +157,7 @@ fn bad_arguments_give_clear_errors() {
             &["--system", "alpha", "--config", "/nonexistent/file.toml"],
             "/nonexistent/file.toml",
         ),
-        (&["--scenario", "all"], "--system"),
+        (&["--statistic", "p95"], "--statistic needs --montecarlo"),
     ];
     for (args, needle) in cases {
         let o = tune(args, &dir.path().join("out"), "2");

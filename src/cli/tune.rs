@@ -1,4 +1,5 @@
-//! `stewart tune`: rule-consequent tuning of the α and/or Γ systems by pattern search.
+//! `stewart tune`: rule-consequent tuning of the config's own α and/or Γ systems (any size)
+//! by pattern search, optionally with their output ranges and over Monte Carlo draws.
 //!
 //! SIGINT or SIGTERM stops the search within an evaluation (see
 //! [`stewart_runtime::signals`]); the best point found so far is written as usual, marked
@@ -15,8 +16,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use stewart_runtime::signals;
 use stewart_runtime::tune::{
-    DEFAULT_MAX_EVALUATIONS, ScenarioChoice, StartPoint, TuneError, TuneFiles, TuneOptions,
-    TuneOutcome, TuneSetup, format_tables, tune, write_results,
+    DEFAULT_MAX_EVALUATIONS, Robust, ScenarioChoice, StartPoint, Statistic, Template, TuneError,
+    TuneFiles, TuneOptions, TuneOutcome, TuneSetup, format_tables, tune, write_results,
 };
 use stewart_tuning::{IterationRecord, Polling, System};
 
@@ -26,17 +27,37 @@ pub struct TuneArgs {
     /// Experiment or run config (TOML); default: the bundled paper experiment.
     #[arg(long)]
     config: Option<PathBuf>,
-    /// The system whose 25 (or 50) rule consequents are tuned: alpha, gamma or both.
+    /// The experiment's controller whose systems are tuned (default: its first controller
+    /// with a fuzzy scheduler).
     #[arg(long)]
-    system: System,
+    controller: Option<String>,
+    /// The systems whose rule consequents are tuned (one variable per rule): alpha, gamma or
+    /// both; default: the systems the controller has.
+    #[arg(long)]
+    system: Option<System>,
     /// Scenario the cost J is computed on: a scenario name of the config, `first` (the
     /// config's first, `rotational` for the paper) or `all` (J summed over all of them).
     #[arg(long, default_value = "first")]
     scenario: ScenarioChoice,
-    /// Start tables: `paper` (Tables 1-2), `all-m` (every rule M = the fixed SMC) or `all-vb`
-    /// (every rule VB: a fixed gain near the top of the output range).
-    #[arg(long, default_value = "all-m")]
+    /// Start: `config` (the controller's own systems, any size; a gain without one starts
+    /// all-M), or for the paper's 5×5 systems `paper` (Tables 1-2), `all-m` (every rule M =
+    /// the fixed SMC) or `all-vb` (every rule VB).
+    #[arg(long, default_value = "config")]
     start: StartPoint,
+    /// Also tune the upper end of each tuned system's output range (α in [2, 30], Γ in
+    /// [20, 300]); the output sets scale with it.
+    #[arg(long)]
+    ranges: bool,
+    /// Robust tuning: the cost of a candidate is a statistic of J over the first N draws of
+    /// the experiment's [montecarlo] (the same draws for every candidate).
+    #[arg(long, value_name = "N")]
+    montecarlo: Option<usize>,
+    /// The statistic of J over the draws: mean, p95 or max (with --montecarlo).
+    #[arg(long)]
+    statistic: Option<Statistic>,
+    /// J of a failed run (default: +inf, a candidate with a failed run is never accepted).
+    #[arg(long)]
+    failure_cost: Option<f64>,
     /// Budget of closed-loop evaluations (the start counts).
     #[arg(long, default_value_t = DEFAULT_MAX_EVALUATIONS)]
     max_evaluations: usize,
@@ -83,11 +104,15 @@ pub const TUNE_OUTPUTS: [&str; 10] = [
 
 pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
     signals::install();
+    let template = match (&args.controller, args.system) {
+        (Some(name), _) => Template::Named(name.clone()),
+        (None, Some(system)) => Template::WithSystems(system),
+        (None, None) => Template::Default,
+    };
     let mut setup = match &args.config {
-        Some(path) => {
-            TuneSetup::load(path).with_context(|| format!("config {}", path.display()))?
-        }
-        None => TuneSetup::paper().context("the bundled paper experiment")?,
+        Some(path) => TuneSetup::load_controller(path, &template)
+            .with_context(|| format!("config {}", path.display()))?,
+        None => TuneSetup::paper_with(&template).context("the bundled paper experiment")?,
     };
     if let Some(d) = args.duration {
         setup.set_duration(d).context("--duration")?;
@@ -103,10 +128,27 @@ pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
     if args.max_evaluations == 0 {
         anyhow::bail!("--max-evaluations must be at least 1");
     }
+    let system = match args.system.or(setup.own_system()) {
+        Some(s) => s,
+        None => anyhow::bail!(
+            "controller `{}` has no fuzzy systems: pass --system alpha|gamma|both",
+            setup.controller_name()
+        ),
+    };
+    if args.statistic.is_some() && args.montecarlo.is_none() {
+        anyhow::bail!("--statistic needs --montecarlo N");
+    }
+    let montecarlo = args.montecarlo.map(|draws| Robust {
+        draws,
+        statistic: args.statistic.unwrap_or_default(),
+    });
     let options = TuneOptions {
-        system: args.system,
+        system,
         scenario: args.scenario,
         start: args.start,
+        ranges: args.ranges,
+        montecarlo,
+        failure_cost: args.failure_cost.unwrap_or(f64::INFINITY),
         max_evaluations: args.max_evaluations,
         max_time,
         polling: match args.polling {
@@ -160,9 +202,13 @@ fn print_report(
         write!(std::io::stdout().lock(), "{}", format_tables(outcome))?;
     }
     let r = &outcome.result;
+    let over = match outcome.options.montecarlo {
+        Some(m) => format!(" ({} of J over {} draws)", m.statistic.name(), m.draws),
+        None => String::new(),
+    };
     if outcome.start_cost.is_finite() {
         outln!(
-            "J on {}: start {:.6} -> tuned {:.6} ({:+.2} %)",
+            "J{over} on {}: start {:.6} -> tuned {:.6} ({:+.2} %)",
             outcome.scenarios.join(" + "),
             outcome.start_cost,
             r.best_cost,

@@ -266,6 +266,19 @@ pub struct FuzzySchedulerConfig {
     /// Channels that are fuzzy-scheduled (default all): names from x y z phi theta psi.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub channels: Option<Vec<String>>,
+    /// Systems given as objects, used as they are in place of files and tables (set by
+    /// tuning for its candidates; never read from a config).
+    #[serde(skip)]
+    pub prebuilt: PrebuiltSystems,
+}
+
+/// α and Γ systems handed to a [`FuzzySchedulerConfig`] as objects (see its `prebuilt`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PrebuiltSystems {
+    /// The α system, if given.
+    pub alpha: Option<std::sync::Arc<Fis>>,
+    /// The Γ system, if given.
+    pub gamma: Option<std::sync::Arc<Fis>>,
 }
 
 fn alpha_range() -> [f64; 2] {
@@ -300,6 +313,7 @@ impl Default for FuzzySchedulerConfig {
             defuzz: None,
             points: None,
             channels: None,
+            prebuilt: PrebuiltSystems::default(),
         }
     }
 }
@@ -388,8 +402,23 @@ impl FuzzySchedulerConfig {
         }
     }
 
+    /// The α and Γ systems as the scheduler builds them (files relative to `base_dir`).
+    pub fn systems(&self, base_dir: &Path) -> Result<(Option<Fis>, Option<Fis>), ConfigError> {
+        Ok((
+            self.system(Gain::Alpha, base_dir)?,
+            self.system(Gain::Gamma, base_dir)?,
+        ))
+    }
+
     /// Loads or builds one gain system, or None when the config has none for this gain.
     fn system(&self, gain: Gain, base_dir: &Path) -> Result<Option<Fis>, ConfigError> {
+        let prebuilt = match gain {
+            Gain::Alpha => &self.prebuilt.alpha,
+            Gain::Gamma => &self.prebuilt.gamma,
+        };
+        if let Some(fis) = prebuilt {
+            return Ok(Some(Fis::clone(fis)));
+        }
         let (file, table, range, paper_table) = match gain {
             Gain::Alpha => (
                 &self.alpha_fis,

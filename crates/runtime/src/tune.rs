@@ -1,52 +1,70 @@
-//! Rule-consequent tuning against the closed loop: the objective x ∈ {1..5}^25/50 →
-//! rule tables → one closed-loop run per scenario → J summed over the scenarios, the search
+//! Rule-consequent tuning against the closed loop: the objective x → fuzzy systems →
+//! closed-loop runs per scenario (one, or the first N Monte Carlo draws) → J, the search
 //! around it, and the result files of `stewart tune`.
 //!
-//! The cost is the runtime's one definition, [`MetricsAccumulator::cost`]:
-//! J = Σ_k dt·(w_e‖e⊘e_scale‖² + w_ė‖ė⊘ė_scale‖² + w_u‖τ/τ_max‖²) with the weights and
-//! scales of the config's `[metrics]` (defaults 1, 0.1, 0.01), so the J of a tuned table is
-//! exactly the J that `stewart paper` reports for the same controller. A candidate whose run
-//! fails or produces non-finite values costs +∞.
+//! What is tuned: the config's own α and/or Γ systems (a `.fis` file or an inline table of
+//! the template controller's `[controller.scheduler]`), of any size — one integer variable
+//! per rule, its consequent's index into the output sets — starting from the config's own
+//! consequents. A gain the template has no system for starts as the paper's 5×5 all-M table
+//! over the config's range (the fixed SMC). `--start paper|all-m|all-vb` replaces the start
+//! consequents of the paper's 5×5 systems. A system of the template that is not tuned is kept
+//! as it is. With ranges, the upper end of each tuned system's output range is one more,
+//! continuous, variable (see [`stewart_tuning::FisProblem`]), within [`ALPHA_TOP_BOUNDS`] and
+//! [`GAMMA_TOP_BOUNDS`]; the output sets scale with it ([`stewart_tuning::with_output_top`]).
 //!
-//! Each candidate is built from typed configs, never by editing TOML: every scenario's
-//! [`RunConfig`] is parsed and validated once, when the objective is made, and a candidate is
-//! the template's [`SlidingModeConfig`] with a [`FuzzySchedulerConfig`] that holds the
-//! candidate's tables; [`Run::with_controller`] builds it once and [`run_loop`] runs it into
-//! an accumulator (no log, no stored rows).
+//! The cost is the runtime's one definition, [`crate::metrics::MetricsAccumulator::cost`],
+//! with the weights and scales of the config's `[metrics]`, so the J of a tuned system is
+//! exactly the J that `stewart paper` reports for the same controller. Over several scenarios
+//! J is summed. With Monte Carlo, a scenario's J is a [`Statistic`] (mean, p95, max) of J over
+//! the first N draws of the experiment's `[montecarlo]` — the same draws for every candidate:
+//! the perturbed configs are made once, when the objective is made. The draws of a candidate
+//! run in parallel and are combined in draw order, so the cost does not depend on the thread
+//! count. A run that fails or produces non-finite values costs the failure cost (+∞ unless
+//! set); a candidate of infinite cost is never accepted.
 //!
-//! Early abort: J only grows along a run, so a candidate is stopped as soon as its partial J
-//! exceeds the cost of the current point (the search's incumbent, fixed during a poll); it
-//! then costs +∞. Such a candidate could not have been accepted (acceptance needs a strictly
-//! lower cost, and the incumbent only decreases), so the search takes the same path, with the
-//! same result, as without the abort — only faster, and still independent of the thread count.
+//! Each candidate is built from typed configs, never by editing TOML: a candidate is the
+//! template's [`SlidingModeConfig`] with a [`FuzzySchedulerConfig`] holding the candidate's
+//! systems as objects ([`crate::controller::PrebuiltSystems`]).
+//!
+//! Early abort: J only grows along a run, so a run is stopped as soon as its partial J proves
+//! that the candidate's cost exceeds the cost of the current point (the search's incumbent,
+//! fixed during a poll); the candidate then costs +∞. For the mean of N draws that is one
+//! draw above N times the remaining threshold, for the max one draw above it; the p95 is not
+//! aborted within its draws. Such a candidate could not have been accepted, so the search
+//! takes the same path, with the same result, as without the abort — only faster.
 //!
 //! Stops: the wall-time budget (`max_time`) and a termination signal (see [`crate::signals`])
 //! are checked inside every evaluation, every [`ABORT_CHECK_EVERY`] control steps, so a tuning
 //! stops within a fraction of a second of either, however long its runs. The evaluation under
 //! way then costs +∞ (it cannot be accepted), later ones are skipped, and the outcome keeps
-//! the best point found so far with the reason. Without a budget or a signal nothing is
-//! checked that could change the search's path.
+//! the best point found so far with the reason.
+
+mod objective;
+mod results;
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicI32, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicI32, AtomicU64, AtomicUsize};
 use std::time::{Duration, Instant};
 
 use serde::Serialize;
 use stewart_fuzzy::Fis;
 use stewart_fuzzy::paper::{self, RuleTable};
 use stewart_tuning::{
-    IterationRecord, PatternSearch, Polling, RuleConsequentProblem, RuleTables, SearchResult,
-    Start, StopReason, System, TuningError, sanitize_cost, write_history_csv,
+    FisProblem, IterationRecord, PatternSearch, Polling, RangeBounds, RuleTables, SearchResult,
+    StopReason, System, TuningError,
 };
 
-use crate::component::{Component, ControllerConfig};
+pub use objective::{ABORT_CHECK_EVERY, ClosedLoopObjective, Halt, run_cost, run_cost_with};
+pub use results::{TuneFiles, format_tables, write_results};
+
 use crate::component::{from_table, parse_toml};
 use crate::config::RunConfig;
-use crate::controller::{FuzzySchedulerConfig, SlidingModeConfig, TableSpec};
+use crate::controller::{FuzzySchedulerConfig, PrebuiltSystems, SlidingModeConfig};
 use crate::experiment::Experiment;
+use crate::montecarlo::MonteCarloSpec;
 use crate::signals;
-use crate::sim::{Run, run_loop};
 use crate::{ConfigError, RuntimeError};
+use objective::{EvalRun, cell_consequents, validate_candidate};
 
 /// Default evaluation budget of `stewart tune`: enough for the 25-variable searches (≈ 400
 /// evaluations) and the 50-variable αΓ search (≈ 1600) of the paper's rotational scenario
@@ -57,14 +75,21 @@ pub const DEFAULT_MAX_EVALUATIONS: usize = 2000;
 /// the thread count, so the result does not depend on the machine).
 pub const DEFAULT_BATCH_SIZE: usize = 4;
 
-/// Control steps between two checks of the early-abort threshold, the time budget and
-/// termination signals (64 ms of simulated time at the paper's dt = 1 ms).
-pub const ABORT_CHECK_EVERY: u64 = 64;
+/// Where a tuned α range top may go: [2, 30] (the paper's is 9), in steps of 1 at mesh 1,
+/// refined to 1/8.
+pub const ALPHA_TOP_BOUNDS: RangeBounds = RangeBounds {
+    lower: 2.0,
+    upper: 30.0,
+    unit: 1.0,
+};
 
-/// `halted` of [`ClosedLoopObjective`]: not halted.
-const RUNNING: i32 = 0;
-/// `halted` of [`ClosedLoopObjective`]: the time budget is used up (a signal is > 0).
-const OUT_OF_TIME: i32 = -1;
+/// Where a tuned Γ range top may go: [20, 300] (the paper's is 90), in steps of 10 at
+/// mesh 1, refined to 1.25.
+pub const GAMMA_TOP_BOUNDS: RangeBounds = RangeBounds {
+    lower: 20.0,
+    upper: 300.0,
+    unit: 10.0,
+};
 
 /// Errors of tuning: bad input (config, names, options), failed runs of the start point, files.
 #[derive(Debug, thiserror::Error)]
@@ -72,7 +97,7 @@ pub enum TuneError {
     /// The config (or a derived candidate config) is invalid.
     #[error(transparent)]
     Config(#[from] ConfigError),
-    /// The optimiser or the rule-consequent encoding rejected its input.
+    /// The optimiser or the consequent encoding rejected its input.
     #[error("tuning: {0}")]
     Tuning(#[from] TuningError),
     /// `--scenario` names no scenario of the config.
@@ -118,6 +143,74 @@ impl TuneError {
     }
 }
 
+impl From<RuntimeError> for TuneError {
+    fn from(e: RuntimeError) -> Self {
+        match e {
+            RuntimeError::Config(c) => Self::Config(c),
+            other => Self::Run {
+                scenario: "all".into(),
+                reason: other.to_string(),
+            },
+        }
+    }
+}
+
+/// Which gain a tuned system schedules.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Gain {
+    Alpha,
+    Gamma,
+}
+
+impl Gain {
+    fn name(self) -> &'static str {
+        match self {
+            Self::Alpha => "alpha",
+            Self::Gamma => "gamma",
+        }
+    }
+
+    /// The gains of `system`, α first.
+    fn of(system: System) -> Vec<Gain> {
+        let mut gains = Vec::with_capacity(2);
+        if system.has_alpha() {
+            gains.push(Self::Alpha);
+        }
+        if system.has_gamma() {
+            gains.push(Self::Gamma);
+        }
+        gains
+    }
+
+    fn bounds(self) -> RangeBounds {
+        match self {
+            Self::Alpha => ALPHA_TOP_BOUNDS,
+            Self::Gamma => GAMMA_TOP_BOUNDS,
+        }
+    }
+}
+
+/// The error of a start (or table) that needs the paper's 5×5 shape on another system.
+fn not_paper_shaped(what: &'static str, gain: Gain, fis: &Fis) -> TuneError {
+    let d = fis.definition();
+    TuneError::InvalidOption {
+        option: what,
+        reason: format!(
+            "`{}` is for the paper's 5×5 systems; the config's {} system has {} rules over {} \
+             output sets (inputs of {} sets); tune it from its own table with --start config",
+            if what == "start" { "--start" } else { what },
+            gain.name(),
+            d.rules.len(),
+            d.outputs.first().map_or(0, |o| o.mfs.len()),
+            d.inputs
+                .iter()
+                .map(|v| v.mfs.len().to_string())
+                .collect::<Vec<_>>()
+                .join("×"),
+        ),
+    }
+}
+
 /// Which scenarios of the config the objective sums over.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum ScenarioChoice {
@@ -159,15 +252,20 @@ struct Scenario {
     disturbance: toml::Value,
 }
 
-/// What tuning reads from a config: the shared run tables, the scenarios and the controller
-/// template whose scheduler gets the candidate tables.
+/// What tuning reads from a config: the shared run tables, the scenarios, the controller
+/// template whose scheduler gets the candidate systems, its own systems, and the experiment's
+/// `[montecarlo]`.
 #[derive(Debug, Clone)]
 pub struct TuneSetup {
     shared: toml::Table,
     scenarios: Vec<Scenario>,
     controller: toml::Table,
     scheduler: FuzzySchedulerConfig,
+    own: (Option<Fis>, Option<Fis>),
+    controller_name: String,
     base_dir: PathBuf,
+    source: Option<PathBuf>,
+    montecarlo: Option<MonteCarloSpec>,
 }
 
 /// Keys of a fuzzy scheduler that name its systems; a candidate replaces all of them.
@@ -176,44 +274,71 @@ const SYSTEM_KEYS: [&str; 4] = ["alpha_fis", "gamma_fis", "alpha_table", "gamma_
 impl TuneSetup {
     /// The bundled paper experiment (scenarios `rotational`, `vertical`).
     pub fn paper() -> Result<Self, TuneError> {
-        Self::from_experiment(&Experiment::paper(), Path::new("configs"))
+        Self::paper_with(&Template::Default)
+    }
+
+    /// The bundled paper experiment with the template controller chosen by `template`.
+    pub fn paper_with(template: &Template) -> Result<Self, TuneError> {
+        Self::from_experiment(&Experiment::paper(), Path::new("configs"), template)
     }
 
     /// Reads a config file: an experiment (with `[[scenario]]`) or a single run config
     /// (one scenario named `run`). Relative paths resolve against the file's folder.
     pub fn load(path: &Path) -> Result<Self, TuneError> {
+        Self::load_controller(path, &Template::Default)
+    }
+
+    /// [`Self::load`] with the template controller of an experiment chosen by `template`
+    /// (see [`Self::from_experiment`]).
+    pub fn load_controller(path: &Path, template: &Template) -> Result<Self, TuneError> {
         let text = crate::input::read_text(path, "config")?;
         let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        Self::from_toml_str(&text, &base)
+        let mut setup = Self::from_toml_str_controller(&text, &base, template)?;
+        setup.source = Some(path.to_path_buf());
+        Ok(setup)
     }
 
     /// Parses config text (experiment or run config).
     pub fn from_toml_str(text: &str, base_dir: &Path) -> Result<Self, TuneError> {
-        let table = parse_toml(text)?;
-        if table.contains_key("scenario") || table.contains_key("controllers") {
-            Self::from_experiment(&Experiment::from_toml_str(text, base_dir)?, base_dir)
-        } else {
-            RunConfig::from_table(table.clone(), base_dir)?;
-            let mut shared = table;
-            let disturbance = shared
-                .remove("disturbance")
-                .unwrap_or(toml::Value::Array(Vec::new()));
-            let controller = take_table(&mut shared, "controller")?;
-            Self::new(
-                shared,
-                vec![Scenario {
-                    name: "run".into(),
-                    disturbance,
-                }],
-                controller,
-                base_dir,
-            )
-        }
+        Self::from_toml_str_controller(text, base_dir, &Template::Default)
     }
 
-    /// From a parsed experiment: its scenarios, and as controller template its first
-    /// controller with a fuzzy scheduler (else its first controller, made fuzzy).
-    pub fn from_experiment(exp: &Experiment, base_dir: &Path) -> Result<Self, TuneError> {
+    fn from_toml_str_controller(
+        text: &str,
+        base_dir: &Path,
+        template: &Template,
+    ) -> Result<Self, TuneError> {
+        let table = parse_toml(text)?;
+        if table.contains_key("scenario") || table.contains_key("controllers") {
+            let exp = Experiment::from_toml_str(text, base_dir)?;
+            return Self::from_experiment(&exp, base_dir, template);
+        }
+        if let Template::Named(name) = template {
+            return Err(TuneError::InvalidOption {
+                option: "controller",
+                reason: format!("`{name}`: a run config has one controller; drop --controller"),
+            });
+        }
+        RunConfig::from_table(table.clone(), base_dir)?;
+        let mut shared = table;
+        let disturbance = shared
+            .remove("disturbance")
+            .unwrap_or(toml::Value::Array(Vec::new()));
+        let controller = take_table(&mut shared, "controller")?;
+        let scenarios = vec![Scenario {
+            name: "run".into(),
+            disturbance,
+        }];
+        Self::new(shared, scenarios, controller, "run".into(), base_dir, None)
+    }
+
+    /// From a parsed experiment: its scenarios, its `[montecarlo]`, and the template
+    /// controller chosen by `template` (see [`Template`]).
+    pub fn from_experiment(
+        exp: &Experiment,
+        base_dir: &Path,
+        template: &Template,
+    ) -> Result<Self, TuneError> {
         let first = exp
             .runs
             .first()
@@ -234,40 +359,33 @@ impl TuneSetup {
                     .unwrap_or(toml::Value::Array(Vec::new())),
             });
         }
-        let is_fuzzy = |t: &toml::Table| {
-            t.get("scheduler")
-                .and_then(|s| s.get("type"))
-                .and_then(toml::Value::as_str)
-                == Some("fuzzy")
-        };
-        let controllers: Vec<toml::Table> = exp
-            .runs
-            .iter()
-            .filter(|r| r.scenario == first.scenario)
-            .filter_map(|r| r.table.get("controller")?.as_table().cloned())
-            .collect();
-        let controller = controllers
-            .iter()
-            .find(|t| is_fuzzy(t))
-            .or(controllers.first())
-            .cloned()
-            .ok_or_else(|| ConfigError::new("controllers", "no controller table"))?;
+        let (name, table) = template_controller(exp, &first.scenario, template)?;
         let mut shared = first.table.clone();
         shared.remove("disturbance");
         shared.remove("controller");
-        Self::new(shared, scenarios, controller, base_dir)
+        let montecarlo = exp.montecarlo().cloned();
+        Self::new(shared, scenarios, table, name, base_dir, montecarlo)
     }
 
     fn new(
         shared: toml::Table,
         scenarios: Vec<Scenario>,
         mut controller: toml::Table,
+        controller_name: String,
         base_dir: &Path,
+        montecarlo: Option<MonteCarloSpec>,
     ) -> Result<Self, TuneError> {
         let old = take_table(&mut controller, "scheduler").map_err(|e| e.within("controller"))?;
         let mut scheduler = toml::Table::new();
+        let mut own = (None, None);
         if old.get("type").and_then(toml::Value::as_str) == Some("fuzzy") {
             scheduler = old;
+            scheduler.remove("type");
+            let full: FuzzySchedulerConfig =
+                from_table(scheduler.clone()).map_err(|e| e.within("controller.scheduler"))?;
+            own = full
+                .systems(base_dir)
+                .map_err(|e| e.within("controller.scheduler"))?;
             for key in SYSTEM_KEYS {
                 scheduler.remove(key);
             }
@@ -279,7 +397,6 @@ impl TuneSetup {
                 }
             }
         }
-        scheduler.remove("type");
         let parsed: FuzzySchedulerConfig =
             from_table(scheduler.clone()).map_err(|e| e.within("controller.scheduler"))?;
         scheduler.insert("type".into(), toml::Value::String("fuzzy".into()));
@@ -289,13 +406,43 @@ impl TuneSetup {
             scenarios,
             controller,
             scheduler: parsed,
+            own,
+            controller_name,
             base_dir: base_dir.to_path_buf(),
+            source: None,
+            montecarlo,
         })
     }
 
     /// Scenario names in config order.
     pub fn scenario_names(&self) -> Vec<&str> {
         self.scenarios.iter().map(|s| s.name.as_str()).collect()
+    }
+
+    /// The name of the template controller (`run` for a run config).
+    pub fn controller_name(&self) -> &str {
+        &self.controller_name
+    }
+
+    /// The systems the template controller has: `both`, `alpha` or `gamma`; `None` for a
+    /// controller without fuzzy systems.
+    pub fn own_system(&self) -> Option<System> {
+        match (&self.own.0, &self.own.1) {
+            (Some(_), Some(_)) => Some(System::Both),
+            (Some(_), None) => Some(System::Alpha),
+            (None, Some(_)) => Some(System::Gamma),
+            (None, None) => None,
+        }
+    }
+
+    /// The template's own α and Γ systems (as its scheduler builds them).
+    pub fn own_systems(&self) -> (Option<&Fis>, Option<&Fis>) {
+        (self.own.0.as_ref(), self.own.1.as_ref())
+    }
+
+    /// The experiment's `[montecarlo]`, if it has one.
+    pub fn montecarlo(&self) -> Option<&MonteCarloSpec> {
+        self.montecarlo.as_ref()
     }
 
     /// Overrides `[simulation] duration` of every run, s.
@@ -315,12 +462,85 @@ impl TuneSetup {
         Ok(())
     }
 
-    /// The objective of tuning `system` on the chosen scenarios.
+    /// The nominal objective of tuning `system` from the config's own systems on the chosen
+    /// scenarios (no ranges, no Monte Carlo).
     pub fn objective(
         &self,
         system: System,
         choice: &ScenarioChoice,
     ) -> Result<ClosedLoopObjective, TuneError> {
+        let options = TuneOptions {
+            scenario: choice.clone(),
+            ..TuneOptions::new(system)
+        };
+        self.objective_for(&options)
+    }
+
+    /// The objective of a tuning with `options` (system, start, scenarios, ranges, draws,
+    /// failure cost; the budgets are the search's).
+    pub fn objective_for(&self, options: &TuneOptions) -> Result<ClosedLoopObjective, TuneError> {
+        let scenarios = self.chosen(&options.scenario)?;
+        if options.failure_cost.is_nan() || options.failure_cost < 0.0 {
+            return Err(TuneError::InvalidOption {
+                option: "failure_cost",
+                reason: format!("must be ≥ 0 (or +inf), got {}", options.failure_cost),
+            });
+        }
+        let gains = Gain::of(options.system);
+        let mut named = Vec::with_capacity(gains.len());
+        for &gain in &gains {
+            let fis = self.start_system(gain, options.start)?;
+            let bounds = options.ranges.then(|| gain.bounds());
+            named.push((gain.name().to_string(), fis, bounds));
+        }
+        let problem = FisProblem::new(named)?;
+        let template = typed_template(&self.controller)?;
+        let mut runs = Vec::with_capacity(scenarios.len());
+        let mut run_tables = Vec::with_capacity(scenarios.len());
+        // The configs are parsed with an all-M Γ table as a stand-in: every candidate
+        // replaces the controller.
+        let mut stand_in = self.controller.clone();
+        if let Some(toml::Value::Table(s)) = stand_in.get_mut("scheduler") {
+            s.insert("gamma_table".into(), toml::Value::String("all-m".into()));
+        }
+        for s in &scenarios {
+            let mut table = run_table_of(&self.shared, s, stand_in.clone());
+            runs.push(self.runs_of(&table, options.montecarlo.as_ref())?);
+            table.remove("controller");
+            run_tables.push(table);
+        }
+        let fixed = PrebuiltSystems {
+            alpha: (!options.system.has_alpha())
+                .then(|| self.own.0.clone().map(std::sync::Arc::new))
+                .flatten(),
+            gamma: (!options.system.has_gamma())
+                .then(|| self.own.1.clone().map(std::sync::Arc::new))
+                .flatten(),
+        };
+        let objective = ClosedLoopObjective {
+            problem,
+            gains,
+            fixed,
+            scenario_names: scenarios.iter().map(|s| s.name.clone()).collect(),
+            scheduler: self.scheduler.clone(),
+            template,
+            runs,
+            statistic: options.montecarlo.map_or(Statistic::Mean, |m| m.statistic),
+            failure_cost: options.failure_cost,
+            controller: self.controller.clone(),
+            run_tables,
+            threshold: AtomicU64::new(f64::INFINITY.to_bits()),
+            deadline: None,
+            halted: AtomicI32::new(0),
+            skipped: AtomicUsize::new(0),
+        };
+        let start = objective.problem.decode(&objective.problem.start())?;
+        validate_candidate(&objective.runs, &objective.candidate(start))?;
+        Ok(objective)
+    }
+
+    /// The scenarios of `choice`.
+    fn chosen(&self, choice: &ScenarioChoice) -> Result<Vec<Scenario>, TuneError> {
         let scenarios: Vec<Scenario> = match choice {
             ScenarioChoice::All => self.scenarios.clone(),
             ScenarioChoice::First => self.scenarios.iter().take(1).cloned().collect(),
@@ -339,37 +559,186 @@ impl TuneSetup {
         if scenarios.is_empty() {
             return Err(ConfigError::new("scenario", "the config has no scenarios").into());
         }
-        let problem = RuleConsequentProblem::new(system);
-        // The scenarios' configs are parsed with the all-M candidate, whose controller is
-        // then replaced per candidate.
-        let all_m = controller_table_of(&self.controller, &problem.start_tables(Start::AllMedium));
-        let template = typed_template(&all_m)?;
-        let mut configs = Vec::with_capacity(scenarios.len());
-        for s in &scenarios {
-            let table = run_table_of(&self.shared, s, all_m.clone());
-            configs.push(RunConfig::from_table(table, &self.base_dir)?);
-        }
-        let objective = ClosedLoopObjective {
-            problem,
-            scenarios,
-            shared: self.shared.clone(),
-            controller: self.controller.clone(),
-            scheduler: self.scheduler.clone(),
-            configs,
-            template,
-            threshold: AtomicU64::new(f64::INFINITY.to_bits()),
-            deadline: None,
-            halted: AtomicI32::new(RUNNING),
-            skipped: AtomicUsize::new(0),
-        };
-        // Validate the candidates once, with the all-M tables, so bad configs fail up front.
-        let tables = objective.problem.start_tables(Start::AllMedium);
-        let candidate = objective.candidate(&tables);
-        for cfg in &objective.configs {
-            cfg.components_with(&candidate)?;
-        }
-        Ok(objective)
+        Ok(scenarios)
     }
+
+    /// The start system of `gain`: the template's own (with the start's table on a
+    /// paper-shaped system), or the paper's 5×5 shape over the config's range.
+    fn start_system(&self, gain: Gain, start: StartPoint) -> Result<Fis, TuneError> {
+        let own = match gain {
+            Gain::Alpha => &self.own.0,
+            Gain::Gamma => &self.own.1,
+        };
+        let table = start.table(gain);
+        match (own, table) {
+            (Some(fis), None) => Ok(fis.clone()),
+            (Some(fis), Some(table)) => {
+                if paper::rule_table(fis).is_none() {
+                    return Err(not_paper_shaped("start", gain, fis));
+                }
+                let mut def = fis.definition().clone();
+                for (rule, c) in def.rules.iter_mut().zip(cell_consequents(fis, &table)) {
+                    rule.consequents[0] = c as i32;
+                }
+                Ok(Fis::new(def).map_err(TuningError::from)?)
+            }
+            (None, table) => {
+                let table = table.unwrap_or(paper::ALL_MEDIUM);
+                let [lo, hi] = match gain {
+                    Gain::Alpha => self.scheduler.alpha_range,
+                    Gain::Gamma => self.scheduler.gamma_range,
+                };
+                let key = format!("controller.scheduler.{}_range", gain.name());
+                let mut fis = paper::gain_system(gain.name(), (lo, hi), &table)
+                    .map_err(|e| ConfigError::new(key, e.to_string()))?;
+                let defuzz = self
+                    .scheduler
+                    .defuzz_method()
+                    .map_err(|e| e.within("controller.scheduler"))?;
+                if let Some(d) = defuzz {
+                    fis.set_defuzz(d).map_err(TuningError::from)?;
+                }
+                Ok(fis)
+            }
+        }
+    }
+
+    /// The runs of one scenario: its config, or its first N Monte Carlo draws.
+    fn runs_of(
+        &self,
+        table: &toml::Table,
+        robust: Option<&Robust>,
+    ) -> Result<Vec<EvalRun>, TuneError> {
+        let nominal = RunConfig::from_table(table.clone(), &self.base_dir)?;
+        let Some(robust) = robust else {
+            return Ok(vec![EvalRun {
+                plant: nominal,
+                nominal: None,
+            }]);
+        };
+        let spec = self.checked_montecarlo(robust)?;
+        let mut runs = Vec::with_capacity(robust.draws);
+        for draw in 0..robust.draws {
+            let (perturbed, _) = spec
+                .perturb(table, draw as u64)
+                .map_err(|e| e.within("montecarlo"))?;
+            let plant = RunConfig::from_table(perturbed, &self.base_dir)?;
+            let nominal = RunConfig::from_table(table.clone(), &self.base_dir)?;
+            runs.push(EvalRun {
+                plant,
+                nominal: Some(nominal),
+            });
+        }
+        Ok(runs)
+    }
+
+    /// The `[montecarlo]` table a robust tuning needs, with N within its runs.
+    fn checked_montecarlo(&self, robust: &Robust) -> Result<&MonteCarloSpec, TuneError> {
+        let invalid = |reason: String| TuneError::InvalidOption {
+            option: "montecarlo",
+            reason,
+        };
+        let spec = self.montecarlo.as_ref().ok_or_else(|| {
+            invalid(format!(
+                "{} has no [montecarlo] table; robust tuning needs an experiment file with one \
+                 (see SPEC §10)",
+                self.source
+                    .as_ref()
+                    .map_or("the config".to_string(), |p| p.display().to_string())
+            ))
+        })?;
+        if robust.draws == 0 || robust.draws as u64 > spec.runs {
+            return Err(invalid(format!(
+                "the number of draws must be in 1..={} (the [montecarlo] runs), got {}",
+                spec.runs, robust.draws
+            )));
+        }
+        Ok(spec)
+    }
+}
+
+/// Which controller of an experiment is the template whose systems are tuned.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum Template {
+    /// The first controller with a fuzzy scheduler, else the first controller (made fuzzy).
+    #[default]
+    Default,
+    /// The controller of this name.
+    Named(String),
+    /// The first fuzzy controller whose own systems are exactly these (the paper's `alpha`
+    /// controller for `alpha`, `alphaGamma` for `both`), else [`Template::Default`].
+    WithSystems(System),
+}
+
+/// The systems a `[controller]` table names (`alpha_fis`/`alpha_table`, `gamma_*`).
+fn systems_named(t: &toml::Table) -> Option<System> {
+    let s = t.get("scheduler")?.as_table()?;
+    if s.get("type").and_then(toml::Value::as_str) != Some("fuzzy") {
+        return None;
+    }
+    let has =
+        |g: &str| s.contains_key(&format!("{g}_fis")) || s.contains_key(&format!("{g}_table"));
+    match (has("alpha"), has("gamma")) {
+        (true, true) => Some(System::Both),
+        (true, false) => Some(System::Alpha),
+        (false, true) => Some(System::Gamma),
+        (false, false) => None,
+    }
+}
+
+/// The template controller of an experiment (see [`Template`]).
+fn template_controller(
+    exp: &Experiment,
+    scenario: &str,
+    template: &Template,
+) -> Result<(String, toml::Table), TuneError> {
+    let is_fuzzy = |t: &toml::Table| {
+        t.get("scheduler")
+            .and_then(|s| s.get("type"))
+            .and_then(toml::Value::as_str)
+            == Some("fuzzy")
+    };
+    let controllers: Vec<(String, toml::Table)> = exp
+        .runs
+        .iter()
+        .filter(|r| r.scenario == scenario)
+        .filter_map(|r| {
+            Some((
+                r.controller.clone(),
+                r.table.get("controller")?.as_table()?.clone(),
+            ))
+        })
+        .collect();
+    let default = || {
+        controllers
+            .iter()
+            .find(|(_, t)| is_fuzzy(t))
+            .or(controllers.first())
+            .ok_or_else(|| TuneError::from(ConfigError::new("controllers", "no controller table")))
+    };
+    let found = match template {
+        Template::Named(name) => {
+            controllers
+                .iter()
+                .find(|(n, _)| n == name)
+                .ok_or_else(|| TuneError::InvalidOption {
+                    option: "controller",
+                    reason: format!(
+                        "no controller `{name}`; known: {}",
+                        exp.controllers.join(", ")
+                    ),
+                })?
+        }
+        Template::WithSystems(system) => match controllers
+            .iter()
+            .find(|(_, t)| systems_named(t) == Some(*system))
+        {
+            Some(found) => found,
+            None => default()?,
+        },
+        Template::Default => default()?,
+    };
+    Ok(found.clone())
 }
 
 /// The typed `[controller]` template of tuning: a `sliding_mode` controller.
@@ -391,20 +760,6 @@ fn typed_template(controller: &toml::Table) -> Result<SlidingModeConfig, TuneErr
     Ok(from_table::<SlidingModeConfig>(table).map_err(|e| e.within("controller"))?)
 }
 
-/// A `[controller]` template table with a candidate's tables in its scheduler.
-fn controller_table_of(template: &toml::Table, tables: &RuleTables) -> toml::Table {
-    let mut controller = template.clone();
-    if let Some(toml::Value::Table(s)) = controller.get_mut("scheduler") {
-        if let Some(t) = &tables.alpha {
-            s.insert("alpha_table".into(), table_value(t));
-        }
-        if let Some(t) = &tables.gamma {
-            s.insert("gamma_table".into(), table_value(t));
-        }
-    }
-    controller
-}
-
 /// The full run table of a scenario with a `[controller]` table.
 fn run_table_of(shared: &toml::Table, scenario: &Scenario, controller: toml::Table) -> toml::Table {
     let mut run = shared.clone();
@@ -422,270 +777,12 @@ fn take_table(table: &mut toml::Table, key: &str) -> Result<toml::Table, ConfigE
     }
 }
 
-/// A rule table as a TOML array of arrays of indices.
-fn table_value(table: &RuleTable) -> toml::Value {
-    toml::Value::Array(
-        table
-            .iter()
-            .map(|row| {
-                toml::Value::Array(
-                    row.iter()
-                        .map(|&v| toml::Value::Integer(i64::from(v)))
-                        .collect(),
-                )
-            })
-            .collect(),
-    )
-}
-
-/// The closed-loop tuning objective of one system over one or more scenarios.
-///
-/// [`Self::cost`] is `Fn + Sync`, so the optimisers evaluate poll points in parallel.
-#[derive(Debug)]
-pub struct ClosedLoopObjective {
-    problem: RuleConsequentProblem,
-    scenarios: Vec<Scenario>,
-    shared: toml::Table,
-    controller: toml::Table,
-    scheduler: FuzzySchedulerConfig,
-    /// The run config of each scenario, parsed and validated once.
-    configs: Vec<RunConfig>,
-    /// The typed `[controller]` template whose scheduler gets the candidate's tables.
-    template: SlidingModeConfig,
-    /// f64 bits of the early-abort threshold (+∞ = off).
-    threshold: AtomicU64,
-    /// End of the wall-time budget, if there is one.
-    deadline: Option<Instant>,
-    /// Why evaluations stopped: [`RUNNING`], [`OUT_OF_TIME`] or the signal received.
-    halted: AtomicI32,
-    /// Evaluations asked for after the stop and not run (they cost +∞).
-    skipped: AtomicUsize,
-}
-
-/// Why a tuning stopped before its search ended on its own.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Halt {
-    /// The wall-time budget was used up (within an evaluation or between two).
-    OutOfTime,
-    /// A termination signal (SIGINT, SIGTERM) was received.
-    Signal(i32),
-}
-
-impl ClosedLoopObjective {
-    /// The typed controller of a candidate: the template with a fuzzy scheduler holding the
-    /// candidate's tables (and the template's ranges, scales and defuzzification).
-    pub fn candidate(&self, tables: &RuleTables) -> Component<SlidingModeConfig> {
-        let scheduler = FuzzySchedulerConfig {
-            alpha_table: tables.alpha.map(TableSpec::Indices),
-            gamma_table: tables.gamma.map(TableSpec::Indices),
-            ..self.scheduler.clone()
-        };
-        Component(SlidingModeConfig {
-            reaching_law: self.template.reaching_law,
-            scheduler: Box::new(Component(scheduler)),
-            nominal: self.template.nominal,
-            force_limit: self.template.force_limit,
-            hold_compensation: self.template.hold_compensation,
-        })
-    }
-
-    /// The rule-consequent problem (bounds, start points, vector ↔ tables).
-    pub fn problem(&self) -> RuleConsequentProblem {
-        self.problem
-    }
-
-    /// The scenarios the cost sums over.
-    pub fn scenario_names(&self) -> Vec<&str> {
-        self.scenarios.iter().map(|s| s.name.as_str()).collect()
-    }
-
-    /// The `[controller]` table of a candidate: the template with the candidate's tables.
-    pub fn controller_table(&self, tables: &RuleTables) -> toml::Table {
-        controller_table_of(&self.controller, tables)
-    }
-
-    /// The full run table of scenario `index` with a `[controller]` table (e.g. from
-    /// [`Self::controller_table`]), to write a candidate as an ordinary run config.
-    pub fn run_table(&self, index: usize, controller: toml::Table) -> toml::Table {
-        run_table_of(&self.shared, &self.scenarios[index], controller)
-    }
-
-    /// The fuzzy systems of a candidate as the runtime builds them (the config's output
-    /// ranges and defuzzification), e.g. to write them as `.fis` files.
-    pub fn systems(&self, tables: &RuleTables) -> Result<(Option<Fis>, Option<Fis>), TuneError> {
-        let defuzz = self.scheduler.defuzz_method()?;
-        let build = |table: Option<&RuleTable>, alpha: bool| -> Result<Option<Fis>, TuneError> {
-            let Some(table) = table else { return Ok(None) };
-            let ([lo, hi], name) = if alpha {
-                (self.scheduler.alpha_range, "alpha")
-            } else {
-                (self.scheduler.gamma_range, "gamma")
-            };
-            let mut fis = paper::gain_system(name, (lo, hi), table)
-                .map_err(|e| ConfigError::new(format!("{name}_table"), e.to_string()))?;
-            if let Some(d) = defuzz {
-                fis.set_defuzz(d)
-                    .map_err(|e| ConfigError::new("defuzz", e.to_string()))?;
-            }
-            Ok(Some(fis))
-        };
-        Ok((
-            build(tables.alpha.as_ref(), true)?,
-            build(tables.gamma.as_ref(), false)?,
-        ))
-    }
-
-    /// J of each scenario for a candidate; a failed run is reported as an error.
-    pub fn scenario_costs(&self, tables: &RuleTables) -> Result<Vec<f64>, TuneError> {
-        let candidate = self.candidate(tables);
-        self.configs
-            .iter()
-            .zip(&self.scenarios)
-            .map(|(cfg, scenario)| {
-                run_cost_with(cfg, &candidate, f64::INFINITY)
-                    .map(|c| c.unwrap_or(f64::INFINITY))
-                    .map_err(|e| TuneError::Run {
-                        scenario: scenario.name.clone(),
-                        reason: e.to_string(),
-                    })
-            })
-            .collect()
-    }
-
-    /// J summed over the scenarios for a candidate's tables; +∞ on any failure, and +∞ as
-    /// soon as the partial sum exceeds the early-abort threshold (see the module docs). +∞
-    /// too once the objective is halted (see [`Self::halt`]): a run under way stops at its
-    /// next check, a new one is not started.
-    pub fn cost_of_tables(&self, tables: &RuleTables) -> f64 {
-        if self.check_halt().is_some() {
-            self.skipped.fetch_add(1, Ordering::Relaxed);
-            return f64::INFINITY;
-        }
-        let threshold = f64::from_bits(self.threshold.load(Ordering::Relaxed));
-        let candidate = self.candidate(tables);
-        let halted = || self.check_halt().is_some();
-        let mut total = 0.0;
-        for cfg in &self.configs {
-            let run = match Run::with_controller(cfg, &candidate) {
-                Ok(run) => run,
-                Err(_) => return f64::INFINITY,
-            };
-            match cost_of_run(run, threshold - total, &halted) {
-                Ok(Some(c)) => total += c,
-                Ok(None) | Err(_) => return f64::INFINITY,
-            }
-        }
-        sanitize_cost(total)
-    }
-
-    /// The objective of the optimisers: J of the tables that `x` encodes, +∞ if `x` does
-    /// not encode valid tables or a run fails.
-    pub fn cost(&self, x: &[i64]) -> f64 {
-        match self.problem.decode(x) {
-            Ok(tables) => self.cost_of_tables(&tables),
-            Err(_) => f64::INFINITY,
-        }
-    }
-
-    /// Sets the early-abort threshold: candidates whose partial J exceeds it cost +∞.
-    /// `f64::INFINITY` turns the abort off (the default).
-    pub fn set_abort_threshold(&self, threshold: f64) {
-        self.threshold.store(threshold.to_bits(), Ordering::Relaxed);
-    }
-
-    /// Sets the end of the wall-time budget (`None`: no budget, the default).
-    pub fn set_deadline(&mut self, deadline: Option<Instant>) {
-        self.deadline = deadline;
-    }
-
-    /// Why the objective stopped evaluating, if it did: the budget ran out or a signal came.
-    pub fn halt(&self) -> Option<Halt> {
-        match self.halted.load(Ordering::Relaxed) {
-            RUNNING => None,
-            OUT_OF_TIME => Some(Halt::OutOfTime),
-            sig => Some(Halt::Signal(sig)),
-        }
-    }
-
-    /// Evaluations asked for after the halt, which were not run.
-    pub fn skipped_evaluations(&self) -> usize {
-        self.skipped.load(Ordering::Relaxed)
-    }
-
-    /// Looks for a signal and the end of the budget; the first one seen halts the objective.
-    fn check_halt(&self) -> Option<Halt> {
-        if let Some(h) = self.halt() {
-            return Some(h);
-        }
-        let why = match (signals::received(), self.deadline) {
-            (Some(sig), _) => sig,
-            (None, Some(d)) if Instant::now() >= d => OUT_OF_TIME,
-            _ => return None,
-        };
-        let _ = self
-            .halted
-            .compare_exchange(RUNNING, why, Ordering::Relaxed, Ordering::Relaxed);
-        self.halt()
-    }
-}
-
-/// J of one closed-loop run of `cfg` (the runtime's [`MetricsAccumulator::cost`]); +∞ for a
-/// run that stops early or produces non-finite rows. `Ok(None)` when the partial J exceeded
-/// `abort_above` (the run was stopped there).
-pub fn run_cost(cfg: &RunConfig, abort_above: f64) -> Result<Option<f64>, RuntimeError> {
-    cost_of_run(Run::build(cfg)?, abort_above, &|| false)
-}
-
-/// [`run_cost`] with another controller in place of the config's `[controller]`.
-pub fn run_cost_with(
-    cfg: &RunConfig,
-    controller: &dyn ControllerConfig,
-    abort_above: f64,
-) -> Result<Option<f64>, RuntimeError> {
-    cost_of_run(Run::with_controller(cfg, controller)?, abort_above, &|| {
-        false
-    })
-}
-
-/// J of a run, `Ok(None)` once its partial J exceeds `abort_above` or `halted` says so
-/// (both checked every [`ABORT_CHECK_EVERY`] steps).
-fn cost_of_run(
-    run: Run,
-    abort_above: f64,
-    halted: &dyn Fn() -> bool,
-) -> Result<Option<f64>, RuntimeError> {
-    let Run {
-        mut plant,
-        mut controller,
-        metrics: mut acc,
-    } = run;
-    let mut aborted = false;
-    let mut k = 0u64;
-    let outcome = run_loop(&mut plant, &mut controller, |row| {
-        acc.push(row);
-        k += 1;
-        if k % ABORT_CHECK_EVERY == 0 && (acc.cost() > abort_above || halted()) {
-            aborted = true;
-            return Err(RuntimeError::Other("cost above the abort threshold".into()));
-        }
-        Ok(())
-    });
-    if aborted {
-        return Ok(None);
-    }
-    let metrics = acc.finish();
-    if !outcome.complete() || !metrics.complete {
-        return Ok(Some(f64::INFINITY));
-    }
-    if metrics.cost > abort_above {
-        return Ok(None);
-    }
-    Ok(Some(sanitize_cost(metrics.cost)))
-}
-
-/// Where a tuning starts: the tuning crate's starts plus the top of the output range.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+/// Where a tuning starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum StartPoint {
+    /// The config's own systems (files or tables); a gain without one starts all-M.
+    #[default]
+    Config,
     /// The paper's tables (Table 2 for α, Table 1 for Γ).
     Paper,
     /// Every consequent M: the fixed SMC (α = 5, Γ = 50).
@@ -696,28 +793,38 @@ pub enum StartPoint {
 }
 
 impl StartPoint {
-    /// The spelling used on the command line: `paper`, `all-m` or `all-vb`.
+    /// The spelling used on the command line: `config`, `paper`, `all-m` or `all-vb`.
     pub fn name(self) -> &'static str {
         match self {
+            Self::Config => "config",
             Self::Paper => "paper",
             Self::AllMedium => "all-m",
             Self::AllVeryBig => "all-vb",
         }
     }
 
-    /// The start tables of `problem` (only the systems it tunes).
-    pub fn tables(self, problem: &RuleConsequentProblem) -> RuleTables {
-        match self {
-            Self::Paper => problem.start_tables(Start::Paper),
-            Self::AllMedium => problem.start_tables(Start::AllMedium),
-            Self::AllVeryBig => {
-                let system = problem.system();
-                let vb = [[5u8; 5]; 5];
-                RuleTables {
-                    alpha: system.has_alpha().then_some(vb),
-                    gamma: system.has_gamma().then_some(vb),
-                }
-            }
+    /// The 5×5 table this start puts on `gain`'s system (`None` for the config's own).
+    fn table(self, gain: Gain) -> Option<RuleTable> {
+        match (self, gain) {
+            (Self::Config, _) => None,
+            (Self::Paper, Gain::Alpha) => Some(paper::ALPHA_TABLE),
+            (Self::Paper, Gain::Gamma) => Some(paper::GAMMA_TABLE),
+            (Self::AllMedium, _) => Some(paper::ALL_MEDIUM),
+            (Self::AllVeryBig, _) => Some([[5; 5]; 5]),
+        }
+    }
+
+    /// The 5×5 start tables of the systems `system` tunes (`None` for the config's own).
+    pub fn tables(self, system: System) -> RuleTables {
+        RuleTables {
+            alpha: system
+                .has_alpha()
+                .then(|| self.table(Gain::Alpha))
+                .flatten(),
+            gamma: system
+                .has_gamma()
+                .then(|| self.table(Gain::Gamma))
+                .flatten(),
         }
     }
 }
@@ -725,29 +832,115 @@ impl StartPoint {
 impl std::str::FromStr for StartPoint {
     type Err = TuneError;
 
-    /// Parses `paper`, `all-m` or `all-vb`, case-insensitively.
+    /// Parses `config`, `paper`, `all-m` or `all-vb`, case-insensitively.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s.to_ascii_lowercase().as_str() {
+            "config" | "own" => Ok(Self::Config),
             "paper" => Ok(Self::Paper),
             "all-m" | "all-medium" => Ok(Self::AllMedium),
             "all-vb" | "all-very-big" => Ok(Self::AllVeryBig),
             _ => Err(TuneError::InvalidOption {
                 option: "start",
-                reason: format!("unknown start `{s}`; known: paper, all-m, all-vb"),
+                reason: format!("unknown start `{s}`; known: config, paper, all-m, all-vb"),
             }),
         }
     }
 }
 
+/// The statistic of J over a scenario's Monte Carlo draws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Statistic {
+    /// The arithmetic mean.
+    #[default]
+    Mean,
+    /// The 95th percentile by nearest rank: the ⌈0.95·N⌉-th smallest J (of 20 draws the
+    /// 19th, so one failed draw does not make it infinite).
+    P95,
+    /// The largest J.
+    Max,
+}
+
+impl Statistic {
+    /// The spelling used on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Mean => "mean",
+            Self::P95 => "p95",
+            Self::Max => "max",
+        }
+    }
+
+    /// The statistic of `values` (reordered); NaN-free input expected (+∞ allowed).
+    pub fn of(self, values: &mut [f64]) -> f64 {
+        let n = values.len();
+        if n == 0 {
+            return f64::INFINITY;
+        }
+        match self {
+            Self::Mean => values.iter().sum::<f64>() / n as f64,
+            Self::Max => values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            Self::P95 => {
+                values.sort_by(f64::total_cmp);
+                // ⌈0.95·n⌉ in integers: (95n + 99) / 100.
+                let rank = (95 * n).div_ceil(100).max(1);
+                values[rank - 1]
+            }
+        }
+    }
+
+    /// A bound on one draw's J above which the statistic of `n` draws (all J ≥ 0) exceeds
+    /// `remaining`: n·remaining for the mean, remaining for the max, none for the p95.
+    fn draw_bound(self, remaining: f64, n: usize) -> f64 {
+        match self {
+            Self::Mean => remaining * n as f64,
+            Self::Max => remaining,
+            Self::P95 if n == 1 => remaining,
+            Self::P95 => f64::INFINITY,
+        }
+    }
+}
+
+impl std::str::FromStr for Statistic {
+    type Err = TuneError;
+
+    /// Parses `mean`, `p95` or `max`, case-insensitively.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "mean" => Ok(Self::Mean),
+            "p95" => Ok(Self::P95),
+            "max" => Ok(Self::Max),
+            _ => Err(TuneError::InvalidOption {
+                option: "statistic",
+                reason: format!("unknown statistic `{s}`; known: mean, p95, max"),
+            }),
+        }
+    }
+}
+
+/// Robust tuning: the cost over the first `draws` Monte Carlo draws of each scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Robust {
+    /// Number of draws (the first ones of `[montecarlo]`), in 1..=runs.
+    pub draws: usize,
+    /// The statistic of J over them.
+    pub statistic: Statistic,
+}
+
 /// Options of one tuning.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TuneOptions {
-    /// The system whose consequents are tuned.
+    /// The systems whose consequents are tuned.
     pub system: System,
     /// The scenarios J sums over.
     pub scenario: ScenarioChoice,
     /// Where the search starts.
     pub start: StartPoint,
+    /// Also tune the upper end of each tuned system's output range.
+    pub ranges: bool,
+    /// Robust tuning over Monte Carlo draws (`None`: one nominal run per scenario).
+    pub montecarlo: Option<Robust>,
+    /// J of a failed run, ≥ 0; +∞ (the default) rejects any candidate with a failed run.
+    pub failure_cost: f64,
     /// Budget of objective evaluations (the start counts).
     pub max_evaluations: usize,
     /// Optional wall-time budget (makes the result machine-dependent).
@@ -759,13 +952,17 @@ pub struct TuneOptions {
 }
 
 impl TuneOptions {
-    /// Defaults: start all-M, the config's first scenario (tune on one, check on the others),
+    /// Defaults: start from the config's own systems, the config's first scenario (tune on
+    /// one, check on the others), no ranges, no Monte Carlo, failure cost +∞,
     /// [`DEFAULT_MAX_EVALUATIONS`], opportunistic polling, early abort on.
     pub fn new(system: System) -> Self {
         Self {
             system,
             scenario: ScenarioChoice::First,
-            start: StartPoint::AllMedium,
+            start: StartPoint::Config,
+            ranges: false,
+            montecarlo: None,
+            failure_cost: f64::INFINITY,
             max_evaluations: DEFAULT_MAX_EVALUATIONS,
             max_time: None,
             polling: Polling::Opportunistic,
@@ -787,17 +984,30 @@ impl TuneOptions {
     }
 }
 
-/// J of the start and the tuned tables in one scenario.
+/// J of the start and the tuned systems in one scenario.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ScenarioCost {
     /// Scenario name.
     pub scenario: String,
     /// Whether the tuning cost included this scenario (false = validation).
     pub tuned_on: bool,
-    /// J of the start tables.
+    /// J of the start systems (the statistic over the draws under Monte Carlo).
     pub start_cost: f64,
-    /// J of the tuned tables.
+    /// J of the tuned systems.
     pub tuned_cost: f64,
+}
+
+/// A tuned output range: start and tuned `[lo, top]`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RangeOutcome {
+    /// `alpha` or `gamma`.
+    pub system: &'static str,
+    /// The start range.
+    pub start: [f64; 2],
+    /// The tuned range.
+    pub tuned: [f64; 2],
+    /// The bounds of the top.
+    pub top_bounds: [f64; 2],
 }
 
 /// The outcome of [`tune`].
@@ -805,19 +1015,33 @@ pub struct ScenarioCost {
 pub struct TuneOutcome {
     /// The options used.
     pub options: TuneOptions,
+    /// The config file, if one was read.
+    pub config: Option<PathBuf>,
+    /// The template controller's name.
+    pub controller: String,
     /// The scenarios the tuning cost summed over.
     pub scenarios: Vec<String>,
-    /// The start tables.
+    /// `[simulation] duration` of the runs, s.
+    pub duration: f64,
+    /// The `[metrics]` of the runs (weights, scales) as JSON.
+    pub metrics: serde_json::Value,
+    /// The `[montecarlo]` seed of a robust tuning.
+    pub seed: Option<u64>,
+    /// The start tables of the paper-shaped 5×5 systems (`None` for other shapes).
     pub start_tables: RuleTables,
-    /// The tuned tables.
+    /// The tuned tables of the paper-shaped 5×5 systems (`None` for other shapes).
     pub tuned_tables: RuleTables,
-    /// The tuned systems (α, Γ) as the runtime builds them.
+    /// The start systems (α, Γ); `None` where not tuned.
+    pub start_systems: (Option<Fis>, Option<Fis>),
+    /// The tuned systems (α, Γ) as the runtime builds them; `None` where not tuned.
     pub tuned_systems: (Option<Fis>, Option<Fis>),
+    /// The tuned output ranges (empty without ranges).
+    pub ranges: Vec<RangeOutcome>,
     /// The optimiser's result (best point, cost, history, stop reason, time).
     pub result: SearchResult,
     /// J of the start point (iteration 0).
     pub start_cost: f64,
-    /// J of start and tuned tables in every scenario of the config (empty after a halt:
+    /// J of start and tuned systems in every scenario of the config (empty after a halt:
     /// those runs are not made).
     pub per_scenario: Vec<ScenarioCost>,
     /// Why the tuning stopped early, if the budget or a signal stopped it mid-search.
@@ -872,13 +1096,82 @@ pub fn tune(
             reason: "must be at least 1".into(),
         });
     }
-    let mut objective = setup.objective(options.system, &options.scenario)?;
+    let mut objective = setup.objective_for(options)?;
     // A budget too large for the clock is no budget.
     objective.set_deadline(options.max_time.and_then(|t| Instant::now().checked_add(t)));
     let objective = objective;
+    let (result, halt) = search(&objective, options, observer)?;
+    let start_cost = result.history.first().map_or(f64::NAN, |r| r.best_cost);
+    if !start_cost.is_finite() && halt.is_none() {
+        return Err(TuneError::Run {
+            scenario: objective.scenario_names().join("+"),
+            reason: format!(
+                "the start systems ({}) have no finite cost",
+                options.start.name()
+            ),
+        });
+    }
     let problem = objective.problem();
-    let start_tables = options.start.tables(&problem);
-    let x0 = problem.encode(&start_tables)?;
+    let x0 = problem.start();
+    let per_scenario = if halt.is_none() {
+        let all = TuneOptions {
+            scenario: ScenarioChoice::All,
+            ..options.clone()
+        };
+        let everywhere = setup.objective_for(&all)?;
+        let tuned_on = objective.scenario_names();
+        let start = everywhere.scenario_costs(&x0)?;
+        let tuned = everywhere.scenario_costs(&result.best_x)?;
+        everywhere
+            .scenario_names()
+            .iter()
+            .zip(start.iter().zip(&tuned))
+            .map(|(name, (&start_cost, &tuned_cost))| ScenarioCost {
+                scenario: (*name).to_string(),
+                tuned_on: tuned_on.contains(name),
+                start_cost,
+                tuned_cost,
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let cfg = objective.run_config(0);
+    Ok(TuneOutcome {
+        config: setup.source.clone(),
+        controller: setup.controller_name.clone(),
+        scenarios: objective
+            .scenario_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+        duration: cfg.simulation.duration,
+        metrics: serde_json::to_value(&cfg.metrics).unwrap_or(serde_json::Value::Null),
+        seed: options
+            .montecarlo
+            .and(setup.montecarlo.as_ref())
+            .map(|m| m.seed),
+        start_tables: tables_of(&objective, &problem.decode(&x0)?),
+        tuned_tables: tables_of(&objective, &problem.decode(&result.best_x)?),
+        start_systems: by_gain(&objective, problem.decode(&x0)?),
+        tuned_systems: by_gain(&objective, problem.decode(&result.best_x)?),
+        ranges: ranges_of(&objective, &x0, &result.best_x)?,
+        options: options.clone(),
+        result,
+        start_cost,
+        per_scenario,
+        halt,
+    })
+}
+
+/// Runs the pattern search on `objective`, with the early abort and the halts.
+fn search(
+    objective: &ClosedLoopObjective,
+    options: &TuneOptions,
+    observer: &mut dyn FnMut(&IterationRecord),
+) -> Result<(SearchResult, Option<Halt>), TuneError> {
+    let problem = objective.problem();
+    let x0 = problem.start();
     let mut search_options = problem.search_options();
     search_options.max_evaluations = options.max_evaluations;
     search_options.max_time = options.max_time;
@@ -910,41 +1203,65 @@ pub fn tune(
     if let Some(h) = halt {
         trim_after_halt(&mut result, h, forwarded, objective.skipped_evaluations());
     }
-    let start_cost = result.history.first().map_or(f64::NAN, |r| r.best_cost);
-    if !start_cost.is_finite() && halt.is_none() {
-        return Err(TuneError::Run {
-            scenario: objective.scenario_names().join("+"),
-            reason: format!(
-                "the start tables ({}) have no finite cost",
-                options.start.name()
-            ),
-        });
+    Ok((result, halt))
+}
+
+/// The systems of a decoded vector by gain.
+fn by_gain(objective: &ClosedLoopObjective, systems: Vec<Fis>) -> (Option<Fis>, Option<Fis>) {
+    let mut out = (None, None);
+    for (gain, fis) in objective.gain_names().into_iter().zip(systems) {
+        match gain {
+            "alpha" => out.0 = Some(fis),
+            _ => out.1 = Some(fis),
+        }
     }
-    let tuned_tables = problem.decode(&result.best_x)?;
-    let tuned_systems = objective.systems(&tuned_tables)?;
-    let tuned_on = objective.scenario_names();
-    let per_scenario = if halt.is_none() {
-        costs_everywhere(
-            setup,
-            options.system,
-            &tuned_on,
-            &start_tables,
-            &tuned_tables,
-        )?
-    } else {
-        Vec::new()
+    out
+}
+
+/// The 5×5 tables of the paper-shaped systems among `systems`.
+fn tables_of(objective: &ClosedLoopObjective, systems: &[Fis]) -> RuleTables {
+    let mut t = RuleTables {
+        alpha: None,
+        gamma: None,
     };
-    Ok(TuneOutcome {
-        options: options.clone(),
-        scenarios: tuned_on.iter().map(|s| s.to_string()).collect(),
-        start_tables,
-        tuned_tables,
-        tuned_systems,
-        result,
-        start_cost,
-        per_scenario,
-        halt,
-    })
+    for (gain, fis) in objective.gain_names().into_iter().zip(systems) {
+        match gain {
+            "alpha" => t.alpha = paper::rule_table(fis),
+            _ => t.gamma = paper::rule_table(fis),
+        }
+    }
+    t
+}
+
+/// Start and tuned output ranges, when ranges are tuned.
+fn ranges_of(
+    objective: &ClosedLoopObjective,
+    x0: &[i64],
+    best: &[i64],
+) -> Result<Vec<RangeOutcome>, TuneError> {
+    let problem = objective.problem();
+    if problem.dimension() == problem.rule_variables() {
+        return Ok(Vec::new());
+    }
+    let (start, tuned) = (problem.ranges(x0)?, problem.ranges(best)?);
+    Ok(objective
+        .gain_names()
+        .into_iter()
+        .zip(start.iter().zip(&tuned))
+        .map(|(system, (s, t))| {
+            let b = if system == "alpha" {
+                ALPHA_TOP_BOUNDS
+            } else {
+                GAMMA_TOP_BOUNDS
+            };
+            RangeOutcome {
+                system,
+                start: [s.0, s.1],
+                tuned: [t.0, t.1],
+                top_bounds: [b.lower, b.upper],
+            }
+        })
+        .collect())
 }
 
 /// A search stopped by a halt went on for a moment over skipped (+∞) evaluations: keep the
@@ -960,149 +1277,4 @@ fn trim_after_halt(result: &mut SearchResult, halt: Halt, forwarded: usize, skip
     if halt == Halt::OutOfTime {
         result.stop_reason = StopReason::MaxTime;
     }
-}
-
-/// J of the start and the tuned tables in every scenario of the setup.
-fn costs_everywhere(
-    setup: &TuneSetup,
-    system: System,
-    tuned_on: &[&str],
-    start: &RuleTables,
-    tuned: &RuleTables,
-) -> Result<Vec<ScenarioCost>, TuneError> {
-    let everywhere = setup.objective(system, &ScenarioChoice::All)?;
-    let start_costs = everywhere.scenario_costs(start)?;
-    let tuned_costs = everywhere.scenario_costs(tuned)?;
-    Ok(everywhere
-        .scenario_names()
-        .iter()
-        .zip(start_costs.iter().zip(&tuned_costs))
-        .map(|(name, (&start_cost, &tuned_cost))| ScenarioCost {
-            scenario: (*name).to_string(),
-            tuned_on: tuned_on.contains(name),
-            start_cost,
-            tuned_cost,
-        })
-        .collect())
-}
-
-/// The tuned table(s) next to the start table(s), printed like the paper's Tables 1–2.
-pub fn format_tables(outcome: &TuneOutcome) -> String {
-    let mut s = String::new();
-    for (symbol, start, tuned) in [
-        (
-            "alpha",
-            outcome.start_tables.alpha,
-            outcome.tuned_tables.alpha,
-        ),
-        (
-            "Gamma",
-            outcome.start_tables.gamma,
-            outcome.tuned_tables.gamma,
-        ),
-    ] {
-        let (Some(start), Some(tuned)) = (start, tuned) else {
-            continue;
-        };
-        let left = paper::format_table(&tuned);
-        let right = paper::format_table(&start);
-        let heading = format!("{symbol} (tuned)");
-        let start_name = outcome.options.start.name();
-        s.push_str(&format!("{heading:<32}{symbol} (start: {start_name})\n"));
-        for (l, r) in left.lines().zip(right.lines()) {
-            s.push_str(&format!("{l:<32}{r}\n"));
-        }
-        s.push('\n');
-    }
-    s
-}
-
-/// `summary.json` of a tuning.
-#[derive(Debug, Serialize)]
-struct Summary<'a> {
-    system: &'static str,
-    start: &'static str,
-    scenarios: &'a [String],
-    optimizer: &'static str,
-    polling: &'static str,
-    max_evaluations: usize,
-    start_cost: f64,
-    final_cost: f64,
-    improvement_percent: f64,
-    evaluations: usize,
-    iterations: usize,
-    evaluations_per_second: f64,
-    elapsed_s: f64,
-    stop_reason: String,
-    interrupted: bool,
-    alpha_table: Option<RuleTable>,
-    gamma_table: Option<RuleTable>,
-    per_scenario: &'a [ScenarioCost],
-}
-
-/// The files [`write_results`] wrote.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TuneFiles {
-    /// `tuned_alpha.fis` and/or `tuned_gamma.fis`.
-    pub fis: Vec<PathBuf>,
-    /// `table.txt`.
-    pub table: PathBuf,
-    /// `history.csv`.
-    pub history: PathBuf,
-    /// `summary.json`.
-    pub summary: PathBuf,
-}
-
-/// Writes the results of a tuning into `dir`: `tuned_<alpha|gamma>.fis`, `table.txt`,
-/// `history.csv` and `summary.json` (the application draws the figures).
-pub fn write_results(outcome: &TuneOutcome, dir: &Path) -> Result<TuneFiles, TuneError> {
-    std::fs::create_dir_all(dir).map_err(|e| TuneError::file(dir, e))?;
-    let mut fis_files = Vec::new();
-    let (alpha, gamma) = &outcome.tuned_systems;
-    for (fis, name) in [(alpha, "alpha"), (gamma, "gamma")] {
-        let Some(fis) = fis else { continue };
-        let path = dir.join(format!("tuned_{name}.fis"));
-        fis.write_file(&path)
-            .map_err(|e| TuneError::file(&path, e))?;
-        fis_files.push(path);
-    }
-    let table = dir.join("table.txt");
-    std::fs::write(&table, format_tables(outcome)).map_err(|e| TuneError::file(&table, e))?;
-    let history = dir.join("history.csv");
-    let file = std::fs::File::create(&history).map_err(|e| TuneError::file(&history, e))?;
-    write_history_csv(&outcome.result.history, std::io::BufWriter::new(file))
-        .map_err(|e| TuneError::file(&history, e))?;
-    let summary = dir.join("summary.json");
-    let final_cost = outcome.result.best_cost;
-    let s = Summary {
-        system: outcome.options.system.name(),
-        start: outcome.options.start.name(),
-        scenarios: &outcome.scenarios,
-        optimizer: "pattern-search",
-        polling: match outcome.options.polling {
-            Polling::Complete => "complete",
-            Polling::Opportunistic => "opportunistic",
-        },
-        max_evaluations: outcome.options.max_evaluations,
-        start_cost: outcome.start_cost,
-        final_cost,
-        improvement_percent: 100.0 * (1.0 - final_cost / outcome.start_cost),
-        evaluations: outcome.result.evaluations,
-        iterations: outcome.result.iterations,
-        evaluations_per_second: outcome.evaluations_per_second(),
-        elapsed_s: outcome.result.elapsed.as_secs_f64(),
-        stop_reason: outcome.stop_description(),
-        interrupted: outcome.interrupted().is_some(),
-        alpha_table: outcome.tuned_tables.alpha,
-        gamma_table: outcome.tuned_tables.gamma,
-        per_scenario: &outcome.per_scenario,
-    };
-    let text = serde_json::to_string_pretty(&s).map_err(|e| TuneError::file(&summary, e))?;
-    std::fs::write(&summary, text + "\n").map_err(|e| TuneError::file(&summary, e))?;
-    Ok(TuneFiles {
-        fis: fis_files,
-        table,
-        history,
-        summary,
-    })
 }

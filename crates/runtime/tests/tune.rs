@@ -12,7 +12,7 @@ use stewart_runtime::tune::{
     ScenarioChoice, StartPoint, TuneError, TuneOptions, TuneOutcome, TuneSetup, run_cost, tune,
     write_results,
 };
-use stewart_tuning::{IterationRecord, Polling, RuleTables, Start, System};
+use stewart_tuning::{IterationRecord, Polling, RuleTables, System};
 
 /// The paper experiment shortened to `duration` seconds.
 fn setup(duration: f64) -> TuneSetup {
@@ -94,10 +94,7 @@ fn a_tuned_fis_file_reads_back_and_gives_the_same_closed_loop_cost() {
     let objective = s
         .objective(System::Both, &ScenarioChoice::Named("rotational".into()))
         .unwrap();
-    let mut controller = objective.controller_table(&RuleTables {
-        alpha: None,
-        gamma: None,
-    });
+    let mut controller = objective.controller_table();
     let scheduler = controller
         .get_mut("scheduler")
         .and_then(toml::Value::as_table_mut)
@@ -167,11 +164,17 @@ fn early_abort_and_the_thread_count_do_not_change_the_search() {
 fn all_m_start_costs_what_the_fixed_smc_costs_and_the_objective_is_the_experiment_cost() {
     let s = setup(2.0);
     let objective = s.objective(System::Gamma, &ScenarioChoice::All).unwrap();
-    let all_m = objective.problem().start_tables(Start::AllMedium);
-    let paper_gamma = RuleTables {
-        alpha: None,
-        gamma: Some(GAMMA_TABLE),
-    };
+    let all_m = objective
+        .encode_tables(&StartPoint::AllMedium.tables(System::Gamma))
+        .unwrap();
+    let paper_gamma = objective
+        .encode_tables(&RuleTables {
+            alpha: None,
+            gamma: Some(GAMMA_TABLE),
+        })
+        .unwrap();
+    // The paper experiment's first fuzzy controller (Gamma) starts from its own table.
+    assert_eq!(objective.problem().start(), paper_gamma);
     let fuzzy_all_m = objective.scenario_costs(&all_m).unwrap();
     let fuzzy_paper = objective.scenario_costs(&paper_gamma).unwrap();
     // The same runs through the experiment path (`stewart paper`), logs written.
@@ -198,11 +201,7 @@ fn all_m_start_costs_what_the_fixed_smc_costs_and_the_objective_is_the_experimen
         assert_eq!(fuzzy_paper[k], cost_of("Gamma"), "{scenario}");
     }
     assert_eq!(
-        objective.cost_of_tables(&paper_gamma),
-        fuzzy_paper[0] + fuzzy_paper[1]
-    );
-    assert_eq!(
-        objective.cost(&objective.problem().start(Start::Paper)),
+        objective.cost(&paper_gamma),
         fuzzy_paper[0] + fuzzy_paper[1]
     );
     // Vectors that encode no valid table cost +∞ instead of failing.
@@ -216,7 +215,9 @@ fn early_abort_stops_a_run_once_its_partial_cost_exceeds_the_threshold() {
     let objective = s
         .objective(System::Gamma, &ScenarioChoice::Named("rotational".into()))
         .unwrap();
-    let x = objective.problem().start(Start::Paper);
+    let x = objective
+        .encode_tables(&StartPoint::Paper.tables(System::Gamma))
+        .unwrap();
     let full = objective.cost(&x);
     objective.set_abort_threshold(0.5 * full);
     assert_eq!(objective.cost(&x), f64::INFINITY);
@@ -232,21 +233,24 @@ fn a_run_config_file_is_one_scenario_named_run() {
     let mut s = TuneSetup::load(&path).unwrap();
     assert_eq!(s.scenario_names(), ["run"]);
     s.set_duration(0.5).unwrap();
-    // The template's fuzzy scheduler loses its .fis files; the candidate's tables replace them.
+    // The template's own systems are its .fis files; the candidate's systems replace them.
+    assert_eq!(s.own_system(), Some(System::Both));
     let objective = s.objective(System::Gamma, &ScenarioChoice::All).unwrap();
-    let t = objective.controller_table(&RuleTables {
-        alpha: None,
-        gamma: Some(GAMMA_TABLE),
-    });
-    let scheduler = t["scheduler"].as_table().unwrap();
-    assert!(!scheduler.contains_key("alpha_fis") && !scheduler.contains_key("gamma_fis"));
-    assert_eq!(scheduler["type"].as_str(), Some("fuzzy"));
-    assert!(scheduler.contains_key("gamma_table"));
-    assert!(
+    let own = s.own_systems().1.unwrap();
+    assert_eq!(
         objective
-            .cost(&objective.problem().start(Start::Paper))
-            .is_finite()
+            .problem()
+            .decode(&objective.problem().start())
+            .unwrap()[0],
+        *own
     );
+    let t = objective.controller_table();
+    let scheduler = t["scheduler"].as_table().unwrap();
+    for key in ["alpha_fis", "gamma_fis", "alpha_table", "gamma_table"] {
+        assert!(!scheduler.contains_key(key), "{key}");
+    }
+    assert_eq!(scheduler["type"].as_str(), Some("fuzzy"));
+    assert!(objective.cost(&objective.problem().start()).is_finite());
 }
 
 #[test]
@@ -293,8 +297,7 @@ fn bad_input_gives_typed_errors() {
             ..
         })
     ));
-    let both = stewart_tuning::RuleConsequentProblem::new(System::Both);
-    let vb = StartPoint::AllVeryBig.tables(&both);
+    let vb = StartPoint::AllVeryBig.tables(System::Both);
     assert_eq!(vb.alpha, Some([[5; 5]; 5]));
     assert_eq!(vb.gamma, Some([[5; 5]; 5]));
     let missing = TuneSetup::load(Path::new("/nonexistent/experiment.toml")).unwrap_err();
