@@ -1278,3 +1278,28 @@ fn trim_after_halt(result: &mut SearchResult, halt: Halt, forwarded: usize, skip
         result.stop_reason = StopReason::MaxTime;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Statistic;
+
+    #[test]
+    fn statistics_of_the_draws() {
+        // 20 draws 1..=20 in a scrambled order; one failed (+∞) in place of 20.
+        let mut js: Vec<f64> = (0..20).map(|k| f64::from((k * 7) % 20 + 1)).collect();
+        assert_eq!(Statistic::Mean.of(&mut js.clone()), 10.5);
+        assert_eq!(Statistic::Max.of(&mut js.clone()), 20.0);
+        // Nearest rank: ⌈0.95·20⌉ = 19th smallest.
+        assert_eq!(Statistic::P95.of(&mut js.clone()), 19.0);
+        let failed = js.iter().position(|&j| j == 20.0).unwrap();
+        js[failed] = f64::INFINITY;
+        assert_eq!(Statistic::P95.of(&mut js.clone()), 19.0);
+        assert_eq!(Statistic::Mean.of(&mut js.clone()), f64::INFINITY);
+        assert_eq!(Statistic::P95.of(&mut [4.0]), 4.0);
+        // ⌈0.95·21⌉ = 20th of 21.
+        let mut more: Vec<f64> = (1..=21).map(f64::from).collect();
+        assert_eq!(Statistic::P95.of(&mut more), 20.0);
+        assert!("median".parse::<Statistic>().is_err());
+        assert_eq!("P95".parse::<Statistic>().unwrap(), Statistic::P95);
+    }
+}
