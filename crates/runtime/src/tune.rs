@@ -617,16 +617,16 @@ impl TuneSetup {
             }]);
         };
         let spec = self.checked_montecarlo(robust)?;
+        let nominal = std::sync::Arc::new(nominal);
         let mut runs = Vec::with_capacity(robust.draws);
         for draw in 0..robust.draws {
             let (perturbed, _) = spec
                 .perturb(table, draw as u64)
                 .map_err(|e| e.within("montecarlo"))?;
             let plant = RunConfig::from_table(perturbed, &self.base_dir)?;
-            let nominal = RunConfig::from_table(table.clone(), &self.base_dir)?;
             runs.push(EvalRun {
                 plant,
-                nominal: Some(nominal),
+                nominal: Some(std::sync::Arc::clone(&nominal)),
             });
         }
         Ok(runs)

@@ -34,8 +34,9 @@ const OUT_OF_TIME: i32 = -1;
 pub(super) struct EvalRun {
     /// The run's config (a draw's perturbed plant).
     pub plant: RunConfig,
-    /// The unperturbed config of a draw (`None`: the run is not perturbed).
-    pub nominal: Option<RunConfig>,
+    /// The unperturbed config of a draw, shared by the draws of a scenario (`None`: the run
+    /// is not perturbed).
+    pub nominal: Option<Arc<RunConfig>>,
 }
 
 /// The closed-loop tuning objective over one or more scenarios (and draws).
