@@ -44,6 +44,12 @@ pub struct ExperimentArgs {
     out: PathBuf,
     #[command(flatten)]
     select: Selection,
+    /// Monte Carlo: override `[montecarlo] runs` (draws per scenario × controller).
+    #[arg(long)]
+    runs: Option<u64>,
+    /// Monte Carlo: override `[montecarlo] seed`.
+    #[arg(long)]
+    seed: Option<u64>,
 }
 
 /// `stewart paper`.
@@ -237,9 +243,76 @@ fn run_and_report(
 
 pub fn run_experiment_cmd(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
     signals::install();
-    let exp = Experiment::load(&args.config)
-        .with_context(|| format!("experiment {}", args.config.display()))?;
+    let context = || format!("experiment {}", args.config.display());
+    let mut exp = Experiment::load(&args.config).with_context(context)?;
+    if let Some(n) = args.runs {
+        exp.set_montecarlo_runs(n).with_context(context)?;
+    }
+    if let Some(s) = args.seed {
+        exp.set_montecarlo_seed(s).with_context(context)?;
+    }
+    if exp.montecarlo().is_some() {
+        return run_montecarlo_cmd(exp, &args.select, &args.out);
+    }
     run_and_report(exp, &args.select, &args.out, &[])
+}
+
+/// The figures a Monte Carlo draws per scenario (removed first, so an interrupted one
+/// leaves none of an earlier one's).
+fn montecarlo_figures() -> Vec<String> {
+    let mut names = vec!["montecarlo_cost.png".to_string()];
+    names.extend(
+        stewart_runtime::trajectory::CHANNELS
+            .iter()
+            .map(|c| format!("montecarlo_envelope_{c}.png")),
+    );
+    names
+}
+
+/// `stewart experiment` with a `[montecarlo]` table: every scenario × controller × draw.
+fn run_montecarlo_cmd(
+    mut exp: Experiment,
+    select: &Selection,
+    out: &Path,
+) -> anyhow::Result<ExitCode> {
+    use stewart_runtime::montecarlo::run_montecarlo;
+    exp.retain_scenarios(&select.scenarios)?;
+    if let Some(d) = select.duration {
+        exp.set_duration(d).context("--duration")?;
+    }
+    let figures = montecarlo_figures();
+    for scenario in &exp.scenarios {
+        remove_outputs(&out.join(scenario), figures.iter().map(String::as_str))?;
+    }
+    let draws = exp.montecarlo().map_or(0, |m| m.runs);
+    let total = exp.runs.len() as u64 * draws;
+    let bar = progress_bar(total, &format!("{total} draws"));
+    let report = run_montecarlo(&exp, out, &|n| bar.inc(n))?;
+    bar.finish_and_clear();
+    let failed: u64 = report.failures.iter().sum();
+    let ran: u64 = report.done.iter().sum();
+    if let Some(sig) = report.interrupted {
+        eprintln!(
+            "interrupted by {}: {ran} of {total} draws ran; {} and {} hold them (see {}); no figures",
+            signals::name(sig),
+            report.csv.display(),
+            report.markdown.display(),
+            out.join("PARTIAL").display()
+        );
+        return Ok(interrupted_exit());
+    }
+    let written = crate::figures::montecarlo::plot_montecarlo(out, &report).context("figures")?;
+    outln!("{}", std::fs::read_to_string(&report.markdown).unwrap_or_default())?;
+    outln!(
+        "wrote {ran} draws ({failed} failed), {} figures, {} and {}",
+        written.len(),
+        report.csv.display(),
+        report.markdown.display()
+    )?;
+    for (s, c, d, reason) in &report.first_failures {
+        eprintln!("failed draw {s}/{c}/draw {d}: {reason}");
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 pub fn run_paper(args: PaperArgs) -> anyhow::Result<ExitCode> {

@@ -11,6 +11,7 @@ pub mod closed_loop;
 pub mod convergence;
 mod error;
 pub mod latency;
+pub mod montecarlo;
 pub mod style;
 pub mod surface;
 

@@ -215,13 +215,21 @@ pub struct MetricsConfig {
     pub scales: MetricScales,
     /// Metrics "after settling" start at this time, s.
     pub settle_time: f64,
+    /// Weight of the chattering term of J (SPEC §10), ≥ 0; left out of the canonical form at 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub w_du: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// The keys of `[metrics]`.
-const METRICS_KEYS: [&str; 6] = [
+const METRICS_KEYS: [&str; 7] = [
     "w_e",
     "w_edot",
     "w_u",
+    "w_du",
     "e_scale",
     "edot_scale",
     "settle_time",
@@ -233,6 +241,7 @@ impl Default for MetricsConfig {
             weights: CostWeights::default(),
             scales: MetricScales::default(),
             settle_time: 1.0,
+            w_du: 0.0,
         }
     }
 }
@@ -257,6 +266,12 @@ impl MetricsConfig {
                 }
                 "e_scale" | "edot_scale" => {
                     scales.insert(key, value);
+                }
+                "w_du" => {
+                    out.w_du = value
+                        .as_float()
+                        .or_else(|| value.as_integer().map(|i| i as f64))
+                        .ok_or_else(|| ConfigError::new("w_du", "must be a number"))?;
                 }
                 "settle_time" => {
                     out.settle_time = value
@@ -298,7 +313,12 @@ impl MetricsConfig {
 
     fn validate(&self) -> Result<(), ConfigError> {
         let w = &self.weights;
-        for (key, v) in [("w_e", w.w_e), ("w_edot", w.w_edot), ("w_u", w.w_u)] {
+        for (key, v) in [
+            ("w_e", w.w_e),
+            ("w_edot", w.w_edot),
+            ("w_u", w.w_u),
+            ("w_du", self.w_du),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(ConfigError::new(
                     format!("metrics.{key}"),
@@ -505,6 +525,7 @@ impl RunConfig {
             self.metrics.scales(force_limit),
             self.metrics.weights(),
         )
+        .and_then(|acc| acc.with_w_du(self.metrics.w_du))
         .map_err(|e| crate::RuntimeError::Other(format!("metrics: {e}")))
     }
 

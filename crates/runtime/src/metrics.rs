@@ -155,8 +155,18 @@ pub struct RunMetrics {
     pub chattering: [f64; 6],
     /// Sum of the per-actuator chattering indices (ℓ¹ total variation of τ per second), N/s.
     pub chattering_total: f64,
-    /// Quadratic cost J = Σ_k dt·(w_e‖e⊘e_scale‖² + w_ė‖ė⊘ė_scale‖² + w_u‖τ/τ_max‖²).
+    /// Quadratic cost J = Σ_k dt·(w_e‖e⊘e_scale‖² + w_ė‖ė⊘ė_scale‖² + w_u‖τ/τ_max‖²)
+    /// + w_du·Σ_{k≥1}‖(τ_k − τ_{k−1})/τ_max‖² (the last term only with `w_du` > 0).
     pub cost: f64,
+    /// Weight of the chattering term of J, `[metrics] w_du` (SPEC §10; default 0).
+    #[serde(default)]
+    pub w_du: f64,
+    /// Σ_{k≥1}‖(τ_k − τ_{k−1})/τ_max‖² of the applied force (dimensionless).
+    #[serde(default)]
+    pub du_squared: f64,
+    /// The chattering term of J, w_du·[`RunMetrics::du_squared`] (0 when w_du = 0).
+    #[serde(default)]
+    pub cost_du: f64,
 }
 
 /// Online, allocation-free accumulator of [`RunMetrics`]: push rows as they are produced.
@@ -186,6 +196,8 @@ pub struct MetricsAccumulator {
     variation_steps: usize,
     prev_tau: Option<[f64; 6]>,
     cost_sum: f64,
+    w_du: f64,
+    du_sum: f64,
 }
 
 fn all_finite(v: &[f64; 6]) -> bool {
@@ -243,7 +255,22 @@ impl MetricsAccumulator {
             variation_steps: 0,
             prev_tau: None,
             cost_sum: 0.0,
+            w_du: 0.0,
+            du_sum: 0.0,
         })
+    }
+
+    /// The same accumulator with the chattering weight `w_du` (finite, ≥ 0) of SPEC §10:
+    /// J += w_du·Σ_{k≥1}‖(τ_k − τ_{k−1})/τ_max‖².
+    pub fn with_w_du(mut self, w_du: f64) -> Result<Self, MetricsError> {
+        if !(w_du.is_finite() && w_du >= 0.0) {
+            return Err(MetricsError::InvalidWeight {
+                name: "w_du",
+                value: w_du,
+            });
+        }
+        self.w_du = w_du;
+        Ok(self)
     }
 
     /// Marks the run as stopped early; [`RunMetrics::complete`] will be false.
@@ -258,7 +285,12 @@ impl MetricsAccumulator {
 
     /// The quadratic cost J accumulated so far (cheap; for tuners that stop early).
     pub fn cost(&self) -> f64 {
-        self.cost_sum * self.dt
+        if self.w_du == 0.0 {
+            // Exactly the cost without the chattering term.
+            self.cost_sum * self.dt
+        } else {
+            self.cost_sum * self.dt + self.w_du * self.du_sum
+        }
     }
 
     /// Adds one row. Rows whose e, ė, τ or τ_cmd are not all finite are counted and
@@ -313,13 +345,16 @@ impl MetricsAccumulator {
             self.sat_any_count += 1;
         }
         if let Some(prev) = self.prev_tau {
+            let mut du2 = 0.0;
             for (tv, (now, before)) in self
                 .total_variation
                 .iter_mut()
                 .zip(row.tau.iter().zip(prev.iter()))
             {
                 *tv += (now - before).abs();
+                du2 += (now - before) * (now - before);
             }
+            self.du_sum += du2 * self.inv_force2;
             self.variation_steps += 1;
         }
         self.prev_tau = Some(row.tau);
@@ -375,7 +410,10 @@ impl MetricsAccumulator {
             saturated_fraction_any: fraction(self.sat_any_count),
             chattering,
             chattering_total: chattering.iter().sum(),
-            cost: self.cost_sum * dt,
+            cost: self.cost(),
+            w_du: self.w_du,
+            du_squared: self.du_sum,
+            cost_du: self.w_du * self.du_sum,
         }
     }
 }
@@ -445,6 +483,52 @@ const CSV_ACTUATOR_GROUPS: [Group; 4] = [
 ];
 
 impl RunMetrics {
+    /// The CSV cells of [`MetricsTable::write_csv`] after scenario and controller (without
+    /// the `w_du` columns), in the order of [`MetricsTable::csv_header`].
+    pub fn csv_cells(&self) -> Vec<String> {
+        let m = self;
+        let mut rec: Vec<String> = vec![
+            m.complete.to_string(),
+            m.samples.to_string(),
+            m.settled_samples.to_string(),
+            m.non_finite_rows.to_string(),
+            m.dt.to_string(),
+            m.settle_time.to_string(),
+            m.duration.to_string(),
+        ];
+        // Settled metrics without settled rows are left empty.
+        let settled = |v: f64| {
+            if m.has_settled() {
+                v.to_string()
+            } else {
+                String::new()
+            }
+        };
+        for (group, field) in CSV_CHANNEL_GROUPS {
+            if group.ends_with("_settled") {
+                rec.extend(field(m).iter().map(|&v| settled(v)));
+            } else {
+                rec.extend(field(m).iter().map(f64::to_string));
+            }
+        }
+        rec.extend([m.rms_e_translation, m.rms_e_rotation].map(|v| v.to_string()));
+        rec.extend([m.rms_e_translation_settled, m.rms_e_rotation_settled].map(settled));
+        for (_, field) in CSV_ACTUATOR_GROUPS {
+            rec.extend(field(m).iter().map(f64::to_string));
+        }
+        rec.extend(
+            [
+                m.isu_total,
+                m.peak_tau_max,
+                m.saturated_fraction_any,
+                m.chattering_total,
+                m.cost,
+            ]
+            .map(|v| v.to_string()),
+        );
+        rec
+    }
+
     /// True if at least one row had t ≥ settle_time, so the `*_settled` metrics are
     /// defined; without one they hold 0, which the tables show as "n/a" and the CSV as an
     /// empty cell.
@@ -487,7 +571,7 @@ const NOT_AVAILABLE: &str = "n/a";
 
 /// A table cell with four significant digits: fixed notation for magnitudes in
 /// [1e-3, 1e6), scientific otherwise (`0` stays `0`).
-fn significant(v: f64) -> String {
+pub(crate) fn significant(v: f64) -> String {
     let a = v.abs();
     if a == 0.0 {
         "0".to_string()
@@ -615,7 +699,13 @@ impl MetricsTable {
         out
     }
 
-    /// The CSV column names of [`MetricsTable::write_csv`].
+    /// True if a run of the table weighs chattering (`w_du` > 0): then the CSV has the
+    /// columns `du_squared` and `cost_du` after `cost`.
+    fn has_du(&self) -> bool {
+        self.rows.iter().any(|r| r.2.w_du > 0.0)
+    }
+
+    /// The CSV column names of [`MetricsTable::write_csv`] (without the `w_du` columns).
     pub fn csv_header() -> Vec<String> {
         let mut cols: Vec<String> = [
             "scenario",
@@ -664,49 +754,18 @@ impl MetricsTable {
     /// and per-actuator columns `<metric>_<i>`, numbers in round-trip f64 precision.
     pub fn write_csv(&self, out: impl Write) -> Result<(), MetricsError> {
         let mut w = csv::Writer::from_writer(out);
-        w.write_record(Self::csv_header())?;
+        let du = self.has_du();
+        let mut header = Self::csv_header();
+        if du {
+            header.extend(["du_squared", "cost_du"].map(String::from));
+        }
+        w.write_record(header)?;
         for (scenario, controller, m) in &self.rows {
-            let mut rec: Vec<String> = vec![
-                scenario.clone(),
-                controller.clone(),
-                m.complete.to_string(),
-                m.samples.to_string(),
-                m.settled_samples.to_string(),
-                m.non_finite_rows.to_string(),
-                m.dt.to_string(),
-                m.settle_time.to_string(),
-                m.duration.to_string(),
-            ];
-            // Settled metrics without settled rows are left empty.
-            let settled = |v: f64| {
-                if m.has_settled() {
-                    v.to_string()
-                } else {
-                    String::new()
-                }
-            };
-            for (group, field) in CSV_CHANNEL_GROUPS {
-                if group.ends_with("_settled") {
-                    rec.extend(field(m).iter().map(|&v| settled(v)));
-                } else {
-                    rec.extend(field(m).iter().map(f64::to_string));
-                }
+            let mut rec: Vec<String> = vec![scenario.clone(), controller.clone()];
+            rec.extend(m.csv_cells());
+            if du {
+                rec.extend([m.du_squared, m.cost_du].map(|v| v.to_string()));
             }
-            rec.extend([m.rms_e_translation, m.rms_e_rotation].map(|v| v.to_string()));
-            rec.extend([m.rms_e_translation_settled, m.rms_e_rotation_settled].map(settled));
-            for (_, field) in CSV_ACTUATOR_GROUPS {
-                rec.extend(field(m).iter().map(f64::to_string));
-            }
-            rec.extend(
-                [
-                    m.isu_total,
-                    m.peak_tau_max,
-                    m.saturated_fraction_any,
-                    m.chattering_total,
-                    m.cost,
-                ]
-                .map(|v| v.to_string()),
-            );
             w.write_record(&rec)?;
         }
         w.flush().map_err(csv::Error::from)?;

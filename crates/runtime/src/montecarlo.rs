@@ -9,6 +9,13 @@
 //! noise.
 
 mod key_path;
+mod runner;
 mod spec;
+mod summary;
 
+pub use runner::{
+    ControllerEnvelope, DrawRecord, ENVELOPE_MAX_DRAWS, ENVELOPE_POINTS, MONTECARLO_OUTPUTS,
+    MonteCarloReport, SUMMARY_METRICS, ScenarioEnvelopes, run_montecarlo,
+};
 pub use spec::{Distribution, MAX_CHOICES, MAX_RUNS, MAX_VARY, MonteCarloSpec, Vary};
+pub use summary::{Paired, Statistics, paired, statistics};

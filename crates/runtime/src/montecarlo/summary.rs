@@ -1,0 +1,285 @@
+//! Statistics of Monte Carlo draws: per scenario × controller, and paired between controllers.
+
+/// Summary statistics of a sample (NaN-free; an empty sample gives NaNs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Statistics {
+    /// Sample size.
+    pub n: usize,
+    /// Mean.
+    pub mean: f64,
+    /// Sample standard deviation (n − 1 in the denominator; 0 for one value).
+    pub std: f64,
+    /// Median (linear interpolation between order statistics).
+    pub p50: f64,
+    /// 95th percentile (linear interpolation, as R's type 7 and numpy's default).
+    pub p95: f64,
+    /// Largest value.
+    pub max: f64,
+}
+
+/// The statistics of `values` (every value finite).
+pub fn statistics(values: &[f64]) -> Statistics {
+    let n = values.len();
+    if n == 0 {
+        return Statistics {
+            n,
+            mean: f64::NAN,
+            std: f64::NAN,
+            p50: f64::NAN,
+            p95: f64::NAN,
+            max: f64::NAN,
+        };
+    }
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let mean = values.iter().sum::<f64>() / n as f64;
+    let std = if n > 1 {
+        (values.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1) as f64).sqrt()
+    } else {
+        0.0
+    };
+    Statistics {
+        n,
+        mean,
+        std,
+        p50: quantile(&sorted, 0.5),
+        p95: quantile(&sorted, 0.95),
+        max: sorted[n - 1],
+    }
+}
+
+/// The p-quantile of sorted values by linear interpolation between order statistics.
+pub(crate) fn quantile(sorted: &[f64], p: f64) -> f64 {
+    match sorted.len() {
+        0 => f64::NAN,
+        1 => sorted[0],
+        n => {
+            let h = p * (n - 1) as f64;
+            let lo = h.floor() as usize;
+            let hi = (lo + 1).min(n - 1);
+            sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
+        }
+    }
+}
+
+/// The 0.975 quantile of Student's t with `dof` degrees of freedom (exact for 1 and 2, a
+/// Cornish–Fisher expansion to within 1e-3 from 3 on).
+pub(crate) fn t_975(dof: usize) -> f64 {
+    match dof {
+        0 => f64::NAN,
+        1 => 12.706_204_736_174_7,
+        2 => 4.302_652_729_749_464,
+        _ => {
+            let z: f64 = 1.959_963_984_540_054;
+            let v = dof as f64;
+            let (z3, z5, z7) = (z.powi(3), z.powi(5), z.powi(7));
+            z + (z3 + z) / (4.0 * v)
+                + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * v * v)
+                + (3.0 * z7 + 19.0 * z5 + 17.0 * z3 - 15.0 * z) / (384.0 * v * v * v)
+        }
+    }
+}
+
+/// Paired comparison of two controllers over the draws both completed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Paired {
+    /// Draws in which both completed.
+    pub n: usize,
+    /// Share of those draws in which A's J is below B's.
+    pub a_better: f64,
+    /// Mean of J_A − J_B.
+    pub mean_diff: f64,
+    /// 95 % confidence interval of the mean difference (t interval), low end.
+    pub ci_low: f64,
+    /// High end of the interval.
+    pub ci_high: f64,
+}
+
+/// Pairs `a[i]` with `b[i]` (NaN: the draw failed and is left out).
+pub fn paired(a: &[f64], b: &[f64]) -> Paired {
+    let d: Vec<(f64, bool)> = a
+        .iter()
+        .zip(b)
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .map(|(x, y)| (x - y, x < y))
+        .collect();
+    let n = d.len();
+    let diffs: Vec<f64> = d.iter().map(|p| p.0).collect();
+    let s = statistics(&diffs);
+    let half = if n > 1 {
+        t_975(n - 1) * s.std / (n as f64).sqrt()
+    } else {
+        f64::NAN
+    };
+    Paired {
+        n,
+        a_better: if n == 0 {
+            f64::NAN
+        } else {
+            d.iter().filter(|p| p.1).count() as f64 / n as f64
+        },
+        mean_diff: s.mean,
+        ci_low: s.mean - half,
+        ci_high: s.mean + half,
+    }
+}
+
+/// Rows of the summary table: name, index into the per-draw values, display factor.
+const SUMMARY_ROWS: [(&str, usize, f64); 6] = [
+    ("J", 0, 1.0),
+    ("RMS e xyz [mm]", 1, 1e3),
+    ("RMS e φθψ [mrad]", 2, 1e3),
+    ("peak τ [N]", 3, 1.0),
+    ("chatter [N/s]", 4, 1.0),
+    ("J_du (w_du term)", 5, 1.0),
+];
+
+fn cell(v: f64) -> String {
+    if v.is_finite() {
+        crate::metrics::significant(v)
+    } else {
+        "n/a".to_string()
+    }
+}
+
+/// `montecarlo.md`: per scenario × controller the statistics of J, RMS e per channel group,
+/// peak τ and chatter, then the paired comparisons of J between controllers.
+pub(crate) fn markdown(report: &super::MonteCarloReport) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "# Monte Carlo: {} draws per scenario × controller, seed {}\n",
+        report.runs, report.seed
+    );
+    if let Some(sig) = report.interrupted {
+        let _ = writeln!(
+            out,
+            "**Incomplete**: interrupted by {}; the statistics cover the draws that ran.\n",
+            crate::signals::name(sig)
+        );
+    }
+    let _ = writeln!(
+        out,
+        "Statistics over the completed draws (std: sample standard deviation; p50, p95: linear \
+         interpolation). RMS e: RMS of the translational / rotational error norm after the \
+         settle time; peak τ: max |τᵢ|; chatter: Σᵢ total variation of τᵢ per second; J: the \
+         cost with w_du = {}. Failed draws are counted and left out.\n",
+        report.w_du
+    );
+    for scenario in &report.scenarios {
+        let runs: Vec<usize> = (0..report.run_names.len())
+            .filter(|&i| &report.run_names[i].0 == scenario)
+            .collect();
+        let _ = writeln!(out, "## Scenario `{scenario}`\n");
+        let _ = writeln!(
+            out,
+            "| controller | metric | runs | failures | mean | std | p50 | p95 | max |\n|:--|:--|--:|--:|--:|--:|--:|--:|--:|"
+        );
+        for &i in &runs {
+            summary_rows(report, i, &mut out);
+        }
+        paired_table(report, &runs, &mut out);
+    }
+    if !report.first_failures.is_empty() {
+        let _ = writeln!(out, "## First failures\n");
+        for (s, c, d, reason) in &report.first_failures {
+            let _ = writeln!(out, "- {s} / {c} / draw {d}: {reason}");
+        }
+    }
+    out
+}
+
+fn summary_rows(report: &super::MonteCarloReport, i: usize, out: &mut String) {
+    use std::fmt::Write as _;
+    for (name, j, factor) in SUMMARY_ROWS {
+        if j == 5 && report.w_du == 0.0 {
+            continue;
+        }
+        let v: Vec<f64> = report.values[i]
+            .iter()
+            .map(|v| v[j] * factor)
+            .filter(|x| x.is_finite())
+            .collect();
+        let s = statistics(&v);
+        let _ = writeln!(
+            out,
+            "| {} | {name} | {} | {} | {} | {} | {} | {} | {} |",
+            report.run_names[i].1,
+            report.done[i],
+            report.failures[i],
+            cell(s.mean),
+            cell(s.std),
+            cell(s.p50),
+            cell(s.p95),
+            cell(s.max)
+        );
+    }
+}
+
+fn paired_table(report: &super::MonteCarloReport, runs: &[usize], out: &mut String) {
+    use std::fmt::Write as _;
+    if runs.len() < 2 {
+        let _ = writeln!(out);
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "\nPaired comparison of J (the same draws): the share of draws in which A's J is below \
+         B's, and the mean of J_A − J_B with its 95 % t interval.\n"
+    );
+    let _ = writeln!(
+        out,
+        "| A | B | draws | A better [%] | mean J_A − J_B | 95 % interval |\n|:--|:--|--:|--:|--:|:--|"
+    );
+    let cost = |i: usize| -> Vec<f64> { report.values[i].iter().map(|v| v[0]).collect() };
+    for (k, &a) in runs.iter().enumerate() {
+        for &b in &runs[k + 1..] {
+            let p = paired(&cost(a), &cost(b));
+            let _ = writeln!(
+                out,
+                "| {} | {} | {} | {} | {} | [{}, {}] |",
+                report.run_names[a].1,
+                report.run_names[b].1,
+                p.n,
+                if p.n == 0 { "n/a".to_string() } else { format!("{:.1}", p.a_better * 100.0) },
+                cell(p.mean_diff),
+                cell(p.ci_low),
+                cell(p.ci_high)
+            );
+        }
+    }
+    let _ = writeln!(out);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn statistics_of_a_known_sample() {
+        let s = statistics(&[4.0, 1.0, 3.0, 2.0, 5.0]);
+        assert_eq!(s.mean, 3.0);
+        assert!((s.std - 2.5f64.sqrt()).abs() < 1e-15);
+        assert_eq!(s.p50, 3.0);
+        assert!((s.p95 - 4.8).abs() < 1e-12);
+        assert_eq!(s.max, 5.0);
+    }
+
+    #[test]
+    fn the_t_quantile_matches_tables() {
+        // Tabulated two-sided 95 % critical values.
+        for (dof, t) in [(3, 3.182446), (5, 2.570582), (10, 2.228139), (30, 2.042272), (99, 1.984217)] {
+            assert!((t_975(dof) - t).abs() < 2e-3, "dof {dof}: {} vs {t}", t_975(dof));
+        }
+    }
+
+    #[test]
+    fn pairs_skip_failed_draws() {
+        let p = paired(&[1.0, 2.0, f64::NAN, 4.0], &[2.0, 1.0, 0.0, 5.0]);
+        assert_eq!(p.n, 3);
+        assert!((p.a_better - 2.0 / 3.0).abs() < 1e-15);
+        assert!((p.mean_diff - (-1.0 / 3.0)).abs() < 1e-15);
+        assert!(p.ci_low < p.mean_diff && p.mean_diff < p.ci_high);
+    }
+}

@@ -1,0 +1,321 @@
+//! The figures of a Monte Carlo (SPEC §10), per scenario: `montecarlo_cost.png` (J per
+//! controller as box plots) and `montecarlo_envelope_<channel>.png` (median and p5–p95 band
+//! of e(t) per controller).
+
+use std::path::{Path, PathBuf};
+
+use plotters::prelude::*;
+use stewart_runtime::montecarlo::{MonteCarloReport, ScenarioEnvelopes};
+use stewart_runtime::trajectory::CHANNELS;
+
+use crate::figures::FigureError;
+use crate::figures::closed_loop::AxisTicks;
+use crate::figures::style::{
+    BACKGROUND, CONVERGENCE_TEXT, FONT, MESH_BOLD, MESH_LIGHT, series_colour, text_drop,
+    use_bundled_font,
+};
+
+/// Size of the Monte Carlo figures, px.
+const SIZE: (u32, u32) = (1400, 720);
+/// A cost axis spanning more than this ratio is drawn on a log scale.
+const LOG_RATIO: f64 = 20.0;
+
+/// Tukey's box of a sample: quartiles, whiskers at the extreme values within 1.5 IQR, and
+/// the values beyond them.
+#[derive(Clone, Debug, PartialEq)]
+struct BoxStats {
+    q1: f64,
+    median: f64,
+    q3: f64,
+    low: f64,
+    high: f64,
+    outliers: Vec<f64>,
+}
+
+fn quantile(sorted: &[f64], p: f64) -> f64 {
+    let h = p * (sorted.len() - 1) as f64;
+    let lo = h.floor() as usize;
+    let hi = (lo + 1).min(sorted.len() - 1);
+    sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
+}
+
+fn box_stats(values: &[f64]) -> Option<BoxStats> {
+    if values.is_empty() {
+        return None;
+    }
+    let mut s = values.to_vec();
+    s.sort_by(f64::total_cmp);
+    let (q1, median, q3) = (quantile(&s, 0.25), quantile(&s, 0.5), quantile(&s, 0.75));
+    let fence = 1.5 * (q3 - q1);
+    let inside: Vec<f64> = s
+        .iter()
+        .copied()
+        .filter(|v| *v >= q1 - fence && *v <= q3 + fence)
+        .collect();
+    Some(BoxStats {
+        q1,
+        median,
+        q3,
+        low: inside.first().copied().unwrap_or(q1),
+        high: inside.last().copied().unwrap_or(q3),
+        outliers: s
+            .into_iter()
+            .filter(|v| *v < q1 - fence || *v > q3 + fence)
+            .collect(),
+    })
+}
+
+/// Writes every scenario's figures into `out/<scenario>/`; returns their paths.
+pub fn plot_montecarlo(out: &Path, report: &MonteCarloReport) -> Result<Vec<PathBuf>, FigureError> {
+    let mut written = Vec::new();
+    for env in &report.envelopes {
+        let dir = out.join(&env.scenario);
+        std::fs::create_dir_all(&dir).map_err(|e| FigureError::io(&dir, e))?;
+        let costs: Vec<(String, Vec<f64>)> = (0..report.run_names.len())
+            .filter(|&i| report.run_names[i].0 == env.scenario)
+            .map(|i| (report.run_names[i].1.clone(), report.costs(i)))
+            .collect();
+        let path = dir.join("montecarlo_cost.png");
+        plot_costs(&env.scenario, report.runs, &costs, &path)?;
+        written.push(path);
+        for c in 0..CHANNELS.len() {
+            let path = dir.join(format!("montecarlo_envelope_{}.png", CHANNELS[c]));
+            plot_envelope(env, c, &path)?;
+            written.push(path);
+        }
+    }
+    Ok(written)
+}
+
+/// The y axis of the box plot: (lo, hi, log scale?) over every value.
+fn cost_axis(costs: &[(String, Vec<f64>)]) -> (f64, f64, bool) {
+    let all = costs.iter().flat_map(|c| c.1.iter().copied());
+    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (0.0, 1.0, false);
+    }
+    if lo > 0.0 && hi / lo > LOG_RATIO {
+        let (a, b) = (lo.log10(), hi.log10());
+        let pad = 0.04 * (b - a);
+        (a - pad, b + pad, true)
+    } else {
+        let pad = 0.05 * (hi - lo).max(1e-12 + 1e-3 * hi.abs());
+        (lo - pad, hi + pad, false)
+    }
+}
+
+/// J per controller as Tukey box plots (log scale when J spans more than [`LOG_RATIO`]).
+fn plot_costs(
+    scenario: &str,
+    runs: u64,
+    costs: &[(String, Vec<f64>)],
+    path: &Path,
+) -> Result<(), FigureError> {
+    use_bundled_font(path)?;
+    let err = |e: DrawingAreaErrorKind<_>| FigureError::drawing(path, e);
+    let (lo, hi, log) = cost_axis(costs);
+    let y = AxisTicks::new(lo, hi, 9);
+    let map = |v: f64| if log { v.log10() } else { v };
+    let n = costs.len().max(1);
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&BACKGROUND).map_err(err)?;
+    let text = CONVERGENCE_TEXT;
+    let title = format!(
+        "Cost J over {runs} draws — {scenario}{}",
+        if log { " (log scale)" } else { "" }
+    );
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FONT, text.title))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(90)
+        .build_cartesian_2d(-0.5..(n as f64 - 0.5), y.axis())
+        .map_err(err)?;
+    let names: Vec<String> = costs.iter().map(|c| c.0.clone()).collect();
+    let x_fmt = |v: &f64| {
+        let i = v.round();
+        if (v - i).abs() < 1e-6 && i >= 0.0 {
+            names.get(i as usize).cloned().unwrap_or_default()
+        } else {
+            String::new()
+        }
+    };
+    let y_fmt = |v: &f64| {
+        if log {
+            format_cost(10f64.powf(*v))
+        } else {
+            y.label(*v)
+        }
+    };
+    chart
+        .configure_mesh()
+        .x_labels(n)
+        .x_label_formatter(&x_fmt)
+        .disable_x_mesh()
+        .y_desc(if log { "J (log scale)" } else { "J" })
+        .y_labels(y.values.len())
+        .y_label_formatter(&y_fmt)
+        .y_label_offset(text_drop(text.tick))
+        .label_style((FONT, text.tick))
+        .axis_desc_style((FONT, text.axis))
+        .light_line_style(MESH_LIGHT)
+        .bold_line_style(MESH_BOLD)
+        .draw()
+        .map_err(err)?;
+    for (i, (_, values)) in costs.iter().enumerate() {
+        let Some(b) = box_stats(values) else { continue };
+        let x = i as f64;
+        let colour = series_colour(i);
+        let w = 0.3;
+        let fill = colour.mix(0.35).filled();
+        let line = colour.stroke_width(2);
+        let elements: Vec<PathElement<(f64, f64)>> = vec![
+            PathElement::new(vec![(x, map(b.low)), (x, map(b.q1))], line),
+            PathElement::new(vec![(x, map(b.q3)), (x, map(b.high))], line),
+            PathElement::new(vec![(x - w / 2.0, map(b.low)), (x + w / 2.0, map(b.low))], line),
+            PathElement::new(vec![(x - w / 2.0, map(b.high)), (x + w / 2.0, map(b.high))], line),
+            PathElement::new(vec![(x - w, map(b.median)), (x + w, map(b.median))], BLACK.stroke_width(3)),
+        ];
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(x - w, map(b.q1)), (x + w, map(b.q3))],
+                fill,
+            )))
+            .map_err(err)?;
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(x - w, map(b.q1)), (x + w, map(b.q3))],
+                line,
+            )))
+            .map_err(err)?;
+        chart.draw_series(elements).map_err(err)?;
+        chart
+            .draw_series(
+                b.outliers
+                    .iter()
+                    .map(|&v| Circle::new((x, map(v)), 3, colour.stroke_width(1))),
+            )
+            .map_err(err)?;
+    }
+    root.present().map_err(err)
+}
+
+/// A cost tick label: three significant digits.
+fn format_cost(v: f64) -> String {
+    if (0.01..1e4).contains(&v) {
+        let decimals = (2 - v.log10().floor() as i32).max(0) as usize;
+        format!("{v:.decimals$}")
+    } else {
+        format!("{v:.2e}")
+    }
+}
+
+/// Median (line) and p5–p95 (band) of e(t) of one channel per controller, in mm or mrad.
+fn plot_envelope(env: &ScenarioEnvelopes, c: usize, path: &Path) -> Result<(), FigureError> {
+    use_bundled_font(path)?;
+    let err = |e: DrawingAreaErrorKind<_>| FigureError::drawing(path, e);
+    let (unit, symbol) = if c < 3 { ("mm", CHANNELS[c]) } else { ("mrad", ["φ", "θ", "ψ"][c - 3]) };
+    let scale = 1e3;
+    let (lo, hi) = env
+        .controllers
+        .iter()
+        .flat_map(|e| e.p5[c].iter().chain(e.p95[c].iter()))
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v * scale), b.max(v * scale))
+        });
+    let t_end = env.t.last().copied().unwrap_or(1.0);
+    let x = AxisTicks::spanning(0.0, t_end, 11);
+    let y = AxisTicks::new(lo, hi, 9);
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&BACKGROUND).map_err(err)?;
+    let text = CONVERGENCE_TEXT;
+    let draws = env.controllers.iter().map(|e| e.draws).max().unwrap_or(0);
+    let title = format!(
+        "e_{symbol}(t): median and p5–p95 over {draws} draws — {}",
+        env.scenario
+    );
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FONT, text.title))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(90)
+        .build_cartesian_2d(x.axis(), y.axis())
+        .map_err(err)?;
+    let x_fmt = |v: &f64| x.label(*v);
+    let y_fmt = |v: &f64| y.label(*v);
+    chart
+        .configure_mesh()
+        .x_desc("t [s]")
+        .x_labels(x.values.len())
+        .x_label_formatter(&x_fmt)
+        .y_desc(format!("e_{symbol} [{unit}]"))
+        .y_labels(y.values.len())
+        .y_label_formatter(&y_fmt)
+        .y_label_offset(text_drop(text.tick))
+        .label_style((FONT, text.tick))
+        .axis_desc_style((FONT, text.axis))
+        .light_line_style(MESH_LIGHT)
+        .bold_line_style(MESH_BOLD)
+        .draw()
+        .map_err(err)?;
+    for (k, e) in env.controllers.iter().enumerate() {
+        if e.draws == 0 {
+            continue;
+        }
+        let colour = series_colour(k);
+        let mut band: Vec<(f64, f64)> = env
+            .t
+            .iter()
+            .zip(&e.p95[c])
+            .map(|(&t, &v)| (t, v * scale))
+            .collect();
+        band.extend(env.t.iter().zip(&e.p5[c]).rev().map(|(&t, &v)| (t, v * scale)));
+        chart
+            .draw_series(std::iter::once(Polygon::new(band, colour.mix(0.18).filled())))
+            .map_err(err)?;
+        chart
+            .draw_series(LineSeries::new(
+                env.t.iter().zip(&e.p50[c]).map(|(&t, &v)| (t, v * scale)),
+                colour.stroke_width(2),
+            ))
+            .map_err(err)?
+            .label(e.controller.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(BACKGROUND.mix(0.85))
+        .border_style(MESH_BOLD)
+        .label_font((FONT, text.tick))
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tukey_boxes_fence_outliers() {
+        let mut v: Vec<f64> = (1..=9).map(f64::from).collect();
+        v.push(100.0);
+        let b = box_stats(&v).unwrap();
+        assert_eq!(b.median, 5.5);
+        assert_eq!(b.q1, 3.25);
+        assert_eq!(b.q3, 7.75);
+        assert_eq!(b.high, 9.0);
+        assert_eq!(b.outliers, vec![100.0]);
+        assert!(box_stats(&[]).is_none());
+    }
+
+    #[test]
+    fn wide_cost_ranges_use_a_log_axis() {
+        let costs = vec![("a".to_string(), vec![1.0, 2.0]), ("b".to_string(), vec![300.0])];
+        assert!(cost_axis(&costs).2);
+        let narrow = vec![("a".to_string(), vec![1.0, 1.5])];
+        assert!(!cost_axis(&narrow).2);
+    }
+}
