@@ -185,6 +185,8 @@ fn simulate_draw(
 ) -> Result<(), RuntimeError> {
     let (table, values) = spec.perturb(&run.table, draw)?;
     record.values = values;
+    // What `config.toml` beside a kept log holds: the draw as an ordinary run config.
+    let rerun = |spec: &MonteCarloSpec| spec.rerun_table(&run.table, draw);
     let cfg = RunConfig::from_table(table.clone(), &run.config.base_dir)
         .map_err(|err| ConfigError::new(err.path, format!("draw {draw}: {}", err.message)))?;
     let Run {
@@ -195,7 +197,7 @@ fn simulate_draw(
     let mut log: Option<(RunDir, LogWriter)> = match keep {
         Some(dir) => {
             let run_dir = RunDir::create(&dir)?;
-            write_config_table(&dir, &table, &run.config.base_dir)?;
+            write_config_table(&dir, &rerun(spec)?, &run.config.base_dir)?;
             let writer = run_dir
                 .open_log(plant.columns(), &[])?
                 .keep_every(cfg.log.every);

@@ -515,3 +515,67 @@ impl MonteCarloSpec {
         self.vary.iter().map(|v| v.key.clone()).collect()
     }
 }
+
+/// The `[plant]` keys that make up the controller's model, pinned into
+/// `[controller.nominal]` by [`MonteCarloSpec::rerun_table`].
+const MODEL_KEYS: [&str; 11] = [
+    "mass",
+    "inertia",
+    "com_offset",
+    "gravity",
+    "base_radius",
+    "platform_radius",
+    "base_joint_spacing_deg",
+    "platform_joint_spacing_deg",
+    "base_anchors",
+    "platform_anchors",
+    "leg_offsets",
+];
+
+/// Controller types whose table has a `nominal` model and a `force_limit`.
+const MODEL_CONTROLLERS: [&str; 2] = ["sliding_mode", "super_twisting"];
+
+impl MonteCarloSpec {
+    /// Draw `draw` of `run` as an ordinary run config: [`MonteCarloSpec::perturb`], with the
+    /// unperturbed `[plant]`'s model keys written into `[controller.nominal]` (where the
+    /// table does not set them) and its `force_limit` as the controller's, so that
+    /// `stewart simulate` of it repeats the draw (the controller's model stays the
+    /// unperturbed plant's). Controllers of other types are left as they are.
+    pub fn rerun_table(&self, run: &toml::Table, draw: u64) -> Result<toml::Table, ConfigError> {
+        let (mut table, _) = self.perturb(run, draw)?;
+        let Some(toml::Value::Table(plant)) = run.get("plant") else {
+            return Ok(table);
+        };
+        let Some(toml::Value::Table(controller)) = table.get_mut("controller") else {
+            return Ok(table);
+        };
+        let typed = matches!(controller.get("type"), Some(toml::Value::String(t)) if MODEL_CONTROLLERS.contains(&t.as_str()));
+        if !typed {
+            return Ok(table);
+        }
+        if let Some(limit) = plant.get("force_limit") {
+            controller
+                .entry("force_limit")
+                .or_insert_with(|| limit.clone());
+        }
+        let nominal = controller
+            .entry("nominal")
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        if let toml::Value::Table(nominal) = nominal {
+            if nominal.contains_key("from") {
+                return Ok(table);
+            }
+            let geometry_set = MODEL_KEYS[4..10].iter().any(|k| nominal.contains_key(*k));
+            for (i, key) in MODEL_KEYS.iter().enumerate() {
+                let geometry = (4..10).contains(&i);
+                if geometry && geometry_set {
+                    continue;
+                }
+                if let Some(v) = plant.get(*key) {
+                    nominal.entry(*key).or_insert_with(|| v.clone());
+                }
+            }
+        }
+        Ok(table)
+    }
+}
