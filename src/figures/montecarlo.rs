@@ -90,7 +90,9 @@ pub fn plot_montecarlo(out: &Path, report: &MonteCarloReport) -> Result<Vec<Path
 /// The y axis of the box plot: (lo, hi, log scale?) over every value.
 fn cost_axis(costs: &[(String, Vec<f64>)]) -> (f64, f64, bool) {
     let all = costs.iter().flat_map(|c| c.1.iter().copied());
-    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
     if !(lo.is_finite() && hi.is_finite()) {
         return (0.0, 1.0, false);
     }
@@ -172,9 +174,18 @@ fn plot_costs(
         let elements: Vec<PathElement<(f64, f64)>> = vec![
             PathElement::new(vec![(x, map(b.low)), (x, map(b.q1))], line),
             PathElement::new(vec![(x, map(b.q3)), (x, map(b.high))], line),
-            PathElement::new(vec![(x - w / 2.0, map(b.low)), (x + w / 2.0, map(b.low))], line),
-            PathElement::new(vec![(x - w / 2.0, map(b.high)), (x + w / 2.0, map(b.high))], line),
-            PathElement::new(vec![(x - w, map(b.median)), (x + w, map(b.median))], BLACK.stroke_width(3)),
+            PathElement::new(
+                vec![(x - w / 2.0, map(b.low)), (x + w / 2.0, map(b.low))],
+                line,
+            ),
+            PathElement::new(
+                vec![(x - w / 2.0, map(b.high)), (x + w / 2.0, map(b.high))],
+                line,
+            ),
+            PathElement::new(
+                vec![(x - w, map(b.median)), (x + w, map(b.median))],
+                BLACK.stroke_width(3),
+            ),
         ];
         chart
             .draw_series(std::iter::once(Rectangle::new(
@@ -214,7 +225,11 @@ fn format_cost(v: f64) -> String {
 fn plot_envelope(env: &ScenarioEnvelopes, c: usize, path: &Path) -> Result<(), FigureError> {
     use_bundled_font(path)?;
     let err = |e: DrawingAreaErrorKind<_>| FigureError::drawing(path, e);
-    let (unit, symbol) = if c < 3 { ("mm", CHANNELS[c]) } else { ("mrad", ["φ", "θ", "ψ"][c - 3]) };
+    let (unit, symbol) = if c < 3 {
+        ("mm", CHANNELS[c])
+    } else {
+        ("mrad", ["φ", "θ", "ψ"][c - 3])
+    };
     let scale = 1e3;
     let (lo, hi) = env
         .controllers
@@ -270,9 +285,18 @@ fn plot_envelope(env: &ScenarioEnvelopes, c: usize, path: &Path) -> Result<(), F
             .zip(&e.p95[c])
             .map(|(&t, &v)| (t, v * scale))
             .collect();
-        band.extend(env.t.iter().zip(&e.p5[c]).rev().map(|(&t, &v)| (t, v * scale)));
+        band.extend(
+            env.t
+                .iter()
+                .zip(&e.p5[c])
+                .rev()
+                .map(|(&t, &v)| (t, v * scale)),
+        );
         chart
-            .draw_series(std::iter::once(Polygon::new(band, colour.mix(0.18).filled())))
+            .draw_series(std::iter::once(Polygon::new(
+                band,
+                colour.mix(0.18).filled(),
+            )))
             .map_err(err)?;
         chart
             .draw_series(LineSeries::new(
@@ -281,7 +305,9 @@ fn plot_envelope(env: &ScenarioEnvelopes, c: usize, path: &Path) -> Result<(), F
             ))
             .map_err(err)?
             .label(e.controller.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
+            });
     }
     chart
         .configure_series_labels()
@@ -313,7 +339,10 @@ mod tests {
 
     #[test]
     fn wide_cost_ranges_use_a_log_axis() {
-        let costs = vec![("a".to_string(), vec![1.0, 2.0]), ("b".to_string(), vec![300.0])];
+        let costs = vec![
+            ("a".to_string(), vec![1.0, 2.0]),
+            ("b".to_string(), vec![300.0]),
+        ];
         assert!(cost_axis(&costs).2);
         let narrow = vec![("a".to_string(), vec![1.0, 1.5])];
         assert!(!cost_axis(&narrow).2);

@@ -187,16 +187,29 @@ fn collect(value: &toml::Value, at: &str, out: &mut Vec<String>) {
     }
 }
 
+/// The keys as "numeric keys near it: …" on lines of at most about 100 characters (an error
+/// line is cut beyond [`crate::input::QUOTE_LINE_CHARS`]).
 fn listing(keys: &[String]) -> String {
     if keys.is_empty() {
         return "there are no numeric keys there".to_string();
     }
-    let mut s = String::from("numeric keys near it: ");
+    let mut s = String::from("numeric keys near it:");
+    let mut line = s.len();
     for (i, k) in keys.iter().take(MAX_LISTED).enumerate() {
-        if i > 0 {
-            s.push_str(", ");
+        if line + k.len() > 100 {
+            s.push_str("\n ");
+            line = 1;
         }
-        let _ = write!(s, "{k}");
+        let _ = write!(
+            s,
+            " {k}{}",
+            if i + 1 < keys.len().min(MAX_LISTED) {
+                ","
+            } else {
+                ""
+            }
+        );
+        line += k.len() + 2;
     }
     if keys.len() > MAX_LISTED {
         s.push_str(", …");

@@ -268,12 +268,18 @@ impl EnvelopeBuffer {
     }
 
     fn quantiles(&self, controller: &str) -> ControllerEnvelope {
-        let mut q = [[(); 6].map(|_| Vec::new()), [(); 6].map(|_| Vec::new()), [(); 6].map(|_| Vec::new())];
+        let mut q = [
+            [(); 6].map(|_| Vec::new()),
+            [(); 6].map(|_| Vec::new()),
+            [(); 6].map(|_| Vec::new()),
+        ];
         let mut column = Vec::with_capacity(self.draws);
         for j in 0..self.points {
             for c in 0..6 {
                 column.clear();
-                column.extend((0..self.draws).map(|d| f64::from(self.samples[d * self.points + j][c])));
+                column.extend(
+                    (0..self.draws).map(|d| f64::from(self.samples[d * self.points + j][c])),
+                );
                 column.sort_by(f64::total_cmp);
                 for (qi, p) in [0.05, 0.5, 0.95].into_iter().enumerate() {
                     q[qi][c].push(quantile(&column, p));
@@ -302,7 +308,11 @@ fn csv_header(spec: &MonteCarloSpec) -> Vec<String> {
 
 fn csv_record(exp: &Experiment, spec: &MonteCarloSpec, r: &DrawRecord) -> Vec<String> {
     let run = &exp.runs[r.run];
-    let mut rec = vec![run.scenario.clone(), run.controller.clone(), r.draw.to_string()];
+    let mut rec = vec![
+        run.scenario.clone(),
+        run.controller.clone(),
+        r.draw.to_string(),
+    ];
     let blank = || std::iter::repeat_n(String::new(), spec.vary.len());
     if r.values.len() == spec.vary.len() {
         rec.extend(r.values.iter().map(f64::to_string));
@@ -372,9 +382,9 @@ pub fn run_montecarlo(
             .par_iter()
             .map(|&(r, d)| {
                 let run = &exp.runs[r];
-                let keep = spec.keep_logs.then(|| {
-                    Experiment::run_dir(out, run).join(format!("draw-{d}"))
-                });
+                let keep = spec
+                    .keep_logs
+                    .then(|| Experiment::run_dir(out, run).join(format!("draw-{d}")));
                 let o = run_draw(spec, r, run, d, keep);
                 progress(1);
                 o
@@ -497,7 +507,10 @@ impl Collector {
                     .collect();
                 ScenarioEnvelopes {
                     scenario: s.clone(),
-                    t: idx.first().map(|&i| self.times[i].clone()).unwrap_or_default(),
+                    t: idx
+                        .first()
+                        .map(|&i| self.times[i].clone())
+                        .unwrap_or_default(),
                     controllers: idx
                         .iter()
                         .map(|&i| self.envelopes[i].quantiles(&exp.runs[i].controller))

@@ -242,7 +242,11 @@ fn paired_table(report: &super::MonteCarloReport, runs: &[usize], out: &mut Stri
                 report.run_names[a].1,
                 report.run_names[b].1,
                 p.n,
-                if p.n == 0 { "n/a".to_string() } else { format!("{:.1}", p.a_better * 100.0) },
+                if p.n == 0 {
+                    "n/a".to_string()
+                } else {
+                    format!("{:.1}", p.a_better * 100.0)
+                },
                 cell(p.mean_diff),
                 cell(p.ci_low),
                 cell(p.ci_high)
@@ -269,8 +273,18 @@ mod tests {
     #[test]
     fn the_t_quantile_matches_tables() {
         // Tabulated two-sided 95 % critical values.
-        for (dof, t) in [(3, 3.182446), (5, 2.570582), (10, 2.228139), (30, 2.042272), (99, 1.984217)] {
-            assert!((t_975(dof) - t).abs() < 2e-3, "dof {dof}: {} vs {t}", t_975(dof));
+        for (dof, t) in [
+            (3, 3.182446),
+            (5, 2.570582),
+            (10, 2.228139),
+            (30, 2.042272),
+            (99, 1.984217),
+        ] {
+            assert!(
+                (t_975(dof) - t).abs() < 2e-3,
+                "dof {dof}: {} vs {t}",
+                t_975(dof)
+            );
         }
     }
 

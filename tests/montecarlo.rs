@@ -1,0 +1,445 @@
+//! `stewart experiment` with a `[montecarlo]` table (SPEC §10): reproducible draws, common
+//! random numbers, thread-count independence, by-hand re-runs, failing draws and bad input.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn stewart() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_stewart"))
+}
+
+/// Two scenarios (0.5 s), two controllers, and a `[montecarlo]` table put in as `montecarlo`.
+fn experiment(montecarlo: &str) -> String {
+    let fis = format!("{}/configs/fis", env!("CARGO_MANIFEST_DIR"));
+    format!(
+        r#"
+[simulation]
+duration = 0.5
+dt = 0.001
+initial_pose = [0.0, 0.0, 0.25, 0.0, 0.0, 0.0]
+
+[plant]
+type = "stewart_platform"
+base_radius = 0.20
+platform_radius = 0.10
+base_joint_spacing_deg = 20.0
+platform_joint_spacing_deg = 100.0
+mass = 1.1324
+inertia = [0.0025, 0.0025, 0.005]
+com_offset = [0.0, 0.0, 0.0]
+gravity = 9.81
+force_limit = 100.0
+
+[reference]
+type = "paper"
+
+[[scenario]]
+name = "rotational"
+disturbance = [
+  {{ component = "mx", start = 0.1, end = 0.4, amplitude = 0.05 }},
+  {{ component = "my", start = 0.1, end = 0.4, amplitude = 0.05 }},
+]
+
+[[scenario]]
+name = "vertical"
+disturbance = [{{ component = "fz", start = 0.1, end = 0.4, amplitude = 5.0 }}]
+
+[[controllers]]
+name = "SMC"
+[controllers.controller]
+type = "sliding_mode"
+scheduler = {{ type = "fixed", alpha = [5.0, 5.0, 5.0, 5.0, 5.0, 5.0], gamma = [50.0, 50.0, 50.0, 50.0, 50.0, 50.0] }}
+
+[[controllers]]
+name = "alphaGamma"
+[controllers.controller]
+type = "sliding_mode"
+scheduler = {{ type = "fuzzy", alpha_fis = "{fis}/paper_alpha.fis", gamma_fis = "{fis}/paper_gamma.fis" }}
+
+{montecarlo}
+"#
+    )
+}
+
+const VARY: &str = r#"
+[montecarlo]
+runs = 4
+seed = 11
+[[montecarlo.vary]]
+key = "plant.mass"
+distribution = "uniform"
+low = 0.85
+high = 1.15
+relative = true
+[[montecarlo.vary]]
+key = "plant.inertia[2]"
+distribution = "normal"
+mean = 0.005
+std = 0.0005
+[[montecarlo.vary]]
+key = "plant.com_offset[2]"
+distribution = "uniform"
+low = 0.0
+high = 0.01
+[[montecarlo.vary]]
+key = "disturbance[*].amplitude"
+distribution = "choice"
+values = [0.7, 1.0, 1.3]
+relative = true
+"#;
+
+fn write(dir: &Path, text: &str) -> PathBuf {
+    let path = dir.join("experiment.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn run(config: &Path, out: &Path, extra: &[&str], threads: Option<&str>) -> Output {
+    let mut cmd = stewart();
+    cmd.args(["experiment", "--config"])
+        .arg(config)
+        .arg("--out")
+        .arg(out)
+        .args(extra);
+    if let Some(n) = threads {
+        cmd.env("RAYON_NUM_THREADS", n);
+    }
+    cmd.output().unwrap()
+}
+
+fn ok(o: &Output) {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// montecarlo.csv as rows of column name → cell.
+fn rows(out: &Path) -> Vec<BTreeMap<String, String>> {
+    let mut r = csv::Reader::from_path(out.join("montecarlo.csv")).unwrap();
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    r.records()
+        .map(|rec| {
+            let rec = rec.unwrap();
+            header
+                .iter()
+                .cloned()
+                .zip(rec.iter().map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+fn f(row: &BTreeMap<String, String>, key: &str) -> f64 {
+    row[key]
+        .parse()
+        .unwrap_or_else(|_| panic!("{key} = {:?}", row[key]))
+}
+
+#[test]
+fn same_seed_same_bytes_other_seed_other_draws_any_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), &experiment(VARY));
+    let (a, b, c) = (
+        dir.path().join("a"),
+        dir.path().join("b"),
+        dir.path().join("c"),
+    );
+    ok(&run(&cfg, &a, &[], Some("1")));
+    ok(&run(&cfg, &b, &[], Some("2")));
+    ok(&run(&cfg, &c, &["--seed", "12"], Some("2")));
+    for f in ["montecarlo.csv", "montecarlo.md"] {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f}: 1 thread vs 2"
+        );
+    }
+    let (ra, rc) = (rows(&a), rows(&c));
+    assert_eq!(ra.len(), 2 * 2 * 4);
+    for (x, y) in ra.iter().zip(&rc) {
+        assert_ne!(
+            x["plant.mass"], y["plant.mass"],
+            "seed 11 vs 12 draw the same mass"
+        );
+        assert_eq!(x["status"], "ok");
+    }
+    for fig in ["montecarlo_cost.png", "montecarlo_envelope_theta.png"] {
+        assert!(a.join("rotational").join(fig).is_file(), "{fig}");
+    }
+}
+
+#[test]
+fn every_scenario_and_controller_meets_the_same_draws() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), &experiment(VARY));
+    let out = dir.path().join("out");
+    ok(&run(&cfg, &out, &["--runs", "3"], None));
+    let r = rows(&out);
+    assert_eq!(r.len(), 2 * 2 * 3);
+    let keys = [
+        "plant.mass",
+        "plant.inertia[2]",
+        "plant.com_offset[2]",
+        "disturbance[*].amplitude",
+    ];
+    for row in &r {
+        let first = r.iter().find(|x| x["draw"] == row["draw"]).unwrap();
+        for k in keys {
+            assert_eq!(row[k], first[k], "{k} of draw {}", row["draw"]);
+        }
+    }
+    // Different draws differ; the values lie in their ranges.
+    let masses: Vec<f64> = r.iter().take(3).map(|x| f(x, "plant.mass")).collect();
+    assert!(masses[0] != masses[1] && masses[1] != masses[2]);
+    assert!(masses.iter().all(|m| (0.85..1.15).contains(m)));
+    // The controllers differ in J on the same draw.
+    assert_ne!(r[0]["cost"], r[3]["cost"]);
+}
+
+#[test]
+fn a_kept_draw_repeats_as_an_ordinary_config_with_the_same_j() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = experiment(VARY).replace("runs = 4", "runs = 3\nkeep_logs = true");
+    let cfg = write(dir.path(), &text);
+    let out = dir.path().join("out");
+    ok(&run(&cfg, &out, &[], None));
+    let r = rows(&out);
+    for (scenario, controller, draw) in [("rotational", "alphaGamma", 2), ("vertical", "SMC", 1)] {
+        let row = r
+            .iter()
+            .find(|x| {
+                x["scenario"] == scenario
+                    && x["controller"] == controller
+                    && x["draw"] == draw.to_string()
+            })
+            .unwrap();
+        let kept = out
+            .join(scenario)
+            .join(controller)
+            .join(format!("draw-{draw}"));
+        let again = dir.path().join(format!("again-{scenario}-{controller}"));
+        let o = stewart()
+            .args(["simulate", "--config"])
+            .arg(kept.join("config.toml"))
+            .arg("--out")
+            .arg(&again)
+            .output()
+            .unwrap();
+        ok(&o);
+        let mut m = csv::Reader::from_path(again.join("metrics.csv")).unwrap();
+        let header = m.headers().unwrap().clone();
+        let rec = m.records().next().unwrap().unwrap();
+        let col = header.iter().position(|h| h == "cost").unwrap();
+        let j: f64 = rec[col].parse().unwrap();
+        let j_row = f(row, "cost");
+        assert!(
+            (j - j_row).abs() <= 1e-9 * j_row.abs(),
+            "{scenario}/{controller}/{draw}: {j} vs {j_row}"
+        );
+        assert_eq!(
+            std::fs::read(kept.join("trajectory.csv")).unwrap(),
+            std::fs::read(again.join("trajectory.csv")).unwrap(),
+            "the kept log and the re-run's"
+        );
+        // Without the pinned model the controller would follow the perturbed plant: another J.
+        let config = std::fs::read_to_string(kept.join("config.toml")).unwrap();
+        assert!(config.contains("[controller.nominal]"), "{config}");
+        let mut skipping = false;
+        let text: Vec<&str> = config
+            .lines()
+            .filter(|l| {
+                if l.starts_with('[') {
+                    skipping = l.trim() == "[controller.nominal]";
+                }
+                !skipping
+            })
+            .collect();
+        let unpinned = dir.path().join("unpinned.toml");
+        std::fs::write(&unpinned, text.join("\n")).unwrap();
+        let other = dir.path().join("unpinned");
+        ok(&stewart()
+            .args(["simulate", "--config"])
+            .arg(&unpinned)
+            .arg("--out")
+            .arg(&other)
+            .output()
+            .unwrap());
+        assert_ne!(
+            std::fs::read(kept.join("trajectory.csv")).unwrap(),
+            std::fs::read(other.join("trajectory.csv")).unwrap(),
+            "a controller on the perturbed model"
+        );
+    }
+}
+
+#[test]
+fn a_failing_draw_is_recorded_and_the_others_complete() {
+    let dir = tempfile::tempdir().unwrap();
+    let mc = r#"
+[montecarlo]
+runs = 8
+seed = 3
+[[montecarlo.vary]]
+key = "disturbance[*].amplitude"
+distribution = "choice"
+values = [1.0, 100000.0]
+relative = true
+"#;
+    let cfg = write(dir.path(), &experiment(mc));
+    let out = dir.path().join("out");
+    let o = run(&cfg, &out, &["--scenario", "rotational"], None);
+    ok(&o);
+    let r = rows(&out);
+    assert_eq!(r.len(), 2 * 8);
+    let (bad, good): (Vec<_>, Vec<_>) = r
+        .iter()
+        .partition(|x| f(x, "disturbance[*].amplitude") > 2.0);
+    assert!(!bad.is_empty() && !good.is_empty(), "both values drawn");
+    for x in &bad {
+        assert_ne!(x["status"], "ok", "draw {}", x["draw"]);
+        assert!(
+            x["status"].contains("failed") || x["status"].contains("non-finite"),
+            "{}",
+            x["status"]
+        );
+        assert_eq!(x["cost"], "");
+    }
+    for x in &good {
+        assert_eq!(x["status"], "ok");
+        assert!(f(x, "cost").is_finite());
+    }
+    let md = std::fs::read_to_string(out.join("montecarlo.md")).unwrap();
+    assert!(
+        md.contains(&format!("| SMC | J | 8 | {} |", bad.len() / 2)),
+        "{md}"
+    );
+}
+
+fn error_of(montecarlo: &str, extra: &[&str]) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), &experiment(montecarlo));
+    let o = run(&cfg, &dir.path().join("out"), extra, None);
+    assert!(!o.status.success(), "accepted: {montecarlo}");
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn vary(body: &str) -> String {
+    format!("[montecarlo]\nruns = 2\n[[montecarlo.vary]]\n{body}\n")
+}
+
+#[test]
+fn bad_input_names_its_key_path() {
+    let cases: Vec<(String, &[&str], &[&str])> = vec![
+        (
+            vary("key = \"plant.mas\"\ndistribution = \"uniform\"\nlow = 1.0\nhigh = 2.0"),
+            &[],
+            &["montecarlo.vary[0].key", "plant.mass", "plant.inertia[2]"],
+        ),
+        (
+            vary("key = \"plant.type\"\ndistribution = \"uniform\"\nlow = 1.0\nhigh = 2.0"),
+            &[],
+            &["montecarlo.vary[0].key", "not a number"],
+        ),
+        (
+            vary("key = \"plant.inertia[7]\"\ndistribution = \"uniform\"\nlow = 1.0\nhigh = 2.0"),
+            &[],
+            &["montecarlo.vary[0].key", "3 elements"],
+        ),
+        (
+            vary("key = \"plant.mass\"\ndistribution = \"uniform\"\nlow = 2.0\nhigh = 1.0"),
+            &[],
+            &["montecarlo.vary[0].low", "above high"],
+        ),
+        (
+            vary("key = \"plant.mass\"\ndistribution = \"normal\"\nmean = 1.0\nstd = -0.1"),
+            &[],
+            &["montecarlo.vary[0].std", ">= 0"],
+        ),
+        (
+            vary("key = \"plant.mass\"\ndistribution = \"choice\"\nvalues = []"),
+            &[],
+            &["montecarlo.vary[0].values", "empty"],
+        ),
+        (
+            vary("key = \"plant.mass\"\ndistribution = \"gauss\"\nmean = 1.0\nstd = 0.1"),
+            &[],
+            &[
+                "montecarlo.vary[0].distribution",
+                "uniform",
+                "normal",
+                "choice",
+            ],
+        ),
+        (
+            vary(
+                "key = \"plant.com_offset[2]\"\ndistribution = \"uniform\"\nlow = 0.9\nhigh = 1.1\nrelative = true",
+            ),
+            &[],
+            &["montecarlo.vary[0].key", "is 0", "relative = false"],
+        ),
+        (
+            vary(
+                "key = \"controller.scheduler.gamma[0]\"\ndistribution = \"uniform\"\nlow = 40.0\nhigh = 60.0",
+            ),
+            &[],
+            &["montecarlo.vary[0].key", "deliberate = true"],
+        ),
+        (
+            "[montecarlo]\nruns = 0\n".to_string(),
+            &[],
+            &["montecarlo.runs", "1..=100000"],
+        ),
+        (
+            "[montecarlo]\nruns = 100001\n".to_string(),
+            &[],
+            &["montecarlo.runs", "1..=100000"],
+        ),
+        (
+            "[montecarlo]\nruns = 2\n".to_string(),
+            &["--runs", "0"],
+            &["--runs", "1..=100000"],
+        ),
+        (
+            "[montecarlo]\nruns = 2\nsamples = 3\n".to_string(),
+            &[],
+            &["montecarlo.samples", "runs, seed"],
+        ),
+        (
+            String::new(),
+            &["--runs", "3"],
+            &["--runs", "no [montecarlo]"],
+        ),
+    ];
+    for (mc, extra, needles) in cases {
+        let e = error_of(&mc, extra);
+        for n in needles {
+            assert!(e.contains(n), "`{n}` missing in the error of\n{mc}\n{e}");
+        }
+        assert!(!e.contains("panicked"), "{e}");
+    }
+}
+
+#[test]
+fn a_deliberate_controller_vary_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let mc = vary(
+        "key = \"controller.scheduler.gamma[0]\"\ndistribution = \"uniform\"\nlow = 40.0\nhigh = 60.0\ndeliberate = true",
+    );
+    // The alphaGamma controller has no such key: vary only the SMC.
+    let text = experiment(&mc).replace(
+        "[[controllers]]\nname = \"alphaGamma\"\n[controllers.controller]\ntype = \"sliding_mode\"\n",
+        "",
+    );
+    let text = text.replace(
+        &text[text.find("scheduler = { type = \"fuzzy\"").unwrap()
+            ..text.find("[montecarlo]").unwrap()],
+        "",
+    );
+    let cfg = write(dir.path(), &text);
+    let out = dir.path().join("out");
+    ok(&run(&cfg, &out, &[], None));
+    let r = rows(&out);
+    assert!(
+        r.iter().all(|x| x["status"] == "ok"
+            && (40.0..60.0).contains(&f(x, "controller.scheduler.gamma[0]")))
+    );
+}
