@@ -78,8 +78,8 @@ pub fn plot_montecarlo(out: &Path, report: &MonteCarloReport) -> Result<Vec<Path
         let path = dir.join("montecarlo_cost.png");
         plot_costs(&env.scenario, report.runs, &costs, &path)?;
         written.push(path);
-        for c in 0..CHANNELS.len() {
-            let path = dir.join(format!("montecarlo_envelope_{}.png", CHANNELS[c]));
+        for (c, name) in CHANNELS.iter().enumerate() {
+            let path = dir.join(format!("montecarlo_envelope_{name}.png"));
             plot_envelope(env, c, &path)?;
             written.push(path);
         }

@@ -154,8 +154,8 @@ impl Experiment {
                         ConfigError::new(
                             e.path,
                             format!(
-                                "{} (scenario `{}`, controller `{}`)",
-                                e.message, s.name, c.name
+                                "(scenario `{}`, controller `{}`) {}",
+                                s.name, c.name, e.message
                             ),
                         )
                     })?;

@@ -787,3 +787,57 @@ mod tests {
         assert_eq!(significant(1e6), "1.000e6");
     }
 }
+
+#[cfg(test)]
+mod du_tests {
+    use super::*;
+
+    fn row(k: usize) -> Row {
+        let mut r = Row {
+            t: k as f64 * 1e-3,
+            ..Row::default()
+        };
+        for i in 0..6 {
+            r.tau[i] = ((k * (i + 1)) as f64 * 0.37).sin() * 40.0 + i as f64;
+            r.tau_cmd[i] = r.tau[i];
+            r.e[i] = 1e-3 * (k as f64 * 0.1 + i as f64).cos();
+        }
+        r
+    }
+
+    #[test]
+    fn the_w_du_term_adds_the_squared_normalised_force_steps() {
+        let rows: Vec<Row> = (0..300).map(row).collect();
+        let base =
+            MetricsAccumulator::new(1e-3, 0.1, MetricScales::default(), CostWeights::default())
+                .unwrap();
+        let mut plain = base.clone();
+        let mut weighted = base.with_w_du(0.25).unwrap();
+        for r in &rows {
+            plain.push(r);
+            weighted.push(r);
+        }
+        // Σ_{k≥1} ‖(τ_k − τ_{k−1})/τ_max‖², summed here over actuators first, then steps.
+        let mut du2 = 0.0;
+        for w in rows.windows(2) {
+            let mut s = 0.0;
+            for i in 0..6 {
+                let d = (w[1].tau[i] - w[0].tau[i]) / 100.0;
+                s += d * d;
+            }
+            du2 += s;
+        }
+        let (p, m) = (plain.finish(), weighted.finish());
+        assert_eq!(p.cost_du, 0.0);
+        assert!((m.du_squared - du2).abs() <= 1e-12 * du2);
+        assert!((m.cost_du - 0.25 * du2).abs() <= 1e-12 * du2);
+        assert!((m.cost - p.cost - 0.25 * du2).abs() <= 1e-12 * m.cost);
+        assert!((weighted.cost() - m.cost).abs() == 0.0);
+        assert!(
+            MetricsAccumulator::new(1e-3, 0.1, MetricScales::default(), CostWeights::default())
+                .unwrap()
+                .with_w_du(-1.0)
+                .is_err()
+        );
+    }
+}

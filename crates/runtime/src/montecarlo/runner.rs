@@ -267,32 +267,28 @@ impl EnvelopeBuffer {
         }
     }
 
-    fn quantiles(&self, controller: &str) -> ControllerEnvelope {
-        let mut q = [
-            [(); 6].map(|_| Vec::new()),
-            [(); 6].map(|_| Vec::new()),
-            [(); 6].map(|_| Vec::new()),
-        ];
+    /// The p-quantile over the draws of channel `c` at every time point.
+    fn quantile_series(&self, c: usize, p: f64) -> Vec<f64> {
         let mut column = Vec::with_capacity(self.draws);
-        for j in 0..self.points {
-            for c in 0..6 {
+        (0..self.points)
+            .map(|j| {
                 column.clear();
                 column.extend(
                     (0..self.draws).map(|d| f64::from(self.samples[d * self.points + j][c])),
                 );
                 column.sort_by(f64::total_cmp);
-                for (qi, p) in [0.05, 0.5, 0.95].into_iter().enumerate() {
-                    q[qi][c].push(quantile(&column, p));
-                }
-            }
-        }
-        let [p5, p50, p95] = q;
+                quantile(&column, p)
+            })
+            .collect()
+    }
+
+    fn quantiles(&self, controller: &str) -> ControllerEnvelope {
         ControllerEnvelope {
             controller: controller.to_string(),
             draws: self.draws,
-            p5,
-            p50,
-            p95,
+            p5: std::array::from_fn(|c| self.quantile_series(c, 0.05)),
+            p50: std::array::from_fn(|c| self.quantile_series(c, 0.5)),
+            p95: std::array::from_fn(|c| self.quantile_series(c, 0.95)),
         }
     }
 }

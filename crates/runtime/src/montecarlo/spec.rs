@@ -579,3 +579,133 @@ impl MonteCarloSpec {
         Ok(table)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec(text: &str) -> MonteCarloSpec {
+        let t: toml::Table = text.parse().unwrap();
+        MonteCarloSpec::from_table(&t).unwrap().unwrap()
+    }
+
+    /// Mean and sample variance of draws 0..n of the first vary entry.
+    fn moments(s: &MonteCarloSpec, n: u64) -> (f64, f64) {
+        let x: Vec<f64> = (0..n).map(|d| s.draw_values(d)[0]).collect();
+        let mean = x.iter().sum::<f64>() / n as f64;
+        let var = x.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1) as f64;
+        (mean, var)
+    }
+
+    const N: u64 = 20_000;
+
+    #[test]
+    fn uniform_draws_have_the_uniform_mean_and_variance() {
+        let s = spec(
+            "[montecarlo]\nruns = 1\nseed = 5\n[[montecarlo.vary]]\nkey = \"a\"\ndistribution = \"uniform\"\nlow = 2.0\nhigh = 5.0\n",
+        );
+        let (mean, var) = moments(&s, N);
+        let (m0, v0) = (3.5, 9.0 / 12.0);
+        // 5 standard errors: the mean's is sqrt(v0/N), the variance's about v0·sqrt(0.8/N).
+        assert!((mean - m0).abs() < 5.0 * (v0 / N as f64).sqrt(), "{mean}");
+        assert!(
+            (var - v0).abs() < 5.0 * v0 * (0.8 / N as f64).sqrt(),
+            "{var}"
+        );
+        assert!((0..N).all(|d| (2.0..5.0).contains(&s.draw_values(d)[0])));
+    }
+
+    #[test]
+    fn normal_draws_have_the_normal_mean_and_variance() {
+        let s = spec(
+            "[montecarlo]\nruns = 1\nseed = 6\n[[montecarlo.vary]]\nkey = \"a\"\ndistribution = \"normal\"\nmean = -1.0\nstd = 0.3\n",
+        );
+        let (mean, var) = moments(&s, N);
+        let v0 = 0.09;
+        assert!((mean + 1.0).abs() < 5.0 * (v0 / N as f64).sqrt(), "{mean}");
+        // The variance of a normal sample variance is 2σ⁴/(N − 1).
+        assert!(
+            (var - v0).abs() < 5.0 * v0 * (2.0 / N as f64).sqrt(),
+            "{var}"
+        );
+    }
+
+    #[test]
+    fn choice_draws_each_value_equally_often() {
+        let s = spec(
+            "[montecarlo]\nruns = 1\nseed = 7\n[[montecarlo.vary]]\nkey = \"a\"\ndistribution = \"choice\"\nvalues = [1, 2.5, 4]\n",
+        );
+        let mut counts = [0u64; 3];
+        for d in 0..N {
+            let x = s.draw_values(d)[0];
+            let i = [1.0, 2.5, 4.0].iter().position(|v| *v == x).unwrap();
+            counts[i] += 1;
+        }
+        // Binomial: each count within 5 standard deviations of N/3.
+        let sd = (N as f64 * (1.0 / 3.0) * (2.0 / 3.0)).sqrt();
+        for c in counts {
+            assert!((c as f64 - N as f64 / 3.0).abs() < 5.0 * sd, "{counts:?}");
+        }
+    }
+
+    #[test]
+    fn a_draw_depends_only_on_seed_index_and_vary_list() {
+        let text = "[montecarlo]\nruns = 1\nseed = 9\n[[montecarlo.vary]]\nkey = \"a\"\ndistribution = \"uniform\"\nlow = 0.0\nhigh = 1.0\n";
+        let s = spec(text);
+        let forward: Vec<Vec<f64>> = (0..50).map(|d| s.draw_values(d)).collect();
+        let backward: Vec<Vec<f64>> = (0..50).rev().map(|d| s.draw_values(d)).collect();
+        assert!(forward.iter().eq(backward.iter().rev()));
+        assert_ne!(forward[0], forward[1]);
+        // Another seed, another draw; the sensor seed is another stream than the values.
+        let other = spec(&text.replace("seed = 9", "seed = 10"));
+        assert_ne!(other.draw_values(0), forward[0]);
+        assert_ne!(s.sensor_seed(0), s.sensor_seed(1));
+        assert_eq!(s.sensor_seed(3), s.sensor_seed(3));
+        assert!(s.sensor_seed(0) < 1 << 63);
+    }
+
+    #[test]
+    fn relative_multiplies_and_absolute_replaces() {
+        let run: toml::Table = "[plant]\nmass = 2.0\ninertia = [1.0, 2.0, 3.0]\n[sensor]\ntype = \"leg_encoders\"\nseed = 1\n[[disturbance]]\namplitude = 0.5\n[[disturbance]]\namplitude = 4.0\n"
+            .parse()
+            .unwrap();
+        let rel = spec(
+            "[montecarlo]\nruns = 1\n[[montecarlo.vary]]\nkey = \"plant.inertia[1]\"\ndistribution = \"uniform\"\nlow = 0.5\nhigh = 1.5\nrelative = true\n[[montecarlo.vary]]\nkey = \"disturbance[*].amplitude\"\ndistribution = \"uniform\"\nlow = 0.5\nhigh = 1.5\nrelative = true\n",
+        );
+        rel.check(&run).unwrap();
+        let (t, x) = rel.perturb(&run, 4).unwrap();
+        let inertia = t["plant"]["inertia"].as_array().unwrap();
+        assert_eq!(inertia[1].as_float(), Some(2.0 * x[0]));
+        assert_eq!(inertia[0].as_float(), Some(1.0));
+        let d = t["disturbance"].as_array().unwrap();
+        assert_eq!(d[0]["amplitude"].as_float(), Some(0.5 * x[1]));
+        assert_eq!(d[1]["amplitude"].as_float(), Some(4.0 * x[1]));
+        assert_eq!(
+            t["sensor"]["seed"].as_integer(),
+            Some(rel.sensor_seed(4) as i64)
+        );
+        let abs = spec(
+            "[montecarlo]\nruns = 1\n[[montecarlo.vary]]\nkey = \"plant.mass\"\ndistribution = \"normal\"\nmean = 3.0\nstd = 0.1\n",
+        );
+        let (t, x) = abs.perturb(&run, 0).unwrap();
+        assert_eq!(t["plant"]["mass"].as_float(), Some(x[0]));
+        // The unperturbed table is untouched.
+        assert_eq!(run["plant"]["mass"].as_float(), Some(2.0));
+    }
+
+    #[test]
+    fn integer_keys_take_integer_choices_only() {
+        let run: toml::Table = "[plant]\ndelay_steps = 1\n".parse().unwrap();
+        let ok = spec(
+            "[montecarlo]\nruns = 1\n[[montecarlo.vary]]\nkey = \"plant.delay_steps\"\ndistribution = \"choice\"\nvalues = [0, 2]\n",
+        );
+        ok.check(&run).unwrap();
+        let (t, x) = ok.perturb(&run, 1).unwrap();
+        assert_eq!(t["plant"]["delay_steps"].as_integer(), Some(x[0] as i64));
+        let bad = spec(
+            "[montecarlo]\nruns = 1\n[[montecarlo.vary]]\nkey = \"plant.delay_steps\"\ndistribution = \"uniform\"\nlow = 0.0\nhigh = 2.0\n",
+        );
+        let e = bad.check(&run).unwrap_err();
+        assert_eq!(e.path, "montecarlo.vary[0].distribution");
+    }
+}

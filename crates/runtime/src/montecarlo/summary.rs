@@ -62,13 +62,20 @@ pub(crate) fn quantile(sorted: &[f64], p: f64) -> f64 {
     }
 }
 
-/// The 0.975 quantile of Student's t with `dof` degrees of freedom (exact for 1 and 2, a
-/// Cornish–Fisher expansion to within 1e-3 from 3 on).
+/// The 0.975 quantile of Student's t with 1…30 degrees of freedom.
+const T_975: [f64; 30] = [
+    12.706205, 4.302653, 3.182446, 2.776445, 2.570582, 2.446912, 2.364624, 2.306004, 2.262157,
+    2.228139, 2.200985, 2.178813, 2.160369, 2.144787, 2.131450, 2.119905, 2.109816, 2.100922,
+    2.093024, 2.085963, 2.079614, 2.073873, 2.068658, 2.063899, 2.059539, 2.055529, 2.051831,
+    2.048407, 2.045230, 2.042272,
+];
+
+/// The 0.975 quantile of Student's t with `dof` degrees of freedom: tabulated up to 30, a
+/// Cornish–Fisher expansion (to within 1e-5) beyond.
 pub(crate) fn t_975(dof: usize) -> f64 {
     match dof {
         0 => f64::NAN,
-        1 => 12.706_204_736_174_7,
-        2 => 4.302_652_729_749_464,
+        1..=30 => T_975[dof - 1],
         _ => {
             let z: f64 = 1.959_963_984_540_054;
             let v = dof as f64;
@@ -270,21 +277,34 @@ mod tests {
         assert_eq!(s.max, 5.0);
     }
 
+    /// P(0 ≤ T ≤ t) / P(T ≥ 0) for Student's t by Simpson's rule over u = atan(t), where the
+    /// unnormalised density (1 + t²/ν)^(−(ν+1)/2) dt becomes bounded.
+    fn t_central_share(dof: usize, t: f64) -> f64 {
+        let v = dof as f64;
+        let g = |u: f64| {
+            let c = u.cos();
+            if c <= 0.0 {
+                return if dof == 1 { 1.0 } else { 0.0 };
+            }
+            (1.0 + u.tan().powi(2) / v).powf(-(v + 1.0) / 2.0) / (c * c)
+        };
+        let simpson = |a: f64, b: f64| {
+            let n = 20_000;
+            let h = (b - a) / n as f64;
+            let mut s = g(a) + g(b);
+            for k in 1..n {
+                s += g(a + k as f64 * h) * if k % 2 == 1 { 4.0 } else { 2.0 };
+            }
+            s * h / 3.0
+        };
+        simpson(0.0, t.atan()) / simpson(0.0, std::f64::consts::FRAC_PI_2)
+    }
+
     #[test]
-    fn the_t_quantile_matches_tables() {
-        // Tabulated two-sided 95 % critical values.
-        for (dof, t) in [
-            (3, 3.182446),
-            (5, 2.570582),
-            (10, 2.228139),
-            (30, 2.042272),
-            (99, 1.984217),
-        ] {
-            assert!(
-                (t_975(dof) - t).abs() < 2e-3,
-                "dof {dof}: {} vs {t}",
-                t_975(dof)
-            );
+    fn the_t_quantile_leaves_two_and_a_half_percent_in_each_tail() {
+        for dof in [1, 2, 3, 5, 10, 29, 30, 31, 45, 99, 500] {
+            let share = t_central_share(dof, t_975(dof));
+            assert!((share - 0.95).abs() < 2e-6, "dof {dof}: {share}");
         }
     }
 
