@@ -9,8 +9,8 @@ use stewart_runtime::config::RunConfig;
 use stewart_runtime::experiment::Experiment;
 use stewart_runtime::sim::{Run, run_loop};
 
-/// The paper experiment, 0.5 s long, with SMC and the paper's αΓ, and a `[montecarlo]` of
-/// 6 draws over mass, one inertia element and the disturbance amplitude.
+/// The paper experiment, 0.5 s long, with a chattering weight, SMC and the paper's αΓ, and a
+/// `[montecarlo]` of 6 draws over the mass and one inertia element.
 fn experiment(dir: &Path) -> PathBuf {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(root.join("configs/paper-experiment.toml")).unwrap();
@@ -18,6 +18,9 @@ fn experiment(dir: &Path) -> PathBuf {
     let mut text = text[..cut].replace("duration = 10.0", "duration = 0.5");
     text.push_str(
         r#"
+[metrics]
+w_du = 0.001
+
 [[controllers]]
 name = "SMC"
 [controllers.controller]
@@ -152,6 +155,7 @@ fn robust_tuning_is_the_mean_over_the_draws_never_rises_and_ignores_the_thread_c
     assert_eq!(a["duration_s"], 0.5);
     assert_eq!(a["max_evaluations"], 10);
     assert_eq!(a["metrics"]["w_e"], 1.0);
+    assert_eq!(a["metrics"]["w_du"], 0.001);
     assert!(a["config"].as_str().unwrap().ends_with("robust.toml"));
 
     // The start cost, by hand: Σ over scenarios of the mean of J over draws 0..4.
