@@ -104,9 +104,11 @@ fn a_3x3_system_is_tuned_as_3x3_from_its_own_table() {
     let own_j = run_cost(&cfg, f64::INFINITY).unwrap().unwrap();
     let costs = history_costs(&out);
     assert_eq!(costs[0], own_j);
-    assert_eq!(s["start_cost"].as_f64().unwrap(), own_j);
+    // serde_json's default float parser may be 1 ulp off; history.csv round-trips exactly.
+    assert!((s["start_cost"].as_f64().unwrap() - own_j).abs() <= 1e-15 * own_j);
     assert!(costs.windows(2).all(|w| w[1] <= w[0]), "{costs:?}");
-    assert!(s["final_cost"].as_f64().unwrap() <= own_j);
+    let final_j = *costs.last().unwrap();
+    assert!(final_j <= own_j);
     // The written system keeps its own shape, sets and range; it reproduces the tuned J.
     let tuned = Fis::read_file(&out.join("tuned_gamma.fis")).unwrap();
     let d = tuned.definition();
@@ -135,7 +137,7 @@ fn a_3x3_system_is_tuned_as_3x3_from_its_own_table() {
     let j = run_cost(&RunConfig::load(&retuned).unwrap(), f64::INFINITY)
         .unwrap()
         .unwrap();
-    assert_eq!(j, s["final_cost"].as_f64().unwrap());
+    assert_eq!(j, final_j);
     let table = std::fs::read_to_string(out.join("table.txt")).unwrap();
     assert!(table.contains("e \\ e_dot"), "{table}");
     assert_eq!(table.lines().filter(|l| l.starts_with('N')).count(), 1);
