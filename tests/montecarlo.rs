@@ -235,10 +235,10 @@ fn a_kept_draw_repeats_as_an_ordinary_config_with_the_same_j() {
             (j - j_row).abs() <= 1e-9 * j_row.abs(),
             "{scenario}/{controller}/{draw}: {j} vs {j_row}"
         );
-        assert_eq!(
-            std::fs::read(kept.join("trajectory.csv")).unwrap(),
-            std::fs::read(again.join("trajectory.csv")).unwrap(),
-            "the kept log and the re-run's"
+        assert!(
+            std::fs::read(kept.join("trajectory.csv")).unwrap()
+                == std::fs::read(again.join("trajectory.csv")).unwrap(),
+            "the kept log and the re-run's differ"
         );
         // Without the pinned model the controller would follow the perturbed plant: another J.
         let config = std::fs::read_to_string(kept.join("config.toml")).unwrap();
@@ -263,10 +263,10 @@ fn a_kept_draw_repeats_as_an_ordinary_config_with_the_same_j() {
             .arg(&other)
             .output()
             .unwrap());
-        assert_ne!(
-            std::fs::read(kept.join("trajectory.csv")).unwrap(),
-            std::fs::read(other.join("trajectory.csv")).unwrap(),
-            "a controller on the perturbed model"
+        assert!(
+            std::fs::read(kept.join("trajectory.csv")).unwrap()
+                != std::fs::read(other.join("trajectory.csv")).unwrap(),
+            "a controller on the perturbed model gives the same log"
         );
     }
 }
@@ -442,4 +442,108 @@ fn a_deliberate_controller_vary_runs() {
         r.iter().all(|x| x["status"] == "ok"
             && (40.0..60.0).contains(&f(x, "controller.scheduler.gamma[0]")))
     );
+}
+
+#[test]
+fn sigint_keeps_the_draws_that_ran_and_marks_the_folder_partial() {
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    let text = experiment(VARY).replace("runs = 4", "runs = 5000");
+    let cfg = write(dir.path(), &text);
+    let out = dir.path().join("out");
+    let mut child = stewart()
+        .args(["experiment", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the first chunk is in the CSV, then interrupt.
+    let csv = out.join("montecarlo.csv");
+    let start = Instant::now();
+    while std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count()) < 3 {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no draws written"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // SAFETY: kill(2) with the pid of our own, not yet reaped, child.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if start.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("did not stop after SIGINT");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    assert_eq!(status.code(), Some(130));
+    let partial = std::fs::read_to_string(out.join("PARTIAL")).unwrap();
+    assert!(partial.contains("interrupted by SIGINT"), "{partial}");
+    let r = rows(&out);
+    assert!(!r.is_empty() && r.len() < 2 * 2 * 5000, "{} rows", r.len());
+    // Every row is whole: ok with a cost, or stopped by the signal.
+    for x in &r {
+        assert!(
+            x["status"] == "ok" || x["status"].contains("SIGINT"),
+            "{}",
+            x["status"]
+        );
+    }
+    let md = std::fs::read_to_string(out.join("montecarlo.md")).unwrap();
+    assert!(md.contains("Incomplete"), "{md}");
+    assert!(!out.join("rotational/montecarlo_cost.png").exists());
+}
+
+#[test]
+fn a_draw_of_the_realistic_config_repeats_with_its_encoder_noise() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/realistic-experiment.toml");
+    let text = std::fs::read_to_string(path)
+        .unwrap()
+        .replace("keep_logs = false", "keep_logs = true");
+    let cfg = write(dir.path(), &text);
+    let out = dir.path().join("out");
+    let args = ["--runs", "2", "--duration", "0.5", "--scenario", "vertical"];
+    ok(&run(&cfg, &out, &args, None));
+    let r = rows(&out);
+    assert_eq!(r.len(), 2 * 7);
+    assert!(r.iter().all(|x| x["status"] == "ok"), "{r:?}");
+    for controller in ["SMC", "alphaGamma-tuned"] {
+        let kept = out.join("vertical").join(controller);
+        let (a, b) = (kept.join("draw-0"), kept.join("draw-1"));
+        let seed = |d: &Path| {
+            let c = std::fs::read_to_string(d.join("config.toml")).unwrap();
+            let start = c.find("[sensor]").unwrap();
+            c[start..]
+                .lines()
+                .find(|l| l.starts_with("seed"))
+                .unwrap()
+                .to_string()
+        };
+        assert_ne!(seed(&a), seed(&b), "the encoder noise is drawn anew");
+        let again = dir.path().join(format!("again-{controller}"));
+        ok(&stewart()
+            .args(["simulate", "--config"])
+            .arg(b.join("config.toml"))
+            .arg("--out")
+            .arg(&again)
+            .output()
+            .unwrap());
+        let (kept, rerun) = (
+            std::fs::read_to_string(b.join("trajectory.csv")).unwrap(),
+            std::fs::read_to_string(again.join("trajectory.csv")).unwrap(),
+        );
+        let first_diff = kept.lines().zip(rerun.lines()).position(|(x, y)| x != y);
+        assert!(
+            first_diff.is_none() && kept.len() == rerun.len(),
+            "{controller}: the kept log and the re-run's differ at line {first_diff:?}"
+        );
+    }
 }

@@ -73,7 +73,14 @@ pub fn plot_montecarlo(out: &Path, report: &MonteCarloReport) -> Result<Vec<Path
         std::fs::create_dir_all(&dir).map_err(|e| FigureError::io(&dir, e))?;
         let costs: Vec<(String, Vec<f64>)> = (0..report.run_names.len())
             .filter(|&i| report.run_names[i].0 == env.scenario)
-            .map(|i| (report.run_names[i].1.clone(), report.costs(i)))
+            .map(|i| {
+                let name = &report.run_names[i].1;
+                let label = match report.failures[i] {
+                    0 => name.clone(),
+                    n => format!("{name} ({n} failed)"),
+                };
+                (label, report.costs(i))
+            })
             .collect();
         let path = dir.join("montecarlo_cost.png");
         plot_costs(&env.scenario, report.runs, &costs, &path)?;
@@ -304,7 +311,11 @@ fn plot_envelope(env: &ScenarioEnvelopes, c: usize, path: &Path) -> Result<(), F
                 colour.stroke_width(2),
             ))
             .map_err(err)?
-            .label(e.controller.clone())
+            .label(if e.draws < draws {
+                format!("{} ({} draws)", e.controller, e.draws)
+            } else {
+                e.controller.clone()
+            })
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
             });

@@ -702,9 +702,9 @@ impl RunConfig {
         })
     }
 
-    /// The components of this (perturbed) config with the controller built on the rigid-body
-    /// model of `nominal`'s `[plant]` (and its disturbance schedule), so that perturbing the
-    /// plant never changes the controller's model (SPEC §10).
+    /// The components of this (perturbed) config with the controller and its state estimator
+    /// built on the model of `nominal`'s `[plant]` (rigid body, geometry, encoder offsets),
+    /// so that perturbing the plant never changes the controller's model (SPEC §10).
     pub fn components_with_nominal(
         &self,
         nominal: &RunConfig,
@@ -723,6 +723,14 @@ impl RunConfig {
             dt: self.simulation.dt,
         };
         parts.controller = controller.build(&ctx).map_err(|e| e.within("controller"))?;
+        // The estimator is the controller's too: the nominal geometry and encoder offsets.
+        let sensing = controller
+            .sensing(&ctx)
+            .map_err(|e| e.within("controller"))?;
+        parts.estimator_geometry = sensing
+            .geometry
+            .unwrap_or_else(|| model.model.geometry().clone());
+        parts.estimator_offsets = sensing.leg_offsets.unwrap_or(model.hardware.leg_offsets);
         Ok(parts)
     }
 
