@@ -67,6 +67,9 @@ pub struct TuneArgs {
     /// Override the duration of every run, s.
     #[arg(long)]
     duration: Option<f64>,
+    /// Override `[metrics] w_du` (the chattering weight of J) of every run.
+    #[arg(long)]
+    w_du: Option<f64>,
     /// Poll method: opportunistic (MATLAB's default) or complete.
     #[arg(long, value_enum, default_value_t = PollArg::Opportunistic)]
     polling: PollArg,
@@ -116,6 +119,9 @@ pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
     };
     if let Some(d) = args.duration {
         setup.set_duration(d).context("--duration")?;
+    }
+    if let Some(w) = args.w_du {
+        setup.set_w_du(w).context("--w-du")?;
     }
     let max_time = args
         .max_time

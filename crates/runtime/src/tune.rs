@@ -462,6 +462,25 @@ impl TuneSetup {
         Ok(())
     }
 
+    /// Overrides `[metrics] w_du` (the chattering weight of SPEC §10) of every run; ≥ 0.
+    pub fn set_w_du(&mut self, w_du: f64) -> Result<(), TuneError> {
+        if !(w_du.is_finite() && w_du >= 0.0) {
+            return Err(TuneError::InvalidOption {
+                option: "w_du",
+                reason: format!("must be finite and ≥ 0, got {w_du}"),
+            });
+        }
+        let metrics = self
+            .shared
+            .entry("metrics")
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let metrics = metrics
+            .as_table_mut()
+            .ok_or_else(|| ConfigError::new("metrics", "must be a table"))?;
+        metrics.insert("w_du".into(), toml::Value::Float(w_du));
+        Ok(())
+    }
+
     /// The nominal objective of tuning `system` from the config's own systems on the chosen
     /// scenarios (no ranges, no Monte Carlo).
     pub fn objective(
