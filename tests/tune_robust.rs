@@ -99,7 +99,7 @@ fn draw_cost(exp: &Experiment, scenario: &str, controller: &str, draw: u64) -> f
     acc.finish().cost
 }
 
-const ROBUST: [&str; 10] = [
+const ROBUST: [&str; 12] = [
     "--controller",
     "alphaGamma",
     "--scenario",
@@ -110,6 +110,8 @@ const ROBUST: [&str; 10] = [
     "mean",
     "--max-evaluations",
     "10",
+    "--w-du",
+    "0.002",
 ];
 
 #[test]
@@ -155,11 +157,16 @@ fn robust_tuning_is_the_mean_over_the_draws_never_rises_and_ignores_the_thread_c
     assert_eq!(a["duration_s"], 0.5);
     assert_eq!(a["max_evaluations"], 10);
     assert_eq!(a["metrics"]["w_e"], 1.0);
-    assert_eq!(a["metrics"]["w_du"], 0.001);
+    // --w-du overrides the file's 0.001.
+    assert_eq!(a["metrics"]["w_du"], 0.002);
     assert!(a["config"].as_str().unwrap().ends_with("robust.toml"));
 
-    // The start cost, by hand: Σ over scenarios of the mean of J over draws 0..4.
-    let exp = Experiment::load(&config).unwrap();
+    // The start cost, by hand: Σ over scenarios of the mean of J over draws 0..4, with the
+    // chattering weight of --w-du.
+    let text = std::fs::read_to_string(&config)
+        .unwrap()
+        .replace("w_du = 0.001", "w_du = 0.002");
+    let exp = Experiment::from_toml_str(&text, dir.path()).unwrap();
     let mut by_hand = 0.0;
     for scenario in ["rotational", "vertical"] {
         let js: Vec<f64> = (0..4)
@@ -228,7 +235,7 @@ fn bad_robust_input_is_a_clear_error() {
     let config = experiment(dir.path());
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let paper = root.join("configs/paper-experiment.toml");
-    let cases: [(&Path, &[&str], &str); 6] = [
+    let cases: [(&Path, &[&str], &str); 7] = [
         (&config, &["--montecarlo", "0"], "must be in 1..=6"),
         (
             &config,
@@ -247,6 +254,7 @@ fn bad_robust_input_is_a_clear_error() {
             "known: SMC, alphaGamma",
         ),
         (&config, &["--failure-cost=-1"], "failure_cost"),
+        (&config, &["--w-du=-1"], "w_du"),
     ];
     for (file, args, needle) in cases {
         let o = tune(file, args, &dir.path().join("out"), "2");
