@@ -63,7 +63,7 @@ use crate::controller::{FuzzySchedulerConfig, PrebuiltSystems, SlidingModeConfig
 use crate::experiment::Experiment;
 use crate::montecarlo::MonteCarloSpec;
 use crate::signals;
-use crate::{ConfigError, RuntimeError};
+use crate::ConfigError;
 use objective::{EvalRun, cell_consequents, validate_candidate};
 
 /// Default evaluation budget of `stewart tune`: enough for the 25-variable searches (≈ 400
@@ -139,18 +139,6 @@ impl TuneError {
         Self::File {
             path: path.to_path_buf(),
             message: message.to_string(),
-        }
-    }
-}
-
-impl From<RuntimeError> for TuneError {
-    fn from(e: RuntimeError) -> Self {
-        match e {
-            RuntimeError::Config(c) => Self::Config(c),
-            other => Self::Run {
-                scenario: "all".into(),
-                reason: other.to_string(),
-            },
         }
     }
 }

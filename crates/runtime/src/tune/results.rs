@@ -24,7 +24,8 @@ pub fn format_tables(outcome: &TuneOutcome) -> String {
         };
         let left = format_system(tuned);
         let right = format_system(start);
-        let width = left.lines().map(|l| l.chars().count()).max().unwrap_or(0) + 4;
+        // At least two spaces between the tables, 32 columns as for the paper's.
+        let width = left.lines().map(|l| l.chars().count()).max().unwrap_or(0) + 2;
         let width = width.max(32);
         let heading = format!("{symbol} (tuned)");
         let start_name = outcome.options.start.name();
