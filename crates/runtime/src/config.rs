@@ -215,13 +215,21 @@ pub struct MetricsConfig {
     pub scales: MetricScales,
     /// Metrics "after settling" start at this time, s.
     pub settle_time: f64,
+    /// Weight of the chattering term of J (SPEC §10), ≥ 0; left out of the canonical form at 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub w_du: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// The keys of `[metrics]`.
-const METRICS_KEYS: [&str; 6] = [
+const METRICS_KEYS: [&str; 7] = [
     "w_e",
     "w_edot",
     "w_u",
+    "w_du",
     "e_scale",
     "edot_scale",
     "settle_time",
@@ -233,6 +241,7 @@ impl Default for MetricsConfig {
             weights: CostWeights::default(),
             scales: MetricScales::default(),
             settle_time: 1.0,
+            w_du: 0.0,
         }
     }
 }
@@ -257,6 +266,12 @@ impl MetricsConfig {
                 }
                 "e_scale" | "edot_scale" => {
                     scales.insert(key, value);
+                }
+                "w_du" => {
+                    out.w_du = value
+                        .as_float()
+                        .or_else(|| value.as_integer().map(|i| i as f64))
+                        .ok_or_else(|| ConfigError::new("w_du", "must be a number"))?;
                 }
                 "settle_time" => {
                     out.settle_time = value
@@ -298,7 +313,12 @@ impl MetricsConfig {
 
     fn validate(&self) -> Result<(), ConfigError> {
         let w = &self.weights;
-        for (key, v) in [("w_e", w.w_e), ("w_edot", w.w_edot), ("w_u", w.w_u)] {
+        for (key, v) in [
+            ("w_e", w.w_e),
+            ("w_edot", w.w_edot),
+            ("w_u", w.w_u),
+            ("w_du", self.w_du),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(ConfigError::new(
                     format!("metrics.{key}"),
@@ -626,6 +646,7 @@ impl RunConfig {
             self.metrics.scales(force_limit),
             self.metrics.weights(),
         )
+        .and_then(|acc| acc.with_w_du(self.metrics.w_du))
         .map_err(|e| crate::RuntimeError::Other(format!("metrics: {e}")))
     }
 
@@ -680,6 +701,38 @@ impl RunConfig {
             estimator_geometry,
             estimator_offsets,
         })
+    }
+
+    /// The components of this (perturbed) config with the controller and its state estimator
+    /// built on the model of `nominal`'s `[plant]` (rigid body, geometry, encoder offsets),
+    /// so that perturbing the plant never changes the controller's model (SPEC §10).
+    pub fn components_with_nominal(
+        &self,
+        nominal: &RunConfig,
+        controller: &dyn ControllerConfig,
+    ) -> Result<Components, ConfigError> {
+        let mut parts = self.components_with(controller)?;
+        let schedule = stewart_dynamics::DisturbanceSchedule::new(nominal.disturbance.clone())
+            .map_err(|e| ConfigError::new("disturbance", e.to_string()))?;
+        let model = nominal
+            .plant
+            .build(schedule)
+            .map_err(|e| e.within("plant"))?;
+        let ctx = BuildContext {
+            base_dir: &self.base_dir,
+            plant: &model.model,
+            dt: self.simulation.dt,
+        };
+        parts.controller = controller.build(&ctx).map_err(|e| e.within("controller"))?;
+        // The estimator is the controller's too: the nominal geometry and encoder offsets.
+        let sensing = controller
+            .sensing(&ctx)
+            .map_err(|e| e.within("controller"))?;
+        parts.estimator_geometry = sensing
+            .geometry
+            .unwrap_or_else(|| model.model.geometry().clone());
+        parts.estimator_offsets = sensing.leg_offsets.unwrap_or(model.hardware.leg_offsets);
+        Ok(parts)
     }
 
     /// Checks everything that can be checked without running: builds each component once.
