@@ -57,13 +57,13 @@ use stewart_tuning::{
 pub use objective::{ABORT_CHECK_EVERY, ClosedLoopObjective, Halt, run_cost, run_cost_with};
 pub use results::{TuneFiles, format_tables, write_results};
 
+use crate::ConfigError;
 use crate::component::{from_table, parse_toml};
 use crate::config::RunConfig;
 use crate::controller::{FuzzySchedulerConfig, PrebuiltSystems, SlidingModeConfig};
 use crate::experiment::Experiment;
 use crate::montecarlo::MonteCarloSpec;
 use crate::signals;
-use crate::ConfigError;
 use objective::{EvalRun, cell_consequents, validate_candidate};
 
 /// Default evaluation budget of `stewart tune`: enough for the 25-variable searches (≈ 400
