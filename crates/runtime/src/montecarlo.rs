@@ -18,4 +18,4 @@ pub use runner::{
     MonteCarloReport, SUMMARY_METRICS, ScenarioEnvelopes, run_montecarlo,
 };
 pub use spec::{Distribution, MAX_CHOICES, MAX_RUNS, MAX_VARY, MonteCarloSpec, Vary};
-pub use summary::{Paired, Statistics, paired, statistics};
+pub use summary::{Paired, Statistics, compact_table, paired, statistics};

@@ -197,6 +197,68 @@ pub(crate) fn markdown(report: &super::MonteCarloReport) -> String {
     out
 }
 
+/// A compact plain-text table for the terminal: per scenario × controller, runs, failures
+/// and the mean, std and p95 of J, and the mean RMS e per channel group and chatter.
+pub fn compact_table(report: &super::MonteCarloReport) -> String {
+    let header = [
+        "scenario",
+        "controller",
+        "runs",
+        "failed",
+        "J mean",
+        "J std",
+        "J p95",
+        "RMS e xyz [mm]",
+        "RMS e φθψ [mrad]",
+        "chatter [N/s]",
+    ];
+    let mut rows: Vec<Vec<String>> = vec![header.iter().map(|h| h.to_string()).collect()];
+    for (i, (scenario, controller)) in report.run_names.iter().enumerate() {
+        let stat = |j: usize, f: f64| {
+            let v: Vec<f64> = report.values[i]
+                .iter()
+                .map(|v| v[j] * f)
+                .filter(|x| x.is_finite())
+                .collect();
+            statistics(&v)
+        };
+        let (j, t, r, c) = (stat(0, 1.0), stat(1, 1e3), stat(2, 1e3), stat(4, 1.0));
+        rows.push(vec![
+            scenario.clone(),
+            controller.clone(),
+            report.done[i].to_string(),
+            report.failures[i].to_string(),
+            cell(j.mean),
+            cell(j.std),
+            cell(j.p95),
+            cell(t.mean),
+            cell(r.mean),
+            cell(c.mean),
+        ]);
+    }
+    let widths: Vec<usize> = (0..header.len())
+        .map(|k| rows.iter().map(|r| r[k].chars().count()).max().unwrap_or(0))
+        .collect();
+    let mut out = String::new();
+    for row in &rows {
+        let cells: Vec<String> = row
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                let fill = " ".repeat(widths[k] - c.chars().count());
+                if k < 2 {
+                    format!("{c}{fill}")
+                } else {
+                    format!("{fill}{c}")
+                }
+            })
+            .collect();
+        out.push_str(cells.join("  ").trim_end());
+        out.push('\n');
+    }
+    out
+}
+
 fn summary_rows(report: &super::MonteCarloReport, i: usize, out: &mut String) {
     use std::fmt::Write as _;
     for (name, j, factor) in SUMMARY_ROWS {
