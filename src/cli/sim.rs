@@ -302,10 +302,7 @@ fn run_montecarlo_cmd(
         return Ok(interrupted_exit());
     }
     let written = crate::figures::montecarlo::plot_montecarlo(out, &report).context("figures")?;
-    outln!(
-        "{}",
-        std::fs::read_to_string(&report.markdown).unwrap_or_default()
-    )?;
+    outln!("{}", stewart_runtime::montecarlo::compact_table(&report))?;
     outln!(
         "wrote {ran} draws ({failed} failed), {} figures, {} and {}",
         written.len(),
