@@ -547,3 +547,59 @@ fn a_draw_of_the_realistic_config_repeats_with_its_encoder_noise() {
         );
     }
 }
+
+#[test]
+fn w_du_adds_its_term_to_j_and_reports_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let plain = write(dir.path(), &experiment(VARY));
+    let weighted_text =
+        experiment(VARY).replace("[reference]", "[metrics]\nw_du = 0.5\n\n[reference]");
+    let weighted = dir.path().join("weighted.toml");
+    std::fs::write(&weighted, weighted_text).unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    ok(&run(&plain, &a, &["--runs", "2"], None));
+    ok(&run(&weighted, &b, &["--runs", "2"], None));
+    for (x, y) in rows(&a).iter().zip(&rows(&b)) {
+        assert_eq!(f(x, "cost_du"), 0.0);
+        assert_eq!(x["du_squared"], y["du_squared"], "the same runs");
+        let du = f(y, "du_squared");
+        assert!(du > 0.0);
+        assert!((f(y, "cost_du") - 0.5 * du).abs() <= 1e-12 * du);
+        let j = f(x, "cost") + 0.5 * du;
+        assert!(
+            (f(y, "cost") - j).abs() <= 1e-12 * j,
+            "{} vs {j}",
+            f(y, "cost")
+        );
+    }
+    let md = std::fs::read_to_string(b.join("montecarlo.md")).unwrap();
+    assert!(md.contains("J_du (w_du term)"), "{md}");
+    // `simulate` reports the term as columns of metrics.csv too.
+    let run_cfg =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/paper.toml"))
+            .unwrap()
+            .replace(
+                "\"fis/",
+                &format!("\"{}/configs/fis/", env!("CARGO_MANIFEST_DIR")),
+            )
+            .replace("[reference]", "[metrics]\nw_du = 0.5\n\n[reference]");
+    let path = dir.path().join("run.toml");
+    std::fs::write(&path, run_cfg).unwrap();
+    let out = dir.path().join("sim");
+    ok(&stewart()
+        .args(["simulate", "--duration", "0.3", "--config"])
+        .arg(&path)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap());
+    let header = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    assert!(
+        header
+            .lines()
+            .next()
+            .unwrap()
+            .ends_with("cost,du_squared,cost_du"),
+        "{header}"
+    );
+}
