@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use stewart_runtime::montecarlo::{MonteCarloReport, ScenarioEnvelopes};
 use stewart_runtime::trajectory::CHANNELS;
 
@@ -71,15 +72,14 @@ pub fn plot_montecarlo(out: &Path, report: &MonteCarloReport) -> Result<Vec<Path
     for env in &report.envelopes {
         let dir = out.join(&env.scenario);
         std::fs::create_dir_all(&dir).map_err(|e| FigureError::io(&dir, e))?;
-        let costs: Vec<(String, Vec<f64>)> = (0..report.run_names.len())
+        let costs: Vec<(String, Vec<f64>, u64)> = (0..report.run_names.len())
             .filter(|&i| report.run_names[i].0 == env.scenario)
             .map(|i| {
-                let name = &report.run_names[i].1;
-                let label = match report.failures[i] {
-                    0 => name.clone(),
-                    n => format!("{name} ({n} failed)"),
-                };
-                (label, report.costs(i))
+                (
+                    report.run_names[i].1.clone(),
+                    report.costs(i),
+                    report.failures[i],
+                )
             })
             .collect();
         let path = dir.join("montecarlo_cost.png");
@@ -95,7 +95,7 @@ pub fn plot_montecarlo(out: &Path, report: &MonteCarloReport) -> Result<Vec<Path
 }
 
 /// The y axis of the box plot: (lo, hi, log scale?) over every value.
-fn cost_axis(costs: &[(String, Vec<f64>)]) -> (f64, f64, bool) {
+fn cost_axis(costs: &[(String, Vec<f64>, u64)]) -> (f64, f64, bool) {
     let all = costs.iter().flat_map(|c| c.1.iter().copied());
     let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
         (a.min(v), b.max(v))
@@ -117,7 +117,7 @@ fn cost_axis(costs: &[(String, Vec<f64>)]) -> (f64, f64, bool) {
 fn plot_costs(
     scenario: &str,
     runs: u64,
-    costs: &[(String, Vec<f64>)],
+    costs: &[(String, Vec<f64>, u64)],
     path: &Path,
 ) -> Result<(), FigureError> {
     use_bundled_font(path)?;
@@ -171,9 +171,20 @@ fn plot_costs(
         .bold_line_style(MESH_BOLD)
         .draw()
         .map_err(err)?;
-    for (i, (_, values)) in costs.iter().enumerate() {
-        let Some(b) = box_stats(values) else { continue };
+    let note =
+        TextStyle::from((FONT, text.tick).into_font()).pos(Pos::new(HPos::Center, VPos::Top));
+    for (i, (_, values, failed)) in costs.iter().enumerate() {
         let x = i as f64;
+        if *failed > 0 {
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("{failed} failed"),
+                    (x, y.end),
+                    note.clone(),
+                )))
+                .map_err(err)?;
+        }
+        let Some(b) = box_stats(values) else { continue };
         let colour = series_colour(i);
         let w = 0.3;
         let fill = colour.mix(0.35).filled();
@@ -355,7 +366,7 @@ mod tests {
             ("b".to_string(), vec![300.0]),
         ];
         assert!(cost_axis(&costs).2);
-        let narrow = vec![("a".to_string(), vec![1.0, 1.5])];
+        let narrow = vec![("a".to_string(), vec![1.0, 1.5], 0)];
         assert!(!cost_axis(&narrow).2);
     }
 }
