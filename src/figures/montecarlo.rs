@@ -362,8 +362,8 @@ mod tests {
     #[test]
     fn wide_cost_ranges_use_a_log_axis() {
         let costs = vec![
-            ("a".to_string(), vec![1.0, 2.0]),
-            ("b".to_string(), vec![300.0]),
+            ("a".to_string(), vec![1.0, 2.0], 0),
+            ("b".to_string(), vec![300.0], 1),
         ];
         assert!(cost_axis(&costs).2);
         let narrow = vec![("a".to_string(), vec![1.0, 1.5], 0)];
