@@ -96,6 +96,8 @@ pub struct Paired {
     pub a_better: f64,
     /// Mean of J_A − J_B.
     pub mean_diff: f64,
+    /// Median of J_A − J_B (robust to the few draws in which one controller runs away).
+    pub median_diff: f64,
     /// 95 % confidence interval of the mean difference (t interval), low end.
     pub ci_low: f64,
     /// High end of the interval.
@@ -126,6 +128,7 @@ pub fn paired(a: &[f64], b: &[f64]) -> Paired {
             d.iter().filter(|p| p.1).count() as f64 / n as f64
         },
         mean_diff: s.mean,
+        median_diff: s.p50,
         ci_low: s.mean - half,
         ci_high: s.mean + half,
     }
@@ -295,11 +298,12 @@ fn paired_table(report: &super::MonteCarloReport, runs: &[usize], out: &mut Stri
     let _ = writeln!(
         out,
         "\nPaired comparison of J (the same draws): the share of draws in which A's J is below \
-         B's, and the mean of J_A − J_B with its 95 % t interval.\n"
+         B's, the median of J_A − J_B, and its mean with the 95 % t interval (the mean is \
+         dominated by draws in which a controller runs away; the share and the median are not).\n"
     );
     let _ = writeln!(
         out,
-        "| A | B | draws | A better [%] | mean J_A − J_B | 95 % interval |\n|:--|:--|--:|--:|--:|:--|"
+        "| A | B | draws | A better [%] | median J_A − J_B | mean J_A − J_B | 95 % interval |\n|:--|:--|--:|--:|--:|--:|:--|"
     );
     let cost = |i: usize| -> Vec<f64> { report.values[i].iter().map(|v| v[0]).collect() };
     for (k, &a) in runs.iter().enumerate() {
@@ -307,7 +311,7 @@ fn paired_table(report: &super::MonteCarloReport, runs: &[usize], out: &mut Stri
             let p = paired(&cost(a), &cost(b));
             let _ = writeln!(
                 out,
-                "| {} | {} | {} | {} | {} | [{}, {}] |",
+                "| {} | {} | {} | {} | {} | {} | [{}, {}] |",
                 report.run_names[a].1,
                 report.run_names[b].1,
                 p.n,
@@ -316,6 +320,7 @@ fn paired_table(report: &super::MonteCarloReport, runs: &[usize], out: &mut Stri
                 } else {
                     format!("{:.1}", p.a_better * 100.0)
                 },
+                cell(p.median_diff),
                 cell(p.mean_diff),
                 cell(p.ci_low),
                 cell(p.ci_high)
@@ -376,6 +381,7 @@ mod tests {
         assert_eq!(p.n, 3);
         assert!((p.a_better - 2.0 / 3.0).abs() < 1e-15);
         assert!((p.mean_diff - (-1.0 / 3.0)).abs() < 1e-15);
+        assert_eq!(p.median_diff, -1.0);
         assert!(p.ci_low < p.mean_diff && p.mean_diff < p.ci_high);
     }
 }
