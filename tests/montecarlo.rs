@@ -350,6 +350,11 @@ fn bad_input_names_its_key_path() {
             &["montecarlo.vary[0].low", "above high"],
         ),
         (
+            vary("key = \"plant.mass\"\ndistribution = \"uniform\"\nlow = -1e308\nhigh = 1e308"),
+            &[],
+            &["montecarlo.vary[0].high", "too wide"],
+        ),
+        (
             vary("key = \"plant.mass\"\ndistribution = \"normal\"\nmean = 1.0\nstd = -0.1"),
             &[],
             &["montecarlo.vary[0].std", ">= 0"],

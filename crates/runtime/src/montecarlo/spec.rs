@@ -220,6 +220,12 @@ impl Distribution {
                         format!("low = {low} is above high = {high}"),
                     ));
                 }
+                if !(high - low).is_finite() {
+                    return Err(ConfigError::new(
+                        format!("{path}.high"),
+                        format!("the range [{low}, {high}] is too wide for a double"),
+                    ));
+                }
                 Ok(Distribution::Uniform { low, high })
             }
             "normal" => {
@@ -326,13 +332,20 @@ impl Vary {
     fn apply(&self, table: &mut toml::Table, x: f64, i: usize) -> Result<usize, ConfigError> {
         let relative = self.relative;
         let mut set = |v: &mut toml::Value, at: &str| -> Result<(), String> {
+            let finite = |y: f64| {
+                if y.is_finite() {
+                    Ok(y)
+                } else {
+                    Err(format!("`{at}`: the draw gives a non-finite value ({y})"))
+                }
+            };
             match v {
                 toml::Value::Float(f) if relative && *f == 0.0 => Err(format!(
                     "`{at}` is 0 in the run config, so a relative factor cannot change it; \
                      use absolute values (relative = false)"
                 )),
                 toml::Value::Float(f) => {
-                    *f = if relative { *f * x } else { x };
+                    *f = finite(if relative { *f * x } else { x })?;
                     Ok(())
                 }
                 toml::Value::Integer(n) if !relative && x.fract() == 0.0 && x.abs() < 9e15 => {
