@@ -16,6 +16,9 @@ use crate::figures::style::{
     use_bundled_font,
 };
 
+/// A point of a chart, (x, y) in data coordinates.
+type Point = (f64, f64);
+
 /// Size of the Monte Carlo figures, px.
 const SIZE: (u32, u32) = (1400, 720);
 /// A cost axis spanning more than this ratio is drawn on a log scale.
@@ -186,38 +189,9 @@ fn plot_costs(
         }
         let Some(b) = box_stats(values) else { continue };
         let colour = series_colour(i);
-        let w = 0.3;
-        let fill = colour.mix(0.35).filled();
-        let line = colour.stroke_width(2);
-        let elements: Vec<PathElement<(f64, f64)>> = vec![
-            PathElement::new(vec![(x, map(b.low)), (x, map(b.q1))], line),
-            PathElement::new(vec![(x, map(b.q3)), (x, map(b.high))], line),
-            PathElement::new(
-                vec![(x - w / 2.0, map(b.low)), (x + w / 2.0, map(b.low))],
-                line,
-            ),
-            PathElement::new(
-                vec![(x - w / 2.0, map(b.high)), (x + w / 2.0, map(b.high))],
-                line,
-            ),
-            PathElement::new(
-                vec![(x - w, map(b.median)), (x + w, map(b.median))],
-                BLACK.stroke_width(3),
-            ),
-        ];
-        chart
-            .draw_series(std::iter::once(Rectangle::new(
-                [(x - w, map(b.q1)), (x + w, map(b.q3))],
-                fill,
-            )))
-            .map_err(err)?;
-        chart
-            .draw_series(std::iter::once(Rectangle::new(
-                [(x - w, map(b.q1)), (x + w, map(b.q3))],
-                line,
-            )))
-            .map_err(err)?;
-        chart.draw_series(elements).map_err(err)?;
+        let (boxes, lines) = box_elements(x, &b, colour, &map);
+        chart.draw_series(boxes).map_err(err)?;
+        chart.draw_series(lines).map_err(err)?;
         chart
             .draw_series(
                 b.outliers
@@ -227,6 +201,35 @@ fn plot_costs(
             .map_err(err)?;
     }
     root.present().map_err(err)
+}
+
+/// The box (filled, then outlined) and the whiskers and median of one box plot at `x`, its
+/// values mapped to the axis by `map`.
+fn box_elements(
+    x: f64,
+    b: &BoxStats,
+    colour: RGBColor,
+    map: &dyn Fn(f64) -> f64,
+) -> (Vec<Rectangle<Point>>, Vec<PathElement<Point>>) {
+    let w = 0.3;
+    let line = colour.stroke_width(2);
+    let corners = [(x - w, map(b.q1)), (x + w, map(b.q3))];
+    let boxes = vec![
+        Rectangle::new(corners, colour.mix(0.35).filled()),
+        Rectangle::new(corners, line),
+    ];
+    let segment = |a: (f64, f64), c: (f64, f64)| PathElement::new(vec![a, c], line);
+    let lines = vec![
+        segment((x, map(b.low)), (x, map(b.q1))),
+        segment((x, map(b.q3)), (x, map(b.high))),
+        segment((x - w / 2.0, map(b.low)), (x + w / 2.0, map(b.low))),
+        segment((x - w / 2.0, map(b.high)), (x + w / 2.0, map(b.high))),
+        PathElement::new(
+            vec![(x - w, map(b.median)), (x + w, map(b.median))],
+            BLACK.stroke_width(3),
+        ),
+    ];
+    (boxes, lines)
 }
 
 /// A cost tick label: three significant digits.
