@@ -275,7 +275,7 @@ fn run_montecarlo_cmd(
     select: &Selection,
     out: &Path,
 ) -> anyhow::Result<ExitCode> {
-    use stewart_runtime::montecarlo::run_montecarlo;
+    use stewart_runtime::execute::montecarlo::{compact_table, run_montecarlo};
     exp.retain_scenarios(&select.scenarios)?;
     if let Some(d) = select.duration {
         exp.set_duration(d).context("--duration")?;
@@ -302,7 +302,7 @@ fn run_montecarlo_cmd(
         return Ok(interrupted_exit());
     }
     let written = crate::figures::montecarlo::plot_montecarlo(out, &report).context("figures")?;
-    outln!("{}", stewart_runtime::montecarlo::compact_table(&report))?;
+    outln!("{}", compact_table(&report))?;
     outln!(
         "wrote {ran} draws ({failed} failed), {} figures, {} and {}",
         written.len(),

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use stewart_runtime::montecarlo::{MonteCarloReport, ScenarioEnvelopes};
+use stewart_runtime::execute::montecarlo::{MonteCarloReport, ScenarioEnvelopes};
 use stewart_runtime::trajectory::CHANNELS;
 
 use crate::figures::FigureError;

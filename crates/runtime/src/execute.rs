@@ -6,6 +6,8 @@
 //! and the step, and its metrics are marked incomplete; an experiment starts no further runs
 //! (they are reported as not started) and writes the metrics tables of what ran.
 
+pub mod montecarlo;
+
 use crate::RuntimeError;
 use crate::config::RunConfig;
 use crate::experiment::{Experiment, RunSpec, write_run_config};

@@ -1,6 +1,6 @@
 //! Monte Carlo over the runs of an experiment (SPEC §10): the `[montecarlo]` table, its seeded
-//! draws, how a draw perturbs a run table, and the runner that writes `montecarlo.csv` and
-//! `montecarlo.md`.
+//! draws, how a draw perturbs a run table, and the statistics of the draws. The runner that
+//! writes `montecarlo.csv` and `montecarlo.md` is `execute::montecarlo`.
 //!
 //! Draw i is a function of (seed, i, the vary list) only: its values come from a ChaCha8
 //! stream of its own (seeded with `seed`, stream 2i), so every scenario × controller meets the
@@ -9,13 +9,8 @@
 //! noise.
 
 mod key_path;
-mod runner;
 mod spec;
 mod summary;
 
-pub use runner::{
-    ControllerEnvelope, DrawRecord, ENVELOPE_MAX_DRAWS, ENVELOPE_POINTS, MONTECARLO_OUTPUTS,
-    MonteCarloReport, SUMMARY_METRICS, ScenarioEnvelopes, run_montecarlo,
-};
 pub use spec::{Distribution, MAX_CHOICES, MAX_RUNS, MAX_VARY, MonteCarloSpec, Vary};
-pub use summary::{Paired, Statistics, compact_table, paired, statistics};
+pub use summary::{Paired, Statistics, paired, quantile, statistics};

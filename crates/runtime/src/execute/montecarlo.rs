@@ -1,4 +1,5 @@
-//! Running every scenario × controller × draw of an experiment's `[montecarlo]`.
+//! Running every scenario × controller × draw of an experiment's `[montecarlo]` (SPEC §10):
+//! `montecarlo.csv`, `montecarlo.md` and the results the figures are drawn from.
 //!
 //! Draws run in parallel (rayon) in chunks of [`CHUNK`] in the fixed order scenario,
 //! controller, draw; each chunk's results are written in that order before the next chunk
@@ -8,11 +9,14 @@
 //! controller, e at [`ENVELOPE_POINTS`] steps of at most [`ENVELOPE_MAX_DRAWS`] draws
 //! (as f32: 200 × 400 × 6 × 4 B ≈ 1.9 MB).
 
-use super::spec::MonteCarloSpec;
-use super::summary::quantile;
+mod report;
+
+pub use report::compact_table;
+
 use crate::config::RunConfig;
 use crate::experiment::{Experiment, RunSpec, write_config_table};
 use crate::metrics::{MetricsTable, RunMetrics};
+use crate::montecarlo::{MonteCarloSpec, quantile};
 use crate::run_dir::{LogWriter, RunDir};
 use crate::signals;
 use crate::sim::{Run, run_loop};
@@ -396,7 +400,7 @@ pub fn run_montecarlo(
     let interrupted = interrupted.or(signals::received());
     drop(csv);
     let report = state.finish(exp, spec, out, interrupted);
-    let md = super::summary::markdown(&report);
+    let md = report::markdown(&report);
     std::fs::write(&report.markdown, md).map_err(|e| RuntimeError::io(&report.markdown, e))?;
     if let Some(sig) = interrupted {
         let ran: u64 = report.done.iter().sum();
