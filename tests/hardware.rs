@@ -272,6 +272,18 @@ fn the_law_uses_the_estimate_and_the_nominal_model_while_the_errors_are_true() {
         bias > 1e-4,
         "the unknown offsets must bias the estimate ({bias})"
     );
+    // The estimator uses the controller's geometry: a base 1 mm larger than the plant's
+    // gives another pose for the same readings.
+    let wider = format!("{text}\n[controller.nominal]\nbase_radius = 0.201\n");
+    let (_, skewed) = run_rows(&load(&wider).unwrap());
+    assert_eq!(skewed[0].lmeas, rows[0].lmeas, "the same readings");
+    let shift = (0..6)
+        .map(|i| (skewed[0].qhat[i] - rows[0].qhat[i]).abs())
+        .fold(0.0f64, f64::max);
+    assert!(
+        shift > 1e-4,
+        "the nominal geometry must move the estimate ({shift})"
+    );
     // The law uses the nominal model: a different nominal mass changes the command.
     let heavier = format!("{text}\n[controller.nominal]\nmass = 1.5\n");
     let (_, other) = run_rows(&load(&heavier).unwrap());
@@ -326,6 +338,24 @@ fn bad_hardware_keys_are_typed_errors_with_their_key_path() {
             "[plant.actuator]\ntype = \"second_order\"\n",
             "plant.actuator.type",
             "first_order",
+        ),
+        (
+            "",
+            "[plant.actuator]\ntype = \"ideal\"\ntime_constant = 0.005\n",
+            "plant.actuator.time_constant",
+            "first_order",
+        ),
+        (
+            "",
+            "[plant.actuator]\ntype = \"first_order\"\n",
+            "plant.actuator.time_constant",
+            "missing",
+        ),
+        (
+            "",
+            "[plant.actuator]\ntype = \"ideal\"\ntau = 1.0\n",
+            "plant.actuator.tau",
+            "unknown field",
         ),
         (
             "",
@@ -526,4 +556,47 @@ fn a_lockstep_deploy_of_a_hardware_like_config_writes_the_bytes_of_simulate() {
     assert_eq!(a.len(), b.len(), "log sizes differ");
     assert!(a == b, "the lockstep log differs from simulate's");
     assert_eq!(a.iter().filter(|&&c| c == b'\n').count(), 501);
+}
+
+#[test]
+fn the_bundled_hardware_configs_run() {
+    let dir = scratch("bundled");
+    let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
+    let limit = Duration::from_secs(120);
+    // The tuned αΓ keeps the platform through the whole run.
+    let tuned = configs.join("hardware-tuned.toml");
+    let out = dir.join("tuned");
+    let (ok, msg) = stewart(
+        &[
+            "simulate",
+            "--config",
+            tuned.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        limit,
+    );
+    assert!(ok, "{msg}");
+    let log = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let header = log.lines().next().unwrap();
+    for group in ["force_1", "qhat_x", "qdhat_psi", "lmeas_6"] {
+        assert!(header.split(',').any(|c| c == group), "{group}");
+    }
+    assert_eq!(log.lines().count(), 10_001);
+    // The paper's αΓ runs until the disturbance drives the platform off (see the README).
+    let paper = configs.join("hardware.toml");
+    let out = dir.join("paper");
+    let (ok, msg) = stewart(
+        &[
+            "simulate",
+            "--config",
+            paper.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--duration",
+            "2.0",
+        ],
+        limit,
+    );
+    assert!(ok, "{msg}");
 }
