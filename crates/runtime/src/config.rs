@@ -721,6 +721,7 @@ impl RunConfig {
         let ctx = BuildContext {
             base_dir: &self.base_dir,
             plant: &model.model,
+            leg_offsets: model.hardware.leg_offsets,
             dt: self.simulation.dt,
         };
         parts.controller = controller.build(&ctx).map_err(|e| e.within("controller"))?;
@@ -730,8 +731,8 @@ impl RunConfig {
             .map_err(|e| e.within("controller"))?;
         parts.estimator_geometry = sensing
             .geometry
-            .unwrap_or_else(|| model.model.geometry().clone());
-        parts.estimator_offsets = sensing.leg_offsets.unwrap_or(model.hardware.leg_offsets);
+            .unwrap_or_else(|| ctx.plant.geometry().clone());
+        parts.estimator_offsets = sensing.leg_offsets.unwrap_or(ctx.leg_offsets);
         Ok(parts)
     }
 
