@@ -731,7 +731,7 @@ impl RunConfig {
             .map_err(|e| e.within("controller"))?;
         parts.estimator_geometry = sensing
             .geometry
-            .unwrap_or_else(|| ctx.plant.geometry().clone());
+            .unwrap_or_else(|| model.model.geometry().clone());
         parts.estimator_offsets = sensing.leg_offsets.unwrap_or(ctx.leg_offsets);
         Ok(parts)
     }
