@@ -510,15 +510,17 @@ fn sigint_keeps_the_draws_that_ran_and_marks_the_folder_partial() {
 fn a_draw_of_the_realistic_config_repeats_with_its_encoder_noise() {
     let dir = tempfile::tempdir().unwrap();
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/realistic-experiment.toml");
+    let fis = format!("\"{}/configs/fis/", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(path)
         .unwrap()
-        .replace("keep_logs = false", "keep_logs = true");
+        .replace("keep_logs = false", "keep_logs = true")
+        .replace("\"fis/", &fis);
     let cfg = write(dir.path(), &text);
     let out = dir.path().join("out");
     let args = ["--runs", "2", "--duration", "0.5", "--scenario", "vertical"];
     ok(&run(&cfg, &out, &args, None));
     let r = rows(&out);
-    assert_eq!(r.len(), 2 * 7);
+    assert_eq!(r.len(), 2 * 8);
     assert!(r.iter().all(|x| x["status"] == "ok"), "{r:?}");
     for controller in ["SMC", "alphaGamma-tuned"] {
         let kept = out.join("vertical").join(controller);
