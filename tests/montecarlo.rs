@@ -350,6 +350,11 @@ fn bad_input_names_its_key_path() {
             &["montecarlo.vary[0].low", "above high"],
         ),
         (
+            vary("key = \"plant.mass\"\ndistribution = \"uniform\"\nlow = -1e308\nhigh = 1e308"),
+            &[],
+            &["montecarlo.vary[0].high", "too wide"],
+        ),
+        (
             vary("key = \"plant.mass\"\ndistribution = \"normal\"\nmean = 1.0\nstd = -0.1"),
             &[],
             &["montecarlo.vary[0].std", ">= 0"],
@@ -505,15 +510,17 @@ fn sigint_keeps_the_draws_that_ran_and_marks_the_folder_partial() {
 fn a_draw_of_the_realistic_config_repeats_with_its_encoder_noise() {
     let dir = tempfile::tempdir().unwrap();
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/realistic-experiment.toml");
+    let fis = format!("\"{}/configs/fis/", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(path)
         .unwrap()
-        .replace("keep_logs = false", "keep_logs = true");
+        .replace("keep_logs = false", "keep_logs = true")
+        .replace("\"fis/", &fis);
     let cfg = write(dir.path(), &text);
     let out = dir.path().join("out");
     let args = ["--runs", "2", "--duration", "0.5", "--scenario", "vertical"];
     ok(&run(&cfg, &out, &args, None));
     let r = rows(&out);
-    assert_eq!(r.len(), 2 * 7);
+    assert_eq!(r.len(), 2 * 8);
     assert!(r.iter().all(|x| x["status"] == "ok"), "{r:?}");
     for controller in ["SMC", "alphaGamma-tuned"] {
         let kept = out.join("vertical").join(controller);
@@ -546,4 +553,60 @@ fn a_draw_of_the_realistic_config_repeats_with_its_encoder_noise() {
             "{controller}: the kept log and the re-run's differ at line {first_diff:?}"
         );
     }
+}
+
+#[test]
+fn w_du_adds_its_term_to_j_and_reports_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let plain = write(dir.path(), &experiment(VARY));
+    let weighted_text =
+        experiment(VARY).replace("[reference]", "[metrics]\nw_du = 0.5\n\n[reference]");
+    let weighted = dir.path().join("weighted.toml");
+    std::fs::write(&weighted, weighted_text).unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    ok(&run(&plain, &a, &["--runs", "2"], None));
+    ok(&run(&weighted, &b, &["--runs", "2"], None));
+    for (x, y) in rows(&a).iter().zip(&rows(&b)) {
+        assert_eq!(f(x, "cost_du"), 0.0);
+        assert_eq!(x["du_squared"], y["du_squared"], "the same runs");
+        let du = f(y, "du_squared");
+        assert!(du > 0.0);
+        assert!((f(y, "cost_du") - 0.5 * du).abs() <= 1e-12 * du);
+        let j = f(x, "cost") + 0.5 * du;
+        assert!(
+            (f(y, "cost") - j).abs() <= 1e-12 * j,
+            "{} vs {j}",
+            f(y, "cost")
+        );
+    }
+    let md = std::fs::read_to_string(b.join("montecarlo.md")).unwrap();
+    assert!(md.contains("J_du (w_du term)"), "{md}");
+    // `simulate` reports the term as columns of metrics.csv too.
+    let run_cfg =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/paper.toml"))
+            .unwrap()
+            .replace(
+                "\"fis/",
+                &format!("\"{}/configs/fis/", env!("CARGO_MANIFEST_DIR")),
+            )
+            .replace("[reference]", "[metrics]\nw_du = 0.5\n\n[reference]");
+    let path = dir.path().join("run.toml");
+    std::fs::write(&path, run_cfg).unwrap();
+    let out = dir.path().join("sim");
+    ok(&stewart()
+        .args(["simulate", "--duration", "0.3", "--config"])
+        .arg(&path)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap());
+    let header = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    assert!(
+        header
+            .lines()
+            .next()
+            .unwrap()
+            .ends_with("cost,du_squared,cost_du"),
+        "{header}"
+    );
 }

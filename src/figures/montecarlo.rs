@@ -5,7 +5,8 @@
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
-use stewart_runtime::montecarlo::{MonteCarloReport, ScenarioEnvelopes};
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use stewart_runtime::execute::montecarlo::{MonteCarloReport, ScenarioEnvelopes};
 use stewart_runtime::trajectory::CHANNELS;
 
 use crate::figures::FigureError;
@@ -14,6 +15,9 @@ use crate::figures::style::{
     BACKGROUND, CONVERGENCE_TEXT, FONT, MESH_BOLD, MESH_LIGHT, series_colour, text_drop,
     use_bundled_font,
 };
+
+/// A point of a chart, (x, y) in data coordinates.
+type Point = (f64, f64);
 
 /// Size of the Monte Carlo figures, px.
 const SIZE: (u32, u32) = (1400, 720);
@@ -71,15 +75,14 @@ pub fn plot_montecarlo(out: &Path, report: &MonteCarloReport) -> Result<Vec<Path
     for env in &report.envelopes {
         let dir = out.join(&env.scenario);
         std::fs::create_dir_all(&dir).map_err(|e| FigureError::io(&dir, e))?;
-        let costs: Vec<(String, Vec<f64>)> = (0..report.run_names.len())
+        let costs: Vec<(String, Vec<f64>, u64)> = (0..report.run_names.len())
             .filter(|&i| report.run_names[i].0 == env.scenario)
             .map(|i| {
-                let name = &report.run_names[i].1;
-                let label = match report.failures[i] {
-                    0 => name.clone(),
-                    n => format!("{name} ({n} failed)"),
-                };
-                (label, report.costs(i))
+                (
+                    report.run_names[i].1.clone(),
+                    report.costs(i),
+                    report.failures[i],
+                )
             })
             .collect();
         let path = dir.join("montecarlo_cost.png");
@@ -95,7 +98,7 @@ pub fn plot_montecarlo(out: &Path, report: &MonteCarloReport) -> Result<Vec<Path
 }
 
 /// The y axis of the box plot: (lo, hi, log scale?) over every value.
-fn cost_axis(costs: &[(String, Vec<f64>)]) -> (f64, f64, bool) {
+fn cost_axis(costs: &[(String, Vec<f64>, u64)]) -> (f64, f64, bool) {
     let all = costs.iter().flat_map(|c| c.1.iter().copied());
     let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
         (a.min(v), b.max(v))
@@ -117,7 +120,7 @@ fn cost_axis(costs: &[(String, Vec<f64>)]) -> (f64, f64, bool) {
 fn plot_costs(
     scenario: &str,
     runs: u64,
-    costs: &[(String, Vec<f64>)],
+    costs: &[(String, Vec<f64>, u64)],
     path: &Path,
 ) -> Result<(), FigureError> {
     use_bundled_font(path)?;
@@ -171,42 +174,24 @@ fn plot_costs(
         .bold_line_style(MESH_BOLD)
         .draw()
         .map_err(err)?;
-    for (i, (_, values)) in costs.iter().enumerate() {
-        let Some(b) = box_stats(values) else { continue };
+    let note =
+        TextStyle::from((FONT, text.tick).into_font()).pos(Pos::new(HPos::Center, VPos::Top));
+    for (i, (_, values, failed)) in costs.iter().enumerate() {
         let x = i as f64;
+        if *failed > 0 {
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("{failed} failed"),
+                    (x, y.end),
+                    note.clone(),
+                )))
+                .map_err(err)?;
+        }
+        let Some(b) = box_stats(values) else { continue };
         let colour = series_colour(i);
-        let w = 0.3;
-        let fill = colour.mix(0.35).filled();
-        let line = colour.stroke_width(2);
-        let elements: Vec<PathElement<(f64, f64)>> = vec![
-            PathElement::new(vec![(x, map(b.low)), (x, map(b.q1))], line),
-            PathElement::new(vec![(x, map(b.q3)), (x, map(b.high))], line),
-            PathElement::new(
-                vec![(x - w / 2.0, map(b.low)), (x + w / 2.0, map(b.low))],
-                line,
-            ),
-            PathElement::new(
-                vec![(x - w / 2.0, map(b.high)), (x + w / 2.0, map(b.high))],
-                line,
-            ),
-            PathElement::new(
-                vec![(x - w, map(b.median)), (x + w, map(b.median))],
-                BLACK.stroke_width(3),
-            ),
-        ];
-        chart
-            .draw_series(std::iter::once(Rectangle::new(
-                [(x - w, map(b.q1)), (x + w, map(b.q3))],
-                fill,
-            )))
-            .map_err(err)?;
-        chart
-            .draw_series(std::iter::once(Rectangle::new(
-                [(x - w, map(b.q1)), (x + w, map(b.q3))],
-                line,
-            )))
-            .map_err(err)?;
-        chart.draw_series(elements).map_err(err)?;
+        let (boxes, lines) = box_elements(x, &b, colour, &map);
+        chart.draw_series(boxes).map_err(err)?;
+        chart.draw_series(lines).map_err(err)?;
         chart
             .draw_series(
                 b.outliers
@@ -216,6 +201,35 @@ fn plot_costs(
             .map_err(err)?;
     }
     root.present().map_err(err)
+}
+
+/// The box (filled, then outlined) and the whiskers and median of one box plot at `x`, its
+/// values mapped to the axis by `map`.
+fn box_elements(
+    x: f64,
+    b: &BoxStats,
+    colour: RGBColor,
+    map: &dyn Fn(f64) -> f64,
+) -> (Vec<Rectangle<Point>>, Vec<PathElement<Point>>) {
+    let w = 0.3;
+    let line = colour.stroke_width(2);
+    let corners = [(x - w, map(b.q1)), (x + w, map(b.q3))];
+    let boxes = vec![
+        Rectangle::new(corners, colour.mix(0.35).filled()),
+        Rectangle::new(corners, line),
+    ];
+    let segment = |a: (f64, f64), c: (f64, f64)| PathElement::new(vec![a, c], line);
+    let lines = vec![
+        segment((x, map(b.low)), (x, map(b.q1))),
+        segment((x, map(b.q3)), (x, map(b.high))),
+        segment((x - w / 2.0, map(b.low)), (x + w / 2.0, map(b.low))),
+        segment((x - w / 2.0, map(b.high)), (x + w / 2.0, map(b.high))),
+        PathElement::new(
+            vec![(x - w, map(b.median)), (x + w, map(b.median))],
+            BLACK.stroke_width(3),
+        ),
+    ];
+    (boxes, lines)
 }
 
 /// A cost tick label: three significant digits.
@@ -351,11 +365,11 @@ mod tests {
     #[test]
     fn wide_cost_ranges_use_a_log_axis() {
         let costs = vec![
-            ("a".to_string(), vec![1.0, 2.0]),
-            ("b".to_string(), vec![300.0]),
+            ("a".to_string(), vec![1.0, 2.0], 0),
+            ("b".to_string(), vec![300.0], 1),
         ];
         assert!(cost_axis(&costs).2);
-        let narrow = vec![("a".to_string(), vec![1.0, 1.5])];
+        let narrow = vec![("a".to_string(), vec![1.0, 1.5], 0)];
         assert!(!cost_axis(&narrow).2);
     }
 }

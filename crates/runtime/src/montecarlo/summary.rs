@@ -49,7 +49,7 @@ pub fn statistics(values: &[f64]) -> Statistics {
 }
 
 /// The p-quantile of sorted values by linear interpolation between order statistics.
-pub(crate) fn quantile(sorted: &[f64], p: f64) -> f64 {
+pub fn quantile(sorted: &[f64], p: f64) -> f64 {
     match sorted.len() {
         0 => f64::NAN,
         1 => sorted[0],
@@ -96,6 +96,8 @@ pub struct Paired {
     pub a_better: f64,
     /// Mean of J_A − J_B.
     pub mean_diff: f64,
+    /// Median of J_A − J_B (robust to the few draws in which one controller runs away).
+    pub median_diff: f64,
     /// 95 % confidence interval of the mean difference (t interval), low end.
     pub ci_low: f64,
     /// High end of the interval.
@@ -126,141 +128,10 @@ pub fn paired(a: &[f64], b: &[f64]) -> Paired {
             d.iter().filter(|p| p.1).count() as f64 / n as f64
         },
         mean_diff: s.mean,
+        median_diff: s.p50,
         ci_low: s.mean - half,
         ci_high: s.mean + half,
     }
-}
-
-/// Rows of the summary table: name, index into the per-draw values, display factor.
-const SUMMARY_ROWS: [(&str, usize, f64); 6] = [
-    ("J", 0, 1.0),
-    ("RMS e xyz [mm]", 1, 1e3),
-    ("RMS e φθψ [mrad]", 2, 1e3),
-    ("peak τ [N]", 3, 1.0),
-    ("chatter [N/s]", 4, 1.0),
-    ("J_du (w_du term)", 5, 1.0),
-];
-
-fn cell(v: f64) -> String {
-    if v.is_finite() {
-        crate::metrics::significant(v)
-    } else {
-        "n/a".to_string()
-    }
-}
-
-/// `montecarlo.md`: per scenario × controller the statistics of J, RMS e per channel group,
-/// peak τ and chatter, then the paired comparisons of J between controllers.
-pub(crate) fn markdown(report: &super::MonteCarloReport) -> String {
-    use std::fmt::Write as _;
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "# Monte Carlo: {} draws per scenario × controller, seed {}\n",
-        report.runs, report.seed
-    );
-    if let Some(sig) = report.interrupted {
-        let _ = writeln!(
-            out,
-            "**Incomplete**: interrupted by {}; the statistics cover the draws that ran.\n",
-            crate::signals::name(sig)
-        );
-    }
-    let _ = writeln!(
-        out,
-        "Statistics over the completed draws (std: sample standard deviation; p50, p95: linear \
-         interpolation). RMS e: RMS of the translational / rotational error norm after the \
-         settle time; peak τ: max |τᵢ|; chatter: Σᵢ total variation of τᵢ per second; J: the \
-         cost with w_du = {}. Failed draws are counted and left out.\n",
-        report.w_du
-    );
-    for scenario in &report.scenarios {
-        let runs: Vec<usize> = (0..report.run_names.len())
-            .filter(|&i| &report.run_names[i].0 == scenario)
-            .collect();
-        let _ = writeln!(out, "## Scenario `{scenario}`\n");
-        let _ = writeln!(
-            out,
-            "| controller | metric | runs | failures | mean | std | p50 | p95 | max |\n|:--|:--|--:|--:|--:|--:|--:|--:|--:|"
-        );
-        for &i in &runs {
-            summary_rows(report, i, &mut out);
-        }
-        paired_table(report, &runs, &mut out);
-    }
-    if !report.first_failures.is_empty() {
-        let _ = writeln!(out, "## First failures\n");
-        for (s, c, d, reason) in &report.first_failures {
-            let _ = writeln!(out, "- {s} / {c} / draw {d}: {reason}");
-        }
-    }
-    out
-}
-
-fn summary_rows(report: &super::MonteCarloReport, i: usize, out: &mut String) {
-    use std::fmt::Write as _;
-    for (name, j, factor) in SUMMARY_ROWS {
-        if j == 5 && report.w_du == 0.0 {
-            continue;
-        }
-        let v: Vec<f64> = report.values[i]
-            .iter()
-            .map(|v| v[j] * factor)
-            .filter(|x| x.is_finite())
-            .collect();
-        let s = statistics(&v);
-        let _ = writeln!(
-            out,
-            "| {} | {name} | {} | {} | {} | {} | {} | {} | {} |",
-            report.run_names[i].1,
-            report.done[i],
-            report.failures[i],
-            cell(s.mean),
-            cell(s.std),
-            cell(s.p50),
-            cell(s.p95),
-            cell(s.max)
-        );
-    }
-}
-
-fn paired_table(report: &super::MonteCarloReport, runs: &[usize], out: &mut String) {
-    use std::fmt::Write as _;
-    if runs.len() < 2 {
-        let _ = writeln!(out);
-        return;
-    }
-    let _ = writeln!(
-        out,
-        "\nPaired comparison of J (the same draws): the share of draws in which A's J is below \
-         B's, and the mean of J_A − J_B with its 95 % t interval.\n"
-    );
-    let _ = writeln!(
-        out,
-        "| A | B | draws | A better [%] | mean J_A − J_B | 95 % interval |\n|:--|:--|--:|--:|--:|:--|"
-    );
-    let cost = |i: usize| -> Vec<f64> { report.values[i].iter().map(|v| v[0]).collect() };
-    for (k, &a) in runs.iter().enumerate() {
-        for &b in &runs[k + 1..] {
-            let p = paired(&cost(a), &cost(b));
-            let _ = writeln!(
-                out,
-                "| {} | {} | {} | {} | {} | [{}, {}] |",
-                report.run_names[a].1,
-                report.run_names[b].1,
-                p.n,
-                if p.n == 0 {
-                    "n/a".to_string()
-                } else {
-                    format!("{:.1}", p.a_better * 100.0)
-                },
-                cell(p.mean_diff),
-                cell(p.ci_low),
-                cell(p.ci_high)
-            );
-        }
-    }
-    let _ = writeln!(out);
 }
 
 #[cfg(test)]
@@ -314,6 +185,7 @@ mod tests {
         assert_eq!(p.n, 3);
         assert!((p.a_better - 2.0 / 3.0).abs() < 1e-15);
         assert!((p.mean_diff - (-1.0 / 3.0)).abs() < 1e-15);
+        assert_eq!(p.median_diff, -1.0);
         assert!(p.ci_low < p.mean_diff && p.mean_diff < p.ci_high);
     }
 }
