@@ -35,6 +35,12 @@ impl ConfigError {
     }
 }
 
+/// A step time k·dt for messages: rounded to 1 ns, so 2.046 prints as `2.046`, not
+/// `2.0460000000000003`.
+pub fn step_time(t: f64) -> f64 {
+    (t * 1e9).round() / 1e9
+}
+
 /// Why a run could not go on.
 #[derive(Debug, thiserror::Error)]
 pub enum RuntimeError {
@@ -42,7 +48,7 @@ pub enum RuntimeError {
     #[error(transparent)]
     Config(#[from] ConfigError),
     /// The controller failed (singular Jacobian, non-finite values, ...).
-    #[error("controller failed at t = {t} s: {source}")]
+    #[error("controller failed at t = {} s: {source}", step_time(*t))]
     Controller {
         /// Time of the failing step, s.
         t: f64,
@@ -51,7 +57,7 @@ pub enum RuntimeError {
     },
     /// The controller's state estimator failed (forward kinematics of the measured legs did
     /// not converge, or jumped implausibly far).
-    #[error("state estimator failed at t = {t} s: {source}")]
+    #[error("state estimator failed at t = {} s: {source}", step_time(*t))]
     Estimator {
         /// Time of the failing step, s.
         t: f64,
@@ -59,7 +65,7 @@ pub enum RuntimeError {
         source: stewart_kinematics::EstimatorError,
     },
     /// The plant model failed (non-finite state, unreachable pose, ...).
-    #[error("plant failed at t = {t} s: {source}")]
+    #[error("plant failed at t = {} s: {source}", step_time(*t))]
     Plant {
         /// Time of the failing step, s.
         t: f64,
@@ -96,5 +102,19 @@ impl RuntimeError {
             path: path.into(),
             source,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_times_print_without_float_noise() {
+        let t = 2046.0 * 0.001;
+        assert_eq!(format!("{t}"), "2.0460000000000003");
+        assert_eq!(format!("{}", step_time(t)), "2.046");
+        assert_eq!(step_time(0.0), 0.0);
+        assert_eq!(step_time(1e-3), 1e-3);
     }
 }

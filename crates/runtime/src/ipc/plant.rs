@@ -480,15 +480,19 @@ fn applied_command(newest: &CommandMsg, outage: bool, fallback: Fallback) -> Com
 fn report_outage(settings: &Settings, outage: bool, t: f64) {
     if outage {
         status!(
-            "plant: no command for {} s at t = {t} s; applying fallback {}",
+            "plant: no command for {} s at t = {} s; applying fallback {}",
             settings.command_timeout.as_secs_f64(),
+            crate::errors::step_time(t),
             match settings.fallback {
                 Fallback::HoldLast => "hold_last",
                 Fallback::Zero => "zero",
             }
         );
     } else {
-        status!("plant: controller back at t = {t} s; resuming");
+        status!(
+            "plant: controller back at t = {} s; resuming",
+            crate::errors::step_time(t)
+        );
     }
 }
 
