@@ -53,6 +53,10 @@ struct Common {
     /// Run plant and controller under SCHED_FIFO at this priority (1-99; needs root).
     #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
     priority: Option<i32>,
+    /// Pin to a CPU: `N` for `plant` or `controller`; for `deploy` `P,C` puts the plant on
+    /// CPU P and the controller on CPU C (one value pins both to it).
+    #[arg(long, value_name = "N|P,C", value_delimiter = ',')]
+    cpu: Vec<usize>,
     /// Seconds to wait for the other side before giving up.
     #[arg(long, default_value = "10", value_parser = parse_seconds)]
     timeout: Duration,
@@ -82,6 +86,19 @@ fn parse_seconds(s: &str) -> Result<Duration, String> {
 impl Common {
     fn load(&self) -> anyhow::Result<(RunConfig, Settings)> {
         self.load_with(None)
+    }
+
+    /// Checks that `--cpu` names at most `most` CPUs (`role` for the message).
+    fn check_cpus(&self, role: &str, most: usize) -> anyhow::Result<()> {
+        if self.cpu.len() > most {
+            let form = if most == 1 { "N" } else { "N or P,C" };
+            anyhow::bail!(
+                "{role} --cpu takes {form}, got {} CPUs ({:?})",
+                self.cpu.len(),
+                self.cpu
+            );
+        }
+        Ok(())
     }
 
     /// Loads the config and settings; a `soak` of S seconds runs realtime for S seconds.
@@ -115,6 +132,8 @@ impl Common {
             }),
             instance: self.instance.clone(),
             priority: self.priority,
+            cpu: self.cpu.first().copied(),
+            controller_cpu: self.cpu.last().copied(),
             duration,
         };
         let settings = Settings::resolve(&cfg, &overrides)?;
@@ -223,6 +242,7 @@ fn parse_command_line(line: &str) -> Result<CommandLine, String> {
 
 /// Runs the plant process.
 pub fn run_plant(args: PlantArgs) -> anyhow::Result<ExitCode> {
+    args.common.check_cpus("plant", 1)?;
     let (cfg, settings) = args.common.load()?;
     let report =
         stewart_runtime::ipc::run_plant(&cfg, &settings, &args.out, args.common.timeout())?;
@@ -256,6 +276,7 @@ pub fn run_plant(args: PlantArgs) -> anyhow::Result<ExitCode> {
 
 /// Runs the controller process.
 pub fn run_controller(args: ControllerArgs) -> anyhow::Result<ExitCode> {
+    args.common.check_cpus("controller", 1)?;
     let (cfg, settings) = args.common.load()?;
     let report = stewart_runtime::ipc::run_controller(&cfg, &settings, args.common.timeout())?;
     Ok(match report.interrupted {
@@ -363,6 +384,7 @@ fn write_report(cfg: &RunConfig, out: &Path, mode: Mode) -> anyhow::Result<()> {
 
 /// Runs plant and controller under supervision.
 pub fn run_deploy(args: DeployArgs) -> anyhow::Result<ExitCode> {
+    args.common.check_cpus("deploy", 2)?;
     let (cfg, settings) = args.common.load_with(args.soak)?;
     let plan = DeployPlan {
         exe: std::env::current_exe().context("locating the stewart executable")?,

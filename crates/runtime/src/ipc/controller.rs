@@ -3,7 +3,7 @@
 
 use super::deadline::Phase;
 use super::errors::IpcError;
-use super::priority::set_fifo_priority;
+use super::priority::apply_scheduling;
 use super::settings::Settings;
 use super::signals;
 use super::transport::{Link, cleanup_dead_nodes, create_node, has_live_publisher};
@@ -87,9 +87,7 @@ pub fn run_controller(
     timeout: Duration,
 ) -> Result<ControllerReport, IpcError> {
     signals::install();
-    if let Some(p) = settings.priority {
-        set_fifo_priority(p)?;
-    }
+    apply_scheduling(settings.priority, settings.cpu)?;
     let delay = test_delay()?;
     let mut controller = ControllerSide::new(cfg)?;
     // Realtime states come every dt: the hybrid wait polls only shortly before the next.

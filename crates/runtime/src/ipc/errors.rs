@@ -88,6 +88,20 @@ pub enum IpcError {
         /// The OS error.
         source: std::io::Error,
     },
+    /// `--cpu` names a CPU this process may not run on, or pinning failed.
+    #[error(
+        "cannot pin to CPU {cpu} (--cpu {cpu}; allowed: {}){}",
+        list(allowed),
+        cause(source)
+    )]
+    Cpu {
+        /// The CPU asked for.
+        cpu: usize,
+        /// The CPUs of the process's affinity mask.
+        allowed: Vec<usize>,
+        /// The OS error, if the kernel refused.
+        source: Option<std::io::Error>,
+    },
     /// A log file could not be written.
     #[error("writing {path}: {source}")]
     Io {
@@ -109,4 +123,23 @@ impl IpcError {
             message: format!("{err:?}"),
         }
     }
+}
+
+/// `0, 1, 2` (or `none`).
+fn list(cpus: &[usize]) -> String {
+    if cpus.is_empty() {
+        return "none".to_string();
+    }
+    cpus.iter()
+        .map(|c| c.to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// `: <error>` or nothing.
+fn cause(source: &Option<std::io::Error>) -> String {
+    source
+        .as_ref()
+        .map(|e| format!(": {e}"))
+        .unwrap_or_default()
 }

@@ -7,7 +7,7 @@
 
 use super::deadline::{PeriodicClock, WakeMargin, sleep_until};
 use super::errors::IpcError;
-use super::priority::set_fifo_priority;
+use super::priority::apply_scheduling;
 use super::settings::Settings;
 use super::signals;
 use super::stats::{Histogram, Percentiles, RealtimeStats};
@@ -52,9 +52,7 @@ pub fn run_plant(
     timeout: Duration,
 ) -> Result<PlantReport, IpcError> {
     signals::install();
-    if let Some(p) = settings.priority {
-        set_fifo_priority(p)?;
-    }
+    apply_scheduling(settings.priority, settings.cpu)?;
     let mut plant = PlantSide::new(cfg)?;
     let node = create_node("stewart-plant")?;
     let cleaned = cleanup_dead_nodes(&node);

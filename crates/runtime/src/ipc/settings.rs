@@ -17,6 +17,11 @@ pub struct Overrides {
     pub instance: Option<String>,
     /// `--priority`: SCHED_FIFO priority of plant and controller (not a config key).
     pub priority: Option<i32>,
+    /// `--cpu`: the CPU of this process (plant or controller), or for deploy the plant's and
+    /// the controller's (not a config key).
+    pub cpu: Option<usize>,
+    /// deploy's `--cpu P,C`: the controller's CPU.
+    pub controller_cpu: Option<usize>,
     /// `--duration` (or `deploy --soak`): `[simulation] duration` replaced, s; deploy hands it
     /// to the plant and the built-in controller (the caller loads the config with it).
     pub duration: Option<f64>,
@@ -41,6 +46,10 @@ pub struct Settings {
     pub max_restarts: u32,
     /// SCHED_FIFO priority of plant and controller, if asked for.
     pub priority: Option<i32>,
+    /// The CPU this process (or, for deploy, the plant) is pinned to, if asked for.
+    pub cpu: Option<usize>,
+    /// deploy: the CPU the controller is pinned to, if asked for.
+    pub controller_cpu: Option<usize>,
     /// The duration override the config was loaded with, if any.
     pub duration: Option<f64>,
 }
@@ -65,6 +74,8 @@ impl Settings {
             restart: rt.restart,
             max_restarts: rt.max_restarts,
             priority: overrides.priority,
+            cpu: overrides.cpu,
+            controller_cpu: overrides.controller_cpu,
             duration: overrides.duration,
         })
     }

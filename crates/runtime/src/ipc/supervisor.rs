@@ -141,6 +141,14 @@ fn stewart_command(role: &str, plan: &DeployPlan, settings: &Settings) -> Comman
     if let Some(p) = settings.priority {
         cmd.args(["--priority", &p.to_string()]);
     }
+    let cpu = if role == "plant" {
+        settings.cpu
+    } else {
+        settings.controller_cpu
+    };
+    if let Some(c) = cpu {
+        cmd.args(["--cpu", &c.to_string()]);
+    }
     if let Some(d) = settings.duration {
         cmd.arg("--duration").arg(d.to_string());
     }
