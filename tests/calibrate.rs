@@ -200,3 +200,150 @@ fn bad_pose_data_is_a_clear_error() {
     );
     assert!(!out.exists());
 }
+
+/// A repeated column, a leg length <= 0, an angle outside ±π and a header without rows are
+/// errors with the file, the line and the column; nothing is written.
+#[test]
+fn impossible_pose_files_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("geometry.toml");
+    let (data, _) = generate(dir.path(), "6", "60");
+    let text = std::fs::read_to_string(&data).unwrap();
+    let write = |name: &str, body: String| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, body).unwrap();
+        p
+    };
+    let twice: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(k, l)| format!("{l},{}", if k == 0 { "l4" } else { "9.0" }))
+        .collect();
+    let twice = write("twice.csv", twice.join("\n"));
+    let err = fails(calibrate(&twice, &out));
+    assert!(
+        err.contains("twice.csv:1: column `l4` appears twice"),
+        "{err}"
+    );
+    let cell = |row: usize, col: usize, value: &str| {
+        let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        let mut cells: Vec<String> = lines[row].split(',').map(String::from).collect();
+        cells[col] = value.into();
+        lines[row] = cells.join(",");
+        lines.join("\n")
+    };
+    for (name, row, col, value, needle) in [
+        (
+            "zero.csv",
+            3,
+            8,
+            "0",
+            "zero.csv:4: column `l3` is 0: a leg length must be > 0 m",
+        ),
+        (
+            "negative.csv",
+            7,
+            11,
+            "-0.3",
+            "negative.csv:8: column `l6` is -0.3",
+        ),
+        (
+            "inf.csv",
+            2,
+            6,
+            "inf",
+            "inf.csv:3: column `l1` is inf, not a finite number",
+        ),
+        (
+            "degrees.csv",
+            5,
+            5,
+            "30",
+            "degrees.csv:6: column `psi` is 30: tracker angles in radians within ±π",
+        ),
+        ("roll.csv", 1, 3, "-3.2", "roll.csv:2: column `phi` is -3.2"),
+    ] {
+        let err = fails(calibrate(&write(name, cell(row, col, value)), &out));
+        assert!(err.contains(needle), "{err}");
+    }
+    let empty = write("empty.csv", format!("{}\n", text.lines().next().unwrap()));
+    let err = fails(calibrate(&empty, &out));
+    assert!(err.contains("empty.csv: no data rows"), "{err}");
+    assert!(!out.exists());
+}
+
+/// `--truth` on the `--out` file (however spelt) is refused before anything is written;
+/// `--out` and `--truth` in folders that do not exist yet are created, as `simulate` does.
+#[test]
+fn calibration_data_paths() {
+    let dir = tempfile::tempdir().unwrap();
+    let poses = dir.path().join("poses.csv");
+    std::fs::write(&poses, "keep me\n").unwrap();
+    let spelt = dir.path().join(".").join("poses.csv");
+    for truth in [&poses, &spelt] {
+        let err = fails(run(&[
+            "calibration-data",
+            "--config",
+            config().to_str().unwrap(),
+            "--out",
+            poses.to_str().unwrap(),
+            "--truth",
+            truth.to_str().unwrap(),
+        ]));
+        assert!(err.contains("is the --out file"), "{err}");
+        assert_eq!(std::fs::read_to_string(&poses).unwrap(), "keep me\n");
+    }
+    let fresh = dir.path().join("fresh.csv");
+    let err = fails(run(&[
+        "calibration-data",
+        "--config",
+        config().to_str().unwrap(),
+        "--out",
+        fresh.to_str().unwrap(),
+        "--truth",
+        fresh.to_str().unwrap(),
+    ]));
+    assert!(err.contains("is the --out file"), "{err}");
+    assert!(!fresh.exists());
+    let (data, truth) = (
+        dir.path().join("new/a/poses.csv"),
+        dir.path().join("new/b/truth.toml"),
+    );
+    ok(run(&[
+        "calibration-data",
+        "--config",
+        config().to_str().unwrap(),
+        "--out",
+        data.to_str().unwrap(),
+        "--truth",
+        truth.to_str().unwrap(),
+        "--poses",
+        "60",
+    ]));
+    assert!(truth.exists());
+    let out = dir.path().join("new/c/geometry.toml");
+    ok(calibrate(&data, &out));
+    assert!(out.exists());
+}
+
+/// A pose file past the 64 MiB of config files is read (pose files may reach 1 GiB): poses
+/// padded with blank lines to 70 MiB calibrate as the bare file does.
+#[test]
+fn a_pose_file_past_64_mib_is_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let (data, _) = generate(dir.path(), "7", "60");
+    let text = std::fs::read_to_string(&data).unwrap();
+    let (head, rows) = text.split_once('\n').unwrap();
+    let blank = format!("{}\n", " ".repeat((1 << 20) - 1));
+    let big = dir.path().join("big.csv");
+    std::fs::write(&big, format!("{head}\n{}{rows}", blank.repeat(70))).unwrap();
+    assert!(std::fs::metadata(&big).unwrap().len() > 64 << 20);
+    let (a, b) = (dir.path().join("a.toml"), dir.path().join("b.toml"));
+    ok(calibrate(&data, &a));
+    ok(calibrate(&big, &b));
+    let (a, b) = (
+        std::fs::read_to_string(&a).unwrap(),
+        std::fs::read_to_string(&b).unwrap(),
+    );
+    assert_eq!(array(&a, "base_anchors"), array(&b, "base_anchors"));
+}

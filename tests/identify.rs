@@ -299,6 +299,71 @@ fn bad_logs_are_clear_errors() {
     assert!(!model.exists());
 }
 
+/// A header that repeats a column name, a log with a header and no rows (alone, beside a good
+/// log, or held out for validation) are errors naming the file; no model is written.
+#[test]
+fn duplicate_columns_and_empty_logs_are_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = simulate(&excite(), &dir.path().join("run"), "0.2");
+    let model = dir.path().join("model.toml");
+    let text = std::fs::read_to_string(&log).unwrap();
+    let write = |name: &str, body: String| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, body).unwrap();
+        p
+    };
+    let twice: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(k, l)| format!("{l},{}", if k == 0 { "tau_2" } else { "123.0" }))
+        .collect();
+    let twice = write("twice.csv", twice.join("\n"));
+    let err = fails(identify(&twice, &excite(), &model, &[]));
+    assert!(
+        err.contains("twice.csv:1: column `tau_2` appears twice"),
+        "{err}"
+    );
+    let empty = write("empty.csv", format!("{}\n", text.lines().next().unwrap()));
+    let err = fails(identify(&empty, &excite(), &model, &[]));
+    assert!(err.contains("empty.csv: no data rows"), "{err}");
+    let err = fails(identify(
+        &log,
+        &excite(),
+        &model,
+        &["--log", empty.to_str().unwrap()],
+    ));
+    assert!(err.contains("empty.csv: no data rows"), "{err}");
+    let err = fails(identify(
+        &log,
+        &excite(),
+        &model,
+        &["--validate", empty.to_str().unwrap()],
+    ));
+    assert!(err.contains("empty.csv: no data rows"), "{err}");
+    assert!(!model.exists());
+}
+
+/// A log past the 64 MiB of config files is read (logs may reach 1 GiB): a 0.5-s log padded
+/// with blank lines to 70 MiB identifies as the bare log does.
+#[test]
+fn a_log_past_64_mib_is_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = simulate(&excite(), &dir.path().join("run"), "0.5");
+    let text = std::fs::read_to_string(&log).unwrap();
+    let (head, rows) = text.split_once('\n').unwrap();
+    let blank = format!("{}\n", " ".repeat((1 << 20) - 1));
+    let big = dir.path().join("big.csv");
+    std::fs::write(&big, format!("{head}\n{}{rows}", blank.repeat(70))).unwrap();
+    assert!(std::fs::metadata(&big).unwrap().len() > 64 << 20);
+    let (a, b) = (dir.path().join("a.toml"), dir.path().join("b.toml"));
+    ok(identify(&log, &excite(), &a, &[]));
+    ok(identify(&big, &excite(), &b, &[]));
+    assert_eq!(
+        array(&std::fs::read_to_string(&a).unwrap(), "estimate"),
+        array(&std::fs::read_to_string(&b).unwrap(), "estimate")
+    );
+}
+
 /// A multisine with bad keys names the key path.
 #[test]
 fn multisine_errors_name_the_key() {
@@ -308,6 +373,11 @@ fn multisine_errors_name_the_key() {
             "frequencies = [0.1, 0.23, 0.37, 0.53, 0.71, 0.97, 1.3, 1.7]",
             "frequencies = []",
             "reference.frequencies",
+        ),
+        (
+            "frequencies = [0.1, 0.23, 0.37, 0.53, 0.71, 0.97, 1.3, 1.7]",
+            "frequencies = [0.1, 1e300]",
+            "reference.frequencies[1]: must be a frequency in (0, 10000] Hz",
         ),
         (
             "center = [0.0, 0.0, 0.25, 0.0, 0.0, 0.0]",

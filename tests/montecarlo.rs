@@ -314,6 +314,34 @@ relative = true
     );
 }
 
+/// When no draw completes the files are still written, but the command fails with the
+/// first reason.
+#[test]
+fn every_draw_failing_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let mc = r#"
+[montecarlo]
+runs = 2
+seed = 3
+[[montecarlo.vary]]
+key = "disturbance[*].amplitude"
+distribution = "choice"
+values = [100000.0]
+relative = true
+"#;
+    let cfg = write(dir.path(), &experiment(mc));
+    let out = dir.path().join("out");
+    let o = run(&cfg, &out, &["--scenario", "rotational"], None);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("every draw failed (first reason: "), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let r = rows(&out);
+    assert_eq!(r.len(), 2 * 2);
+    assert!(r.iter().all(|x| x["status"] != "ok"));
+    assert!(out.join("montecarlo.md").exists());
+}
+
 fn error_of(montecarlo: &str, extra: &[&str]) -> String {
     let dir = tempfile::tempdir().unwrap();
     let cfg = write(dir.path(), &experiment(montecarlo));
@@ -392,6 +420,11 @@ fn bad_input_names_its_key_path() {
             "[montecarlo]\nruns = 0\n".to_string(),
             &[],
             &["montecarlo.runs", "1..=100000"],
+        ),
+        (
+            "[montecarlo]\nruns = -1\n".to_string(),
+            &[],
+            &["montecarlo.runs", "1..=100000", "got -1"],
         ),
         (
             "[montecarlo]\nruns = 100001\n".to_string(),

@@ -6,12 +6,12 @@ use anyhow::{Context, bail};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use stewart_identify::data::{MAX_POSES, read_log, read_poses};
 use stewart_identify::model_file::{geometry_toml, model_toml, truth_toml};
 use stewart_identify::synthetic::{SyntheticSpec, poses_csv, synthetic_poses};
-use stewart_identify::{IdentifyOptions, calibrate, identify, parse_log, parse_poses};
+use stewart_identify::{IdentifyOptions, calibrate, identify};
 use stewart_kinematics::Geometry;
 use stewart_runtime::config::RunConfig;
-use stewart_runtime::input::read_text;
 
 /// `stewart identify`.
 #[derive(Args)]
@@ -85,8 +85,35 @@ pub struct CalibrationDataArgs {
     seed: u64,
 }
 
-/// Most logs or poses accepted per command.
-const MAX_POSES: usize = 1_000_000;
+/// A data file (log or poses) opened for streaming; errors name the file.
+fn open_data(path: &Path) -> anyhow::Result<std::io::BufReader<std::fs::File>> {
+    let file = std::fs::File::open(path).with_context(|| format!("{}", path.display()))?;
+    Ok(std::io::BufReader::new(file))
+}
+
+/// Writes `text` to `path`, creating its parent folder first (as `simulate --out` does).
+fn write_output(path: &Path, text: &str) -> anyhow::Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+}
+
+/// `path` made absolute, its folder resolved through links where it exists, so that two
+/// spellings of one file compare equal.
+fn resolved(path: &Path) -> PathBuf {
+    if let Ok(p) = path.canonicalize() {
+        return p;
+    }
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    match (absolute.parent(), absolute.file_name()) {
+        (Some(dir), Some(name)) => dir
+            .canonicalize()
+            .map(|d| d.join(name))
+            .unwrap_or(absolute.clone()),
+        _ => absolute,
+    }
+}
 
 /// What identification and calibration take from a run config's plant.
 struct PlantFacts {
@@ -147,8 +174,11 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
         paths
             .iter()
             .map(|p| {
-                let text = read_text(p, "log")?;
-                Ok(parse_log(&text, &p.display().to_string(), args.estimated)?)
+                Ok(read_log(
+                    open_data(p)?,
+                    &p.display().to_string(),
+                    args.estimated,
+                )?)
             })
             .collect()
     };
@@ -211,7 +241,7 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
             id.relative_residual
         )
     })?;
-    std::fs::write(&args.out, text).with_context(|| format!("writing {}", args.out.display()))?;
+    write_output(&args.out, &text)?;
     outln!("wrote {}", args.out.display())?;
     Ok(ExitCode::SUCCESS)
 }
@@ -219,11 +249,7 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
 /// Runs `stewart calibrate`.
 pub fn run_calibrate(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
     let plant = plant_of(&args.config)?;
-    let text = read_text(&args.data, "pose")?;
-    let poses = parse_poses(&text, &args.data.display().to_string())?;
-    if poses.len() > MAX_POSES {
-        bail!("{}: more than {MAX_POSES} poses", args.data.display());
-    }
+    let poses = read_poses(open_data(&args.data)?, &args.data.display().to_string())?;
     let cal = calibrate(&poses, &plant.geometry, &plant.leg_offsets)?;
     outln!(
         "{} poses, 42 parameters (a_i, b_i, delta_i per leg)",
@@ -262,7 +288,7 @@ pub fn run_calibrate(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
         )?;
     }
     let text = geometry_toml(&cal, &args.data.display().to_string());
-    std::fs::write(&args.out, text).with_context(|| format!("writing {}", args.out.display()))?;
+    write_output(&args.out, &text)?;
     outln!("wrote {}", args.out.display())?;
     Ok(ExitCode::SUCCESS)
 }
@@ -271,6 +297,14 @@ pub fn run_calibrate(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
 pub fn run_calibration_data(args: CalibrationDataArgs) -> anyhow::Result<ExitCode> {
     if args.poses == 0 || args.poses > MAX_POSES {
         bail!("--poses must be in 1..={MAX_POSES}, got {}", args.poses);
+    }
+    if let Some(truth) = &args.truth {
+        if resolved(truth) == resolved(&args.out) {
+            bail!(
+                "--truth {} is the --out file: the truth would overwrite the poses; give two different paths",
+                truth.display()
+            );
+        }
     }
     let geometry = plant_of(&args.config)?.geometry;
     let spec = SyntheticSpec {
@@ -281,12 +315,10 @@ pub fn run_calibration_data(args: CalibrationDataArgs) -> anyhow::Result<ExitCod
         ..SyntheticSpec::default()
     };
     let (poses, truth) = synthetic_poses(&geometry, &spec).map_err(anyhow::Error::msg)?;
-    std::fs::write(&args.out, poses_csv(&poses))
-        .with_context(|| format!("writing {}", args.out.display()))?;
+    write_output(&args.out, &poses_csv(&poses))?;
     outln!("wrote {} poses to {}", poses.len(), args.out.display())?;
     if let Some(path) = &args.truth {
-        std::fs::write(path, truth_toml(&truth))
-            .with_context(|| format!("writing {}", path.display()))?;
+        write_output(path, &truth_toml(&truth))?;
         outln!("wrote the truth to {}", path.display())?;
     }
     Ok(ExitCode::SUCCESS)

@@ -6,7 +6,7 @@
 
 use crate::cli::outln;
 use crate::figures::closed_loop::{SCENARIO_FIGURES, plot_experiment, plot_run_named};
-use anyhow::Context;
+use anyhow::{Context, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -311,6 +311,13 @@ fn run_montecarlo_cmd(
     )?;
     for (s, c, d, reason) in &report.first_failures {
         eprintln!("failed draw {s}/{c}/draw {d}: {reason}");
+    }
+    if ran > 0 && failed == ran {
+        let first = report
+            .first_failures
+            .first()
+            .map_or("unknown", |f| f.3.as_str());
+        bail!("every draw failed (first reason: {first})");
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -4,12 +4,42 @@
 //! for the controller's estimates), `force_i` where the actuators have state, else `tau_i`,
 //! `d_fx … d_mz`, and `leg_i` (used to check the geometry). Pose files for calibration have
 //! `x,y,z,phi,theta,psi,l1,…,l6`. Errors name the file and line.
+//!
+//! Files are streamed line by line ([`read_log`], [`read_poses`]), never held whole:
+//!
+//! | limit | value | what |
+//! |---|---|---|
+//! | [`MAX_DATA_FILE_BYTES`] | 1 GiB | size of a log or pose file |
+//! | [`MAX_LINE_BYTES`] | 1 MiB | length of one line |
+//! | [`MAX_ROWS`] | 10⁷ | data rows of a log |
+//! | [`MAX_POSES`] | 10⁶ | poses of a pose file |
+//!
+//! Every column name of a header is unique, and a file has at least one data row.
 
 use crate::errors::DataError;
 use nalgebra::Vector6;
+use std::f64::consts::PI;
+use std::io::{BufRead, Read};
 
-/// Most data rows read from one file.
+/// Most data rows read from one log.
 pub const MAX_ROWS: usize = 10_000_000;
+
+/// Most poses read from one calibration file.
+pub const MAX_POSES: usize = 1_000_000;
+
+/// Largest log or pose file the readers take: 1 GiB. A 60-s excitation logged by
+/// `stewart simulate` is about 83 MB and a million poses of `stewart calibration-data` at most
+/// [`MAX_POSE_ROW_BYTES`] each; the file is streamed line by line, never held whole.
+pub const MAX_DATA_FILE_BYTES: u64 = 1 << 30;
+
+/// Longest line a log or pose file may have: 1 MiB (a trajectory log's row is a few KiB).
+pub const MAX_LINE_BYTES: usize = 1 << 20;
+
+/// Longest row `stewart calibration-data` writes: 12 numbers of at most 24 characters
+/// (`{:?}` of an f64), 11 commas and a newline.
+pub const MAX_POSE_ROW_BYTES: u64 = 12 * 24 + 12;
+
+const _: () = assert!(MAX_POSES as u64 * MAX_POSE_ROW_BYTES < MAX_DATA_FILE_BYTES);
 
 /// Channel names of q, in order.
 pub const CHANNELS: [&str; 6] = ["x", "y", "z", "phi", "theta", "psi"];
@@ -41,40 +71,129 @@ pub struct LogData {
     pub true_legs: Option<TrueLegs>,
 }
 
-/// A CSV table: header names and rows of fields with their line numbers.
+/// The non-blank lines of a CSV stream, one at a time, each at most [`MAX_LINE_BYTES`], the
+/// whole at most [`MAX_DATA_FILE_BYTES`].
+struct Lines<'a, R> {
+    reader: R,
+    name: &'a str,
+    /// What kind of file (`log`, `pose`) for the size error.
+    what: &'a str,
+    /// 1-based number of the last line read.
+    line: usize,
+    /// Bytes read so far.
+    bytes: u64,
+    buf: Vec<u8>,
+}
+
+impl<'a, R: BufRead> Lines<'a, R> {
+    fn new(reader: R, name: &'a str, what: &'a str) -> Self {
+        Self {
+            reader,
+            name,
+            what,
+            line: 0,
+            bytes: 0,
+            buf: Vec::new(),
+        }
+    }
+
+    /// The next non-blank line and its 1-based number, without its line ending (and, on
+    /// line 1, without a UTF-8 byte order mark).
+    fn next_line(&mut self) -> Result<Option<(usize, &str)>, DataError> {
+        let (start, end) = loop {
+            self.buf.clear();
+            let n = (&mut self.reader)
+                .take(MAX_LINE_BYTES as u64 + 2)
+                .read_until(b'\n', &mut self.buf)
+                .map_err(|e| DataError::file(self.name, e.to_string()))?;
+            if n == 0 {
+                return Ok(None);
+            }
+            self.line += 1;
+            self.bytes += n as u64;
+            if self.bytes > MAX_DATA_FILE_BYTES {
+                return Err(DataError::at(
+                    self.name,
+                    self.line,
+                    format!(
+                        "larger than the {} file limit of {} MiB",
+                        self.what,
+                        MAX_DATA_FILE_BYTES >> 20
+                    ),
+                ));
+            }
+            let mut end = self.buf.len();
+            if self.buf[..end].ends_with(b"\n") {
+                end -= 1;
+            }
+            if self.buf[..end].ends_with(b"\r") {
+                end -= 1;
+            }
+            if end > MAX_LINE_BYTES {
+                return Err(DataError::at(
+                    self.name,
+                    self.line,
+                    format!("line longer than the limit of {} MiB", MAX_LINE_BYTES >> 20),
+                ));
+            }
+            let start = if self.line == 1 && self.buf.starts_with(BOM) {
+                BOM.len()
+            } else {
+                0
+            };
+            if !self.buf[start..end].iter().all(u8::is_ascii_whitespace) {
+                break (start, end);
+            }
+        };
+        let text = std::str::from_utf8(&self.buf[start..end]).map_err(|e| {
+            DataError::at(
+                self.name,
+                self.line,
+                format!(
+                    "not UTF-8 text (invalid byte at column {})",
+                    start + e.valid_up_to() + 1
+                ),
+            )
+        })?;
+        Ok(Some((self.line, text)))
+    }
+}
+
+/// The UTF-8 byte order mark, dropped from the start of a file.
+const BOM: &[u8] = "\u{feff}".as_bytes();
+
+/// A CSV table's header: the column names, checked to be unique.
 struct Table<'a> {
     name: &'a str,
-    header: Vec<&'a str>,
-    /// Data lines (split one at a time, so a large file is not held as millions of fields).
-    rows: Vec<(usize, &'a str)>,
+    header: Vec<String>,
 }
 
 impl<'a> Table<'a> {
-    fn parse(text: &'a str, name: &'a str) -> Result<Self, DataError> {
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .filter(|(_, l)| !l.trim().is_empty());
-        let (_, header) = lines
-            .next()
+    /// The header (the first non-blank line) of `lines`.
+    fn parse<R: BufRead>(lines: &mut Lines<'a, R>) -> Result<Self, DataError> {
+        let name = lines.name;
+        let (line, text) = lines
+            .next_line()?
             .ok_or_else(|| DataError::file(name, "empty file: no header row"))?;
-        let header: Vec<&str> = header.split(',').map(str::trim).collect();
-        let mut rows = Vec::new();
-        for (i, line) in lines {
-            if rows.len() == MAX_ROWS {
+        let header: Vec<String> = text.split(',').map(|h| h.trim().to_string()).collect();
+        for (j, h) in header.iter().enumerate() {
+            if let Some(i) = header[..j].iter().position(|g| g == h) {
                 return Err(DataError::at(
                     name,
-                    i + 1,
-                    format!("more than {MAX_ROWS} data rows"),
+                    line,
+                    format!(
+                        "column `{h}` appears twice (fields {} and {}); every column name must be unique",
+                        i + 1,
+                        j + 1
+                    ),
                 ));
             }
-            rows.push((i + 1, line));
         }
-        Ok(Self { name, header, rows })
+        Ok(Self { name, header })
     }
 
     /// The fields of a data line, checked against the header's width.
-    fn fields(&self, line: usize, text: &'a str) -> Result<Vec<&'a str>, DataError> {
+    fn fields<'t>(&self, line: usize, text: &'t str) -> Result<Vec<&'t str>, DataError> {
         let fields: Vec<&str> = text.split(',').map(str::trim).collect();
         if fields.len() != self.header.len() {
             return Err(DataError::at(
@@ -91,7 +210,7 @@ impl<'a> Table<'a> {
     }
 
     fn find(&self, column: &str) -> Option<usize> {
-        self.header.iter().position(|h| *h == column)
+        self.header.iter().position(|h| h == column)
     }
 
     /// Indices of the named columns, or an error listing the missing ones.
@@ -140,6 +259,14 @@ impl<'a> Table<'a> {
         }
         Ok(v)
     }
+
+    /// The error of a file whose header is its only line.
+    fn no_rows(&self, what: &str) -> DataError {
+        DataError::file(
+            self.name,
+            format!("no data rows: the file has a header and no {what}"),
+        )
+    }
 }
 
 fn names(prefix: &str, suffixes: &[&str]) -> Vec<String> {
@@ -151,7 +278,14 @@ const LEGS: [&str; 6] = ["1", "2", "3", "4", "5", "6"];
 /// The identification columns of a trajectory log's text; `estimated` reads `qhat_c` and
 /// `qdhat_c` instead of `q_c` and `qd_c`.
 pub fn parse_log(text: &str, name: &str, estimated: bool) -> Result<LogData, DataError> {
-    let table = Table::parse(text, name)?;
+    read_log(text.as_bytes(), name, estimated)
+}
+
+/// The identification columns of a trajectory log streamed from `reader` line by line (see
+/// [`parse_log`]); at most [`MAX_DATA_FILE_BYTES`] and [`MAX_ROWS`] rows.
+pub fn read_log<R: BufRead>(reader: R, name: &str, estimated: bool) -> Result<LogData, DataError> {
+    let mut lines = Lines::new(reader, name, "log");
+    let table = Table::parse(&mut lines)?;
     let (qp, qdp) = if estimated {
         ("qhat", "qdhat")
     } else {
@@ -183,40 +317,49 @@ pub fn parse_log(text: &str, name: &str, estimated: bool) -> Result<LogData, Dat
         .require(&names("q", &CHANNELS), "")
         .ok()
         .zip(table.require(&names("leg", &LEGS), "").ok());
-    let n = table.rows.len();
     let mut data = LogData {
         name: name.to_string(),
-        lines: Vec::with_capacity(n),
-        t: Vec::with_capacity(n),
-        q: Vec::with_capacity(n),
-        qd: Vec::with_capacity(n),
-        force: Vec::with_capacity(n),
+        lines: Vec::new(),
+        t: Vec::new(),
+        q: Vec::new(),
+        qd: Vec::new(),
+        force: Vec::new(),
         force_is_state,
-        wrench: Vec::with_capacity(n),
+        wrench: Vec::new(),
         true_legs: check_idx.as_ref().map(|_| (Vec::new(), Vec::new())),
     };
-    for (line, text) in &table.rows {
-        let fields = &table.fields(*line, text)?;
-        let t = table.number(*line, fields, t_idx)?;
+    while let Some((line, text)) = lines.next_line()? {
+        if data.t.len() == MAX_ROWS {
+            return Err(DataError::at(
+                name,
+                line,
+                format!("more than {MAX_ROWS} data rows"),
+            ));
+        }
+        let fields = &table.fields(line, text)?;
+        let t = table.number(line, fields, t_idx)?;
         if let Some(&prev) = data.t.last() {
             if t <= prev {
                 return Err(DataError::at(
                     name,
-                    *line,
+                    line,
                     format!("time {t} does not increase (previous row: {prev})"),
                 ));
             }
         }
-        data.lines.push(*line);
+        data.lines.push(line);
         data.t.push(t);
-        data.q.push(table.vec6(*line, fields, &q_idx)?);
-        data.qd.push(table.vec6(*line, fields, &qd_idx)?);
-        data.force.push(table.vec6(*line, fields, &f_idx)?);
-        data.wrench.push(table.vec6(*line, fields, &w_idx)?);
+        data.q.push(table.vec6(line, fields, &q_idx)?);
+        data.qd.push(table.vec6(line, fields, &qd_idx)?);
+        data.force.push(table.vec6(line, fields, &f_idx)?);
+        data.wrench.push(table.vec6(line, fields, &w_idx)?);
         if let (Some((qi, li)), Some((qs, ls))) = (&check_idx, &mut data.true_legs) {
-            qs.push(table.vec6(*line, fields, qi)?);
-            ls.push(table.vec6(*line, fields, li)?);
+            qs.push(table.vec6(line, fields, qi)?);
+            ls.push(table.vec6(line, fields, li)?);
         }
+    }
+    if data.t.is_empty() {
+        return Err(table.no_rows("samples"));
     }
     Ok(data)
 }
@@ -234,23 +377,64 @@ pub struct PoseMeasurement {
 
 /// The poses of a calibration file (columns `x,y,z,phi,theta,psi,l1,…,l6`).
 pub fn parse_poses(text: &str, name: &str) -> Result<Vec<PoseMeasurement>, DataError> {
-    let table = Table::parse(text, name)?;
+    read_poses(text.as_bytes(), name)
+}
+
+/// The poses of a calibration file streamed from `reader` line by line (see
+/// [`parse_poses`]); at most [`MAX_DATA_FILE_BYTES`] and [`MAX_POSES`] rows. Every leg
+/// length must be > 0 m and every angle within ±π rad.
+pub fn read_poses<R: BufRead>(reader: R, name: &str) -> Result<Vec<PoseMeasurement>, DataError> {
+    let mut lines = Lines::new(reader, name, "pose");
+    let table = Table::parse(&mut lines)?;
     let pose_cols: Vec<String> = CHANNELS.iter().map(|c| c.to_string()).collect();
     let leg_cols: Vec<String> = LEGS.iter().map(|i| format!("l{i}")).collect();
     let p_idx = table.require(&pose_cols, "the tracker's pose")?;
     let l_idx = table.require(&leg_cols, "the encoder lengths")?;
-    table
-        .rows
-        .iter()
-        .map(|(line, text)| {
-            let fields = &table.fields(*line, text)?;
-            Ok(PoseMeasurement {
-                line: *line,
-                pose: table.vec6(*line, fields, &p_idx)?,
-                lengths: table.vec6(*line, fields, &l_idx)?,
-            })
-        })
-        .collect()
+    let mut poses = Vec::new();
+    while let Some((line, text)) = lines.next_line()? {
+        if poses.len() == MAX_POSES {
+            return Err(DataError::at(
+                name,
+                line,
+                format!("more than {MAX_POSES} poses"),
+            ));
+        }
+        let fields = &table.fields(line, text)?;
+        let pose = table.vec6(line, fields, &p_idx)?;
+        let lengths = table.vec6(line, fields, &l_idx)?;
+        for k in 3..6 {
+            if pose[k].abs() > PI {
+                return Err(DataError::at(
+                    name,
+                    line,
+                    format!(
+                        "column `{}` is {}: tracker angles in radians within ±π",
+                        CHANNELS[k], pose[k]
+                    ),
+                ));
+            }
+        }
+        if let Some(k) = (0..6).find(|&k| lengths[k] <= 0.0) {
+            return Err(DataError::at(
+                name,
+                line,
+                format!(
+                    "column `l{}` is {}: a leg length must be > 0 m",
+                    k + 1,
+                    lengths[k]
+                ),
+            ));
+        }
+        poses.push(PoseMeasurement {
+            line,
+            pose,
+            lengths,
+        });
+    }
+    if poses.is_empty() {
+        return Err(table.no_rows("poses"));
+    }
+    Ok(poses)
 }
 
 #[cfg(test)]
@@ -280,5 +464,129 @@ mod tests {
         );
         let short = format!("{head}0,0\n");
         assert_eq!(parse_poses(&short, "p.csv").unwrap_err().line, Some(2));
+    }
+
+    /// A repeated column name, impossible lengths and angles, and a header without rows are
+    /// errors with the file, the line and the column.
+    #[test]
+    fn pose_files_with_impossible_content_are_refused() {
+        let head = "x,y,z,phi,theta,psi,l1,l2,l3,l4,l5,l6";
+        let e = parse_poses(
+            &format!("{head},l3\n0,0,0.25,0,0,0,1,1,1,1,1,1,2\n"),
+            "p.csv",
+        )
+        .unwrap_err();
+        assert_eq!(e.line, Some(1));
+        assert!(
+            e.to_string()
+                .starts_with("p.csv:1: column `l3` appears twice"),
+            "{e}"
+        );
+        let e = parse_poses(&format!("\n{head}\n"), "p.csv").unwrap_err();
+        assert!(e.to_string().starts_with("p.csv: no data rows"), "{e}");
+        for (row, needle) in [
+            (
+                "0,0,0.25,0,0,0,1,1,0,1,1,1",
+                "p.csv:2: column `l3` is 0: a leg length must be > 0 m",
+            ),
+            (
+                "0,0,0.25,0,0,0,1,1,1,1,1,-0.5",
+                "p.csv:2: column `l6` is -0.5",
+            ),
+            (
+                "0,0,0.25,0,3.2,0,1,1,1,1,1,1",
+                "p.csv:2: column `theta` is 3.2: tracker angles in radians within ±π",
+            ),
+            ("0,0,0.25,-4,0,0,1,1,1,1,1,1", "p.csv:2: column `phi` is -4"),
+            (
+                "0,0,0.25,0,0,inf,1,1,1,1,1,1",
+                "p.csv:2: column `psi` is inf, not a finite",
+            ),
+        ] {
+            let e = parse_poses(&format!("{head}\n{row}\n"), "p.csv").unwrap_err();
+            assert!(e.to_string().starts_with(needle), "{e}");
+        }
+        let pi = std::f64::consts::PI;
+        let edge = format!("{head}\r\n0,0,0.25,{pi:?},{:?},0,1,1,1,1,1,1\r\n", -pi);
+        assert_eq!(parse_poses(&edge, "p.csv").unwrap().len(), 1);
+    }
+
+    /// A reader of `lines` lines of `width` spaces each, then `tail`: blank lines the parser
+    /// skips, produced without holding the file.
+    struct Padding {
+        line: Vec<u8>,
+        lines: usize,
+        at: usize,
+        tail: std::io::Cursor<Vec<u8>>,
+    }
+
+    impl Read for Padding {
+        fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+            let width = self.line.len();
+            let total = width * self.lines;
+            if self.at == total {
+                return self.tail.read(out);
+            }
+            let off = self.at % width;
+            let n = out.len().min(width - off);
+            out[..n].copy_from_slice(&self.line[off..off + n]);
+            self.at += n;
+            Ok(n)
+        }
+    }
+
+    fn padded(width: usize, lines: usize, tail: &str) -> std::io::BufReader<Padding> {
+        let mut line = vec![b' '; width - 1];
+        line.push(b'\n');
+        std::io::BufReader::new(Padding {
+            line,
+            lines,
+            at: 0,
+            tail: std::io::Cursor::new(tail.as_bytes().to_vec()),
+        })
+    }
+
+    /// Files are streamed: up to 1 GiB is read (past the 64 MiB of config files), one byte
+    /// more is refused at its line, as is a line past 1 MiB or an endless stream of zeros.
+    #[test]
+    fn data_files_are_streamed_up_to_the_size_cap() {
+        let head = "x,y,z,phi,theta,psi,l1,l2,l3,l4,l5,l6\n";
+        let row = "0,0,0.25,0,0,0,1,1,1,1,1,1\n";
+        let tail = format!("{head}{row}");
+        let width = 1 << 20;
+        let fill = (MAX_DATA_FILE_BYTES as usize - tail.len()) / width;
+        let fits = read_poses(padded(width, fill, &tail), "big.csv").unwrap();
+        assert_eq!(fits.len(), 1);
+        assert_eq!(fits[0].line, fill + 2);
+        let pad = MAX_DATA_FILE_BYTES as usize - fill * width - tail.len();
+        let exact = format!("{}\n{tail}", " ".repeat(pad - 1));
+        assert_eq!(
+            read_poses(padded(width, fill, &exact), "big.csv")
+                .unwrap()
+                .len(),
+            1
+        );
+        let over = format!("{} \n{tail}", " ".repeat(pad - 1));
+        let e = read_poses(padded(width, fill, &over), "big.csv").unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("larger than the pose file limit of 1024 MiB"),
+            "{e}"
+        );
+        let long = format!("{}\n", "x".repeat(MAX_LINE_BYTES + 1));
+        let e = parse_poses(&long, "long.csv").unwrap_err();
+        assert_eq!(e.line, Some(1));
+        assert!(
+            e.to_string()
+                .contains("line longer than the limit of 1 MiB"),
+            "{e}"
+        );
+        let zeros = std::io::BufReader::new(std::io::repeat(0));
+        let e = read_log(zeros, "/dev/zero", false).unwrap_err();
+        assert!(e.to_string().starts_with("/dev/zero:1: line longer"), "{e}");
+        let e = read_poses(&[0xff, b'\n'][..], "bin.csv").unwrap_err();
+        assert!(e.to_string().starts_with("bin.csv:1: not UTF-8"), "{e}");
+        let bom = format!("\u{feff}{head}{row}");
+        assert_eq!(parse_poses(&bom, "bom.csv").unwrap().len(), 1);
     }
 }

@@ -123,6 +123,10 @@ impl ReferenceConfig for Component<HoldReference> {
 /// Most sine components a multisine takes.
 pub const MAX_MULTISINE_FREQUENCIES: usize = 64;
 
+/// Highest frequency of a multisine component: 10 kHz, far above any control rate this
+/// runtime steps at, and low enough that the analytic acceleration (2π f)² a stays finite.
+pub const MAX_MULTISINE_FREQUENCY_HZ: f64 = 1e4;
+
 /// `type = "multisine"`: an excitation for identification (SPEC §11),
 /// q_c(t) = center_c + (amplitude_c/n) Σⱼ sin(2π fⱼ t + φ_cj),
 /// φ_cj = π j(j−1)/n + 2π c/6 (j = 1…n, c = 0…5 in channel order).
@@ -137,7 +141,7 @@ pub struct MultisineReference {
     /// Peak amplitude of each channel, m and rad (6 values, ≥ 0); the sum of n unit sines is
     /// divided by n, so |q_c − center_c| ≤ amplitude_c.
     pub amplitude: Vec<f64>,
-    /// Frequencies fⱼ, Hz (1 to 64 finite values > 0).
+    /// Frequencies fⱼ, Hz (1 to 64 values in (0, [`MAX_MULTISINE_FREQUENCY_HZ`]]).
     pub frequencies: Vec<f64>,
 }
 
@@ -187,11 +191,14 @@ impl MultisineReference {
         if let Some(j) = self
             .frequencies
             .iter()
-            .position(|f| !(f.is_finite() && *f > 0.0))
+            .position(|f| !(*f > 0.0 && *f <= MAX_MULTISINE_FREQUENCY_HZ))
         {
             return Err(ConfigError::new(
                 format!("frequencies[{j}]"),
-                format!("must be finite and > 0 Hz, got {}", self.frequencies[j]),
+                format!(
+                    "must be a frequency in (0, {MAX_MULTISINE_FREQUENCY_HZ}] Hz, got {}",
+                    self.frequencies[j]
+                ),
             ));
         }
         let nf = n as f64;
@@ -332,6 +339,25 @@ mod tests {
             },
             "frequencies[0]",
         );
+        check(
+            MultisineReference {
+                frequencies: vec![1.0, 1e300],
+                ..multisine()
+            },
+            "frequencies[1]",
+        );
+        check(
+            MultisineReference {
+                frequencies: vec![MAX_MULTISINE_FREQUENCY_HZ * 1.001],
+                ..multisine()
+            },
+            "frequencies[0]",
+        );
+        let top = MultisineReference {
+            frequencies: vec![MAX_MULTISINE_FREQUENCY_HZ],
+            ..multisine()
+        };
+        assert!(top.validate().is_ok());
         let mut c = multisine();
         c.center[2] = f64::INFINITY;
         check(c, "center[2]");

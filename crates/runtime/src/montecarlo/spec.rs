@@ -132,14 +132,24 @@ fn boolean(t: &toml::Table, key: &str, path: &str) -> Result<bool, ConfigError> 
     }
 }
 
-fn count(t: &toml::Table, key: &str, path: &str, max: u64) -> Result<Option<u64>, ConfigError> {
+/// The integer at `key` of `t`, if present, checked to lie in `min..=max` (both at most
+/// `i64::MAX`); errors at `path.key` give that range.
+fn count(
+    t: &toml::Table,
+    key: &str,
+    path: &str,
+    min: u64,
+    max: u64,
+) -> Result<Option<u64>, ConfigError> {
     let path = format!("{path}.{key}");
     match t.get(key) {
         None => Ok(None),
-        Some(toml::Value::Integer(i)) if (0..=max as i64).contains(i) => Ok(Some(*i as u64)),
+        Some(toml::Value::Integer(i)) if (min as i64..=max as i64).contains(i) => {
+            Ok(Some(*i as u64))
+        }
         Some(toml::Value::Integer(i)) => Err(ConfigError::new(
             path,
-            format!("must be in 0..={max}, got {i}"),
+            format!("must be in {min}..={max}, got {i}"),
         )),
         Some(other) => Err(ConfigError::new(
             path,
@@ -383,10 +393,10 @@ impl MonteCarloSpec {
             return Err(ConfigError::new("montecarlo", "must be a table"));
         };
         unknown_key(t, &SPEC_KEYS, "montecarlo")?;
-        let runs = count(t, "runs", "montecarlo", i64::MAX as u64)?
+        let runs = count(t, "runs", "montecarlo", 1, MAX_RUNS)?
             .ok_or_else(|| ConfigError::new("montecarlo.runs", "missing: the number of draws"))?;
         Self::check_runs(runs, "montecarlo.runs")?;
-        let seed = count(t, "seed", "montecarlo", i64::MAX as u64)?.unwrap_or(0);
+        let seed = count(t, "seed", "montecarlo", 0, i64::MAX as u64)?.unwrap_or(0);
         let vary = match t.get("vary") {
             None => Vec::new(),
             Some(toml::Value::Array(items)) if items.len() <= MAX_VARY => items
