@@ -260,6 +260,43 @@ fn for_each_equation(
     Ok(periods)
 }
 
+/// Folds the (averaged) equation blocks of each chunk of periods into its own `T` in
+/// parallel, then hands the chunks' results to `merge` in log and time order; the chunks are
+/// fixed by the data, not by the threads, so the result does not depend on the thread count.
+fn fold_chunks<T: Send>(
+    logs: &[LogData],
+    geometry: &Geometry,
+    options: &IdentifyOptions,
+    init: impl Fn() -> T + Sync,
+    fold: impl Fn(&mut T, &Equations) + Sync,
+    mut merge: impl FnMut(T),
+) -> Result<usize, IdentifyError> {
+    let n = options.average.max(1);
+    let chunk = CHUNK_PERIODS.div_ceil(n) * n;
+    let mut periods = 0;
+    for log in logs {
+        let count = log.t.len().saturating_sub(1);
+        let starts: Vec<usize> = (0..count).step_by(chunk).collect();
+        for wave in starts.chunks(WAVE_CHUNKS) {
+            let folded: Vec<Result<T, IdentifyError>> = wave
+                .par_iter()
+                .map(|&s| {
+                    let equations =
+                        chunk_equations(log, s..(s + chunk).min(count), n, geometry, options)?;
+                    let mut acc = init();
+                    equations.iter().for_each(|e| fold(&mut acc, e));
+                    Ok(acc)
+                })
+                .collect();
+            for acc in folded {
+                merge(acc?);
+            }
+        }
+        periods += count;
+    }
+    Ok(periods)
+}
+
 /// Checks the logged leg lengths against the geometry at the logged true poses.
 fn check_geometry(log: &LogData, geometry: &Geometry) -> Result<(), IdentifyError> {
     let Some((qs, ls)) = &log.true_legs else {
@@ -296,16 +333,25 @@ fn solve_pass(
     p: usize,
     weights: &[f64; 6],
 ) -> Result<(LstsqSolution, usize), IdentifyError> {
+    // Each chunk is reduced to its own triangular factor in parallel and the factors are
+    // merged in order (a tall-skinny QR).
     let mut acc = LstsqAccumulator::new(p);
-    let periods = for_each_equation(logs, geometry, options, |(a, b)| {
-        for r in 0..6 {
-            let mut row = [0.0; MAX_PARAMETERS];
-            for (j, v) in row.iter_mut().take(p).enumerate() {
-                *v = a[(r, j)] * weights[r];
+    let periods = fold_chunks(
+        logs,
+        geometry,
+        options,
+        || LstsqAccumulator::new(p),
+        |chunk, (a, b)| {
+            for r in 0..6 {
+                let mut row = [0.0; MAX_PARAMETERS];
+                for (j, v) in row.iter_mut().take(p).enumerate() {
+                    *v = a[(r, j)] * weights[r];
+                }
+                chunk.push(&row[..p], b[r] * weights[r]);
             }
-            acc.push(&row[..p], b[r] * weights[r]);
-        }
-    })?;
+        },
+        |chunk| acc.merge(chunk),
+    )?;
     let rows = acc.rows();
     if rows <= p {
         return Err(IdentifyError::TooFewRows {

@@ -97,6 +97,33 @@ impl LstsqAccumulator {
         self.rows += 1;
     }
 
+    /// Takes in everything `other` holds (a problem over other rows with the same unknowns), as
+    /// if its rows had been pushed here: its triangular factor's rows are pushed, which keeps
+    /// AᵀA, Aᵀb and ‖b‖ of the union, and its row count is added. Reducing independent blocks
+    /// of rows in parallel and merging them in a fixed order is a tall-skinny QR whose result
+    /// does not depend on the thread count.
+    pub fn merge(&mut self, mut other: LstsqAccumulator) {
+        assert_eq!(
+            other.columns, self.columns,
+            "merging problems of different widths"
+        );
+        if other.rows == 0 {
+            return;
+        }
+        other.reduce();
+        let n = self.columns + 1;
+        let kept = n.min(other.rows);
+        let before = self.rows;
+        let mut row = vec![0.0; self.columns];
+        for i in 0..kept {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = other.work[(i, j)];
+            }
+            self.push(&row, other.work[(i, self.columns)]);
+        }
+        self.rows = before + other.rows;
+    }
+
     /// Factors the stacked [R; block] and keeps R on top.
     fn reduce(&mut self) {
         let n = self.columns + 1;
@@ -275,6 +302,52 @@ fn svd_of(a: MatRef<'_, f64>) -> Option<(Vec<f64>, Mat<f64>, Mat<f64>)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Halves reduced apart and merged give the solution of the whole (a tall-skinny QR).
+    #[test]
+    fn merged_halves_solve_the_whole_problem() {
+        let p = 5;
+        let rows = BLOCK_ROWS + 777;
+        let row = |i: usize| -> (Vec<f64>, f64) {
+            let a: Vec<f64> = (0..p)
+                .map(|j| ((i * (j + 3)) as f64 * 0.37 + j as f64).sin())
+                .collect();
+            let b = a
+                .iter()
+                .enumerate()
+                .map(|(j, v)| v * (j as f64 - 1.5))
+                .sum::<f64>()
+                + 1e-3 * (i as f64 * 1.7).cos();
+            (a, b)
+        };
+        let mut whole = LstsqAccumulator::new(p);
+        let mut first = LstsqAccumulator::new(p);
+        let mut second = LstsqAccumulator::new(p);
+        for i in 0..rows {
+            let (a, b) = row(i);
+            whole.push(&a, b);
+            if i < rows / 3 {
+                first.push(&a, b);
+            } else {
+                second.push(&a, b);
+            }
+        }
+        let mut merged = LstsqAccumulator::new(p);
+        merged.merge(first);
+        merged.merge(second);
+        assert_eq!(merged.rows(), rows);
+        let w = whole.solve(1e-12, None).unwrap();
+        let m = merged.solve(1e-12, None).unwrap();
+        for j in 0..p {
+            assert!(
+                (w.x[j] - m.x[j]).abs() <= 1e-12 * w.x[j].abs().max(1.0),
+                "x[{j}]"
+            );
+            assert!((w.std_error[j] - m.std_error[j]).abs() <= 1e-9 * w.std_error[j]);
+        }
+        assert!((w.residual_norm - m.residual_norm).abs() <= 1e-9 * w.residual_norm);
+        assert!((w.rhs_norm - m.rhs_norm).abs() <= 1e-12 * w.rhs_norm);
+    }
 
     /// A problem spread over several blocks matches the normal equations solved directly.
     #[test]
