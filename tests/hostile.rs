@@ -438,11 +438,18 @@ fn apply(text: &str, m: &Mutation) -> String {
     match *m {
         Mutation::Number(k, v) => {
             let spans = number_spans(text);
+            // An earlier cut may have left no number (or no line) to edit.
+            if spans.is_empty() {
+                return text.to_string();
+            }
             let (a, b) = spans[k % spans.len()];
             format!("{}{v}{}", &text[..a], &text[b..])
         }
         Mutation::DeleteLine(k) | Mutation::DuplicateLine(k) => {
             let lines: Vec<&str> = text.lines().collect();
+            if lines.is_empty() {
+                return text.to_string();
+            }
             let k = k % lines.len();
             let mut out: Vec<&str> = Vec::with_capacity(lines.len() + 1);
             for (i, line) in lines.iter().enumerate() {
@@ -493,6 +500,13 @@ proptest! {
             prop_assert!(err.len() < 4000, "{mutations:?}: {} bytes", err.len());
         }
     }
+}
+
+#[test]
+fn mutations_of_a_text_without_numbers_or_lines_leave_it() {
+    assert_eq!(apply("[a]\n", &Mutation::Number(3, "nan")), "[a]\n");
+    assert_eq!(apply("", &Mutation::DeleteLine(2)), "");
+    assert_eq!(apply("", &Mutation::DuplicateLine(0)), "");
 }
 
 #[test]
