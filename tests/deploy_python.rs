@@ -424,11 +424,13 @@ fn sigterm_to_deploy_stops_the_python_controller_and_keeps_the_log() {
     );
     let (st, out) = deploy.finish(seen, Duration::from_secs(30));
     assert_eq!(st.code(), Some(130), "{out}");
-    assert!(
-        out.contains("python controller: stopped by signal 15"),
-        "{out}"
-    );
-    assert!(out.contains("controller: exit code 130"), "{out}");
+    // Deploy forwards the signal to both children: the controller either gets it first
+    // (exit 130) or sees the plant, stopped first, finish (exit 0). Either is a clean stop.
+    let signalled = out.contains("python controller: stopped by signal 15")
+        && out.contains("controller: exit code 130");
+    let plant_first = out.contains("python controller: the plant finished")
+        && out.contains("controller: exit code 0");
+    assert!(signalled || plant_first, "{out}");
     let (_, rows) = read_log(&dir.join("dep/trajectory.csv"));
     assert!(
         !rows.is_empty() && rows.len() < 60_000,
