@@ -31,7 +31,7 @@
 
 use crate::data::LogData;
 use crate::errors::IdentifyError;
-use crate::lstsq::{LstsqAccumulator, LstsqSolution};
+use crate::lstsq::{Factor, LstsqAccumulator, LstsqSolution};
 use nalgebra::{SMatrix, Vector6};
 use rayon::prelude::*;
 use stewart_dynamics::Payload;
@@ -190,18 +190,20 @@ fn period_equations(
 /// Periods per chunk built in parallel (rounded up to a multiple of the averaging).
 const CHUNK_PERIODS: usize = 2048;
 
-/// Chunks built at once (bounds the memory of the equations waiting to be reduced).
+/// Chunks built at once by [`for_each_equation`] (bounds the memory of the equations waiting
+/// for its sequential sink).
 const WAVE_CHUNKS: usize = 16;
 
-/// The averaged equation blocks of the periods in `range` of a log (`range.start` is a
-/// multiple of `n`; a partial block at the end is dropped).
+/// Hands `sink` the averaged equation blocks of the periods in `range` of a log, in order
+/// (`range.start` is a multiple of `n`; a partial block at the end is dropped).
 fn chunk_equations(
     log: &LogData,
     range: std::ops::Range<usize>,
     n: usize,
     geometry: &Geometry,
     options: &IdentifyOptions,
-) -> Result<Vec<Equations>, IdentifyError> {
+    mut sink: impl FnMut(&Equations),
+) -> Result<(), IdentifyError> {
     let at = |k: usize| {
         point(&log.q[k], &log.qd[k], geometry, options).map_err(|message| IdentifyError::Pose {
             file: log.name.clone(),
@@ -209,7 +211,6 @@ fn chunk_equations(
             message,
         })
     };
-    let mut out = Vec::with_capacity(range.len() / n + 1);
     let mut sum: Equations = (SMatrix::zeros(), Vector6::zeros());
     let mut in_sum = 0;
     let mut start = at(range.start)?;
@@ -217,17 +218,43 @@ fn chunk_equations(
         let end = at(k + 1)?;
         let (a, b) = period_equations(log, k, (&start, &end), geometry, options)?;
         start = end;
+        if n == 1 {
+            sink(&(a, b));
+            continue;
+        }
         sum.0 += a;
         sum.1 += b;
         in_sum += 1;
         if in_sum == n {
             let scale = 1.0 / n as f64;
-            out.push((sum.0 * scale, sum.1 * scale));
+            sink(&(sum.0 * scale, sum.1 * scale));
             sum = (SMatrix::zeros(), Vector6::zeros());
             in_sum = 0;
         }
     }
-    Ok(out)
+    Ok(())
+}
+
+/// The chunks of periods of every log, (log index, periods), in log and time order; the
+/// chunks are fixed by the data and the averaging, not by the threads.
+fn chunks(logs: &[LogData], options: &IdentifyOptions) -> Vec<(usize, std::ops::Range<usize>)> {
+    let n = options.average.max(1);
+    let chunk = CHUNK_PERIODS.div_ceil(n) * n;
+    let mut out = Vec::new();
+    for (i, log) in logs.iter().enumerate() {
+        let count = log.t.len().saturating_sub(1);
+        out.extend(
+            (0..count)
+                .step_by(chunk)
+                .map(|s| (i, s..(s + chunk).min(count))),
+        );
+    }
+    out
+}
+
+/// Control periods in the logs.
+fn periods(logs: &[LogData]) -> usize {
+    logs.iter().map(|l| l.t.len().saturating_sub(1)).sum()
 }
 
 /// Calls `sink` with every (averaged) equation block of the logs, in log and time order.
@@ -241,60 +268,22 @@ fn for_each_equation(
     mut sink: impl FnMut(&Equations),
 ) -> Result<usize, IdentifyError> {
     let n = options.average.max(1);
-    let chunk = CHUNK_PERIODS.div_ceil(n) * n;
-    let mut periods = 0;
-    for log in logs {
-        let count = log.t.len().saturating_sub(1);
-        let starts: Vec<usize> = (0..count).step_by(chunk).collect();
-        for wave in starts.chunks(WAVE_CHUNKS) {
-            let built: Vec<Result<Vec<Equations>, IdentifyError>> = wave
-                .par_iter()
-                .map(|&s| chunk_equations(log, s..(s + chunk).min(count), n, geometry, options))
-                .collect();
-            for equations in built {
-                equations?.iter().for_each(&mut sink);
-            }
+    for wave in chunks(logs, options).chunks(WAVE_CHUNKS) {
+        let built: Vec<Result<Vec<Equations>, IdentifyError>> = wave
+            .par_iter()
+            .map(|(i, range)| {
+                let mut out = Vec::with_capacity(range.len() / n + 1);
+                chunk_equations(&logs[*i], range.clone(), n, geometry, options, |e| {
+                    out.push(*e)
+                })?;
+                Ok(out)
+            })
+            .collect();
+        for equations in built {
+            equations?.iter().for_each(&mut sink);
         }
-        periods += count;
     }
-    Ok(periods)
-}
-
-/// Folds the (averaged) equation blocks of each chunk of periods into its own `T` in
-/// parallel, then hands the chunks' results to `merge` in log and time order; the chunks are
-/// fixed by the data, not by the threads, so the result does not depend on the thread count.
-fn fold_chunks<T: Send>(
-    logs: &[LogData],
-    geometry: &Geometry,
-    options: &IdentifyOptions,
-    init: impl Fn() -> T + Sync,
-    fold: impl Fn(&mut T, &Equations) + Sync,
-    mut merge: impl FnMut(T),
-) -> Result<usize, IdentifyError> {
-    let n = options.average.max(1);
-    let chunk = CHUNK_PERIODS.div_ceil(n) * n;
-    let mut periods = 0;
-    for log in logs {
-        let count = log.t.len().saturating_sub(1);
-        let starts: Vec<usize> = (0..count).step_by(chunk).collect();
-        for wave in starts.chunks(WAVE_CHUNKS) {
-            let folded: Vec<Result<T, IdentifyError>> = wave
-                .par_iter()
-                .map(|&s| {
-                    let equations =
-                        chunk_equations(log, s..(s + chunk).min(count), n, geometry, options)?;
-                    let mut acc = init();
-                    equations.iter().for_each(|e| fold(&mut acc, e));
-                    Ok(acc)
-                })
-                .collect();
-            for acc in folded {
-                merge(acc?);
-            }
-        }
-        periods += count;
-    }
-    Ok(periods)
+    Ok(periods(logs))
 }
 
 /// Checks the logged leg lengths against the geometry at the logged true poses.
@@ -334,24 +323,34 @@ fn solve_pass(
     weights: &[f64; 6],
 ) -> Result<(LstsqSolution, usize), IdentifyError> {
     // Each chunk is reduced to its own triangular factor in parallel and the factors are
-    // merged in order (a tall-skinny QR).
+    // merged in order (a tall-skinny QR). An accumulator (its buffers) serves many chunks.
+    let n = options.average.max(1);
+    let factors: Vec<Result<Factor, IdentifyError>> = chunks(logs, options)
+        .par_iter()
+        .with_min_len(4)
+        .map_init(
+            || LstsqAccumulator::new(p),
+            |chunk, (i, range)| {
+                chunk.clear();
+                let mut block = [0.0; 6 * MAX_PARAMETERS];
+                chunk_equations(&logs[*i], range.clone(), n, geometry, options, |(a, b)| {
+                    for j in 0..p {
+                        for r in 0..6 {
+                            block[6 * j + r] = a[(r, j)] * weights[r];
+                        }
+                    }
+                    let rhs: [f64; 6] = std::array::from_fn(|r| b[r] * weights[r]);
+                    chunk.push_rows(&block[..6 * p], 6, &rhs);
+                })?;
+                Ok(chunk.take_factor())
+            },
+        )
+        .collect();
     let mut acc = LstsqAccumulator::new(p);
-    let periods = fold_chunks(
-        logs,
-        geometry,
-        options,
-        || LstsqAccumulator::new(p),
-        |chunk, (a, b)| {
-            for r in 0..6 {
-                let mut row = [0.0; MAX_PARAMETERS];
-                for (j, v) in row.iter_mut().take(p).enumerate() {
-                    *v = a[(r, j)] * weights[r];
-                }
-                chunk.push(&row[..p], b[r] * weights[r]);
-            }
-        },
-        |chunk| acc.merge(chunk),
-    )?;
+    for factor in factors {
+        acc.merge_factor(&factor?);
+    }
+    let periods = periods(logs);
     let rows = acc.rows();
     if rows <= p {
         return Err(IdentifyError::TooFewRows {

@@ -17,7 +17,10 @@ use faer::{Mat, MatRef, Par};
 pub const BLOCK_ROWS: usize = 8192;
 
 /// Streams blocks of rows of [A | b] into a triangular factor.
-#[derive(Debug, Clone)]
+///
+/// Every buffer (the block, the Householder coefficients, the QR's scratch) is allocated
+/// once, when the accumulator is made; pushing rows and reducing blocks does not allocate.
+#[derive(Debug)]
 pub struct LstsqAccumulator {
     columns: usize,
     /// The current factor on top ((columns + 1) rows once any data came), then the block.
@@ -25,6 +28,119 @@ pub struct LstsqAccumulator {
     filled: usize,
     has_factor: bool,
     rows: usize,
+    scratch: QrScratch,
+}
+
+/// The triangular factor of a problem: R with RᵀR = [A | b]ᵀ[A | b], and the rows it stands
+/// for. What a [`LstsqAccumulator`] of some rows hands to another by [`LstsqAccumulator::merge_factor`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Factor {
+    /// (columns + 1)² entries of R, column-major, upper triangular.
+    r: Vec<f64>,
+    /// Rows of data R stands for.
+    rows: usize,
+}
+
+/// The QR's buffers: the Householder coefficients and faer's scratch memory.
+struct QrScratch {
+    coeff: Mat<f64>,
+    req: faer::dyn_stack::StackReq,
+    buf: MemBuffer,
+}
+
+impl std::fmt::Debug for QrScratch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("QrScratch")
+            .field("coeff", &self.coeff.shape())
+            .finish_non_exhaustive()
+    }
+}
+
+impl QrScratch {
+    fn new(rows: usize, columns: usize) -> Self {
+        let block = qr::recommended_block_size::<f64>(rows, columns);
+        let req =
+            qr::qr_in_place_scratch::<f64>(rows, columns, block, Par::Seq, Default::default());
+        Self {
+            coeff: Mat::zeros(block, rows.min(columns)),
+            req,
+            buf: MemBuffer::new(req),
+        }
+    }
+
+    /// Householder QR of `a` in place (faer, sequential); returns faer's rank estimate.
+    fn factor(&mut self, a: faer::MatMut<'_, f64>) -> usize {
+        let (m, n) = a.shape();
+        let size = m.min(n);
+        let block = self.coeff.nrows().min(size).max(1);
+        let need = qr::qr_in_place_scratch::<f64>(m, n, block, Par::Seq, Default::default());
+        if need.unaligned_bytes_required() > self.req.unaligned_bytes_required() {
+            // Not reached with the sizes the accumulator uses (the scratch is sized for its
+            // largest block); kept so that a change of faer's needs cannot break the QR.
+            self.req = need.or(self.req);
+            self.buf = MemBuffer::new(self.req);
+        }
+        let coeff = self.coeff.as_mut().submatrix_mut(0, 0, block, size);
+        let _flush = FlushSubnormals::new();
+        qr::qr_in_place(
+            a,
+            coeff,
+            Par::Seq,
+            MemStack::new(&mut self.buf),
+            Default::default(),
+        )
+        .rank
+    }
+}
+
+/// While alive, the current thread flushes subnormal results to zero and reads subnormal
+/// operands as zero (the FTZ and DAZ bits of x86-64's MXCSR); the previous mode is restored
+/// when it is dropped. Held only around faer's QR: faer's overflow-safe norm squares every
+/// entry scaled by √(smallest normal), which is subnormal for every |x| < 1, and subnormal
+/// arithmetic takes a microcode assist of ≈ 100 cycles on this hardware; the QR of a 600 000 × 23
+/// system of physical magnitudes took 4× as long as with flushing. Nothing of a
+/// physical regressor lives below 2.2e-308, so the factor is the same to rounding.
+struct FlushSubnormals {
+    #[cfg(target_arch = "x86_64")]
+    saved: u32,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl FlushSubnormals {
+    /// Flush-to-zero (bit 15) and denormals-are-zero (bit 6).
+    const BITS: u32 = (1 << 15) | (1 << 6);
+
+    fn new() -> Self {
+        let mut saved = 0u32;
+        // SAFETY: stmxcsr stores the 32-bit MXCSR register to the given address, a live u32.
+        unsafe {
+            std::arch::asm!("stmxcsr [{}]", in(reg) &mut saved, options(nostack, preserves_flags));
+        }
+        let flushed = saved | Self::BITS;
+        // SAFETY: ldmxcsr loads MXCSR from a live u32; the value only sets FTZ and DAZ on top
+        // of the current mode (no reserved bit, no exception unmasked).
+        unsafe {
+            std::arch::asm!("ldmxcsr [{}]", in(reg) &flushed, options(nostack, readonly, preserves_flags));
+        }
+        Self { saved }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Drop for FlushSubnormals {
+    fn drop(&mut self) {
+        // SAFETY: restores the MXCSR value read in `new`.
+        unsafe {
+            std::arch::asm!("ldmxcsr [{}]", in(reg) &self.saved, options(nostack, readonly, preserves_flags));
+        }
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+impl FlushSubnormals {
+    fn new() -> Self {
+        Self {}
+    }
 }
 
 /// The solution of a least-squares problem and its statistics.
@@ -59,12 +175,14 @@ impl LstsqSolution {
 impl LstsqAccumulator {
     /// An empty problem with `columns` unknowns.
     pub fn new(columns: usize) -> Self {
+        let rows = BLOCK_ROWS + columns + 1;
         Self {
             columns,
-            work: Mat::zeros(BLOCK_ROWS + columns + 1, columns + 1),
+            work: Mat::zeros(rows, columns + 1),
             filled: 0,
             has_factor: false,
             rows: 0,
+            scratch: QrScratch::new(rows, columns + 1),
         }
     }
 
@@ -86,46 +204,102 @@ impl LstsqAccumulator {
     pub fn push(&mut self, a: &[f64], b: f64) {
         debug_assert_eq!(a.len(), self.columns);
         if self.filled == BLOCK_ROWS {
-            self.reduce();
+            self.reduce(false);
         }
         let row = self.top() + self.filled;
         for (j, v) in a.iter().enumerate() {
-            self.work[(row, j)] = *v;
+            self.work.col_as_slice_mut(j)[row] = *v;
         }
-        self.work[(row, self.columns)] = b;
+        self.work.col_as_slice_mut(self.columns)[row] = b;
         self.filled += 1;
         self.rows += 1;
     }
 
-    /// Takes in everything `other` holds (a problem over other rows with the same unknowns), as
-    /// if its rows had been pushed here: its triangular factor's rows are pushed, which keeps
-    /// AᵀA, Aᵀb and ‖b‖ of the union, and its row count is added. Reducing independent blocks
-    /// of rows in parallel and merging them in a fixed order is a tall-skinny QR whose result
-    /// does not depend on the thread count.
+    /// Appends `b.len()` rows at once: `a` holds them column-major, `a[j·stride + r]` the entry
+    /// of row r in column j (`stride` ≥ `b.len()`, `columns` columns).
+    pub fn push_rows(&mut self, a: &[f64], stride: usize, b: &[f64]) {
+        let n = b.len();
+        assert!(n <= stride && n <= BLOCK_ROWS, "a block of {n} rows");
+        assert!(a.len() >= stride * (self.columns - 1) + n || self.columns == 0);
+        if self.filled + n > BLOCK_ROWS {
+            self.reduce(false);
+        }
+        let row = self.top() + self.filled;
+        for j in 0..self.columns {
+            self.work.col_as_slice_mut(j)[row..row + n]
+                .copy_from_slice(&a[j * stride..j * stride + n]);
+        }
+        self.work.col_as_slice_mut(self.columns)[row..row + n].copy_from_slice(b);
+        self.filled += n;
+        self.rows += n;
+    }
+
+    /// Forgets every row taken (the buffers are kept).
+    pub fn clear(&mut self) {
+        self.filled = 0;
+        self.has_factor = false;
+        self.rows = 0;
+    }
+
+    /// The factor of everything taken so far, leaving this accumulator empty (its buffers are
+    /// kept for the next problem).
+    pub fn take_factor(&mut self) -> Factor {
+        let n = self.columns + 1;
+        let mut r = vec![0.0; n * n];
+        if self.rows > 0 {
+            self.reduce(false);
+            let kept = n.min(self.rows);
+            for j in 0..n {
+                r[j * n..j * n + kept].copy_from_slice(&self.work.col_as_slice(j)[..kept]);
+            }
+        }
+        let factor = Factor { r, rows: self.rows };
+        self.clear();
+        factor
+    }
+
+    /// Takes in a factor of other rows with the same unknowns, as if those rows had been
+    /// pushed here: its rows are pushed, which keeps AᵀA, Aᵀb and ‖b‖ of the union, and its
+    /// row count is added. Reducing independent blocks of rows in parallel and merging them in
+    /// a fixed order is a tall-skinny QR whose result does not depend on the thread count.
+    pub fn merge_factor(&mut self, factor: &Factor) {
+        let n = self.columns + 1;
+        assert_eq!(
+            factor.r.len(),
+            n * n,
+            "merging problems of different widths"
+        );
+        if factor.rows == 0 {
+            return;
+        }
+        let before = self.rows;
+        let kept = n.min(factor.rows);
+        self.push_rows(
+            &factor.r[..n * (n - 1)],
+            n,
+            &factor.r[n * (n - 1)..n * (n - 1) + kept],
+        );
+        // push_rows took `kept` rows from the first `n - 1` columns; the rows' count is the
+        // factor's.
+        self.rows = before + factor.rows;
+    }
+
+    /// Takes in everything `other` holds (a problem over other rows with the same unknowns),
+    /// see [`Self::merge_factor`].
     pub fn merge(&mut self, mut other: LstsqAccumulator) {
         assert_eq!(
             other.columns, self.columns,
             "merging problems of different widths"
         );
-        if other.rows == 0 {
-            return;
-        }
-        other.reduce();
-        let n = self.columns + 1;
-        let kept = n.min(other.rows);
-        let before = self.rows;
-        let mut row = vec![0.0; self.columns];
-        for i in 0..kept {
-            for (j, v) in row.iter_mut().enumerate() {
-                *v = other.work[(i, j)];
-            }
-            self.push(&row, other.work[(i, self.columns)]);
-        }
-        self.rows = before + other.rows;
+        let factor = other.take_factor();
+        self.merge_factor(&factor);
     }
 
-    /// Factors the stacked [R; block] and keeps R on top.
-    fn reduce(&mut self) {
+    /// Factors the stacked [R; block] and keeps R on top. With `aligned`, the pivot of column
+    /// j stays in row j even where a column depends on the ones before it (what `solve` reads:
+    /// z in the last column, ρ at (p, p)); otherwise faer's echelon factor is kept, which is
+    /// as good a factor (RᵀR = AᵀA) for the next block.
+    fn reduce(&mut self, aligned: bool) {
         let n = self.columns + 1;
         let m = self.top() + self.filled;
         if m == 0 {
@@ -133,39 +307,23 @@ impl LstsqAccumulator {
         }
         let mut a = self.work.as_mut().subrows_mut(0, m);
         let size = m.min(n);
-        let block = qr::recommended_block_size::<f64>(m, n);
-        let mut coeff = Mat::<f64>::zeros(block, size);
-        let mut buf = MemBuffer::new(qr::qr_in_place_scratch::<f64>(
-            m,
-            n,
-            block,
-            Par::Seq,
-            Default::default(),
-        ));
-        let copy = a.to_owned();
-        let info = qr::qr_in_place(
-            a.as_mut(),
-            coeff.as_mut(),
-            Par::Seq,
-            MemStack::new(&mut buf),
-            Default::default(),
-        );
-        if info.rank < size {
-            // faer drops (numerically) dependent columns and returns an echelon factor; an
-            // exactly dependent column is legitimate here (it is reported as a null direction),
-            // so this block is factored again keeping one row per column.
-            a.copy_from(&copy);
-            householder_aligned(a.as_mut());
+        if aligned {
+            // The aligned factorisation is only needed when faer finds a dependent column,
+            // which is rare; the block is kept to factor it again then. Once per solve.
+            let copy = a.to_owned();
+            if self.scratch.factor(a.as_mut()) < size {
+                a.copy_from(&copy);
+                householder_aligned(a.as_mut());
+            }
+        } else {
+            self.scratch.factor(a.as_mut());
         }
         // Keep the upper triangle (zero what the Householder vectors left below it).
         for j in 0..n {
-            for i in (j + 1)..m {
-                a[(i, j)] = 0.0;
-            }
-        }
-        for i in m..n {
-            for j in 0..n {
-                self.work[(i, j)] = 0.0;
+            let col = self.work.col_as_slice_mut(j);
+            col[(j + 1).min(m)..m].fill(0.0);
+            if m < n {
+                col[m..n].fill(0.0);
             }
         }
         self.has_factor = true;
@@ -190,7 +348,7 @@ impl LstsqAccumulator {
         if self.rows <= p {
             return None;
         }
-        self.reduce();
+        self.reduce(true);
         let r = self.work.as_ref().submatrix(0, 0, p + 1, p + 1);
         // x = D y with y the solution of the scaled problem; stored as 1/d to share the code.
         let scale: Vec<f64> = match parameter_scale {
@@ -347,6 +505,94 @@ mod tests {
         }
         assert!((w.residual_norm - m.residual_norm).abs() <= 1e-9 * w.residual_norm);
         assert!((w.rhs_norm - m.rhs_norm).abs() <= 1e-12 * w.rhs_norm);
+    }
+
+    /// Rows pushed as column-major blocks (a block never straddles a reduction, so the blocks
+    /// end elsewhere), and factors taken and merged, give the factor and solution of rows
+    /// pushed one at a time; a cleared accumulator starts over.
+    #[test]
+    fn blocks_of_rows_and_factors_equal_single_rows() {
+        let p = 7;
+        let rows = 2 * BLOCK_ROWS + 5 * 6 + 3;
+        let entry = |i: usize, j: usize| ((i * (j + 5)) as f64 * 0.113 + j as f64).cos();
+        let rhs = |i: usize| (i as f64 * 0.07).sin();
+        let mut single = LstsqAccumulator::new(p);
+        for i in 0..rows {
+            let a: Vec<f64> = (0..p).map(|j| entry(i, j)).collect();
+            single.push(&a, rhs(i));
+        }
+        let mut blocks = LstsqAccumulator::new(p);
+        blocks.push(&[9.0; 7], 1.0); // forgotten by clear
+        blocks.clear();
+        let mut i = 0;
+        while i < rows {
+            let n = 6.min(rows - i);
+            let stride = 8;
+            let mut a = vec![f64::NAN; stride * p];
+            for j in 0..p {
+                for r in 0..n {
+                    a[j * stride + r] = entry(i + r, j);
+                }
+            }
+            let b: Vec<f64> = (0..n).map(|r| rhs(i + r)).collect();
+            blocks.push_rows(&a, stride, &b);
+            i += n;
+        }
+        assert_eq!(blocks.rows(), rows);
+        let (x1, x2) = (single.take_factor(), blocks.take_factor());
+        assert_eq!(x1.rows, x2.rows);
+        let big = x1.r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (u, v) in x1.r.iter().zip(&x2.r) {
+            assert!((u - v).abs() <= 1e-12 * big, "{u} against {v}");
+        }
+        assert_eq!((single.rows(), blocks.rows()), (0, 0));
+        let mut merged = LstsqAccumulator::new(p);
+        merged.merge_factor(&x1);
+        merged.merge_factor(&Factor {
+            r: vec![0.0; (p + 1) * (p + 1)],
+            rows: 0,
+        });
+        assert_eq!(merged.rows(), rows);
+        let solution = merged.solve(1e-12, None).unwrap();
+        let mut again = LstsqAccumulator::new(p);
+        for i in 0..rows {
+            let a: Vec<f64> = (0..p).map(|j| entry(i, j)).collect();
+            again.push(&a, rhs(i));
+        }
+        let direct = again.solve(1e-12, None).unwrap();
+        for j in 0..p {
+            assert!((solution.x[j] - direct.x[j]).abs() <= 1e-12 * direct.x[j].abs().max(1.0));
+        }
+    }
+
+    /// The QR flushes subnormals only while it runs: afterwards the thread's arithmetic has
+    /// gradual underflow again, and a system of tiny (normal) magnitudes solves as well as
+    /// the same system at unit scale.
+    #[test]
+    fn subnormal_flushing_is_local_to_the_qr() {
+        let p = 3;
+        let solve_at = |scale: f64| {
+            let mut acc = LstsqAccumulator::new(p);
+            for k in 0..500 {
+                let t = k as f64 * 0.01;
+                let a = [scale, scale * t.sin(), scale * (2.0 * t).cos()];
+                let b =
+                    scale * (1.0 + 2.0 * t.sin() - 0.5 * (2.0 * t).cos() + 1e-3 * (7.0 * t).sin());
+                acc.push(&a, b);
+            }
+            acc.solve(1e-12, None).unwrap()
+        };
+        let unit = solve_at(1.0);
+        let tiny = solve_at(2f64.powi(-480));
+        let half_min = std::hint::black_box(f64::MIN_POSITIVE) / std::hint::black_box(4.0);
+        assert!(half_min > 0.0, "subnormals are flushed after the QR");
+        for j in 0..p {
+            assert!(
+                (unit.x[j] - tiny.x[j]).abs() <= 1e-12 * unit.x[j].abs(),
+                "{j}"
+            );
+        }
+        assert!((unit.x[1] - 2.0).abs() < 1e-2);
     }
 
     /// A problem spread over several blocks matches the normal equations solved directly.
