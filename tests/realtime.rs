@@ -141,6 +141,18 @@ fn cpu_time(pid: u32) -> Duration {
     Duration::from_nanos(ticks * 1_000_000_000 / hz)
 }
 
+/// Voluntary context switches of the main thread of `pid` so far (each time it blocked).
+fn voluntary_switches(pid: u32) -> u64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("voluntary_ctxt_switches:"))
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap()
+}
+
 /// Spawns `stewart args…` with its output discarded.
 fn spawn(args: &[&str]) -> Child {
     Command::new(BIN)
@@ -398,16 +410,17 @@ fn a_soak_refuses_lockstep_and_a_bad_duration() {
 
 #[test]
 fn a_late_controller_is_counted_late_and_the_fallback_applies_after_the_timeout() {
-    for wait in ["hybrid", "event"] {
-        let dir = scratch(&format!("late-{wait}"));
-        let inst = instance(&format!("late-{wait}"));
+    // The spinning clock polls for the command instead of blocking; the budget is the same.
+    for (wait, clock) in [("hybrid", "sleep"), ("event", "sleep"), ("event", "spin")] {
+        let dir = scratch(&format!("late-{wait}-{clock}"));
+        let inst = instance(&format!("late-{wait}-{clock}"));
         // Every command is sent 3 ms after its state came: 3 steps late at 1 kHz, older
         // than the 2 ms command timeout.
         let cfg = write_config(
             &dir,
             0.5,
             &format!(
-                "mode = \"realtime\"\nwait = \"{wait}\"\ncommand_timeout = 0.002\nfallback = \"zero\""
+                "mode = \"realtime\"\nwait = \"{wait}\"\nclock = \"{clock}\"\ncommand_timeout = 0.002\nfallback = \"zero\""
             ),
         );
         let out_dir = dir.join("out");
@@ -446,6 +459,85 @@ fn a_late_controller_is_counted_late_and_the_fallback_applies_after_the_timeout(
             assert_eq!(v[outage] == 1.0, v[age] > 0.002 + 1e-9, "{wait}: {l}");
         }
     }
+}
+
+/// A spinning clock never sleeps: over a second of its run the plant's loop blocks almost
+/// never (voluntary context switches, which a sleeping clock makes at least once a tick and a
+/// yield or a preemption does not), and the run is whole.
+#[test]
+fn a_spinning_clock_never_sleeps_and_the_run_is_whole() {
+    let dir = scratch("spin-clock");
+    let inst = instance("spin-clock");
+    let cfg = write_config(&dir, 3.0, "mode = \"realtime\"\nclock = \"spin\"");
+    let out_dir = dir.join("out");
+    let mut plant = spawn(&[
+        "plant",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&out_dir),
+        "--instance",
+        &inst,
+    ]);
+    let mut ctrl = spawn(&["controller", "--config", s(&cfg), "--instance", &inst]);
+    std::thread::sleep(Duration::from_millis(1000));
+    let v0 = voluntary_switches(plant.id());
+    std::thread::sleep(Duration::from_millis(1000));
+    let blocked = voluntary_switches(plant.id()) - v0;
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let status = loop {
+        if let Some(st) = plant.try_wait().unwrap() {
+            break st;
+        }
+        assert!(Instant::now() < deadline, "the plant did not finish");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    stop(&mut ctrl);
+    assert!(status.success(), "plant: {status:?}");
+    assert!(
+        blocked < 100,
+        "a spinning clock blocked {blocked} times in a second of 1000 ticks"
+    );
+    let m = latency_csv(&out_dir);
+    assert_eq!(metric(&m, "steps"), 3000.0);
+    let counted = metric(&m, "on_time") + metric(&m, "late") + metric(&m, "missing");
+    assert_eq!(counted, 3000.0);
+    stop(&mut plant);
+}
+
+#[test]
+fn a_bad_clock_is_refused_by_name() {
+    let dir = scratch("bad-clock");
+    let cfg = write_config(&dir, 0.2, "clock = \"nap\"");
+    let out = run(&["plant", "--config", s(&cfg), "--out", s(&dir)], &[]);
+    assert!(!out.status.success());
+    let t = text(&out);
+    for want in ["clock", "nap", "sleep", "spin"] {
+        assert!(t.contains(want), "{want}: {t}");
+    }
+    // The controller has no clock.
+    let good = write_config(&dir, 0.2, "");
+    let out = run(
+        &["controller", "--config", s(&good), "--clock", "spin"],
+        &[],
+    );
+    assert!(!out.status.success());
+    assert!(text(&out).contains("--clock"), "{}", text(&out));
+    let out = run(
+        &[
+            "deploy",
+            "--config",
+            s(&good),
+            "--out",
+            s(&dir),
+            "--clock",
+            "fast",
+        ],
+        &[],
+    );
+    assert!(!out.status.success());
+    let t = text(&out);
+    assert!(t.contains("sleep") && t.contains("spin"), "{t}");
 }
 
 #[test]

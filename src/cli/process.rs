@@ -6,7 +6,7 @@ use clap::{Args, ValueEnum};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
-use stewart_runtime::config::{Mode, RunConfig, Wait};
+use stewart_runtime::config::{Clock, Mode, RunConfig, Wait};
 use stewart_runtime::execute::write_tables;
 use stewart_runtime::ipc::supervisor::{ControllerProgram, describe, read_latency_csv};
 use stewart_runtime::ipc::{DeployPlan, Overrides, Settings};
@@ -33,6 +33,24 @@ enum WaitArg {
     Spin,
     /// Sleep on events until shortly before the next message is due, then poll.
     Hybrid,
+}
+
+/// `--clock`.
+#[derive(Clone, Copy, ValueEnum)]
+enum ClockArg {
+    /// Sleep until shortly before each tick, then spin.
+    Sleep,
+    /// Spin between ticks (a core for the plant).
+    Spin,
+}
+
+impl From<ClockArg> for Clock {
+    fn from(c: ClockArg) -> Self {
+        match c {
+            ClockArg::Sleep => Clock::Sleep,
+            ClockArg::Spin => Clock::Spin,
+        }
+    }
 }
 
 /// Flags shared by the three commands; each overrides the config's `[runtime]` table.
@@ -130,6 +148,7 @@ impl Common {
                 WaitArg::Spin => Wait::Spin,
                 WaitArg::Hybrid => Wait::Hybrid,
             }),
+            clock: None,
             instance: self.instance.clone(),
             priority: self.priority,
             cpu: self.cpu.first().copied(),
@@ -150,6 +169,10 @@ impl Common {
 pub struct PlantArgs {
     #[command(flatten)]
     common: Common,
+    /// The realtime clock between ticks: sleep then spin, or spin throughout (default:
+    /// `[runtime] clock`).
+    #[arg(long, value_enum)]
+    clock: Option<ClockArg>,
     /// Output folder: trajectory.csv (and latency.csv in realtime).
     #[arg(long)]
     out: PathBuf,
@@ -167,6 +190,10 @@ pub struct ControllerArgs {
 pub struct DeployArgs {
     #[command(flatten)]
     common: Common,
+    /// The plant's realtime clock between ticks: sleep then spin, or spin throughout
+    /// (default: `[runtime] clock`).
+    #[arg(long, value_enum)]
+    clock: Option<ClockArg>,
     /// Output folder of the plant: trajectory.csv (and latency.csv in realtime).
     #[arg(long)]
     out: PathBuf,
@@ -243,7 +270,10 @@ fn parse_command_line(line: &str) -> Result<CommandLine, String> {
 /// Runs the plant process.
 pub fn run_plant(args: PlantArgs) -> anyhow::Result<ExitCode> {
     args.common.check_cpus("plant", 1)?;
-    let (cfg, settings) = args.common.load()?;
+    let (cfg, mut settings) = args.common.load()?;
+    if let Some(c) = args.clock {
+        settings.clock = c.into();
+    }
     let report =
         stewart_runtime::ipc::run_plant(&cfg, &settings, &args.out, args.common.timeout())?;
     if report.cleaned > 0 {
@@ -385,7 +415,10 @@ fn write_report(cfg: &RunConfig, out: &Path, mode: Mode) -> anyhow::Result<()> {
 /// Runs plant and controller under supervision.
 pub fn run_deploy(args: DeployArgs) -> anyhow::Result<ExitCode> {
     args.common.check_cpus("deploy", 2)?;
-    let (cfg, settings) = args.common.load_with(args.soak)?;
+    let (cfg, mut settings) = args.common.load_with(args.soak)?;
+    if let Some(c) = args.clock {
+        settings.clock = c.into();
+    }
     let plan = DeployPlan {
         exe: std::env::current_exe().context("locating the stewart executable")?,
         config: args.common.config.clone(),

@@ -151,6 +151,18 @@ pub enum Wait {
     Hybrid,
 }
 
+/// `[runtime] clock`: how the realtime plant waits for its next tick.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Clock {
+    /// Sleep until a learned margin before the tick, then spin the rest (uses little CPU;
+    /// on a VM a sleeping vCPU is sometimes given back late).
+    #[default]
+    Sleep,
+    /// Spin between ticks, never sleeping (a core for the plant; the deadlines hold).
+    Spin,
+}
+
 /// `[runtime]`: the process deployment settings (SPEC §7).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -165,6 +177,8 @@ pub struct RuntimeConfig {
     pub restart: Restart,
     /// Event, spin or hybrid waiting.
     pub wait: Wait,
+    /// The realtime plant's clock between ticks: sleep or spin.
+    pub clock: Clock,
     /// Instance name; part of every iceoryx2 service name.
     pub instance: String,
     /// Most restarts `deploy` makes before giving up.
@@ -179,6 +193,7 @@ impl Default for RuntimeConfig {
             fallback: Fallback::HoldLast,
             restart: Restart::Never,
             wait: Wait::Event,
+            clock: Clock::Sleep,
             instance: "default".to_string(),
             max_restarts: 5,
         }

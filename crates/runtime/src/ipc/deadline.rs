@@ -186,6 +186,35 @@ pub fn sleep_until(deadline: Instant, margin: &mut WakeMargin) -> Instant {
     }
 }
 
+/// Polls between two `sched_yield`s of a spinning wait (the plant's clock and a
+/// [`super::Link`] in spin mode): on a core shared with the peer, a pure spin would hold it
+/// for a whole time slice.
+pub const SPINS_PER_YIELD: u32 = 64;
+
+/// Spins until `deadline` without ever sleeping, yielding the core every
+/// [`SPINS_PER_YIELD`] polls; returns the wake-up time (≥ `deadline`).
+///
+/// The plant's clock in `wait = "spin"`: a thread that sleeps lets its vCPU halt, and on a VM
+/// the halted vCPU is not always given back in time (a 1-kHz loop that sleeps until 200 µs
+/// before each tick was more than 1 ms late at 0.5–0.9 % of its ticks on this 2-vCPU VM,
+/// a spinning one never more than 64 µs; BENCHMARKS.md). A spinning clock keeps its vCPU.
+#[inline]
+pub fn spin_until(deadline: Instant) -> Instant {
+    let mut spins = 0u32;
+    loop {
+        let now = Instant::now();
+        if now >= deadline {
+            return now;
+        }
+        spins = spins.wrapping_add(1);
+        if spins % SPINS_PER_YIELD == 0 {
+            std::thread::yield_now();
+        } else {
+            std::hint::spin_loop();
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -201,6 +230,15 @@ mod tests {
             Duration::from_secs(5000),
             "no accumulated rounding"
         );
+    }
+
+    #[test]
+    fn spin_until_never_returns_early() {
+        for us in [0u64, 1, 50, 700] {
+            let due = Instant::now() + Duration::from_micros(us);
+            let woke = spin_until(due);
+            assert!(woke >= due && Instant::now() >= due, "{us} µs");
+        }
     }
 
     #[test]

@@ -5,14 +5,14 @@
 //! bounded whatever the duration); the realtime latency and jitter percentiles come from a
 //! bounded sample (exact up to 2¹⁸ samples, estimated beyond: see `BoundedSample`).
 
-use super::deadline::{PeriodicClock, WakeMargin, sleep_until};
+use super::deadline::{PeriodicClock, WakeMargin, sleep_until, spin_until};
 use super::errors::IpcError;
 use super::priority::apply_scheduling;
 use super::settings::Settings;
 use super::signals;
 use super::stats::{Histogram, Percentiles, RealtimeStats};
 use super::transport::{EVENT_FINISHED, Link, cleanup_dead_nodes, create_node, has_live_publisher};
-use crate::config::{Fallback, Mode, RunConfig};
+use crate::config::{Clock, Fallback, Mode, RunConfig};
 use crate::messages::{CommandMsg, StateMsg};
 use crate::run_dir::{LogWriter, RunDir};
 use crate::sim::PlantSide;
@@ -80,10 +80,11 @@ pub fn run_plant(
         settings.wait,
     )?;
     status!(
-        "plant: instance {:?}, {} mode, {} wait, {} steps of {} s; state on {:?}",
+        "plant: instance {:?}, {} mode, {} wait, {} clock, {} steps of {} s; state on {:?}",
         names.instance,
         settings.mode_name(),
         settings.wait_name(),
+        settings.clock_name(),
         plant.steps(),
         plant.dt(),
         names.state
@@ -366,7 +367,12 @@ fn realtime(
         }
         let k = plant.step_index();
         let due = clock.deadline(k);
-        let woke = sleep_until(due, &mut margin);
+        // A spinning clock never sleeps between ticks (its vCPU never idles); the others sleep
+        // until a learned margin before the tick and spin the rest.
+        let woke = match settings.clock {
+            Clock::Spin => spin_until(due),
+            Clock::Sleep => sleep_until(due, &mut margin),
+        };
         jitter.push((woke - due).as_secs_f64() * 1e6);
         let state = plant.observe()?;
         // Timed from before the send: the send raises the event, and a peer woken on this
@@ -381,7 +387,13 @@ fn realtime(
             latency: &mut latency,
             stats: &mut stats,
         };
-        let have_k = arrivals.wait_for(link, instance, plant, k, apply_by)?;
+        let spin = settings.clock == Clock::Spin;
+        let have_k = arrivals.wait_for(link, instance, plant, k, apply_by, spin)?;
+        if spin {
+            // A spinning plant never blocks on the controller's events: collect them so that
+            // they do not pile up in the listener.
+            link.drain_events()?;
+        }
         if have_k {
             stats.on_time += 1;
         }
@@ -426,7 +438,7 @@ impl Arrivals<'_> {
     /// Takes every command that arrived until the one answering step `k` is there or
     /// `apply_by` passed; the newest becomes [`Self::newest`], late ones are counted, and the
     /// latency of each is measured from the publication of its own state. True if command k
-    /// arrived.
+    /// arrived. With `spin` (a spinning clock) the wait polls instead of blocking.
     fn wait_for(
         &mut self,
         link: &mut Link<StateMsg, CommandMsg>,
@@ -434,6 +446,7 @@ impl Arrivals<'_> {
         plant: &PlantSide,
         k: u64,
         apply_by: Instant,
+        spin: bool,
     ) -> Result<bool, IpcError> {
         let mut have_k = self.newest.seq == k;
         loop {
@@ -456,7 +469,11 @@ impl Arrivals<'_> {
             if have_k || Instant::now() >= apply_by {
                 return Ok(have_k);
             }
-            link.wait_until(apply_by)?;
+            if spin {
+                link.spin_once();
+            } else {
+                link.wait_until(apply_by)?;
+            }
         }
     }
 }

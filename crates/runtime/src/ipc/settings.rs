@@ -3,7 +3,7 @@
 
 use super::errors::IpcError;
 use super::transport::{ServiceNames, WaitMode};
-use crate::config::{Fallback, Mode, Restart, RunConfig, Wait};
+use crate::config::{Clock, Fallback, Mode, Restart, RunConfig, Wait};
 use std::time::Duration;
 
 /// Command-line overrides of `[runtime]`; `None` keeps the config's value.
@@ -13,6 +13,8 @@ pub struct Overrides {
     pub mode: Option<Mode>,
     /// `--wait`.
     pub wait: Option<Wait>,
+    /// `--clock` (plant and deploy).
+    pub clock: Option<Clock>,
     /// `--instance`.
     pub instance: Option<String>,
     /// `--priority`: SCHED_FIFO priority of plant and controller (not a config key).
@@ -34,6 +36,8 @@ pub struct Settings {
     pub mode: Mode,
     /// Event, spin or hybrid wake-ups.
     pub wait: WaitMode,
+    /// The realtime plant's clock between ticks.
+    pub clock: Clock,
     /// Service names of the instance.
     pub names: ServiceNames,
     /// Realtime: age after which the fallback applies.
@@ -67,6 +71,7 @@ impl Settings {
         Ok(Self {
             mode: overrides.mode.unwrap_or(rt.mode),
             wait,
+            clock: overrides.clock.unwrap_or(rt.clock),
             names: ServiceNames::new(instance)?,
             command_timeout: crate::input::seconds(rt.command_timeout, "runtime.command_timeout")
                 .map_err(crate::RuntimeError::from)?,
@@ -85,6 +90,14 @@ impl Settings {
         match self.mode {
             Mode::Lockstep => "lockstep",
             Mode::Realtime => "realtime",
+        }
+    }
+
+    /// The `--clock` word of the plant's clock.
+    pub fn clock_name(&self) -> &'static str {
+        match self.clock {
+            Clock::Sleep => "sleep",
+            Clock::Spin => "spin",
         }
     }
 

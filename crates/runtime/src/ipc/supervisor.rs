@@ -110,6 +110,7 @@ pub fn describe(status: &ExitStatus) -> String {
 fn spawn_plant(plan: &DeployPlan, settings: &Settings) -> Result<Child, IpcError> {
     let mut cmd = stewart_command("plant", plan, settings);
     cmd.arg("--out").arg(&plan.out);
+    cmd.args(["--clock", settings.clock_name()]);
     start(cmd, || format!("starting `{} plant`", plan.exe.display()))
 }
 
@@ -277,10 +278,11 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
         }
     };
     status!(
-        "deploy: instance {:?}, {} mode, {} wait; plant pid {}, controller pid {} ({})",
+        "deploy: instance {:?}, {} mode, {} wait, {} clock; plant pid {}, controller pid {} ({})",
         names.instance,
         settings.mode_name(),
         settings.wait_name(),
+        settings.clock_name(),
         plant.child.id(),
         controller.child.id(),
         plan.controller.describe(&plan.exe)

@@ -1,7 +1,7 @@
 //! The iceoryx2 side of a process: a quiet node, the per-instance services, and a [`Link`]
 //! that publishes one payload type, subscribes to the other, and waits for it.
 
-use super::deadline::{WakeMargin, sleep_before};
+use super::deadline::{SPINS_PER_YIELD, WakeMargin, sleep_before};
 use super::errors::IpcError;
 use iceoryx2::node::NodeState;
 use iceoryx2::port::listener::{Listener, ListenerWaitError};
@@ -37,11 +37,8 @@ pub const EVENT_SAMPLE: usize = 1;
 /// Event id the plant raises once it has finished its run (the controller may exit).
 pub const EVENT_FINISHED: usize = 2;
 
-/// Shortest timeout handed to an iceoryx2 listener (shorter ones would block forever).
+/// Shortest wait for an event; a shorter one only collects the pending events.
 const MIN_EVENT_WAIT: Duration = Duration::from_micros(2);
-
-/// Busy-polls between two `sched_yield`s in spin mode.
-const SPINS_PER_YIELD: u32 = 64;
 
 /// Names of the four iceoryx2 services of one deployment instance.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -345,7 +342,7 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
     /// One poll of the spin loop; on a machine with more runnable threads than cores a pure
     /// spin can hold the core the peer needs for a whole time slice, so yield now and then.
     #[inline]
-    fn spin_once(&mut self) {
+    pub fn spin_once(&mut self) {
         self.spins = self.spins.wrapping_add(1);
         if self.spins % SPINS_PER_YIELD == 0 {
             std::thread::yield_now();
@@ -355,30 +352,54 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
     }
 
     /// Blocks on the listener until an event or `deadline`; true if it timed out (no event).
+    ///
+    /// The wait is a `ppoll(2)` on the listener's socket, not the listener's own timed wait:
+    /// iceoryx2 0.10 hands that timeout to `SO_RCVTIMEO`, which the kernel rounds up to whole
+    /// ticks (a 100-µs timeout measured 8 ms on this VM, HZ = 250), so a plant waiting half a
+    /// period for a command that never came slept through eight periods. `ppoll` times out on
+    /// a high-resolution timer (to within the thread's timer slack). The events are then
+    /// collected without blocking.
     #[inline]
     fn block_until(&mut self, deadline: Instant) -> Result<bool, IpcError> {
-        // iceoryx2 0.10 hands the timeout to SO_RCVTIMEO in whole microseconds, and a
-        // zero timeval there means "block forever": never wait for less than 1 µs.
         let now = Instant::now();
         if deadline < now + MIN_EVENT_WAIT {
             self.drain_events()?;
             return Ok(false);
         }
+        let wait = deadline - now;
+        let timeout = libc::timespec {
+            tv_sec: wait.as_secs().min(i32::MAX as u64) as libc::time_t,
+            tv_nsec: wait.subsec_nanos() as libc::c_long,
+        };
+        // SAFETY: the descriptor is the listener's socket, open for the listener's lifetime
+        // (which outlives this call); it is only polled here, never closed or read.
+        let fd = unsafe { self.listener.file_descriptor().native_handle() };
+        let mut poll = libc::pollfd {
+            fd,
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        // SAFETY: one valid pollfd, a valid timespec, no signal mask change.
+        let ready = unsafe { libc::ppoll(&mut poll, 1, &timeout, std::ptr::null()) };
+        if ready < 0 {
+            let err = std::io::Error::last_os_error();
+            if err.kind() == std::io::ErrorKind::Interrupted {
+                // A signal cut the wait short: the caller looks at `signals::received()`.
+                return Ok(false);
+            }
+            return Err(IpcError::iox("listener poll", err));
+        }
         let mut finished = false;
         let mut any = false;
-        let woke = self.listener.timed_wait(
-            |ev| {
-                any = true;
-                finished |= ev.id.as_value() == EVENT_FINISHED;
-            },
-            deadline - now,
-        );
+        let collected = self.listener.try_wait(|ev| {
+            any = true;
+            finished |= ev.id.as_value() == EVENT_FINISHED;
+        });
         self.finished |= finished;
-        match woke {
+        match collected {
             Ok(_) => Ok(!any),
-            // A signal cut the wait short: the caller looks at `signals::received()`.
             Err(ListenerWaitError::InterruptSignal) => Ok(false),
-            Err(e) => Err(IpcError::iox("listener wait", e)),
+            Err(e) => Err(IpcError::iox("listener try_wait", e)),
         }
     }
 
@@ -443,6 +464,36 @@ mod tests {
             done_rx.recv_timeout(Duration::from_secs(10)).is_ok(),
             "a short event wait blocked"
         );
+    }
+
+    /// A timed event wait ends near its deadline, not at the kernel tick: iceoryx2's own
+    /// timed wait (SO_RCVTIMEO) turned every 300-µs wait into 8 ms on a HZ = 250 kernel. The
+    /// fastest of 20 waits is taken, which load can only lengthen.
+    #[test]
+    fn a_timed_event_wait_ends_near_its_deadline() {
+        let (node, n) = pair("timed");
+        let mut link: Link<StateMsg, CommandMsg> = Link::open(
+            &node,
+            &n.state,
+            &n.state_event,
+            &n.command,
+            &n.command_event,
+            WaitMode::Event,
+        )
+        .unwrap();
+        let fastest = (0..20)
+            .map(|_| {
+                let start = Instant::now();
+                link.wait_until(start + Duration::from_micros(300)).unwrap();
+                start.elapsed()
+            })
+            .min()
+            .unwrap();
+        assert!(
+            fastest >= Duration::from_micros(290),
+            "returned early: {fastest:?}"
+        );
+        assert!(fastest < Duration::from_millis(2), "overslept: {fastest:?}");
     }
 
     #[test]
