@@ -1,24 +1,28 @@
-//! `evaluate_into` does not allocate once the scratch exists (counting global allocator; this
-//! file holds a single test so no other test allocates concurrently).
+//! `evaluate_into` does not allocate once the scratch exists (a global allocator that counts
+//! the allocations of the test's own thread).
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 use stewart_fuzzy::{Defuzz, Fis, FuzzyInferenceSystem, paper};
 
 struct Counting;
 
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Allocations of the current thread only: the test harness's own threads may allocate
+    /// while a test runs.
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        ALLOCS.with(|c| c.set(c.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        ALLOCS.with(|c| c.set(c.get() + 1));
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -53,13 +57,13 @@ fn evaluation_does_not_allocate() {
                     .collect()
             })
             .collect();
-        let before = ALLOCS.load(Ordering::SeqCst);
+        let before = ALLOCS.with(|c| c.get());
         for x in &pts {
             fis.evaluate_into(x, &mut out, &mut scratch).unwrap();
             fis.evaluate_general_into(x, &mut out, &mut scratch)
                 .unwrap();
         }
-        let after = ALLOCS.load(Ordering::SeqCst);
+        let after = ALLOCS.with(|c| c.get());
         assert_eq!(after, before, "{}: evaluate_into allocated", fis.name());
     }
 }

@@ -1,27 +1,31 @@
 //! The closed-loop step functions do not allocate: `PlantSide::observe`,
 //! `ControllerSide::compute` (sliding mode + fuzzy αΓ scheduler) and `PlantSide::advance`
-//! (RK4 over the plant's derivative). A counting global allocator; this file holds a single
-//! test so nothing else allocates concurrently.
+//! (RK4 over the plant's derivative). A global allocator that counts the allocations of the
+//! test's own thread.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 use stewart_runtime::experiment::Experiment;
 use stewart_runtime::sim::{ControllerSide, PlantSide};
 
 struct Counting;
 
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Allocations of the current thread only: the test harness's own threads may allocate
+    /// while a test runs.
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        ALLOCS.with(|c| c.set(c.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        ALLOCS.with(|c| c.set(c.get() + 1));
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -53,13 +57,13 @@ fn closed_loop_steps_do_not_allocate() {
         let s = plant.observe().unwrap();
         let c = ctrl.compute(&s).unwrap();
         plant.advance(&c).unwrap();
-        let before = ALLOCS.load(Ordering::SeqCst);
+        let before = ALLOCS.with(|c| c.get());
         for _ in 0..3000 {
             let s = plant.observe().unwrap();
             let c = ctrl.compute(&s).unwrap();
             std::hint::black_box(plant.advance(&c).unwrap());
         }
-        let after = ALLOCS.load(Ordering::SeqCst);
+        let after = ALLOCS.with(|c| c.get());
         assert_eq!(after - before, 0, "{controller}: allocations in 3000 steps");
     }
 }
