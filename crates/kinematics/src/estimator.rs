@@ -237,6 +237,19 @@ impl StateEstimator {
         &mut self,
         measured: &[f64; 6],
     ) -> Result<(Vector6<f64>, Vector6<f64>), EstimatorError> {
+        self.step_after(measured, 1)
+    }
+
+    /// [`Self::step`] for a measurement `periods` control periods after the previous one (a
+    /// realtime controller that skipped states): the difference is divided by `periods`·dt
+    /// and the filter gain is that of the longer interval, 1 − exp(−2π f_c · periods · dt) =
+    /// 1 − (1 − a)^periods, so the estimate is the one the continuous-time filter would give
+    /// at the measurement times. `periods` = 1 is [`Self::step`] exactly (0 is taken as 1).
+    pub fn step_after(
+        &mut self,
+        measured: &[f64; 6],
+        periods: u64,
+    ) -> Result<(Vector6<f64>, Vector6<f64>), EstimatorError> {
         let lengths = Vector6::from(*measured) - self.offsets;
         let fail = |source| EstimatorError::ForwardKinematics {
             step: self.steps,
@@ -257,11 +270,18 @@ impl StateEstimator {
             });
         }
         if self.steps > 0 {
-            let raw = (sol.q - self.q) / self.config.dt;
-            if self.gain == 1.0 {
+            let (interval, gain) = if periods <= 1 {
+                (self.config.dt, self.gain)
+            } else {
+                let interval = self.config.dt * periods as f64;
+                let gain = velocity_filter_gain(self.config.velocity_filter_hz, interval);
+                (interval, gain)
+            };
+            let raw = (sol.q - self.q) / interval;
+            if gain == 1.0 {
                 self.qd = raw;
             } else {
-                self.qd += (raw - self.qd) * self.gain;
+                self.qd += (raw - self.qd) * gain;
             }
         }
         self.q = sol.q;

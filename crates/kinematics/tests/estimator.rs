@@ -202,6 +202,49 @@ fn the_gain_discretises_the_continuous_first_order_lag() {
     }
 }
 
+/// Measurements 1, 3, 2, 5, … periods apart (a realtime controller that skipped states):
+/// the estimate of a constant velocity c from rest is that of the continuous filter at the
+/// measurement times, c(1 − exp(−2π f_c T)), T the time since the first measurement. The
+/// fixed-period step would have divided the longer differences by one period.
+#[test]
+fn skipped_periods_lengthen_the_difference_and_the_filter_interval() {
+    let g = Geometry::paper();
+    for cutoff in [0.0, 20.0, 200.0] {
+        let c = Vector6::new(0.01, -0.02, 0.015, 0.1, -0.05, 0.08);
+        let mut est = estimator(cutoff, home(), Vector6::zeros());
+        let gaps = [1u64, 3, 2, 5, 1, 4, 7, 1, 2, 6];
+        let mut k = 0u64;
+        est.step(&legs_of(&g, &home())).unwrap();
+        for gap in gaps.iter().cycle().take(60) {
+            k += gap;
+            let t = k as f64 * DT;
+            let (_, vh) = est
+                .step_after(&legs_of(&g, &(home() + c * t)), *gap)
+                .unwrap();
+            let expected = if cutoff == 0.0 {
+                c
+            } else {
+                c * (1.0 - (-2.0 * std::f64::consts::PI * cutoff * t).exp())
+            };
+            assert!(
+                (vh - expected).amax() <= 2e-9,
+                "f_c {cutoff}, k {k}: {:e}",
+                (vh - expected).amax()
+            );
+        }
+    }
+    // One period apart, step_after is step.
+    let q = home() + Vector6::repeat(0.001);
+    let (mut a, mut b) = (
+        estimator(20.0, home(), Vector6::zeros()),
+        estimator(20.0, home(), Vector6::zeros()),
+    );
+    for m in [home(), q] {
+        let m = legs_of(&g, &m);
+        assert_eq!(a.step(&m).unwrap(), b.step_after(&m, 1).unwrap());
+    }
+}
+
 #[test]
 fn a_velocity_ramp_is_tracked_with_the_first_order_lag() {
     let g = Geometry::paper();

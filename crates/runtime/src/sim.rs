@@ -359,8 +359,9 @@ enum Sensing {
     Truth,
     /// The message's q, q̇ are noisy measurements, used as they are (and logged as q̂).
     Noisy,
-    /// The message carries leg readings; the estimator gives q̂, q̂̇.
-    Encoders(Box<StateEstimator>),
+    /// The message carries leg readings; the estimator gives q̂, q̂̇ (with the seq of the
+    /// last state it took, so that a skipped state lengthens the difference's interval).
+    Encoders(Box<StateEstimator>, Option<u64>),
 }
 
 /// The controller side of the loop: state in, command with diagnostics out.
@@ -414,7 +415,7 @@ impl ControllerSide {
         config.velocity_filter_hz = cfg.sensor.velocity_filter_hz();
         let estimator = StateEstimator::new(geometry, config)
             .map_err(|e| ConfigError::new(e.key().unwrap_or("sensor"), e.to_string()))?;
-        self.sensing = Sensing::Encoders(Box::new(estimator));
+        self.sensing = Sensing::Encoders(Box::new(estimator), None);
         Ok(self)
     }
 
@@ -443,10 +444,14 @@ impl ControllerSide {
                 },
                 true,
             ),
-            Sensing::Encoders(est) => {
+            Sensing::Encoders(est, last) => {
+                // In lockstep and in-process every state follows the previous one; a realtime
+                // controller may skip some.
+                let periods = last.map_or(1, |l| state.seq.saturating_sub(l).max(1));
                 let (q, qd) = est
-                    .step(&state.legs)
+                    .step_after(&state.legs, periods)
                     .map_err(|source| RuntimeError::Estimator { t, source })?;
+                *last = Some(state.seq);
                 (PlatformState { q, qd }, true)
             }
         };
