@@ -16,6 +16,43 @@ use faer::{Mat, MatRef, Par};
 /// Rows of data taken per block.
 pub const BLOCK_ROWS: usize = 8192;
 
+/// Most columns of [A | b] (unknowns + 1).
+pub const MAX_COLUMNS: usize = 64;
+
+/// Where a column's largest entry is put before the QR: [2^(E−1), 2^E) with E = 128.
+///
+/// faer's QR is slow on entries of ordinary magnitude: its overflow-safe norm also sums every
+/// entry scaled by √(smallest normal) ≈ 1.5e-154, which is subnormal for |x| < 1, and other
+/// steps meet subnormals for entries up to about 1e10; each subnormal operation is a microcode
+/// assist. With the largest entry near 2^128 every entry above 2^-128 of it is at least 1,
+/// and squares and products stay far from overflow. (600 000 × 23, one thread: 38–46 ms for
+/// entries of magnitude 1e-6…1e10, 12 ms at 1e30…1e100.)
+const COLUMN_EXPONENT: i32 = 128;
+
+/// e with 2^e·x in [2^(E−1), 2^E), E = [`COLUMN_EXPONENT`], for a positive x, clamped to
+/// |e| ≤ 1000 so that 2^±e is a normal number (0 for 0 and non-finite x: such columns are left
+/// alone).
+fn column_exponent(x: f64) -> i32 {
+    if !(x.is_finite() && x > 0.0) {
+        return 0;
+    }
+    let (_, exp) = frexp(x);
+    (COLUMN_EXPONENT - exp).clamp(-1000, 1000)
+}
+
+/// x = f·2^e with f in [0.5, 1), for a positive normal or subnormal x.
+fn frexp(x: f64) -> (f64, i32) {
+    let bits = x.to_bits();
+    let raw = ((bits >> 52) & 0x7ff) as i32;
+    if raw == 0 {
+        // Subnormal: scale up into the normal range first.
+        let (f, e) = frexp(x * 2f64.powi(64));
+        return (f, e - 64);
+    }
+    let e = raw - 1022;
+    (f64::from_bits((bits & !(0x7ff << 52)) | (1022 << 52)), e)
+}
+
 /// Streams blocks of rows of [A | b] into a triangular factor.
 ///
 /// Every buffer (the block, the Householder coefficients, the QR's scratch) is allocated
@@ -29,6 +66,8 @@ pub struct LstsqAccumulator {
     has_factor: bool,
     rows: usize,
     scratch: QrScratch,
+    /// A copy of the block being factored, for the aligned refactorisation.
+    copy: Mat<f64>,
 }
 
 /// The triangular factor of a problem: R with RᵀR = [A | b]ᵀ[A | b], and the rows it stands
@@ -81,7 +120,6 @@ impl QrScratch {
             self.buf = MemBuffer::new(self.req);
         }
         let coeff = self.coeff.as_mut().submatrix_mut(0, 0, block, size);
-        let _flush = FlushSubnormals::new();
         qr::qr_in_place(
             a,
             coeff,
@@ -90,56 +128,6 @@ impl QrScratch {
             Default::default(),
         )
         .rank
-    }
-}
-
-/// While alive, the current thread flushes subnormal results to zero and reads subnormal
-/// operands as zero (the FTZ and DAZ bits of x86-64's MXCSR); the previous mode is restored
-/// when it is dropped. Held only around faer's QR: faer's overflow-safe norm squares every
-/// entry scaled by √(smallest normal), which is subnormal for every |x| < 1, and subnormal
-/// arithmetic takes a microcode assist of ≈ 100 cycles on this hardware; the QR of a 600 000 × 23
-/// system of physical magnitudes took 4× as long as with flushing. Nothing of a
-/// physical regressor lives below 2.2e-308, so the factor is the same to rounding.
-struct FlushSubnormals {
-    #[cfg(target_arch = "x86_64")]
-    saved: u32,
-}
-
-#[cfg(target_arch = "x86_64")]
-impl FlushSubnormals {
-    /// Flush-to-zero (bit 15) and denormals-are-zero (bit 6).
-    const BITS: u32 = (1 << 15) | (1 << 6);
-
-    fn new() -> Self {
-        let mut saved = 0u32;
-        // SAFETY: stmxcsr stores the 32-bit MXCSR register to the given address, a live u32.
-        unsafe {
-            std::arch::asm!("stmxcsr [{}]", in(reg) &mut saved, options(nostack, preserves_flags));
-        }
-        let flushed = saved | Self::BITS;
-        // SAFETY: ldmxcsr loads MXCSR from a live u32; the value only sets FTZ and DAZ on top
-        // of the current mode (no reserved bit, no exception unmasked).
-        unsafe {
-            std::arch::asm!("ldmxcsr [{}]", in(reg) &flushed, options(nostack, readonly, preserves_flags));
-        }
-        Self { saved }
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-impl Drop for FlushSubnormals {
-    fn drop(&mut self) {
-        // SAFETY: restores the MXCSR value read in `new`.
-        unsafe {
-            std::arch::asm!("ldmxcsr [{}]", in(reg) &self.saved, options(nostack, readonly, preserves_flags));
-        }
-    }
-}
-
-#[cfg(not(target_arch = "x86_64"))]
-impl FlushSubnormals {
-    fn new() -> Self {
-        Self {}
     }
 }
 
@@ -173,8 +161,9 @@ impl LstsqSolution {
 }
 
 impl LstsqAccumulator {
-    /// An empty problem with `columns` unknowns.
+    /// An empty problem with `columns` unknowns (fewer than [`MAX_COLUMNS`]).
     pub fn new(columns: usize) -> Self {
+        assert!(columns < MAX_COLUMNS, "{columns} unknowns");
         let rows = BLOCK_ROWS + columns + 1;
         Self {
             columns,
@@ -183,6 +172,7 @@ impl LstsqAccumulator {
             has_factor: false,
             rows: 0,
             scratch: QrScratch::new(rows, columns + 1),
+            copy: Mat::zeros(rows, columns + 1),
         }
     }
 
@@ -204,7 +194,7 @@ impl LstsqAccumulator {
     pub fn push(&mut self, a: &[f64], b: f64) {
         debug_assert_eq!(a.len(), self.columns);
         if self.filled == BLOCK_ROWS {
-            self.reduce(false);
+            self.reduce();
         }
         let row = self.top() + self.filled;
         for (j, v) in a.iter().enumerate() {
@@ -222,7 +212,7 @@ impl LstsqAccumulator {
         assert!(n <= stride && n <= BLOCK_ROWS, "a block of {n} rows");
         assert!(a.len() >= stride * (self.columns - 1) + n || self.columns == 0);
         if self.filled + n > BLOCK_ROWS {
-            self.reduce(false);
+            self.reduce();
         }
         let row = self.top() + self.filled;
         for j in 0..self.columns {
@@ -247,7 +237,7 @@ impl LstsqAccumulator {
         let n = self.columns + 1;
         let mut r = vec![0.0; n * n];
         if self.rows > 0 {
-            self.reduce(false);
+            self.reduce();
             let kept = n.min(self.rows);
             for j in 0..n {
                 r[j * n..j * n + kept].copy_from_slice(&self.work.col_as_slice(j)[..kept]);
@@ -295,35 +285,50 @@ impl LstsqAccumulator {
         self.merge_factor(&factor);
     }
 
-    /// Factors the stacked [R; block] and keeps R on top. With `aligned`, the pivot of column
-    /// j stays in row j even where a column depends on the ones before it (what `solve` reads:
-    /// z in the last column, ρ at (p, p)); otherwise faer's echelon factor is kept, which is
-    /// as good a factor (RᵀR = AᵀA) for the next block.
-    fn reduce(&mut self, aligned: bool) {
+    /// Factors the stacked [R; block] and keeps R on top, with the pivot of column j in row j
+    /// even where a column depends on the ones before it (what `solve` reads: z in the last
+    /// column, ρ at (p, p)).
+    ///
+    /// Each column is first scaled by a power of two that brings its largest entry near 2^128
+    /// ([`COLUMN_EXPONENT`]), and R is scaled back after: exact (powers of two), and it keeps
+    /// faer's QR out of subnormal arithmetic.
+    fn reduce(&mut self) {
         let n = self.columns + 1;
         let m = self.top() + self.filled;
         if m == 0 {
             return;
         }
+        let mut scale = [0i32; MAX_COLUMNS];
+        for (j, e) in scale.iter_mut().enumerate().take(n) {
+            let col = &mut self.work.col_as_slice_mut(j)[..m];
+            *e = column_exponent(col.iter().fold(0.0f64, |a, v| a.max(v.abs())));
+            if *e != 0 {
+                let f = 2f64.powi(*e);
+                col.iter_mut().for_each(|v| *v *= f);
+            }
+        }
         let mut a = self.work.as_mut().subrows_mut(0, m);
         let size = m.min(n);
-        if aligned {
-            // The aligned factorisation is only needed when faer finds a dependent column,
-            // which is rare; the block is kept to factor it again then. Once per solve.
-            let copy = a.to_owned();
-            if self.scratch.factor(a.as_mut()) < size {
-                a.copy_from(&copy);
-                householder_aligned(a.as_mut());
-            }
-        } else {
-            self.scratch.factor(a.as_mut());
+        // faer drops a (numerically) dependent column and returns an echelon factor; an
+        // exactly dependent column is legitimate here (it is reported as a null direction),
+        // so such a block is factored again from its copy keeping one row per column.
+        let mut copy = self.copy.as_mut().subrows_mut(0, m);
+        copy.copy_from(&a);
+        if self.scratch.factor(a.as_mut()) < size {
+            a.copy_from(&copy);
+            householder_aligned(a.as_mut());
         }
-        // Keep the upper triangle (zero what the Householder vectors left below it).
-        for j in 0..n {
+        // Keep the upper triangle (zero what the Householder vectors left below it), scaled
+        // back.
+        for (j, e) in scale.iter().enumerate().take(n) {
             let col = self.work.col_as_slice_mut(j);
             col[(j + 1).min(m)..m].fill(0.0);
             if m < n {
                 col[m..n].fill(0.0);
+            }
+            if *e != 0 {
+                let f = 2f64.powi(-e);
+                col[..(j + 1).min(m)].iter_mut().for_each(|v| *v *= f);
             }
         }
         self.has_factor = true;
@@ -348,7 +353,7 @@ impl LstsqAccumulator {
         if self.rows <= p {
             return None;
         }
-        self.reduce(true);
+        self.reduce();
         let r = self.work.as_ref().submatrix(0, 0, p + 1, p + 1);
         // x = D y with y the solution of the scaled problem; stored as 1/d to share the code.
         let scale: Vec<f64> = match parameter_scale {
@@ -565,32 +570,54 @@ mod tests {
         }
     }
 
-    /// The QR flushes subnormals only while it runs: afterwards the thread's arithmetic has
-    /// gradual underflow again, and a system of tiny (normal) magnitudes solves as well as
-    /// the same system at unit scale.
+    /// The exponent that brings a column's largest entry into [2^127, 2^128).
     #[test]
-    fn subnormal_flushing_is_local_to_the_qr() {
+    fn column_exponents_bring_the_largest_entry_near_two_to_the_128() {
+        let (lo, hi) = (2f64.powi(COLUMN_EXPONENT - 1), 2f64.powi(COLUMN_EXPONENT));
+        for x in [
+            1.0,
+            0.5,
+            0.75,
+            1e-250,
+            1e200,
+            123.456,
+            0.999_999_999_999_9,
+            2f64.powi(128),
+        ] {
+            let e = column_exponent(x);
+            let y = x * 2f64.powi(e);
+            assert!(lo <= y && y < hi, "{x:e}: 2^{e} x = {y:e}");
+        }
+        // Beyond 2^±1000 the exponent is clamped, so the factor stays a normal number.
+        assert_eq!(column_exponent(3e-310), 1000);
+        assert_eq!(column_exponent(f64::MAX), -896);
+        assert_eq!((column_exponent(0.0), column_exponent(f64::NAN)), (0, 0));
+        assert_eq!(column_exponent(f64::INFINITY), 0);
+    }
+
+    /// The columns' power-of-two scaling is exact: a system scaled by 2⁻⁴⁸⁰ (or one column by
+    /// 2⁴⁰⁰) solves to the same digits as at unit scale.
+    #[test]
+    fn systems_of_any_scale_solve_alike() {
         let p = 3;
-        let solve_at = |scale: f64| {
+        let solve_at = |scale: f64, column: f64| {
             let mut acc = LstsqAccumulator::new(p);
-            for k in 0..500 {
+            for k in 0..BLOCK_ROWS + 500 {
                 let t = k as f64 * 0.01;
-                let a = [scale, scale * t.sin(), scale * (2.0 * t).cos()];
+                let a = [scale, scale * t.sin() * column, scale * (2.0 * t).cos()];
                 let b =
                     scale * (1.0 + 2.0 * t.sin() - 0.5 * (2.0 * t).cos() + 1e-3 * (7.0 * t).sin());
                 acc.push(&a, b);
             }
             acc.solve(1e-12, None).unwrap()
         };
-        let unit = solve_at(1.0);
-        let tiny = solve_at(2f64.powi(-480));
-        let half_min = std::hint::black_box(f64::MIN_POSITIVE) / std::hint::black_box(4.0);
-        assert!(half_min > 0.0, "subnormals are flushed after the QR");
+        let unit = solve_at(1.0, 1.0);
+        let tiny = solve_at(2f64.powi(-480), 1.0);
+        let wide = solve_at(1.0, 2f64.powi(400));
         for j in 0..p {
-            assert!(
-                (unit.x[j] - tiny.x[j]).abs() <= 1e-12 * unit.x[j].abs(),
-                "{j}"
-            );
+            assert_eq!(unit.x[j], tiny.x[j], "{j}");
+            let back = if j == 1 { 2f64.powi(400) } else { 1.0 };
+            assert_eq!(unit.x[j], wide.x[j] * back, "{j}");
         }
         assert!((unit.x[1] - 2.0).abs() < 1e-2);
     }

@@ -1,11 +1,14 @@
-//! Synthetic calibration data: a geometry perturbed from the nominal one, random poses in the
-//! workspace and the encoder lengths it would read (seeded, portable ChaCha8 stream).
+//! Synthetic data: for calibration, a geometry perturbed from the nominal one, random poses in
+//! the workspace and the encoder lengths it would read (seeded, portable ChaCha8 stream); for
+//! identification, a smooth excitation log with the leg forces that move a known body along it.
 
-use crate::data::PoseMeasurement;
+use crate::data::{LogData, PoseMeasurement};
 use nalgebra::{Vector3, Vector6};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
+use stewart_dynamics::Payload;
+use stewart_dynamics::regressor::{InertialParameters, legs_and_rates, wrench_regressor};
 use stewart_kinematics::Geometry;
 
 /// What to generate.
@@ -126,4 +129,64 @@ pub fn poses_csv(poses: &[PoseMeasurement]) -> String {
         out.push('\n');
     }
     out
+}
+
+/// The body [`excitation_log`] moves: 1.8 kg, centre of mass off P, a full inertia tensor.
+pub fn excitation_body() -> (f64, Payload) {
+    let payload = Payload {
+        com_offset: Vector3::new(0.008, -0.005, 0.025),
+        inertia: nalgebra::Matrix3::new(
+            0.0062, 0.0003, -0.0002, 0.0003, 0.0071, 0.0004, -0.0002, 0.0004, 0.0093,
+        ),
+    };
+    (1.8, payload)
+}
+
+/// A log of `n` samples at 1 kHz along a smooth six-channel motion (sines of 0.31…0.97 Hz about
+/// the home pose), with the leg forces that move [`excitation_body`] along it (inverse
+/// dynamics by the regressor, g = 9.81) plus the friction 2 l̇ + 0.3 tanh(l̇/10⁻³) of every leg,
+/// no disturbance; the true state, `tau_i` held over each period. For benchmarks and tests of
+/// the identification's numerics (the equations are exact only as dt → 0).
+pub fn excitation_log(n: usize, geometry: &Geometry) -> Result<LogData, String> {
+    let (mass, payload) = excitation_body();
+    let pi = nalgebra::SVector::<f64, 10>::from(
+        InertialParameters::from_body(mass, &payload).to_vector(),
+    );
+    let dt = 1e-3;
+    let amp = [0.03, 0.03, 0.02, 0.25, 0.25, 0.3];
+    let freq = [0.31, 0.47, 0.53, 0.71, 0.83, 0.97];
+    let w = freq.map(|f| 2.0 * std::f64::consts::PI * f);
+    let mut log = LogData {
+        name: "excitation".into(),
+        lines: Vec::with_capacity(n),
+        t: Vec::with_capacity(n),
+        q: Vec::with_capacity(n),
+        qd: Vec::with_capacity(n),
+        force: Vec::with_capacity(n),
+        force_is_state: false,
+        wrench: vec![Vector6::zeros(); n],
+        true_legs: None,
+    };
+    for k in 0..n {
+        let t = k as f64 * dt;
+        let q =
+            Vector6::from_fn(|c, _| amp[c] * (w[c] * t).sin() + if c == 2 { 0.25 } else { 0.0 });
+        let qd = Vector6::from_fn(|c, _| amp[c] * w[c] * (w[c] * t).cos());
+        let qdd = Vector6::from_fn(|c, _| -amp[c] * w[c] * w[c] * (w[c] * t).sin());
+        let (legs, rates) = legs_and_rates(geometry, &q, &qd).map_err(|e| e.to_string())?;
+        let wrench = wrench_regressor(&q, &qd, &qdd, 9.81) * pi;
+        let mut f = legs
+            .j1()
+            .transpose()
+            .lu()
+            .solve(&wrench)
+            .ok_or_else(|| format!("singular pose at t = {t} s"))?;
+        f += rates.map(|r| 2.0 * r + 0.3 * (r / 1e-3).tanh());
+        log.lines.push(k + 2);
+        log.t.push(t);
+        log.q.push(q);
+        log.qd.push(qd);
+        log.force.push(f);
+    }
+    Ok(log)
 }
