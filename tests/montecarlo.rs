@@ -643,3 +643,105 @@ fn w_du_adds_its_term_to_j_and_reports_it() {
         "{header}"
     );
 }
+
+/// The `draw-<i>` folders below `out`, as `<scenario>/<controller>/<draw folder>`, sorted.
+fn draw_folders(out: &Path) -> Vec<String> {
+    let mut found = Vec::new();
+    for s in ["rotational", "vertical"] {
+        for c in ["SMC", "alphaGamma"] {
+            let Ok(entries) = std::fs::read_dir(out.join(s).join(c)) else {
+                continue;
+            };
+            for e in entries {
+                let e = e.unwrap();
+                let name = e.file_name().into_string().unwrap();
+                if e.file_type().unwrap().is_dir() && name.starts_with("draw") {
+                    found.push(format!("{s}/{c}/{name}"));
+                }
+            }
+        }
+    }
+    found.sort();
+    found
+}
+
+#[test]
+fn a_smaller_run_into_the_same_folder_leaves_no_stale_draw_logs() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = experiment(VARY).replace("runs = 4", "runs = 3\nkeep_logs = true");
+    let cfg = write(dir.path(), &text);
+    let out = dir.path().join("out");
+    ok(&run(&cfg, &out, &[], None));
+    let all = |draws: &[u64]| -> Vec<String> {
+        let mut v: Vec<String> = ["rotational", "vertical"]
+            .iter()
+            .flat_map(|s| {
+                ["SMC", "alphaGamma"]
+                    .iter()
+                    .flat_map(move |c| draws.iter().map(move |d| format!("{s}/{c}/draw-{d}")))
+            })
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(draw_folders(&out), all(&[0, 1, 2]));
+    // What the user put there: a note, a folder the draw pattern does not name exactly, and a
+    // file of theirs in a draw folder that is about to go stale.
+    let smc = out.join("rotational").join("SMC");
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    std::fs::create_dir(smc.join("draw-01")).unwrap();
+    std::fs::write(smc.join("draw-01").join("trajectory.csv"), "mine").unwrap();
+    std::fs::write(smc.join("draw-2").join("remark.txt"), "mine").unwrap();
+
+    ok(&run(&cfg, &out, &["--runs", "1"], None));
+    assert_eq!(
+        rows(&out).len(),
+        4,
+        "one draw of each scenario × controller"
+    );
+    let mut expected = all(&[0]);
+    expected.extend(["rotational/SMC/draw-01", "rotational/SMC/draw-2"].map(String::from));
+    expected.sort();
+    assert_eq!(draw_folders(&out), expected);
+    let names = |d: &Path| -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(
+        names(&smc.join("draw-2")),
+        ["remark.txt"],
+        "only the user's file"
+    );
+    assert_eq!(
+        names(&smc.join("draw-0")),
+        ["config.toml", "trajectory.csv"]
+    );
+    for (file, text) in [
+        (out.join("notes.txt"), "mine"),
+        (smc.join("draw-01").join("trajectory.csv"), "mine"),
+        (smc.join("draw-2").join("remark.txt"), "mine"),
+    ] {
+        assert_eq!(std::fs::read_to_string(&file).unwrap(), text, "{file:?}");
+    }
+
+    // Without keep_logs no draw's log is left at all.
+    let plain = dir.path().join("plain.toml");
+    std::fs::write(
+        &plain,
+        text.replace("keep_logs = true", "keep_logs = false"),
+    )
+    .unwrap();
+    ok(&run(&plain, &out, &["--runs", "1"], None));
+    assert_eq!(
+        draw_folders(&out),
+        ["rotational/SMC/draw-01", "rotational/SMC/draw-2"]
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
+}

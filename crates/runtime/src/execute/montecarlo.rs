@@ -346,9 +346,74 @@ fn remove_outputs(out: &Path) -> Result<(), RuntimeError> {
     Ok(())
 }
 
+/// The name of draw `draw`'s folder of kept logs: `draw-<i>`.
+fn draw_folder(draw: u64) -> String {
+    format!("draw-{draw}")
+}
+
+/// Whether `name` is a name [`draw_folder`] makes: `draw-` and a draw number as it writes one.
+fn is_draw_folder(name: &str) -> bool {
+    name.strip_prefix("draw-")
+        .and_then(|d| d.parse::<u64>().ok())
+        .is_some_and(|d| draw_folder(d) == name)
+}
+
+/// The subfolders of `dir` (not links to folders); none if `dir` is missing.
+fn subfolders(dir: &Path) -> Result<Vec<(String, PathBuf)>, RuntimeError> {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(entries) => entries,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(RuntimeError::io(dir, e)),
+    };
+    let mut found = Vec::new();
+    for entry in entries {
+        let entry = entry.map_err(|e| RuntimeError::io(dir, e))?;
+        let is_dir = entry
+            .file_type()
+            .map_err(|e| RuntimeError::io(entry.path(), e))?;
+        if let (true, Some(name)) = (is_dir.is_dir(), entry.file_name().to_str()) {
+            found.push((name.to_string(), entry.path()));
+        }
+    }
+    found.sort();
+    Ok(found)
+}
+
+/// Removes the kept logs of an earlier Monte Carlo: in every `out/<scenario>/<controller>/`,
+/// the files a draw writes (its config and [`RunDir::OUTPUTS`]) from each `draw-<i>` folder,
+/// and the folder once it is empty. A file of the user's keeps its folder (and itself).
+fn remove_kept_logs(out: &Path) -> Result<(), RuntimeError> {
+    let owned = RunDir::OUTPUTS.iter().copied().chain(["config.toml"]);
+    for (_, scenario) in subfolders(out)? {
+        for (_, controller) in subfolders(&scenario)? {
+            for (name, draw) in subfolders(&controller)? {
+                if !is_draw_folder(&name) {
+                    continue;
+                }
+                for file in owned.clone().map(|f| draw.join(f)) {
+                    match std::fs::remove_file(&file) {
+                        Ok(()) => {}
+                        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                        Err(e) => return Err(RuntimeError::io(&file, e)),
+                    }
+                }
+                match std::fs::remove_dir(&draw) {
+                    Ok(()) => {}
+                    // The user's files stay where they were, and so does their folder.
+                    Err(e) if e.kind() == std::io::ErrorKind::DirectoryNotEmpty => {}
+                    Err(e) => return Err(RuntimeError::io(&draw, e)),
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Runs every scenario × controller × draw of the experiment's `[montecarlo]` into `out`:
 /// `montecarlo.csv`, `montecarlo.md` and, with `keep_logs`,
-/// `out/<scenario>/<controller>/draw-<i>/trajectory.csv` (+ its `config.toml`).
+/// `out/<scenario>/<controller>/draw-<i>/trajectory.csv` (+ its `config.toml`). The kept logs
+/// of an earlier Monte Carlo in `out` are removed first, so the draw folders there are those
+/// of this one's `montecarlo.csv`.
 ///
 /// `progress` is called with 1 after each draw. A failing draw is recorded with its reason
 /// and the others go on. After SIGINT or SIGTERM running draws stop at their next row, no
@@ -363,6 +428,7 @@ pub fn run_montecarlo(
     })?;
     std::fs::create_dir_all(out).map_err(|e| RuntimeError::io(out, e))?;
     remove_outputs(out)?;
+    remove_kept_logs(out)?;
     let csv_path = out.join("montecarlo.csv");
     let file = std::fs::File::create(&csv_path).map_err(|e| RuntimeError::io(&csv_path, e))?;
     let mut csv = csv::Writer::from_writer(std::io::BufWriter::new(file));
@@ -384,7 +450,7 @@ pub fn run_montecarlo(
                 let run = &exp.runs[r];
                 let keep = spec
                     .keep_logs
-                    .then(|| Experiment::run_dir(out, run).join(format!("draw-{d}")));
+                    .then(|| Experiment::run_dir(out, run).join(draw_folder(d)));
                 let o = run_draw(spec, r, run, d, keep);
                 progress(1);
                 o
