@@ -8,7 +8,8 @@
 //! fixed scheduler (SMC) and `configs/hardware-tuned.toml` (the tuned αΓ); the ideal runs are
 //! the same files without any SPEC §9 key (the paper's runs). A run that stops early (e.g. an FK divergence of the estimator) is drawn
 //! up to where it stopped. In the force figure the hardware-like curves are the actuator
-//! forces f (the `force_i` columns), the ideal ones the applied command τ, which is f there.
+//! forces f (the `force_i` columns), the ideal ones the applied command τ, which is f there;
+//! the legend names which.
 
 use std::path::{Path, PathBuf};
 use stewart::figures::closed_loop::{PlotOptions, Quantity, plot_channel};
@@ -87,7 +88,7 @@ fn main() {
         ("αΓ, hardware-like", hardware.clone()),
         ("tuned αΓ, hardware-like", tuned),
     ];
-    let mut runs: Vec<(&str, Trajectory)> = specs
+    let runs: Vec<(&str, Trajectory)> = specs
         .iter()
         .map(|(name, text)| (*name, run(name, text, &dir)))
         .collect();
@@ -95,17 +96,8 @@ fn main() {
     let theta = out.join("hardware-theta.png");
     let views: Vec<(&str, &Trajectory)> = runs.iter().map(|(n, t)| (*n, t)).collect();
     plot_channel(&theta, "θ tracking,", &views, Quantity::Pose, 4, &options).unwrap();
-    // The actuator force of the hardware-like runs is f, not the command it lags behind.
-    for (_, t) in runs.iter_mut() {
-        if t.columns.hardware().force {
-            for r in &mut t.rows {
-                r.tau = r.force;
-            }
-        }
-    }
-    let views: Vec<(&str, &Trajectory)> = runs.iter().map(|(n, t)| (*n, t)).collect();
     let force = out.join("hardware-force.png");
-    let title = "actuator force, leg 1,";
-    plot_channel(&force, title, &views, Quantity::Force, 0, &options).unwrap();
+    let title = "ideal against hardware-like";
+    plot_channel(&force, title, &views, Quantity::ActuatorForce, 0, &options).unwrap();
     println!("{}\n{}", theta.display(), force.display());
 }

@@ -49,9 +49,9 @@ pub(super) fn draw_figure(figure: &Figure<'_>, max_points: usize) -> Result<(), 
     let text = closed_loop_text(figure.size.0, single);
     let area = titled(&root, &figure.title, text.title).map_err(err)?;
     let mut entries: Vec<(String, SeriesStyle)> = figure
-        .curves
-        .iter()
-        .map(|c| (c.name.to_string(), c.style))
+        .legend_names()
+        .into_iter()
+        .zip(figure.curves.iter().map(|c| c.style))
         .collect();
     if figure.reference.is_some() {
         entries.push(("reference".to_string(), REFERENCE_STYLE));
@@ -120,7 +120,8 @@ fn draw_panel(panel: &Area<'_>, shared: &Panels<'_, '_>, index: usize) -> Result
     let mut series: Vec<Vec<(f64, f64)>> = shared
         .slices
         .iter()
-        .map(|rows| points(rows, figure.quantity, index, shared.max_points))
+        .zip(figure.drawn())
+        .map(|(rows, quantity)| points(rows, quantity, index, shared.max_points))
         .collect();
     let reference = figure.reference.and_then(|q| {
         let rows = shared.slices.first()?;
@@ -146,7 +147,7 @@ fn draw_panel(panel: &Area<'_>, shared: &Panels<'_, '_>, index: usize) -> Result
     chart
         .configure_mesh()
         .x_desc("t [s]")
-        .y_desc(figure.quantity.label(index))
+        .y_desc(figure.y_label(index))
         .x_labels(x.values.len())
         .y_labels(y.values.len())
         .x_label_formatter(&x_fmt)

@@ -38,8 +38,11 @@ pub enum Quantity {
     Alpha,
     /// Reaching gain Γ (1/s).
     Gamma,
-    /// Applied leg force τ (N).
+    /// Applied leg force command τ (N): the force itself on a plant without an actuator model.
     Force,
+    /// Actuator force f (N, the `force_i` columns of a plant with an actuator model); a run
+    /// without them is drawn as its τ, which is f there, and named so in the legend.
+    ActuatorForce,
     /// Commanded leg force τ_cmd before clamping (N).
     ForceCommand,
     /// Leg length l (m).
@@ -72,6 +75,7 @@ impl Quantity {
                 row.diagnostics[self.diagnostic_offset() + i]
             }
             Self::Force => row.tau[i],
+            Self::ActuatorForce => row.force[i],
             Self::ForceCommand => row.tau_cmd[i],
             Self::Leg => row.legs[i],
             Self::Pose => row.q[i],
@@ -90,7 +94,12 @@ impl Quantity {
             | Self::Leg
             | Self::Pose
             | Self::Reference => MILLI,
-            Self::Alpha | Self::Gamma | Self::Force | Self::ForceCommand | Self::Disturbance => 1.0,
+            Self::Alpha
+            | Self::Gamma
+            | Self::Force
+            | Self::ActuatorForce
+            | Self::ForceCommand
+            | Self::Disturbance => 1.0,
         }
     }
 
@@ -119,7 +128,7 @@ impl Quantity {
                 }
             }
             Self::Alpha | Self::Gamma => "1/s",
-            Self::Force | Self::ForceCommand => "N",
+            Self::Force | Self::ActuatorForce | Self::ForceCommand => "N",
             Self::Leg => "mm",
             Self::Disturbance => {
                 if rot {
@@ -150,6 +159,7 @@ impl Quantity {
             Self::Sigma => "sigma",
             Self::Alpha => "alpha",
             Self::Gamma => "gamma",
+            Self::ActuatorForce => return columns.hardware().force,
             _ => return true,
         };
         columns.group(prefix) == Some(self.diagnostic_offset())
@@ -157,7 +167,30 @@ impl Quantity {
 
     /// True if the index runs over actuators 1…6 rather than channels x…ψ.
     pub fn per_actuator(self) -> bool {
-        matches!(self, Self::Force | Self::ForceCommand | Self::Leg)
+        matches!(
+            self,
+            Self::Force | Self::ActuatorForce | Self::ForceCommand | Self::Leg
+        )
+    }
+
+    /// What is drawn of a run with these log columns: τ for [`Self::ActuatorForce`] where
+    /// the log has no `force_i` (no actuator model, so τ is the force), else `self`.
+    pub fn drawn_for(self, columns: &LogColumns) -> Quantity {
+        match self {
+            Self::ActuatorForce if !columns.hardware().force => Self::Force,
+            q => q,
+        }
+    }
+
+    /// The symbol of the drawn value in a legend, e.g. `f_1` (`f` for every actuator).
+    fn symbol(self, index: Option<usize>) -> String {
+        let n = index.map_or(String::new(), |i| format!("_{}", i.min(5) + 1));
+        match self {
+            Self::ActuatorForce => format!("f{n}"),
+            Self::Force => format!("τ{n}"),
+            Self::ForceCommand => format!("τ_cmd{n}"),
+            _ => String::new(),
+        }
     }
 
     /// Axis label with the drawn unit, e.g. `e_θ [mrad]` or `τ_3 [N]`.
@@ -173,6 +206,7 @@ impl Quantity {
             Self::Alpha => format!("α_{sym} [{unit}]"),
             Self::Gamma => format!("Γ_{sym} [{unit}]"),
             Self::Force => format!("τ_{n} [{unit}]"),
+            Self::ActuatorForce => format!("f_{n} [{unit}]"),
             Self::ForceCommand => format!("τ_cmd,{n} [{unit}]"),
             Self::Leg => format!("l_{n} [{unit}]"),
             Self::Pose => format!("{sym} [{unit}]"),
@@ -184,7 +218,9 @@ impl Quantity {
     /// The name of channel or actuator `i` in a title, e.g. `channel θ` or `actuator 3`.
     fn component(self, i: usize) -> String {
         match self {
-            Self::Force | Self::ForceCommand | Self::Leg => format!("actuator {}", i + 1),
+            Self::Force | Self::ActuatorForce | Self::ForceCommand | Self::Leg => {
+                format!("actuator {}", i + 1)
+            }
             Self::Disturbance => format!("component d_{}", WRENCH[i.min(5)]),
             _ => format!("channel {}", SYMBOLS[i.min(5)]),
         }
@@ -199,6 +235,7 @@ impl Quantity {
             Self::Alpha => "sliding-surface slope α",
             Self::Gamma => "reaching gain Γ",
             Self::Force => "applied actuator forces τ",
+            Self::ActuatorForce => "actuator forces f",
             Self::ForceCommand => "commanded actuator forces τ_cmd",
             Self::Leg => "leg lengths l",
             Self::Pose => "pose q and reference q_ref",
@@ -302,6 +339,51 @@ struct Figure<'a> {
     window: Option<(f64, f64)>,
     size: (u32, u32),
     stroke: u32,
+}
+
+impl Figure<'_> {
+    /// What is drawn of each curve ([`Quantity::drawn_for`] its log).
+    fn drawn(&self) -> Vec<Quantity> {
+        self.curves
+            .iter()
+            .map(|c| self.quantity.drawn_for(&c.trajectory.columns))
+            .collect()
+    }
+
+    /// The legend names: a curve's name, followed by the symbol of what is drawn of it where
+    /// the curves do not all draw the same (`f_1` of one run, `τ_1` of another).
+    fn legend_names(&self) -> Vec<String> {
+        let drawn = self.drawn();
+        let mixed = drawn.iter().any(|&q| q != drawn[0]);
+        let index = (self.indices.len() == 1).then(|| self.indices[0]);
+        self.curves
+            .iter()
+            .zip(drawn)
+            .map(|(c, q)| match mixed {
+                true => format!("{}: {}", c.name, q.symbol(index)),
+                false => c.name.to_string(),
+            })
+            .collect()
+    }
+
+    /// The y label of channel or actuator `index`: the quantity's own, or where the curves
+    /// draw different ones, their symbols in curve order with the unit, e.g. `f_1, τ_1 [N]`.
+    fn y_label(&self, index: usize) -> String {
+        let mut seen: Vec<Quantity> = Vec::new();
+        for q in self.drawn() {
+            if !seen.contains(&q) {
+                seen.push(q);
+            }
+        }
+        match seen.as_slice() {
+            [] => self.quantity.label(index),
+            [one] => one.label(index),
+            many => {
+                let symbols: Vec<String> = many.iter().map(|q| q.symbol(Some(index))).collect();
+                format!("{} [{}]", symbols.join(", "), many[0].unit(index))
+            }
+        }
+    }
 }
 
 fn check_runs(runs: &[(&str, &Trajectory)]) -> Result<(), FigureError> {
@@ -512,7 +594,11 @@ fn scenario_figures<'a>(
 }
 
 fn force_limit(quantity: Quantity, options: &PlotOptions) -> Option<f64> {
-    matches!(quantity, Quantity::Force | Quantity::ForceCommand).then_some(options.force_limit)
+    matches!(
+        quantity,
+        Quantity::Force | Quantity::ActuatorForce | Quantity::ForceCommand
+    )
+    .then_some(options.force_limit)
 }
 
 fn panel_figure<'a>(
@@ -687,5 +773,55 @@ mod tests {
         assert_eq!(Quantity::Disturbance.label(0), "d_fx [N]");
         assert_eq!(Quantity::Disturbance.label(4), "d_my [N·m]");
         assert_eq!(Quantity::Pose.label(1), "y [mm]");
+        assert_eq!(Quantity::ActuatorForce.label(0), "f_1 [N]");
+    }
+
+    /// A one-row run whose τ and f differ; with `force` its log has the `force_i` columns.
+    fn run(force: bool) -> Trajectory {
+        let row = Row {
+            tau: [1.0; 6],
+            force: [2.0; 6],
+            ..Row::default()
+        };
+        let hardware = stewart_runtime::trajectory::HardwareColumns {
+            force,
+            ..Default::default()
+        };
+        Trajectory {
+            columns: LogColumns::sliding_mode().with_hardware(hardware),
+            rows: vec![row],
+        }
+    }
+
+    #[test]
+    fn an_actuator_force_figure_draws_f_where_logged_and_names_tau_elsewhere() {
+        let (hardware, ideal) = (run(true), run(false));
+        let options = PlotOptions::default();
+        fn figure<'a>(runs: &[(&'a str, &'a Trajectory)], quantity: Quantity) -> Figure<'a> {
+            let options = PlotOptions::default();
+            channel_figure(PathBuf::new(), "x", curves(runs), quantity, 2, &options)
+        }
+        let mixed = figure(
+            &[("ideal", &ideal), ("hardware", &hardware)],
+            Quantity::ActuatorForce,
+        );
+        assert_eq!(mixed.drawn(), [Quantity::Force, Quantity::ActuatorForce]);
+        let row = &hardware.rows[0];
+        assert_eq!(Quantity::ActuatorForce.value(row, 2), row.force[2]);
+        assert_eq!(Quantity::Force.value(row, 2), row.tau[2]);
+        assert_eq!(mixed.legend_names(), ["ideal: τ_3", "hardware: f_3"]);
+        assert_eq!(mixed.y_label(2), "τ_3, f_3 [N]");
+        assert_eq!(mixed.limit, Some(options.force_limit));
+        let forces = figure(&[("hardware", &hardware)], Quantity::ActuatorForce);
+        assert_eq!(forces.legend_names(), ["hardware"]);
+        assert_eq!(forces.y_label(2), "f_3 [N]");
+        // A figure of the commands stays τ, whatever the plant logs.
+        let commands = figure(&[("a", &ideal), ("b", &hardware)], Quantity::Force);
+        assert_eq!(commands.legend_names(), ["a", "b"]);
+        assert_eq!(commands.y_label(2), "τ_3 [N]");
+        assert_eq!(
+            figure(&[("a", &ideal)], Quantity::ActuatorForce).y_label(0),
+            "τ_1 [N]"
+        );
     }
 }
