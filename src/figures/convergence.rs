@@ -10,8 +10,8 @@ use stewart_tuning::{IterationRecord, System};
 use crate::figures::FigureError;
 use crate::figures::closed_loop::AxisTicks;
 use crate::figures::style::{
-    BACKGROUND, CONVERGENCE_SIZE, CONVERGENCE_TEXT, FONT, MESH_BOLD, MESH_LIGHT, series_colour,
-    text_drop, use_bundled_font,
+    BACKGROUND, CONVERGENCE_SIZE, CONVERGENCE_TEXT, captioned_chart, draw_mesh, series_colour,
+    use_bundled_font,
 };
 use crate::figures::surface::{TUNED_SURFACE_POINTS, write_surface};
 
@@ -113,30 +113,23 @@ pub fn plot_convergence(
     let root = BitMapBackend::new(path, CONVERGENCE_SIZE).into_drawing_area();
     root.fill(&BACKGROUND).map_err(err)?;
     let text = CONVERGENCE_TEXT;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FONT, text.title))
-        .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(80)
+    let mut chart = captioned_chart(&root, title, text, 80)
         .build_cartesian_2d(x.axis(), y.axis())
         .map_err(err)?;
     let x_fmt = |v: &f64| x.label(*v);
     let y_fmt = |v: &f64| y.label(*v);
-    chart
-        .configure_mesh()
-        .x_desc("iteration")
-        .x_labels(x.values.len())
-        .x_label_formatter(&x_fmt)
-        .y_desc("best cost J")
-        .y_labels(y.values.len())
-        .y_label_formatter(&y_fmt)
-        .y_label_offset(text_drop(text.tick))
-        .label_style((FONT, text.tick))
-        .axis_desc_style((FONT, text.axis))
-        .light_line_style(MESH_LIGHT)
-        .bold_line_style(MESH_BOLD)
-        .draw()
-        .map_err(err)?;
+    draw_mesh(
+        chart
+            .configure_mesh()
+            .x_desc("iteration")
+            .x_labels(x.values.len())
+            .x_label_formatter(&x_fmt)
+            .y_desc("best cost J")
+            .y_labels(y.values.len())
+            .y_label_formatter(&y_fmt),
+        text,
+    )
+    .map_err(err)?;
     let colour = series_colour(0);
     chart
         .draw_series(LineSeries::new(

@@ -12,7 +12,7 @@ use stewart_runtime::trajectory::CHANNELS;
 use crate::figures::FigureError;
 use crate::figures::closed_loop::AxisTicks;
 use crate::figures::style::{
-    BACKGROUND, CONVERGENCE_TEXT, FONT, MESH_BOLD, MESH_LIGHT, series_colour, text_drop,
+    BACKGROUND, CONVERGENCE_TEXT, FONT, MESH_BOLD, captioned_chart, draw_mesh, series_colour,
     use_bundled_font,
 };
 
@@ -136,11 +136,7 @@ fn plot_costs(
         "Cost J over {runs} draws — {scenario}{}",
         if log { " (log scale)" } else { "" }
     );
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FONT, text.title))
-        .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(90)
+    let mut chart = captioned_chart(&root, &title, text, 90)
         .build_cartesian_2d(-0.5..(n as f64 - 0.5), y.axis())
         .map_err(err)?;
     let names: Vec<String> = costs.iter().map(|c| c.0.clone()).collect();
@@ -159,21 +155,18 @@ fn plot_costs(
             y.label(*v)
         }
     };
-    chart
-        .configure_mesh()
-        .x_labels(n)
-        .x_label_formatter(&x_fmt)
-        .disable_x_mesh()
-        .y_desc(if log { "J (log scale)" } else { "J" })
-        .y_labels(y.values.len())
-        .y_label_formatter(&y_fmt)
-        .y_label_offset(text_drop(text.tick))
-        .label_style((FONT, text.tick))
-        .axis_desc_style((FONT, text.axis))
-        .light_line_style(MESH_LIGHT)
-        .bold_line_style(MESH_BOLD)
-        .draw()
-        .map_err(err)?;
+    draw_mesh(
+        chart
+            .configure_mesh()
+            .x_labels(n)
+            .x_label_formatter(&x_fmt)
+            .disable_x_mesh()
+            .y_desc(if log { "J (log scale)" } else { "J" })
+            .y_labels(y.values.len())
+            .y_label_formatter(&y_fmt),
+        text,
+    )
+    .map_err(err)?;
     let note =
         TextStyle::from((FONT, text.tick).into_font()).pos(Pos::new(HPos::Center, VPos::Top));
     for (i, (_, values, failed)) in costs.iter().enumerate() {
@@ -271,30 +264,23 @@ fn plot_envelope(env: &ScenarioEnvelopes, c: usize, path: &Path) -> Result<(), F
         "e_{symbol}(t): median and p5–p95 over {draws} draws — {}",
         env.scenario
     );
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FONT, text.title))
-        .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(90)
+    let mut chart = captioned_chart(&root, &title, text, 90)
         .build_cartesian_2d(x.axis(), y.axis())
         .map_err(err)?;
     let x_fmt = |v: &f64| x.label(*v);
     let y_fmt = |v: &f64| y.label(*v);
-    chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .x_labels(x.values.len())
-        .x_label_formatter(&x_fmt)
-        .y_desc(format!("e_{symbol} [{unit}]"))
-        .y_labels(y.values.len())
-        .y_label_formatter(&y_fmt)
-        .y_label_offset(text_drop(text.tick))
-        .label_style((FONT, text.tick))
-        .axis_desc_style((FONT, text.axis))
-        .light_line_style(MESH_LIGHT)
-        .bold_line_style(MESH_BOLD)
-        .draw()
-        .map_err(err)?;
+    draw_mesh(
+        chart
+            .configure_mesh()
+            .x_desc("t [s]")
+            .x_labels(x.values.len())
+            .x_label_formatter(&x_fmt)
+            .y_desc(format!("e_{symbol} [{unit}]"))
+            .y_labels(y.values.len())
+            .y_label_formatter(&y_fmt),
+        text,
+    )
+    .map_err(err)?;
     for (k, e) in env.controllers.iter().enumerate() {
         if e.draws == 0 {
             continue;

@@ -4,7 +4,9 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
+use plotters::chart::{ChartBuilder, MeshStyle};
 use plotters::coord::Shift;
+use plotters::coord::ranged1d::{Ranged, ValueFormatter};
 use plotters::prelude::{DrawingArea, DrawingAreaErrorKind, DrawingBackend, Text};
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{FontStyle, IntoFont, RGBAColor, RGBColor, TextStyle, register_font};
@@ -223,6 +225,44 @@ pub fn scale_colour(v: f64, lo: f64, hi: f64) -> RGBColor {
     let mix = |a: u8, b: u8| (a as f64 + u * (b as f64 - a as f64)).round() as u8;
     let (a, b) = (SCALE_ANCHORS[k], SCALE_ANCHORS[k + 1]);
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// Draws `mesh` in the figures' style: tick labels of `text.tick` (lowered by
+/// [`text_drop`]), axis descriptions of `text.axis`, light and bold grid lines of
+/// [`MESH_LIGHT`] and [`MESH_BOLD`]. What differs per chart (descriptions, label counts and
+/// formats) is set on `mesh` before.
+pub fn draw_mesh<X, Y, DB>(
+    mesh: &mut MeshStyle<'_, '_, X, Y, DB>,
+    text: TextSizes,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    X: Ranged + ValueFormatter<X::ValueType>,
+    Y: Ranged + ValueFormatter<Y::ValueType>,
+    DB: DrawingBackend,
+{
+    mesh.y_label_offset(text_drop(text.tick))
+        .label_style((FONT, text.tick))
+        .axis_desc_style((FONT, text.axis))
+        .light_line_style(MESH_LIGHT)
+        .bold_line_style(MESH_BOLD)
+        .draw()
+}
+
+/// The builder of a single chart filling `area` under the caption `title` (of `text.title`):
+/// a 16-px margin, 48 px below for the x labels and `y_label_area` px beside for the y labels.
+pub fn captioned_chart<'a, 'b, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    text: TextSizes,
+    y_label_area: u32,
+) -> ChartBuilder<'a, 'b, DB> {
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .caption(title, (FONT, text.title))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(y_label_area);
+    builder
 }
 
 #[cfg(test)]

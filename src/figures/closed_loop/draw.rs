@@ -9,8 +9,8 @@ use super::series::{AxisTicks, TickedAxis, data_range, decimate_by, windowed};
 use super::{Figure, Quantity};
 use crate::figures::FigureError;
 use crate::figures::style::{
-    BACKGROUND, Dash, FONT, LIMIT_COLOUR, MESH_BOLD, MESH_LIGHT, REFERENCE_COLOUR, SeriesStyle,
-    TextSizes, closed_loop_text, text_drop, titled, use_bundled_font,
+    BACKGROUND, Dash, LIMIT_COLOUR, REFERENCE_COLOUR, SeriesStyle, TextSizes, closed_loop_text,
+    draw_mesh, titled, use_bundled_font,
 };
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
@@ -144,21 +144,18 @@ fn draw_panel(panel: &Area<'_>, shared: &Panels<'_, '_>, index: usize) -> Result
         .map_err(err)?;
     let y_fmt = |v: &f64| y.label(*v);
     let x_fmt = |v: &f64| x.label(*v);
-    chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .y_desc(figure.y_label(index))
-        .x_labels(x.values.len())
-        .y_labels(y.values.len())
-        .x_label_formatter(&x_fmt)
-        .y_label_formatter(&y_fmt)
-        .y_label_offset(text_drop(text.tick))
-        .label_style((FONT, text.tick))
-        .axis_desc_style((FONT, text.axis))
-        .light_line_style(MESH_LIGHT)
-        .bold_line_style(MESH_BOLD)
-        .draw()
-        .map_err(err)?;
+    draw_mesh(
+        chart
+            .configure_mesh()
+            .x_desc("t [s]")
+            .y_desc(figure.y_label(index))
+            .x_labels(x.values.len())
+            .y_labels(y.values.len())
+            .x_label_formatter(&x_fmt)
+            .y_label_formatter(&y_fmt),
+        text,
+    )
+    .map_err(err)?;
     let stroke = figure.stroke;
     for l in figure.limit.into_iter().flat_map(|l| [l, -l]) {
         draw_line(
