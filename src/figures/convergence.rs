@@ -8,9 +8,9 @@ use stewart_runtime::tune::TuneOutcome;
 use stewart_tuning::{IterationRecord, System};
 
 use crate::figures::FigureError;
-use crate::figures::closed_loop::AxisTicks;
+use crate::figures::closed_loop::{AxisTicks, draw_ticked_mesh};
 use crate::figures::style::{
-    BACKGROUND, CONVERGENCE_SIZE, CONVERGENCE_TEXT, captioned_chart, draw_mesh, series_colour,
+    BACKGROUND, CONVERGENCE_SIZE, CONVERGENCE_TEXT, captioned_chart, series_colour,
     use_bundled_font,
 };
 use crate::figures::surface::{TUNED_SURFACE_POINTS, write_surface};
@@ -116,20 +116,7 @@ pub fn plot_convergence(
     let mut chart = captioned_chart(&root, title, text, 80)
         .build_cartesian_2d(x.axis(), y.axis())
         .map_err(err)?;
-    let x_fmt = |v: &f64| x.label(*v);
-    let y_fmt = |v: &f64| y.label(*v);
-    draw_mesh(
-        chart
-            .configure_mesh()
-            .x_desc("iteration")
-            .x_labels(x.values.len())
-            .x_label_formatter(&x_fmt)
-            .y_desc("best cost J")
-            .y_labels(y.values.len())
-            .y_label_formatter(&y_fmt),
-        text,
-    )
-    .map_err(err)?;
+    draw_ticked_mesh(&mut chart, (&x, &y), ("iteration", "best cost J"), text).map_err(err)?;
     let colour = series_colour(0);
     chart
         .draw_series(LineSeries::new(

@@ -10,7 +10,7 @@ use stewart_runtime::execute::montecarlo::{MonteCarloReport, ScenarioEnvelopes};
 use stewart_runtime::trajectory::CHANNELS;
 
 use crate::figures::FigureError;
-use crate::figures::closed_loop::AxisTicks;
+use crate::figures::closed_loop::{AxisTicks, draw_ticked_mesh};
 use crate::figures::style::{
     BACKGROUND, CONVERGENCE_TEXT, FONT, MESH_BOLD, captioned_chart, draw_mesh, series_colour,
     use_bundled_font,
@@ -267,20 +267,8 @@ fn plot_envelope(env: &ScenarioEnvelopes, c: usize, path: &Path) -> Result<(), F
     let mut chart = captioned_chart(&root, &title, text, 90)
         .build_cartesian_2d(x.axis(), y.axis())
         .map_err(err)?;
-    let x_fmt = |v: &f64| x.label(*v);
-    let y_fmt = |v: &f64| y.label(*v);
-    draw_mesh(
-        chart
-            .configure_mesh()
-            .x_desc("t [s]")
-            .x_labels(x.values.len())
-            .x_label_formatter(&x_fmt)
-            .y_desc(format!("e_{symbol} [{unit}]"))
-            .y_labels(y.values.len())
-            .y_label_formatter(&y_fmt),
-        text,
-    )
-    .map_err(err)?;
+    let label = format!("e_{symbol} [{unit}]");
+    draw_ticked_mesh(&mut chart, (&x, &y), ("t [s]", &label), text).map_err(err)?;
     for (k, e) in env.controllers.iter().enumerate() {
         if e.draws == 0 {
             continue;

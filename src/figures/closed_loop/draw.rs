@@ -5,12 +5,12 @@ use plotters::prelude::*;
 use stewart_runtime::trajectory::Row;
 
 use super::legend::Legend;
-use super::series::{AxisTicks, TickedAxis, data_range, decimate_by, windowed};
+use super::series::{AxisTicks, TickedAxis, data_range, decimate_by, draw_ticked_mesh, windowed};
 use super::{Figure, Quantity};
 use crate::figures::FigureError;
 use crate::figures::style::{
     BACKGROUND, Dash, LIMIT_COLOUR, REFERENCE_COLOUR, SeriesStyle, TextSizes, closed_loop_text,
-    draw_mesh, titled, use_bundled_font,
+    titled, use_bundled_font,
 };
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
@@ -142,20 +142,8 @@ fn draw_panel(panel: &Area<'_>, shared: &Panels<'_, '_>, index: usize) -> Result
         .y_label_area_size(text.axis * 5)
         .build_cartesian_2d(x.axis(), y.axis())
         .map_err(err)?;
-    let y_fmt = |v: &f64| y.label(*v);
-    let x_fmt = |v: &f64| x.label(*v);
-    draw_mesh(
-        chart
-            .configure_mesh()
-            .x_desc("t [s]")
-            .y_desc(figure.y_label(index))
-            .x_labels(x.values.len())
-            .y_labels(y.values.len())
-            .x_label_formatter(&x_fmt)
-            .y_label_formatter(&y_fmt),
-        text,
-    )
-    .map_err(err)?;
+    let label = figure.y_label(index);
+    draw_ticked_mesh(&mut chart, (x, &y), ("t [s]", &label), text).map_err(err)?;
     let stroke = figure.stroke;
     for l in figure.limit.into_iter().flat_map(|l| [l, -l]) {
         draw_line(

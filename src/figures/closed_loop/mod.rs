@@ -23,6 +23,7 @@ use stewart_runtime::trajectory::{LogColumns, Row, Trajectory};
 use crate::figures::FigureError;
 use crate::figures::style::{SeriesStyle, series_style};
 use draw::draw_figure;
+pub(crate) use series::draw_ticked_mesh;
 pub use series::{AxisTicks, decimate_min_max};
 
 /// The quantity of a row drawn in a figure; `index` selects the channel or actuator.

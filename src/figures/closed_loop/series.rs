@@ -1,9 +1,14 @@
 //! The data side of closed-loop figures: rows in a time window, min/max decimation,
-//! y ranges and tick labels.
+//! y ranges, tick labels and the mesh drawn at the ticks.
 
+use plotters::chart::ChartContext;
+use plotters::coord::cartesian::Cartesian2d;
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::{DrawingAreaErrorKind, DrawingBackend};
 use stewart_runtime::trajectory::Row;
+
+use crate::figures::style::{TextSizes, draw_mesh};
 
 /// Min/max bucket decimation of `points` to at most `max_points` (≥ 2) finite points.
 ///
@@ -235,6 +240,29 @@ impl Ranged for TickedAxis {
     fn range(&self) -> std::ops::Range<f64> {
         self.linear.range()
     }
+}
+
+/// Draws the mesh of a chart over the axes of `x` and `y`: grid lines and labels at their
+/// ticks, the axes described `x_desc` and `y_desc`, in the figures' style ([`draw_mesh`]).
+pub(crate) fn draw_ticked_mesh<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<TickedAxis, TickedAxis>>,
+    (x, y): (&AxisTicks, &AxisTicks),
+    (x_desc, y_desc): (&str, &str),
+    text: TextSizes,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let x_fmt = |v: &f64| x.label(*v);
+    let y_fmt = |v: &f64| y.label(*v);
+    draw_mesh(
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .x_labels(x.values.len())
+            .x_label_formatter(&x_fmt)
+            .y_desc(y_desc)
+            .y_labels(y.values.len())
+            .y_label_formatter(&y_fmt),
+        text,
+    )
 }
 
 /// The data range (min, max) over the series, widened to ±limit when one is given, then
