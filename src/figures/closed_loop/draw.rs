@@ -5,12 +5,12 @@ use plotters::prelude::*;
 use stewart_runtime::trajectory::Row;
 
 use super::legend::Legend;
-use super::series::{AxisTicks, TickedAxis, data_range, decimate_by, windowed};
+use super::series::{AxisTicks, TickedAxis, data_range, decimate_by, draw_ticked_mesh, windowed};
 use super::{Figure, Quantity};
 use crate::figures::FigureError;
 use crate::figures::style::{
-    BACKGROUND, Dash, FONT, LIMIT_COLOUR, MESH_BOLD, MESH_LIGHT, REFERENCE_COLOUR, SeriesStyle,
-    TextSizes, closed_loop_text, text_drop, titled, use_bundled_font,
+    BACKGROUND, Dash, LIMIT_COLOUR, REFERENCE_COLOUR, SeriesStyle, TextSizes, closed_loop_text,
+    titled, use_bundled_font,
 };
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
@@ -49,9 +49,9 @@ pub(super) fn draw_figure(figure: &Figure<'_>, max_points: usize) -> Result<(), 
     let text = closed_loop_text(figure.size.0, single);
     let area = titled(&root, &figure.title, text.title).map_err(err)?;
     let mut entries: Vec<(String, SeriesStyle)> = figure
-        .curves
-        .iter()
-        .map(|c| (c.name.to_string(), c.style))
+        .legend_names()
+        .into_iter()
+        .zip(figure.curves.iter().map(|c| c.style))
         .collect();
     if figure.reference.is_some() {
         entries.push(("reference".to_string(), REFERENCE_STYLE));
@@ -120,7 +120,8 @@ fn draw_panel(panel: &Area<'_>, shared: &Panels<'_, '_>, index: usize) -> Result
     let mut series: Vec<Vec<(f64, f64)>> = shared
         .slices
         .iter()
-        .map(|rows| points(rows, figure.quantity, index, shared.max_points))
+        .zip(figure.drawn())
+        .map(|(rows, quantity)| points(rows, quantity, index, shared.max_points))
         .collect();
     let reference = figure.reference.and_then(|q| {
         let rows = shared.slices.first()?;
@@ -141,23 +142,8 @@ fn draw_panel(panel: &Area<'_>, shared: &Panels<'_, '_>, index: usize) -> Result
         .y_label_area_size(text.axis * 5)
         .build_cartesian_2d(x.axis(), y.axis())
         .map_err(err)?;
-    let y_fmt = |v: &f64| y.label(*v);
-    let x_fmt = |v: &f64| x.label(*v);
-    chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .y_desc(figure.quantity.label(index))
-        .x_labels(x.values.len())
-        .y_labels(y.values.len())
-        .x_label_formatter(&x_fmt)
-        .y_label_formatter(&y_fmt)
-        .y_label_offset(text_drop(text.tick))
-        .label_style((FONT, text.tick))
-        .axis_desc_style((FONT, text.axis))
-        .light_line_style(MESH_LIGHT)
-        .bold_line_style(MESH_BOLD)
-        .draw()
-        .map_err(err)?;
+    let label = figure.y_label(index);
+    draw_ticked_mesh(&mut chart, (x, &y), ("t [s]", &label), text).map_err(err)?;
     let stroke = figure.stroke;
     for l in figure.limit.into_iter().flat_map(|l| [l, -l]) {
         draw_line(
