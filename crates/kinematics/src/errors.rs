@@ -40,12 +40,13 @@ pub enum KinematicsError {
         platform_spacing: f64,
     },
     /// Explicit anchors whose Jacobian is singular (condition number above the limit) at the home pose.
-    #[error(
-        "architecture singularity: the anchors give a Jacobian with condition number {condition:e} at the home pose"
-    )]
+    #[error("{}", singular_anchors_message(*condition, *degenerate))]
     SingularAnchors {
         /// 2-norm condition number of J at the home pose.
         condition: f64,
+        /// `"base"` or `"platform"` if that set alone makes the architecture singular (its
+        /// anchors lie on one line, which every leg then meets); `None` if it takes both sets.
+        degenerate: Option<&'static str>,
     },
     /// An anchor coordinate is NaN or infinite.
     #[error("{which} anchor {index} has a non-finite coordinate")]
@@ -146,5 +147,17 @@ impl KinematicsError {
             Self::ArchitectureSingular { .. } => Some("platform_joint_spacing"),
             _ => None,
         }
+    }
+}
+
+/// The message of [`KinematicsError::SingularAnchors`].
+fn singular_anchors_message(condition: f64, degenerate: Option<&str>) -> String {
+    match degenerate {
+        Some(which) => format!(
+            "architecture singularity: the {which} anchors lie on one line, so every leg meets it; the Jacobian has condition number {condition:e} at the home pose"
+        ),
+        None => format!(
+            "architecture singularity: the anchors give a Jacobian with condition number {condition:e} at the home pose"
+        ),
     }
 }

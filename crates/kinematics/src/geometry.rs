@@ -11,6 +11,23 @@ pub const ARCHITECTURE_CONDITION_LIMIT: f64 = 1e8;
 /// Two spacings closer than this (rad) are treated as equal (θA = θB singularity).
 const SPACING_TOLERANCE: f64 = 1e-9;
 
+/// Whether six points lie on one line (or coincide), to rounding: the scatter matrix of
+/// the points about their mean has at most one eigenvalue above 1e-18 of the largest.
+///
+/// Six legs that all meet one line are linearly dependent as lines (their Plücker
+/// coordinates are orthogonal to that line's under the reciprocal product), so such an
+/// anchor set alone makes the architecture singular.
+fn collinear(points: &[Vector3<f64>; 6]) -> bool {
+    let mean = points.iter().sum::<Vector3<f64>>() / 6.0;
+    let scatter = points.iter().fold(nalgebra::Matrix3::zeros(), |acc, p| {
+        let d = p - mean;
+        acc + d * d.transpose()
+    });
+    let mut eigen: Vec<f64> = scatter.symmetric_eigenvalues().iter().copied().collect();
+    eigen.sort_by(|a, b| b.total_cmp(a));
+    eigen[1] <= 1e-18 * eigen[0]
+}
+
 /// The four parameters of the semi-regular hexagon layout of SPEC §2.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointAngles {
@@ -135,7 +152,14 @@ impl Geometry {
             Err(_) => f64::INFINITY,
         };
         if condition > ARCHITECTURE_CONDITION_LIMIT {
-            return Err(KinematicsError::SingularAnchors { condition });
+            let degenerate = [("base", &base), ("platform", &platform)]
+                .into_iter()
+                .find(|(_, anchors)| collinear(anchors))
+                .map(|(which, _)| which);
+            return Err(KinematicsError::SingularAnchors {
+                condition,
+                degenerate,
+            });
         }
         Ok(geometry)
     }
@@ -263,6 +287,16 @@ mod tests {
             matches!(e, KinematicsError::SingularAnchors { .. }),
             "{e:?}"
         );
+        assert!(
+            matches!(
+                e,
+                KinematicsError::SingularAnchors {
+                    degenerate: None,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
         let mut bad = ring(0.2, t);
         bad[3].y = f64::INFINITY;
         assert_eq!(
@@ -272,5 +306,44 @@ mod tests {
                 index: 4
             }
         );
+    }
+
+    #[test]
+    fn anchors_on_one_line_are_blamed_on_their_set() {
+        let good = ring(0.1, 100f64.to_radians());
+        // Coincident and collinear (not through the origin) base anchors.
+        let point = [Vector3::new(0.01, -0.02, 0.0); 6];
+        let line: [Vector3<f64>; 6] =
+            std::array::from_fn(|i| Vector3::new(0.2 - 0.08 * i as f64, 0.05, 0.01 * i as f64));
+        for base in [point, line] {
+            let e = Geometry::from_anchors(base, good).unwrap_err();
+            assert!(
+                matches!(
+                    e,
+                    KinematicsError::SingularAnchors {
+                        degenerate: Some("base"),
+                        ..
+                    }
+                ),
+                "{e:?}"
+            );
+        }
+        let e = Geometry::from_anchors(ring(0.2, 20f64.to_radians()), line).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                KinematicsError::SingularAnchors {
+                    degenerate: Some("platform"),
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        assert!(
+            e.to_string().contains("platform anchors lie on one line"),
+            "{e}"
+        );
+        // A planar hexagon is not a line.
+        assert!(!collinear(&good));
     }
 }

@@ -86,6 +86,13 @@ pub trait ReferenceTrajectory: Send + Sync {
 pub trait ReferenceConfig: std::fmt::Debug + Send + Sync {
     /// Builds the trajectory; errors name the key below `reference`.
     fn build(&self) -> Result<Box<dyn ReferenceTrajectory>, ConfigError>;
+
+    /// Checks the trajectory against the control period `dt` (s), e.g. that no frequency it
+    /// holds reaches the Nyquist frequency 1/(2 dt); errors name the key below `reference`.
+    fn check_sampling(&self, dt: f64) -> Result<(), ConfigError> {
+        let _ = dt;
+        Ok(())
+    }
 }
 
 /// What a controller or scheduler config may use while it is built.

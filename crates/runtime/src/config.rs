@@ -420,6 +420,15 @@ pub struct SensorConfig {
 /// The sensor types `[sensor] type` accepts.
 pub const SENSOR_TYPES: [&str; 3] = stewart_dynamics::SENSOR_TYPES;
 
+/// The keys of `[sensor]` besides `type` that a sensor type takes.
+fn sensor_keys(kind: &str) -> &'static [&'static str] {
+    match kind {
+        "noisy_state" => &["q_noise_std", "qd_noise_std", "seed"],
+        "leg_encoders" => &["resolution", "noise_std", "velocity_filter_hz", "seed"],
+        _ => &[],
+    }
+}
+
 /// Default cutoff of the controller's velocity filter, Hz.
 pub const DEFAULT_VELOCITY_FILTER_HZ: f64 = 200.0;
 
@@ -435,13 +444,45 @@ impl SensorConfig {
             .unwrap_or(DEFAULT_VELOCITY_FILTER_HZ)
     }
 
+    /// The error for `key`, given but not one of the chosen type's keys: with no `type`, that
+    /// `sensor.type` is missing and which types take `key`.
+    fn misplaced_key(&self, key: &str) -> ConfigError {
+        let takes: Vec<&str> = SENSOR_TYPES
+            .into_iter()
+            .filter(|t| sensor_keys(t).contains(&key))
+            .collect();
+        let choices = SENSOR_TYPES.join(" | ");
+        match &self.kind {
+            None => ConfigError::new(
+                "sensor.type",
+                format!(
+                    "missing: [sensor] gives `{key}`, which only type = {} takes; choose type = {choices}",
+                    takes.join(" | ")
+                ),
+            ),
+            Some(kind) => {
+                let own = sensor_keys(kind);
+                let own = if own.is_empty() {
+                    "none besides type".to_string()
+                } else {
+                    own.join(", ")
+                };
+                ConfigError::new(
+                    format!("sensor.{key}"),
+                    format!(
+                        "does not apply to type = \"{kind}\" (its keys: {own}); `{key}` is a key of type = {}",
+                        takes.join(" | ")
+                    ),
+                )
+            }
+        }
+    }
+
     /// The plant's sensor with the plant's true encoder offsets; errors name the key.
     pub fn build(&self, offsets: [f64; 6]) -> Result<stewart_dynamics::Sensor, ConfigError> {
         let kind = self.kind();
-        let own: &[&str] = match kind {
-            "ideal" => &[],
-            "noisy_state" => &["q_noise_std", "qd_noise_std", "seed"],
-            "leg_encoders" => &["resolution", "noise_std", "velocity_filter_hz", "seed"],
+        let own = match kind {
+            "ideal" | "noisy_state" | "leg_encoders" => sensor_keys(kind),
             other => {
                 return Err(ConfigError::new(
                     "sensor.type",
@@ -461,13 +502,7 @@ impl SensorConfig {
             ("seed", self.seed.is_some()),
         ];
         if let Some((key, _)) = given.iter().find(|(k, g)| *g && !own.contains(k)) {
-            return Err(ConfigError::new(
-                format!("sensor.{key}"),
-                format!(
-                    "does not apply to type = \"{kind}\"; its keys: {}",
-                    own.join(", ")
-                ),
-            ));
+            return Err(self.misplaced_key(key));
         }
         let hz = self.velocity_filter_hz();
         if !(hz.is_finite() && hz >= 0.0) {
@@ -758,6 +793,9 @@ impl RunConfig {
         self.metrics.validate()?;
         self.log.validate()?;
         let parts = self.components()?;
+        self.reference
+            .check_sampling(self.simulation.dt)
+            .map_err(|e| e.within("reference"))?;
         self.sensor.build(parts.plant.hardware.leg_offsets)?;
         Ok(())
     }

@@ -288,18 +288,25 @@ pub(crate) fn anchor_vectors(rows: &Anchors) -> [Vector3<f64>; 6] {
     rows.map(Vector3::from)
 }
 
-/// A geometry from anchor rows; errors name `base_anchors` or `platform_anchors`.
+/// A geometry from anchor rows; errors name `base_anchors` or `platform_anchors`, or, for
+/// a singularity neither set causes alone, no key below the table and both in the message.
 pub(crate) fn geometry_from_anchors(
     base: &Anchors,
     platform: &Anchors,
 ) -> Result<Geometry, ConfigError> {
     use stewart_kinematics::KinematicsError as K;
-    Geometry::from_anchors(anchor_vectors(base), anchor_vectors(platform)).map_err(|e| {
-        let key = match &e {
-            K::NonFiniteAnchor { which, index } => format!("{which}_anchors[{}]", index - 1),
-            _ => "platform_anchors".to_string(),
-        };
-        ConfigError::new(key, e.to_string())
+    Geometry::from_anchors(anchor_vectors(base), anchor_vectors(platform)).map_err(|e| match &e {
+        K::NonFiniteAnchor { which, index } => {
+            ConfigError::new(format!("{which}_anchors[{}]", index - 1), e.to_string())
+        }
+        K::SingularAnchors {
+            degenerate: Some(which),
+            ..
+        } => ConfigError::new(format!("{which}_anchors"), e.to_string()),
+        _ => ConfigError::new(
+            "",
+            format!("base_anchors and platform_anchors together: {e}"),
+        ),
     })
 }
 

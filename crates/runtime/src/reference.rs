@@ -238,10 +238,36 @@ impl ReferenceTrajectory for Multisine {
     }
 }
 
+impl MultisineReference {
+    /// Checks that every frequency lies below the Nyquist frequency 1/(2 dt) of the control
+    /// period `dt` (s): a component at or above it is aliased by the sampled loop.
+    pub fn check_nyquist(&self, dt: f64) -> Result<(), ConfigError> {
+        let nyquist = 0.5 / dt;
+        match self
+            .frequencies
+            .iter()
+            .position(|f| f.is_nan() || *f >= nyquist)
+        {
+            Some(j) => Err(ConfigError::new(
+                format!("frequencies[{j}]"),
+                format!(
+                    "{} Hz is at or above the Nyquist frequency 1/(2·dt) = {nyquist} Hz of [simulation] dt = {dt} s; give frequencies below it",
+                    self.frequencies[j]
+                ),
+            )),
+            None => Ok(()),
+        }
+    }
+}
+
 #[typetag::serde(name = "multisine")]
 impl ReferenceConfig for Component<MultisineReference> {
     fn build(&self) -> Result<Box<dyn ReferenceTrajectory>, ConfigError> {
         Ok(Box::new(self.validate()?))
+    }
+
+    fn check_sampling(&self, dt: f64) -> Result<(), ConfigError> {
+        self.check_nyquist(dt)
     }
 }
 
@@ -292,6 +318,34 @@ mod tests {
                 assert!((s.q[c] - cfg.center[c]).abs() <= cfg.amplitude[c] + 1e-15);
             }
         }
+    }
+
+    /// A frequency at or above 1/(2 dt) is refused with its index, value and the limit.
+    #[test]
+    fn multisine_frequencies_stay_below_nyquist() {
+        let dt = 0.001;
+        let below = MultisineReference {
+            frequencies: vec![0.2, 499.0],
+            ..multisine()
+        };
+        assert_eq!(below.check_nyquist(dt), Ok(()));
+        for (f, j) in [(500.0, 1), (750.0, 1)] {
+            let cfg = MultisineReference {
+                frequencies: vec![0.2, f, 0.7],
+                ..multisine()
+            };
+            let err = cfg.check_nyquist(dt).unwrap_err();
+            assert_eq!(err.path, format!("frequencies[{j}]"), "{err:?}");
+            assert!(err.message.contains(&format!("{f} Hz")), "{err:?}");
+            assert!(err.message.contains("500 Hz"), "{err:?}");
+        }
+        // The limit follows dt: 250 Hz is fine at 0.5 ms and refused at 2 ms.
+        let cfg = MultisineReference {
+            frequencies: vec![250.0],
+            ..multisine()
+        };
+        assert_eq!(cfg.check_nyquist(0.0005), Ok(()));
+        assert!(cfg.check_nyquist(0.002).is_err());
     }
 
     /// Bad sizes and values name their key.

@@ -57,6 +57,42 @@ pub struct NominalKeys {
     pub leg_offsets: Option<[f64; 6]>,
 }
 
+/// The keys of [`NominalKeys`], in the order of its fields.
+pub const NOMINAL_KEYS: [&str; 11] = [
+    "mass",
+    "inertia",
+    "com_offset",
+    "gravity",
+    "base_radius",
+    "platform_radius",
+    "base_joint_spacing_deg",
+    "platform_joint_spacing_deg",
+    "base_anchors",
+    "platform_anchors",
+    "leg_offsets",
+];
+
+/// The keys `[controller.nominal]` takes besides [`NOMINAL_KEYS`].
+pub const NOMINAL_CONFIG_KEYS: [&str; 3] = ["from", "mass_scale", "inertia_scale"];
+
+/// Refuses the first key of `table` that is not in `valid`, listing every valid key.
+fn refuse_unknown(
+    table: &toml::Table,
+    valid: &[&str],
+    table_name: &str,
+) -> Result<(), ConfigError> {
+    match table.keys().find(|k| !valid.contains(&k.as_str())) {
+        Some(key) => Err(ConfigError::new(
+            key.as_str(),
+            format!(
+                "unknown key `{key}`; {table_name} takes: {}",
+                valid.join(", ")
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
 impl NominalKeys {
     fn layout(&self) -> [Option<f64>; 4] {
         [
@@ -128,7 +164,45 @@ impl NominalKeys {
         let platform = self
             .platform_anchors
             .unwrap_or_else(|| rows(plant.platform_anchors()));
-        geometry_from_anchors(&base, &platform)
+        geometry_from_anchors(&base, &platform).map_err(|e| {
+            // With one set taken from the plant (a valid architecture), the given set is it.
+            let given = match (self.base_anchors.is_some(), self.platform_anchors.is_some()) {
+                (true, false) => Some(("base_anchors", "platform_anchors")),
+                (false, true) => Some(("platform_anchors", "base_anchors")),
+                _ => None,
+            };
+            match given {
+                Some((key, other)) if e.path.is_empty() => {
+                    let message = e
+                        .message
+                        .strip_prefix("base_anchors and platform_anchors together: ")
+                        .unwrap_or(&e.message);
+                    ConfigError::new(key, format!("with the plant's {other}: {message}"))
+                }
+                _ => e,
+            }
+        })
+    }
+
+    /// Whether `key` (a key path relative to the table, e.g. `inertia` or `com_offset[1]`,
+    /// empty for the anchors as a pair) is about a value these keys give.
+    fn gives(&self, key: &str) -> bool {
+        let top = key.split(['[', '.']).next().unwrap_or_default();
+        let geometry = top.is_empty()
+            || LAYOUT_KEYS.contains(&top)
+            || top == "base_anchors"
+            || top == "platform_anchors";
+        if geometry {
+            return self.has_geometry();
+        }
+        match top {
+            "mass" => self.mass.is_some(),
+            "inertia" => self.inertia.is_some(),
+            "com_offset" => self.com_offset.is_some(),
+            "gravity" => self.gravity.is_some(),
+            "leg_offsets" => self.leg_offsets.is_some(),
+            _ => false,
+        }
     }
 
     /// The rigid-body model: these keys over the plant's values.
@@ -255,6 +329,8 @@ impl NominalFile {
             }
             None => None,
         };
+        let valid: Vec<&str> = NOMINAL_KEYS.iter().copied().chain(["friction"]).collect();
+        refuse_unknown(&nominal, &valid, "a nominal file's [nominal]")?;
         let keys: NominalKeys = from_table(nominal)?;
         Ok(NominalFile { keys, friction })
     }
@@ -355,32 +431,62 @@ impl NominalConfig {
             Some(_) => return Err(ConfigError::new("from", "must be a file name (string)")),
             None => {}
         }
+        let valid: Vec<&str> = NOMINAL_CONFIG_KEYS
+            .iter()
+            .chain(NOMINAL_KEYS.iter())
+            .copied()
+            .collect();
+        refuse_unknown(&table, &valid, "[controller.nominal]")?;
         out.keys = from_table(table)?;
         Ok(out)
     }
 
     /// The absolute keys in effect: the direct ones over the `from` file's.
     pub fn resolved_keys(&self, base_dir: &Path) -> Result<NominalKeys, ConfigError> {
+        Ok(self.resolve(base_dir)?.0)
+    }
+
+    /// The keys in effect and the `from` file's own keys, if there is a file.
+    fn resolve(&self, base_dir: &Path) -> Result<(NominalKeys, Option<NominalKeys>), ConfigError> {
         match &self.from {
-            None => Ok(self.keys.clone()),
+            None => Ok((self.keys.clone(), None)),
             Some(path) => {
                 let file = NominalFile::read(&base_dir.join(path))
                     .map_err(|e| ConfigError::new("nominal.from", e.message))?;
-                Ok(self.keys.or(&file.keys))
+                Ok((self.keys.or(&file.keys), Some(file.keys)))
             }
+        }
+    }
+
+    /// An error of the resolved keys (path relative to `nominal`), below `nominal`: at
+    /// `nominal.from`, naming the key in the file and the file as given, if the value came
+    /// from the file.
+    fn locate(&self, file: Option<&NominalKeys>, e: ConfigError) -> ConfigError {
+        if e.path.starts_with("nominal") {
+            return e;
+        }
+        let from_file = !self.keys.gives(&e.path) && file.is_some_and(|f| f.gives(&e.path));
+        match &self.from {
+            Some(path) if from_file => {
+                let key = if e.path.is_empty() {
+                    "nominal".to_string()
+                } else {
+                    format!("nominal.{}", e.path)
+                };
+                ConfigError::new(
+                    "nominal.from",
+                    format!("{key} in {}: {}", path.display(), e.message),
+                )
+            }
+            _ => e.within("nominal"),
         }
     }
 
     /// The controller's rigid-body model (before the scales), with its key-path errors.
     pub fn platform(&self, ctx: &BuildContext<'_>) -> Result<StewartPlatform, ConfigError> {
-        let keys = self.resolved_keys(ctx.base_dir)?;
-        keys.model(ctx.plant).map_err(|e| {
-            if e.path.starts_with("nominal") {
-                e
-            } else {
-                e.within("nominal")
-            }
-        })
+        let (keys, file) = self.resolve(ctx.base_dir)?;
+        keys.model(ctx.plant)
+            .map_err(|e| self.locate(file.as_ref(), e))
     }
 
     /// The controller's model: the absolute keys over the plant's, then the scales.
@@ -393,13 +499,61 @@ impl NominalConfig {
     /// The geometry and encoder offsets the controller's estimator uses (its own model's;
     /// `None` offsets take the plant's).
     pub fn sensing(&self, ctx: &BuildContext<'_>) -> Result<SensingModel, ConfigError> {
-        let keys = self.resolved_keys(ctx.base_dir)?;
+        let (keys, file) = self.resolve(ctx.base_dir)?;
         let geometry = keys
             .geometry(ctx.plant.geometry())
-            .map_err(|e| e.within("nominal"))?;
+            .map_err(|e| self.locate(file.as_ref(), e))?;
         Ok(SensingModel {
             geometry: Some(geometry),
             leg_offsets: keys.leg_offsets,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The names serde's own unknown-field message lists for `NominalKeys`.
+    fn serde_fields() -> Vec<String> {
+        let mut table = toml::Table::new();
+        table.insert("zzz".into(), toml::Value::Integer(1));
+        let err = from_table::<NominalKeys>(table).unwrap_err();
+        let list = err.message.split("expected one of").nth(1).unwrap();
+        list.split(',')
+            .map(|f| f.trim().trim_matches('`').to_string())
+            .collect()
+    }
+
+    #[test]
+    fn the_key_lists_name_every_field_serde_accepts() {
+        let fields = serde_fields();
+        assert_eq!(fields, NOMINAL_KEYS.map(String::from).to_vec());
+        // Every listed key is accepted: a table of each with a bad type fails at that key,
+        // not as unknown.
+        for key in NOMINAL_CONFIG_KEYS.iter().chain(NOMINAL_KEYS.iter()) {
+            let mut table = toml::Table::new();
+            table.insert((*key).into(), toml::Value::Boolean(true));
+            let err = NominalConfig::from_toml(table).unwrap_err();
+            assert!(err.path.starts_with(key), "{key}: {err}");
+            assert!(!err.message.contains("unknown key"), "{key}: {err}");
+        }
+    }
+
+    #[test]
+    fn an_unknown_key_lists_every_valid_one() {
+        let mut table = toml::Table::new();
+        table.insert("bogus".into(), toml::Value::Integer(1));
+        let err = NominalConfig::from_toml(table.clone()).unwrap_err();
+        assert_eq!(err.path, "bogus");
+        for key in NOMINAL_CONFIG_KEYS.iter().chain(NOMINAL_KEYS.iter()) {
+            assert!(err.message.contains(&format!(" {key}")), "{key}: {err}");
+        }
+        let err = NominalFile::from_nominal_table(table).unwrap_err();
+        assert_eq!(err.path, "bogus");
+        for key in NOMINAL_KEYS.iter().chain(["friction"].iter()) {
+            assert!(err.message.contains(&format!(" {key}")), "{key}: {err}");
+        }
+        assert!(!err.message.contains("mass_scale"), "{err}");
     }
 }
