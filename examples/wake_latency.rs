@@ -6,7 +6,8 @@
 //!
 //! - **sleep**: sleeps until `--margin` µs before each tick, then spins to it (the plant's
 //!   `clock = "sleep"`);
-//! - **spin**: spins to every tick, never sleeping (`clock = "spin"`).
+//! - **spin**: spins to every tick, never sleeping (the plant's `clock = "spin"`, without the
+//!   yield it makes every 64 polls for a peer on the same core).
 //!
 //! For each it prints how often the loop reached its tick more than 50 µs … 5 ms late, and the
 //! worst case. On a VM a sleeping vCPU is halted and not always given back in time; a

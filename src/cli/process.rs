@@ -103,7 +103,7 @@ fn parse_seconds(s: &str) -> Result<Duration, String> {
 
 impl Common {
     fn load(&self) -> anyhow::Result<(RunConfig, Settings)> {
-        self.load_with(None)
+        self.load_with(None, None)
     }
 
     /// Checks that `--cpu` names at most `most` CPUs (`role` for the message).
@@ -120,7 +120,11 @@ impl Common {
     }
 
     /// Loads the config and settings; a `soak` of S seconds runs realtime for S seconds.
-    fn load_with(&self, soak: Option<f64>) -> anyhow::Result<(RunConfig, Settings)> {
+    fn load_with(
+        &self,
+        soak: Option<f64>,
+        clock: Option<ClockArg>,
+    ) -> anyhow::Result<(RunConfig, Settings)> {
         let duration = soak.or(self.duration);
         let context = || format!("loading {}", self.config.display());
         let cfg = match duration {
@@ -148,7 +152,7 @@ impl Common {
                 WaitArg::Spin => Wait::Spin,
                 WaitArg::Hybrid => Wait::Hybrid,
             }),
-            clock: None,
+            clock: clock.map(Clock::from),
             instance: self.instance.clone(),
             priority: self.priority,
             cpu: self.cpu.first().copied(),
@@ -270,10 +274,7 @@ fn parse_command_line(line: &str) -> Result<CommandLine, String> {
 /// Runs the plant process.
 pub fn run_plant(args: PlantArgs) -> anyhow::Result<ExitCode> {
     args.common.check_cpus("plant", 1)?;
-    let (cfg, mut settings) = args.common.load()?;
-    if let Some(c) = args.clock {
-        settings.clock = c.into();
-    }
+    let (cfg, settings) = args.common.load_with(None, args.clock)?;
     let report =
         stewart_runtime::ipc::run_plant(&cfg, &settings, &args.out, args.common.timeout())?;
     if report.cleaned > 0 {
@@ -415,10 +416,7 @@ fn write_report(cfg: &RunConfig, out: &Path, mode: Mode) -> anyhow::Result<()> {
 /// Runs plant and controller under supervision.
 pub fn run_deploy(args: DeployArgs) -> anyhow::Result<ExitCode> {
     args.common.check_cpus("deploy", 2)?;
-    let (cfg, mut settings) = args.common.load_with(args.soak)?;
-    if let Some(c) = args.clock {
-        settings.clock = c.into();
-    }
+    let (cfg, settings) = args.common.load_with(args.soak, args.clock)?;
     let plan = DeployPlan {
         exe: std::env::current_exe().context("locating the stewart executable")?,
         config: args.common.config.clone(),

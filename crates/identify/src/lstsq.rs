@@ -210,7 +210,7 @@ impl LstsqAccumulator {
     pub fn push_rows(&mut self, a: &[f64], stride: usize, b: &[f64]) {
         let n = b.len();
         assert!(n <= stride && n <= BLOCK_ROWS, "a block of {n} rows");
-        assert!(a.len() >= stride * (self.columns - 1) + n || self.columns == 0);
+        assert!(self.columns == 0 || a.len() >= stride * (self.columns - 1) + n);
         if self.filled + n > BLOCK_ROWS {
             self.reduce();
         }
@@ -546,8 +546,20 @@ mod tests {
         assert_eq!(blocks.rows(), rows);
         let (x1, x2) = (single.take_factor(), blocks.take_factor());
         assert_eq!(x1.rows, x2.rows);
-        let big = x1.r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        for (u, v) in x1.r.iter().zip(&x2.r) {
+        // R is unique up to the signs of its rows: compare RᵀR.
+        let n = p + 1;
+        let gram = |r: &[f64]| {
+            let mut g = vec![0.0; n * n];
+            for i in 0..n {
+                for j in 0..n {
+                    g[i * n + j] = (0..n).map(|k| r[i * n + k] * r[j * n + k]).sum::<f64>();
+                }
+            }
+            g
+        };
+        let (g1, g2) = (gram(&x1.r), gram(&x2.r));
+        let big = g1.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (u, v) in g1.iter().zip(&g2) {
             assert!((u - v).abs() <= 1e-12 * big, "{u} against {v}");
         }
         assert_eq!((single.rows(), blocks.rows()), (0, 0));

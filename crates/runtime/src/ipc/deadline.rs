@@ -194,10 +194,10 @@ pub const SPINS_PER_YIELD: u32 = 64;
 /// Spins until `deadline` without ever sleeping, yielding the core every
 /// [`SPINS_PER_YIELD`] polls; returns the wake-up time (≥ `deadline`).
 ///
-/// The plant's clock in `wait = "spin"`: a thread that sleeps lets its vCPU halt, and on a VM
-/// the halted vCPU is not always given back in time (a 1-kHz loop that sleeps until 200 µs
-/// before each tick was more than 1 ms late at 0.5–0.9 % of its ticks on this 2-vCPU VM,
-/// a spinning one never more than 64 µs; BENCHMARKS.md). A spinning clock keeps its vCPU.
+/// The plant's clock with `clock = "spin"`: a thread that sleeps lets its vCPU halt, and on a
+/// VM the halted vCPU is not always given back in time (a 1-kHz loop that sleeps until 200 µs
+/// before each tick was more than 1 ms late at 0.47–0.87 % of its ticks on this 2-vCPU VM, a
+/// spinning one never more than 64–476 µs; BENCHMARKS.md). A spinning clock keeps its vCPU.
 #[inline]
 pub fn spin_until(deadline: Instant) -> Instant {
     let mut spins = 0u32;

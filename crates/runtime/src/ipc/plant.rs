@@ -390,8 +390,9 @@ fn realtime(
         let spin = settings.clock == Clock::Spin;
         let have_k = arrivals.wait_for(link, instance, plant, k, apply_by, spin)?;
         if spin {
-            // A spinning plant never blocks on the controller's events: collect them so that
-            // they do not pile up in the listener.
+            // A spinning plant never blocks on the controller's events; collect them once a
+            // tick (iceoryx2 sends one datagram per pending cycle, so they could not pile up,
+            // but the finished event is seen here too).
             link.drain_events()?;
         }
         if have_k {

@@ -351,7 +351,8 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
         }
     }
 
-    /// Blocks on the listener until an event or `deadline`; true if it timed out (no event).
+    /// Blocks on the listener until an event or `deadline`; true if no event was collected
+    /// (a timeout, or a wake-up that found nothing).
     ///
     /// The wait is a `ppoll(2)` on the listener's socket, not the listener's own timed wait:
     /// iceoryx2 0.10 hands that timeout to `SO_RCVTIMEO`, which the kernel rounds up to whole
@@ -389,6 +390,13 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
             }
             return Err(IpcError::iox("listener poll", err));
         }
+        if poll.revents & (libc::POLLERR | libc::POLLHUP | libc::POLLNVAL) != 0 {
+            // A broken socket would make every poll return at once: a busy loop, not a wait.
+            return Err(IpcError::iox(
+                "listener poll",
+                format!("the listener's socket reports {:#x}", poll.revents),
+            ));
+        }
         let mut finished = false;
         let mut any = false;
         let collected = self.listener.try_wait(|ev| {
@@ -406,11 +414,15 @@ impl<Tx: Debug + ZeroCopySend + Copy + 'static, Rx: Debug + ZeroCopySend + Copy 
     /// Collects pending events without blocking (records the peer's finished event).
     pub fn drain_events(&mut self) -> Result<(), IpcError> {
         let mut finished = false;
-        self.listener
-            .try_wait(|ev| finished |= ev.id.as_value() == EVENT_FINISHED)
-            .map_err(|e| IpcError::iox("listener try_wait", e))?;
+        let collected = self
+            .listener
+            .try_wait(|ev| finished |= ev.id.as_value() == EVENT_FINISHED);
         self.finished |= finished;
-        Ok(())
+        match collected {
+            // A signal cut the read short: the caller looks at `signals::received()`.
+            Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
+            Err(e) => Err(IpcError::iox("listener try_wait", e)),
+        }
     }
 
     /// Whether the peer announced that it finished its run.
