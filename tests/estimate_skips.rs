@@ -33,8 +33,9 @@ fn a_controller_fed_every_third_state_differences_over_three_periods() {
         // The row of step k holds the true pose q_k.
         poses.push(plant.advance(&cmd).unwrap().q);
         if let Some(est) = estimate.filter(|_| k > 300) {
-            for c in 0..6 {
-                let expected = (poses[k][c] - poses[k - 3][c]) / (3.0 * dt);
+            let (now, then) = (poses[k], poses[k - 3]);
+            for (c, (a, b)) in now.iter().zip(&then).enumerate() {
+                let expected = (a - b) / (3.0 * dt);
                 assert!(
                     (est.qdhat[c] - expected).abs() <= 1e-6 + 1e-6 * expected.abs(),
                     "step {k}, q̂̇[{c}] = {} against {expected}",
