@@ -7,7 +7,7 @@ use nalgebra::Vector6;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 mod nominal;
-pub use nominal::{NominalConfig, NominalFile, NominalFriction, NominalKeys};
+pub use nominal::{NOMINAL_KEYS, NominalConfig, NominalFile, NominalFriction, NominalKeys};
 use stewart_fuzzy::paper::{self, RuleTable};
 use stewart_fuzzy::{Defuzz, Fis};
 use stewart_smc::{

@@ -451,21 +451,26 @@ mod tests {
         (create_node("stewart-unit").unwrap(), names)
     }
 
+    /// The plant's side of the instance `n`, event wait.
+    fn plant_link(node: &Node<ipc::Service>, n: &ServiceNames) -> Link<StateMsg, CommandMsg> {
+        Link::open(
+            node,
+            &n.state,
+            &n.state_event,
+            &n.command,
+            &n.command_event,
+            WaitMode::Event,
+        )
+        .unwrap()
+    }
+
     #[test]
     fn an_event_wait_shorter_than_a_microsecond_returns() {
         // Regression: a sub-microsecond timeout became SO_RCVTIMEO = 0, which blocks forever.
         let (done_tx, done_rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
             let (node, n) = pair("short");
-            let mut link: Link<StateMsg, CommandMsg> = Link::open(
-                &node,
-                &n.state,
-                &n.state_event,
-                &n.command,
-                &n.command_event,
-                WaitMode::Event,
-            )
-            .unwrap();
+            let mut link: Link<StateMsg, CommandMsg> = plant_link(&node, &n);
             for ns in [0, 1, 300, 999, 1500] {
                 link.wait_until(Instant::now() + Duration::from_nanos(ns))
                     .unwrap();
@@ -484,15 +489,7 @@ mod tests {
     #[test]
     fn a_timed_event_wait_ends_near_its_deadline() {
         let (node, n) = pair("timed");
-        let mut link: Link<StateMsg, CommandMsg> = Link::open(
-            &node,
-            &n.state,
-            &n.state_event,
-            &n.command,
-            &n.command_event,
-            WaitMode::Event,
-        )
-        .unwrap();
+        let mut link: Link<StateMsg, CommandMsg> = plant_link(&node, &n);
         let fastest = (0..20)
             .map(|_| {
                 let start = Instant::now();
@@ -511,15 +508,7 @@ mod tests {
     #[test]
     fn a_message_goes_across_and_wakes_the_peer() {
         let (node, n) = pair("across");
-        let mut plant: Link<StateMsg, CommandMsg> = Link::open(
-            &node,
-            &n.state,
-            &n.state_event,
-            &n.command,
-            &n.command_event,
-            WaitMode::Event,
-        )
-        .unwrap();
+        let mut plant: Link<StateMsg, CommandMsg> = plant_link(&node, &n);
         let mut ctrl: Link<CommandMsg, StateMsg> = Link::open(
             &node,
             &n.command,

@@ -540,20 +540,8 @@ impl MonteCarloSpec {
 }
 
 /// The `[plant]` keys that make up the controller's model, pinned into
-/// `[controller.nominal]` by [`MonteCarloSpec::rerun_table`].
-const MODEL_KEYS: [&str; 11] = [
-    "mass",
-    "inertia",
-    "com_offset",
-    "gravity",
-    "base_radius",
-    "platform_radius",
-    "base_joint_spacing_deg",
-    "platform_joint_spacing_deg",
-    "base_anchors",
-    "platform_anchors",
-    "leg_offsets",
-];
+/// `[controller.nominal]` by [`MonteCarloSpec::rerun_table`] (the model keys both tables take).
+const MODEL_KEYS: [&str; 11] = crate::controller::NOMINAL_KEYS;
 
 /// Controller types whose table has a `nominal` model and a `force_limit`.
 const MODEL_CONTROLLERS: [&str; 2] = ["sliding_mode", "super_twisting"];
