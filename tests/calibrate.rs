@@ -3,54 +3,13 @@
 //! standard errors; too few poses, poses of one orientation and bad cells are clear errors;
 //! the calibrated geometry is accepted by `[plant]`.
 
+mod common;
+use common::{array, fails, ok, run};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn stewart() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_stewart"))
-}
+use std::process::Output;
 
 fn config() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/identify/excite.toml")
-}
-
-fn run(args: &[&str]) -> Output {
-    stewart().args(args).output().unwrap()
-}
-
-fn ok(out: Output) -> String {
-    assert!(
-        out.status.success(),
-        "stdout: {}\nstderr: {}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-fn fails(out: Output) -> String {
-    assert!(
-        !out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(!err.contains("panicked"), "{err}");
-    err
-}
-
-fn array(text: &str, key: &str) -> Vec<f64> {
-    let line = text
-        .lines()
-        .find(|l| l.starts_with(&format!("{key} = ")))
-        .unwrap_or_else(|| panic!("no `{key}` in\n{text}"));
-    line.split_once('=')
-        .unwrap()
-        .1
-        .replace(['[', ']'], " ")
-        .split(',')
-        .map(|s| s.trim().parse().unwrap())
-        .collect()
 }
 
 fn generate(dir: &Path, seed: &str, poses: &str) -> (PathBuf, PathBuf) {

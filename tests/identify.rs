@@ -2,12 +2,10 @@
 //! log, and check the estimates against the config's true body (computed independently here
 //! through the parallel-axis theorem); unidentifiable excitations and bad input.
 
+mod common;
+use common::{array, excite_parameters, fails, ok, run, stewart};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn stewart() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_stewart"))
-}
+use std::process::Output;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -15,31 +13,6 @@ fn root() -> PathBuf {
 
 fn excite() -> PathBuf {
     root().join("configs/identify/excite.toml")
-}
-
-fn run(args: &[&str]) -> Output {
-    stewart().args(args).output().unwrap()
-}
-
-fn ok(out: Output) -> String {
-    assert!(
-        out.status.success(),
-        "stdout: {}\nstderr: {}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-fn fails(out: Output) -> String {
-    assert!(
-        !out.status.success(),
-        "expected a failure, got: {}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(!err.contains("panicked"), "{err}");
-    err
 }
 
 fn simulate(config: &Path, out: &Path, duration: &str) -> PathBuf {
@@ -69,46 +42,6 @@ fn identify(log: &Path, config: &Path, out: &Path, extra: &[&str]) -> Output {
     run(&args)
 }
 
-/// The numbers of a `key = [..]` line (nested brackets flattened) of a TOML file we wrote.
-fn array(text: &str, key: &str) -> Vec<f64> {
-    let line = text
-        .lines()
-        .find(|l| l.starts_with(&format!("{key} = ")))
-        .unwrap_or_else(|| panic!("no `{key}` in\n{text}"));
-    line.split_once('=')
-        .unwrap()
-        .1
-        .replace(['[', ']'], " ")
-        .split(',')
-        .map(|s| s.trim().parse().unwrap())
-        .collect()
-}
-
-/// π of the excitation config's body: m, m c, I_P = I_c + m(|c|² I − c cᵀ).
-fn true_parameters() -> Vec<f64> {
-    let m = 1.8;
-    let c = [0.008, -0.005, 0.025];
-    let ic = [
-        [0.0062, 0.0003, -0.0002],
-        [0.0003, 0.0071, 0.0004],
-        [-0.0002, 0.0004, 0.0093],
-    ];
-    let c2 = c.iter().map(|x| x * x).sum::<f64>();
-    let ip = |i: usize, j: usize| ic[i][j] + m * (if i == j { c2 } else { 0.0 } - c[i] * c[j]);
-    vec![
-        m,
-        m * c[0],
-        m * c[1],
-        m * c[2],
-        ip(0, 0),
-        ip(0, 1),
-        ip(0, 2),
-        ip(1, 1),
-        ip(1, 2),
-        ip(2, 2),
-    ]
-}
-
 /// Noise-free data recovers all 10 parameters to 1e-6 relative, the `[nominal]` body to the
 /// config's, and the run is deterministic (same log, same model bytes).
 #[test]
@@ -121,7 +54,7 @@ fn noise_free_excitation_recovers_the_body() {
     let text = std::fs::read_to_string(&model).unwrap();
     let estimate = array(&text, "estimate");
     let se = array(&text, "std_error");
-    for (k, (e, t)) in estimate.iter().zip(true_parameters()).enumerate() {
+    for (k, (e, t)) in estimate.iter().zip(excite_parameters()).enumerate() {
         assert!((e - t).abs() <= 1e-6 * t.abs(), "parameter {k}: {e} vs {t}");
         assert!(
             se[k] > 0.0 && se[k] < 1e-6 * t.abs().max(1e-3),

@@ -2,27 +2,14 @@
 //! controller's estimates (`--estimated`) over several seeds, leg friction (`--friction`), and
 //! the closed loop with the identified model against the unloaded and true models.
 
+mod common;
+use common::{array, excite_parameters, ok, stewart};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn stewart() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_stewart"))
-}
 
 fn config(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("configs/identify")
         .join(name)
-}
-
-fn ok(out: Output) -> String {
-    assert!(
-        out.status.success(),
-        "stdout: {}\nstderr: {}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
 fn simulate(config: &Path, out: &Path) -> PathBuf {
@@ -51,22 +38,6 @@ fn identify(log: &Path, config: &Path, out: &Path, extra: &[&str]) -> String {
     std::fs::read_to_string(out).unwrap()
 }
 
-fn array(text: &str, key: &str) -> Vec<f64> {
-    let line = text
-        .lines()
-        .find(|l| l.starts_with(&format!("{key} = ")))
-        .unwrap_or_else(|| panic!("no `{key}` in\n{text}"));
-    line.split_once('=')
-        .unwrap()
-        .1
-        .replace(['[', ']', '{', '}'], " ")
-        .replace("viscous =", "")
-        .replace("coulomb =", "")
-        .split(',')
-        .map(|s| s.trim().parse().unwrap())
-        .collect()
-}
-
 /// The excitation config with extra tables appended (and the duration replaced).
 fn variant(dir: &Path, name: &str, duration: &str, extra: &str) -> PathBuf {
     let text = std::fs::read_to_string(config("excite.toml"))
@@ -75,31 +46,6 @@ fn variant(dir: &Path, name: &str, duration: &str, extra: &str) -> PathBuf {
     let path = dir.join(name);
     std::fs::write(&path, format!("{text}\n{extra}")).unwrap();
     path
-}
-
-/// π of excite.toml's body (m, m c, I_P by the parallel-axis theorem).
-fn truth() -> [f64; 10] {
-    let m = 1.8;
-    let c = [0.008, -0.005, 0.025];
-    let ic = [
-        [0.0062, 0.0003, -0.0002],
-        [0.0003, 0.0071, 0.0004],
-        [-0.0002, 0.0004, 0.0093],
-    ];
-    let c2: f64 = c.iter().map(|x| x * x).sum();
-    let ip = |i: usize, j: usize| ic[i][j] + m * (if i == j { c2 } else { 0.0 } - c[i] * c[j]);
-    [
-        m,
-        m * c[0],
-        m * c[1],
-        m * c[2],
-        ip(0, 0),
-        ip(0, 1),
-        ip(0, 2),
-        ip(1, 1),
-        ip(1, 2),
-        ip(2, 2),
-    ]
 }
 
 /// 1 µm encoders with 1 µm noise, four seeds: the mass within 0.1 %, every parameter within
@@ -119,7 +65,7 @@ fn encoder_noise_accuracy_over_seeds() {
         let model = dir.path().join(format!("model{seed}.toml"));
         let text = identify(&log, &cfg, &model, &["--estimated"]);
         let (est, se) = (array(&text, "estimate"), array(&text, "std_error"));
-        for (k, t) in truth().iter().enumerate() {
+        for (k, t) in excite_parameters().iter().enumerate() {
             assert!(
                 (est[k] - t).abs() <= 4.0 * se[k],
                 "seed {seed}, parameter {k}: {} vs {t} (se {})",
@@ -169,9 +115,9 @@ fn friction_is_recovered() {
             est[16 + k]
         );
     }
-    for (k, t) in truth().iter().enumerate() {
+    for (k, t) in excite_parameters().iter().enumerate() {
         assert!(
-            (est[k] - t).abs() < 1e-3 * truth()[9].max(t.abs()),
+            (est[k] - t).abs() < 1e-3 * excite_parameters()[9].max(t.abs()),
             "{k}: {} vs {t}",
             est[k]
         );
