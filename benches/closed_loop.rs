@@ -5,15 +5,16 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
-use stewart_runtime::config::RunConfig;
-use stewart_runtime::experiment::Experiment;
-use stewart_runtime::sim::{ControllerSide, PlantSide, run_loop};
+use stewart_config::config::RunConfig;
+use stewart_experiment::experiment::Experiment;
+use stewart_sim::metrics::MetricsAccumulator;
+use stewart_sim::sim::{ControllerSide, PlantSide, run_loop};
 
 /// One whole run of `cfg` into the metrics accumulator; returns its cost.
 fn whole_run(cfg: &RunConfig) -> f64 {
     let mut plant = PlantSide::new(cfg).unwrap();
     let mut ctrl = ControllerSide::new(cfg).unwrap();
-    let mut acc = cfg.metrics_accumulator(plant.force_limit()).unwrap();
+    let mut acc = MetricsAccumulator::for_run(cfg, plant.force_limit()).unwrap();
     let outcome = run_loop(&mut plant, &mut ctrl, |row| {
         acc.push(row);
         Ok(())

@@ -9,10 +9,10 @@
 use criterion::{Criterion, criterion_group};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-use stewart_runtime::ipc::deadline::{Phase, WakeMargin, sleep_until};
-use stewart_runtime::ipc::transport::{IpcNode, ServiceNames, create_node};
-use stewart_runtime::ipc::{Link, WaitMode};
-use stewart_runtime::messages::{CommandMsg, StateMsg};
+use stewart_ipc::deadline::{Phase, WakeMargin, sleep_until};
+use stewart_ipc::transport::{IpcNode, ServiceNames, create_node};
+use stewart_ipc::{Link, WaitMode};
+use stewart_sim::messages::{CommandMsg, StateMsg};
 
 const ECHO_ENV: &str = "STEWART_IPC_ECHO";
 

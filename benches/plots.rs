@@ -6,8 +6,8 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use stewart::figures::closed_loop::plot_scenario;
-use stewart::runtime::metrics::{CostWeights, MetricScales, MetricsAccumulator};
-use stewart::runtime::trajectory::{Row, Trajectory};
+use stewart::sim::metrics::{CostWeights, MetricScales, MetricsAccumulator};
+use stewart::sim::trajectory::{Row, Trajectory};
 
 /// A paper-like 10-s run at 1 ms: decaying transient, ripple, saturated start; α and Γ
 /// vary only when `fuzzy`.
@@ -41,7 +41,7 @@ fn run(seed: f64, fuzzy: bool) -> Trajectory {
         })
         .collect();
     Trajectory {
-        columns: stewart_runtime::trajectory::LogColumns::sliding_mode(),
+        columns: stewart_sim::trajectory::LogColumns::sliding_mode(),
         rows,
     }
 }

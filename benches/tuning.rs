@@ -5,8 +5,8 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
+use stewart_experiment::tune::{ScenarioChoice, TuneSetup};
 use stewart_fuzzy::paper::{ALPHA_TABLE, GAMMA_TABLE};
-use stewart_runtime::tune::{ScenarioChoice, TuneSetup};
 use stewart_tuning::{RuleTables, System};
 
 fn bench(c: &mut Criterion) {

@@ -12,10 +12,10 @@
 //! the legend names which.
 
 use std::path::{Path, PathBuf};
+use stewart::config::config::RunConfig;
 use stewart::figures::closed_loop::{PlotOptions, Quantity, plot_channel};
-use stewart::runtime::config::RunConfig;
-use stewart::runtime::sim::{Run, run_loop};
-use stewart::runtime::trajectory::Trajectory;
+use stewart::sim::sim::{Run, run_loop};
+use stewart::sim::trajectory::Trajectory;
 
 /// `text` without the tables named in `tables` and without the lines starting with a key
 /// of `keys`.

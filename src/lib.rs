@@ -4,10 +4,14 @@
 //! as a library ([`cli`], so user binaries get every subcommand for their own components)
 //! and the figures it draws ([`figures`]).
 
+pub use stewart_config as config;
 pub use stewart_dynamics as dynamics;
+pub use stewart_experiment as experiment;
 pub use stewart_fuzzy as fuzzy;
+pub use stewart_identify as identify;
+pub use stewart_ipc as ipc;
 pub use stewart_kinematics as kinematics;
-pub use stewart_runtime as runtime;
+pub use stewart_sim as sim;
 pub use stewart_smc as smc;
 pub use stewart_tuning as tuning;
 

@@ -2,8 +2,8 @@
 //! estimated pose over the periods that really passed: fed every third state, its velocity
 //! estimate is the true pose's difference over 3·dt, not three times it.
 
-use stewart_runtime::config::RunConfig;
-use stewart_runtime::sim::{ControllerSide, PlantSide};
+use stewart_config::config::RunConfig;
+use stewart_sim::sim::{ControllerSide, PlantSide};
 
 #[test]
 fn a_controller_fed_every_third_state_differences_over_three_periods() {

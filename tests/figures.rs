@@ -7,7 +7,7 @@ use stewart::figures::FigureError;
 use stewart::figures::closed_loop::{
     AxisTicks, PlotOptions, Quantity, plot_channel, plot_scenario,
 };
-use stewart::runtime::trajectory::{LogColumns, Row, Trajectory};
+use stewart::sim::trajectory::{LogColumns, Row, Trajectory};
 
 const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
 
@@ -55,7 +55,7 @@ fn synthetic(seed: f64, fuzzy: bool) -> Trajectory {
         })
         .collect();
     Trajectory {
-        columns: stewart_runtime::trajectory::LogColumns::sliding_mode(),
+        columns: stewart_sim::trajectory::LogColumns::sliding_mode(),
         rows,
     }
 }
@@ -358,9 +358,9 @@ fn surface_files_hold_the_sampled_grid_and_bad_systems_are_refused() {
 
 #[test]
 fn experiment_figures_are_drawn_per_scenario_from_the_runs_results() {
+    use stewart::experiment::execute::run_experiment;
+    use stewart::experiment::experiment::Experiment;
     use stewart::figures::closed_loop::{plot_experiment, plot_run, plot_run_named};
-    use stewart::runtime::execute::run_experiment;
-    use stewart::runtime::experiment::Experiment;
     let text = r#"
 [simulation]
 duration = 0.2

@@ -7,10 +7,10 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-use stewart_runtime::RuntimeError;
-use stewart_runtime::config::RunConfig;
-use stewart_runtime::sim::{Run, run_loop};
-use stewart_runtime::trajectory::Row;
+use stewart_config::config::RunConfig;
+use stewart_sim::RuntimeError;
+use stewart_sim::sim::{Run, run_loop};
+use stewart_sim::trajectory::Row;
 
 const BIN: &str = env!("CARGO_BIN_EXE_stewart");
 
@@ -48,7 +48,7 @@ type = "fixed"
     )
 }
 
-fn load(text: &str) -> Result<RunConfig, stewart_runtime::ConfigError> {
+fn load(text: &str) -> Result<RunConfig, stewart_config::ConfigError> {
     RunConfig::from_toml_str(text, Path::new("."))
 }
 
@@ -199,7 +199,7 @@ fn the_sensor_reads_once_per_step_and_the_message_carries_only_its_output() {
     let a = run.plant.observe().unwrap();
     let b = run.plant.observe().unwrap();
     let bits =
-        |m: &stewart_runtime::messages::StateMsg| [m.q, m.qd, m.legs].map(|b| b.map(f64::to_bits));
+        |m: &stewart_sim::messages::StateMsg| [m.q, m.qd, m.legs].map(|b| b.map(f64::to_bits));
     assert_eq!(
         bits(&a),
         bits(&b),

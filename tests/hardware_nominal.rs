@@ -3,10 +3,10 @@
 //! win over the file's, and bad keys name their path.
 
 use std::path::Path;
-use stewart_runtime::config::RunConfig;
-use stewart_runtime::controller::{NominalFile, NominalKeys};
-use stewart_runtime::plant::InertiaConfig;
-use stewart_runtime::sim::{Run, run_loop};
+use stewart_config::config::RunConfig;
+use stewart_config::controller::{NominalFile, NominalKeys};
+use stewart_config::plant::InertiaConfig;
+use stewart_sim::sim::{Run, run_loop};
 
 /// A short fixed-gain run of the paper's platform with `plant` and `nominal` lines added.
 fn config(plant: &str, nominal: &str) -> String {
@@ -43,7 +43,7 @@ type = "fixed"
     )
 }
 
-fn load(text: &str, dir: &Path) -> Result<RunConfig, stewart_runtime::ConfigError> {
+fn load(text: &str, dir: &Path) -> Result<RunConfig, stewart_config::ConfigError> {
     RunConfig::from_toml_str(text, dir)
 }
 
@@ -62,7 +62,7 @@ fn log(cfg: &RunConfig) -> Vec<u8> {
     out
 }
 
-fn err(text: &str, dir: &Path) -> stewart_runtime::ConfigError {
+fn err(text: &str, dir: &Path) -> stewart_config::ConfigError {
     load(text, dir).expect_err("the config must be refused")
 }
 

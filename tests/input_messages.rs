@@ -334,9 +334,9 @@ fn a_multisine_frequency_at_or_above_nyquist_is_refused() {
 /// Every shipped run config, experiment and nominal file still loads.
 #[test]
 fn the_shipped_configs_still_load() {
-    use stewart_runtime::config::RunConfig;
-    use stewart_runtime::controller::NominalFile;
-    use stewart_runtime::experiment::Experiment;
+    use stewart_config::config::RunConfig;
+    use stewart_config::controller::NominalFile;
+    use stewart_experiment::experiment::Experiment;
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut checked = 0;
     for dir in ["configs", "configs/identify", "examples/python-controller"] {
@@ -353,7 +353,7 @@ fn the_shipped_configs_still_load() {
                     .map(drop)
                     .or_else(|run| Experiment::load(&path).map(drop).map_err(|e| (run, e)))
                     .map_err(|(run, e)| {
-                        stewart_runtime::ConfigError::new("file", format!("{run} / {e}"))
+                        stewart_config::ConfigError::new("file", format!("{run} / {e}"))
                     })
             };
             assert!(loaded.is_ok(), "{}: {loaded:?}", path.display());

@@ -5,9 +5,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use stewart_config::config::RunConfig;
+use stewart_experiment::tune::run_cost;
 use stewart_fuzzy::{Fis, FisDefinition, MembershipFunction, NamedMf, Rule, Variable};
-use stewart_runtime::config::RunConfig;
-use stewart_runtime::tune::run_cost;
 
 /// A 3×3 Γ system (N Z P on [−1, 1], L M H on [10, 90]) with consequents `c`, row-major.
 fn three_by_three(c: [i32; 9]) -> Fis {

@@ -5,9 +5,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use stewart_runtime::config::RunConfig;
-use stewart_runtime::experiment::Experiment;
-use stewart_runtime::sim::{Run, run_loop};
+use stewart_config::config::RunConfig;
+use stewart_experiment::experiment::Experiment;
+use stewart_sim::sim::{Run, run_loop};
 
 /// The paper experiment, 0.5 s long, with a chattering weight, SMC and the paper's αΓ, and a
 /// `[montecarlo]` of 6 draws over the mass and one inertia element.

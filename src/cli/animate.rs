@@ -45,7 +45,7 @@ pub struct AnimateArgs {
 /// Runs `stewart animate`.
 pub fn run(args: AnimateArgs) -> anyhow::Result<ExitCode> {
     let config = args.config.unwrap_or_else(|| default_config(&args.log));
-    let geometry = stewart_runtime::config::load_geometry(&config)
+    let geometry = stewart_config::config::load_geometry(&config)
         .with_context(|| format!("reading the geometry from {}", config.display()))?;
     let options = AnimationOptions {
         fps: args.fps,

@@ -161,7 +161,7 @@ fn read(path: &Path) -> anyhow::Result<Fis> {
 fn eval(a: EvalArgs) -> anyhow::Result<ExitCode> {
     // The signal policy of long commands: on SIGINT/SIGTERM the rows done so far are flushed
     // and the command exits 130.
-    stewart_runtime::signals::install();
+    stewart_sim::signals::install();
     let fis = a.defuzz.apply(read(&a.file)?)?;
     let stdin = std::io::stdin();
     let mut reader = csv::ReaderBuilder::new()
@@ -200,13 +200,13 @@ fn eval(a: EvalArgs) -> anyhow::Result<ExitCode> {
     let mut x = vec![0.0; fis.num_inputs()];
     let mut y = vec![0.0; fis.num_outputs()];
     for (row, rec) in reader.records().enumerate() {
-        if stewart_runtime::signals::received().is_some() {
+        if stewart_sim::signals::received().is_some() {
             break;
         }
         let line = row + 2;
         let rec = match rec {
             // A read cut short by a signal ends the input.
-            Err(_) if stewart_runtime::signals::received().is_some() => break,
+            Err(_) if stewart_sim::signals::received().is_some() => break,
             other => other.with_context(|| format!("stdin line {line}"))?,
         };
         for (k, &c) in columns.iter().enumerate() {
@@ -226,12 +226,12 @@ fn eval(a: EvalArgs) -> anyhow::Result<ExitCode> {
         writeln!(out, "{}", fields.join(","))?;
     }
     out.flush()?;
-    if let Some(sig) = stewart_runtime::signals::received() {
+    if let Some(sig) = stewart_sim::signals::received() {
         eprintln!(
             "fis eval: interrupted by {}; the rows before it are written",
-            stewart_runtime::signals::name(sig)
+            stewart_sim::signals::name(sig)
         );
-        return Ok(ExitCode::from(stewart_runtime::signals::EXIT_INTERRUPTED));
+        return Ok(ExitCode::from(stewart_sim::signals::EXIT_INTERRUPTED));
     }
     Ok(ExitCode::SUCCESS)
 }

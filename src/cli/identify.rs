@@ -6,12 +6,12 @@ use anyhow::{Context, bail};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use stewart_config::config::RunConfig;
 use stewart_identify::data::{MAX_POSES, read_log, read_poses};
 use stewart_identify::model_file::{geometry_toml, model_toml, truth_toml};
 use stewart_identify::synthetic::{SyntheticSpec, poses_csv, synthetic_poses};
 use stewart_identify::{IdentifyOptions, calibrate, identify};
 use stewart_kinematics::Geometry;
-use stewart_runtime::config::RunConfig;
 
 /// `stewart identify`.
 #[derive(Args)]

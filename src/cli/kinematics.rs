@@ -76,7 +76,7 @@ pub struct FkArgs {
 fn geometry(config: Option<&PathBuf>) -> anyhow::Result<Geometry> {
     match config {
         None => Ok(Geometry::paper()),
-        Some(path) => stewart_runtime::config::load_geometry(path)
+        Some(path) => stewart_config::config::load_geometry(path)
             .with_context(|| format!("reading the geometry from {}", path.display())),
     }
 }

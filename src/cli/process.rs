@@ -6,11 +6,11 @@ use clap::{Args, ValueEnum};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
-use stewart_runtime::config::{Clock, Mode, RunConfig, Wait};
-use stewart_runtime::execute::write_tables;
-use stewart_runtime::ipc::supervisor::{ControllerProgram, describe, read_latency_csv};
-use stewart_runtime::ipc::{DeployPlan, Overrides, Settings};
-use stewart_runtime::metrics::MetricsTable;
+use stewart_config::config::{Clock, Mode, RunConfig, Wait};
+use stewart_experiment::execute::write_tables;
+use stewart_ipc::supervisor::{ControllerProgram, describe, read_latency_csv};
+use stewart_ipc::{DeployPlan, Overrides, Settings};
+use stewart_sim::metrics::MetricsTable;
 
 /// Exit code of a process stopped by Ctrl-C or SIGTERM (128 + SIGINT, the shell convention).
 const INTERRUPTED: u8 = 130;
@@ -86,17 +86,17 @@ struct Common {
 /// A positive, finite number of seconds for `--duration` and `--soak`.
 fn parse_duration(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => stewart_runtime::input::seconds(v, "duration")
+        Ok(v) if v.is_finite() && v > 0.0 => stewart_config::input::seconds(v, "duration")
             .map(|_| v)
             .map_err(|e| e.message),
         _ => Err(format!("`{s}` is not a positive number of seconds")),
     }
 }
 
-/// A positive number of seconds, at most [`stewart_runtime::input::MAX_SECONDS`].
+/// A positive number of seconds, at most [`stewart_config::input::MAX_SECONDS`].
 fn parse_seconds(s: &str) -> Result<Duration, String> {
     match s.parse::<f64>() {
-        Ok(v) if v > 0.0 => stewart_runtime::input::seconds(v, "--timeout").map_err(|e| e.message),
+        Ok(v) if v > 0.0 => stewart_config::input::seconds(v, "--timeout").map_err(|e| e.message),
         _ => Err(format!("`{s}` is not a positive number of seconds")),
     }
 }
@@ -275,8 +275,7 @@ fn parse_command_line(line: &str) -> Result<CommandLine, String> {
 pub fn run_plant(args: PlantArgs) -> anyhow::Result<ExitCode> {
     args.common.check_cpus("plant", 1)?;
     let (cfg, settings) = args.common.load_with(None, args.clock)?;
-    let report =
-        stewart_runtime::ipc::run_plant(&cfg, &settings, &args.out, args.common.timeout())?;
+    let report = stewart_ipc::run_plant(&cfg, &settings, &args.out, args.common.timeout())?;
     if report.cleaned > 0 {
         eprintln!(
             "plant: removed the stale resources of {} dead node(s)",
@@ -309,7 +308,7 @@ pub fn run_plant(args: PlantArgs) -> anyhow::Result<ExitCode> {
 pub fn run_controller(args: ControllerArgs) -> anyhow::Result<ExitCode> {
     args.common.check_cpus("controller", 1)?;
     let (cfg, settings) = args.common.load()?;
-    let report = stewart_runtime::ipc::run_controller(&cfg, &settings, args.common.timeout())?;
+    let report = stewart_ipc::run_controller(&cfg, &settings, args.common.timeout())?;
     Ok(match report.interrupted {
         Some(sig) => {
             eprintln!(
@@ -322,7 +321,7 @@ pub fn run_controller(args: ControllerArgs) -> anyhow::Result<ExitCode> {
     })
 }
 
-fn print_summary(out: &Path, report: &stewart_runtime::ipc::DeployReport) -> std::io::Result<()> {
+fn print_summary(out: &Path, report: &stewart_ipc::DeployReport) -> std::io::Result<()> {
     outln!("deploy summary:")?;
     outln!("  plant:      {}", describe(&report.plant))?;
     outln!("  controller: {}", describe(&report.controller))?;
@@ -366,7 +365,7 @@ fn write_report(cfg: &RunConfig, out: &Path, mode: Mode) -> anyhow::Result<()> {
     if !log.is_file() {
         return Ok(());
     }
-    let result = stewart_runtime::log_reader::replay(cfg, &log)
+    let result = stewart_sim::log_reader::replay(cfg, &log)
         .with_context(|| format!("reading back {}", log.display()))?;
     let mut table = MetricsTable::default();
     table.push("deploy", "controller", result.metrics);
@@ -427,7 +426,7 @@ pub fn run_deploy(args: DeployArgs) -> anyhow::Result<ExitCode> {
             None => ControllerProgram::Builtin,
         },
     };
-    let report = stewart_runtime::ipc::deploy(&plan, &settings)?;
+    let report = stewart_ipc::deploy(&plan, &settings)?;
     print_summary(&args.out, &report)?;
     write_report(&cfg, &args.out, settings.mode)?;
     Ok(if report.success() {

@@ -1,6 +1,6 @@
 //! `stewart simulate`, `stewart experiment` and `stewart paper`.
 //!
-//! All three follow the signal policy of [`stewart_runtime::signals`]: on SIGINT or SIGTERM
+//! All three follow the signal policy of [`stewart_sim::signals`]: on SIGINT or SIGTERM
 //! the running runs stop at their next row with their logs flushed, `PARTIAL` and the metrics
 //! (marked incomplete) written, no figures are drawn, and the command exits with 130.
 
@@ -11,10 +11,10 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use stewart_runtime::config::RunConfig;
-use stewart_runtime::execute::{ExperimentReport, run_experiment, simulate_to_dir};
-use stewart_runtime::experiment::{Experiment, write_config_table};
-use stewart_runtime::signals;
+use stewart_config::config::RunConfig;
+use stewart_experiment::execute::{ExperimentReport, run_experiment, simulate_to_dir};
+use stewart_experiment::experiment::{Experiment, write_config_table};
+use stewart_sim::signals;
 
 /// `stewart simulate`.
 #[derive(Args)]
@@ -110,7 +110,7 @@ fn interrupted_exit() -> ExitCode {
 
 pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     signals::install();
-    if let Err(m) = stewart_runtime::names::check_name(&args.name) {
+    if let Err(m) = stewart_config::names::check_name(&args.name) {
         anyhow::bail!("--name: {m}");
     }
     let context = || format!("config {}", args.config.display());
@@ -169,7 +169,7 @@ fn write_animations(exp: &Experiment, out: &Path, controllers: &[&str]) -> anyho
     runs.par_iter()
         .map(|run| {
             let dir = Experiment::run_dir(out, run);
-            let geometry = stewart_runtime::config::load_geometry(&dir.join("config.toml"))?;
+            let geometry = stewart_config::config::load_geometry(&dir.join("config.toml"))?;
             let options = AnimationOptions {
                 fps: 10.0,
                 reference: true,
@@ -262,7 +262,7 @@ pub fn run_experiment_cmd(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
 fn montecarlo_figures() -> Vec<String> {
     let mut names = vec!["montecarlo_cost.png".to_string()];
     names.extend(
-        stewart_runtime::trajectory::CHANNELS
+        stewart_sim::trajectory::CHANNELS
             .iter()
             .map(|c| format!("montecarlo_envelope_{c}.png")),
     );
@@ -275,7 +275,7 @@ fn run_montecarlo_cmd(
     select: &Selection,
     out: &Path,
 ) -> anyhow::Result<ExitCode> {
-    use stewart_runtime::execute::montecarlo::{compact_table, run_montecarlo};
+    use stewart_experiment::execute::montecarlo::{compact_table, run_montecarlo};
     exp.retain_scenarios(&select.scenarios)?;
     if let Some(d) = select.duration {
         exp.set_duration(d).context("--duration")?;

@@ -2,7 +2,7 @@
 //! by pattern search, optionally with their output ranges and over Monte Carlo draws.
 //!
 //! SIGINT or SIGTERM stops the search within an evaluation (see
-//! [`stewart_runtime::signals`]); the best point found so far is written as usual, marked
+//! [`stewart_sim::signals`]); the best point found so far is written as usual, marked
 //! interrupted in `summary.json`, and the command exits with 130. Before writing, the
 //! outputs of an earlier tuning in `--out` are removed (a later α tuning leaves no
 //! `tuned_gamma.fis`).
@@ -14,11 +14,11 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use stewart_runtime::signals;
-use stewart_runtime::tune::{
+use stewart_experiment::tune::{
     DEFAULT_MAX_EVALUATIONS, Robust, ScenarioChoice, StartPoint, Statistic, Template, TuneError,
     TuneFiles, TuneOptions, TuneOutcome, TuneSetup, format_tables, tune, write_results,
 };
+use stewart_sim::signals;
 use stewart_tuning::{IterationRecord, Polling, System};
 
 /// `stewart tune`.

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
-use stewart_runtime::tune::TuneOutcome;
+use stewart_experiment::tune::TuneOutcome;
 use stewart_tuning::{IterationRecord, System};
 
 use crate::figures::FigureError;

@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use stewart_runtime::execute::montecarlo::{MonteCarloReport, ScenarioEnvelopes};
-use stewart_runtime::trajectory::CHANNELS;
+use stewart_experiment::execute::montecarlo::{MonteCarloReport, ScenarioEnvelopes};
+use stewart_sim::trajectory::CHANNELS;
 
 use crate::figures::FigureError;
 use crate::figures::closed_loop::{AxisTicks, draw_ticked_mesh};

@@ -1,8 +1,8 @@
 //! Upper bounds on the sizes and magnitudes a fuzzy system may have.
 //!
 //! They are checked before anything is allocated: by the `.fis` reader on the line that states
-//! a count (error naming the line and the limit), and again by [`Fis::new`](crate::Fis::new)
-//! and [`Fis::set_defuzz`](crate::Fis::set_defuzz) for systems built in code. Within them an
+//! a count (error naming the line and the limit), and again by `Fis::new`
+//! and `Fis::set_defuzz` for systems built in code. Within them an
 //! evaluation plan and its scratch stay in the tens of megabytes, and every intermediate value
 //! of an inference stays finite.
 //!
@@ -46,7 +46,7 @@ pub const MAX_OUTPUT_SAMPLES: usize = 10_000_000;
 /// a range, a centroid's moment sums and a Sugeno output stay far from overflow.
 pub const MAX_ABS_VALUE: f64 = 1e12;
 
-/// Largest `.fis` file [`Fis::read_file`](crate::Fis::read_file) reads (64 MiB); larger
+/// Largest `.fis` file `Fis::read_file` reads (64 MiB); larger
 /// files, and endless streams such as `/dev/zero`, are refused once past it.
 pub const MAX_FIS_FILE_BYTES: u64 = 64 * 1024 * 1024;
 

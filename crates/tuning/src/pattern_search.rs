@@ -53,7 +53,7 @@ pub struct PatternSearchOptions {
     /// grid of 1/k of its unit step has scale k.
     pub scale: Vec<i64>,
     /// Initial mesh size, ≥ 1. Default 1 (MATLAB's `InitialMeshSize`); the rule-consequent
-    /// problems use 2 (see [`crate::RuleConsequentProblem::search_options`]).
+    /// problems use 2 (see `RuleConsequentProblem::search_options`).
     pub initial_mesh_size: i64,
     /// Mesh multiplier after a successful poll, ≥ 1. Default 2.
     pub expansion_factor: f64,

@@ -16,8 +16,8 @@
 
 use nalgebra::Vector6;
 use serde::{Deserialize, Serialize};
-use stewart_runtime::ConfigError;
-use stewart_runtime::controller::{BuildContext, ControllerConfig, NominalConfig};
+use stewart_config::ConfigError;
+use stewart_config::controller::{BuildContext, ControllerConfig, NominalConfig};
 use stewart_smc::{
     ControlCommand, Controller, NominalModel, PlatformState, Reference, SmcError, channel_columns,
     clamp_command,

@@ -1,8 +1,8 @@
 //! The custom controller is selected by `type = "pd_gravity"` in a config and runs closed loop.
 
 use std::path::Path;
-use stewart_runtime::config::RunConfig;
-use stewart_runtime::sim::{ControllerSide, PlantSide, run_loop};
+use stewart_config::config::RunConfig;
+use stewart_sim::sim::{ControllerSide, PlantSide, run_loop};
 
 const CONFIG: &str = r#"
 [simulation]

@@ -2,7 +2,7 @@
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use stewart_runtime::trajectory::Row;
+use stewart_sim::trajectory::Row;
 
 use super::legend::Legend;
 use super::series::{AxisTicks, TickedAxis, data_range, decimate_by, draw_ticked_mesh, windowed};

@@ -16,9 +16,9 @@ mod series;
 use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
-use stewart_runtime::execute::RunResult;
-use stewart_runtime::experiment::Experiment;
-use stewart_runtime::trajectory::{LogColumns, Row, Trajectory};
+use stewart_experiment::execute::RunResult;
+use stewart_experiment::experiment::Experiment;
+use stewart_sim::trajectory::{LogColumns, Row, Trajectory};
 
 use crate::figures::FigureError;
 use crate::figures::style::{SeriesStyle, series_style};
@@ -784,7 +784,7 @@ mod tests {
             force: [2.0; 6],
             ..Row::default()
         };
-        let hardware = stewart_runtime::trajectory::HardwareColumns {
+        let hardware = stewart_sim::trajectory::HardwareColumns {
             force,
             ..Default::default()
         };

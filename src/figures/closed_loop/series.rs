@@ -6,7 +6,7 @@ use plotters::coord::cartesian::Cartesian2d;
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::{DrawingAreaErrorKind, DrawingBackend};
-use stewart_runtime::trajectory::Row;
+use stewart_sim::trajectory::Row;
 
 use crate::figures::style::{TextSizes, draw_mesh};
 

@@ -1,0 +1,608 @@
+//! Running every scenario × controller × draw of an experiment's `[montecarlo]` (SPEC §10):
+//! `montecarlo.csv`, `montecarlo.md` and the results the figures are drawn from.
+//!
+//! Draws run in parallel (rayon) in chunks of [`CHUNK`] in the fixed order scenario,
+//! controller, draw; each chunk's results are written in that order before the next chunk
+//! starts, so the files do not depend on the thread count. Memory is bounded by controllers ×
+//! scenarios × steps, not by draws: the CSV is streamed, the summary keeps
+//! [`SUMMARY_METRICS`] numbers per draw and the e(t) envelopes keep, per scenario ×
+//! controller, e at [`ENVELOPE_POINTS`] steps of at most [`ENVELOPE_MAX_DRAWS`] draws
+//! (as f32: 200 × 400 × 6 × 4 B ≈ 1.9 MB).
+
+mod report;
+
+pub use report::compact_table;
+
+use crate::experiment::{Experiment, RunSpec, write_config_table};
+use crate::montecarlo::{MonteCarloSpec, quantile};
+use crate::{ConfigError, RuntimeError};
+use rayon::prelude::*;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use stewart_config::config::RunConfig;
+use stewart_sim::metrics::{MetricsTable, RunMetrics};
+use stewart_sim::run_dir::{LogWriter, RunDir};
+use stewart_sim::signals;
+use stewart_sim::sim::{Run, run_loop};
+
+/// Draws run in parallel per chunk; the chunk is written in order before the next starts.
+const CHUNK: usize = 32;
+/// Time points of the e(t) envelopes (evenly spaced steps; at most this many).
+pub const ENVELOPE_POINTS: usize = 400;
+/// The envelopes are the quantiles over the completed draws among the first this many.
+pub const ENVELOPE_MAX_DRAWS: u64 = 200;
+/// The files a Monte Carlo writes at the root of its folder, removed first.
+pub const MONTECARLO_OUTPUTS: [&str; 3] = ["montecarlo.csv", "montecarlo.md", "PARTIAL"];
+/// The metrics the summary keeps per draw: J, RMS e xyz, RMS e φθψ (after settle_time),
+/// peak τ, chatter, the w_du term.
+pub const SUMMARY_METRICS: usize = 6;
+
+/// The outcome of one draw of one scenario × controller.
+#[derive(Clone, Debug)]
+pub struct DrawRecord {
+    /// Index of the run (scenario × controller) in [`Experiment::runs`].
+    pub run: usize,
+    /// The draw.
+    pub draw: u64,
+    /// The drawn values, in vary order (empty if the draw could not be made).
+    pub values: Vec<f64>,
+    /// The metrics of a completed run (None if it failed or did not run).
+    pub metrics: Option<RunMetrics>,
+    /// `ok`, or why the draw failed.
+    pub status: String,
+}
+
+/// Median and p5–p95 of e(t) of one controller in one scenario.
+#[derive(Clone, Debug)]
+pub struct ControllerEnvelope {
+    /// Controller name.
+    pub controller: String,
+    /// Draws the quantiles are over.
+    pub draws: usize,
+    /// Per channel (x y z φ θ ψ), the 5th percentile at each time point (m, rad).
+    pub p5: [Vec<f64>; 6],
+    /// Per channel, the median.
+    pub p50: [Vec<f64>; 6],
+    /// Per channel, the 95th percentile.
+    pub p95: [Vec<f64>; 6],
+}
+
+/// The envelopes of one scenario.
+#[derive(Clone, Debug)]
+pub struct ScenarioEnvelopes {
+    /// Scenario name.
+    pub scenario: String,
+    /// The time points, s.
+    pub t: Vec<f64>,
+    /// One per controller, in experiment order.
+    pub controllers: Vec<ControllerEnvelope>,
+}
+
+/// What a Monte Carlo produced (besides its files).
+#[derive(Clone, Debug)]
+pub struct MonteCarloReport {
+    /// Scenario names.
+    pub scenarios: Vec<String>,
+    /// Controller names.
+    pub controllers: Vec<String>,
+    /// (scenario, controller) of every run, in experiment order.
+    pub run_names: Vec<(String, String)>,
+    /// Draws per scenario × controller asked for.
+    pub runs: u64,
+    /// The seed.
+    pub seed: u64,
+    /// Per run (experiment order), per draw: [`SUMMARY_METRICS`] values (NaN: failed or not run).
+    pub values: Vec<Vec<[f64; SUMMARY_METRICS]>>,
+    /// Per run, how many draws failed.
+    pub failures: Vec<u64>,
+    /// Per run, how many draws ran (failed or not).
+    pub done: Vec<u64>,
+    /// The first failures, (scenario, controller, draw, reason), at most 20.
+    pub first_failures: Vec<(String, String, u64, String)>,
+    /// Per scenario, the e(t) envelopes.
+    pub envelopes: Vec<ScenarioEnvelopes>,
+    /// The weight w_du of the runs' cost (of the first run).
+    pub w_du: f64,
+    /// The signal that interrupted the Monte Carlo, if one did.
+    pub interrupted: Option<i32>,
+    /// `montecarlo.csv`.
+    pub csv: PathBuf,
+    /// `montecarlo.md`.
+    pub markdown: PathBuf,
+}
+
+impl MonteCarloReport {
+    /// J of every completed draw of run `run` (scenario × controller), in draw order.
+    pub fn costs(&self, run: usize) -> Vec<f64> {
+        self.values[run]
+            .iter()
+            .map(|v| v[0])
+            .filter(|x| x.is_finite())
+            .collect()
+    }
+}
+
+/// One draw's result with its sampled errors (for the envelope).
+struct DrawOutcome {
+    record: DrawRecord,
+    e: Vec<[f32; 6]>,
+}
+
+/// Steps between envelope samples of a run of `steps` steps.
+fn envelope_stride(steps: u64) -> u64 {
+    steps.div_ceil(ENVELOPE_POINTS as u64).max(1)
+}
+
+/// The summary values of a run's metrics (RMS e after settle_time if there are settled rows).
+fn summary_values(m: &RunMetrics) -> [f64; SUMMARY_METRICS] {
+    let (t, r) = if m.has_settled() {
+        (m.rms_e_translation_settled, m.rms_e_rotation_settled)
+    } else {
+        (m.rms_e_translation, m.rms_e_rotation)
+    };
+    [m.cost, t, r, m.peak_tau_max, m.chattering_total, m.cost_du]
+}
+
+/// The reason of a failure on one CSV line.
+fn one_line(s: &str) -> String {
+    s.lines().map(str::trim).collect::<Vec<_>>().join("; ")
+}
+
+/// Runs draw `draw` of `run`: the perturbed config against the controller of the unperturbed
+/// one ([`Run::with_nominal`]); with `keep` the draw's log goes to `keep`.
+fn run_draw(
+    spec: &MonteCarloSpec,
+    index: usize,
+    run: &RunSpec,
+    draw: u64,
+    keep: Option<PathBuf>,
+) -> DrawOutcome {
+    let mut record = DrawRecord {
+        run: index,
+        draw,
+        values: Vec::new(),
+        metrics: None,
+        status: String::new(),
+    };
+    let mut e = Vec::new();
+    if let Some(sig) = signals::received() {
+        record.status = format!("not started: interrupted by {}", signals::name(sig));
+        return DrawOutcome { record, e };
+    }
+    match simulate_draw(spec, run, draw, keep, &mut record, &mut e) {
+        Ok(()) => {}
+        Err(err) => record.status = one_line(&err.to_string()),
+    }
+    if record.status.is_empty() {
+        record.status = "ok".into();
+    }
+    DrawOutcome { record, e }
+}
+
+fn simulate_draw(
+    spec: &MonteCarloSpec,
+    run: &RunSpec,
+    draw: u64,
+    keep: Option<PathBuf>,
+    record: &mut DrawRecord,
+    e: &mut Vec<[f32; 6]>,
+) -> Result<(), RuntimeError> {
+    let (table, values) = spec.perturb(&run.table, draw)?;
+    record.values = values;
+    // What `config.toml` beside a kept log holds: the draw as an ordinary run config.
+    let rerun = |spec: &MonteCarloSpec| spec.rerun_table(&run.table, draw);
+    let cfg = RunConfig::from_table(table.clone(), &run.config.base_dir)
+        .map_err(|err| ConfigError::new(err.path, format!("draw {draw}: {}", err.message)))?;
+    let Run {
+        mut plant,
+        mut controller,
+        metrics: mut acc,
+    } = Run::with_nominal(&cfg, &run.config, None)?;
+    let mut log: Option<(RunDir, LogWriter)> = match keep {
+        Some(dir) => {
+            let run_dir = RunDir::create(&dir)?;
+            write_config_table(&dir, &rerun(spec)?, &run.config.base_dir)?;
+            let writer = run_dir
+                .open_log(plant.columns(), &[])?
+                .keep_every(cfg.log.every);
+            Some((run_dir, writer))
+        }
+        None => None,
+    };
+    let stride = envelope_stride(plant.steps());
+    let sample = draw < ENVELOPE_MAX_DRAWS;
+    let mut k = 0u64;
+    let mut stopped_by = None;
+    let outcome = run_loop(&mut plant, &mut controller, |row| {
+        if let Some(sig) = signals::received() {
+            stopped_by = Some(sig);
+            return Err(RuntimeError::Other(signals::name(sig)));
+        }
+        if let Some((_, w)) = log.as_mut() {
+            w.write_row(row)?;
+        }
+        acc.push(row);
+        if sample && k % stride == 0 {
+            e.push(row.e.map(|x| x as f32));
+        }
+        k += 1;
+        Ok(())
+    });
+    let reason = match (stopped_by, &outcome.error) {
+        (Some(sig), _) => Some(signals::interrupted_at(sig, outcome.rows, outcome.steps)),
+        (None, Some(err)) => Some(one_line(&err.to_string())),
+        (None, None) => None,
+    };
+    if let Some((run_dir, w)) = log {
+        w.finish()?;
+        if let Some(r) = &reason {
+            run_dir.mark_partial(&format!(
+                "partial run: {} of {} steps; stopped by: {r}",
+                outcome.rows, outcome.steps
+            ))?;
+        }
+    }
+    let metrics = acc.finish();
+    match reason {
+        Some(r) => record.status = r,
+        None if !metrics.complete => {
+            record.status = format!(
+                "non-finite values in {} of {} rows",
+                metrics.non_finite_rows, outcome.rows
+            )
+        }
+        None => record.metrics = Some(metrics),
+    }
+    Ok(())
+}
+
+/// The e samples of one scenario × controller: draw-major, [`ENVELOPE_POINTS`] or fewer each.
+struct EnvelopeBuffer {
+    points: usize,
+    samples: Vec<[f32; 6]>,
+    draws: usize,
+}
+
+impl EnvelopeBuffer {
+    fn push(&mut self, e: &[[f32; 6]]) {
+        if e.len() == self.points {
+            self.samples.extend_from_slice(e);
+            self.draws += 1;
+        }
+    }
+
+    /// The p-quantile over the draws of channel `c` at every time point.
+    fn quantile_series(&self, c: usize, p: f64) -> Vec<f64> {
+        let mut column = Vec::with_capacity(self.draws);
+        (0..self.points)
+            .map(|j| {
+                column.clear();
+                column.extend(
+                    (0..self.draws).map(|d| f64::from(self.samples[d * self.points + j][c])),
+                );
+                column.sort_by(f64::total_cmp);
+                quantile(&column, p)
+            })
+            .collect()
+    }
+
+    fn quantiles(&self, controller: &str) -> ControllerEnvelope {
+        ControllerEnvelope {
+            controller: controller.to_string(),
+            draws: self.draws,
+            p5: std::array::from_fn(|c| self.quantile_series(c, 0.05)),
+            p50: std::array::from_fn(|c| self.quantile_series(c, 0.5)),
+            p95: std::array::from_fn(|c| self.quantile_series(c, 0.95)),
+        }
+    }
+}
+
+/// The CSV header of `montecarlo.csv`.
+fn csv_header(spec: &MonteCarloSpec) -> Vec<String> {
+    let mut h: Vec<String> = ["scenario", "controller", "draw"].map(String::from).into();
+    h.extend(spec.columns());
+    h.extend(MetricsTable::csv_header().into_iter().skip(2));
+    h.extend(["du_squared", "cost_du", "status"].map(String::from));
+    h
+}
+
+fn csv_record(exp: &Experiment, spec: &MonteCarloSpec, r: &DrawRecord) -> Vec<String> {
+    let run = &exp.runs[r.run];
+    let mut rec = vec![
+        run.scenario.clone(),
+        run.controller.clone(),
+        r.draw.to_string(),
+    ];
+    let blank = || std::iter::repeat_n(String::new(), spec.vary.len());
+    if r.values.len() == spec.vary.len() {
+        rec.extend(r.values.iter().map(f64::to_string));
+    } else {
+        rec.extend(blank());
+    }
+    match &r.metrics {
+        Some(m) => {
+            rec.extend(m.csv_cells());
+            rec.extend([m.du_squared, m.cost_du].map(|v| v.to_string()));
+        }
+        None => rec.extend(std::iter::repeat_n(
+            String::new(),
+            MetricsTable::csv_header().len() - 2 + 2,
+        )),
+    }
+    rec.push(r.status.clone());
+    rec
+}
+
+/// Removes the files of an earlier Monte Carlo from `out` (a missing one is fine).
+fn remove_outputs(out: &Path) -> Result<(), RuntimeError> {
+    for name in MONTECARLO_OUTPUTS {
+        let file = out.join(name);
+        match std::fs::remove_file(&file) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(RuntimeError::io(&file, e)),
+        }
+    }
+    Ok(())
+}
+
+/// The name of draw `draw`'s folder of kept logs: `draw-<i>`.
+fn draw_folder(draw: u64) -> String {
+    format!("draw-{draw}")
+}
+
+/// Whether `name` is a name [`draw_folder`] makes: `draw-` and a draw number as it writes one.
+fn is_draw_folder(name: &str) -> bool {
+    name.strip_prefix("draw-")
+        .and_then(|d| d.parse::<u64>().ok())
+        .is_some_and(|d| draw_folder(d) == name)
+}
+
+/// The subfolders of `dir` (not links to folders); none if `dir` is missing.
+fn subfolders(dir: &Path) -> Result<Vec<(String, PathBuf)>, RuntimeError> {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(entries) => entries,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(RuntimeError::io(dir, e)),
+    };
+    let mut found = Vec::new();
+    for entry in entries {
+        let entry = entry.map_err(|e| RuntimeError::io(dir, e))?;
+        let is_dir = entry
+            .file_type()
+            .map_err(|e| RuntimeError::io(entry.path(), e))?;
+        if let (true, Some(name)) = (is_dir.is_dir(), entry.file_name().to_str()) {
+            found.push((name.to_string(), entry.path()));
+        }
+    }
+    found.sort();
+    Ok(found)
+}
+
+/// Removes the kept logs of an earlier Monte Carlo: in every `out/<scenario>/<controller>/`,
+/// the files a draw writes (its config and [`RunDir::OUTPUTS`]) from each `draw-<i>` folder,
+/// and the folder once it is empty. A file of the user's keeps its folder (and itself).
+fn remove_kept_logs(out: &Path) -> Result<(), RuntimeError> {
+    let owned = RunDir::OUTPUTS.iter().copied().chain(["config.toml"]);
+    for (_, scenario) in subfolders(out)? {
+        for (_, controller) in subfolders(&scenario)? {
+            for (name, draw) in subfolders(&controller)? {
+                if !is_draw_folder(&name) {
+                    continue;
+                }
+                for file in owned.clone().map(|f| draw.join(f)) {
+                    match std::fs::remove_file(&file) {
+                        Ok(()) => {}
+                        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                        Err(e) => return Err(RuntimeError::io(&file, e)),
+                    }
+                }
+                match std::fs::remove_dir(&draw) {
+                    Ok(()) => {}
+                    // The user's files stay where they were, and so does their folder.
+                    Err(e) if e.kind() == std::io::ErrorKind::DirectoryNotEmpty => {}
+                    Err(e) => return Err(RuntimeError::io(&draw, e)),
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Runs every scenario × controller × draw of the experiment's `[montecarlo]` into `out`:
+/// `montecarlo.csv`, `montecarlo.md` and, with `keep_logs`,
+/// `out/<scenario>/<controller>/draw-<i>/trajectory.csv` (+ its `config.toml`). The kept logs
+/// of an earlier Monte Carlo in `out` are removed first, so the draw folders there are those
+/// of this one's `montecarlo.csv`.
+///
+/// `progress` is called with 1 after each draw. A failing draw is recorded with its reason
+/// and the others go on. After SIGINT or SIGTERM running draws stop at their next row, no
+/// further chunk starts, the files hold what ran and `out/PARTIAL` says so.
+pub fn run_montecarlo(
+    exp: &Experiment,
+    out: &Path,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<MonteCarloReport, RuntimeError> {
+    let spec = exp.montecarlo().ok_or_else(|| {
+        ConfigError::new("montecarlo", "the experiment has no [montecarlo] table")
+    })?;
+    std::fs::create_dir_all(out).map_err(|e| RuntimeError::io(out, e))?;
+    remove_outputs(out)?;
+    remove_kept_logs(out)?;
+    let csv_path = out.join("montecarlo.csv");
+    let file = std::fs::File::create(&csv_path).map_err(|e| RuntimeError::io(&csv_path, e))?;
+    let mut csv = csv::Writer::from_writer(std::io::BufWriter::new(file));
+    let csv_err = |e: csv::Error| RuntimeError::Other(format!("{}: {e}", csv_path.display()));
+    csv.write_record(csv_header(spec)).map_err(csv_err)?;
+    let mut state = Collector::new(exp, spec);
+    let items: Vec<(usize, u64)> = (0..exp.runs.len())
+        .flat_map(|r| (0..spec.runs).map(move |d| (r, d)))
+        .collect();
+    let mut interrupted = None;
+    for chunk in items.chunks(CHUNK) {
+        if let Some(sig) = signals::received() {
+            interrupted = Some(sig);
+            break;
+        }
+        let outcomes: Vec<DrawOutcome> = chunk
+            .par_iter()
+            .map(|&(r, d)| {
+                let run = &exp.runs[r];
+                let keep = spec
+                    .keep_logs
+                    .then(|| Experiment::run_dir(out, run).join(draw_folder(d)));
+                let o = run_draw(spec, r, run, d, keep);
+                progress(1);
+                o
+            })
+            .collect();
+        for o in outcomes {
+            csv.write_record(csv_record(exp, spec, &o.record))
+                .map_err(csv_err)?;
+            state.push(exp, o);
+        }
+        csv.flush().map_err(|e| RuntimeError::io(&csv_path, e))?;
+    }
+    let interrupted = interrupted.or(signals::received());
+    drop(csv);
+    let report = state.finish(exp, spec, out, interrupted);
+    let md = report::markdown(&report);
+    std::fs::write(&report.markdown, md).map_err(|e| RuntimeError::io(&report.markdown, e))?;
+    if let Some(sig) = interrupted {
+        let ran: u64 = report.done.iter().sum();
+        let partial = out.join("PARTIAL");
+        let mut f = std::fs::File::create(&partial).map_err(|e| RuntimeError::io(&partial, e))?;
+        writeln!(
+            f,
+            "interrupted by {}: {ran} of {} draws ran; montecarlo.csv holds them and montecarlo.md summarises them",
+            signals::name(sig),
+            items.len()
+        )
+        .map_err(|e| RuntimeError::io(&partial, e))?;
+    }
+    Ok(report)
+}
+
+/// Gathers the results of the chunks in draw order.
+struct Collector {
+    values: Vec<Vec<[f64; SUMMARY_METRICS]>>,
+    failures: Vec<u64>,
+    done: Vec<u64>,
+    first_failures: Vec<(String, String, u64, String)>,
+    envelopes: Vec<EnvelopeBuffer>,
+    times: Vec<Vec<f64>>,
+}
+
+impl Collector {
+    fn new(exp: &Experiment, spec: &MonteCarloSpec) -> Collector {
+        let n = exp.runs.len();
+        let draws = spec.runs as usize;
+        let envelopes = exp
+            .runs
+            .iter()
+            .map(|r| {
+                let steps = r.config.simulation.steps();
+                EnvelopeBuffer {
+                    points: steps.div_ceil(envelope_stride(steps)) as usize,
+                    samples: Vec::new(),
+                    draws: 0,
+                }
+            })
+            .collect();
+        let times = exp
+            .runs
+            .iter()
+            .map(|r| {
+                let steps = r.config.simulation.steps();
+                let stride = envelope_stride(steps);
+                (0..steps)
+                    .step_by(stride as usize)
+                    .map(|k| k as f64 * r.config.simulation.dt)
+                    .collect()
+            })
+            .collect();
+        Collector {
+            values: vec![vec![[f64::NAN; SUMMARY_METRICS]; draws]; n],
+            failures: vec![0; n],
+            done: vec![0; n],
+            first_failures: Vec::new(),
+            envelopes,
+            times,
+        }
+    }
+
+    fn push(&mut self, exp: &Experiment, o: DrawOutcome) {
+        let r = &o.record;
+        if r.status.starts_with("not started") {
+            return;
+        }
+        self.done[r.run] += 1;
+        match &r.metrics {
+            Some(m) => {
+                self.values[r.run][r.draw as usize] = summary_values(m);
+                self.envelopes[r.run].push(&o.e);
+            }
+            None => {
+                self.failures[r.run] += 1;
+                if self.first_failures.len() < 20 {
+                    let run = &exp.runs[r.run];
+                    self.first_failures.push((
+                        run.scenario.clone(),
+                        run.controller.clone(),
+                        r.draw,
+                        r.status.clone(),
+                    ));
+                }
+            }
+        }
+    }
+
+    fn finish(
+        self,
+        exp: &Experiment,
+        spec: &MonteCarloSpec,
+        out: &Path,
+        interrupted: Option<i32>,
+    ) -> MonteCarloReport {
+        let envelopes = exp
+            .scenarios
+            .iter()
+            .map(|s| {
+                let idx: Vec<usize> = (0..exp.runs.len())
+                    .filter(|&i| &exp.runs[i].scenario == s)
+                    .collect();
+                ScenarioEnvelopes {
+                    scenario: s.clone(),
+                    t: idx
+                        .first()
+                        .map(|&i| self.times[i].clone())
+                        .unwrap_or_default(),
+                    controllers: idx
+                        .iter()
+                        .map(|&i| self.envelopes[i].quantiles(&exp.runs[i].controller))
+                        .collect(),
+                }
+            })
+            .collect();
+        MonteCarloReport {
+            scenarios: exp.scenarios.clone(),
+            controllers: exp.controllers.clone(),
+            run_names: exp
+                .runs
+                .iter()
+                .map(|r| (r.scenario.clone(), r.controller.clone()))
+                .collect(),
+            runs: spec.runs,
+            seed: spec.seed,
+            values: self.values,
+            failures: self.failures,
+            done: self.done,
+            first_failures: self.first_failures,
+            envelopes,
+            w_du: exp.runs.first().map_or(0.0, |r| r.config.metrics.w_du),
+            interrupted,
+            csv: out.join("montecarlo.csv"),
+            markdown: out.join("montecarlo.md"),
+        }
+    }
+}

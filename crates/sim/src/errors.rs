@@ -1,0 +1,69 @@
+//! Why a run could not go on: config problems, the failures of its components, files.
+
+use std::path::PathBuf;
+
+use stewart_config::{ConfigError, step_time};
+
+/// Why a run could not go on.
+#[derive(Debug, thiserror::Error)]
+pub enum RuntimeError {
+    /// The config is invalid.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The controller failed (singular Jacobian, non-finite values, ...).
+    #[error("controller failed at t = {} s: {source}", step_time(*t))]
+    Controller {
+        /// Time of the failing step, s.
+        t: f64,
+        /// The controller's error.
+        source: stewart_smc::SmcError,
+    },
+    /// The controller's state estimator failed (forward kinematics of the measured legs did
+    /// not converge, or jumped implausibly far).
+    #[error("state estimator failed at t = {} s: {source}", step_time(*t))]
+    Estimator {
+        /// Time of the failing step, s.
+        t: f64,
+        /// The estimator's error.
+        source: stewart_kinematics::EstimatorError,
+    },
+    /// The plant model failed (non-finite state, unreachable pose, ...).
+    #[error("plant failed at t = {} s: {source}", step_time(*t))]
+    Plant {
+        /// Time of the failing step, s.
+        t: f64,
+        /// The plant's error.
+        source: stewart_dynamics::DynamicsError,
+    },
+    /// Plant and controller were started from different configs.
+    #[error(
+        "config mismatch: the plant runs config {plant:016x} but the controller {controller:016x}; start both from the same file"
+    )]
+    ConfigMismatch {
+        /// Hash of the plant's config.
+        plant: u64,
+        /// Hash of the controller's config.
+        controller: u64,
+    },
+    /// Reading or writing a file failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// Anything else, with a message.
+    #[error("{0}")]
+    Other(String),
+}
+
+impl RuntimeError {
+    /// Wraps an I/O error with the file it concerns.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Self::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}

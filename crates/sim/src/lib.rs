@@ -1,0 +1,18 @@
+//! The closed loop of stewart: the plant and controller sides of a run, the messages between
+//! them, the trajectory log and its one reader, run folders, metrics and signal handling.
+//!
+//! A run is built from a [`stewart_config::config::RunConfig`]; [`sim::run_loop`] steps it
+//! and hands every row to a [`sim::RunObserver`]-style caller. Experiments and processes are
+//! the crates above (`stewart-experiment`, `stewart-ipc`).
+
+mod errors;
+pub mod log_reader;
+pub mod messages;
+pub mod metrics;
+pub mod run_dir;
+pub mod signals;
+pub mod sim;
+pub mod trajectory;
+
+pub use errors::RuntimeError;
+pub use stewart_config::{ConfigError, step_time};

@@ -1,0 +1,550 @@
+//! The closed loop: a plant side and a controller side, stepped in process or across processes.
+//!
+//! `stewart simulate` runs `observe → compute → advance` in one process; `stewart deploy`
+//! runs the same two sides in two processes, so a lockstep deployment logs the same bytes.
+
+use crate::messages::{CommandMsg, StateMsg};
+use crate::metrics::{MetricsAccumulator, RunMetrics};
+use crate::trajectory::Trajectory;
+use crate::trajectory::{HardwareColumns, LogColumns, Row};
+use crate::{ConfigError, RuntimeError};
+use nalgebra::Vector6;
+use std::path::PathBuf;
+use stewart_config::component::{Components, ControllerConfig, PlantParts, ReferenceTrajectory};
+use stewart_config::config::RunConfig;
+use stewart_dynamics::{
+    ActuatedPlatform, ActuatorError, Plant, Rk4, Sensor, StewartPlatform, holding_forces,
+};
+use stewart_kinematics::{EstimatorConfig, Geometry, StateEstimator};
+use stewart_smc::{ControlCommand, Controller, PlatformState};
+
+/// A run ready to go: both sides of the loop and the metrics accumulator of its config.
+pub struct Run {
+    /// The plant side (integrates the model, writes the log rows).
+    pub plant: PlantSide,
+    /// The controller side (state in, command out).
+    pub controller: ControllerSide,
+    /// An empty accumulator for the run's metrics and cost J.
+    pub metrics: MetricsAccumulator,
+}
+
+impl Run {
+    /// Builds a run of `cfg`: the one construction path of `simulate`, `experiment`, `tune`
+    /// and the plant and controller processes.
+    pub fn build(cfg: &RunConfig) -> Result<Run, RuntimeError> {
+        Self::from_components(cfg, cfg.components()?)
+    }
+
+    /// Builds a run of `cfg` with another controller table in place of `[controller]`.
+    pub fn with_controller(
+        cfg: &RunConfig,
+        controller: &dyn ControllerConfig,
+    ) -> Result<Run, RuntimeError> {
+        Self::from_components(cfg, cfg.components_with(controller)?)
+    }
+
+    /// Builds a run of `cfg` (plant, reference, disturbance) whose controller is built on the
+    /// model of `nominal`'s `[plant]` (a Monte Carlo draw against its unperturbed config);
+    /// `controller` replaces `[controller]` as in [`Run::with_controller`].
+    pub fn with_nominal(
+        cfg: &RunConfig,
+        nominal: &RunConfig,
+        controller: Option<&dyn ControllerConfig>,
+    ) -> Result<Run, RuntimeError> {
+        let controller = controller.unwrap_or(cfg.controller.as_ref());
+        Self::from_components(cfg, cfg.components_with_nominal(nominal, controller)?)
+    }
+
+    fn from_components(cfg: &RunConfig, parts: Components) -> Result<Run, RuntimeError> {
+        let metrics = MetricsAccumulator::for_run(cfg, parts.plant.model.force_limit())?;
+        let columns = LogColumns::new(parts.controller.diagnostics())
+            .map_err(|m| ConfigError::new("controller", m))?;
+        let mut plant = PlantSide::from_parts(cfg, parts.plant, parts.reference)?;
+        plant.set_diagnostics(columns);
+        let mut controller =
+            ControllerSide::from_parts(cfg, parts.controller, parts.controller_reference);
+        if cfg.sensor.kind() == "leg_encoders" {
+            controller = controller.with_estimator(
+                cfg,
+                parts.estimator_geometry,
+                parts.estimator_offsets,
+            )?;
+        }
+        Ok(Run {
+            plant,
+            controller,
+            metrics,
+        })
+    }
+}
+
+/// The plant side of the loop: integrates the model and writes the authoritative log rows.
+///
+/// It owns the hardware of SPEC §9: the actuators and friction are part of the plant model,
+/// the transport delay is a ring of the last N commands, and the sensor reads the state once
+/// per control step (the reading is cached, so the state message and the log row of a step
+/// see the same draw).
+pub struct PlantSide {
+    plant: Box<dyn Plant>,
+    actuated: Option<ActuatedPlatform>,
+    model: StewartPlatform,
+    reference: Box<dyn ReferenceTrajectory>,
+    rk4: Rk4,
+    state: Vec<f64>,
+    delay: DelayLine,
+    sensor: Sensor,
+    /// The sensor's reading of step `sensed`, and the true leg lengths then.
+    measured: StateMsg,
+    true_legs: [f64; 6],
+    sensed: Option<u64>,
+    k: u64,
+    steps: u64,
+    dt: f64,
+    config_hash: u64,
+    columns: LogColumns,
+}
+
+/// The commands of the last N steps (SPEC §9 transport delay): the one computed N steps
+/// earlier is applied; the static holding forces fill the first N periods.
+struct DelayLine {
+    ring: Vec<[f64; 6]>,
+    head: usize,
+}
+
+impl DelayLine {
+    fn new(steps: usize, hold: [f64; 6]) -> Self {
+        Self {
+            ring: vec![hold; steps],
+            head: 0,
+        }
+    }
+
+    /// The command the actuators receive now for the newest command `cmd`.
+    #[inline]
+    fn applied<'a>(&'a self, cmd: &'a [f64; 6]) -> &'a [f64; 6] {
+        self.ring.get(self.head).unwrap_or(cmd)
+    }
+
+    /// Stores `cmd` and moves on one step.
+    #[inline]
+    fn push(&mut self, cmd: &[f64; 6]) {
+        if let Some(slot) = self.ring.get_mut(self.head) {
+            *slot = *cmd;
+            self.head = (self.head + 1) % self.ring.len();
+        }
+    }
+}
+
+impl PlantSide {
+    /// The plant side of a config.
+    pub fn new(cfg: &RunConfig) -> Result<PlantSide, RuntimeError> {
+        Ok(Run::build(cfg)?.plant)
+    }
+
+    /// The plant side from already built parts.
+    pub fn from_parts(
+        cfg: &RunConfig,
+        plant: PlantParts,
+        reference: Box<dyn ReferenceTrajectory>,
+    ) -> Result<PlantSide, RuntimeError> {
+        let n = plant.plant.state_dim();
+        let q0 = Vector6::from(cfg.simulation.initial_pose);
+        let qd0 = Vector6::from(cfg.simulation.initial_velocity);
+        let mut state = vec![0.0; n];
+        let hw = &plant.hardware;
+        let hold_error = |e: ActuatorError| {
+            ConfigError::new(
+                "simulation.initial_pose",
+                format!("the actuators cannot start from it: {e}"),
+            )
+        };
+        match &hw.actuated {
+            Some(a) => a.initial_state(&q0, &qd0, &mut state).map_err(hold_error)?,
+            None => {
+                state[..6].copy_from_slice(q0.as_slice());
+                state[6..12].copy_from_slice(qd0.as_slice());
+            }
+        }
+        let hold = if hw.delay_steps > 0 {
+            holding_forces(&plant.model, &q0)
+                .map_err(hold_error)?
+                .into()
+        } else {
+            [0.0; 6]
+        };
+        let rk4 = Rk4::new(n, cfg.simulation.substeps as usize)
+            .map_err(|e| ConfigError::new("simulation.substeps", e.to_string()))?;
+        let sensor = cfg.sensor.build(hw.leg_offsets)?;
+        let hardware_columns = HardwareColumns {
+            force: hw.actuator_model,
+            estimate: !sensor.is_ideal(),
+            encoders: sensor.measures_legs(),
+        };
+        Ok(PlantSide {
+            rk4,
+            plant: plant.plant,
+            actuated: plant.hardware.actuated.clone(),
+            model: plant.model,
+            reference,
+            state,
+            delay: DelayLine::new(plant.hardware.delay_steps, hold),
+            sensor,
+            measured: StateMsg::default(),
+            true_legs: [0.0; 6],
+            sensed: None,
+            k: 0,
+            steps: cfg.simulation.steps(),
+            dt: cfg.simulation.dt,
+            config_hash: cfg.hash(),
+            columns: LogColumns::default().with_hardware(hardware_columns),
+        })
+    }
+
+    /// The columns of this run's log (the controller's diagnostics among them).
+    pub fn columns(&self) -> &LogColumns {
+        &self.columns
+    }
+
+    /// Sets the controller's diagnostic columns, keeping the SPEC §9 column groups.
+    fn set_diagnostics(&mut self, columns: LogColumns) {
+        self.columns = columns.with_hardware(self.columns.hardware());
+    }
+
+    /// Time of control step k: k·dt (not accumulated, so it does not drift).
+    #[inline]
+    fn time(&self) -> f64 {
+        self.k as f64 * self.dt
+    }
+
+    /// Reads the sensor at step k, once: later calls of the same step return the same reading.
+    fn sense(&mut self) -> Result<(), RuntimeError> {
+        if self.sensed == Some(self.k) {
+            return Ok(());
+        }
+        let t = self.time();
+        let mut legs = [0.0; 6];
+        self.plant
+            .measure(t, &self.state, &mut legs)
+            .map_err(|source| RuntimeError::Plant { t, source })?;
+        let mut q = [0.0; 6];
+        let mut qd = [0.0; 6];
+        q.copy_from_slice(&self.state[..6]);
+        qd.copy_from_slice(&self.state[6..12]);
+        let mut msg = StateMsg {
+            seq: self.k,
+            config_hash: self.config_hash,
+            t,
+            q,
+            qd,
+            legs,
+        };
+        match &mut self.sensor {
+            Sensor::Ideal => {}
+            Sensor::NoisyState(s) => {
+                s.read(&q, &qd, &mut msg.q, &mut msg.qd);
+                msg.legs = [f64::NAN; 6];
+            }
+            Sensor::LegEncoders(s) => {
+                s.read(&legs, &mut msg.legs);
+                msg.q = [f64::NAN; 6];
+                msg.qd = [f64::NAN; 6];
+            }
+        }
+        self.measured = msg;
+        self.true_legs = legs;
+        self.sensed = Some(self.k);
+        Ok(())
+    }
+
+    /// What the sensor gives at the current step k (read once per step).
+    pub fn observe(&mut self) -> Result<StateMsg, RuntimeError> {
+        self.sense()?;
+        Ok(self.measured)
+    }
+
+    /// Logs row k with `cmd` and integrates over [t_k, t_k + dt) with `cmd.tau` held.
+    pub fn advance(&mut self, cmd: &CommandMsg) -> Result<Row, RuntimeError> {
+        let row = self.row(cmd)?;
+        self.integrate(cmd)?;
+        Ok(row)
+    }
+
+    /// Row k of the log: the true state at t_k with the command `cmd` that answers it.
+    pub fn row(&mut self, cmd: &CommandMsg) -> Result<Row, RuntimeError> {
+        self.sense()?;
+        let t = self.time();
+        let mut q = [0.0; 6];
+        let mut qd = [0.0; 6];
+        q.copy_from_slice(&self.state[..6]);
+        qd.copy_from_slice(&self.state[6..12]);
+        let applied = self.delay.applied(&cmd.tau);
+        let mut tau = [0.0; 6];
+        self.plant.saturate(applied, &mut tau);
+        let mut force = [0.0; 6];
+        if let Some(a) = &self.actuated {
+            a.actuator_forces(&self.state, applied, &mut force)
+                .map_err(|source| RuntimeError::Plant { t, source })?;
+        }
+        let r = self.reference.sample(t);
+        let (qv, qdv) = (Vector6::from(q), Vector6::from(qd));
+        // Groups the log does not have stay zero (a row compares equal to itself).
+        let hw = self.columns.hardware();
+        let pick = |on: bool, v: &[f64; 6]| if on { *v } else { [0.0; 6] };
+        Ok(Row {
+            t,
+            q,
+            qd,
+            reference: r.q.into(),
+            reference_d: r.qd.into(),
+            reference_dd: r.qdd.into(),
+            e: (r.q - qv).into(),
+            ed: (r.qd - qdv).into(),
+            diagnostics: cmd.diagnostics,
+            tau_cmd: cmd.tau_cmd,
+            tau,
+            legs: self.true_legs,
+            disturbance: self.model.disturbance().wrench(t).into(),
+            force,
+            qhat: pick(hw.estimate, &cmd.qhat),
+            qdhat: pick(hw.estimate, &cmd.qdhat),
+            lmeas: pick(hw.encoders, &self.measured.legs),
+        })
+    }
+
+    /// Integrates from t_k to t_{k+1} with the applied command held (`cmd.tau`, or with a
+    /// delay the one of N steps earlier); on error the state stays at t_k.
+    pub fn integrate(&mut self, cmd: &CommandMsg) -> Result<(), RuntimeError> {
+        let t = self.time();
+        let applied = *self.delay.applied(&cmd.tau);
+        self.rk4
+            .step(self.plant.as_ref(), t, self.dt, &mut self.state, &applied)
+            .map_err(|source| RuntimeError::Plant { t, source })?;
+        self.delay.push(&cmd.tau);
+        self.k += 1;
+        Ok(())
+    }
+
+    /// True once all steps of the run have been taken.
+    pub fn done(&self) -> bool {
+        self.k >= self.steps
+    }
+
+    /// Number of control steps of the run.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Steps taken so far.
+    pub fn step_index(&self) -> u64 {
+        self.k
+    }
+
+    /// Control period, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// The plant's force limit, N.
+    pub fn force_limit(&self) -> f64 {
+        self.model.force_limit()
+    }
+
+    /// The hash of the config this side was built from.
+    pub fn config_hash(&self) -> u64 {
+        self.config_hash
+    }
+}
+
+/// How the controller side turns a state message into the state its law uses.
+enum Sensing {
+    /// The message's q, q̇ are the true state.
+    Truth,
+    /// The message's q, q̇ are noisy measurements, used as they are (and logged as q̂).
+    Noisy,
+    /// The message carries leg readings; the estimator gives q̂, q̂̇ (with the seq of the
+    /// last state it took, so that a skipped state lengthens the difference's interval).
+    Encoders(Box<StateEstimator>, Option<u64>),
+}
+
+/// The controller side of the loop: state in, command with diagnostics out.
+pub struct ControllerSide {
+    controller: Box<dyn Controller>,
+    reference: Box<dyn ReferenceTrajectory>,
+    config_hash: u64,
+    command: ControlCommand,
+    sensing: Sensing,
+}
+
+impl ControllerSide {
+    /// The controller side of a config.
+    pub fn new(cfg: &RunConfig) -> Result<ControllerSide, RuntimeError> {
+        Ok(Run::build(cfg)?.controller)
+    }
+
+    /// The controller side from an already built controller (e.g. one being tuned); with
+    /// the ideal sensor (see [`ControllerSide::with_estimator`] for encoders).
+    pub fn from_parts(
+        cfg: &RunConfig,
+        controller: Box<dyn Controller>,
+        reference: Box<dyn ReferenceTrajectory>,
+    ) -> ControllerSide {
+        let sensing = match cfg.sensor.kind() {
+            "noisy_state" => Sensing::Noisy,
+            _ => Sensing::Truth,
+        };
+        ControllerSide {
+            controller,
+            reference,
+            config_hash: cfg.hash(),
+            command: ControlCommand::default(),
+            sensing,
+        }
+    }
+
+    /// The same side estimating the state from leg readings: warm-started FK of the
+    /// readings less `offsets` on `geometry` (the controller's model), and the filtered
+    /// backward difference of `[sensor] velocity_filter_hz`, from the run's initial state.
+    pub fn with_estimator(
+        mut self,
+        cfg: &RunConfig,
+        geometry: Geometry,
+        offsets: [f64; 6],
+    ) -> Result<ControllerSide, ConfigError> {
+        let sim = &cfg.simulation;
+        let mut config = EstimatorConfig::new(sim.dt, Vector6::from(sim.initial_pose));
+        config.leg_offsets = offsets;
+        config.initial_velocity = Vector6::from(sim.initial_velocity);
+        config.velocity_filter_hz = cfg.sensor.velocity_filter_hz();
+        let estimator = StateEstimator::new(geometry, config)
+            .map_err(|e| ConfigError::new(e.key().unwrap_or("sensor"), e.to_string()))?;
+        self.sensing = Sensing::Encoders(Box::new(estimator), None);
+        Ok(self)
+    }
+
+    /// The command for a state; refuses a state from a plant with another config.
+    pub fn compute(&mut self, state: &StateMsg) -> Result<CommandMsg, RuntimeError> {
+        if state.config_hash != self.config_hash {
+            return Err(RuntimeError::ConfigMismatch {
+                plant: state.config_hash,
+                controller: self.config_hash,
+            });
+        }
+        let t = state.t;
+        let reference = self.reference.sample(t);
+        let (ps, estimate) = match &mut self.sensing {
+            Sensing::Truth => (
+                PlatformState {
+                    q: Vector6::from(state.q),
+                    qd: Vector6::from(state.qd),
+                },
+                false,
+            ),
+            Sensing::Noisy => (
+                PlatformState {
+                    q: Vector6::from(state.q),
+                    qd: Vector6::from(state.qd),
+                },
+                true,
+            ),
+            Sensing::Encoders(est, last) => {
+                // In lockstep and in-process every state follows the previous one; a realtime
+                // controller may skip some.
+                let periods = last.map_or(1, |l| state.seq.saturating_sub(l).max(1));
+                let (q, qd) = est
+                    .step_after(&state.legs, periods)
+                    .map_err(|source| RuntimeError::Estimator { t, source })?;
+                *last = Some(state.seq);
+                (PlatformState { q, qd }, true)
+            }
+        };
+        self.controller
+            .step(t, &ps, &reference, &mut self.command)
+            .map_err(|source| RuntimeError::Controller { t, source })?;
+        let c = &self.command;
+        let (qhat, qdhat) = if estimate {
+            (ps.q.into(), ps.qd.into())
+        } else {
+            ([f64::NAN; 6], [f64::NAN; 6])
+        };
+        Ok(CommandMsg {
+            seq: state.seq,
+            config_hash: self.config_hash,
+            t,
+            tau: c.tau.into(),
+            tau_cmd: c.tau_cmd.into(),
+            diagnostics: c.diagnostics,
+            qhat,
+            qdhat,
+        })
+    }
+}
+
+/// How a run ended.
+#[derive(Debug)]
+pub struct RunOutcome {
+    /// Rows produced (= steps taken).
+    pub rows: u64,
+    /// Steps the config asked for.
+    pub steps: u64,
+    /// The error that stopped the run early, if any.
+    pub error: Option<RuntimeError>,
+}
+
+impl RunOutcome {
+    /// True when every step ran.
+    pub fn complete(&self) -> bool {
+        self.error.is_none() && self.rows == self.steps
+    }
+}
+
+/// Runs the closed loop in process, handing each row to `sink` as it is produced.
+///
+/// A failure mid-run stops the loop; the rows already handed out stay valid and the
+/// outcome carries the error (so logs can be flushed and marked partial).
+pub fn run_loop(
+    plant: &mut PlantSide,
+    controller: &mut ControllerSide,
+    mut sink: impl FnMut(&Row) -> Result<(), RuntimeError>,
+) -> RunOutcome {
+    let mut rows = 0;
+    let steps = plant.steps();
+    while !plant.done() {
+        // The row goes to the sink before integrating, so a plant failure keeps it.
+        let step = plant
+            .observe()
+            .and_then(|s| controller.compute(&s))
+            .and_then(|c| {
+                sink(&plant.row(&c)?)?;
+                plant.integrate(&c)
+            });
+        if let Err(e) = step {
+            return RunOutcome {
+                rows,
+                steps,
+                error: Some(e),
+            };
+        }
+        rows += 1;
+    }
+    RunOutcome {
+        rows,
+        steps,
+        error: None,
+    }
+}
+/// The result of one run.
+#[derive(Debug)]
+pub struct RunResult {
+    /// The rows of the run (all of them, also of a partial run).
+    pub trajectory: Trajectory,
+    /// Its metrics (`complete` is false for a partial run).
+    pub metrics: RunMetrics,
+    /// Why the run stopped early, if it did.
+    pub error: Option<String>,
+    /// The log file.
+    pub log: PathBuf,
+    /// The signal that stopped the run (or kept it from starting), if one did.
+    pub interrupted: Option<i32>,
+    /// False for a run of an interrupted experiment that never started (no rows).
+    pub started: bool,
+}
