@@ -50,7 +50,7 @@ enum Command {
     Simulate(sim::SimulateArgs),
     /// A matrix of scenarios x controllers from a config, run in parallel.
     Experiment(sim::ExperimentArgs),
-    /// The paper's experiment: 4 controllers x 2 disturbance scenarios, figures and metrics.
+    /// The paper's experiment: 7 controllers x 2 disturbance scenarios, figures and metrics.
     Paper(sim::PaperArgs),
     /// Tune the rule consequents of the alpha and/or Gamma systems by pattern search.
     Tune(tune::TuneArgs),
