@@ -1,8 +1,10 @@
-//! The README's "Hardware-like runs" figures: θ tracking and actuator forces of the paper's
+//! The figures of docs/hardware.md: θ tracking and actuator forces of the paper's
 //! SMC and αΓ controllers, on the ideal plant and on the hardware-like plant of
 //! `configs/hardware.toml`.
 //!
-//!     cargo run --release --example hardware_figure -- [OUT_DIR]   (default docs/figures)
+//!     cargo run --release --example hardware_figure -- [OUT_DIR]   (default results/hardware-figure)
+//!
+//! The figures in docs/figures were drawn with `-- docs/figures`.
 //!
 //! The hardware-like runs are `configs/hardware.toml` itself (αΓ), the same file with the
 //! fixed scheduler (SMC) and `configs/hardware-tuned.toml` (the tuned αΓ); the ideal runs are
@@ -64,7 +66,7 @@ fn run(name: &str, text: &str, dir: &Path) -> Trajectory {
 fn main() {
     let out = std::env::args()
         .nth(1)
-        .map_or_else(|| PathBuf::from("docs/figures"), PathBuf::from);
+        .map_or_else(|| PathBuf::from("results/hardware-figure"), PathBuf::from);
     std::fs::create_dir_all(&out).unwrap();
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
     let hardware = std::fs::read_to_string(dir.join("hardware.toml")).unwrap();
