@@ -2,8 +2,8 @@
 """The fixed-gain sliding mode controller of the SPEC (§2 model, §3 law) as an outside process.
 
 `stewart deploy --controller-command "python3 examples/python-controller/controller.py"`
-starts it in place of `stewart controller`. It uses only what the README's "Processes over
-iceoryx2" section documents: the four services of the instance, the event ids, and the
+starts it in place of `stewart controller`. It uses only what the guide's "Processes over
+iceoryx2" page (docs/processes.md) documents: the four services of the instance, the event ids, and the
 byte layout of `stewart::StateMsg` and `stewart::CommandMsg`. Everything else comes from the
 environment deploy sets and from the run's config file:
 
@@ -30,7 +30,7 @@ import iceoryx2 as iox2
 import numpy as np
 
 # ---------------------------------------------------------------------------------------
-# Payloads: the README's table (repr(C), host byte order, alignment 8, no padding).
+# Payloads: the table of docs/processes.md (repr(C), host byte order, alignment 8, no padding).
 
 F64x6 = ctypes.c_double * 6
 
