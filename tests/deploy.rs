@@ -277,6 +277,34 @@ fn lockstep_deploy_log_is_byte_identical_to_simulate() {
     assert_eq!(read_log(&dir.join("dep/trajectory.csv")).1.len(), 2000);
 }
 
+/// The report of a lockstep deploy is `simulate`'s: `metrics.csv` byte for byte, with the
+/// chattering term of `[metrics] w_du` (J and `cost_du`) that the deploy's replay once left out.
+#[test]
+fn lockstep_deploy_metrics_equal_simulate_with_w_du() {
+    let dir = scratch("lockstep-du");
+    let inst = instance("lockstep-du");
+    let runtime = format!("instance = \"{inst}\"\n\n[metrics]\nw_du = 1.0");
+    let cfg = write_config(&dir, "run.toml", 1.0, 50.0, &runtime);
+    simulate_log(&cfg, &dir.join("sim"));
+    let (st, out) = run(
+        &["deploy", "--config", s(&cfg), "--out", s(&dir.join("dep"))],
+        LONG,
+    );
+    assert!(st.success(), "deploy failed:\n{out}");
+    let a = std::fs::read_to_string(dir.join("sim/metrics.csv")).unwrap();
+    let b = std::fs::read_to_string(dir.join("dep/metrics.csv")).unwrap();
+    let header: Vec<&str> = a.lines().next().unwrap().split(',').collect();
+    assert!(header.contains(&"cost_du"), "{}", a.lines().next().unwrap());
+    // The chattering term is there and counts: J exceeds its part without it.
+    let row: Vec<&str> = a.lines().nth(1).unwrap().split(',').collect();
+    let at = |name: &str| -> f64 {
+        let i = header.iter().position(|h| *h == name).unwrap();
+        row[i].parse().unwrap()
+    };
+    assert!(at("cost_du") > 0.0 && at("cost") > at("cost_du"), "{a}");
+    assert_eq!(a, b, "deploy's metrics.csv differs from simulate's");
+}
+
 #[test]
 fn lockstep_with_spin_wait_is_identical_too() {
     let dir = scratch("spin");

@@ -175,11 +175,12 @@ fn every_scenario_and_controller_meets_the_same_draws() {
     ok(&run(&cfg, &out, &["--runs", "3"], None));
     let r = rows(&out);
     assert_eq!(r.len(), 2 * 2 * 3);
+    // The draws are the same: the factors of relative entries, the values of absolute ones.
     let keys = [
-        "plant.mass",
+        "plant.mass:factor",
         "plant.inertia[2]",
         "plant.com_offset[2]",
-        "disturbance[*].amplitude",
+        "disturbance[*].amplitude:factor",
     ];
     for row in &r {
         let first = r.iter().find(|x| x["draw"] == row["draw"]).unwrap();
@@ -187,10 +188,32 @@ fn every_scenario_and_controller_meets_the_same_draws() {
             assert_eq!(row[k], first[k], "{k} of draw {}", row["draw"]);
         }
     }
-    // Different draws differ; the values lie in their ranges.
-    let masses: Vec<f64> = r.iter().take(3).map(|x| f(x, "plant.mass")).collect();
-    assert!(masses[0] != masses[1] && masses[1] != masses[2]);
-    assert!(masses.iter().all(|m| (0.85..1.15).contains(m)));
+    // Different draws differ; the factors lie in their ranges.
+    let factors: Vec<f64> = r
+        .iter()
+        .take(3)
+        .map(|x| f(x, "plant.mass:factor"))
+        .collect();
+    assert!(factors[0] != factors[1] && factors[1] != factors[2]);
+    assert!(factors.iter().all(|m| (0.85..1.15).contains(m)));
+    // The key's own column holds the value the run used: the config's times the factor.
+    for row in &r {
+        let factor = f(row, "plant.mass:factor");
+        assert_eq!(
+            f(row, "plant.mass"),
+            1.1324 * factor,
+            "draw {}",
+            row["draw"]
+        );
+        let amplitude = f(row, "disturbance[*].amplitude:factor");
+        let (mx, fz) = (0.05 * amplitude, 5.0 * amplitude);
+        let expected = if row["scenario"] == "rotational" {
+            mx.to_string()
+        } else {
+            fz.to_string()
+        };
+        assert_eq!(row["disturbance[*].amplitude"], expected);
+    }
     // The controllers differ in J on the same draw.
     assert_ne!(r[0]["cost"], r[3]["cost"]);
 }

@@ -84,7 +84,11 @@ fn draw_cost(exp: &Experiment, scenario: &str, controller: &str, draw: u64) -> f
         .iter()
         .find(|r| r.scenario == scenario && r.controller == controller)
         .unwrap();
-    let (table, _) = exp.montecarlo().unwrap().perturb(&run.table, draw).unwrap();
+    let (table, _) = exp
+        .montecarlo()
+        .unwrap()
+        .perturb(run.table(), draw)
+        .unwrap();
     let cfg = RunConfig::from_table(table, Path::new(".")).unwrap();
     let Run {
         mut plant,

@@ -8,7 +8,8 @@ use std::process::ExitCode;
 use std::time::Duration;
 use stewart_config::config::{Clock, Mode, RunConfig, Wait};
 use stewart_experiment::execute::write_tables;
-use stewart_ipc::supervisor::{ControllerProgram, describe, read_latency_csv};
+use stewart_ipc::stats::{Histogram, LATENCY_CSV, RealtimeStats};
+use stewart_ipc::supervisor::{ControllerProgram, describe};
 use stewart_ipc::{DeployPlan, Overrides, Settings};
 use stewart_sim::metrics::MetricsTable;
 
@@ -127,14 +128,7 @@ impl Common {
     ) -> anyhow::Result<(RunConfig, Settings)> {
         let duration = soak.or(self.duration);
         let context = || format!("loading {}", self.config.display());
-        let cfg = match duration {
-            None => RunConfig::load(&self.config).with_context(context)?,
-            Some(d) => {
-                let (table, base) =
-                    RunConfig::load_table(&self.config, Some(d)).with_context(context)?;
-                RunConfig::from_table(table, &base).with_context(context)?
-            }
-        };
+        let cfg = RunConfig::load_with_duration(&self.config, duration).with_context(context)?;
         let mode = match (soak, self.mode) {
             (Some(_), Some(ModeArg::Lockstep)) => {
                 anyhow::bail!("--soak runs in realtime mode; it does not go with --mode lockstep")
@@ -345,22 +339,29 @@ fn print_summary(out: &Path, report: &stewart_ipc::DeployReport) -> std::io::Res
         }
         (None, false) => outln!("  log:        none written")?,
     }
-    if let Some(rows) = read_latency_csv(out) {
+    if let Some(stats) = &report.realtime {
         outln!(
             "  realtime statistics ({}):",
-            out.join("latency.csv").display()
+            out.join(LATENCY_CSV).display()
         )?;
-        for (metric, value) in rows {
-            outln!("    {metric:<18} {value}")?;
+        for (metric, value) in stats.rows() {
+            // As latency.csv holds it: to the nanosecond.
+            outln!("    {metric:<18} {}", (value * 1e3).round() / 1e3)?;
         }
     }
     Ok(())
 }
 
-/// The report of a deploy, like `simulate`'s: the metrics of the plant's log (every row,
-/// marked incomplete for a partial log) in `metrics.md`/`metrics.csv`, the run's figures, and
-/// for a realtime run the latency histogram (`latency_histogram.png`).
-fn write_report(cfg: &RunConfig, out: &Path, mode: Mode) -> anyhow::Result<()> {
+/// The report of a deploy, like `simulate`'s: the metrics of the plant's log (every row, by
+/// the run's own accumulator, marked incomplete for a partial log) in `metrics.md` and
+/// `metrics.csv` with `simulate`'s labels (a lockstep deploy's `metrics.csv` is `simulate`'s),
+/// the run's figures, and for a realtime run the latency histogram (`latency_histogram.png`)
+/// from the statistics the supervisor handed over.
+fn write_report(
+    cfg: &RunConfig,
+    out: &Path,
+    realtime: Option<&RealtimeStats>,
+) -> anyhow::Result<()> {
     let log = out.join("trajectory.csv");
     if !log.is_file() {
         return Ok(());
@@ -368,36 +369,36 @@ fn write_report(cfg: &RunConfig, out: &Path, mode: Mode) -> anyhow::Result<()> {
     let result = stewart_sim::log_reader::replay(cfg, &log)
         .with_context(|| format!("reading back {}", log.display()))?;
     let mut table = MetricsTable::default();
-    table.push("deploy", "controller", result.metrics);
+    table.push("run", "controller", result.metrics);
     write_tables(&table, out)?;
     outln!("{}", table.to_terminal())?;
     let mut figures = crate::figures::closed_loop::plot_run(out, &result)?;
-    let histogram = out.join("latency_histogram.csv");
-    if mode == Mode::Realtime && histogram.is_file() {
-        let bins = crate::figures::latency::read_histogram(&histogram)?;
-        let note = read_latency_csv(out)
-            .map(|rows| {
-                let get = |k: &str| {
-                    rows.iter()
-                        .find(|(m, _)| m == k)
-                        .and_then(|(_, v)| v.parse::<f64>().ok())
-                        .map_or("?".to_string(), |v| {
-                            if v < 100.0 {
-                                format!("{v:.1}")
-                            } else {
-                                format!("{v:.0}")
-                            }
-                        })
-                };
-                format!(
-                    "p50 {}, p99 {}, p99.9 {}, max {} µs",
-                    get("latency_p50_us"),
-                    get("latency_p99_us"),
-                    get("latency_p99_9_us"),
-                    get("latency_max_us")
-                )
+    if let Some(stats) = realtime {
+        let us = |v: f64| {
+            if v < 100.0 {
+                format!("{v:.1}")
+            } else {
+                format!("{v:.0}")
+            }
+        };
+        let l = &stats.latency;
+        let note = format!(
+            "p50 {}, p99 {}, p99.9 {}, max {} µs",
+            us(l.p50),
+            us(l.p99),
+            us(l.p999),
+            us(l.max)
+        );
+        let bins: Vec<(f64, f64, u64)> = stats
+            .latency_histogram
+            .counts
+            .iter()
+            .enumerate()
+            .map(|(i, &n)| {
+                let (lo, hi) = Histogram::edges(i);
+                (lo, hi, n)
             })
-            .unwrap_or_default();
+            .collect();
         let png = out.join("latency_histogram.png");
         let budget_us = 0.5 * cfg.simulation.dt * 1e6;
         crate::figures::latency::plot_latency_histogram(&bins, budget_us, &note, &png)?;
@@ -428,7 +429,7 @@ pub fn run_deploy(args: DeployArgs) -> anyhow::Result<ExitCode> {
     };
     let report = stewart_ipc::deploy(&plan, &settings)?;
     print_summary(&args.out, &report)?;
-    write_report(&cfg, &args.out, settings.mode)?;
+    write_report(&cfg, &args.out, report.realtime.as_ref())?;
     Ok(if report.success() {
         ExitCode::SUCCESS
     } else if report.interrupted.is_some() {

@@ -114,9 +114,7 @@ pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
         anyhow::bail!("--name: {m}");
     }
     let context = || format!("config {}", args.config.display());
-    let (config_table, base) =
-        RunConfig::load_table(&args.config, args.duration).with_context(context)?;
-    let cfg = RunConfig::from_table(config_table.clone(), &base).with_context(context)?;
+    let cfg = RunConfig::load_with_duration(&args.config, args.duration).with_context(context)?;
     // The figures of an earlier run go first: a new run may not draw all of them (no
     // alpha.png for a fixed SMC), and an interrupted one draws none.
     remove_outputs(&args.out, SCENARIO_FIGURES)?;
@@ -125,7 +123,7 @@ pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
         simulate_to_dir(&cfg, &args.out, &args.name, &|n| bar.inc(n)).context("simulation")?;
     // The run's config beside its log (as an experiment's runs have), so `simulate --config
     // DIR/config.toml` repeats it and `animate` finds its geometry.
-    write_config_table(&args.out, &config_table, &base)?;
+    write_config_table(&args.out, cfg.table(), &cfg.base_dir)?;
     bar.finish_and_clear();
     if let Some(sig) = result.interrupted.or(signals::received()) {
         outln!("{}", table.to_terminal())?;

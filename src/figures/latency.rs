@@ -15,23 +15,6 @@ use crate::figures::style::{
 /// One bin: lower and upper edge (µs) and its count.
 pub type Bin = (f64, f64, u64);
 
-/// Reads `latency_histogram.csv` (`lo_us,hi_us,count`) of a realtime run.
-pub fn read_histogram(path: &Path) -> Result<Vec<Bin>, FigureError> {
-    let text = std::fs::read_to_string(path).map_err(|e| FigureError::io(path, e))?;
-    text.lines()
-        .skip(1)
-        .enumerate()
-        .map(|(k, line)| {
-            let bad = || FigureError::drawing(path, format!("line {}: not `lo,hi,count`", k + 2));
-            let mut it = line.split(',');
-            let lo = it.next().and_then(|v| v.parse().ok()).ok_or_else(bad)?;
-            let hi = it.next().and_then(|v| v.parse().ok()).ok_or_else(bad)?;
-            let n = it.next().and_then(|v| v.parse().ok()).ok_or_else(bad)?;
-            Ok((lo, hi, n))
-        })
-        .collect()
-}
-
 /// Draws the histogram of `bins` to `path`; `budget_us` (half the control period: the
 /// latest a command is applied) is drawn as a dashed line, and the title carries `note`
 /// (e.g. the percentiles).

@@ -67,6 +67,8 @@ pub struct Components {
     pub reference: Box<dyn ReferenceTrajectory>,
     /// The reference trajectory of the controller side (the same trajectory, its own instance).
     pub controller_reference: Box<dyn ReferenceTrajectory>,
+    /// The sensor of `[sensor]` (what the plant side measures).
+    pub sensor: stewart_dynamics::Sensor,
     /// The controller.
     pub controller: Box<dyn Controller>,
     /// The geometry the controller-side estimator uses (the controller's model's).

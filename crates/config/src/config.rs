@@ -2,8 +2,8 @@
 
 pub use crate::ConfigError;
 use crate::component::{
-    BuildContext, Component, Components, ControllerConfig, PlantConfig, ReferenceConfig,
-    from_table, marked_error, parse_toml,
+    BuildContext, Component, Components, ControllerConfig, PlantConfig, PlantParts,
+    ReferenceConfig, from_table, marked_error, parse_toml,
 };
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -614,24 +614,47 @@ pub struct RunConfig {
     /// Folder that relative paths (e.g. `.fis` files) are resolved against.
     pub base_dir: PathBuf,
     hash: u64,
+    /// The TOML table the config was read from.
+    table: toml::Table,
+    /// The components that validating the config built, until a run takes them.
+    built: BuiltOnce,
+}
+
+/// The components a config's validation built, kept for the first run of it.
+#[derive(Default)]
+struct BuiltOnce(std::sync::Mutex<Option<Components>>);
+
+impl BuiltOnce {
+    fn keep(&self, parts: Components) {
+        *self.0.lock().unwrap_or_else(|e| e.into_inner()) = Some(parts);
+    }
+
+    fn take(&self) -> Option<Components> {
+        self.0.lock().unwrap_or_else(|e| e.into_inner()).take()
+    }
+}
+
+impl std::fmt::Debug for BuiltOnce {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("BuiltOnce")
+    }
 }
 
 /// The string values of keys ending in `_fis` and of `from` keys (nominal-model files),
 /// anywhere in a TOML value, in document order.
-fn collect_fis_paths(value: &toml::Value, out: &mut Vec<String>) {
-    match value {
-        toml::Value::Table(t) => {
-            for (k, v) in t {
-                match v {
-                    toml::Value::String(s) if k.ends_with("_fis") || k == "from" => {
-                        out.push(s.clone())
-                    }
-                    _ => collect_fis_paths(v, out),
-                }
-            }
+fn collect_fis_paths(table: &toml::Table, out: &mut Vec<String>) {
+    fn walk(value: &toml::Value, out: &mut Vec<String>) {
+        match value {
+            toml::Value::Table(t) => collect_fis_paths(t, out),
+            toml::Value::Array(items) => items.iter().for_each(|v| walk(v, out)),
+            _ => {}
         }
-        toml::Value::Array(items) => items.iter().for_each(|v| collect_fis_paths(v, out)),
-        _ => {}
+    }
+    for (k, v) in table {
+        match v {
+            toml::Value::String(s) if k.ends_with("_fis") || k == "from" => out.push(s.clone()),
+            _ => walk(v, out),
+        }
     }
 }
 
@@ -648,17 +671,15 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 impl RunConfig {
     /// Reads and validates a config file; relative paths resolve against its folder.
     pub fn load(path: &Path) -> Result<RunConfig, ConfigError> {
-        let text = crate::input::read_text(path, "config")?;
-        let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        Self::from_toml_str(&text, &base)
+        Self::load_with_duration(path, None)
     }
 
-    /// Reads a config file as a TOML table with its folder (for relative paths), with
-    /// `[simulation] duration` replaced by `duration` if one is given (`simulate --duration`).
-    pub fn load_table(
+    /// Reads and validates a config file with `[simulation] duration` replaced by `duration`
+    /// if one is given (`simulate --duration`); relative paths resolve against its folder.
+    pub fn load_with_duration(
         path: &Path,
         duration: Option<f64>,
-    ) -> Result<(toml::Table, PathBuf), ConfigError> {
+    ) -> Result<RunConfig, ConfigError> {
         let text = crate::input::read_text(path, "config")?;
         let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
         let mut table = parse_toml(&text)?;
@@ -670,7 +691,7 @@ impl RunConfig {
                 _ => return Err(ConfigError::new("simulation", "missing table [simulation]")),
             }
         }
-        Ok((table, base))
+        Self::from_table(table, &base)
     }
 
     /// Parses and validates config text.
@@ -687,7 +708,7 @@ impl RunConfig {
             .into_bytes();
         // Files the config points at (`*_fis` keys) are part of what the run is.
         let mut referenced = Vec::new();
-        collect_fis_paths(&toml::Value::Table(table_copy), &mut referenced);
+        collect_fis_paths(&table_copy, &mut referenced);
         for path in referenced {
             // Capped: an endless or oversized file is left to its loader to refuse.
             if let Ok(bytes) = crate::input::read_bytes(&base_dir.join(&path), "fis") {
@@ -707,9 +728,16 @@ impl RunConfig {
             sensor: file.sensor.unwrap_or_default(),
             base_dir: base_dir.to_path_buf(),
             hash: fnv1a(&canonical),
+            table: table_copy,
+            built: BuiltOnce::default(),
         };
         cfg.validate()?;
         Ok(cfg)
+    }
+
+    /// The TOML table the config was read from (relative paths as written).
+    pub fn table(&self) -> &toml::Table {
+        &self.table
     }
 
     /// A stable hash of the canonicalised config (for the plant–controller handshake).
@@ -719,11 +747,17 @@ impl RunConfig {
         self.hash
     }
 
-    /// Builds every component of the run: plant, reference (one per side) and controller.
+    /// Builds every component of the run: plant, reference (one per side), sensor and
+    /// controller.
     ///
-    /// This is the one construction path of a run; errors name the key path.
+    /// This is the one construction path of a run; errors name the key path. The first call
+    /// takes the components that loading the config built to validate it, so a run builds
+    /// each of them once; later calls build afresh.
     pub fn components(&self) -> Result<Components, ConfigError> {
-        self.components_with(self.controller.as_ref())
+        if let Some(parts) = self.built.take() {
+            return Ok(parts);
+        }
+        self.build_with(self.controller.as_ref(), None)
     }
 
     /// The components with another controller table in place of `[controller]` (e.g. a
@@ -732,22 +766,41 @@ impl RunConfig {
         &self,
         controller: &dyn ControllerConfig,
     ) -> Result<Components, ConfigError> {
-        for (i, d) in self.disturbance.iter().enumerate() {
-            d.validate(i)
-                .map_err(|e| ConfigError::new("disturbance", e.to_string()))?;
-        }
-        let schedule = stewart_dynamics::DisturbanceSchedule::new(self.disturbance.clone())
-            .map_err(|e| ConfigError::new("disturbance", e.to_string()))?;
-        let plant = self.plant.build(schedule).map_err(|e| e.within("plant"))?;
+        self.build_with(controller, None)
+    }
+
+    /// The components of this (perturbed) config with the controller and its state estimator
+    /// built on the model of `nominal`'s `[plant]` (rigid body, geometry, encoder offsets),
+    /// so that perturbing the plant never changes the controller's model (SPEC §10).
+    pub fn components_with_nominal(
+        &self,
+        nominal: &RunConfig,
+        controller: &dyn ControllerConfig,
+    ) -> Result<Components, ConfigError> {
+        self.build_with(controller, Some(nominal))
+    }
+
+    /// Builds each component once: the plant, the references and the sensor of this config,
+    /// and `controller` on the model of `nominal`'s plant (this config's without one).
+    fn build_with(
+        &self,
+        controller: &dyn ControllerConfig,
+        nominal: Option<&RunConfig>,
+    ) -> Result<Components, ConfigError> {
+        let plant = self.build_plant()?;
         let reference = self.reference.build().map_err(|e| e.within("reference"))?;
         let controller_reference = self.reference.build().map_err(|e| e.within("reference"))?;
+        let sensor = self.sensor.build(plant.hardware.leg_offsets)?;
+        let nominal_plant = nominal.map(RunConfig::build_plant).transpose()?;
+        let model = nominal_plant.as_ref().unwrap_or(&plant);
         let ctx = BuildContext {
             base_dir: &self.base_dir,
-            plant: &plant.model,
-            leg_offsets: plant.hardware.leg_offsets,
+            plant: &model.model,
+            leg_offsets: model.hardware.leg_offsets,
             dt: self.simulation.dt,
         };
         let built = controller.build(&ctx).map_err(|e| e.within("controller"))?;
+        // The estimator is the controller's too: its model's geometry and encoder offsets.
         let sensing = controller
             .sensing(&ctx)
             .map_err(|e| e.within("controller"))?;
@@ -759,43 +812,22 @@ impl RunConfig {
             plant,
             reference,
             controller_reference,
+            sensor,
             controller: built,
             estimator_geometry,
             estimator_offsets,
         })
     }
 
-    /// The components of this (perturbed) config with the controller and its state estimator
-    /// built on the model of `nominal`'s `[plant]` (rigid body, geometry, encoder offsets),
-    /// so that perturbing the plant never changes the controller's model (SPEC §10).
-    pub fn components_with_nominal(
-        &self,
-        nominal: &RunConfig,
-        controller: &dyn ControllerConfig,
-    ) -> Result<Components, ConfigError> {
-        let mut parts = self.components_with(controller)?;
-        let schedule = stewart_dynamics::DisturbanceSchedule::new(nominal.disturbance.clone())
+    /// The plant of `[plant]` with the run's disturbance schedule.
+    fn build_plant(&self) -> Result<PlantParts, ConfigError> {
+        for (i, d) in self.disturbance.iter().enumerate() {
+            d.validate(i)
+                .map_err(|e| ConfigError::new("disturbance", e.to_string()))?;
+        }
+        let schedule = stewart_dynamics::DisturbanceSchedule::new(self.disturbance.clone())
             .map_err(|e| ConfigError::new("disturbance", e.to_string()))?;
-        let model = nominal
-            .plant
-            .build(schedule)
-            .map_err(|e| e.within("plant"))?;
-        let ctx = BuildContext {
-            base_dir: &self.base_dir,
-            plant: &model.model,
-            leg_offsets: model.hardware.leg_offsets,
-            dt: self.simulation.dt,
-        };
-        parts.controller = controller.build(&ctx).map_err(|e| e.within("controller"))?;
-        // The estimator is the controller's too: the nominal geometry and encoder offsets.
-        let sensing = controller
-            .sensing(&ctx)
-            .map_err(|e| e.within("controller"))?;
-        parts.estimator_geometry = sensing
-            .geometry
-            .unwrap_or_else(|| model.model.geometry().clone());
-        parts.estimator_offsets = sensing.leg_offsets.unwrap_or(ctx.leg_offsets);
-        Ok(parts)
+        self.plant.build(schedule).map_err(|e| e.within("plant"))
     }
 
     /// Checks everything that can be checked without running: builds each component once.
@@ -804,11 +836,11 @@ impl RunConfig {
         self.runtime.validate()?;
         self.metrics.validate()?;
         self.log.validate()?;
-        let parts = self.components()?;
+        let parts = self.build_with(self.controller.as_ref(), None)?;
         self.reference
             .check_sampling(self.simulation.dt)
             .map_err(|e| e.within("reference"))?;
-        self.sensor.build(parts.plant.hardware.leg_offsets)?;
+        self.built.keep(parts);
         Ok(())
     }
 }

@@ -52,10 +52,15 @@ pub struct RunSpec {
     pub scenario: String,
     /// Controller name (folder).
     pub controller: String,
-    /// The run's config as a TOML table (written to `config.toml` beside the log).
-    pub table: toml::Table,
     /// The parsed, validated config.
     pub config: RunConfig,
+}
+
+impl RunSpec {
+    /// The run's config as a TOML table (written to `config.toml` beside the log).
+    pub fn table(&self) -> &toml::Table {
+        self.config.table()
+    }
 }
 
 /// A parsed experiment: its runs in file order, scenarios outer, controllers inner.
@@ -163,7 +168,6 @@ impl Experiment {
                 runs.push(RunSpec {
                     scenario: s.name.clone(),
                     controller: c.name.clone(),
-                    table: run,
                     config,
                 });
             }
@@ -231,10 +235,11 @@ impl Experiment {
     /// Overrides `[simulation] duration` of every run (e.g. a short smoke run).
     pub fn set_duration(&mut self, duration: f64) -> Result<(), ConfigError> {
         for run in &mut self.runs {
-            if let Some(toml::Value::Table(sim)) = run.table.get_mut("simulation") {
+            let mut table = run.table().clone();
+            if let Some(toml::Value::Table(sim)) = table.get_mut("simulation") {
                 sim.insert("duration".into(), toml::Value::Float(duration));
             }
-            run.config = RunConfig::from_table(run.table.clone(), &run.config.base_dir)?;
+            run.config = RunConfig::from_table(table, &run.config.base_dir)?;
         }
         Ok(())
     }
@@ -312,7 +317,7 @@ fn absolute_fis_paths(value: &mut toml::Value, base_dir: &Path) {
 /// Writes a run's config beside its log, so `stewart simulate --config` repeats it
 /// (relative `.fis` paths are made absolute).
 pub fn write_run_config(dir: &Path, run: &RunSpec) -> Result<(), RuntimeError> {
-    write_config_table(dir, &run.table, &run.config.base_dir)
+    write_config_table(dir, run.table(), &run.config.base_dir)
 }
 
 /// Writes a config table as `dir/config.toml`, with relative `.fis` paths made absolute

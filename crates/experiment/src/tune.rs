@@ -341,14 +341,14 @@ impl TuneSetup {
             scenarios.push(Scenario {
                 name: name.clone(),
                 disturbance: run
-                    .table
+                    .table()
                     .get("disturbance")
                     .cloned()
                     .unwrap_or(toml::Value::Array(Vec::new())),
             });
         }
         let (name, table) = template_controller(exp, &first.scenario, template)?;
-        let mut shared = first.table.clone();
+        let mut shared = first.table().clone();
         shared.remove("disturbance");
         shared.remove("controller");
         let montecarlo = exp.montecarlo().cloned();
@@ -712,7 +712,7 @@ fn template_controller(
         .filter_map(|r| {
             Some((
                 r.controller.clone(),
-                r.table.get("controller")?.as_table()?.clone(),
+                r.table().get("controller")?.as_table()?.clone(),
             ))
         })
         .collect();

@@ -338,7 +338,7 @@ fn the_bundled_tuned_fis_files_hold_the_tables_of_the_tuned_controllers() {
             .iter()
             .find(|r| r.controller == controller)
             .unwrap();
-        let rows = run.table["controller"]["scheduler"][key]
+        let rows = run.table()["controller"]["scheduler"][key]
             .as_array()
             .unwrap();
         let mut t = [[0u8; 5]; 5];

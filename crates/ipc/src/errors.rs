@@ -110,6 +110,9 @@ pub enum IpcError {
         /// The OS error.
         source: std::io::Error,
     },
+    /// The realtime plant's statistics beside its log do not read back.
+    #[error(transparent)]
+    Stats(#[from] crate::stats::StatsFileError),
     /// The simulation side failed (config, model, controller).
     #[error(transparent)]
     Runtime(#[from] stewart_sim::RuntimeError),

@@ -2,6 +2,28 @@
 //! written to `latency.csv` and printed.
 
 use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The realtime plant's statistics beside its log: `metric,value` rows.
+pub const LATENCY_CSV: &str = "latency.csv";
+
+/// The realtime plant's latency histogram beside its log: `lo_us,hi_us,count` rows.
+pub const HISTOGRAM_CSV: &str = "latency_histogram.csv";
+
+/// Largest statistics file [`RealtimeStats::read_dir`] reads (a few hundred bytes are written).
+const MAX_STATS_BYTES: u64 = 64 * 1024;
+
+/// A statistics file that does not read back as the plant writes it.
+#[derive(Debug, thiserror::Error)]
+#[error("{}{}: {message}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
+pub struct StatsFileError {
+    /// The file.
+    pub path: PathBuf,
+    /// Its line, 1-based, if one is to blame.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub message: String,
+}
 
 /// Percentiles of a sample of durations, in microseconds.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -72,6 +94,50 @@ impl Histogram {
         (10f64.powf(i as f64 / d), 10f64.powf((i + 1) as f64 / d))
     }
 
+    /// Reads `latency_histogram.csv` as [`Self::write_csv`] writes it: [`Self::BINS`] rows
+    /// whose edges are those of [`Self::edges`]. An absent file is an empty histogram.
+    pub fn read_csv(path: &Path) -> Result<Histogram, StatsFileError> {
+        let Some(text) = read_small(path)? else {
+            return Ok(Histogram::default());
+        };
+        let err = |line: usize, message: String| StatsFileError {
+            path: path.to_path_buf(),
+            line: Some(line),
+            message,
+        };
+        let mut counts = Vec::with_capacity(Self::BINS);
+        for (i, line) in text.lines().enumerate().skip(1) {
+            let fields: Vec<&str> = line.split(',').collect();
+            let bin = counts.len();
+            let (lo, hi) = Self::edges(bin.min(Self::BINS - 1));
+            let edges = [format!("{lo:.3}"), format!("{hi:.3}")];
+            let count = match fields.as_slice() {
+                [l, h, c] if bin < Self::BINS && *l == edges[0] && *h == edges[1] => {
+                    c.parse::<u64>().ok()
+                }
+                _ => None,
+            };
+            let Some(count) = count else {
+                return Err(err(
+                    i + 1,
+                    format!("not bin {bin} `{},{},count`: {line:?}", edges[0], edges[1]),
+                ));
+            };
+            counts.push(count);
+        }
+        if counts.len() != Self::BINS {
+            return Err(err(
+                counts.len() + 2,
+                format!(
+                    "{} bins where the plant writes {}",
+                    counts.len(),
+                    Self::BINS
+                ),
+            ));
+        }
+        Ok(Histogram { counts })
+    }
+
     /// Writes `latency_histogram.csv`: `lo_us,hi_us,count`, one row per bin.
     pub fn write_csv<W: Write>(&self, out: &mut W) -> std::io::Result<()> {
         writeln!(out, "lo_us,hi_us,count")?;
@@ -131,6 +197,92 @@ impl RealtimeStats {
         ]
     }
 
+    /// Sets the statistic `name` of [`Self::rows`] to `value`; false for an unknown name or a
+    /// count that is not a whole number ≥ 0.
+    fn set(&mut self, name: &str, value: f64) -> bool {
+        let count =
+            (value >= 0.0 && value.fract() == 0.0 && value < 2f64.powi(63)).then_some(value as u64);
+        let us = value.is_finite().then_some(value);
+        let slot = match name {
+            "steps" => &mut self.steps,
+            "on_time" => &mut self.on_time,
+            "late" => &mut self.late,
+            "missing" => &mut self.missing,
+            "fallback_steps" => &mut self.fallback_steps,
+            "missed_deadlines" => &mut self.missed_deadlines,
+            "longest_missed_run" => &mut self.longest_missed_run,
+            "latency_count" => {
+                return count
+                    .and_then(|c| usize::try_from(c).ok())
+                    .map(|c| self.latency.count = c)
+                    .is_some();
+            }
+            _ => {
+                let field = match name {
+                    "latency_p50_us" => &mut self.latency.p50,
+                    "latency_p99_us" => &mut self.latency.p99,
+                    "latency_p99_9_us" => &mut self.latency.p999,
+                    "latency_max_us" => &mut self.latency.max,
+                    "jitter_p50_us" => &mut self.jitter.p50,
+                    "jitter_p99_us" => &mut self.jitter.p99,
+                    "jitter_p99_9_us" => &mut self.jitter.p999,
+                    "jitter_max_us" => &mut self.jitter.max,
+                    _ => return false,
+                };
+                return us.map(|v| *field = v).is_some();
+            }
+        };
+        count.map(|c| *slot = c).is_some()
+    }
+
+    /// Reads back the statistics a realtime plant wrote into `dir` ([`LATENCY_CSV`] and
+    /// [`HISTOGRAM_CSV`]), as written: durations to the nanosecond. `None` when the plant
+    /// wrote none (a lockstep run).
+    pub fn read_dir(dir: &Path) -> Result<Option<RealtimeStats>, StatsFileError> {
+        let path = dir.join(LATENCY_CSV);
+        let Some(text) = read_small(&path)? else {
+            return Ok(None);
+        };
+        let err = |line: Option<usize>, message: String| StatsFileError {
+            path: path.clone(),
+            line,
+            message,
+        };
+        let mut lines = text.lines().enumerate();
+        match lines.next() {
+            Some((_, "metric,value")) => {}
+            _ => return Err(err(Some(1), "the header is not `metric,value`".into())),
+        }
+        let mut stats = RealtimeStats::default();
+        let mut seen = Vec::new();
+        for (i, line) in lines {
+            let parsed = line
+                .split_once(',')
+                .and_then(|(k, v)| Some((k, v.parse::<f64>().ok()?)));
+            let Some((name, value)) = parsed else {
+                return Err(err(Some(i + 1), format!("not `metric,value`: {line:?}")));
+            };
+            if seen.contains(&name) || !stats.set(name, value) {
+                return Err(err(
+                    Some(i + 1),
+                    format!("`{name}` = {value} is not a statistic the plant writes once"),
+                ));
+            }
+            seen.push(name);
+        }
+        let missing: Vec<&str> = stats
+            .rows()
+            .iter()
+            .map(|(name, _)| *name)
+            .filter(|name| !seen.contains(name))
+            .collect();
+        if !missing.is_empty() {
+            return Err(err(None, format!("missing: {}", missing.join(", "))));
+        }
+        stats.latency_histogram = Histogram::read_csv(&dir.join(HISTOGRAM_CSV))?;
+        Ok(Some(stats))
+    }
+
     /// Writes `latency.csv`.
     pub fn write_csv<W: Write>(&self, out: &mut W) -> std::io::Result<()> {
         writeln!(out, "metric,value")?;
@@ -168,6 +320,28 @@ impl RealtimeStats {
     }
 }
 
+/// The text of a statistics file, `None` if there is none; larger than a plant writes, or
+/// unreadable, is an error.
+fn read_small(path: &Path) -> Result<Option<String>, StatsFileError> {
+    let err = |message: String| StatsFileError {
+        path: path.to_path_buf(),
+        line: None,
+        message,
+    };
+    match std::fs::metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(err(e.to_string())),
+        Ok(m) if !m.is_file() => return Err(err("not a regular file".into())),
+        Ok(m) if m.len() > MAX_STATS_BYTES => {
+            return Err(err(format!("{} bytes, over {MAX_STATS_BYTES}", m.len())));
+        }
+        Ok(_) => {}
+    }
+    std::fs::read_to_string(path)
+        .map(Some)
+        .map_err(|e| err(e.to_string()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -188,6 +362,67 @@ mod tests {
         assert_eq!(Percentiles::of(&mut []), Percentiles::default());
         let p = Percentiles::of(&mut [3.0, 1.0]);
         assert_eq!((p.p50, p.p99, p.max), (1.0, 3.0, 3.0));
+    }
+
+    #[test]
+    fn the_statistics_read_back_as_written() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut latencies: Vec<f64> = (1..=2000).map(|i| 3.0 + f64::from(i) * 0.125).collect();
+        let stats = RealtimeStats {
+            steps: 2000,
+            on_time: 1990,
+            late: 7,
+            missing: 3,
+            fallback_steps: 2,
+            missed_deadlines: 5,
+            longest_missed_run: 2,
+            latency_histogram: Histogram::of(&latencies),
+            latency: Percentiles::of(&mut latencies),
+            jitter: Percentiles::of(&mut [1.5, 2.25, 40.0]),
+        };
+        let mut f = std::fs::File::create(dir.path().join(LATENCY_CSV)).unwrap();
+        stats.write_csv(&mut f).unwrap();
+        let mut f = std::fs::File::create(dir.path().join(HISTOGRAM_CSV)).unwrap();
+        stats.latency_histogram.write_csv(&mut f).unwrap();
+        assert_eq!(RealtimeStats::read_dir(dir.path()).unwrap(), Some(stats));
+        let empty = tempfile::tempdir().unwrap();
+        assert_eq!(RealtimeStats::read_dir(empty.path()).unwrap(), None);
+    }
+
+    #[test]
+    fn a_damaged_statistics_file_is_named_with_its_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let stats = RealtimeStats::default();
+        let mut text = Vec::new();
+        stats.write_csv(&mut text).unwrap();
+        let text = String::from_utf8(text).unwrap();
+        let cases = [
+            (text.replace("late,0", "late,x"), ":5: not `metric,value`"),
+            (text.replace("late,0", "late,-1"), ":5: `late` = -1"),
+            (text.replace("late,0", "steps,0"), ":5: `steps` = 0"),
+            (text.replace("late,0\n", ""), ": missing: late"),
+            (text.replace("metric,value", "a,b"), ":1: the header"),
+        ];
+        for (bad, expect) in cases {
+            std::fs::write(dir.path().join(LATENCY_CSV), &bad).unwrap();
+            let e = RealtimeStats::read_dir(dir.path()).unwrap_err().to_string();
+            assert!(e.contains(&format!("{LATENCY_CSV}{expect}")), "{e}");
+        }
+        std::fs::write(dir.path().join(LATENCY_CSV), &text).unwrap();
+        std::fs::write(
+            dir.path().join(HISTOGRAM_CSV),
+            "lo_us,hi_us,count\n1.000,1.259,3\n",
+        )
+        .unwrap();
+        let e = RealtimeStats::read_dir(dir.path()).unwrap_err().to_string();
+        assert!(e.contains("1 bins where the plant writes 60"), "{e}");
+        std::fs::write(
+            dir.path().join(HISTOGRAM_CSV),
+            "lo_us,hi_us,count\n1.000,2.000,3\n",
+        )
+        .unwrap();
+        let e = RealtimeStats::read_dir(dir.path()).unwrap_err().to_string();
+        assert!(e.contains(":2: not bin 0 `1.000,1.259,count`"), "{e}");
     }
 
     #[test]

@@ -5,6 +5,7 @@
 use super::errors::IpcError;
 use super::settings::Settings;
 use super::signals;
+use super::stats::RealtimeStats;
 use super::transport::{cleanup_dead_nodes, create_node, has_live_publisher};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
@@ -71,7 +72,7 @@ pub struct DeployPlan {
 }
 
 /// How a supervised run ended.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct DeployReport {
     /// The plant's exit status.
     pub plant: ExitStatus,
@@ -87,6 +88,9 @@ pub struct DeployReport {
     pub cleaned: u64,
     /// The reason in the output folder's `PARTIAL` marker, if the run stopped early.
     pub partial: Option<String>,
+    /// What the realtime plant measured (`latency.csv` and `latency_histogram.csv`, read
+    /// once); `None` in lockstep or when the plant wrote none.
+    pub realtime: Option<RealtimeStats>,
 }
 
 impl DeployReport {
@@ -323,6 +327,10 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
         match (plant_status, controller.status) {
             (Some(p), Some(c)) => {
                 let partial = mark_outcome(&plan.out, p, c, controller_failed, restarts)?;
+                let realtime = match settings.mode {
+                    Mode::Realtime => RealtimeStats::read_dir(&plan.out)?,
+                    Mode::Lockstep => None,
+                };
                 return Ok(DeployReport {
                     plant: p,
                     controller: c,
@@ -331,6 +339,7 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
                     interrupted,
                     cleaned,
                     partial,
+                    realtime,
                 });
             }
             (Some(_), None) if plant_done_at.is_some_and(|at| at.elapsed() > LINGER) => {
@@ -460,16 +469,4 @@ fn mark_outcome(
         dir.mark_partial(r)?;
     }
     Ok(dir.partial_reason())
-}
-
-/// Reads `latency.csv` of a realtime run back as (metric, value) pairs, for the summary.
-pub fn read_latency_csv(dir: &Path) -> Option<Vec<(String, String)>> {
-    let text = std::fs::read_to_string(dir.join("latency.csv")).ok()?;
-    Some(
-        text.lines()
-            .skip(1)
-            .filter_map(|l| l.split_once(','))
-            .map(|(k, v)| (k.to_string(), v.to_string()))
-            .collect(),
-    )
 }

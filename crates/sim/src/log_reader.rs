@@ -151,9 +151,11 @@ impl Layout {
 
 /// Replays the log of a run of `cfg` into its metrics, keeping every n-th row (at most
 /// [`MAX_KEPT_ROWS`]) for figures. With `[log] every = n > 1` the metrics are those of the
-/// kept rows, each standing for n control periods (the in-process run's use every step). A log that stops early (fewer rows than the config's
-/// steps) gives metrics marked incomplete; a row that cannot be read is an error with its
-/// line.
+/// kept rows, each standing for n control periods (the in-process run's use every step).
+/// The accumulator is the run's own ([`MetricsAccumulator::for_rows`]: `[metrics]` with
+/// `w_du`), so the replay of a whole lockstep log gives `simulate`'s metrics. A log that stops
+/// early (fewer rows than the config's steps) gives metrics marked incomplete; a row that
+/// cannot be read is an error with its line.
 pub fn replay(cfg: &RunConfig, path: &Path) -> Result<RunResult, RuntimeError> {
     let io = |e| RuntimeError::io(path, e);
     let file = std::fs::File::open(path).map_err(io)?;
@@ -163,17 +165,11 @@ pub fn replay(cfg: &RunConfig, path: &Path) -> Result<RunResult, RuntimeError> {
         .ok_or_else(|| RuntimeError::Other(format!("{}: the log is empty", path.display())))?
         .map_err(io)?;
     let layout = Layout::from_header(&header, path)?;
-    let components = cfg.components()?;
+    // The components that loading `cfg` built (none are built again for a loaded config).
+    let force_limit = cfg.components()?.plant.model.force_limit();
     // With `[log] every = n` the log holds every n-th step: its rows stand for n steps each.
     let every = cfg.log.every;
-    let force_limit = components.plant.model.force_limit();
-    let mut acc = MetricsAccumulator::new(
-        cfg.simulation.dt * every as f64,
-        cfg.metrics.settle_time,
-        cfg.metrics.scales(force_limit),
-        cfg.metrics.weights(),
-    )
-    .map_err(|e| RuntimeError::Other(format!("metrics: {e}")))?;
+    let mut acc = MetricsAccumulator::for_rows(cfg, force_limit, every)?;
     let steps = cfg.simulation.steps().div_ceil(every);
     let stride = (steps as usize).div_ceil(MAX_KEPT_ROWS).max(1);
     let mut trajectory = Trajectory {

@@ -183,9 +183,19 @@ impl MetricsAccumulator {
         cfg: &stewart_config::config::RunConfig,
         force_limit: f64,
     ) -> Result<Self, crate::RuntimeError> {
+        Self::for_rows(cfg, force_limit, 1)
+    }
+
+    /// As [`Self::for_run`] for rows of every `every`-th control step (a `[log] every` log),
+    /// each standing for `every` control periods.
+    pub fn for_rows(
+        cfg: &stewart_config::config::RunConfig,
+        force_limit: f64,
+        every: u64,
+    ) -> Result<Self, crate::RuntimeError> {
         let m = &cfg.metrics;
         Self::new(
-            cfg.simulation.dt,
+            cfg.simulation.dt * every as f64,
             m.settle_time,
             m.scales(force_limit),
             m.weights(),

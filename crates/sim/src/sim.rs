@@ -59,7 +59,7 @@ impl Run {
         let metrics = MetricsAccumulator::for_run(cfg, parts.plant.model.force_limit())?;
         let columns = LogColumns::new(parts.controller.diagnostics())
             .map_err(|m| ConfigError::new("controller", m))?;
-        let mut plant = PlantSide::from_parts(cfg, parts.plant, parts.reference)?;
+        let mut plant = PlantSide::from_parts(cfg, parts.plant, parts.reference, parts.sensor)?;
         plant.set_diagnostics(columns);
         let mut controller =
             ControllerSide::from_parts(cfg, parts.controller, parts.controller_reference);
@@ -146,6 +146,7 @@ impl PlantSide {
         cfg: &RunConfig,
         plant: PlantParts,
         reference: Box<dyn ReferenceTrajectory>,
+        sensor: Sensor,
     ) -> Result<PlantSide, RuntimeError> {
         let n = plant.plant.state_dim();
         let q0 = Vector6::from(cfg.simulation.initial_pose);
@@ -174,7 +175,6 @@ impl PlantSide {
         };
         let rk4 = Rk4::new(n, cfg.simulation.substeps as usize)
             .map_err(|e| ConfigError::new("simulation.substeps", e.to_string()))?;
-        let sensor = cfg.sensor.build(hw.leg_offsets)?;
         let hardware_columns = HardwareColumns {
             force: hw.actuator_model,
             estimate: !sensor.is_ideal(),

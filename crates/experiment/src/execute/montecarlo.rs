@@ -46,6 +46,9 @@ pub struct DrawRecord {
     pub draw: u64,
     /// The drawn values, in vary order (empty if the draw could not be made).
     pub values: Vec<f64>,
+    /// The cells of the vary columns of `montecarlo.csv` ([`MonteCarloSpec::cells`]: the
+    /// values the run used, and the factors of relative entries); empty as `values`.
+    pub cells: Vec<String>,
     /// The metrics of a completed run (None if it failed or did not run).
     pub metrics: Option<RunMetrics>,
     /// `ok`, or why the draw failed.
@@ -161,6 +164,7 @@ fn run_draw(
         run: index,
         draw,
         values: Vec::new(),
+        cells: Vec::new(),
         metrics: None,
         status: String::new(),
     };
@@ -187,10 +191,11 @@ fn simulate_draw(
     record: &mut DrawRecord,
     e: &mut Vec<[f32; 6]>,
 ) -> Result<(), RuntimeError> {
-    let (table, values) = spec.perturb(&run.table, draw)?;
+    let (table, values) = spec.perturb(run.table(), draw)?;
+    record.cells = spec.cells(&table, &values);
     record.values = values;
     // What `config.toml` beside a kept log holds: the draw as an ordinary run config.
-    let rerun = |spec: &MonteCarloSpec| spec.rerun_table(&run.table, draw);
+    let rerun = |spec: &MonteCarloSpec| spec.rerun_table(run.table(), draw);
     let cfg = RunConfig::from_table(table.clone(), &run.config.base_dir)
         .map_err(|err| ConfigError::new(err.path, format!("draw {draw}: {}", err.message)))?;
     let Run {
@@ -313,11 +318,11 @@ fn csv_record(exp: &Experiment, spec: &MonteCarloSpec, r: &DrawRecord) -> Vec<St
         run.controller.clone(),
         r.draw.to_string(),
     ];
-    let blank = || std::iter::repeat_n(String::new(), spec.vary.len());
-    if r.values.len() == spec.vary.len() {
-        rec.extend(r.values.iter().map(f64::to_string));
+    let columns = spec.columns().len();
+    if r.cells.len() == columns {
+        rec.extend(r.cells.iter().cloned());
     } else {
-        rec.extend(blank());
+        rec.extend(std::iter::repeat_n(String::new(), columns));
     }
     match &r.metrics {
         Some(m) => {

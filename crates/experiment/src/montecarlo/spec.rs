@@ -533,9 +533,45 @@ impl MonteCarloSpec {
         Ok((table, values))
     }
 
-    /// The CSV column names of the drawn values: the key paths, in vary order.
+    /// The CSV column names of the drawn values, in vary order: each key path (the value the
+    /// run used), and after a relative entry's `<key>:factor` (the drawn factor).
     pub fn columns(&self) -> Vec<String> {
-        self.vary.iter().map(|v| v.key.clone()).collect()
+        let mut out = Vec::new();
+        for v in &self.vary {
+            out.push(v.key.clone());
+            if v.relative {
+                out.push(format!("{}:factor", v.key));
+            }
+        }
+        out
+    }
+
+    /// The cells of [`Self::columns`] of a draw: the value each key has in `perturbed` (the
+    /// draw's run table; the numbers of a `[*]` key, space-separated where they differ), and
+    /// after a relative entry the drawn factor of `values`.
+    pub fn cells(&self, perturbed: &toml::Table, values: &[f64]) -> Vec<String> {
+        let mut table = perturbed.clone();
+        let mut out = Vec::new();
+        for (v, x) in self.vary.iter().zip(values) {
+            let mut used: Vec<f64> = Vec::new();
+            let mut read = |value: &mut toml::Value, _: &str| -> Result<(), String> {
+                match value {
+                    toml::Value::Float(f) => used.push(*f),
+                    toml::Value::Integer(n) => used.push(*n as f64),
+                    _ => {}
+                }
+                Ok(())
+            };
+            // The key led to numbers when the draw was applied; it still does.
+            let _ = key_path::for_each_number(&mut table, &v.segments, &mut read);
+            used.dedup();
+            let cell: Vec<String> = used.iter().map(f64::to_string).collect();
+            out.push(cell.join(" "));
+            if v.relative {
+                out.push(x.to_string());
+            }
+        }
+        out
     }
 }
 
