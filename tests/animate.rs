@@ -219,7 +219,7 @@ fn a_log_without_the_needed_columns_is_refused_by_name() {
     assert_eq!(out.status.code(), Some(1));
     let err = text(&out.stderr);
     assert!(err.contains(&log.display().to_string()), "{err}");
-    assert!(err.contains("missing columns q_psi, tau_3"), "{err}");
+    assert!(err.contains("missing column(s) q_psi, tau_3"), "{err}");
     assert!(!err.contains("ref_z"), "{err}");
     assert!(!gif.exists());
     // The reference columns are needed only for the ghost.
@@ -257,7 +257,7 @@ fn a_malformed_value_is_refused_with_its_line_and_column() {
     assert_eq!(out.status.code(), Some(1));
     let err = text(&out.stderr);
     assert!(
-        err.contains("line 5, column tau_2: `NaN` is not a finite number"),
+        err.contains("line 5: column `tau_2` is NaN, not a finite number"),
         "{err}"
     );
 }

@@ -3,8 +3,8 @@
 //! its force on a diverging scale, with the time stamped on every frame and, on request,
 //! the reference pose drawn as a dashed ghost.
 //!
-//! The log is read by header names (`t`, `q_x … q_psi`, `tau_1 … tau_6`, and `ref_x …
-//! ref_psi` for the ghost). Frames are drawn with plotters into an RGB buffer at twice the
+//! The log is read by its one reader (`stewart_sim::log_reader`), by header names (`t`,
+//! `q_x … q_psi`, `tau_1 … tau_6`, and `ref_x … ref_psi` for the ghost). Frames are drawn with plotters into an RGB buffer at twice the
 //! output size, averaged down (anti-aliasing) and mapped to one fixed 256-colour palette,
 //! so the same log always gives the same bytes.
 
@@ -16,6 +16,8 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use stewart_kinematics::{Geometry, Vector3, rotation};
+use stewart_sim::data_file::DataError;
+use stewart_sim::log_reader::{TrajectoryReader, group};
 
 use super::FigureError;
 use super::style;
@@ -192,55 +194,6 @@ struct Samples {
     max_force: f64,
 }
 
-const CHANNELS: [&str; 6] = ["x", "y", "z", "phi", "theta", "psi"];
-
-/// Column indices of the values an animation needs.
-struct Columns {
-    t: usize,
-    q: [usize; 6],
-    reference: Option<[usize; 6]>,
-    tau: [usize; 6],
-}
-
-impl Columns {
-    /// Finds the needed columns by name; lists every missing one.
-    fn find(
-        path: &Path,
-        headers: &csv::StringRecord,
-        reference: bool,
-    ) -> Result<Self, FigureError> {
-        let mut missing = Vec::new();
-        let mut find = |name: String| match headers.iter().position(|h| h.trim() == name) {
-            Some(i) => i,
-            None => {
-                missing.push(name);
-                0
-            }
-        };
-        let t = find("t".into());
-        let q = CHANNELS.map(|c| find(format!("q_{c}")));
-        let tau = std::array::from_fn(|i| find(format!("tau_{}", i + 1)));
-        let refs = reference.then(|| CHANNELS.map(|c| find(format!("ref_{c}"))));
-        if !missing.is_empty() {
-            return Err(bad_input(
-                path,
-                format!(
-                    "missing column{} {} (an animation needs t, q_*, tau_1..tau_6{})",
-                    if missing.len() == 1 { "" } else { "s" },
-                    missing.join(", "),
-                    if reference { " and ref_*" } else { "" }
-                ),
-            ));
-        }
-        Ok(Self {
-            t,
-            q,
-            reference: refs,
-            tau,
-        })
-    }
-}
-
 fn bad_input(path: &Path, reason: String) -> FigureError {
     FigureError::BadInput {
         path: path.to_path_buf(),
@@ -248,69 +201,44 @@ fn bad_input(path: &Path, reason: String) -> FigureError {
     }
 }
 
-/// Reads the rows that become frames, and max |τᵢ| over all rows.
+/// Reads the rows that become frames, and max |τᵢ| over all rows, through the log's one
+/// reader: the columns an animation needs must be there and finite, and t must increase.
 fn read_log(path: &Path, options: &AnimationOptions) -> Result<Samples, FigureError> {
-    let mut reader = csv::ReaderBuilder::new()
-        .from_path(path)
-        .map_err(|e| csv_error(path, e))?;
-    let headers = reader.headers().map_err(|e| csv_error(path, e))?.clone();
-    let columns = Columns::find(path, &headers, options.reference)?;
+    let data = |e: DataError| bad_input(path, e.message_at());
+    let mut reader = TrajectoryReader::open(path).map_err(data)?;
+    let mut needed = vec!["t".to_string()];
+    needed.extend(group("q", false));
+    needed.extend(group("tau", true));
+    if options.reference {
+        needed.extend(group("ref", false));
+    }
+    let why = if options.reference {
+        "an animation needs t, q_*, tau_1..tau_6 and ref_*"
+    } else {
+        "an animation needs t, q_*, tau_1..tau_6"
+    };
+    reader.require_finite(&needed, why).map_err(data)?;
     let mut frames = Vec::new();
     let mut every = options.every;
     let mut max_force = 0.0f64;
     let mut first_t = None;
-    let mut last_t = f64::NEG_INFINITY;
-    let mut record = csv::StringRecord::new();
-    let mut row = 0usize;
-    while reader
-        .read_record(&mut record)
-        .map_err(|e| csv_error(path, e))?
-    {
-        let line = record.position().map_or(row + 2, |p| p.line() as usize);
-        let value = |index: usize| -> Result<f64, FigureError> {
-            let text = record.get(index).unwrap_or("").trim();
-            match text.parse::<f64>() {
-                Ok(v) if v.is_finite() => Ok(v),
-                _ => Err(bad_input(
-                    path,
-                    format!(
-                        "line {line}, column {}: `{text}` is not a finite number",
-                        &headers[index]
-                    ),
-                )),
-            }
-        };
-        let t = value(columns.t)?;
-        if t <= last_t {
-            return Err(bad_input(
-                path,
-                format!("line {line}: time t = {t} does not increase"),
-            ));
-        }
-        last_t = t;
-        let six = |cols: &[usize; 6]| -> Result<[f64; 6], FigureError> {
-            let mut out = [0.0; 6];
-            for (v, &c) in out.iter_mut().zip(cols) {
-                *v = value(c)?;
-            }
-            Ok(out)
-        };
-        let tau = six(&columns.tau)?;
-        max_force = tau.iter().fold(max_force, |m, v| m.max(v.abs()));
+    let mut row_index = 0usize;
+    while let Some(row) = reader.next_row().map_err(data)? {
+        max_force = row.tau.iter().fold(max_force, |m, v| m.max(v.abs()));
         // The real-time row step is known once the second row gives dt.
         let step = match (every, first_t) {
             (Some(n), _) => n,
             (None, None) => {
-                first_t = Some(t);
+                first_t = Some(row.t);
                 1
             }
             (None, Some(t0)) => {
-                let n = real_time_every(options.fps, t - t0);
+                let n = real_time_every(options.fps, row.t - t0);
                 every = Some(n);
                 n
             }
         };
-        if row % step == 0 {
+        if row_index % step == 0 {
             if frames.len() == MAX_FRAMES {
                 return Err(bad_input(
                     path,
@@ -320,13 +248,13 @@ fn read_log(path: &Path, options: &AnimationOptions) -> Result<Samples, FigureEr
                 ));
             }
             frames.push(Sample {
-                t,
-                q: six(&columns.q)?,
-                reference: columns.reference.as_ref().map(six).transpose()?,
-                tau,
+                t: row.t,
+                q: row.q,
+                reference: options.reference.then_some(row.reference),
+                tau: row.tau,
             });
         }
-        row += 1;
+        row_index += 1;
     }
     if frames.is_empty() {
         return Err(bad_input(path, "the log has no rows".into()));
@@ -345,18 +273,6 @@ fn real_time_every(fps: f64, dt: f64) -> usize {
         n.min(1e9) as usize
     } else {
         1
-    }
-}
-
-fn csv_error(path: &Path, e: csv::Error) -> FigureError {
-    let at = e
-        .position()
-        .map(|p| format!("line {}: ", p.line()))
-        .unwrap_or_default();
-    let message = e.to_string();
-    match e.into_kind() {
-        csv::ErrorKind::Io(error) => FigureError::io(path, error),
-        _ => bad_input(path, format!("{at}{message}")),
     }
 }
 

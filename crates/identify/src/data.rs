@@ -19,21 +19,17 @@
 use crate::errors::DataError;
 use nalgebra::Vector6;
 use std::f64::consts::PI;
-use std::io::{BufRead, Read};
+use std::io::BufRead;
+use stewart_sim::data_file::CsvFile;
+use stewart_sim::log_reader::{TrajectoryReader, group};
 
 /// Most data rows read from one log.
-pub const MAX_ROWS: usize = 10_000_000;
+pub use stewart_sim::log_reader::MAX_LOG_ROWS as MAX_ROWS;
 
 /// Most poses read from one calibration file.
 pub const MAX_POSES: usize = 1_000_000;
 
-/// Largest log or pose file the readers take: 1 GiB. A 60-s excitation logged by
-/// `stewart simulate` is about 83 MB and a million poses of `stewart calibration-data` at most
-/// [`MAX_POSE_ROW_BYTES`] each; the file is streamed line by line, never held whole.
-pub const MAX_DATA_FILE_BYTES: u64 = 1 << 30;
-
-/// Longest line a log or pose file may have: 1 MiB (a trajectory log's row is a few KiB).
-pub const MAX_LINE_BYTES: usize = 1 << 20;
+pub use stewart_sim::data_file::{MAX_DATA_FILE_BYTES, MAX_LINE_BYTES};
 
 /// Longest row `stewart calibration-data` writes: 12 numbers of at most 24 characters
 /// (`{:?}` of an f64), 11 commas and a newline.
@@ -71,208 +67,6 @@ pub struct LogData {
     pub true_legs: Option<TrueLegs>,
 }
 
-/// The non-blank lines of a CSV stream, one at a time, each at most [`MAX_LINE_BYTES`], the
-/// whole at most [`MAX_DATA_FILE_BYTES`].
-struct Lines<'a, R> {
-    reader: R,
-    name: &'a str,
-    /// What kind of file (`log`, `pose`) for the size error.
-    what: &'a str,
-    /// 1-based number of the last line read.
-    line: usize,
-    /// Bytes read so far.
-    bytes: u64,
-    buf: Vec<u8>,
-}
-
-impl<'a, R: BufRead> Lines<'a, R> {
-    fn new(reader: R, name: &'a str, what: &'a str) -> Self {
-        Self {
-            reader,
-            name,
-            what,
-            line: 0,
-            bytes: 0,
-            buf: Vec::new(),
-        }
-    }
-
-    /// The next non-blank line and its 1-based number, without its line ending (and, on
-    /// line 1, without a UTF-8 byte order mark).
-    fn next_line(&mut self) -> Result<Option<(usize, &str)>, DataError> {
-        let (start, end) = loop {
-            self.buf.clear();
-            let n = (&mut self.reader)
-                .take(MAX_LINE_BYTES as u64 + 2)
-                .read_until(b'\n', &mut self.buf)
-                .map_err(|e| DataError::file(self.name, e.to_string()))?;
-            if n == 0 {
-                return Ok(None);
-            }
-            self.line += 1;
-            self.bytes += n as u64;
-            if self.bytes > MAX_DATA_FILE_BYTES {
-                return Err(DataError::at(
-                    self.name,
-                    self.line,
-                    format!(
-                        "larger than the {} file limit of {} MiB",
-                        self.what,
-                        MAX_DATA_FILE_BYTES >> 20
-                    ),
-                ));
-            }
-            let mut end = self.buf.len();
-            if self.buf[..end].ends_with(b"\n") {
-                end -= 1;
-            }
-            if self.buf[..end].ends_with(b"\r") {
-                end -= 1;
-            }
-            if end > MAX_LINE_BYTES {
-                return Err(DataError::at(
-                    self.name,
-                    self.line,
-                    format!("line longer than the limit of {} MiB", MAX_LINE_BYTES >> 20),
-                ));
-            }
-            let start = if self.line == 1 && self.buf.starts_with(BOM) {
-                BOM.len()
-            } else {
-                0
-            };
-            if !self.buf[start..end].iter().all(u8::is_ascii_whitespace) {
-                break (start, end);
-            }
-        };
-        let text = std::str::from_utf8(&self.buf[start..end]).map_err(|e| {
-            DataError::at(
-                self.name,
-                self.line,
-                format!(
-                    "not UTF-8 text (invalid byte at column {})",
-                    start + e.valid_up_to() + 1
-                ),
-            )
-        })?;
-        Ok(Some((self.line, text)))
-    }
-}
-
-/// The UTF-8 byte order mark, dropped from the start of a file.
-const BOM: &[u8] = "\u{feff}".as_bytes();
-
-/// A CSV table's header: the column names, checked to be unique.
-struct Table<'a> {
-    name: &'a str,
-    header: Vec<String>,
-}
-
-impl<'a> Table<'a> {
-    /// The header (the first non-blank line) of `lines`.
-    fn parse<R: BufRead>(lines: &mut Lines<'a, R>) -> Result<Self, DataError> {
-        let name = lines.name;
-        let (line, text) = lines
-            .next_line()?
-            .ok_or_else(|| DataError::file(name, "empty file: no header row"))?;
-        let header: Vec<String> = text.split(',').map(|h| h.trim().to_string()).collect();
-        for (j, h) in header.iter().enumerate() {
-            if let Some(i) = header[..j].iter().position(|g| g == h) {
-                return Err(DataError::at(
-                    name,
-                    line,
-                    format!(
-                        "column `{h}` appears twice (fields {} and {}); every column name must be unique",
-                        i + 1,
-                        j + 1
-                    ),
-                ));
-            }
-        }
-        Ok(Self { name, header })
-    }
-
-    /// The fields of a data line, checked against the header's width.
-    fn fields<'t>(&self, line: usize, text: &'t str) -> Result<Vec<&'t str>, DataError> {
-        let fields: Vec<&str> = text.split(',').map(str::trim).collect();
-        if fields.len() != self.header.len() {
-            return Err(DataError::at(
-                self.name,
-                line,
-                format!(
-                    "{} fields, the header has {}",
-                    fields.len(),
-                    self.header.len()
-                ),
-            ));
-        }
-        Ok(fields)
-    }
-
-    fn find(&self, column: &str) -> Option<usize> {
-        self.header.iter().position(|h| h == column)
-    }
-
-    /// Indices of the named columns, or an error listing the missing ones.
-    fn require(&self, columns: &[String], why: &str) -> Result<Vec<usize>, DataError> {
-        let missing: Vec<&str> = columns
-            .iter()
-            .filter(|c| self.find(c).is_none())
-            .map(String::as_str)
-            .collect();
-        if !missing.is_empty() {
-            return Err(DataError::file(
-                self.name,
-                format!("missing column(s) {} ({why})", missing.join(", ")),
-            ));
-        }
-        Ok(columns.iter().filter_map(|c| self.find(c)).collect())
-    }
-
-    /// The finite number in `field` of a row.
-    fn number(&self, line: usize, fields: &[&str], index: usize) -> Result<f64, DataError> {
-        let text = fields[index];
-        let v: f64 = text.parse().map_err(|_| {
-            DataError::at(
-                self.name,
-                line,
-                format!("column `{}`: `{text}` is not a number", self.header[index]),
-            )
-        })?;
-        if !v.is_finite() {
-            return Err(DataError::at(
-                self.name,
-                line,
-                format!(
-                    "column `{}` is {v}, not a finite number",
-                    self.header[index]
-                ),
-            ));
-        }
-        Ok(v)
-    }
-
-    fn vec6(&self, line: usize, fields: &[&str], idx: &[usize]) -> Result<Vector6<f64>, DataError> {
-        let mut v = Vector6::zeros();
-        for (k, &i) in idx.iter().enumerate() {
-            v[k] = self.number(line, fields, i)?;
-        }
-        Ok(v)
-    }
-
-    /// The error of a file whose header is its only line.
-    fn no_rows(&self, what: &str) -> DataError {
-        DataError::file(
-            self.name,
-            format!("no data rows: the file has a header and no {what}"),
-        )
-    }
-}
-
-fn names(prefix: &str, suffixes: &[&str]) -> Vec<String> {
-    suffixes.iter().map(|s| format!("{prefix}_{s}")).collect()
-}
-
 const LEGS: [&str; 6] = ["1", "2", "3", "4", "5", "6"];
 
 /// The identification columns of a trajectory log's text; `estimated` reads `qhat_c` and
@@ -284,8 +78,7 @@ pub fn parse_log(text: &str, name: &str, estimated: bool) -> Result<LogData, Dat
 /// The identification columns of a trajectory log streamed from `reader` line by line (see
 /// [`parse_log`]); at most [`MAX_DATA_FILE_BYTES`] and [`MAX_ROWS`] rows.
 pub fn read_log<R: BufRead>(reader: R, name: &str, estimated: bool) -> Result<LogData, DataError> {
-    let mut lines = Lines::new(reader, name, "log");
-    let table = Table::parse(&mut lines)?;
+    let mut log = TrajectoryReader::new(reader, name)?;
     let (qp, qdp) = if estimated {
         ("qhat", "qdhat")
     } else {
@@ -296,27 +89,29 @@ pub fn read_log<R: BufRead>(reader: R, name: &str, estimated: bool) -> Result<Lo
     } else {
         "the logged state"
     };
-    let t_idx = table.require(&["t".to_string()], "time")?[0];
-    let q_idx = table.require(&names(qp, &CHANNELS), why)?;
-    let qd_idx = table.require(&names(qdp, &CHANNELS), why)?;
-    let force_state = names("force", &LEGS);
-    let force_is_state = force_state.iter().all(|c| table.find(c).is_some());
-    let f_idx = if force_is_state {
-        table.require(&force_state, "actuator forces")?
+    log.require_finite(&["t".to_string()], "time")?;
+    log.require_finite(&group(qp, false), why)?;
+    log.require_finite(&group(qdp, false), why)?;
+    let force_is_state = group("force", true).iter().all(|c| log.has(c));
+    if force_is_state {
+        log.require_finite(&group("force", true), "actuator forces")?;
     } else {
-        table.require(
-            &names("tau", &LEGS),
+        log.require_finite(
+            &group("tau", true),
             "the log has no leg forces (force_i or tau_i)",
-        )?
-    };
-    let w_idx = table.require(
-        &names("d", &["fx", "fy", "fz", "mx", "my", "mz"]),
-        "the disturbance wrench",
-    )?;
-    let check_idx = table
-        .require(&names("q", &CHANNELS), "")
-        .ok()
-        .zip(table.require(&names("leg", &LEGS), "").ok());
+        )?;
+    }
+    let wrench: Vec<String> = ["fx", "fy", "fz", "mx", "my", "mz"]
+        .iter()
+        .map(|w| format!("d_{w}"))
+        .collect();
+    log.require_finite(&wrench, "the disturbance wrench")?;
+    let (true_q, true_legs) = (group("q", false), group("leg", true));
+    let check = log.require(&true_q, "").is_ok() && log.require(&true_legs, "").is_ok();
+    if check {
+        log.require_finite(&true_q, "")?;
+        log.require_finite(&true_legs, "")?;
+    }
     let mut data = LogData {
         name: name.to_string(),
         lines: Vec::new(),
@@ -326,40 +121,29 @@ pub fn read_log<R: BufRead>(reader: R, name: &str, estimated: bool) -> Result<Lo
         force: Vec::new(),
         force_is_state,
         wrench: Vec::new(),
-        true_legs: check_idx.as_ref().map(|_| (Vec::new(), Vec::new())),
+        true_legs: check.then(|| (Vec::new(), Vec::new())),
     };
-    while let Some((line, text)) = lines.next_line()? {
-        if data.t.len() == MAX_ROWS {
-            return Err(DataError::at(
-                name,
-                line,
-                format!("more than {MAX_ROWS} data rows"),
-            ));
-        }
-        let fields = &table.fields(line, text)?;
-        let t = table.number(line, fields, t_idx)?;
-        if let Some(&prev) = data.t.last() {
-            if t <= prev {
-                return Err(DataError::at(
-                    name,
-                    line,
-                    format!("time {t} does not increase (previous row: {prev})"),
-                ));
-            }
-        }
-        data.lines.push(line);
-        data.t.push(t);
-        data.q.push(table.vec6(line, fields, &q_idx)?);
-        data.qd.push(table.vec6(line, fields, &qd_idx)?);
-        data.force.push(table.vec6(line, fields, &f_idx)?);
-        data.wrench.push(table.vec6(line, fields, &w_idx)?);
-        if let (Some((qi, li)), Some((qs, ls))) = (&check_idx, &mut data.true_legs) {
-            qs.push(table.vec6(line, fields, qi)?);
-            ls.push(table.vec6(line, fields, li)?);
+    let v6 = |a: &[f64; 6]| Vector6::from_row_slice(a);
+    while let Some(row) = log.next_row()? {
+        data.lines.push(log.line());
+        data.t.push(row.t);
+        let (q, qd) = if estimated {
+            (&row.qhat, &row.qdhat)
+        } else {
+            (&row.q, &row.qd)
+        };
+        data.q.push(v6(q));
+        data.qd.push(v6(qd));
+        data.force
+            .push(v6(if force_is_state { &row.force } else { &row.tau }));
+        data.wrench.push(v6(&row.disturbance));
+        if let Some((qs, ls)) = &mut data.true_legs {
+            qs.push(v6(&row.q));
+            ls.push(v6(&row.legs));
         }
     }
     if data.t.is_empty() {
-        return Err(table.no_rows("samples"));
+        return Err(log.no_rows("samples"));
     }
     Ok(data)
 }
@@ -384,14 +168,14 @@ pub fn parse_poses(text: &str, name: &str) -> Result<Vec<PoseMeasurement>, DataE
 /// [`parse_poses`]); at most [`MAX_DATA_FILE_BYTES`] and [`MAX_POSES`] rows. Every leg
 /// length must be > 0 m and every angle within ±π rad.
 pub fn read_poses<R: BufRead>(reader: R, name: &str) -> Result<Vec<PoseMeasurement>, DataError> {
-    let mut lines = Lines::new(reader, name, "pose");
-    let table = Table::parse(&mut lines)?;
+    let mut table = CsvFile::new(reader, name, "pose")?;
     let pose_cols: Vec<String> = CHANNELS.iter().map(|c| c.to_string()).collect();
     let leg_cols: Vec<String> = LEGS.iter().map(|i| format!("l{i}")).collect();
     let p_idx = table.require(&pose_cols, "the tracker's pose")?;
     let l_idx = table.require(&leg_cols, "the encoder lengths")?;
     let mut poses = Vec::new();
-    while let Some((line, text)) = lines.next_line()? {
+    while let Some(record) = table.next_record()? {
+        let line = record.line;
         if poses.len() == MAX_POSES {
             return Err(DataError::at(
                 name,
@@ -399,9 +183,8 @@ pub fn read_poses<R: BufRead>(reader: R, name: &str) -> Result<Vec<PoseMeasureme
                 format!("more than {MAX_POSES} poses"),
             ));
         }
-        let fields = &table.fields(line, text)?;
-        let pose = table.vec6(line, fields, &p_idx)?;
-        let lengths = table.vec6(line, fields, &l_idx)?;
+        let pose = record.vec6(&p_idx)?;
+        let lengths = record.vec6(&l_idx)?;
         for k in 3..6 {
             if pose[k].abs() > PI {
                 return Err(DataError::at(
@@ -520,7 +303,7 @@ mod tests {
         tail: std::io::Cursor<Vec<u8>>,
     }
 
-    impl Read for Padding {
+    impl std::io::Read for Padding {
         fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
             let width = self.line.len();
             let total = width * self.lines;

@@ -3,37 +3,8 @@
 
 use thiserror::Error;
 
-/// Bad input data: a file and, where it applies, a line.
-#[derive(Debug, Clone, PartialEq, Error)]
-#[error("{file}{}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
-pub struct DataError {
-    /// The file (or source name) the data came from.
-    pub file: String,
-    /// The 1-based line, if the problem is on one line.
-    pub line: Option<usize>,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl DataError {
-    /// An error at a line of a file.
-    pub fn at(file: &str, line: usize, message: impl Into<String>) -> Self {
-        Self {
-            file: file.to_string(),
-            line: Some(line),
-            message: message.into(),
-        }
-    }
-
-    /// An error about a file as a whole.
-    pub fn file(file: &str, message: impl Into<String>) -> Self {
-        Self {
-            file: file.to_string(),
-            line: None,
-            message: message.into(),
-        }
-    }
-}
+/// Bad input data: a file and, where it applies, a line (the data files' reader's error).
+pub use stewart_sim::data_file::DataError;
 
 /// Why a dynamic identification failed.
 #[derive(Debug, Clone, PartialEq, Error)]

@@ -5,6 +5,7 @@
 //! and hands every row to a [`sim::RunObserver`]-style caller. Experiments and processes are
 //! the crates above (`stewart-experiment`, `stewart-ipc`).
 
+pub mod data_file;
 mod errors;
 pub mod log_reader;
 pub mod messages;
