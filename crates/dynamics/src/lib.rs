@@ -22,8 +22,10 @@
 //! ```
 
 mod actuator;
+mod body;
 mod disturbance;
 mod errors;
+mod inertia;
 mod integrator;
 mod params;
 mod plant;
@@ -37,8 +39,13 @@ pub use actuator::{
     ACTUATED_STATE_DIM, ActuatedPlatform, Actuator, ActuatorError, DEFAULT_VELOCITY_SCALE,
     LegFriction, holding_forces,
 };
+pub use body::{BodyError, RigidBody};
 pub use disturbance::{DisturbanceSchedule, DisturbanceSpec, WrenchComponent};
 pub use errors::DynamicsError;
+pub use inertia::{
+    InertiaError, InertiaInput, SYMMETRY_TOLERANCE, TRIANGLE_TOLERANCE, check_inertia,
+    check_principal_inertia,
+};
 pub use integrator::Rk4;
 pub use params::{Payload, RigidBodyParams};
 pub use plant::Plant;

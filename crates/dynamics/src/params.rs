@@ -1,6 +1,7 @@
 //! Rigid-body parameters of the moving platform.
 
 use crate::errors::DynamicsError;
+use crate::inertia::SYMMETRY_TOLERANCE;
 use nalgebra::{Matrix3, Vector3};
 
 /// Mass properties of the platform and gravity (SPEC §2).
@@ -62,9 +63,6 @@ pub struct Payload {
     /// I_c, kg·m², about the centre of mass in the platform frame (symmetric positive definite).
     pub inertia: Matrix3<f64>,
 }
-
-/// Largest |I − Iᵀ| accepted as symmetric, relative to the largest |Iᵢⱼ|.
-const SYMMETRY_TOLERANCE: f64 = 1e-12;
 
 impl Payload {
     /// A centre-of-mass offset with the principal moments `inertia` (a diagonal I_c).

@@ -1,7 +1,9 @@
-//! Proptest strategies for platform states, leg forces and valid disturbance terms.
+//! Proptest strategies for platform states, leg forces, valid disturbance terms and bodies.
 
+use crate::body::RigidBody;
 use crate::disturbance::{DisturbanceSpec, WrenchComponent};
 use crate::platform::STATE_DIM;
+use nalgebra::{Rotation3, Unit, Vector3};
 use proptest::prelude::*;
 use stewart_kinematics::strategies::pose_and_velocity;
 
@@ -48,9 +50,49 @@ pub fn disturbance_spec() -> impl Strategy<Value = DisturbanceSpec> {
         })
 }
 
+/// A payload-sized uniform body: a box (edges 0–0.2 m, a plate when one is 0) or a cylinder
+/// (radius 0.01–0.1 m, height 0–0.2 m) of 0.05–2 kg, turned by any rotation about its centre
+/// of mass and placed within 0.1 m of P.
+pub fn rigid_body() -> impl Strategy<Value = RigidBody> {
+    let shape = prop_oneof![
+        (0.05..2.0f64, proptest::array::uniform3(0.0..0.2f64))
+            .prop_filter(
+                "a rod or a point has no positive-definite inertia",
+                |(m, e)| { RigidBody::box_body(*m, *e).is_ok() }
+            )
+            .prop_map(|(m, e)| RigidBody::box_body(m, e).unwrap()),
+        (0.05..2.0f64, 0.01..0.1f64, 0.0..0.2f64)
+            .prop_map(|(m, r, h)| RigidBody::cylinder(m, r, h).unwrap()),
+    ];
+    (
+        shape,
+        proptest::array::uniform3(-1.0..1.0f64),
+        -3.2..3.2f64,
+        proptest::array::uniform3(-0.1..0.1f64),
+    )
+        .prop_filter_map("a zero rotation axis", |(body, axis, angle, com)| {
+            let axis = Unit::try_new(Vector3::from(axis), 1e-6)?;
+            let r = Rotation3::from_axis_angle(&axis, angle).into_inner();
+            RigidBody::new(
+                body.mass(),
+                Vector3::from(com),
+                r * body.inertia() * r.transpose(),
+            )
+            .ok()
+        })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::inertia::check_inertia;
+
+    proptest! {
+        #[test]
+        fn generated_bodies_combine_into_bodies(a in rigid_body(), b in rigid_body()) {
+            prop_assert!(check_inertia(a.combine(&b).inertia()).is_ok());
+        }
+    }
 
     proptest! {
         #[test]
