@@ -8,6 +8,7 @@
 use crate::errors::DynamicsError;
 use crate::plant::Plant;
 use crate::platform::{STATE_DIM, StewartPlatform};
+use crate::stroke::Stroke;
 use nalgebra::{Vector3, Vector6};
 use stewart_kinematics::EulerTrig;
 use thiserror::Error;
@@ -191,16 +192,19 @@ pub fn holding_forces(
         .ok_or(ActuatorError::SingularHoldingPose { pose: (*q0).into() })
 }
 
-/// The rigid body driven through actuators with lag and through legs with friction, SPEC §9.
+/// The rigid body driven through actuators with lag and through legs with friction, SPEC §9,
+/// and, optionally, legs with end stops (SPEC §13).
 ///
 /// The body's q̈ is [`StewartPlatform::acceleration`] of the net leg forces
-/// fᵢ − b l̇ᵢ − f_c tanh(l̇ᵢ/v_s), l̇ = J(q) q̇, evaluated in every call of the derivative
-/// (so at every RK4 stage), with the body's disturbance wrench at the stage time.
+/// fᵢ − b l̇ᵢ − f_c tanh(l̇ᵢ/v_s) (+ the spring stop force of [`Stroke::leg_force`]),
+/// l̇ = J(q) q̇, evaluated in every call of the derivative (so at every RK4 stage), with the
+/// body's disturbance wrench at the stage time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ActuatedPlatform {
     body: StewartPlatform,
     actuator: Actuator,
     friction: LegFriction,
+    stroke: Option<Stroke>,
 }
 
 fn check_len(what: &'static str, expected: usize, actual: usize) -> Result<(), DynamicsError> {
@@ -237,7 +241,70 @@ impl ActuatedPlatform {
             body,
             actuator,
             friction,
+            stroke: None,
         })
+    }
+
+    /// The same plant with stroke limits on its legs: a spring stop adds its force to the
+    /// legs' in the dynamics; a failing stop is checked by [`Self::check_end_stops`].
+    pub fn with_stroke(mut self, stroke: Stroke) -> Self {
+        self.stroke = Some(stroke);
+        self
+    }
+
+    /// The stroke limits, if any.
+    pub fn stroke(&self) -> Option<&Stroke> {
+        self.stroke.as_ref()
+    }
+
+    /// Writes the six end-stop forces acting at `state`, N (positive extends; zeros without
+    /// a spring stop). These are the forces the derivative adds to the legs' (for the log).
+    /// Does not allocate.
+    pub fn stop_forces(&self, state: &[f64], out: &mut [f64]) -> Result<(), DynamicsError> {
+        check_len("state", self.state_dim(), state.len())?;
+        check_len("stop force output", 6, out.len())?;
+        check_finite(state)?;
+        match self.stroke.as_ref().filter(|s| s.is_spring()) {
+            None => out.fill(0.0),
+            Some(stroke) => {
+                let (lengths, rates) = self.leg_lengths_and_rates(state)?;
+                for i in 0..6 {
+                    out[i] = stroke.leg_force(i, lengths[i], rates[i]);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// With a failing end stop, [`DynamicsError::EndStop`] for the first leg outside its
+    /// stroke at `state` (time t); Ok without stroke limits or with a spring stop.
+    pub fn check_end_stops(&self, t: f64, state: &[f64]) -> Result<(), DynamicsError> {
+        match &self.stroke {
+            Some(stroke) if !stroke.is_spring() => {
+                check_len("state", self.state_dim(), state.len())?;
+                check_finite(state)?;
+                let lengths = self
+                    .body
+                    .geometry()
+                    .leg_lengths(&Vector6::from_column_slice(&state[..6]))?;
+                stroke.check(t, &lengths)
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// The geometric leg lengths lᵢ and rates l̇ = J₁ [ṗ; ω] at a (finite) state.
+    fn leg_lengths_and_rates(
+        &self,
+        state: &[f64],
+    ) -> Result<(Vector6<f64>, Vector6<f64>), DynamicsError> {
+        let trig = EulerTrig::new(&Vector3::new(state[3], state[4], state[5]));
+        let p = Vector3::new(state[0], state[1], state[2]);
+        let legs = self.body.geometry().legs_at(&p, &trig.rotation())?;
+        let v = Vector3::new(state[6], state[7], state[8]);
+        let omega = trig.omega(&Vector3::new(state[9], state[10], state[11]));
+        let rates = Vector6::from_fn(|i, _| legs.units[i].dot(&(v + omega.cross(&legs.arms[i]))));
+        Ok((legs.lengths, rates))
     }
 
     /// The rigid body.
@@ -313,7 +380,8 @@ impl Plant for ActuatedPlatform {
         6
     }
 
-    /// ẋ = [q̇, q̈(net leg forces), (u − f)/T] with u the clamped command, SPEC §9.
+    /// ẋ = [q̇, q̈(net leg forces), (u − f)/T] with u the clamped command, SPEC §9 (and
+    /// the spring stop forces of SPEC §13 in the net leg forces).
     #[inline]
     fn derivative(
         &self,
@@ -350,7 +418,9 @@ impl Plant for ActuatedPlatform {
                 f
             }
         };
-        if !self.friction.is_none() {
+        let friction = !self.friction.is_none();
+        let spring = self.stroke.as_ref().filter(|s| s.is_spring());
+        if friction || spring.is_some() {
             // l̇ᵢ = ŝᵢ·(ṗ + ω × bᵢ) = (J₁ [ṗ; ω])ᵢ, without building the 6×6 Jacobian.
             let trig = EulerTrig::new(&Vector3::new(q[3], q[4], q[5]));
             let p = Vector3::new(q[0], q[1], q[2]);
@@ -359,7 +429,12 @@ impl Plant for ActuatedPlatform {
             let omega = trig.omega(&Vector3::new(qd[3], qd[4], qd[5]));
             for i in 0..6 {
                 let rate = legs.units[i].dot(&(v + omega.cross(&legs.arms[i])));
-                net[i] -= self.friction.force(rate);
+                if friction {
+                    net[i] -= self.friction.force(rate);
+                }
+                if let Some(stroke) = spring {
+                    net[i] += stroke.leg_force(i, legs.lengths[i], rate);
+                }
             }
         }
         let wrench = self.body.disturbance().wrench(t);

@@ -123,6 +123,18 @@ pub enum DynamicsError {
         /// The value given.
         substeps: usize,
     },
+    /// A leg is outside its stroke window with a failing end stop (SPEC §13 `stop = "fail"`).
+    #[error("end stop: leg {leg} at {} m, t = {} s", rounded(*length, 1e9), rounded(*t, 1e9))]
+    EndStop {
+        /// Leg number, 1-based.
+        leg: usize,
+        /// Its stroke length (with the leg offset), m.
+        length: f64,
+        /// The limit it passed (min or max), m.
+        limit: f64,
+        /// Time, s.
+        t: f64,
+    },
     /// A disturbance term has an invalid field.
     #[error("disturbance[{index}].{field} is invalid ({value}): {reason}")]
     InvalidDisturbance {
@@ -135,6 +147,12 @@ pub enum DynamicsError {
         /// What is required.
         reason: &'static str,
     },
+}
+
+/// x rounded to a multiple of 1/scale, so that 2.3100000000000005 s prints as 2.31.
+fn rounded(x: f64, scale: f64) -> f64 {
+    let r = (x * scale).round() / scale;
+    if r.is_finite() { r } else { x }
 }
 
 impl DynamicsError {

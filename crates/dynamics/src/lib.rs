@@ -34,6 +34,7 @@ pub mod regressor;
 mod sensor;
 #[cfg(feature = "proptest-support")]
 pub mod strategies;
+mod stroke;
 
 pub use actuator::{
     ACTUATED_STATE_DIM, ActuatedPlatform, Actuator, ActuatorError, DEFAULT_VELOCITY_SCALE,
@@ -53,3 +54,4 @@ pub use platform::{DynamicsTerms, STATE_DIM, StewartPlatform};
 pub use sensor::{
     DEFAULT_RESOLUTION, LegEncoders, NoisyState, SENSOR_TYPES, Sensor, SensorError, SensorParams,
 };
+pub use stroke::{EndStop, Stroke, StrokeError};
