@@ -126,6 +126,19 @@ pub enum KinematicsError {
         /// Iterations performed.
         iterations: usize,
     },
+    /// Newton–Raphson did not converge and the least-squares solution leaves a residual above
+    /// the one accepted.
+    #[error(
+        "forward kinematics stalled: least-squares residual {residual:e} m after {iterations} iterations, above the accepted {accept:e} m"
+    )]
+    Stalled {
+        /// Max-norm leg-length residual of the least-squares solution, m.
+        residual: f64,
+        /// The residual that would have been accepted, m.
+        accept: f64,
+        /// Newton and least-squares iterations performed.
+        iterations: usize,
+    },
     /// Invalid forward-kinematics options.
     #[error("forward kinematics option `{field}` is invalid ({value})")]
     InvalidFkOption {

@@ -9,11 +9,16 @@
 //! A solution farther than a plausibility limit from the previous estimate (default
 //! [`DEFAULT_MAX_POSE_JUMP`] per component) is rejected: Newton–Raphson can converge to another
 //! assembly of the same leg lengths (six 10 m legs close the chain ten metres up), and a real
-//! platform does not move 10 cm between two samples.
+//! platform does not move 10 cm between two samples. So is a solution with the platform on
+//! the wrong side of the base plane (the mirror assembly, which has the same leg lengths).
+//!
+//! Near a singular pose, measured lengths may have no exact pose and Newton–Raphson stalls
+//! above its tolerance; with [`EstimatorConfig::accept_residual`] > 0 the least-squares pose
+//! is taken when its residual is within that bound (see [`sensor_residual_bound`]).
 
 use crate::errors::KinematicsError;
-use crate::forward::FkOptions;
-use crate::geometry::Geometry;
+use crate::forward::{FkOptions, FkSolution};
+use crate::geometry::{BasePlane, Geometry};
 use nalgebra::Vector6;
 use thiserror::Error;
 
@@ -27,6 +32,17 @@ pub fn velocity_filter_gain(cutoff_hz: f64, dt: f64) -> f64 {
     } else {
         1.0 - (-2.0 * std::f64::consts::PI * cutoff_hz * dt).exp()
     }
+}
+
+/// A residual bound of the least squares that the encoders' errors alone explain, m:
+/// √6·resolution/2 + 7.1·noise_std.
+///
+/// The true pose q leaves the residual e = l̃ − l(q), the rounding (|·| ≤ resolution/2 per leg)
+/// plus the noise, so the least-squares residual is at most ‖e‖₂ ≤ √6·resolution/2 + ‖n‖₂,
+/// and ‖n‖₂² / noise_std² is χ² with 6 degrees of freedom, above 7.1² ≈ 50 with probability
+/// below 1e-8. A residual above the bound is not the sensor's.
+pub fn sensor_residual_bound(resolution: f64, noise_std: f64) -> f64 {
+    6f64.sqrt() * resolution / 2.0 + 7.1 * noise_std
 }
 
 /// An invalid estimator parameter, or a measurement the estimator cannot invert.
@@ -91,6 +107,27 @@ pub enum EstimatorError {
         /// The plausibility limit.
         limit: f64,
     },
+    /// Forward kinematics converged to the mirror assembly: the platform on the wrong side of
+    /// the base plane.
+    #[error(
+        "state estimate failed at step {step}: the measured legs {measured:?} m close with the platform's centre {height} m from the base plane, on its far side (the mirror assembly)"
+    )]
+    MirrorAssembly {
+        /// Index of the failing step (0 = the first measurement).
+        step: u64,
+        /// The measured leg lengths l̃, m.
+        measured: [f64; 6],
+        /// Signed distance of the platform's centre from the base plane (≤ 0), m.
+        height: f64,
+    },
+    /// The accepted least-squares residual is negative or not finite.
+    #[error(
+        "sensor.accept_residual must be finite and >= 0 m (0 = Newton must converge), got {value}"
+    )]
+    InvalidAcceptResidual {
+        /// The value given, m.
+        value: f64,
+    },
     /// The plausibility limit is not finite and > 0.
     #[error("estimator pose-jump limit must be finite and > 0, got {limit}")]
     InvalidJumpLimit {
@@ -107,9 +144,11 @@ impl EstimatorError {
             Self::InvalidCutoff { .. } => Some("sensor.velocity_filter_hz"),
             Self::InvalidOffset { .. } => Some("controller.nominal.leg_offsets"),
             Self::NonFiniteInitial { key, .. } => Some(key),
+            Self::InvalidAcceptResidual { .. } => Some("sensor.accept_residual"),
             Self::InvalidFkOptions(_)
             | Self::ForwardKinematics { .. }
             | Self::PoseJump { .. }
+            | Self::MirrorAssembly { .. }
             | Self::InvalidJumpLimit { .. } => None,
         }
     }
@@ -130,6 +169,9 @@ pub struct EstimatorConfig {
     pub initial_velocity: Vector6<f64>,
     /// Stopping rules of the Newton–Raphson FK.
     pub fk: FkOptions,
+    /// The largest max-norm leg residual of a least-squares pose accepted where Newton–Raphson
+    /// stalls, m; 0 (the default) requires Newton to reach `fk.tolerance`.
+    pub accept_residual: f64,
 }
 
 impl EstimatorConfig {
@@ -143,6 +185,7 @@ impl EstimatorConfig {
             initial_pose,
             initial_velocity: Vector6::zeros(),
             fk: FkOptions::default(),
+            accept_residual: 0.0,
         }
     }
 }
@@ -159,6 +202,10 @@ pub struct StateEstimator {
     max_jump: f64,
     steps: u64,
     iterations: usize,
+    residual: f64,
+    base_plane: BasePlane,
+    /// Whether q is an estimate the next step differences against.
+    has_previous: bool,
 }
 
 impl StateEstimator {
@@ -190,6 +237,10 @@ impl StateEstimator {
                 });
             }
         }
+        let accept = config.accept_residual;
+        if !(accept.is_finite() && accept >= 0.0) {
+            return Err(EstimatorError::InvalidAcceptResidual { value: accept });
+        }
         let tol = config.fk.tolerance;
         if !(tol.is_finite() && tol > 0.0) {
             return Err(EstimatorError::InvalidFkOptions(
@@ -200,6 +251,7 @@ impl StateEstimator {
             ));
         }
         Ok(Self {
+            base_plane: geometry.base_plane(),
             geometry,
             offsets: Vector6::from(config.leg_offsets),
             gain: velocity_filter_gain(hz, dt),
@@ -208,6 +260,8 @@ impl StateEstimator {
             max_jump: DEFAULT_MAX_POSE_JUMP,
             steps: 0,
             iterations: 0,
+            residual: 0.0,
+            has_previous: false,
             config,
         })
     }
@@ -250,26 +304,8 @@ impl StateEstimator {
         measured: &[f64; 6],
         periods: u64,
     ) -> Result<(Vector6<f64>, Vector6<f64>), EstimatorError> {
-        let lengths = Vector6::from(*measured) - self.offsets;
-        let fail = |source| EstimatorError::ForwardKinematics {
-            step: self.steps,
-            measured: *measured,
-            source,
-        };
-        let sol = self
-            .geometry
-            .forward(&lengths, &self.q, &self.config.fk)
-            .map_err(fail)?;
-        let jump = (sol.q - self.q).amax();
-        if jump > self.max_jump {
-            return Err(EstimatorError::PoseJump {
-                step: self.steps,
-                measured: *measured,
-                jump,
-                limit: self.max_jump,
-            });
-        }
-        if self.steps > 0 {
+        let sol = self.solve(measured, &self.q, Some(self.max_jump))?;
+        if self.has_previous {
             let (interval, gain) = if periods <= 1 {
                 (self.config.dt, self.gain)
             } else {
@@ -284,9 +320,109 @@ impl StateEstimator {
                 self.qd += (raw - self.qd) * gain;
             }
         }
+        self.accept(&sol);
+        Ok((self.q, self.qd))
+    }
+
+    /// FK of `measured` less the offsets from `guess`: Newton (or the accepted least squares),
+    /// then the mirror-assembly check and, with a limit, the plausibility check against q̂.
+    fn solve(
+        &self,
+        measured: &[f64; 6],
+        guess: &Vector6<f64>,
+        max_jump: Option<f64>,
+    ) -> Result<FkSolution, EstimatorError> {
+        let lengths = Vector6::from(*measured) - self.offsets;
+        let fail = |source| EstimatorError::ForwardKinematics {
+            step: self.steps,
+            measured: *measured,
+            source,
+        };
+        let sol = self
+            .geometry
+            .forward_least_squares(
+                &lengths,
+                guess,
+                &self.config.fk,
+                self.config.accept_residual,
+            )
+            .map_err(fail)?;
+        let height = self.geometry.platform_height(&self.base_plane, &sol.q);
+        if height.is_nan() || height <= 0.0 {
+            return Err(EstimatorError::MirrorAssembly {
+                step: self.steps,
+                measured: *measured,
+                height,
+            });
+        }
+        if let Some(limit) = max_jump {
+            let jump = (sol.q - self.q).amax();
+            if jump > limit {
+                return Err(EstimatorError::PoseJump {
+                    step: self.steps,
+                    measured: *measured,
+                    jump,
+                    limit,
+                });
+            }
+        }
+        Ok(sol)
+    }
+
+    /// Takes a solution as the latest estimate.
+    fn accept(&mut self, sol: &FkSolution) {
         self.q = sol.q;
         self.iterations = sol.iterations;
+        self.residual = sol.residual;
         self.steps += 1;
+        self.has_previous = true;
+    }
+
+    /// Seeds the estimate with a known state (a restarted controller's first true state):
+    /// the next measurement warm-starts from `pose` and its difference is taken against it.
+    /// The step count is kept.
+    pub fn seed(
+        &mut self,
+        pose: &Vector6<f64>,
+        velocity: &Vector6<f64>,
+    ) -> Result<(), EstimatorError> {
+        for (key, v) in [("pose", pose), ("velocity", velocity)] {
+            if let Some(index) = v.iter().position(|c| !c.is_finite()) {
+                return Err(EstimatorError::NonFiniteInitial {
+                    key,
+                    index,
+                    value: v[index],
+                });
+            }
+        }
+        self.q = *pose;
+        self.qd = *velocity;
+        self.has_previous = true;
+        Ok(())
+    }
+
+    /// Takes `measured` as the first measurement of a restarted estimator: FK warm-started
+    /// from `guess` with no plausibility limit (there is no previous estimate to jump from;
+    /// the mirror assembly is still refused), the velocity estimate set to `velocity`, and
+    /// the next step differenced against this pose. On error the state is left as it was.
+    pub fn restart(
+        &mut self,
+        measured: &[f64; 6],
+        guess: &Vector6<f64>,
+        velocity: &Vector6<f64>,
+    ) -> Result<(Vector6<f64>, Vector6<f64>), EstimatorError> {
+        for (key, v) in [("guess", guess), ("velocity", velocity)] {
+            if let Some(index) = v.iter().position(|c| !c.is_finite()) {
+                return Err(EstimatorError::NonFiniteInitial {
+                    key,
+                    index,
+                    value: v[index],
+                });
+            }
+        }
+        let sol = self.solve(measured, guess, None)?;
+        self.qd = *velocity;
+        self.accept(&sol);
         Ok((self.q, self.qd))
     }
 
@@ -315,6 +451,17 @@ impl StateEstimator {
         self.iterations
     }
 
+    /// Max-norm leg residual of the latest estimate, m (above `fk.tolerance` only for an
+    /// accepted least-squares pose).
+    pub fn last_residual(&self) -> f64 {
+        self.residual
+    }
+
+    /// The base plane the estimate must stay above.
+    pub fn base_plane(&self) -> &BasePlane {
+        &self.base_plane
+    }
+
     /// The parameters the estimator was built with.
     pub fn config(&self) -> &EstimatorConfig {
         &self.config
@@ -326,5 +473,7 @@ impl StateEstimator {
         self.qd = self.config.initial_velocity;
         self.steps = 0;
         self.iterations = 0;
+        self.residual = 0.0;
+        self.has_previous = false;
     }
 }

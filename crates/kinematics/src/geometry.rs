@@ -2,6 +2,7 @@
 
 use crate::conditioning::condition_number;
 use crate::errors::KinematicsError;
+use crate::rotation::EulerTrig;
 use nalgebra::{Vector3, Vector6};
 use std::f64::consts::PI;
 
@@ -204,6 +205,55 @@ impl Geometry {
             0.0,
             0.0,
         )
+    }
+}
+
+/// The plane of the base joints, which the platform must not cross.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BasePlane {
+    /// The mean of the base anchors aᵢ, frame A, m.
+    pub centre: Vector3<f64>,
+    /// Unit normal of the plane, pointing to the platform's side (that of the home pose).
+    pub normal: Vector3<f64>,
+}
+
+impl Geometry {
+    /// The plane of the base anchors (through their mean, least squares; exactly z = const
+    /// when the anchors share their z), its normal towards the platform at the home pose.
+    pub fn base_plane(&self) -> BasePlane {
+        let centre = self.base.iter().sum::<Vector3<f64>>() / 6.0;
+        let flat = self.base.iter().all(|a| a.z == self.base[0].z);
+        let mut normal = if flat {
+            Vector3::z()
+        } else {
+            let scatter = self.base.iter().fold(nalgebra::Matrix3::zeros(), |acc, a| {
+                let d = a - centre;
+                acc + d * d.transpose()
+            });
+            let eigen = scatter.symmetric_eigen();
+            eigen
+                .eigenvectors
+                .column(eigen.eigenvalues.imin())
+                .into_owned()
+        };
+        let home = self.home_pose();
+        let platform_mean = self.platform.iter().sum::<Vector3<f64>>() / 6.0;
+        let above = Vector3::new(home[0], home[1], home[2]) + platform_mean - centre;
+        if normal.dot(&above) < 0.0 {
+            normal = -normal;
+        }
+        BasePlane { centre, normal }
+    }
+
+    /// The signed distance of the platform's centre (the mean of its anchors, p + R b̄ᴮ)
+    /// from `plane` at pose q, m: positive on the platform's side, ≤ 0 for the mirror
+    /// assembly (the same leg lengths with the platform reflected through the base plane).
+    #[inline]
+    pub fn platform_height(&self, plane: &BasePlane, q: &Vector6<f64>) -> f64 {
+        let r = EulerTrig::new(&Vector3::new(q[3], q[4], q[5])).rotation();
+        let mean = self.platform.iter().sum::<Vector3<f64>>() / 6.0;
+        let centre = Vector3::new(q[0], q[1], q[2]) + r * mean;
+        plane.normal.dot(&(centre - plane.centre))
     }
 }
 

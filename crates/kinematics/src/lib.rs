@@ -32,10 +32,11 @@ pub mod strategies;
 pub use conditioning::{StrokeWindow, condition_number};
 pub use errors::KinematicsError;
 pub use estimator::{
-    DEFAULT_MAX_POSE_JUMP, EstimatorConfig, EstimatorError, StateEstimator, velocity_filter_gain,
+    DEFAULT_MAX_POSE_JUMP, EstimatorConfig, EstimatorError, StateEstimator, sensor_residual_bound,
+    velocity_filter_gain,
 };
-pub use forward::{FkOptions, FkSolution};
-pub use geometry::{ARCHITECTURE_CONDITION_LIMIT, Geometry, JointAngles};
+pub use forward::{FkOptions, FkSolution, LEAST_SQUARES_MAX_ITERATIONS};
+pub use geometry::{ARCHITECTURE_CONDITION_LIMIT, BasePlane, Geometry, JointAngles};
 pub use legs::{Legs, MIN_LEG_LENGTH};
 pub use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 pub use pose::Pose;

@@ -4,8 +4,9 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use stewart_kinematics::{
-    DEFAULT_MAX_POSE_JUMP, EstimatorConfig, EstimatorError, Geometry, KinematicsError, Matrix6,
-    StateEstimator, Vector6, velocity_filter_gain,
+    DEFAULT_MAX_POSE_JUMP, EstimatorConfig, EstimatorError, FkOptions, Geometry, KinematicsError,
+    Matrix3, Matrix6, StateEstimator, Vector3, Vector6, sensor_residual_bound,
+    velocity_filter_gain,
 };
 
 /// Counts the allocations of the current thread only (tests run in parallel).
@@ -556,4 +557,284 @@ fn leg_noise_reaches_the_estimate_through_the_inverse_jacobian_and_the_filter() 
     // noise of variance σ² + res²/12.
     let sd = check_noise_gain(1e-6, 0.5e-6, 200.0, 0.08);
     println!("velocity noise std, 1 µm encoders with 0.5 µm noise, 200 Hz filter: {sd:?}");
+}
+
+/// The mirror of q through the base plane z = 0 of the paper's platform (both anchor sets
+/// planar): p → (x, y, −z) and R → S R S with S = diag(1, 1, −1), which for
+/// R = Rz(ψ) Ry(θ) Rx(φ) is Rz(ψ) Ry(−θ) Rx(−φ).
+fn mirror(q: &Vector6<f64>) -> Vector6<f64> {
+    Vector6::new(q[0], q[1], -q[2], -q[3], -q[4], q[5])
+}
+
+#[test]
+fn the_mirror_assembly_is_refused() {
+    let g = Geometry::paper();
+    let q = wave(0.7);
+    let m = mirror(&q);
+    // The mirror is a genuine assembly of the same legs.
+    let (l, lm) = (legs_of(&g, &q), legs_of(&g, &m));
+    for i in 0..6 {
+        assert!(
+            (l[i] - lm[i]).abs() < 1e-15,
+            "leg {i}: {} vs {}",
+            l[i],
+            lm[i]
+        );
+    }
+    // Warm-started on the far side, Newton finds the mirror; the estimator refuses it.
+    let mut est = estimator(200.0, mirror(&home()), Vector6::zeros());
+    match est.step(&l) {
+        Err(EstimatorError::MirrorAssembly {
+            step: 0,
+            measured,
+            height,
+        }) => {
+            assert_eq!(measured, l);
+            assert!((height - m[2]).abs() < 1e-12, "height {height}, z {}", m[2]);
+        }
+        other => panic!("expected the mirror assembly, got {other:?}"),
+    }
+    assert_eq!(est.pose(), &mirror(&home()), "the state is left as it was");
+    assert_eq!(est.steps(), 0);
+    let text = est.step(&l).unwrap_err().to_string();
+    assert!(
+        text.contains("mirror assembly") && text.contains("step 0"),
+        "{text}"
+    );
+    // A restart from a guess on the far side is refused too; from this side it is the pose.
+    let mut est = estimator(200.0, home(), Vector6::zeros());
+    assert!(matches!(
+        est.restart(&l, &mirror(&home()), &Vector6::zeros()),
+        Err(EstimatorError::MirrorAssembly { .. })
+    ));
+    let (qh, _) = est.restart(&l, &home(), &Vector6::zeros()).unwrap();
+    assert!((qh - q).amax() < 1e-12);
+}
+
+#[test]
+fn the_base_plane_follows_the_base_anchors() {
+    let g = Geometry::paper();
+    let plane = g.base_plane();
+    assert_eq!(plane.normal, Vector3::z());
+    assert!(plane.centre.norm() < 1e-16);
+    assert!((g.platform_height(&plane, &wave(0.2)) - wave(0.2)[2]).abs() < 1e-15);
+    // The same architecture turned by 0.3 rad about x and lifted: the plane turns with it.
+    let (s, c) = 0.3f64.sin_cos();
+    let turn = Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c);
+    let lift = Vector3::new(0.0, 0.0, 0.05);
+    let base = g.base_anchors().map(|a| turn * a + lift);
+    let tilted = Geometry::from_anchors(base, *g.platform_anchors()).unwrap();
+    let plane = tilted.base_plane();
+    assert!(
+        (plane.normal - turn * Vector3::z()).norm() < 1e-12,
+        "{:?}",
+        plane.normal
+    );
+    assert!((plane.centre - lift).norm() < 1e-15);
+    // A pose 0.1 m along the normal from the centre is 0.1 m high.
+    let p = plane.centre + plane.normal * 0.1;
+    let q = Vector6::new(p.x, p.y, p.z, 0.0, 0.0, 0.0);
+    assert!((tilted.platform_height(&plane, &q) - 0.1).abs() < 1e-12);
+}
+
+/// A pose of the paper's platform where J is singular: level at z = 0.25 m, turned about z
+/// (the torsional singularity), ψ* by bisection on det J in (−90°, −89°).
+fn singular_pose(g: &Geometry) -> Vector6<f64> {
+    let at = |psi: f64| Vector6::new(0.0, 0.0, 0.25, 0.0, 0.0, psi);
+    let det = |psi: f64| g.jacobian(&at(psi)).unwrap().determinant();
+    let (mut a, mut b) = ((-90f64).to_radians(), (-89f64).to_radians());
+    assert!(det(a) * det(b) < 0.0);
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if det(a) * det(m) <= 0.0 {
+            b = m;
+        } else {
+            a = m;
+        }
+    }
+    at(0.5 * (a + b))
+}
+
+/// Leg lengths that no pose has: l(q*) moved by `offset` along the left null vector w of
+/// J(q*), to the side away from the image of l (the fold's curvature wᵀ l''(v, v) picks it).
+/// Returns the lengths and max |wᵢ|, so that the least-squares residual is ≈ offset·max|wᵢ|.
+fn beyond_the_fold(g: &Geometry, q: &Vector6<f64>, offset: f64) -> ([f64; 6], f64) {
+    let svd = g.jacobian(q).unwrap().svd(true, true);
+    let k = svd.singular_values.imin();
+    assert!(svd.singular_values[k] < 1e-12 * svd.singular_values.max());
+    let w = svd.u.unwrap().column(k).into_owned();
+    let v = svd.v_t.unwrap().row(k).transpose();
+    let h = 1e-4;
+    let l0 = g.leg_lengths(q).unwrap();
+    let second =
+        g.leg_lengths(&(q + v * h)).unwrap() + g.leg_lengths(&(q - v * h)).unwrap() - l0 * 2.0;
+    let curvature = w.dot(&second) / (h * h);
+    assert!(curvature.abs() > 1e-3, "a fold: {curvature}");
+    let l = l0 - w * (offset * curvature.signum());
+    (l.into(), w.amax())
+}
+
+#[test]
+fn a_stall_at_the_sensors_level_is_accepted_and_one_above_it_refused() {
+    let g = Geometry::paper();
+    let q_star = singular_pose(&g);
+    let guess = q_star + Vector6::new(1e-3, -1e-3, 1e-3, 0.01, -0.01, 0.01);
+    let resolution = 1e-6;
+    let accept = sensor_residual_bound(resolution, 0.0);
+    let build = |accept_residual: f64| {
+        let config = EstimatorConfig {
+            accept_residual,
+            ..EstimatorConfig::new(DT, guess)
+        };
+        StateEstimator::new(g.clone(), config).unwrap()
+    };
+    // Lengths one resolution step beyond the fold: Newton stalls, as it does by default.
+    let (l, w_max) = beyond_the_fold(&g, &q_star, resolution);
+    match build(0.0).step(&l) {
+        Err(EstimatorError::ForwardKinematics {
+            source: KinematicsError::NotConverged { residual, .. },
+            ..
+        }) => assert!(residual > FkOptions::default().tolerance, "{residual}"),
+        other => panic!("Newton should stall by default, got {other:?}"),
+    }
+    // At the sensor's level the least-squares pose is accepted: its residual is the
+    // distance to the fold, along w, and it is a stationary point of the squared residual.
+    let mut est = build(accept);
+    let (qh, _) = est.step(&l).unwrap();
+    let r = g.leg_lengths(&qh).unwrap() - Vector6::from(l);
+    let expected = resolution * w_max;
+    assert!(
+        (est.last_residual() - expected).abs() < 1e-4 * expected,
+        "residual {} vs {expected}",
+        est.last_residual()
+    );
+    assert_eq!(est.last_residual(), r.amax());
+    let j = g.jacobian(&qh).unwrap();
+    let gradient = j.transpose() * r;
+    assert!(
+        gradient.norm() < 1e-6 * j.norm() * r.norm(),
+        "Jᵀr = {gradient:?}"
+    );
+    assert!((qh - q_star).amax() < 1e-2, "{qh:?}");
+    // Ten steps beyond the fold is not the sensor's error: refused, with the residual.
+    let (far, _) = beyond_the_fold(&g, &q_star, 10.0 * resolution);
+    let mut est = build(accept);
+    match est.step(&far) {
+        Err(EstimatorError::ForwardKinematics {
+            step: 0,
+            source:
+                KinematicsError::Stalled {
+                    residual,
+                    accept: a,
+                    ..
+                },
+            ..
+        }) => {
+            assert_eq!(a, accept);
+            assert!(
+                (residual - 10.0 * expected).abs() < 1e-3 * expected,
+                "{residual}"
+            );
+        }
+        other => panic!("expected a refused stall, got {other:?}"),
+    }
+    assert_eq!(est.pose(), &guess);
+    // A bad bound is a typed error with its key.
+    for bad in [-1e-6, f64::NAN, f64::INFINITY] {
+        let config = EstimatorConfig {
+            accept_residual: bad,
+            ..EstimatorConfig::new(DT, home())
+        };
+        let e = StateEstimator::new(g.clone(), config).unwrap_err();
+        assert_eq!(e.key(), Some("sensor.accept_residual"), "{e}");
+    }
+}
+
+#[test]
+fn accepting_a_residual_changes_nothing_where_newton_converges() {
+    let g = Geometry::paper();
+    let strict = estimator(200.0, home(), Vector6::zeros());
+    let config = EstimatorConfig {
+        accept_residual: 1e-5,
+        ..*strict.config()
+    };
+    let mut lax = StateEstimator::new(g.clone(), config).unwrap();
+    let mut strict = strict;
+    for k in 0..500 {
+        let l = legs_of(&g, &wave(k as f64 * DT)).map(|x| 1e-6 * (x / 1e-6).round());
+        assert_eq!(strict.step(&l).unwrap(), lax.step(&l).unwrap(), "step {k}");
+    }
+}
+
+#[test]
+fn a_restart_seeds_from_the_state_it_receives() {
+    let g = Geometry::paper();
+    let t = 1.2;
+    let (q, q_next) = (wave(t), wave(t + DT));
+    assert!(
+        (q - home()).amax() > DEFAULT_MAX_POSE_JUMP,
+        "far from the initial pose"
+    );
+    let v = (wave(t + 1e-6) - wave(t - 1e-6)) / 2e-6;
+    // A fresh estimator taking this state as a next step refuses it as a jump.
+    let mut fresh = estimator(200.0, home(), Vector6::zeros());
+    assert!(matches!(
+        fresh.step(&legs_of(&g, &q)),
+        Err(EstimatorError::PoseJump { .. })
+    ));
+    // Restarted from the state it receives: the pose is the measured one, the velocity the
+    // one given, and the next step differences against this pose.
+    let (qh, vh) = fresh.restart(&legs_of(&g, &q), &home(), &v).unwrap();
+    assert!((qh - q).amax() < 1e-12);
+    assert_eq!(vh, v);
+    assert_eq!(fresh.steps(), 1);
+    let a = fresh.gain();
+    let expected = v + ((q_next - qh) / DT - v) * a;
+    let (qn, vn) = fresh.step(&legs_of(&g, &q_next)).unwrap();
+    assert!((qn - q_next).amax() < 1e-12);
+    assert!((vn - expected).amax() < 1e-9, "{vn:?} vs {expected:?}");
+    // Seeded with a known state instead, the same.
+    let mut seeded = estimator(200.0, home(), Vector6::zeros());
+    seeded.seed(&q, &v).unwrap();
+    let (qs, vs) = seeded.step(&legs_of(&g, &q_next)).unwrap();
+    assert!((qs - q_next).amax() < 1e-12);
+    let expected = v + ((qs - q) / DT - v) * a;
+    assert!((vs - expected).amax() < 1e-9);
+    assert_eq!(seeded.steps(), 1);
+    let mut nan = q;
+    nan[2] = f64::NAN;
+    assert!(matches!(
+        seeded.seed(&nan, &v),
+        Err(EstimatorError::NonFiniteInitial {
+            key: "pose",
+            index: 2,
+            ..
+        })
+    ));
+    // reset() forgets the seed: the first step after it has no difference.
+    seeded.reset();
+    let (_, v0) = seeded.step(&legs_of(&g, &home())).unwrap();
+    assert_eq!(v0, Vector6::zeros());
+}
+
+#[test]
+fn least_squares_steps_and_restarts_do_not_allocate() {
+    let g = Geometry::paper();
+    let q_star = singular_pose(&g);
+    let guess = q_star + Vector6::new(1e-3, -1e-3, 1e-3, 0.01, -0.01, 0.01);
+    let (l, _) = beyond_the_fold(&g, &q_star, 1e-6);
+    let config = EstimatorConfig {
+        accept_residual: 1e-5,
+        ..EstimatorConfig::new(DT, guess)
+    };
+    let mut est = StateEstimator::new(g.clone(), config).unwrap();
+    let good = legs_of(&g, &wave(0.3));
+    let before = ALLOCS.with(|c| c.get());
+    for _ in 0..20 {
+        est.step(&l).unwrap();
+        est.restart(&good, &home(), &Vector6::zeros()).unwrap();
+        est.restart(&l, &guess, &Vector6::zeros()).unwrap();
+        est.seed(&guess, &Vector6::zeros()).unwrap();
+    }
+    assert_eq!(ALLOCS.with(|c| c.get()) - before, 0);
 }

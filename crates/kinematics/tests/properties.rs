@@ -114,3 +114,34 @@ fn far_guess_gives_typed_failures() {
         Err(KinematicsError::NonFinite { what: "guess", .. })
     ));
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// Where Newton converges, the least-squares variant returns its solution bit for bit,
+    /// whatever residual it would accept.
+    #[test]
+    fn least_squares_fk_is_newton_where_newton_converges(q in reachable_pose(),
+                                                          accept in 0.0..1e-3f64) {
+        let g = Geometry::paper();
+        let l = g.leg_lengths(&q).unwrap();
+        let opts = FkOptions::default();
+        prop_assert_eq!(
+            g.forward_least_squares(&l, &neutral(), &opts, accept),
+            g.forward(&l, &neutral(), &opts)
+        );
+    }
+
+    /// Reflected through the base plane z = 0, a pose keeps its leg lengths and the sign of
+    /// its height flips: (x, y, z, φ, θ, ψ) → (x, y, −z, −φ, −θ, ψ).
+    #[test]
+    fn the_mirror_has_the_same_legs_below_the_base(q in reachable_pose()) {
+        let g = Geometry::paper();
+        let m = Vector6::new(q[0], q[1], -q[2], -q[3], -q[4], q[5]);
+        let (l, lm) = (g.leg_lengths(&q).unwrap(), g.leg_lengths(&m).unwrap());
+        prop_assert!((l - lm).amax() < 1e-15);
+        let plane = g.base_plane();
+        prop_assert!((g.platform_height(&plane, &q) - q[2]).abs() < 1e-15);
+        prop_assert!((g.platform_height(&plane, &m) + q[2]).abs() < 1e-15);
+    }
+}
