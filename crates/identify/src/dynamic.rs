@@ -32,6 +32,7 @@
 use crate::data::LogData;
 use crate::errors::IdentifyError;
 use crate::lstsq::{Factor, LstsqAccumulator, LstsqSolution};
+use crate::physical::{PhysicalEstimate, physical_estimate};
 use nalgebra::{SMatrix, Vector6};
 use rayon::prelude::*;
 use stewart_dynamics::Payload;
@@ -107,6 +108,9 @@ pub struct Identification {
     pub weights: Option<[f64; 6]>,
     /// Mass and payload (c, I_c) of the estimate, or why it is not a physical body.
     pub body: Result<(f64, Payload), String>,
+    /// The physically consistent estimate beside this one (SPEC §13): the body nearest it in
+    /// the metric of the data, this estimate itself when it is a body.
+    pub physical: Result<PhysicalEstimate, String>,
     /// Remarks a user should read (non-physical friction, ...).
     pub warnings: Vec<String>,
 }
@@ -427,6 +431,7 @@ pub fn identify(
     let body = InertialParameters::from_vector(&pi)
         .to_body()
         .map_err(|e| format!("the estimate is not a physical body: {e}"));
+    let physical = physical_estimate(&estimate, &solution.factor, solution.residual_norm);
     let mut warnings = Vec::new();
     if options.friction {
         for (j, v) in estimate[INERTIAL_PARAMETERS..].iter().enumerate() {
@@ -449,6 +454,7 @@ pub fn identify(
         periods,
         weights,
         body,
+        physical,
         warnings,
         estimate,
     })

@@ -6,6 +6,7 @@
 //!   π = [m, m c, I_P] (see [`stewart_dynamics::regressor`]), stacked over every control period.
 //! - [`calibration::calibrate`]: Levenberg–Marquardt on ‖p + R bᵢ − aᵢ‖ + δᵢ − l_meas,i.
 //! - [`data`]: the CSV inputs by header name, errors with file and line.
+//! - [`physical`]: the physically consistent estimate (pseudo-inertia positive definite).
 //! - [`model_file`]: the TOML files both write.
 //! - [`synthetic`]: calibration data from a perturbed geometry, for tests and examples.
 
@@ -15,9 +16,11 @@ pub mod dynamic;
 mod errors;
 pub mod lstsq;
 pub mod model_file;
+pub mod physical;
 pub mod synthetic;
 
 pub use calibration::{Calibration, calibrate};
 pub use data::{LogData, PoseMeasurement, parse_log, parse_poses};
 pub use dynamic::{Identification, IdentifyOptions, identify};
 pub use errors::{CalibrationError, DataError, IdentifyError};
+pub use physical::{PhysicalEstimate, physical_estimate};

@@ -149,6 +149,9 @@ pub struct LstsqSolution {
     pub rhs_norm: f64,
     /// Number of rows of A.
     pub rows: usize,
+    /// R₁₁, the p×p upper-triangular factor with R₁₁ᵀR₁₁ = AᵀA, column-major: for any x,
+    /// ‖A x − b‖² = ‖R₁₁ (x − x̂)‖² + ρ² when A has full rank (x̂ = `x`).
+    pub factor: Vec<f64>,
 }
 
 impl LstsqSolution {
@@ -398,6 +401,12 @@ impl LstsqAccumulator {
         let directions = (0..p)
             .map(|k| (0..p).map(|j| v[(j, k)]).collect())
             .collect();
+        let factor = (0..p * p)
+            .map(|k| {
+                let (i, j) = (k % p, k / p);
+                if i <= j { r[(i, j)] } else { 0.0 }
+            })
+            .collect();
         Some(LstsqSolution {
             x,
             std_error,
@@ -406,6 +415,7 @@ impl LstsqAccumulator {
             residual_norm: rho,
             rhs_norm,
             rows: self.rows,
+            factor,
         })
     }
 }

@@ -149,8 +149,19 @@ pub fn excitation_body() -> (f64, Payload) {
 /// the identification's numerics (the equations are exact only as dt → 0).
 pub fn excitation_log(n: usize, geometry: &Geometry) -> Result<LogData, String> {
     let (mass, payload) = excitation_body();
+    excitation_log_of(n, geometry, mass, &payload)
+}
+
+/// [`excitation_log`] of another body (mass m, kg, and payload c, I_c), with the same motion
+/// and leg friction.
+pub fn excitation_log_of(
+    n: usize,
+    geometry: &Geometry,
+    mass: f64,
+    payload: &Payload,
+) -> Result<LogData, String> {
     let pi = nalgebra::SVector::<f64, 10>::from(
-        InertialParameters::from_body(mass, &payload).to_vector(),
+        InertialParameters::from_body(mass, payload).to_vector(),
     );
     let dt = 1e-3;
     let amp = [0.03, 0.03, 0.02, 0.25, 0.25, 0.3];

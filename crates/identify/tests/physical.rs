@@ -1,0 +1,197 @@
+//! The physically consistent identification (SPEC §13): it keeps a least-squares estimate that
+//! is a body, and on a flat payload seen through noisy encoders, where the least squares often
+//! gives no body, it gives a body that is closer to the truth in the metric of the data.
+
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use stewart_dynamics::regressor::InertialParameters;
+use stewart_dynamics::{Payload, check_inertia};
+use stewart_identify::data::LogData;
+use stewart_identify::model_file::{model_toml, physical_model_toml};
+use stewart_identify::physical::{is_physical, pseudo_inertia};
+use stewart_identify::synthetic::{excitation_body, excitation_log, excitation_log_of};
+use stewart_identify::{IdentifyOptions, identify};
+use stewart_kinematics::{EstimatorConfig, Geometry, StateEstimator};
+
+fn options(typical_mass: f64, estimated: bool) -> IdentifyOptions {
+    IdentifyOptions {
+        friction: true,
+        estimated,
+        average: 10,
+        typical_mass,
+        ..IdentifyOptions::default()
+    }
+}
+
+/// On noise-free data of a body well inside the physical set, the physical estimate is the
+/// least-squares one, bit for bit, and `model.toml` has the same `[nominal]` either way.
+#[test]
+fn a_physical_estimate_is_kept_as_it_is() {
+    let geometry = Geometry::paper();
+    let logs = [excitation_log(6000, &geometry).unwrap()];
+    let (mass, _) = excitation_body();
+    let id = identify(&logs, &geometry, &options(mass, false)).unwrap();
+    let physical = id.physical.clone().unwrap();
+    assert!(!physical.projected);
+    assert_eq!(physical.estimate, id.estimate);
+    assert_eq!(physical.iterations, 0);
+    assert_eq!(Ok(physical.body), id.body);
+    let sources = ["excite.csv".to_string()];
+    let plain = model_toml(&id, &sources).unwrap();
+    let with_report = physical_model_toml(&id, &sources).unwrap();
+    let nominal = |text: &str| text.split("\n[report]").next().unwrap().to_string();
+    assert_eq!(nominal(&plain), nominal(&with_report));
+    assert!(
+        with_report.contains("[report.unconstrained]") && with_report.contains("projected = false")
+    );
+}
+
+/// The log of `body` with the pose replaced by the estimate from 1 µm encoders with 0.5 µm
+/// noise (seeded), as `stewart identify --estimated` would read it.
+fn through_encoders(log: &LogData, geometry: &Geometry, seed: u64) -> LogData {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let noise = Normal::new(0.0, 0.5e-6).unwrap();
+    let res = 1e-6;
+    let mut est =
+        StateEstimator::new(geometry.clone(), EstimatorConfig::new(1e-3, log.q[0])).unwrap();
+    let mut out = log.clone();
+    for (k, q) in log.q.iter().enumerate() {
+        let l = geometry.leg_lengths(q).unwrap();
+        let measured: [f64; 6] =
+            std::array::from_fn(|i| res * ((l[i] + noise.sample(&mut rng)) / res).round());
+        out.q[k] = est.step(&measured).unwrap().0;
+        out.qd[k] = Vector6::zeros();
+    }
+    out
+}
+
+/// The distance of inertial parameters from the truth, each in units of its typical
+/// magnitude (m_s, m_s r_s, m_s r_s² with r_s = 0.1 m, the platform radius), as
+/// `identify` scales them.
+fn scaled_distance(theta: &[f64], truth: &[f64; 10], mass: f64) -> f64 {
+    let scale = |k: usize| match k {
+        0 => mass,
+        1..=3 => mass * 0.1,
+        _ => mass * 0.01,
+    };
+    (0..10)
+        .map(|k| ((theta[k] - truth[k]) / scale(k)).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// A flat payload (the paper's plate: zero thickness, on the boundary of the physical set)
+/// through noisy encoders, over 4 seeds (periods averaged by 10): the least squares' inertia
+/// breaks the triangle inequality; the physical estimate is a body, closer to the truth.
+#[test]
+fn on_a_flat_payload_the_physical_estimate_is_a_body_and_closer() {
+    let geometry = Geometry::paper();
+    let plate = Payload {
+        com_offset: Vector3::zeros(),
+        inertia: Matrix3::from_diagonal(&Vector3::new(0.0025, 0.0025, 0.005)),
+    };
+    let mass = 1.1324;
+    let truth = InertialParameters::from_body(mass, &plate).to_vector();
+    let clean = excitation_log_of(20_000, &geometry, mass, &plate).unwrap();
+    for seed in 1..=4u64 {
+        let log = through_encoders(&clean, &geometry, seed);
+        let id = identify(&[log], &geometry, &options(mass, true)).unwrap();
+        let physical = id.physical.clone().unwrap();
+        assert!(
+            !is_physical(&id.inertial()),
+            "seed {seed}: the least squares is a body"
+        );
+        assert!(physical.projected);
+        let pi = InertialParameters::from_vector(&std::array::from_fn(|k| physical.estimate[k]));
+        assert!(is_physical(&pi), "seed {seed}");
+        assert!(check_inertia(&physical.body.1.inertia).is_ok());
+        // Strictly inside the cone, and near its boundary (the truth is on it).
+        let eig = pseudo_inertia(&pi).symmetric_eigenvalues();
+        assert!(
+            eig.min() > 0.0 && eig.min() < 1e-6 * eig.max(),
+            "seed {seed}: {eig:?}"
+        );
+        let (ls, ph) = (
+            scaled_distance(&id.estimate, &truth, mass),
+            scaled_distance(&physical.estimate, &truth, mass),
+        );
+        assert!(
+            ph < ls,
+            "seed {seed}: physical {ph:e} vs least squares {ls:e} from the truth"
+        );
+        // The data hardly mind: the residual rises by less than 1e-3 of itself.
+        let rho = id.residual_rms * (id.equations as f64).sqrt();
+        assert!(physical.residual_norm >= rho);
+        assert!(physical.residual_norm < rho * (1.0 + 1e-3), "seed {seed}");
+    }
+}
+
+/// The constrained minimum is the projection onto the (convex) physical set in the metric
+/// RᵀR: for every body θ', the gradient g = RᵀR(θ_c − x) satisfies gᵀ(θ' − θ_c) ≥ 0 (up to
+/// the barrier's accuracy), checked against random bodies that have nothing to do with the fit.
+#[test]
+fn the_physical_estimate_is_the_projection_onto_the_bodies() {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let uniform = rand_distr::Uniform::new(-1.0f64, 1.0).unwrap();
+    let mut u = || uniform.sample(&mut rng);
+    // Not a body: I_z beyond I_x + I_y by 20 %, off-centre.
+    let bad = InertialParameters::from_body(
+        1.2,
+        &Payload {
+            com_offset: Vector3::new(0.01, 0.0, -0.02),
+            inertia: Matrix3::from_diagonal(&Vector3::new(0.002, 0.003, 0.006)),
+        },
+    );
+    let x = bad.to_vector();
+    assert!(!is_physical(&bad));
+    for trial in 0..4 {
+        let r = DMatrix::from_fn(10, 10, |i, j| {
+            if i < j {
+                0.2 * u()
+            } else if i == j {
+                (1.0 + u().abs())
+                    * [
+                        1.0, 10.0, 10.0, 10.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0,
+                    ][i]
+            } else {
+                0.0
+            }
+        });
+        let physical = stewart_identify::physical_estimate(&x, r.as_slice(), 1e-3).unwrap();
+        let theta = DVector::from_column_slice(&physical.estimate);
+        let g = r.tr_mul(&r) * (&theta - DVector::from_column_slice(&x));
+        let f = (&r * (&theta - DVector::from_column_slice(&x))).norm_squared();
+        let mut worst: f64 = 0.0;
+        let mut tightest = f64::INFINITY;
+        for _ in 0..2000 {
+            let edges = [0.3 * u().abs(), 0.3 * u().abs(), 0.3 * u().abs()];
+            let Ok(shape) = stewart_dynamics::RigidBody::box_body(0.5 + u().abs(), edges) else {
+                continue;
+            };
+            let axis = nalgebra::Unit::new_normalize(Vector3::new(u(), u(), u()));
+            let rot = nalgebra::Rotation3::from_axis_angle(&axis, 3.0 * u()).into_inner();
+            let com = Vector3::new(0.05 * u(), 0.05 * u(), 0.05 * u());
+            let payload = Payload {
+                com_offset: com,
+                inertia: rot * shape.inertia() * rot.transpose(),
+            };
+            let other = DVector::from_row_slice(
+                &InertialParameters::from_body(shape.mass(), &payload).to_vector(),
+            );
+            let d = other - &theta;
+            worst = worst.min(g.dot(&d));
+            tightest = tightest.min(g.dot(&d) / (g.norm() * d.norm()));
+        }
+        assert!(
+            worst >= -1e-9 * f,
+            "trial {trial}: gᵀ(θ' − θ_c) = {worst:e}, f = {f:e}"
+        );
+        // Some bodies come close to the supporting plane, so the check has teeth.
+        assert!(
+            tightest < 1e-3,
+            "trial {trial}: closest cosine {tightest:e}"
+        );
+    }
+}
