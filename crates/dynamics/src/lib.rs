@@ -22,8 +22,10 @@
 //! ```
 
 mod actuator;
+mod body;
 mod disturbance;
 mod errors;
+mod inertia;
 mod integrator;
 mod params;
 mod plant;
@@ -32,13 +34,19 @@ pub mod regressor;
 mod sensor;
 #[cfg(feature = "proptest-support")]
 pub mod strategies;
+mod stroke;
 
 pub use actuator::{
     ACTUATED_STATE_DIM, ActuatedPlatform, Actuator, ActuatorError, DEFAULT_VELOCITY_SCALE,
     LegFriction, holding_forces,
 };
+pub use body::{BodyError, RigidBody};
 pub use disturbance::{DisturbanceSchedule, DisturbanceSpec, WrenchComponent};
 pub use errors::DynamicsError;
+pub use inertia::{
+    InertiaError, InertiaInput, SYMMETRY_TOLERANCE, TRIANGLE_TOLERANCE, check_inertia,
+    check_principal_inertia,
+};
 pub use integrator::Rk4;
 pub use params::{Payload, RigidBodyParams};
 pub use plant::Plant;
@@ -46,3 +54,4 @@ pub use platform::{DynamicsTerms, STATE_DIM, StewartPlatform};
 pub use sensor::{
     DEFAULT_RESOLUTION, LegEncoders, NoisyState, SENSOR_TYPES, Sensor, SensorError, SensorParams,
 };
+pub use stroke::{EndStop, Stroke, StrokeError};
