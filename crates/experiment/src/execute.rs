@@ -15,9 +15,11 @@ use std::io::BufWriter;
 use std::path::Path;
 use stewart_config::config::RunConfig;
 use stewart_sim::metrics::MetricsTable;
+use stewart_sim::observer::{SignalStop, Stop};
 use stewart_sim::run_dir::{LOG, RunDir};
 use stewart_sim::signals;
-use stewart_sim::sim::{Run, RunOutcome, run_loop};
+use stewart_sim::sim::{Run, RunOutcome, run_observed};
+use stewart_sim::trajectory::Row;
 use stewart_sim::trajectory::Trajectory;
 
 /// Called with the number of control steps just completed (for a progress bar).
@@ -61,13 +63,8 @@ pub fn run_to_dir(
     let mut k = 0u64;
     let mut since_report = 0;
     let mut log_failed = false;
-    let mut stopped_by = None;
-    let outcome: RunOutcome = run_loop(&mut plant, &mut controller, |row| {
-        if let Some(sig) = signals::received() {
-            // Checked before the row is written: the log holds exactly the steps taken.
-            stopped_by = Some(sig);
-            return Err(RuntimeError::Other(signals::name(sig)));
-        }
+    // A signal is seen before the row is written: the log holds exactly the steps taken.
+    let keep = |row: &Row| -> Result<(), RuntimeError> {
         out.write_row(row).inspect_err(|_| log_failed = true)?;
         acc.push(row);
         if k % stride == 0 {
@@ -80,7 +77,12 @@ pub fn run_to_dir(
             since_report = 0;
         }
         Ok(())
-    });
+    };
+    let outcome: RunOutcome = run_observed(&mut plant, &mut controller, (SignalStop, keep));
+    let stopped_by = match outcome.stopped {
+        Some(Stop::Signal(sig)) => Some(sig),
+        _ => None,
+    };
     progress(since_report + (outcome.steps - outcome.rows));
     let log = out.path().to_path_buf();
     let closed = out.finish();

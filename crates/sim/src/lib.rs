@@ -2,7 +2,8 @@
 //! them, the trajectory log and its one reader, run folders, metrics and signal handling.
 //!
 //! A run is built from a [`stewart_config::config::RunConfig`]; [`sim::run_loop`] steps it
-//! and hands every row to a [`sim::RunObserver`]-style caller. Experiments and processes are
+//! and hands every row to an [`observer::RunObserver`], which may end it with a typed
+//! [`observer::Stop`]. Experiments and processes are
 //! the crates above (`stewart-experiment`, `stewart-ipc`).
 
 pub mod data_file;
@@ -10,6 +11,7 @@ mod errors;
 pub mod log_reader;
 pub mod messages;
 pub mod metrics;
+pub mod observer;
 pub mod run_dir;
 pub mod signals;
 pub mod sim;

@@ -10,6 +10,7 @@
 use crate::RuntimeError;
 use crate::data_file::{CsvFile, DataError};
 use crate::metrics::MetricsAccumulator;
+use crate::observer::RunObserver;
 use crate::sim::RunResult;
 use crate::trajectory::{
     CHANNELS, HardwareColumns, LogColumns, MAX_DIAGNOSTICS, Row, Trajectory, WRENCH,
@@ -291,7 +292,7 @@ pub fn replay(cfg: &RunConfig, path: &Path) -> Result<RunResult, RuntimeError> {
     let force_limit = cfg.components()?.plant.model.force_limit();
     // With `[log] every = n` the log holds every n-th step: its rows stand for n steps each.
     let every = cfg.log.every;
-    let mut acc = MetricsAccumulator::for_rows(cfg, force_limit, every)?;
+    let acc = MetricsAccumulator::for_rows(cfg, force_limit, every)?;
     let steps = cfg.simulation.steps().div_ceil(every);
     let stride = (steps as usize).div_ceil(MAX_KEPT_ROWS).max(1);
     let mut trajectory = Trajectory {
@@ -299,13 +300,19 @@ pub fn replay(cfg: &RunConfig, path: &Path) -> Result<RunResult, RuntimeError> {
         rows: Vec::new(),
     };
     let mut n = 0u64;
-    while let Some(row) = reader.next_row().map_err(data)? {
-        acc.push(&row);
+    // The rows go to the observers of a live run: the run's metrics, and the kept rows.
+    let keep = |row: &Row| -> Result<(), RuntimeError> {
         if (n as usize) % stride == 0 && trajectory.rows.len() < MAX_KEPT_ROWS {
-            trajectory.rows.push(row);
+            trajectory.rows.push(*row);
         }
         n += 1;
+        Ok(())
+    };
+    let mut observers = (acc, keep);
+    while let Some(row) = reader.next_row().map_err(data)? {
+        observers.observe(&row)?;
     }
+    let (mut acc, _) = observers;
     let error = (n < steps).then(|| format!("the log holds {n} of its {steps} rows"));
     if error.is_some() {
         acc.mark_incomplete();

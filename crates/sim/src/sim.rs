@@ -5,6 +5,7 @@
 
 use crate::messages::{CommandMsg, StateMsg};
 use crate::metrics::{MetricsAccumulator, RunMetrics};
+use crate::observer::{Flow, RunObserver, Stop};
 use crate::trajectory::Trajectory;
 use crate::trajectory::{HardwareColumns, LogColumns, Row};
 use crate::{ConfigError, RuntimeError};
@@ -486,52 +487,69 @@ pub struct RunOutcome {
     pub rows: u64,
     /// Steps the config asked for.
     pub steps: u64,
-    /// The error that stopped the run early, if any.
+    /// The error that stopped the run early, if any (a component's or an observer's).
     pub error: Option<RuntimeError>,
+    /// The observer that ended the run early, and why, if one did.
+    pub stopped: Option<Stop>,
 }
 
 impl RunOutcome {
     /// True when every step ran.
     pub fn complete(&self) -> bool {
-        self.error.is_none() && self.rows == self.steps
+        self.error.is_none() && self.stopped.is_none() && self.rows == self.steps
     }
 }
 
-/// Runs the closed loop in process, handing each row to `sink` as it is produced.
-///
-/// A failure mid-run stops the loop; the rows already handed out stay valid and the
-/// outcome carries the error (so logs can be flushed and marked partial).
+/// Runs the closed loop in process, handing each row to `sink`, which never stops the run
+/// (see [`run_observed`] for observers that may).
 pub fn run_loop(
     plant: &mut PlantSide,
     controller: &mut ControllerSide,
-    mut sink: impl FnMut(&Row) -> Result<(), RuntimeError>,
+    sink: impl FnMut(&Row) -> Result<(), RuntimeError>,
+) -> RunOutcome {
+    run_observed(plant, controller, sink)
+}
+
+/// Runs the closed loop in process, handing each row to `observer` as it is produced.
+///
+/// A failure mid-run stops the loop; the rows already handed out stay valid and the
+/// outcome carries the error (so logs can be flushed and marked partial). An observer that
+/// answers [`Flow::Stop`] ends the run at that row, which counts as not taken (it is not
+/// integrated): the outcome's `rows` are the rows the observer let through.
+pub fn run_observed(
+    plant: &mut PlantSide,
+    controller: &mut ControllerSide,
+    mut observer: impl RunObserver,
 ) -> RunOutcome {
     let mut rows = 0;
     let steps = plant.steps();
+    let end = |rows, error, stopped| RunOutcome {
+        rows,
+        steps,
+        error,
+        stopped,
+    };
     while !plant.done() {
-        // The row goes to the sink before integrating, so a plant failure keeps it.
+        // The row goes to the observer before integrating, so a plant failure keeps it.
         let step = plant
             .observe()
             .and_then(|s| controller.compute(&s))
             .and_then(|c| {
-                sink(&plant.row(&c)?)?;
-                plant.integrate(&c)
+                let flow = observer.observe(&plant.row(&c)?)?;
+                if flow == Flow::Continue {
+                    plant.integrate(&c)?;
+                }
+                Ok(flow)
             });
-        if let Err(e) = step {
-            return RunOutcome {
-                rows,
-                steps,
-                error: Some(e),
-            };
+        match step {
+            Err(e) => return end(rows, Some(e), None),
+            Ok(Flow::Stop(why)) => return end(rows, None, Some(why)),
+            Ok(Flow::Continue) => rows += 1,
         }
-        rows += 1;
     }
-    RunOutcome {
-        rows,
-        steps,
-        error: None,
-    }
+    end(rows, None, None)
 }
+
 /// The result of one run.
 #[derive(Debug)]
 pub struct RunResult {

@@ -21,9 +21,11 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use stewart_config::config::RunConfig;
 use stewart_sim::metrics::{MetricsTable, RunMetrics};
+use stewart_sim::observer::{SignalStop, Stop};
 use stewart_sim::run_dir::{LogWriter, RunDir};
 use stewart_sim::signals;
-use stewart_sim::sim::{Run, run_loop};
+use stewart_sim::sim::{Run, run_observed};
+use stewart_sim::trajectory::Row;
 
 /// Draws run in parallel per chunk; the chunk is written in order before the next starts.
 const CHUNK: usize = 32;
@@ -217,12 +219,7 @@ fn simulate_draw(
     let stride = envelope_stride(plant.steps());
     let sample = draw < ENVELOPE_MAX_DRAWS;
     let mut k = 0u64;
-    let mut stopped_by = None;
-    let outcome = run_loop(&mut plant, &mut controller, |row| {
-        if let Some(sig) = signals::received() {
-            stopped_by = Some(sig);
-            return Err(RuntimeError::Other(signals::name(sig)));
-        }
+    let keep = |row: &Row| -> Result<(), RuntimeError> {
         if let Some((_, w)) = log.as_mut() {
             w.write_row(row)?;
         }
@@ -232,7 +229,12 @@ fn simulate_draw(
         }
         k += 1;
         Ok(())
-    });
+    };
+    let outcome = run_observed(&mut plant, &mut controller, (SignalStop, keep));
+    let stopped_by = match outcome.stopped {
+        Some(Stop::Signal(sig)) => Some(sig),
+        _ => None,
+    };
     let reason = match (stopped_by, &outcome.error) {
         (Some(sig), _) => Some(signals::interrupted_at(sig, outcome.rows, outcome.steps)),
         (None, Some(err)) => Some(one_line(&err.to_string())),

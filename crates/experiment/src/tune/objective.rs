@@ -16,8 +16,10 @@ use crate::{ConfigError, RuntimeError};
 use stewart_config::component::{Component, ControllerConfig};
 use stewart_config::config::RunConfig;
 use stewart_config::controller::{FuzzySchedulerConfig, PrebuiltSystems, SlidingModeConfig};
+use stewart_sim::observer::{Flow, Stop, Watch};
 use stewart_sim::signals;
-use stewart_sim::sim::{Run, run_loop};
+use stewart_sim::sim::{Run, run_observed};
+use stewart_sim::trajectory::Row;
 
 /// Control steps between two checks of the early-abort threshold, the time budget and
 /// termination signals (64 ms of simulated time at the paper's dt = 1 ms).
@@ -339,18 +341,26 @@ fn cost_of_run(
         mut controller,
         metrics: mut acc,
     } = run;
-    let mut aborted = false;
     let mut k = 0u64;
-    let outcome = run_loop(&mut plant, &mut controller, |row| {
+    let abort = |row: &Row| -> Result<Flow, RuntimeError> {
         acc.push(row);
         k += 1;
-        if k % ABORT_CHECK_EVERY == 0 && (acc.cost() > abort_above || halted()) {
-            aborted = true;
-            return Err(RuntimeError::Other("cost above the abort threshold".into()));
+        if k % ABORT_CHECK_EVERY == 0 {
+            let cost = acc.cost();
+            if cost > abort_above {
+                return Ok(Flow::Stop(Stop::CostAbove {
+                    cost,
+                    bound: abort_above,
+                }));
+            }
+            if halted() {
+                return Ok(Flow::Stop(Stop::Halted));
+            }
         }
-        Ok(())
-    });
-    if aborted {
+        Ok(Flow::Continue)
+    };
+    let outcome = run_observed(&mut plant, &mut controller, Watch(abort));
+    if outcome.stopped.is_some() {
         return Ok(None);
     }
     let metrics = acc.finish();
