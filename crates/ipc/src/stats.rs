@@ -237,7 +237,7 @@ impl RealtimeStats {
 
     /// Reads back the statistics a realtime plant wrote into `dir` ([`LATENCY_CSV`] and
     /// [`HISTOGRAM_CSV`]), as written: durations to the nanosecond. `None` when the plant
-    /// wrote none (a lockstep run).
+    /// wrote none (a lockstep run). The file holds no jitter count: `jitter.count` is 0.
     pub fn read_dir(dir: &Path) -> Result<Option<RealtimeStats>, StatsFileError> {
         let path = dir.join(LATENCY_CSV);
         let Some(text) = read_small(&path)? else {
@@ -384,7 +384,10 @@ mod tests {
         stats.write_csv(&mut f).unwrap();
         let mut f = std::fs::File::create(dir.path().join(HISTOGRAM_CSV)).unwrap();
         stats.latency_histogram.write_csv(&mut f).unwrap();
-        assert_eq!(RealtimeStats::read_dir(dir.path()).unwrap(), Some(stats));
+        // latency.csv holds no jitter count: it reads back as 0.
+        let mut expected = stats.clone();
+        expected.jitter.count = 0;
+        assert_eq!(RealtimeStats::read_dir(dir.path()).unwrap(), Some(expected));
         let empty = tempfile::tempdir().unwrap();
         assert_eq!(RealtimeStats::read_dir(empty.path()).unwrap(), None);
     }
@@ -397,9 +400,9 @@ mod tests {
         stats.write_csv(&mut text).unwrap();
         let text = String::from_utf8(text).unwrap();
         let cases = [
-            (text.replace("late,0", "late,x"), ":5: not `metric,value`"),
-            (text.replace("late,0", "late,-1"), ":5: `late` = -1"),
-            (text.replace("late,0", "steps,0"), ":5: `steps` = 0"),
+            (text.replace("late,0", "late,x"), ":4: not `metric,value`"),
+            (text.replace("late,0", "late,-1"), ":4: `late` = -1"),
+            (text.replace("late,0", "steps,0"), ":4: `steps` = 0"),
             (text.replace("late,0\n", ""), ": missing: late"),
             (text.replace("metric,value", "a,b"), ":1: the header"),
         ];

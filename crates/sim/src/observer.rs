@@ -1,6 +1,6 @@
 //! Observers of a run: what sees each row of the closed loop and says whether it goes on.
 //!
-//! [`crate::sim::run_loop`] hands every row to one [`RunObserver`], which answers
+//! `sim::run_observed` hands every row to one [`RunObserver`], which answers
 //! [`Flow::Continue`] or [`Flow::Stop`] with a typed [`Stop`] reason (a signal, a cost
 //! bound), or fails with an error of its own (a log that cannot be written). A stop is not an
 //! error: the run ends as a partial run whose outcome names why. Observers compose as tuples,
