@@ -160,6 +160,51 @@ fn early_abort_and_the_thread_count_do_not_change_the_search() {
     }
 }
 
+/// A short tuning per polling, pinned as recorded before the optimiser loop moved into the
+/// executor: best point, cost bits, evaluations, iterations, stop reason and every record.
+#[test]
+fn short_tunings_are_as_recorded() {
+    let s = setup(1.0);
+    let mut lines = Vec::new();
+    for polling in [Polling::Complete, Polling::Opportunistic] {
+        let o = TuneOptions {
+            polling,
+            ..options(System::Gamma, StartPoint::Paper, 30)
+        };
+        let (outcome, seen) = run(&s, &o);
+        let r = &outcome.result;
+        assert_eq!(seen, r.history);
+        let rows: Vec<String> = r
+            .history
+            .iter()
+            .map(|h| {
+                format!(
+                    "{} {} {:#x} {:#x} {:?}",
+                    h.iteration,
+                    h.evaluations,
+                    h.best_cost.to_bits(),
+                    h.mesh_size.to_bits(),
+                    h.best_x
+                )
+            })
+            .collect();
+        lines.push(format!(
+            "{polling:?}: x={:?} f={:#x} evals={} iters={} stop={:?}\n{}",
+            r.best_x,
+            r.best_cost.to_bits(),
+            r.evaluations,
+            r.iterations,
+            r.stop_reason,
+            rows.join("\n")
+        ));
+    }
+    let got = lines.join("\n");
+    if std::env::var_os("PRINT_REFERENCE_RUNS").is_some() {
+        println!("{got}");
+    }
+    assert_eq!(got, include_str!("data/short_tunings.txt").trim_end());
+}
+
 #[test]
 fn all_m_start_costs_what_the_fixed_smc_costs_and_the_objective_is_the_experiment_cost() {
     let s = setup(2.0);
