@@ -11,13 +11,13 @@
 //! search is shared, so revisits are free. The run is sequential and bit-reproducible for a
 //! given seed, whatever the thread count.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use crate::bounds::{require_positive, validate_bounds, validate_start};
+use crate::bounds::{require_positive, validate_bounds};
 use crate::errors::TuningError;
 use crate::evaluation::EvaluationCache;
-use crate::history::{IterationRecord, SearchResult, StopReason};
-use crate::optimizer::{Objective, Optimizer};
+use crate::executor::{Budget, Executor, Progress, Solver};
+use crate::history::{IterationRecord, SearchResult};
 use crate::random::SplitMix64;
 
 /// Options of [`SimulatedAnnealing`]; build with [`SimulatedAnnealingOptions::new`].
@@ -107,98 +107,97 @@ impl SimulatedAnnealing {
         &self,
         objective: F,
         x0: &[i64],
-        observer: &mut dyn FnMut(&IterationRecord),
+        mut observer: &mut dyn FnMut(&IterationRecord),
     ) -> Result<SearchResult, TuningError>
     where
         F: Fn(&[i64]) -> f64 + Sync,
     {
-        self.run(&objective, x0, observer)
+        Executor::new(self.budget())
+            .observe(&mut observer)
+            .run(self, &objective, x0)
+    }
+}
+
+/// The state of an annealing: the walk's current point, the best point, the temperature of
+/// the next sweep and the random stream.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnnealingState {
+    current: Vec<i64>,
+    f_current: f64,
+    best: Vec<i64>,
+    f_best: f64,
+    temperature: f64,
+    rng: SplitMix64,
+}
+
+impl Solver for SimulatedAnnealing {
+    type State = AnnealingState;
+
+    fn name(&self) -> &'static str {
+        "simulated-annealing"
     }
 
-    fn run(
-        &self,
-        objective: Objective<'_>,
-        x0: &[i64],
-        observer: &mut dyn FnMut(&IterationRecord),
-    ) -> Result<SearchResult, TuningError> {
+    fn lower_bounds(&self) -> &[i64] {
+        &self.options.lower
+    }
+
+    fn upper_bounds(&self) -> &[i64] {
+        &self.options.upper
+    }
+
+    fn budget(&self) -> Budget {
         let o = &self.options;
-        validate_start(&o.lower, &o.upper, x0)?;
-        let started = Instant::now();
-        let n = x0.len();
-        let mut rng = SplitMix64::new(o.seed);
-        let mut cache = EvaluationCache::new(objective, false);
+        Budget {
+            max_iterations: o.max_iterations,
+            max_evaluations: o.max_evaluations,
+            max_time: o.max_time,
+            max_stall_iterations: o.max_stall_iterations,
+        }
+    }
 
-        let mut current = x0.to_vec();
-        let mut f_current = cache.cost(&current);
-        let mut best = current.clone();
-        let mut f_best = f_current;
-        let mut temperature = o.initial_temperature;
-        let mut iteration = 0;
-        let mut stall = 0;
-        let mut history = Vec::new();
-        let mut record = |iteration, evaluations, f_best, temperature, best: &[i64]| {
-            let r = IterationRecord {
-                iteration,
-                evaluations,
-                best_cost: f_best,
-                mesh_size: temperature,
-                best_x: best.to_vec(),
-            };
-            observer(&r);
-            history.push(r);
-        };
-        record(0, cache.evaluations(), f_best, temperature, &best);
+    fn init(&self, cache: &mut EvaluationCache<'_>, x0: &[i64]) -> AnnealingState {
+        let f0 = cache.cost(x0);
+        AnnealingState {
+            current: x0.to_vec(),
+            f_current: f0,
+            best: x0.to_vec(),
+            f_best: f0,
+            temperature: self.options.initial_temperature,
+            rng: SplitMix64::new(self.options.seed),
+        }
+    }
 
-        let stop_reason = loop {
-            if iteration >= o.max_iterations {
-                break StopReason::MaxIterations;
+    /// One sweep of N moves at the current temperature, then cooling. A move to a point not
+    /// yet evaluated ends the sweep once the evaluation budget is used up.
+    fn step(&self, cache: &mut EvaluationCache<'_>, s: &mut AnnealingState) {
+        let o = &self.options;
+        let reach = (s.temperature / o.initial_temperature).sqrt();
+        for _ in 0..s.current.len() {
+            let (candidate, u) = neighbour(o, &mut s.rng, &s.current, reach);
+            let Some(candidate) = candidate else { continue };
+            if !cache.contains(&candidate) && cache.remaining() == 0 {
+                break;
             }
-            if cache.evaluations() >= o.max_evaluations {
-                break StopReason::MaxEvaluations;
-            }
-            if o.max_time.is_some_and(|limit| started.elapsed() >= limit) {
-                break StopReason::MaxTime;
-            }
-            if stall >= o.max_stall_iterations {
-                break StopReason::Stalled;
-            }
-            iteration += 1;
-            let improved_before = f_best;
-            let reach = (temperature / o.initial_temperature).sqrt();
-            for _ in 0..n {
-                let (candidate, u) = neighbour(o, &mut rng, &current, reach);
-                let Some(candidate) = candidate else { continue };
-                if !cache.contains(&candidate) && cache.evaluations() >= o.max_evaluations {
-                    break;
-                }
-                let f = cache.cost(&candidate);
-                if accepts(f, f_current, temperature, u) {
-                    current = candidate;
-                    f_current = f;
-                    if f_current < f_best {
-                        best.clone_from(&current);
-                        f_best = f_current;
-                    }
+            let f = cache.cost(&candidate);
+            if accepts(f, s.f_current, s.temperature, u) {
+                s.current = candidate;
+                s.f_current = f;
+                if s.f_current < s.f_best {
+                    s.best.clone_from(&s.current);
+                    s.f_best = s.f_current;
                 }
             }
-            if f_best < improved_before {
-                stall = 0;
-            } else {
-                stall += 1;
-            }
-            temperature *= o.cooling_factor;
-            record(iteration, cache.evaluations(), f_best, temperature, &best);
-        };
+        }
+        s.temperature *= o.cooling_factor;
+    }
 
-        Ok(SearchResult {
-            best_x: best,
-            best_cost: f_best,
-            evaluations: cache.evaluations(),
-            iterations: iteration,
-            stop_reason,
-            history,
-            elapsed: started.elapsed(),
-        })
+    fn progress<'s>(&self, s: &'s AnnealingState) -> Progress<'s> {
+        Progress {
+            best_x: &s.best,
+            best_cost: s.f_best,
+            measure: s.temperature,
+            converged: None,
+        }
     }
 }
 
@@ -248,27 +247,4 @@ fn accepts(f: f64, f_current: f64, temperature: f64, u: f64) -> bool {
     // Δ is NaN only when both costs are +∞: then neither point is better.
     let delta = if delta.is_nan() { 0.0 } else { delta };
     u < 1.0 / (1.0 + (delta / temperature).exp())
-}
-
-impl Optimizer for SimulatedAnnealing {
-    fn name(&self) -> &'static str {
-        "simulated-annealing"
-    }
-
-    fn lower_bounds(&self) -> &[i64] {
-        &self.options.lower
-    }
-
-    fn upper_bounds(&self) -> &[i64] {
-        &self.options.upper
-    }
-
-    fn optimize(
-        &self,
-        objective: Objective<'_>,
-        x0: &[i64],
-        observer: &mut dyn FnMut(&IterationRecord),
-    ) -> Result<SearchResult, TuningError> {
-        self.run(objective, x0, observer)
-    }
 }

@@ -1,6 +1,8 @@
-//! The evaluation cache: every distinct point is evaluated once, optionally in parallel.
+//! The evaluation cache of a search: every distinct point is evaluated once, optionally in
+//! parallel, against the search's budget of evaluations and time.
 
 use std::collections::HashMap;
+use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
@@ -15,45 +17,72 @@ pub fn sanitize_cost(cost: f64) -> f64 {
     }
 }
 
-/// Cache of evaluated points plus the count of real objective calls.
+/// An objective as the optimisers take it: the cost of an integer point, callable from
+/// several threads at once. Non-finite values are treated as +∞.
+pub type Objective<'a> = &'a (dyn Fn(&[i64]) -> f64 + Sync);
+
+/// The evaluations of one search: a cache of evaluated points, the count of real objective
+/// calls and the budget they draw on (evaluations and wall time).
 ///
 /// `evaluations` counts calls of the objective, which equals the number of distinct points
-/// evaluated: a cache hit costs nothing and is not counted.
-pub(crate) struct EvaluationCache<'a> {
-    objective: &'a (dyn Fn(&[i64]) -> f64 + Sync),
+/// evaluated: a cache hit costs nothing and is not counted. The cache never refuses an
+/// evaluation; a solver asks [`Self::remaining`] and [`Self::out_of_time`] before it spends.
+pub struct EvaluationCache<'a> {
+    objective: Objective<'a>,
     costs: HashMap<Vec<i64>, f64>,
     evaluations: usize,
-    parallel: bool,
+    max_evaluations: usize,
+    started: Instant,
+    max_time: Option<Duration>,
 }
 
 impl<'a> EvaluationCache<'a> {
-    /// An empty cache around `objective`; `parallel` evaluates batches on the rayon pool.
-    pub(crate) fn new(objective: &'a (dyn Fn(&[i64]) -> f64 + Sync), parallel: bool) -> Self {
+    /// An empty cache around `objective` with a budget of `max_evaluations` calls and
+    /// `max_time` of wall time from `started`.
+    pub(crate) fn new(
+        objective: Objective<'a>,
+        max_evaluations: usize,
+        max_time: Option<Duration>,
+        started: Instant,
+    ) -> Self {
         Self {
             objective,
             costs: HashMap::new(),
             evaluations: 0,
-            parallel,
+            max_evaluations,
+            started,
+            max_time,
         }
     }
 
     /// Number of objective calls so far.
-    pub(crate) fn evaluations(&self) -> usize {
+    pub fn evaluations(&self) -> usize {
         self.evaluations
     }
 
+    /// Objective calls left in the budget (0 once it is used up).
+    pub fn remaining(&self) -> usize {
+        self.max_evaluations.saturating_sub(self.evaluations)
+    }
+
+    /// Whether the wall-time budget is used up.
+    pub fn out_of_time(&self) -> bool {
+        self.max_time
+            .is_some_and(|limit| self.started.elapsed() >= limit)
+    }
+
     /// The cached (sanitised) cost of `x`, if it was evaluated.
-    pub(crate) fn get(&self, x: &[i64]) -> Option<f64> {
+    pub fn get(&self, x: &[i64]) -> Option<f64> {
         self.costs.get(x).copied()
     }
 
     /// Whether `x` has been evaluated.
-    pub(crate) fn contains(&self, x: &[i64]) -> bool {
+    pub fn contains(&self, x: &[i64]) -> bool {
         self.costs.contains_key(x)
     }
 
     /// The cost of `x`, evaluating it (and counting one evaluation) only on a cache miss.
-    pub(crate) fn cost(&mut self, x: &[i64]) -> f64 {
+    pub fn cost(&mut self, x: &[i64]) -> f64 {
         if let Some(c) = self.get(x) {
             return c;
         }
@@ -64,11 +93,11 @@ impl<'a> EvaluationCache<'a> {
     }
 
     /// Evaluates `points`, which the caller guarantees are distinct and not yet cached, and
-    /// stores their costs. In parallel mode the points are spread over the rayon pool; the
+    /// stores their costs. With `parallel` the points are spread over the rayon pool; the
     /// results are stored by position, so the outcome does not depend on the thread count.
-    pub(crate) fn evaluate_new(&mut self, points: Vec<Vec<i64>>) {
+    pub fn evaluate_new(&mut self, points: Vec<Vec<i64>>, parallel: bool) {
         let objective = self.objective;
-        let costs: Vec<f64> = if self.parallel && points.len() > 1 {
+        let costs: Vec<f64> = if parallel && points.len() > 1 {
             points
                 .par_iter()
                 .map(|p| sanitize_cost(objective(p)))

@@ -30,8 +30,11 @@ pub enum StopReason {
     MaxIterations,
     /// The wall-time budget was used up.
     MaxTime,
-    /// Simulated annealing: the best cost did not improve for `max_stall_iterations` sweeps.
+    /// The best cost did not improve for `max_stall_iterations` iterations (simulated
+    /// annealing's sweeps).
     Stalled,
+    /// An observer stopped the search on a termination signal (Ctrl-C).
+    Interrupted,
 }
 
 impl StopReason {
@@ -43,6 +46,7 @@ impl StopReason {
             Self::MaxIterations => "iteration budget reached",
             Self::MaxTime => "time budget reached",
             Self::Stalled => "no improvement within the stall limit",
+            Self::Interrupted => "interrupted",
         }
     }
 }

@@ -1,7 +1,9 @@
 //! Generalised pattern search over bounded integer vectors and rule-consequent tuning problems.
 //!
 //! The crate knows nothing of robots: it minimises a black-box cost over an integer box
-//! ([`PatternSearch`], [`SimulatedAnnealing`], both [`Optimizer`]s), encodes the 25 (or 50)
+//! ([`PatternSearch`], [`SimulatedAnnealing`]: each a [`Solver`] that says what one iteration
+//! does, run by the one [`Executor`], which owns the loop, the [`Budget`] and the observers
+//! that may stop it, and each an [`Optimizer`] behind a trait object), encodes the 25 (or 50)
 //! rule consequents of 5×5 fuzzy rule tables as such a vector ([`RuleConsequentProblem`]),
 //! and those of any single-output fuzzy systems, with their output-range tops as continuous
 //! variables on a fine grid ([`FisProblem`]),
@@ -31,6 +33,7 @@ mod bounds;
 mod cost;
 pub mod errors;
 mod evaluation;
+mod executor;
 mod fis_consequents;
 mod history;
 mod optimizer;
@@ -42,10 +45,11 @@ mod rule_consequents;
 pub use annealing::{SimulatedAnnealing, SimulatedAnnealingOptions};
 pub use cost::{CostWeights, QuadraticCost};
 pub use errors::TuningError;
-pub use evaluation::sanitize_cost;
+pub use evaluation::{EvaluationCache, Objective, sanitize_cost};
+pub use executor::{Budget, Control, Executor, Observe, Progress, Solver};
 pub use fis_consequents::{FisProblem, RANGE_TICKS_PER_UNIT, RangeBounds};
 pub use history::{IterationRecord, SearchResult, StopReason, write_history_csv};
-pub use optimizer::{Objective, Optimizer};
+pub use optimizer::Optimizer;
 pub use output_range::with_output_top;
 pub use pattern_search::{PatternSearch, PatternSearchOptions, Polling};
 pub use random::SplitMix64;

@@ -1,11 +1,10 @@
-//! The common interface of the integer-box optimisers.
+//! The common interface of the integer-box optimisers, as trait objects: every [`Solver`]
+//! run by the [`Executor`] within its own budget.
 
 use crate::errors::TuningError;
-use crate::history::{IterationRecord, SearchResult};
-
-/// An objective as the optimisers take it: the cost of an integer point, callable from
-/// several threads at once. Non-finite values are treated as +∞.
-pub type Objective<'a> = &'a (dyn Fn(&[i64]) -> f64 + Sync);
+use crate::evaluation::Objective;
+use crate::executor::{Executor, Observe, Solver};
+use crate::history::SearchResult;
 
 /// A minimiser over a bounded integer box.
 pub trait Optimizer {
@@ -18,12 +17,38 @@ pub trait Optimizer {
     /// The upper bounds of the box.
     fn upper_bounds(&self) -> &[i64];
 
-    /// Minimises `objective` from `x0`, calling `observer` after every iteration
-    /// (and once for iteration 0, the start). Never evaluates outside the bounds.
+    /// Minimises `objective` from `x0` within the optimiser's budget, showing `observer`
+    /// every iteration (and iteration 0, the start); the observer's `Stop` ends the search
+    /// with its reason. Never evaluates outside the bounds.
     fn optimize(
         &self,
         objective: Objective<'_>,
         x0: &[i64],
-        observer: &mut dyn FnMut(&IterationRecord),
+        observer: &mut dyn Observe,
     ) -> Result<SearchResult, TuningError>;
+}
+
+impl<S: Solver> Optimizer for S {
+    fn name(&self) -> &'static str {
+        Solver::name(self)
+    }
+
+    fn lower_bounds(&self) -> &[i64] {
+        Solver::lower_bounds(self)
+    }
+
+    fn upper_bounds(&self) -> &[i64] {
+        Solver::upper_bounds(self)
+    }
+
+    fn optimize(
+        &self,
+        objective: Objective<'_>,
+        x0: &[i64],
+        observer: &mut dyn Observe,
+    ) -> Result<SearchResult, TuningError> {
+        Executor::new(self.budget())
+            .observe(observer)
+            .run(self, objective, x0)
+    }
 }

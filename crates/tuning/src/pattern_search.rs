@@ -22,13 +22,13 @@
 //! point in poll order; the batch size is an option, not the thread count. Only `max_time`
 //! makes a run depend on the machine's speed.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use crate::bounds::{require_positive, validate_bounds, validate_start};
+use crate::bounds::{require_positive, validate_bounds};
 use crate::errors::TuningError;
 use crate::evaluation::EvaluationCache;
+use crate::executor::{Budget, Executor, Progress, Solver};
 use crate::history::{IterationRecord, SearchResult, StopReason};
-use crate::optimizer::{Objective, Optimizer};
 
 /// How the poll set is evaluated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -174,86 +174,14 @@ impl PatternSearch {
         &self,
         objective: F,
         x0: &[i64],
-        observer: &mut dyn FnMut(&IterationRecord),
+        mut observer: &mut dyn FnMut(&IterationRecord),
     ) -> Result<SearchResult, TuningError>
     where
         F: Fn(&[i64]) -> f64 + Sync,
     {
-        self.run(&objective, x0, observer)
-    }
-
-    fn run(
-        &self,
-        objective: Objective<'_>,
-        x0: &[i64],
-        observer: &mut dyn FnMut(&IterationRecord),
-    ) -> Result<SearchResult, TuningError> {
-        let o = &self.options;
-        validate_start(&o.lower, &o.upper, x0)?;
-        let started = Instant::now();
-        let out_of_time = || o.max_time.is_some_and(|limit| started.elapsed() >= limit);
-
-        let mut cache = EvaluationCache::new(objective, o.parallel);
-        let mut x = x0.to_vec();
-        let mut fx = cache.cost(&x);
-        let mut mesh = o.initial_mesh_size as f64;
-        let mut iteration = 0;
-        let mut history = Vec::new();
-        let mut record = |iteration, cache: &EvaluationCache, fx, mesh, x: &[i64]| {
-            let r = IterationRecord {
-                iteration,
-                evaluations: cache.evaluations(),
-                best_cost: fx,
-                mesh_size: mesh,
-                best_x: x.to_vec(),
-            };
-            observer(&r);
-            history.push(r);
-        };
-        record(0, &cache, fx, mesh, &x);
-
-        let stop_reason = loop {
-            if mesh < o.mesh_tolerance {
-                break StopReason::MeshBelowTolerance;
-            }
-            if iteration >= o.max_iterations {
-                break StopReason::MaxIterations;
-            }
-            if cache.evaluations() >= o.max_evaluations {
-                break StopReason::MaxEvaluations;
-            }
-            if out_of_time() {
-                break StopReason::MaxTime;
-            }
-            iteration += 1;
-            let poll = self.poll_set(&x, mesh);
-            let outcome = match o.polling {
-                Polling::Complete => self.poll_complete(&mut cache, &poll, fx),
-                Polling::Opportunistic => {
-                    self.poll_opportunistic(&mut cache, &poll, fx, &out_of_time)
-                }
-            };
-            match outcome.improvement {
-                Some((nx, nf)) => {
-                    x = nx;
-                    fx = nf;
-                    mesh *= o.expansion_factor;
-                }
-                None if !outcome.truncated => mesh *= o.contraction_factor,
-                None => {}
-            }
-            record(iteration, &cache, fx, mesh, &x);
-        };
-
-        Ok(SearchResult {
-            best_x: x,
-            best_cost: fx,
-            evaluations: cache.evaluations(),
-            iterations: iteration,
-            stop_reason,
-            history,
-            elapsed: started.elapsed(),
-        })
+        Executor::new(self.budget())
+            .observe(&mut observer)
+            .run(self, &objective, x0)
     }
 
     /// The feasible points of the positive basis 2N scaled by the steps ⌊mesh·scaleᵢ⌋, in
@@ -293,14 +221,17 @@ impl PatternSearch {
         poll: &[Vec<i64>],
         fx: f64,
     ) -> PollOutcome {
-        let remaining = self.options.max_evaluations - cache.evaluations();
+        let remaining = cache.remaining();
         let new: Vec<Vec<i64>> = poll
             .iter()
             .filter(|p| !cache.contains(p))
             .cloned()
             .collect();
         let truncated = new.len() > remaining;
-        cache.evaluate_new(new.into_iter().take(remaining).collect());
+        cache.evaluate_new(
+            new.into_iter().take(remaining).collect(),
+            self.options.parallel,
+        );
         let mut best: Option<(usize, f64)> = None;
         for (k, p) in poll.iter().enumerate() {
             if let Some(c) = cache.get(p) {
@@ -322,18 +253,16 @@ impl PatternSearch {
         cache: &mut EvaluationCache,
         poll: &[Vec<i64>],
         fx: f64,
-        out_of_time: &dyn Fn() -> bool,
     ) -> PollOutcome {
         let mut next = 0;
         while next < poll.len() {
-            if next > 0 && out_of_time() {
+            if next > 0 && cache.out_of_time() {
                 return PollOutcome {
                     improvement: None,
                     truncated: true,
                 };
             }
-            let remaining = self.options.max_evaluations - cache.evaluations();
-            let capacity = self.options.batch_size.min(remaining);
+            let capacity = self.options.batch_size.min(cache.remaining());
             let first = next;
             let mut new = Vec::with_capacity(capacity);
             while next < poll.len() {
@@ -345,7 +274,7 @@ impl PatternSearch {
                 }
                 next += 1;
             }
-            cache.evaluate_new(new);
+            cache.evaluate_new(new, self.options.parallel);
             for p in &poll[first..next] {
                 if let Some(c) = cache.get(p).filter(|&c| c < fx) {
                     return PollOutcome {
@@ -369,7 +298,17 @@ impl PatternSearch {
     }
 }
 
-impl Optimizer for PatternSearch {
+/// The state of a pattern search: the current (best) point, its cost and the mesh size.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PollState {
+    x: Vec<i64>,
+    fx: f64,
+    mesh: f64,
+}
+
+impl Solver for PatternSearch {
+    type State = PollState;
+
     fn name(&self) -> &'static str {
         "pattern-search"
     }
@@ -382,12 +321,50 @@ impl Optimizer for PatternSearch {
         &self.options.upper
     }
 
-    fn optimize(
-        &self,
-        objective: Objective<'_>,
-        x0: &[i64],
-        observer: &mut dyn FnMut(&IterationRecord),
-    ) -> Result<SearchResult, TuningError> {
-        self.run(objective, x0, observer)
+    fn budget(&self) -> Budget {
+        Budget {
+            max_iterations: self.options.max_iterations,
+            max_evaluations: self.options.max_evaluations,
+            max_time: self.options.max_time,
+            ..Budget::default()
+        }
+    }
+
+    fn init(&self, cache: &mut EvaluationCache<'_>, x0: &[i64]) -> PollState {
+        PollState {
+            x: x0.to_vec(),
+            fx: cache.cost(x0),
+            mesh: self.options.initial_mesh_size as f64,
+        }
+    }
+
+    /// One poll around the current point: move to an improving point and expand the mesh,
+    /// or contract it after a failed poll (not after one that the budget cut short).
+    fn step(&self, cache: &mut EvaluationCache<'_>, state: &mut PollState) {
+        let o = &self.options;
+        let poll = self.poll_set(&state.x, state.mesh);
+        let outcome = match o.polling {
+            Polling::Complete => self.poll_complete(cache, &poll, state.fx),
+            Polling::Opportunistic => self.poll_opportunistic(cache, &poll, state.fx),
+        };
+        match outcome.improvement {
+            Some((x, fx)) => {
+                state.x = x;
+                state.fx = fx;
+                state.mesh *= o.expansion_factor;
+            }
+            None if !outcome.truncated => state.mesh *= o.contraction_factor,
+            None => {}
+        }
+    }
+
+    fn progress<'s>(&self, state: &'s PollState) -> Progress<'s> {
+        Progress {
+            best_x: &state.x,
+            best_cost: state.fx,
+            measure: state.mesh,
+            converged: (state.mesh < self.options.mesh_tolerance)
+                .then_some(StopReason::MeshBelowTolerance),
+        }
     }
 }
