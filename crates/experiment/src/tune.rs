@@ -36,8 +36,10 @@
 //! Stops: the wall-time budget (`max_time`) and a termination signal (see [`stewart_sim::signals`])
 //! are checked inside every evaluation, every [`ABORT_CHECK_EVERY`] control steps, so a tuning
 //! stops within a fraction of a second of either, however long its runs. The evaluation under
-//! way then costs +∞ (it cannot be accepted), later ones are skipped, and the outcome keeps
-//! the best point found so far with the reason.
+//! way then costs +∞ (it cannot be accepted), later ones of its iteration are skipped, and the
+//! search's observer stops the search after that iteration with a typed reason
+//! ([`StopReason::MaxTime`] or [`StopReason::Interrupted`]); the outcome keeps the best point
+//! found so far.
 
 mod objective;
 mod results;
@@ -50,8 +52,8 @@ use serde::Serialize;
 use stewart_fuzzy::Fis;
 use stewart_fuzzy::paper::{self, RuleTable};
 use stewart_tuning::{
-    FisProblem, IterationRecord, PatternSearch, Polling, RangeBounds, RuleTables, SearchResult,
-    StopReason, System, TuningError,
+    Control, FisProblem, IterationRecord, Observe, Optimizer, PatternSearch, Polling, RangeBounds,
+    RuleTables, SearchResult, StopReason, System, TuningError,
 };
 
 pub use objective::{ABORT_CHECK_EVERY, ClosedLoopObjective, Halt, run_cost, run_cost_with};
@@ -1185,32 +1187,42 @@ fn search(
     search_options.polling = options.polling;
     search_options.batch_size = DEFAULT_BATCH_SIZE;
     let search = PatternSearch::new(search_options)?;
-    let early_abort = options.early_abort;
-    // Records seen by the observer; after a halt only the iteration under way is kept (the
-    // search goes on for a moment over skipped, +∞ evaluations).
-    let mut forwarded = 0;
-    let mut halt_recorded = false;
-    let mut result = search.minimize(
-        |x: &[i64]| objective.cost(x),
-        &x0,
-        &mut |record: &IterationRecord| {
-            if halt_recorded {
-                return;
-            }
-            halt_recorded = objective.halt().is_some();
-            // The incumbent only changes between polls: the threshold of the next poll.
-            if early_abort {
-                objective.set_abort_threshold(record.best_cost);
-            }
-            observer(record);
-            forwarded += 1;
-        },
-    )?;
+    let mut watch = SearchWatch {
+        objective,
+        early_abort: options.early_abort,
+        observer,
+    };
+    let mut result = search.optimize(&|x: &[i64]| objective.cost(x), &x0, &mut watch)?;
     let halt = objective.halt();
-    if let Some(h) = halt {
-        trim_after_halt(&mut result, h, forwarded, objective.skipped_evaluations());
+    if halt.is_some() {
+        uncount_skipped(&mut result, objective.skipped_evaluations());
     }
     Ok((result, halt))
+}
+
+/// The observer of the search: it moves the early-abort threshold, shows each record to the
+/// caller's observer, and stops the search once the objective has halted (the iteration
+/// under way is the last one).
+struct SearchWatch<'a> {
+    objective: &'a ClosedLoopObjective,
+    early_abort: bool,
+    observer: &'a mut dyn FnMut(&IterationRecord),
+}
+
+impl Observe for SearchWatch<'_> {
+    fn observe(&mut self, record: &IterationRecord) -> Control {
+        let halt = self.objective.halt();
+        // The incumbent only changes between polls: the threshold of the next poll.
+        if self.early_abort {
+            self.objective.set_abort_threshold(record.best_cost);
+        }
+        (self.observer)(record);
+        match halt {
+            None => Control::Continue,
+            Some(Halt::OutOfTime) => Control::Stop(StopReason::MaxTime),
+            Some(Halt::Signal(_)) => Control::Stop(StopReason::Interrupted),
+        }
+    }
 }
 
 /// The systems of a decoded vector by gain.
@@ -1271,18 +1283,12 @@ fn ranges_of(
         .collect())
 }
 
-/// A search stopped by a halt went on for a moment over skipped (+∞) evaluations: keep the
-/// history up to the iteration under way, count only the evaluations that ran, and name the
-/// budget as the stop reason when it was the clock.
-fn trim_after_halt(result: &mut SearchResult, halt: Halt, forwarded: usize, skipped: usize) {
-    result.history.truncate(forwarded.max(1));
+/// After a halt, the evaluations asked for in the last iteration were skipped (they cost +∞
+/// and did not run): count only the evaluations that ran.
+fn uncount_skipped(result: &mut SearchResult, skipped: usize) {
     result.evaluations = result.evaluations.saturating_sub(skipped);
     if let Some(last) = result.history.last_mut() {
         last.evaluations = last.evaluations.min(result.evaluations);
-    }
-    result.iterations = result.history.last().map_or(0, |r| r.iteration);
-    if halt == Halt::OutOfTime {
-        result.stop_reason = StopReason::MaxTime;
     }
 }
 

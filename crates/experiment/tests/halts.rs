@@ -107,6 +107,7 @@ fn a_signal_stops_runs_experiments_and_tune_at_their_next_check() {
     assert_eq!(outcome.halt, Some(Halt::Signal(libc::SIGINT)));
     assert_eq!(outcome.interrupted(), Some(libc::SIGINT));
     assert_eq!(outcome.stop_description(), "interrupted by SIGINT");
+    assert_eq!(outcome.result.stop_reason, StopReason::Interrupted);
     assert_eq!(outcome.result.evaluations, 0, "the start point was skipped");
     assert_eq!(outcome.result.history.len(), 1);
     assert_eq!(outcome.tuned_tables, outcome.start_tables);
