@@ -62,7 +62,7 @@ impl SimulatedAnnealingOptions {
     }
 
     /// Checks every option; the error names the offending one.
-    pub fn validate(&self) -> Result<(), TuningError> {
+    fn validate(&self) -> Result<(), TuningError> {
         validate_bounds(&self.lower, &self.upper)?;
         if !(self.initial_temperature.is_finite() && self.initial_temperature > 0.0) {
             return Err(TuningError::InvalidOption {
@@ -95,11 +95,6 @@ impl SimulatedAnnealing {
     pub fn new(options: SimulatedAnnealingOptions) -> Result<Self, TuningError> {
         options.validate()?;
         Ok(Self { options })
-    }
-
-    /// The options the optimiser was built with.
-    pub fn options(&self) -> &SimulatedAnnealingOptions {
-        &self.options
     }
 
     /// Minimises `objective` from `x0`; `observer` sees iteration 0 and every sweep.

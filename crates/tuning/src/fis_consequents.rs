@@ -33,7 +33,6 @@ pub struct RangeBounds {
 /// One system of a [`FisProblem`]: the start system and its range variable, if tuned.
 #[derive(Debug, Clone)]
 struct TunedSystem {
-    name: String,
     base: FisDefinition,
     /// Number of output membership functions (the consequent's upper bound).
     sets: i64,
@@ -57,7 +56,7 @@ pub struct FisProblem {
 }
 
 impl FisProblem {
-    /// The problem for `systems`, each named (for errors and reports) and with the bounds
+    /// The problem for `systems`, each named (for errors) and with the bounds
     /// of its range top if that is tuned. Every system needs one output, at least one rule,
     /// and a consequent 1..=n (n output sets) in every rule.
     pub fn new(systems: Vec<(String, Fis, Option<RangeBounds>)>) -> Result<Self, TuningError> {
@@ -79,11 +78,6 @@ impl FisProblem {
     /// Number of rule variables (the first entries of the vector).
     pub fn rule_variables(&self) -> usize {
         self.systems.iter().map(|s| s.base.rules.len()).sum()
-    }
-
-    /// The systems' names, in order.
-    pub fn names(&self) -> Vec<&str> {
-        self.systems.iter().map(|s| s.name.as_str()).collect()
     }
 
     /// Number of rules and output sets of each system: its shape.
@@ -242,7 +236,6 @@ fn tuned_system(
         .transpose()?;
     Ok(TunedSystem {
         sets: sets as i64,
-        name,
         base,
         range,
     })

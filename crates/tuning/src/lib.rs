@@ -31,7 +31,7 @@
 mod annealing;
 mod bounds;
 mod cost;
-pub mod errors;
+mod errors;
 mod evaluation;
 mod executor;
 mod fis_consequents;
@@ -52,7 +52,6 @@ pub use history::{IterationRecord, SearchResult, StopReason, write_history_csv};
 pub use optimizer::Optimizer;
 pub use output_range::with_output_top;
 pub use pattern_search::{PatternSearch, PatternSearchOptions, Polling};
-pub use random::SplitMix64;
 pub use rule_consequents::{
     FuzzySystems, RuleConsequentProblem, RuleTable, RuleTables, Start, System,
 };

@@ -99,7 +99,7 @@ impl PatternSearchOptions {
     }
 
     /// Checks every option; the error names the offending one.
-    pub fn validate(&self) -> Result<(), TuningError> {
+    fn validate(&self) -> Result<(), TuningError> {
         validate_bounds(&self.lower, &self.upper)?;
         if self.initial_mesh_size < 1 {
             return Err(TuningError::InvalidInitialMesh {
@@ -161,11 +161,6 @@ impl PatternSearch {
     pub fn new(options: PatternSearchOptions) -> Result<Self, TuningError> {
         options.validate()?;
         Ok(Self { options })
-    }
-
-    /// The options the search was built with.
-    pub fn options(&self) -> &PatternSearchOptions {
-        &self.options
     }
 
     /// Minimises `objective` from `x0`; `observer` sees iteration 0 (the start) and then every

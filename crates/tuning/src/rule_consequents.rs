@@ -185,11 +185,6 @@ impl RuleConsequentProblem {
         Self { system }
     }
 
-    /// The tuned system.
-    pub fn system(&self) -> System {
-        self.system
-    }
-
     /// Number of variables (25 or 50).
     pub fn dimension(&self) -> usize {
         self.system.dimension()
