@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use stewart_kinematics::{FkOptions, Geometry, StrokeWindow, Vector6, condition_number};
 
-const CHANNELS: [&str; 6] = ["x", "y", "z", "phi", "theta", "psi"];
+use stewart_smc::CHANNELS;
 
 /// Parses six comma-separated finite numbers.
 fn parse_six(text: &str) -> Result<[f64; 6], String> {

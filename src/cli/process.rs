@@ -12,6 +12,7 @@ use stewart_ipc::stats::{Histogram, LATENCY_CSV, RealtimeStats};
 use stewart_ipc::supervisor::{ControllerProgram, describe};
 use stewart_ipc::{DeployPlan, Overrides, Settings};
 use stewart_sim::metrics::MetricsTable;
+use stewart_sim::run_dir::{LOG, METRICS_CSV, METRICS_MD};
 
 /// Exit code of a process stopped by Ctrl-C or SIGTERM (128 + SIGINT, the shell convention).
 const INTERRUPTED: u8 = 130;
@@ -286,7 +287,7 @@ pub fn run_plant(args: PlantArgs) -> anyhow::Result<ExitCode> {
         outln!("{}", stats.summary())?;
         outln!(
             "plant: statistics -> {}",
-            args.out.join("latency.csv").display()
+            args.out.join(LATENCY_CSV).display()
         )?;
     }
     Ok(match report.interrupted {
@@ -326,7 +327,7 @@ fn print_summary(out: &Path, report: &stewart_ipc::DeployReport) -> std::io::Res
     if let Some(sig) = report.interrupted {
         outln!("  stopped by signal {sig}")?;
     }
-    let log = out.join("trajectory.csv");
+    let log = out.join(LOG);
     match (&report.partial, log.is_file()) {
         (None, true) => outln!("  log:        {}", log.display())?,
         (Some(reason), true) => {
@@ -362,7 +363,7 @@ fn write_report(
     out: &Path,
     realtime: Option<&RealtimeStats>,
 ) -> anyhow::Result<()> {
-    let log = out.join("trajectory.csv");
+    let log = out.join(LOG);
     if !log.is_file() {
         return Ok(());
     }
@@ -406,8 +407,8 @@ fn write_report(
     }
     outln!(
         "report: {}, {} and {} figures",
-        out.join("metrics.md").display(),
-        out.join("metrics.csv").display(),
+        out.join(METRICS_MD).display(),
+        out.join(METRICS_CSV).display(),
         figures.len()
     )?;
     Ok(())

@@ -14,6 +14,7 @@ use std::process::ExitCode;
 use stewart_config::config::RunConfig;
 use stewart_experiment::execute::{ExperimentReport, run_experiment, simulate_to_dir};
 use stewart_experiment::experiment::{Experiment, write_config_table};
+use stewart_sim::run_dir::{CONFIG, LOG, METRICS_CSV, METRICS_MD, PARTIAL};
 use stewart_sim::signals;
 
 /// `stewart simulate`.
@@ -133,7 +134,7 @@ pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
         eprintln!(
             "{what}; log {} kept, metrics marked incomplete, no figures (see {})",
             result.log.display(),
-            args.out.join("PARTIAL").display()
+            args.out.join(PARTIAL).display()
         );
         return Ok(interrupted_exit());
     }
@@ -144,7 +145,7 @@ pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     if let Some(e) = result.error {
         eprintln!(
             "partial run (log kept, marked in {}): {e}",
-            args.out.join("PARTIAL").display()
+            args.out.join(PARTIAL).display()
         );
         return Ok(ExitCode::FAILURE);
     }
@@ -167,7 +168,7 @@ fn write_animations(exp: &Experiment, out: &Path, controllers: &[&str]) -> anyho
     runs.par_iter()
         .map(|run| {
             let dir = Experiment::run_dir(out, run);
-            let geometry = stewart_config::config::load_geometry(&dir.join("config.toml"))?;
+            let geometry = stewart_config::config::load_geometry(&dir.join(CONFIG))?;
             let options = AnimationOptions {
                 fps: 10.0,
                 reference: true,
@@ -176,7 +177,7 @@ fn write_animations(exp: &Experiment, out: &Path, controllers: &[&str]) -> anyho
                 ..AnimationOptions::default()
             };
             let gif = dir.join("animation.gif");
-            write_animation(&dir.join("trajectory.csv"), &geometry, &options, &gif)
+            write_animation(&dir.join(LOG), &geometry, &options, &gif)
                 .with_context(|| format!("animating {}", gif.display()))?;
             Ok(())
         })
@@ -212,7 +213,7 @@ fn run_and_report(
              metrics of what ran (incomplete) in {}; no figures",
             signals::name(sig),
             exp.runs.len(),
-            out.join("metrics.md").display()
+            out.join(METRICS_MD).display()
         );
         return Ok(interrupted_exit());
     }
@@ -227,8 +228,8 @@ fn run_and_report(
         "wrote {} runs, {} figures, {animations} animations, {} and {}",
         exp.runs.len(),
         figures.len(),
-        out.join("metrics.md").display(),
-        out.join("metrics.csv").display()
+        out.join(METRICS_MD).display(),
+        out.join(METRICS_CSV).display()
     )?;
     if report.partial.is_empty() {
         return Ok(ExitCode::SUCCESS);
@@ -295,7 +296,7 @@ fn run_montecarlo_cmd(
             signals::name(sig),
             report.csv.display(),
             report.markdown.display(),
-            out.join("PARTIAL").display()
+            out.join(PARTIAL).display()
         );
         return Ok(interrupted_exit());
     }

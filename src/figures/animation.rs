@@ -18,6 +18,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use stewart_kinematics::{Geometry, Vector3, rotation};
 use stewart_sim::data_file::DataError;
 use stewart_sim::log_reader::{TrajectoryReader, group};
+use stewart_sim::run_dir::CONFIG;
 
 use super::FigureError;
 use super::style;
@@ -999,7 +1000,7 @@ pub fn default_config(log: &Path) -> PathBuf {
     log.parent()
         .filter(|d| !d.as_os_str().is_empty())
         .unwrap_or(Path::new("."))
-        .join("config.toml")
+        .join(CONFIG)
 }
 
 #[cfg(test)]

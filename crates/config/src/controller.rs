@@ -300,15 +300,18 @@ impl Default for FuzzySchedulerConfig {
     }
 }
 
-/// Which gain a fuzzy system schedules.
+/// Which gain a fuzzy system schedules: α of the sliding surface or Γ of the reaching law.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Gain {
+pub enum Gain {
+    /// α, the slope of σ = α∘e + ė.
     Alpha,
+    /// Γ, the reaching law's gain.
     Gamma,
 }
 
 impl Gain {
-    fn name(self) -> &'static str {
+    /// `alpha` or `gamma`, as in the config's keys (`alpha_fis`, `gamma_range`, …).
+    pub fn name(self) -> &'static str {
         match self {
             Gain::Alpha => "alpha",
             Gain::Gamma => "gamma",

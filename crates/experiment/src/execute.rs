@@ -16,7 +16,7 @@ use std::path::Path;
 use stewart_config::config::RunConfig;
 use stewart_sim::metrics::MetricsTable;
 use stewart_sim::observer::{SignalStop, Stop};
-use stewart_sim::run_dir::{LOG, RunDir};
+use stewart_sim::run_dir::{LOG, METRICS_CSV, METRICS_MD, RunDir};
 use stewart_sim::signals;
 use stewart_sim::sim::{Run, RunOutcome, run_observed};
 use stewart_sim::trajectory::Row;
@@ -173,7 +173,7 @@ pub struct ExperimentReport {
 
 /// The files an experiment writes at the root of its output folder, which it removes first
 /// (so an interrupted experiment never leaves an older one's tables beside its new logs).
-pub const EXPERIMENT_OUTPUTS: [&str; 2] = ["metrics.md", "metrics.csv"];
+pub const EXPERIMENT_OUTPUTS: [&str; 2] = [METRICS_MD, METRICS_CSV];
 
 /// Runs every run of an experiment in parallel (rayon), then writes the metrics tables.
 ///
@@ -235,9 +235,9 @@ pub fn run_experiment(
 
 /// Writes `metrics.md` and `metrics.csv` into `out`.
 pub fn write_tables(table: &MetricsTable, out: &Path) -> Result<(), RuntimeError> {
-    let md = out.join("metrics.md");
+    let md = out.join(METRICS_MD);
     std::fs::write(&md, table.to_markdown()).map_err(|e| RuntimeError::io(&md, e))?;
-    let csv = out.join("metrics.csv");
+    let csv = out.join(METRICS_CSV);
     let file = std::fs::File::create(&csv).map_err(|e| RuntimeError::io(&csv, e))?;
     table
         .write_csv(BufWriter::new(file))

@@ -15,6 +15,7 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use stewart_config::component::{from_table, parse_toml};
 use stewart_config::config::RunConfig;
+use stewart_sim::run_dir::CONFIG;
 
 /// The bundled paper experiment of SPEC §4 (also at `configs/paper-experiment.toml`).
 pub const PAPER_EXPERIMENT: &str = include_str!("../../../configs/paper-experiment.toml");
@@ -327,7 +328,7 @@ pub fn write_config_table(
     table: &toml::Table,
     base_dir: &Path,
 ) -> Result<(), RuntimeError> {
-    let path = dir.join("config.toml");
+    let path = dir.join(CONFIG);
     let mut table = toml::Value::Table(table.clone());
     absolute_fis_paths(&mut table, base_dir);
     let text = toml::to_string(&table)

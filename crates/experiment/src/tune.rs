@@ -65,7 +65,7 @@ use crate::montecarlo::MonteCarloSpec;
 use objective::{EvalRun, cell_consequents, validate_candidate};
 use stewart_config::component::{from_table, parse_toml};
 use stewart_config::config::RunConfig;
-use stewart_config::controller::{FuzzySchedulerConfig, PrebuiltSystems, SlidingModeConfig};
+use stewart_config::controller::{FuzzySchedulerConfig, Gain, PrebuiltSystems, SlidingModeConfig};
 use stewart_sim::signals;
 
 /// Default evaluation budget of `stewart tune`: enough for the 25-variable searches (≈ 400
@@ -145,38 +145,23 @@ impl TuneError {
     }
 }
 
-/// Which gain a tuned system schedules.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Gain {
-    Alpha,
-    Gamma,
+/// The gains of `system`, α first.
+fn gains_of(system: System) -> Vec<Gain> {
+    let mut gains = Vec::with_capacity(2);
+    if system.has_alpha() {
+        gains.push(Gain::Alpha);
+    }
+    if system.has_gamma() {
+        gains.push(Gain::Gamma);
+    }
+    gains
 }
 
-impl Gain {
-    fn name(self) -> &'static str {
-        match self {
-            Self::Alpha => "alpha",
-            Self::Gamma => "gamma",
-        }
-    }
-
-    /// The gains of `system`, α first.
-    fn of(system: System) -> Vec<Gain> {
-        let mut gains = Vec::with_capacity(2);
-        if system.has_alpha() {
-            gains.push(Self::Alpha);
-        }
-        if system.has_gamma() {
-            gains.push(Self::Gamma);
-        }
-        gains
-    }
-
-    fn bounds(self) -> RangeBounds {
-        match self {
-            Self::Alpha => ALPHA_TOP_BOUNDS,
-            Self::Gamma => GAMMA_TOP_BOUNDS,
-        }
+/// The bounds of the top of a tuned system's output range.
+fn top_bounds(gain: Gain) -> RangeBounds {
+    match gain {
+        Gain::Alpha => ALPHA_TOP_BOUNDS,
+        Gain::Gamma => GAMMA_TOP_BOUNDS,
     }
 }
 
@@ -495,11 +480,11 @@ impl TuneSetup {
                 reason: format!("must be ≥ 0 (or +inf), got {}", options.failure_cost),
             });
         }
-        let gains = Gain::of(options.system);
+        let gains = gains_of(options.system);
         let mut named = Vec::with_capacity(gains.len());
         for &gain in &gains {
             let fis = self.start_system(gain, options.start)?;
-            let bounds = options.ranges.then(|| gain.bounds());
+            let bounds = options.ranges.then(|| top_bounds(gain));
             named.push((gain.name().to_string(), fis, bounds));
         }
         let problem = FisProblem::new(named)?;

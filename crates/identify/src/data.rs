@@ -37,8 +37,8 @@ pub const MAX_POSE_ROW_BYTES: u64 = 12 * 24 + 12;
 
 const _: () = assert!(MAX_POSES as u64 * MAX_POSE_ROW_BYTES < MAX_DATA_FILE_BYTES);
 
-/// Channel names of q, in order.
-pub const CHANNELS: [&str; 6] = ["x", "y", "z", "phi", "theta", "psi"];
+/// Channel names of q, in order (the log's).
+pub use stewart_sim::trajectory::CHANNELS;
 
 /// The true poses and the leg lengths of a log's rows.
 pub type TrueLegs = (Vec<Vector6<f64>>, Vec<Vector6<f64>>);

@@ -10,7 +10,7 @@ use super::errors::IpcError;
 use super::priority::apply_scheduling;
 use super::settings::Settings;
 use super::signals;
-use super::stats::{Histogram, Percentiles, RealtimeStats};
+use super::stats::{HISTOGRAM_CSV, Histogram, LATENCY_CSV, Percentiles, RealtimeStats};
 use super::transport::{EVENT_FINISHED, Link, cleanup_dead_nodes, create_node, has_live_publisher};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -142,7 +142,7 @@ fn close_run(
         Ok(None) => Ok(()),
     };
     if let Some(s) = stats {
-        let path = run_dir.file("latency.csv");
+        let path = run_dir.file(LATENCY_CSV);
         let written = std::fs::File::create(&path)
             .map(BufWriter::new)
             .and_then(|mut f| s.write_csv(&mut f).and_then(|()| f.flush()))
@@ -150,7 +150,7 @@ fn close_run(
         if run.is_ok() {
             written?;
         }
-        let path = run_dir.file("latency_histogram.csv");
+        let path = run_dir.file(HISTOGRAM_CSV);
         let written = std::fs::File::create(&path)
             .map(BufWriter::new)
             .and_then(|mut f| {

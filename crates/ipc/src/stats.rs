@@ -4,11 +4,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// The realtime plant's statistics beside its log: `metric,value` rows.
-pub const LATENCY_CSV: &str = "latency.csv";
-
-/// The realtime plant's latency histogram beside its log: `lo_us,hi_us,count` rows.
-pub const HISTOGRAM_CSV: &str = "latency_histogram.csv";
+pub use stewart_sim::run_dir::{LATENCY_CSV, LATENCY_HISTOGRAM_CSV as HISTOGRAM_CSV};
 
 /// Largest statistics file [`RealtimeStats::read_dir`] reads (a few hundred bytes are written).
 const MAX_STATS_BYTES: u64 = 64 * 1024;

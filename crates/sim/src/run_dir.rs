@@ -23,6 +23,16 @@ use std::time::{Duration, Instant};
 pub const LOG: &str = "trajectory.csv";
 /// The marker of a run that stopped early; it holds the reason.
 pub const PARTIAL: &str = "PARTIAL";
+/// The run's config beside its log (relative `.fis` paths made absolute).
+pub const CONFIG: &str = "config.toml";
+/// The metrics table of a run or an experiment, Markdown.
+pub const METRICS_MD: &str = "metrics.md";
+/// The metrics table of a run or an experiment, CSV.
+pub const METRICS_CSV: &str = "metrics.csv";
+/// The realtime plant's statistics (`metric,value`).
+pub const LATENCY_CSV: &str = "latency.csv";
+/// The realtime plant's latency histogram (`lo_us,hi_us,count`).
+pub const LATENCY_HISTOGRAM_CSV: &str = "latency_histogram.csv";
 
 /// Longest wall time between two flushes of the log.
 pub const FLUSH_EVERY: Duration = Duration::from_millis(500);
@@ -43,10 +53,10 @@ impl RunDir {
     pub const OUTPUTS: [&'static str; 6] = [
         LOG,
         PARTIAL,
-        "latency.csv",
-        "latency_histogram.csv",
-        "metrics.md",
-        "metrics.csv",
+        LATENCY_CSV,
+        LATENCY_HISTOGRAM_CSV,
+        METRICS_MD,
+        METRICS_CSV,
     ];
 
     /// Creates the folder (and its parents) and removes an earlier run's outputs from it.

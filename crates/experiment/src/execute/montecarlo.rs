@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 use stewart_config::config::RunConfig;
 use stewart_sim::metrics::{MetricsTable, RunMetrics};
 use stewart_sim::observer::{SignalStop, Stop};
-use stewart_sim::run_dir::{LogWriter, RunDir};
+use stewart_sim::run_dir::{CONFIG, LogWriter, PARTIAL, RunDir};
 use stewart_sim::signals;
 use stewart_sim::sim::{Run, run_observed};
 use stewart_sim::trajectory::Row;
@@ -33,8 +33,13 @@ const CHUNK: usize = 32;
 pub const ENVELOPE_POINTS: usize = 400;
 /// The envelopes are the quantiles over the completed draws among the first this many.
 pub const ENVELOPE_MAX_DRAWS: u64 = 200;
+/// The Monte Carlo table of an experiment, CSV: one row per scenario × controller × draw.
+pub const MONTECARLO_CSV: &str = "montecarlo.csv";
+/// The Monte Carlo summary of an experiment, Markdown.
+pub const MONTECARLO_MD: &str = "montecarlo.md";
+
 /// The files a Monte Carlo writes at the root of its folder, removed first.
-pub const MONTECARLO_OUTPUTS: [&str; 3] = ["montecarlo.csv", "montecarlo.md", "PARTIAL"];
+pub const MONTECARLO_OUTPUTS: [&str; 3] = [MONTECARLO_CSV, MONTECARLO_MD, PARTIAL];
 /// The metrics the summary keeps per draw: J, RMS e xyz, RMS e φθψ (after settle_time),
 /// peak τ, chatter, the w_du term.
 pub const SUMMARY_METRICS: usize = 6;
@@ -390,7 +395,7 @@ fn subfolders(dir: &Path) -> Result<Vec<(String, PathBuf)>, RuntimeError> {
 /// the files a draw writes (its config and [`RunDir::OUTPUTS`]) from each `draw-<i>` folder,
 /// and the folder once it is empty. A file of the user's keeps its folder (and itself).
 fn remove_kept_logs(out: &Path) -> Result<(), RuntimeError> {
-    let owned = RunDir::OUTPUTS.iter().copied().chain(["config.toml"]);
+    let owned = RunDir::OUTPUTS.iter().copied().chain([CONFIG]);
     for (_, scenario) in subfolders(out)? {
         for (_, controller) in subfolders(&scenario)? {
             for (name, draw) in subfolders(&controller)? {
@@ -436,7 +441,7 @@ pub fn run_montecarlo(
     std::fs::create_dir_all(out).map_err(|e| RuntimeError::io(out, e))?;
     remove_outputs(out)?;
     remove_kept_logs(out)?;
-    let csv_path = out.join("montecarlo.csv");
+    let csv_path = out.join(MONTECARLO_CSV);
     let file = std::fs::File::create(&csv_path).map_err(|e| RuntimeError::io(&csv_path, e))?;
     let mut csv = csv::Writer::from_writer(std::io::BufWriter::new(file));
     let csv_err = |e: csv::Error| RuntimeError::Other(format!("{}: {e}", csv_path.display()));
@@ -477,7 +482,7 @@ pub fn run_montecarlo(
     std::fs::write(&report.markdown, md).map_err(|e| RuntimeError::io(&report.markdown, e))?;
     if let Some(sig) = interrupted {
         let ran: u64 = report.done.iter().sum();
-        let partial = out.join("PARTIAL");
+        let partial = out.join(PARTIAL);
         let mut f = std::fs::File::create(&partial).map_err(|e| RuntimeError::io(&partial, e))?;
         writeln!(
             f,
@@ -608,8 +613,8 @@ impl Collector {
             envelopes,
             w_du: exp.runs.first().map_or(0.0, |r| r.config.metrics.w_du),
             interrupted,
-            csv: out.join("montecarlo.csv"),
-            markdown: out.join("montecarlo.md"),
+            csv: out.join(MONTECARLO_CSV),
+            markdown: out.join(MONTECARLO_MD),
         }
     }
 }
