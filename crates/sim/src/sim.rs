@@ -548,3 +548,67 @@ pub struct RunResult {
     /// False for a run of an interrupted experiment that never started (no rows).
     pub started: bool,
 }
+
+impl Run {
+    /// Builds a run of `cfg` whose controller is `make`'s, built on the plant's rigid-body
+    /// model, in place of `[controller]` (a controller written elsewhere, e.g. in Python);
+    /// the sensor and its estimator are the config's, as for any controller.
+    pub fn with_built_controller(
+        cfg: &RunConfig,
+        make: impl FnOnce(&StewartPlatform) -> Box<dyn Controller>,
+    ) -> Result<Run, RuntimeError> {
+        let mut parts = cfg.components()?;
+        parts.controller = make(&parts.plant.model);
+        Self::from_components(cfg, parts)
+    }
+}
+
+/// A run done in memory: the rows the log keeps, the metrics and how it ended.
+#[derive(Debug)]
+pub struct MemoryRun {
+    /// The rows `trajectory.csv` would hold (every `[log] every`-th), with their columns.
+    pub trajectory: Trajectory,
+    /// The metrics of every row (`complete` false for a run that stopped early).
+    pub metrics: RunMetrics,
+    /// Why the run stopped early, if it did (the message `PARTIAL` gives).
+    pub error: Option<String>,
+    /// Steps taken.
+    pub rows: u64,
+    /// Steps the config asked for.
+    pub steps: u64,
+}
+
+/// Runs a built run to its end in memory: every row goes to the metrics, every
+/// `keep_every`-th is kept (as the log of `stewart simulate` keeps them).
+pub fn run_in_memory(run: Run, keep_every: u64) -> MemoryRun {
+    let Run {
+        mut plant,
+        mut controller,
+        metrics: mut acc,
+    } = run;
+    let every = keep_every.max(1);
+    let mut trajectory = Trajectory {
+        columns: plant.columns().clone(),
+        rows: Vec::with_capacity(plant.steps().div_ceil(every) as usize),
+    };
+    let mut k = 0u64;
+    let outcome = run_loop(&mut plant, &mut controller, |row| {
+        acc.push(row);
+        if k % every == 0 {
+            trajectory.rows.push(*row);
+        }
+        k += 1;
+        Ok(())
+    });
+    let error = outcome.error.map(|e| e.to_string());
+    if error.is_some() {
+        acc.mark_incomplete();
+    }
+    MemoryRun {
+        trajectory,
+        metrics: acc.finish(),
+        error,
+        rows: outcome.rows,
+        steps: outcome.steps,
+    }
+}

@@ -337,3 +337,110 @@ mod tests {
         assert_eq!(first, 0.1 + 0.2);
     }
 }
+
+impl LogColumns {
+    /// The row's values in the order of [`LogColumns::header`] (the numbers
+    /// [`LogColumns::write_fields`] writes), appended to `out`.
+    pub fn values_into(&self, row: &Row, out: &mut Vec<f64>) {
+        out.push(row.t);
+        for block in [
+            &row.q,
+            &row.qd,
+            &row.reference,
+            &row.reference_d,
+            &row.reference_dd,
+            &row.e,
+            &row.ed,
+        ] {
+            out.extend_from_slice(block);
+        }
+        out.extend_from_slice(&row.diagnostics[..self.diagnostics.len()]);
+        for i in 0..6 {
+            out.extend_from_slice(&[row.tau_cmd[i], row.tau[i], row.legs[i]]);
+        }
+        out.extend_from_slice(&row.disturbance);
+        for block in self.hardware.blocks(row) {
+            out.extend_from_slice(block);
+        }
+    }
+
+    /// The row whose [`LogColumns::values_into`] are `values` (groups the log does not have
+    /// stay zero); `None` unless there are exactly [`LogColumns::len`] values.
+    pub fn row_from_values(&self, values: &[f64]) -> Option<Row> {
+        if values.len() != self.len() {
+            return None;
+        }
+        let mut row = Row {
+            t: values[0],
+            ..Row::default()
+        };
+        let mut at = 1;
+        let six = |at: &mut usize| {
+            let mut b = [0.0; 6];
+            b.copy_from_slice(&values[*at..*at + 6]);
+            *at += 6;
+            b
+        };
+        row.q = six(&mut at);
+        row.qd = six(&mut at);
+        row.reference = six(&mut at);
+        row.reference_d = six(&mut at);
+        row.reference_dd = six(&mut at);
+        row.e = six(&mut at);
+        row.ed = six(&mut at);
+        let n = self.diagnostics.len();
+        row.diagnostics[..n].copy_from_slice(&values[at..at + n]);
+        at += n;
+        for i in 0..6 {
+            row.tau_cmd[i] = values[at];
+            row.tau[i] = values[at + 1];
+            row.legs[i] = values[at + 2];
+            at += 3;
+        }
+        row.disturbance = six(&mut at);
+        let hw = self.hardware;
+        if hw.force {
+            row.force = six(&mut at);
+        }
+        if hw.estimate {
+            row.qhat = six(&mut at);
+            row.qdhat = six(&mut at);
+        }
+        if hw.encoders {
+            row.lmeas = six(&mut at);
+        }
+        Some(row)
+    }
+}
+
+#[cfg(test)]
+mod value_tests {
+    use super::*;
+
+    #[test]
+    fn values_follow_the_header_and_round_trip_to_the_same_line() {
+        let hw = HardwareColumns {
+            force: true,
+            estimate: true,
+            encoders: true,
+        };
+        let columns = LogColumns::new(vec!["kp_x".into(), "kd_x".into()])
+            .unwrap()
+            .with_hardware(hw);
+        let mut values: Vec<f64> = (0..columns.len()).map(|i| i as f64 + 0.5).collect();
+        values[0] = 0.1 + 0.2;
+        let row = columns.row_from_values(&values).unwrap();
+        let mut again = Vec::new();
+        columns.values_into(&row, &mut again);
+        assert_eq!(again, values);
+        let mut line = Vec::new();
+        columns.write_fields(&row, &mut line).unwrap();
+        let parsed: Vec<f64> = String::from_utf8(line)
+            .unwrap()
+            .split(',')
+            .map(|s| s.parse().unwrap())
+            .collect();
+        assert_eq!(parsed, values);
+        assert!(columns.row_from_values(&values[1..]).is_none());
+    }
+}
