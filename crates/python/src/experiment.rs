@@ -75,9 +75,11 @@ fn csv_columns<'py>(py: Python<'py>, path: &Path) -> PyResult<Bound<'py, PyDict>
 /// Runs an experiment file as `stewart experiment --config F --out DIR [--runs N] [--seed S]`
 /// does and returns (columns, summary): the columns of `montecarlo.csv` (or, without
 /// `[montecarlo]`, of the per-run `metrics.csv`) and the text of `montecarlo.md` (or
-/// `metrics.md`). `out`: the folder to write (default: a temporary one, removed).
+/// `metrics.md`). `out`: the folder to write (default: a temporary one, removed);
+/// `duration` and `scenarios` as `--duration` and `--scenario`.
 #[pyfunction]
-#[pyo3(signature = (config, runs=None, seed=None, threads=None, out=None))]
+#[pyo3(signature = (config, runs=None, seed=None, threads=None, out=None, duration=None, scenarios=None))]
+#[allow(clippy::too_many_arguments)]
 pub fn _experiment<'py>(
     py: Python<'py>,
     config: &Bound<'py, PyAny>,
@@ -85,8 +87,16 @@ pub fn _experiment<'py>(
     seed: Option<u64>,
     threads: Option<usize>,
     out: Option<PathBuf>,
+    duration: Option<f64>,
+    scenarios: Option<Vec<String>>,
 ) -> PyResult<(Bound<'py, PyDict>, String)> {
     let mut exp = load(config)?;
+    if let Some(names) = scenarios {
+        exp.retain_scenarios(&names).map_err(config_error)?;
+    }
+    if let Some(d) = duration {
+        exp.set_duration(d).map_err(config_error)?;
+    }
     if let Some(n) = runs {
         exp.set_montecarlo_runs(n).map_err(config_error)?;
     }

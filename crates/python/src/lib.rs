@@ -10,6 +10,7 @@ mod errors;
 mod experiment;
 mod fis;
 mod kinematics;
+mod model;
 mod run;
 
 use pyo3::prelude::*;
@@ -20,6 +21,7 @@ fn _stewart(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<config::Config>()?;
     m.add_class::<run::PyRun>()?;
     m.add_class::<fis::Fis>()?;
+    m.add_class::<model::Model>()?;
     m.add("ConfigError", py.get_type::<errors::ConfigError>())?;
     m.add("FisError", py.get_type::<errors::FisError>())?;
     m.add("SimulationError", py.get_type::<errors::SimulationError>())?;

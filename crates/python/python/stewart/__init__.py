@@ -10,6 +10,7 @@ from ._stewart import (
     ConfigError,
     Fis,
     FisError,
+    Model,
     Run,
     SimulationError,
     __version__,
@@ -26,6 +27,7 @@ __all__ = [
     "ExperimentResult",
     "Fis",
     "FisError",
+    "Model",
     "Run",
     "SimulationError",
     "draw",
@@ -61,17 +63,26 @@ class ExperimentResult(dict):
         return pandas.DataFrame(dict(self))
 
 
-def experiment(config, runs=None, seed=None, threads=None, out=None):
+def experiment(config, runs=None, seed=None, threads=None, out=None, duration=None, scenarios=None):
     """Run an experiment file as ``stewart experiment --config F`` does.
 
     ``config``: the path of an experiment file (``[[scenario]]``, ``[[controllers]]``, an
     optional ``[montecarlo]``). ``runs``/``seed`` override ``[montecarlo]`` (``--runs``,
     ``--seed``); ``threads``: worker threads (default: all cores; results do not depend on
-    it); ``out``: also keep the folder ``stewart experiment --out`` writes (figures aside).
+    it); ``out``: also keep the folder ``stewart experiment --out`` writes (figures aside);
+    ``duration`` (s) and ``scenarios`` (list of names) as ``--duration`` and ``--scenario``.
 
     Returns an :class:`ExperimentResult`: the columns of ``montecarlo.csv`` (scenario,
     controller, draw, every varied value, every metric, status), or for an experiment
     without ``[montecarlo]`` the per-run rows of ``metrics.csv``, plus ``.summary``.
     """
-    columns, summary = _experiment(config, runs=runs, seed=seed, threads=threads, out=out)
+    columns, summary = _experiment(
+        config,
+        runs=runs,
+        seed=seed,
+        threads=threads,
+        out=out,
+        duration=duration,
+        scenarios=scenarios,
+    )
     return ExperimentResult(columns, summary)
