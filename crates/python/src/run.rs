@@ -254,7 +254,8 @@ impl PyRun {
         let state = PyDict::new(py);
         state.set_item("columns", self.columns())?;
         state.set_item("values", self.log_array(py)?)?;
-        let metrics = serde_json::to_string(&self.run.metrics)
+        // TOML, whose floats read back exactly.
+        let metrics = toml::to_string(&self.run.metrics)
             .map_err(|e| SimulationError::new_err(e.to_string()))?;
         state.set_item("metrics", metrics)?;
         state.set_item("error", self.run.error.clone())?;
@@ -333,7 +334,7 @@ pub fn _run_from_state(state: &Bound<'_, PyDict>) -> PyResult<PyRun> {
         .map(|r| columns.row_from_values(&r.to_vec()).ok_or_else(bad))
         .collect::<PyResult<Vec<_>>>()?;
     let metrics: String = get("metrics")?.extract()?;
-    let metrics: RunMetrics = serde_json::from_str(&metrics).map_err(|_| bad())?;
+    let metrics: RunMetrics = toml::from_str(&metrics).map_err(|_| bad())?;
     let text: String = get("config")?.extract()?;
     let table = stewart_config::component::parse_toml(&text).map_err(config_error)?;
     Ok(PyRun {
