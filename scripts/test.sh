@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Every test of the project: the Rust workspace, then the Python package `stewart` built,
+# installed and tested against the command-line binary.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}"
+
+# A Debian python3 refuses system-wide installs (PEP 668) unless told otherwise.
+pip_install() {
+  python3 -m pip install -q "$@" || python3 -m pip install -q --break-system-packages "$@"
+}
+
+cargo test --workspace --release
+
+cargo build --release --bin stewart
+python3 -c "import pytest, numpy" 2>/dev/null || pip_install pytest numpy
+pip_install ./crates/python
+export STEWART_BIN="${STEWART_BIN:-$CARGO_TARGET_DIR/release/stewart}"
+# Run from outside the source folder, so `import stewart` is the installed package.
+set +e
+(cd crates/python/tests && python3 -m pytest -q -p no:cacheprovider .)
+code=$?
+set -e
+if [ "$code" -eq 5 ]; then
+  echo "scripts/test.sh: pytest collected no test" >&2
+  exit 1
+fi
+exit "$code"
