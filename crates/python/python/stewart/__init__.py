@@ -5,7 +5,7 @@ The names of SPEC §14: ``Config``, ``ConfigError``, ``simulate`` → ``Run``, `
 Every Rust computation runs with the GIL released.
 """
 
-from ._stewart import (
+from ._stewart import (  # noqa: F401
     Config,
     ConfigError,
     Fis,
