@@ -23,6 +23,13 @@ pub struct Fis {
     fis: Arc<RustFis>,
 }
 
+impl Fis {
+    /// A `Fis` of a system built in Rust.
+    pub fn from_rust(fis: RustFis) -> Fis {
+        Fis { fis: Arc::new(fis) }
+    }
+}
+
 #[pymethods]
 impl Fis {
     /// Reads a MATLAB `.fis` file; raises `stewart.FisError` naming the line that is wrong.

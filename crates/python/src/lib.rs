@@ -12,6 +12,7 @@ mod fis;
 mod kinematics;
 mod model;
 mod run;
+mod tune;
 
 use pyo3::prelude::*;
 
@@ -31,6 +32,7 @@ fn _stewart(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(experiment::draw, m)?)?;
     m.add_function(wrap_pyfunction!(kinematics::ik, m)?)?;
     m.add_function(wrap_pyfunction!(kinematics::fk, m)?)?;
+    m.add_function(wrap_pyfunction!(tune::tune, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

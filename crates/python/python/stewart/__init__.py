@@ -18,6 +18,7 @@ from ._stewart import (  # noqa: F401
     fk,
     ik,
     simulate,
+    tune,
 )
 from ._stewart import _experiment
 
@@ -35,6 +36,7 @@ __all__ = [
     "fk",
     "ik",
     "simulate",
+    "tune",
 ]
 
 

@@ -179,3 +179,28 @@ def fk(
 ) -> Any:
     """Pose (6,) or (n, 6) with leg lengths ``legs`` (m) by Newton–Raphson from ``guess``
     (default [0, 0, 0.25, 0, 0, 0]); ``info=True``: the dict of ``stewart fk --json``."""
+
+def tune(
+    config: Optional[PathLike] = None,
+    out: Optional[PathLike] = None,
+    *,
+    controller: Optional[str] = None,
+    system: Optional[str] = None,
+    scenario: str = "first",
+    start: str = "config",
+    ranges: bool = False,
+    montecarlo: Optional[int] = None,
+    statistic: Optional[str] = None,
+    failure_cost: Optional[float] = None,
+    max_evaluations: Optional[int] = None,
+    max_time: Optional[float] = None,
+    duration: Optional[float] = None,
+    w_du: Optional[float] = None,
+    polling: str = "opportunistic",
+    early_abort: bool = True,
+) -> Dict[str, Any]:
+    """``stewart tune`` with the same options (``system``: alpha|gamma|both; ``scenario``: a
+    name, first or all; ``start``: config|paper|all-m|all-vb; ``statistic``: mean|p95|max with
+    ``montecarlo=N`` draws; ``max_time`` in s). Returns start_cost, best_cost (J),
+    evaluations, iterations, seconds, stop, scenarios, per_scenario, alpha/gamma (tuned Fis
+    or None), tables, and with ``out`` the files written (as the CLI's, without figures)."""
