@@ -46,8 +46,19 @@ pub fn config_arg(config: &Bound<'_, PyAny>) -> PyResult<Config> {
     Config::from_table(table, &base).map_err(config_error)
 }
 
-/// Runs `config` (optionally for `duration` s, optionally with a Python `controller`) with the
-/// GIL released; see the stub for the contract.
+/// Runs a config in process, with the GIL released, and returns its `Run`.
+///
+/// `config`: a `stewart.Config` or the path of a run config. `duration` (s) overrides
+/// `[simulation] duration`, as `stewart simulate --duration` does.
+///
+/// `controller`: any object with `compute(t, q, qd, q_ref, qd_ref, qdd_ref)`, called every
+/// control step with t in s and float64 arrays of 6 (q = [x, y, z (m), φ, θ, ψ (rad)], rates
+/// per s; with leg encoders q, q̇ are the estimator's), returning 6 leg forces (N). With a
+/// `diagnostics` list (≤ 18 column names) it returns `(forces, values)` and the values are
+/// logged between `ed_psi` and `tau_cmd_1`. An optional `reset()` is called once before the
+/// run. It replaces `[controller]`; the sensor and estimator of the config still apply and the
+/// applied forces are clamped to the force limit. An exception it raises propagates as raised
+/// (its traceback kept), with the failed run as the exception's attribute `run`.
 #[pyfunction]
 #[pyo3(signature = (config, duration=None, controller=None))]
 pub fn simulate(
