@@ -25,6 +25,8 @@ pub struct PyRun {
     run: MemoryRun,
     table: toml::Table,
     base_dir: PathBuf,
+    /// False for a run made with `log=False` (no rows kept).
+    logged: bool,
 }
 
 /// The config a `config` argument names: a `Config` or a path to a config file.
@@ -59,13 +61,16 @@ pub fn config_arg(config: &Bound<'_, PyAny>) -> PyResult<Config> {
 /// run. It replaces `[controller]`; the sensor and estimator of the config still apply and the
 /// applied forces are clamped to the force limit. An exception it raises propagates as raised
 /// (its traceback kept), with the failed run as the exception's attribute `run`.
+///
+/// `log=False` keeps no rows (metrics and status only; such a run cannot be saved).
 #[pyfunction]
-#[pyo3(signature = (config, duration=None, controller=None))]
+#[pyo3(signature = (config, duration=None, controller=None, *, log=true))]
 pub fn simulate(
     py: Python<'_>,
     config: &Bound<'_, PyAny>,
     duration: Option<f64>,
     controller: Option<&Bound<'_, PyAny>>,
+    log: bool,
 ) -> PyResult<PyRun> {
     let mut config = config_arg(config)?;
     if let Some(d) = duration {
@@ -84,12 +89,13 @@ pub fn simulate(
             .map_err(runtime_error)?
         }
     };
-    let every = cfg.log.every;
+    let every = log.then_some(cfg.log.every);
     let run = py.detach(move || run_in_memory(built, every));
     let result = PyRun {
         run,
         table: config.table,
         base_dir: config.base_dir,
+        logged: log,
     };
     let raised = failure.lock().ok().and_then(|mut f| f.take());
     if let Some(e) = raised {
@@ -256,6 +262,11 @@ impl PyRun {
     fn save(&self, py: Python<'_>, dir: PathBuf, name: &str) -> PyResult<()> {
         stewart_config::names::check_name(name)
             .map_err(|m| PyValueError::new_err(format!("name: {m}")))?;
+        if !self.logged {
+            return Err(PyValueError::new_err(
+                "this run kept no log (simulate(..., log=False)): simulate it with log=True to save it",
+            ));
+        }
         py.detach(|| self.write(&dir, name)).map_err(runtime_error)
     }
 
@@ -277,6 +288,7 @@ impl PyRun {
             toml::to_string(&self.table).map_err(|e| SimulationError::new_err(e.to_string()))?,
         )?;
         state.set_item("base_dir", self.base_dir.clone())?;
+        state.set_item("logged", self.logged)?;
         PyTuple::new(py, [ctor, PyTuple::new(py, [state])?.into_any()])
     }
 
@@ -358,5 +370,6 @@ pub fn _run_from_state(state: &Bound<'_, PyDict>) -> PyResult<PyRun> {
         },
         table,
         base_dir: get("base_dir")?.extract()?,
+        logged: get("logged")?.extract()?,
     })
 }

@@ -97,3 +97,14 @@ def test_run_pickles_as_its_arrays(tmp_path):
     again.save(tmp_path / "b")
     for name in ["trajectory.csv", "metrics.csv", "config.toml"]:
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
+
+
+def test_a_run_without_log_has_the_same_metrics_and_cannot_be_saved(tmp_path):
+    config = stewart.Config.load(CONFIGS / "paper.toml")
+    full = stewart.simulate(config, duration=0.5)
+    bare = stewart.simulate(config, duration=0.5, log=False)
+    assert bare.metrics == full.metrics and bare.complete
+    assert len(bare.log["t"]) == 0 and bare.columns == full.columns
+    with pytest.raises(ValueError, match="log=True"):
+        bare.save(tmp_path)
+    assert pickle.loads(pickle.dumps(bare)).metrics == full.metrics

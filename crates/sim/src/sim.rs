@@ -579,22 +579,22 @@ pub struct MemoryRun {
 }
 
 /// Runs a built run to its end in memory: every row goes to the metrics, every
-/// `keep_every`-th is kept (as the log of `stewart simulate` keeps them).
-pub fn run_in_memory(run: Run, keep_every: u64) -> MemoryRun {
+/// `keep_every`-th is kept (as the log of `stewart simulate` keeps them); `None` keeps none.
+pub fn run_in_memory(run: Run, keep_every: Option<u64>) -> MemoryRun {
     let Run {
         mut plant,
         mut controller,
         metrics: mut acc,
     } = run;
-    let every = keep_every.max(1);
+    let every = keep_every.map(|n| n.max(1));
     let mut trajectory = Trajectory {
         columns: plant.columns().clone(),
-        rows: Vec::with_capacity(plant.steps().div_ceil(every) as usize),
+        rows: Vec::with_capacity(every.map_or(0, |n| plant.steps().div_ceil(n)) as usize),
     };
     let mut k = 0u64;
     let outcome = run_loop(&mut plant, &mut controller, |row| {
         acc.push(row);
-        if k % every == 0 {
+        if every.is_some_and(|n| k % n == 0) {
             trajectory.rows.push(*row);
         }
         k += 1;

@@ -98,13 +98,18 @@ class Run:
         metrics.csv byte-identical; metrics.md, config.toml, PARTIAL if failed; no figures)."""
 
 def simulate(
-    config: Union[Config, PathLike], duration: Optional[float] = None, controller: Optional[Controller] = None
+    config: Union[Config, PathLike],
+    duration: Optional[float] = None,
+    controller: Optional[Controller] = None,
+    *,
+    log: bool = True,
 ) -> Run:
     """Run a config in process with the GIL released (``duration`` in s overrides
     ``[simulation] duration``). ``controller`` replaces ``[controller]``; the sensor and
     estimator of the config still apply and its forces are clamped to the force limit. An
     exception raised by the controller propagates as raised (traceback kept) with the failed
-    run as its attribute ``run``."""
+    run as its attribute ``run``. ``log=False`` keeps no rows (metrics and status only; such a
+    run cannot be saved)."""
 
 class ExperimentResult(Dict[str, Union[Array, List[str]]]):
     """The columns of montecarlo.csv (or metrics.csv), with ``summary`` (montecarlo.md / metrics.md)."""
