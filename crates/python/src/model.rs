@@ -7,7 +7,7 @@ use crate::errors::config_error;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 use stewart_dynamics::{DisturbanceSchedule, StewartPlatform};
 use stewart_kinematics::Vector6;
 use stewart_smc::{NominalModel, PlatformState};
@@ -18,6 +18,8 @@ use stewart_smc::{NominalModel, PlatformState};
 pub struct Model {
     platform: StewartPlatform,
     nominal: NominalModel,
+    /// The config it was built from (what it pickles as).
+    config: Py<Config>,
 }
 
 #[pymethods]
@@ -34,6 +36,7 @@ impl Model {
         Ok(Model {
             nominal: NominalModel::new(parts.model.clone()),
             platform: parts.model,
+            config: config.clone().unbind(),
         })
     }
 
@@ -106,6 +109,11 @@ impl Model {
             .leg_forces(&state, &v(qdd, "qdd")?)
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(PyArray1::from_slice(py, tau.as_slice()))
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let args = PyTuple::new(py, [self.config.clone_ref(py)])?;
+        PyTuple::new(py, [py.get_type::<Model>().into_any(), args.into_any()])
     }
 
     /// The force limit of each leg, N.

@@ -62,3 +62,19 @@ def test_config_pickles_as_its_text():
     again = pickle.loads(pickle.dumps(config))
     assert again == config and again.base_dir == config.base_dir
     assert config.__reduce__()[1] == (config.to_toml(), config.base_dir)
+
+
+def test_model_and_errors_pickle():
+    import numpy as np
+
+    config = stewart.Config.load(CONFIGS / "paper.toml")
+    model = stewart.Model(config)
+    again = pickle.loads(pickle.dumps(model))
+    q, qd = np.array([0.0, 0.0, 0.25, 0.1, 0.0, 0.0]), np.zeros(6)
+    assert np.array_equal(again.leg_forces(q, qd, qd), model.leg_forces(q, qd, qd))
+    assert again.force_limit == model.force_limit == 100.0
+    try:
+        config.with_values({"plant.mas": 1.0})
+    except stewart.ConfigError as e:
+        back = pickle.loads(pickle.dumps(e))
+        assert type(back) is stewart.ConfigError and str(back) == str(e)
