@@ -26,7 +26,7 @@ fn main() {
     let cfg = RunConfig::load(&path).expect("a valid config");
     let kept = best_of(20, || {
         let run = Run::build(&cfg).expect("builds");
-        let out = run_in_memory(run, Some(cfg.log.every));
+        let out = run_in_memory(run, Some(cfg.log.every), |_| None);
         assert!(out.error.is_none());
     });
     let metrics_only = best_of(20, || {

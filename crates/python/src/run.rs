@@ -15,7 +15,11 @@ use stewart_experiment::experiment::write_config_table;
 use stewart_sim::metrics::{MetricsTable, RunMetrics};
 use stewart_sim::run_dir::RunDir;
 use stewart_sim::sim::{MemoryRun, Run as SimRun, run_in_memory};
+use stewart_sim::step_time;
 use stewart_sim::trajectory::{HardwareColumns, LogColumns, Trajectory};
+
+/// Steps between checks for Python signals (KeyboardInterrupt) during a run.
+const SIGNAL_CHECK_EVERY: u64 = 2048;
 
 /// The result of `stewart.simulate`: the log as arrays, the metrics and how the run ended.
 ///
@@ -90,7 +94,24 @@ pub fn simulate(
         }
     };
     let every = log.then_some(cfg.log.every);
-    let run = py.detach(move || run_in_memory(built, every));
+    let interrupt = failure.clone();
+    // Python's signal handlers (Ctrl-C) run every few thousand steps: an exception they
+    // raise stops the run there and propagates like a controller's.
+    let stop = move |k: u64| -> Option<String> {
+        if k == 0 || k % SIGNAL_CHECK_EVERY != 0 {
+            return None;
+        }
+        let e = Python::attach(|py| py.check_signals()).err()?;
+        let reason = format!(
+            "interrupted at t = {} s: {e}",
+            step_time(k as f64 * cfg.simulation.dt)
+        );
+        if let Ok(mut slot) = interrupt.lock() {
+            slot.get_or_insert(e);
+        }
+        Some(reason)
+    };
+    let run = py.detach(move || run_in_memory(built, every, stop));
     let result = PyRun {
         run,
         table: config.table,

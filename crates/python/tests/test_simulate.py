@@ -108,3 +108,21 @@ def test_a_run_without_log_has_the_same_metrics_and_cannot_be_saved(tmp_path):
     with pytest.raises(ValueError, match="log=True"):
         bare.save(tmp_path)
     assert pickle.loads(pickle.dumps(bare)).metrics == full.metrics
+
+
+def test_ctrl_c_stops_a_long_run_with_what_ran():
+    import os
+    import signal
+    import threading
+
+    config = stewart.Config.load(CONFIGS / "paper.toml")
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt) as info:
+            stewart.simulate(config, duration=3000.0, log=False)
+    finally:
+        timer.cancel()
+    run = info.value.run
+    assert not run.complete and 0 < run.steps_taken < run.steps
+    assert run.reason.startswith("interrupted at t = ")

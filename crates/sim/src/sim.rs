@@ -580,7 +580,14 @@ pub struct MemoryRun {
 
 /// Runs a built run to its end in memory: every row goes to the metrics, every
 /// `keep_every`-th is kept (as the log of `stewart simulate` keeps them); `None` keeps none.
-pub fn run_in_memory(run: Run, keep_every: Option<u64>) -> MemoryRun {
+///
+/// `stop` is asked before each row k (with k); a reason it gives ends the run there, as a
+/// run that stopped early (e.g. an interrupt from the caller).
+pub fn run_in_memory(
+    run: Run,
+    keep_every: Option<u64>,
+    mut stop: impl FnMut(u64) -> Option<String>,
+) -> MemoryRun {
     let Run {
         mut plant,
         mut controller,
@@ -593,6 +600,9 @@ pub fn run_in_memory(run: Run, keep_every: Option<u64>) -> MemoryRun {
     };
     let mut k = 0u64;
     let outcome = run_loop(&mut plant, &mut controller, |row| {
+        if let Some(reason) = stop(k) {
+            return Err(RuntimeError::Other(reason));
+        }
         acc.push(row);
         if every.is_some_and(|n| k % n == 0) {
             trajectory.rows.push(*row);

@@ -108,7 +108,8 @@ def simulate(
     ``[simulation] duration``). ``controller`` replaces ``[controller]``; the sensor and
     estimator of the config still apply and its forces are clamped to the force limit. An
     exception raised by the controller propagates as raised (traceback kept) with the failed
-    run as its attribute ``run``. ``log=False`` keeps no rows (metrics and status only; such a
+    run as its attribute ``run``; so does a KeyboardInterrupt (Ctrl-C, checked every 2048
+    steps). ``log=False`` keeps no rows (metrics and status only; such a
     run cannot be saved)."""
 
 class ExperimentResult(Dict[str, Union[Array, List[str]]]):
