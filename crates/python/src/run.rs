@@ -66,7 +66,9 @@ pub fn config_arg(config: &Bound<'_, PyAny>) -> PyResult<Config> {
 /// applied forces are clamped to the force limit. An exception it raises propagates as raised
 /// (its traceback kept), with the failed run as the exception's attribute `run`.
 ///
-/// `log=False` keeps no rows (metrics and status only; such a run cannot be saved).
+/// Ctrl-C (a KeyboardInterrupt, checked every 2048 steps) stops the run likewise, with the
+/// partial run on the exception. `log=False` keeps no rows (metrics and status only; such a
+/// run cannot be saved).
 #[pyfunction]
 #[pyo3(signature = (config, duration=None, controller=None, *, log=true))]
 pub fn simulate(
