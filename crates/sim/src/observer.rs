@@ -31,6 +31,18 @@ pub enum Stop {
     Halted,
 }
 
+impl std::fmt::Display for Stop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Stop::Signal(sig) => write!(f, "interrupted by {}", signals::name(*sig)),
+            Stop::CostAbove { cost, bound } => {
+                write!(f, "the partial cost J = {cost} exceeded its bound {bound}")
+            }
+            Stop::Halted => f.write_str("halted by its caller"),
+        }
+    }
+}
+
 /// What an observer says after a row.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Flow {
