@@ -12,7 +12,9 @@ pip_install() {
 
 cargo test --workspace --release
 
-cargo build --release --bin stewart
+# `cargo test` built the binary the Python tests compare against (a separate
+# `cargo build --bin stewart` would rebuild the crates with other features).
+test -x "$CARGO_TARGET_DIR/release/stewart" || cargo build --release --bin stewart
 python3 -c "import pytest, numpy" 2>/dev/null || pip_install pytest numpy
 pip_install ./crates/python
 export STEWART_BIN="${STEWART_BIN:-$CARGO_TARGET_DIR/release/stewart}"
