@@ -132,7 +132,6 @@ mod tests {
         let flows: Vec<Flow> = (0..4).map(|_| pair.observe(&row).unwrap()).collect();
         assert_eq!(flows[..2], [Flow::Continue, Flow::Continue]);
         assert_eq!(flows[2], Flow::Stop(Stop::Halted));
-        drop(pair);
         assert_eq!(second, 2);
     }
 
