@@ -186,6 +186,29 @@ impl Experiment {
         self.montecarlo.as_ref()
     }
 
+    /// A stable hash of everything the experiment's results depend on (FNV-1a, the hash of
+    /// [`RunConfig::hash`]): every run's scenario and controller names and its config's hash
+    /// (the canonical config and the bytes of the `.fis` and model files it names), in run
+    /// order, and the draws of `[montecarlo]` ([`MonteCarloSpec::canonical`]). Overrides
+    /// (`--runs`, `--seed`, `--duration`, `--scenario`) are in it; the file's own path and
+    /// the output folder are not.
+    pub fn hash(&self) -> u64 {
+        let mut text = String::new();
+        for run in &self.runs {
+            text.push_str(&format!(
+                "run {:?} {:?} {:016x}\n",
+                run.scenario,
+                run.controller,
+                run.config.hash()
+            ));
+        }
+        if let Some(mc) = &self.montecarlo {
+            text.push_str("montecarlo\n");
+            text.push_str(&mc.canonical());
+        }
+        stewart_config::config::fnv1a(text.as_bytes())
+    }
+
     /// The runs of one scenario, in controller order (each with its unperturbed run table
     /// and config, the input of [`MonteCarloSpec::perturb`] and the nominal model of
     /// [`stewart_sim::sim::Run::with_nominal`]).
@@ -334,4 +357,136 @@ pub fn write_config_table(
     let text = toml::to_string(&table)
         .map_err(|e| RuntimeError::Other(format!("cannot serialise the run config: {e}")))?;
     std::fs::write(&path, text).map_err(|e| RuntimeError::io(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An experiment of one scenario and a fuzzy controller whose `.fis` files are
+    /// `fis/alpha.fis` and `fis/gamma.fis` beside it, with a `[montecarlo]` table.
+    fn text(mass: &str, low: &str, seed: u64, keep_logs: bool) -> String {
+        format!(
+            r#"
+[simulation]
+duration = 0.2
+dt = 0.001
+initial_pose = [0.0, 0.0, 0.25, 0.0, 0.0, 0.0]
+
+[plant]
+type = "stewart_platform"
+base_radius = 0.20
+platform_radius = 0.10
+base_joint_spacing_deg = 20.0
+platform_joint_spacing_deg = 100.0
+mass = {mass}
+inertia = [0.0025, 0.0025, 0.005]
+com_offset = [0.0, 0.0, 0.0]
+gravity = 9.81
+force_limit = 100.0
+
+[reference]
+type = "paper"
+
+[[scenario]]
+name = "vertical"
+disturbance = [{{ component = "fz", start = 0.05, end = 0.15, amplitude = 5.0 }}]
+
+[[controllers]]
+name = "alphaGamma"
+[controllers.controller]
+type = "sliding_mode"
+scheduler = {{ type = "fuzzy", alpha_fis = "fis/alpha.fis", gamma_fis = "fis/gamma.fis" }}
+
+[montecarlo]
+runs = 4
+seed = {seed}
+keep_logs = {keep_logs}
+[[montecarlo.vary]]
+key = "plant.mass"
+distribution = "uniform"
+low = {low}
+high = 1.15
+relative = true
+"#
+        )
+    }
+
+    /// A folder with the paper's `.fis` files as `fis/alpha.fis` and `fis/gamma.fis`.
+    fn folder() -> tempfile::TempDir {
+        let dir = tempfile::tempdir().unwrap();
+        let fis = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/fis");
+        std::fs::create_dir(dir.path().join("fis")).unwrap();
+        for (from, to) in [
+            ("paper_alpha.fis", "alpha.fis"),
+            ("paper_gamma.fis", "gamma.fis"),
+        ] {
+            std::fs::copy(fis.join(from), dir.path().join("fis").join(to)).unwrap();
+        }
+        dir
+    }
+
+    fn hash(text: &str, dir: &Path) -> u64 {
+        Experiment::from_toml_str(text, dir).unwrap().hash()
+    }
+
+    #[test]
+    fn the_hash_is_the_experiments_not_its_folders() {
+        let (a, b) = (folder(), folder());
+        let t = text("1.1324", "0.85", 1, false);
+        assert_eq!(hash(&t, a.path()), hash(&t, b.path()));
+        // keep_logs decides which logs are kept, not what the draws give.
+        assert_eq!(
+            hash(&t, a.path()),
+            hash(&text("1.1324", "0.85", 1, true), a.path())
+        );
+    }
+
+    #[test]
+    fn the_hash_changes_with_every_key_that_changes_a_draw() {
+        let dir = folder();
+        let base = hash(&text("1.1324", "0.85", 1, false), dir.path());
+        let changed = [
+            ("plant.mass", text("1.1325", "0.85", 1, false)),
+            ("a vary bound", text("1.1324", "0.86", 1, false)),
+            ("the seed", text("1.1324", "0.85", 2, false)),
+            (
+                "runs",
+                text("1.1324", "0.85", 1, false).replace("runs = 4", "runs = 5"),
+            ),
+            (
+                "a scenario name",
+                text("1.1324", "0.85", 1, false).replace("\"vertical\"", "\"up\""),
+            ),
+            (
+                "a disturbance",
+                text("1.1324", "0.85", 1, false).replace("amplitude = 5.0", "amplitude = 5.5"),
+            ),
+        ];
+        for (what, t) in changed {
+            assert_ne!(hash(&t, dir.path()), base, "{what}");
+        }
+        // The bytes of a .fis file the config names.
+        let fis = dir.path().join("fis/alpha.fis");
+        let original = std::fs::read_to_string(&fis).unwrap();
+        std::fs::write(&fis, format!("{original}\n")).unwrap();
+        assert_ne!(
+            hash(&text("1.1324", "0.85", 1, false), dir.path()),
+            base,
+            "the .fis bytes"
+        );
+        std::fs::write(&fis, original).unwrap();
+        // And the overrides of the command line.
+        let t = text("1.1324", "0.85", 1, false);
+        let mut exp = Experiment::from_toml_str(&t, dir.path()).unwrap();
+        assert_eq!(exp.hash(), base);
+        exp.set_duration(0.3).unwrap();
+        assert_ne!(exp.hash(), base, "--duration");
+        let mut exp = Experiment::from_toml_str(&t, dir.path()).unwrap();
+        exp.set_montecarlo_seed(9).unwrap();
+        assert_ne!(exp.hash(), base, "--seed");
+        let mut exp = Experiment::from_toml_str(&t, dir.path()).unwrap();
+        exp.set_montecarlo_runs(9).unwrap();
+        assert_ne!(exp.hash(), base, "--runs");
+    }
 }

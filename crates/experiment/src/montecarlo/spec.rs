@@ -533,6 +533,34 @@ impl MonteCarloSpec {
         Ok((table, values))
     }
 
+    /// The draws as canonical text, for [`crate::experiment::Experiment::hash`]: `runs`,
+    /// `seed` and every vary entry (its key, distribution with the parameters' bits, `relative`
+    /// and `deliberate`), one line each. `keep_logs` is left out: it decides which logs are
+    /// kept, not what the draws give.
+    pub fn canonical(&self) -> String {
+        use std::fmt::Write as _;
+        let bits = |xs: &[f64]| -> String {
+            xs.iter()
+                .map(|x| format!("{:016x}", x.to_bits()))
+                .collect::<Vec<_>>()
+                .join(",")
+        };
+        let mut out = format!("runs={}\nseed={}\n", self.runs, self.seed);
+        for v in &self.vary {
+            let distribution = match &v.distribution {
+                Distribution::Uniform { low, high } => format!("uniform({})", bits(&[*low, *high])),
+                Distribution::Normal { mean, std } => format!("normal({})", bits(&[*mean, *std])),
+                Distribution::Choice(values) => format!("choice({})", bits(values)),
+            };
+            let _ = writeln!(
+                out,
+                "vary key={:?} {distribution} relative={} deliberate={}",
+                v.key, v.relative, v.deliberate
+            );
+        }
+        out
+    }
+
     /// The CSV column names of the drawn values, in vary order: each key path (the value the
     /// run used), and after a relative entry's `<key>:factor` (the drawn factor).
     pub fn columns(&self) -> Vec<String> {
