@@ -8,16 +8,22 @@
 //! [`SUMMARY_METRICS`] numbers per draw and the e(t) envelopes keep, per scenario ×
 //! controller, e at [`ENVELOPE_POINTS`] steps of at most [`ENVELOPE_MAX_DRAWS`] draws
 //! (as f32: 200 × 400 × 6 × 4 B ≈ 1.9 MB).
+//!
+//! A Monte Carlo is two halves: [`run_draws`] runs (run, draw) pairs into [`DrawRow`]s, and
+//! [`MonteCarloWriter`] (`output`) writes the rows, in draw order, as the files. The whole run
+//! ([`run_montecarlo`]) joins them.
 
+mod output;
 mod report;
 
+pub use output::{MonteCarloPlan, MonteCarloWriter, PlanRun};
 pub use report::compact_table;
 
 use crate::experiment::{Experiment, RunSpec, write_config_table};
-use crate::montecarlo::{MonteCarloSpec, quantile};
+use crate::montecarlo::MonteCarloSpec;
 use crate::{ConfigError, RuntimeError};
+use output::envelope_stride;
 use rayon::prelude::*;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use stewart_config::config::RunConfig;
 use stewart_sim::metrics::{MetricsTable, RunMetrics};
@@ -46,7 +52,7 @@ pub const SUMMARY_METRICS: usize = 6;
 
 /// The outcome of one draw of one scenario × controller.
 #[derive(Clone, Debug)]
-pub struct DrawRecord {
+struct DrawRecord {
     /// Index of the run (scenario × controller) in [`Experiment::runs`].
     pub run: usize,
     /// The draw.
@@ -60,6 +66,25 @@ pub struct DrawRecord {
     pub metrics: Option<RunMetrics>,
     /// `ok`, or why the draw failed.
     pub status: String,
+}
+
+/// One draw of one scenario × controller as the outputs take it: its row of
+/// `montecarlo.csv`, its summary values and its e(t) samples.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DrawRow {
+    /// Index of the run (scenario × controller) in [`Experiment::runs`].
+    pub run: usize,
+    /// The draw.
+    pub draw: u64,
+    /// The cells of its row of `montecarlo.csv`.
+    pub cells: Vec<String>,
+    /// `ok`, or why the draw failed (`not started: …` if a signal kept it from starting).
+    pub status: String,
+    /// The [`SUMMARY_METRICS`] values of a completed draw (None if it failed or did not start).
+    pub summary: Option<[f64; SUMMARY_METRICS]>,
+    /// e at the envelopes' time points, of a completed draw among the first
+    /// [`ENVELOPE_MAX_DRAWS`] (else empty).
+    pub e: Vec<[f32; 6]>,
 }
 
 /// Median and p5–p95 of e(t) of one controller in one scenario.
@@ -136,11 +161,6 @@ impl MonteCarloReport {
 struct DrawOutcome {
     record: DrawRecord,
     e: Vec<[f32; 6]>,
-}
-
-/// Steps between envelope samples of a run of `steps` steps.
-fn envelope_stride(steps: u64) -> u64 {
-    steps.div_ceil(ENVELOPE_POINTS as u64).max(1)
 }
 
 /// The summary values of a run's metrics (RMS e after settle_time if there are settled rows).
@@ -268,47 +288,6 @@ fn simulate_draw(
     Ok(())
 }
 
-/// The e samples of one scenario × controller: draw-major, [`ENVELOPE_POINTS`] or fewer each.
-struct EnvelopeBuffer {
-    points: usize,
-    samples: Vec<[f32; 6]>,
-    draws: usize,
-}
-
-impl EnvelopeBuffer {
-    fn push(&mut self, e: &[[f32; 6]]) {
-        if e.len() == self.points {
-            self.samples.extend_from_slice(e);
-            self.draws += 1;
-        }
-    }
-
-    /// The p-quantile over the draws of channel `c` at every time point.
-    fn quantile_series(&self, c: usize, p: f64) -> Vec<f64> {
-        let mut column = Vec::with_capacity(self.draws);
-        (0..self.points)
-            .map(|j| {
-                column.clear();
-                column.extend(
-                    (0..self.draws).map(|d| f64::from(self.samples[d * self.points + j][c])),
-                );
-                column.sort_by(f64::total_cmp);
-                quantile(&column, p)
-            })
-            .collect()
-    }
-
-    fn quantiles(&self, controller: &str) -> ControllerEnvelope {
-        ControllerEnvelope {
-            controller: controller.to_string(),
-            draws: self.draws,
-            p5: std::array::from_fn(|c| self.quantile_series(c, 0.05)),
-            p50: std::array::from_fn(|c| self.quantile_series(c, 0.5)),
-            p95: std::array::from_fn(|c| self.quantile_series(c, 0.95)),
-        }
-    }
-}
-
 /// The CSV header of `montecarlo.csv`.
 fn csv_header(spec: &MonteCarloSpec) -> Vec<String> {
     let mut h: Vec<String> = ["scenario", "controller", "draw"].map(String::from).into();
@@ -343,19 +322,6 @@ fn csv_record(exp: &Experiment, spec: &MonteCarloSpec, r: &DrawRecord) -> Vec<St
     }
     rec.push(r.status.clone());
     rec
-}
-
-/// Removes the files of an earlier Monte Carlo from `out` (a missing one is fine).
-fn remove_outputs(out: &Path) -> Result<(), RuntimeError> {
-    for name in MONTECARLO_OUTPUTS {
-        let file = out.join(name);
-        match std::fs::remove_file(&file) {
-            Ok(()) => {}
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-            Err(e) => return Err(RuntimeError::io(&file, e)),
-        }
-    }
-    Ok(())
 }
 
 /// The name of draw `draw`'s folder of kept logs: `draw-<i>`.
@@ -435,28 +401,47 @@ pub fn run_montecarlo(
     out: &Path,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<MonteCarloReport, RuntimeError> {
-    let spec = exp.montecarlo().ok_or_else(|| {
-        ConfigError::new("montecarlo", "the experiment has no [montecarlo] table")
-    })?;
+    let spec = montecarlo_spec(exp)?;
     std::fs::create_dir_all(out).map_err(|e| RuntimeError::io(out, e))?;
-    remove_outputs(out)?;
     remove_kept_logs(out)?;
-    let csv_path = out.join(MONTECARLO_CSV);
-    let file = std::fs::File::create(&csv_path).map_err(|e| RuntimeError::io(&csv_path, e))?;
-    let mut csv = csv::Writer::from_writer(std::io::BufWriter::new(file));
-    let csv_err = |e: csv::Error| RuntimeError::Other(format!("{}: {e}", csv_path.display()));
-    csv.write_record(csv_header(spec)).map_err(csv_err)?;
-    let mut state = Collector::new(exp, spec);
-    let items: Vec<(usize, u64)> = (0..exp.runs.len())
-        .flat_map(|r| (0..spec.runs).map(move |d| (r, d)))
-        .collect();
-    let mut interrupted = None;
+    let plan = MonteCarloPlan::new(exp, spec);
+    let mut writer = MonteCarloWriter::create(&plan, out)?;
+    let interrupted = run_draws(exp, out, &plan.items(), progress, |rows| {
+        for row in rows {
+            writer.push(row)?;
+        }
+        writer.flush()
+    })?;
+    writer.finish(interrupted)
+}
+
+/// The `[montecarlo]` table of `exp`, or an error saying it has none.
+fn montecarlo_spec(exp: &Experiment) -> Result<&MonteCarloSpec, ConfigError> {
+    exp.montecarlo()
+        .ok_or_else(|| ConfigError::new("montecarlo", "the experiment has no [montecarlo] table"))
+}
+
+/// Runs the draws `items`, (index into [`Experiment::runs`], draw) pairs, in parallel (rayon)
+/// in chunks of [`CHUNK`], and hands each chunk's rows, in the order of `items`, to `sink`
+/// before the next chunk starts; with `keep_logs` each draw's log goes to
+/// `out/<scenario>/<controller>/draw-<i>/`. A draw's row depends only on its run and draw,
+/// not on the other items nor on the thread count.
+///
+/// `progress` is called with 1 after each draw. After SIGINT or SIGTERM running draws stop
+/// at their next row and no further chunk starts; the signal is returned.
+pub fn run_draws(
+    exp: &Experiment,
+    out: &Path,
+    items: &[(usize, u64)],
+    progress: &(dyn Fn(u64) + Sync),
+    mut sink: impl FnMut(Vec<DrawRow>) -> Result<(), RuntimeError>,
+) -> Result<Option<i32>, RuntimeError> {
+    let spec = montecarlo_spec(exp)?;
     for chunk in items.chunks(CHUNK) {
         if let Some(sig) = signals::received() {
-            interrupted = Some(sig);
-            break;
+            return Ok(Some(sig));
         }
-        let outcomes: Vec<DrawOutcome> = chunk
+        let rows: Vec<DrawRow> = chunk
             .par_iter()
             .map(|&(r, d)| {
                 let run = &exp.runs[r];
@@ -465,156 +450,23 @@ pub fn run_montecarlo(
                     .then(|| Experiment::run_dir(out, run).join(draw_folder(d)));
                 let o = run_draw(spec, r, run, d, keep);
                 progress(1);
-                o
+                draw_row(exp, spec, o)
             })
             .collect();
-        for o in outcomes {
-            csv.write_record(csv_record(exp, spec, &o.record))
-                .map_err(csv_err)?;
-            state.push(exp, o);
-        }
-        csv.flush().map_err(|e| RuntimeError::io(&csv_path, e))?;
+        sink(rows)?;
     }
-    let interrupted = interrupted.or(signals::received());
-    drop(csv);
-    let report = state.finish(exp, spec, out, interrupted);
-    let md = report::markdown(&report);
-    std::fs::write(&report.markdown, md).map_err(|e| RuntimeError::io(&report.markdown, e))?;
-    if let Some(sig) = interrupted {
-        let ran: u64 = report.done.iter().sum();
-        let partial = out.join(PARTIAL);
-        let mut f = std::fs::File::create(&partial).map_err(|e| RuntimeError::io(&partial, e))?;
-        writeln!(
-            f,
-            "interrupted by {}: {ran} of {} draws ran; montecarlo.csv holds them and montecarlo.md summarises them",
-            signals::name(sig),
-            items.len()
-        )
-        .map_err(|e| RuntimeError::io(&partial, e))?;
-    }
-    Ok(report)
+    Ok(signals::received())
 }
 
-/// Gathers the results of the chunks in draw order.
-struct Collector {
-    values: Vec<Vec<[f64; SUMMARY_METRICS]>>,
-    failures: Vec<u64>,
-    done: Vec<u64>,
-    first_failures: Vec<(String, String, u64, String)>,
-    envelopes: Vec<EnvelopeBuffer>,
-    times: Vec<Vec<f64>>,
-}
-
-impl Collector {
-    fn new(exp: &Experiment, spec: &MonteCarloSpec) -> Collector {
-        let n = exp.runs.len();
-        let draws = spec.runs as usize;
-        let envelopes = exp
-            .runs
-            .iter()
-            .map(|r| {
-                let steps = r.config.simulation.steps();
-                EnvelopeBuffer {
-                    points: steps.div_ceil(envelope_stride(steps)) as usize,
-                    samples: Vec::new(),
-                    draws: 0,
-                }
-            })
-            .collect();
-        let times = exp
-            .runs
-            .iter()
-            .map(|r| {
-                let steps = r.config.simulation.steps();
-                let stride = envelope_stride(steps);
-                (0..steps)
-                    .step_by(stride as usize)
-                    .map(|k| k as f64 * r.config.simulation.dt)
-                    .collect()
-            })
-            .collect();
-        Collector {
-            values: vec![vec![[f64::NAN; SUMMARY_METRICS]; draws]; n],
-            failures: vec![0; n],
-            done: vec![0; n],
-            first_failures: Vec::new(),
-            envelopes,
-            times,
-        }
-    }
-
-    fn push(&mut self, exp: &Experiment, o: DrawOutcome) {
-        let r = &o.record;
-        if r.status.starts_with("not started") {
-            return;
-        }
-        self.done[r.run] += 1;
-        match &r.metrics {
-            Some(m) => {
-                self.values[r.run][r.draw as usize] = summary_values(m);
-                self.envelopes[r.run].push(&o.e);
-            }
-            None => {
-                self.failures[r.run] += 1;
-                if self.first_failures.len() < 20 {
-                    let run = &exp.runs[r.run];
-                    self.first_failures.push((
-                        run.scenario.clone(),
-                        run.controller.clone(),
-                        r.draw,
-                        r.status.clone(),
-                    ));
-                }
-            }
-        }
-    }
-
-    fn finish(
-        self,
-        exp: &Experiment,
-        spec: &MonteCarloSpec,
-        out: &Path,
-        interrupted: Option<i32>,
-    ) -> MonteCarloReport {
-        let envelopes = exp
-            .scenarios
-            .iter()
-            .map(|s| {
-                let idx: Vec<usize> = (0..exp.runs.len())
-                    .filter(|&i| &exp.runs[i].scenario == s)
-                    .collect();
-                ScenarioEnvelopes {
-                    scenario: s.clone(),
-                    t: idx
-                        .first()
-                        .map(|&i| self.times[i].clone())
-                        .unwrap_or_default(),
-                    controllers: idx
-                        .iter()
-                        .map(|&i| self.envelopes[i].quantiles(&exp.runs[i].controller))
-                        .collect(),
-                }
-            })
-            .collect();
-        MonteCarloReport {
-            scenarios: exp.scenarios.clone(),
-            controllers: exp.controllers.clone(),
-            run_names: exp
-                .runs
-                .iter()
-                .map(|r| (r.scenario.clone(), r.controller.clone()))
-                .collect(),
-            runs: spec.runs,
-            seed: spec.seed,
-            values: self.values,
-            failures: self.failures,
-            done: self.done,
-            first_failures: self.first_failures,
-            envelopes,
-            w_du: exp.runs.first().map_or(0.0, |r| r.config.metrics.w_du),
-            interrupted,
-            csv: out.join(MONTECARLO_CSV),
-            markdown: out.join(MONTECARLO_MD),
-        }
+/// The row of a draw's outcome.
+fn draw_row(exp: &Experiment, spec: &MonteCarloSpec, o: DrawOutcome) -> DrawRow {
+    let summary = o.record.metrics.as_ref().map(summary_values);
+    DrawRow {
+        run: o.record.run,
+        draw: o.record.draw,
+        cells: csv_record(exp, spec, &o.record),
+        status: o.record.status,
+        e: if summary.is_some() { o.e } else { Vec::new() },
+        summary,
     }
 }
