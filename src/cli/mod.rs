@@ -50,6 +50,8 @@ enum Command {
     Simulate(sim::SimulateArgs),
     /// A matrix of scenarios x controllers from a config, run in parallel.
     Experiment(sim::ExperimentArgs),
+    /// Merge the shard folders of a Monte Carlo (experiment --shard K/N) into its files.
+    Merge(sim::MergeArgs),
     /// The paper's experiment: 7 controllers x 2 disturbance scenarios, figures and metrics.
     Paper(sim::PaperArgs),
     /// Tune the rule consequents of the alpha and/or Gamma systems by pattern search.
@@ -95,6 +97,7 @@ where
         Command::Fis(cmd) => fis::run(cmd),
         Command::Simulate(args) => sim::run_simulate(args),
         Command::Experiment(args) => sim::run_experiment_cmd(args),
+        Command::Merge(args) => sim::run_merge(args),
         Command::Paper(args) => sim::run_paper(args),
         Command::Tune(args) => tune::run(args),
         Command::Animate(args) => animate::run(args),

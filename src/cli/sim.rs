@@ -1,6 +1,7 @@
-//! `stewart simulate`, `stewart experiment` and `stewart paper`.
+//! `stewart simulate`, `stewart experiment` (with its Monte Carlo shards), `stewart merge`
+//! and `stewart paper`.
 //!
-//! All three follow the signal policy of [`stewart_sim::signals`]: on SIGINT or SIGTERM
+//! All of them follow the signal policy of [`stewart_sim::signals`]: on SIGINT or SIGTERM
 //! the running runs stop at their next row with their logs flushed, `PARTIAL` and the metrics
 //! (marked incomplete) written, no figures are drawn, and the command exits with 130.
 
@@ -12,6 +13,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use stewart_config::config::RunConfig;
+use stewart_experiment::execute::montecarlo::MonteCarloReport;
+use stewart_experiment::execute::montecarlo::shard::{Shard, merge_shards, run_shard};
 use stewart_experiment::execute::{ExperimentReport, run_experiment, simulate_to_dir};
 use stewart_experiment::experiment::{Experiment, write_config_table};
 use stewart_sim::run_dir::{CONFIG, LOG, METRICS_CSV, METRICS_MD, PARTIAL};
@@ -51,6 +54,22 @@ pub struct ExperimentArgs {
     /// Monte Carlo: override `[montecarlo] seed`.
     #[arg(long)]
     seed: Option<u64>,
+    /// Monte Carlo: run only shard K of N, the draws i with i mod N = K - 1, into DIR as a
+    /// shard folder for `stewart merge`.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<Shard>,
+}
+
+/// `stewart merge`.
+#[derive(Args)]
+pub struct MergeArgs {
+    /// The shard folders of one Monte Carlo (`stewart experiment --shard K/N`), all N of them,
+    /// in any order.
+    #[arg(required = true, value_name = "SHARD_DIR")]
+    shards: Vec<PathBuf>,
+    /// Output folder: montecarlo.csv, montecarlo.md and the figures of the whole run.
+    #[arg(long)]
+    out: PathBuf,
 }
 
 /// `stewart paper`.
@@ -251,7 +270,13 @@ pub fn run_experiment_cmd(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
         exp.set_montecarlo_seed(s).with_context(context)?;
     }
     if exp.montecarlo().is_some() {
-        return run_montecarlo_cmd(exp, &args.select, &args.out);
+        return run_montecarlo_cmd(exp, &args.select, &args.out, args.shard);
+    }
+    if let Some(shard) = args.shard {
+        bail!(
+            "--shard {shard}: experiment {} has no [montecarlo] table; shards split the draws of a Monte Carlo",
+            args.config.display()
+        );
     }
     run_and_report(exp, &args.select, &args.out, &[])
 }
@@ -268,27 +293,28 @@ fn montecarlo_figures() -> Vec<String> {
     names
 }
 
-/// `stewart experiment` with a `[montecarlo]` table: every scenario × controller × draw.
+/// `stewart experiment` with a `[montecarlo]` table: every scenario × controller × draw, or
+/// with `--shard K/N` the draws of shard K.
 fn run_montecarlo_cmd(
     mut exp: Experiment,
     select: &Selection,
     out: &Path,
+    shard: Option<Shard>,
 ) -> anyhow::Result<ExitCode> {
-    use stewart_experiment::execute::montecarlo::{compact_table, run_montecarlo};
+    use stewart_experiment::execute::montecarlo::run_montecarlo;
     exp.retain_scenarios(&select.scenarios)?;
     if let Some(d) = select.duration {
         exp.set_duration(d).context("--duration")?;
     }
-    let figures = montecarlo_figures();
-    for scenario in &exp.scenarios {
-        remove_outputs(&out.join(scenario), figures.iter().map(String::as_str))?;
-    }
+    remove_montecarlo_figures(out, &exp.scenarios)?;
     let draws = exp.montecarlo().map_or(0, |m| m.runs);
+    if let Some(shard) = shard {
+        return run_shard_cmd(&exp, out, shard, draws);
+    }
     let total = exp.runs.len() as u64 * draws;
     let bar = progress_bar(total, &format!("{total} draws"));
     let report = run_montecarlo(&exp, out, &|n| bar.inc(n))?;
     bar.finish_and_clear();
-    let failed: u64 = report.failures.iter().sum();
     let ran: u64 = report.done.iter().sum();
     if let Some(sig) = report.interrupted {
         eprintln!(
@@ -300,8 +326,26 @@ fn run_montecarlo_cmd(
         );
         return Ok(interrupted_exit());
     }
-    let written = crate::figures::montecarlo::plot_montecarlo(out, &report).context("figures")?;
-    outln!("{}", compact_table(&report))?;
+    write_montecarlo_figures(out, &report)
+}
+
+/// Removes the Monte Carlo figures of `scenarios` from `out` (an earlier run's).
+fn remove_montecarlo_figures(out: &Path, scenarios: &[String]) -> anyhow::Result<()> {
+    let figures = montecarlo_figures();
+    for scenario in scenarios {
+        remove_outputs(&out.join(scenario), figures.iter().map(String::as_str))?;
+    }
+    Ok(())
+}
+
+/// The end of a whole Monte Carlo, run or merged: its figures, the terminal table, what was
+/// written, the failed draws; an error if every draw failed.
+fn write_montecarlo_figures(out: &Path, report: &MonteCarloReport) -> anyhow::Result<ExitCode> {
+    use stewart_experiment::execute::montecarlo::compact_table;
+    let failed: u64 = report.failures.iter().sum();
+    let ran: u64 = report.done.iter().sum();
+    let written = crate::figures::montecarlo::plot_montecarlo(out, report).context("figures")?;
+    outln!("{}", compact_table(report))?;
     outln!(
         "wrote {ran} draws ({failed} failed), {} figures, {} and {}",
         written.len(),
@@ -319,6 +363,57 @@ fn run_montecarlo_cmd(
         bail!("every draw failed (first reason: {first})");
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `stewart experiment --shard K/N`: the shard's draws into the shard folder `out`.
+fn run_shard_cmd(
+    exp: &Experiment,
+    out: &Path,
+    shard: Shard,
+    draws: u64,
+) -> anyhow::Result<ExitCode> {
+    let total = exp.runs.len() as u64 * shard.draws(draws).count() as u64;
+    let bar = progress_bar(total, &format!("shard {shard}: {total} draws"));
+    let report = run_shard(exp, out, shard, &|n| bar.inc(n))?;
+    bar.finish_and_clear();
+    if let Some(sig) = report.interrupted {
+        eprintln!(
+            "interrupted by {}: shard {shard} is incomplete ({} of {total} draws ran; see {}); `stewart merge` refuses it",
+            signals::name(sig),
+            report.rows,
+            out.join(PARTIAL).display()
+        );
+        return Ok(interrupted_exit());
+    }
+    outln!(
+        "shard {shard}: {} of the {} draws ({} failed): draws i with i mod {} = {} of each of the {} runs; config hash {:016x}",
+        report.rows,
+        exp.runs.len() as u64 * draws,
+        report.failed,
+        shard.count(),
+        shard.index() - 1,
+        exp.runs.len(),
+        report.config_hash,
+    )?;
+    outln!(
+        "wrote {}, {} and {}; merge all {} shards with `stewart merge SHARD_DIR... --out DIR`",
+        report.manifest.display(),
+        report.data.display(),
+        out.join(stewart_experiment::execute::montecarlo::MONTECARLO_CSV)
+            .display(),
+        shard.count()
+    )?;
+    for (s, c, d, reason) in &report.first_failures {
+        eprintln!("failed draw {s}/{c}/draw {d}: {reason}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `stewart merge`: the files of the whole Monte Carlo from its shards.
+pub fn run_merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
+    let report = merge_shards(&args.shards, &args.out)?;
+    remove_montecarlo_figures(&args.out, &report.scenarios)?;
+    write_montecarlo_figures(&args.out, &report)
 }
 
 pub fn run_paper(args: PaperArgs) -> anyhow::Result<ExitCode> {

@@ -11,10 +11,12 @@
 //!
 //! A Monte Carlo is two halves: [`run_draws`] runs (run, draw) pairs into [`DrawRow`]s, and
 //! [`MonteCarloWriter`] (`output`) writes the rows, in draw order, as the files. The whole run
-//! ([`run_montecarlo`]) joins them.
+//! ([`run_montecarlo`]) joins them; a shard (`shard`) keeps its rows in a folder and the merge
+//! of all shards hands them, in draw order, to the same writer.
 
 mod output;
 mod report;
+pub mod shard;
 
 pub use output::{MonteCarloPlan, MonteCarloWriter, PlanRun};
 pub use report::compact_table;
