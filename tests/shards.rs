@@ -427,3 +427,84 @@ fn bad_shard_values_are_refused_with_the_reason() {
     );
     assert!(err.contains("SHARD_DIR"), "{err}");
 }
+
+/// PATH with the built `stewart` first, as the recipes call it.
+fn path_with_stewart() -> std::ffi::OsString {
+    let bin = Path::new(env!("CARGO_BIN_EXE_stewart")).parent().unwrap();
+    let mut paths = vec![bin.to_path_buf()];
+    paths.extend(std::env::split_paths(
+        &std::env::var_os("PATH").unwrap_or_default(),
+    ));
+    std::env::join_paths(paths).unwrap()
+}
+
+/// The argument line of the recipe that holds `command` (`stewart experiment`, `stewart
+/// merge`): the `- …` line of a container's `args`.
+fn k8s_line(yaml: &str, command: &str) -> String {
+    let line = yaml
+        .lines()
+        .map(str::trim)
+        .find(|l| l.starts_with("- ") && l.contains(command))
+        .unwrap_or_else(|| panic!("no `{command}` in the Kubernetes recipe"));
+    line[2..].to_string()
+}
+
+#[test]
+fn the_cluster_recipes_run_the_tested_shard_and_merge_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), "experiment.toml", &experiment(5, 2));
+    let whole = dir.path().join("whole");
+    ok(&experiment_run(&cfg, &whole, &[]));
+    let root = env!("CARGO_MANIFEST_DIR");
+
+    // Slurm: the array's tasks and the merge job, as Slurm would start them.
+    let script = format!("{root}/examples/cluster/slurm-array.sh");
+    let slurm = dir.path().join("slurm");
+    let run = |args: &[&str], task: Option<u64>| {
+        let mut cmd = Command::new("bash");
+        cmd.arg(&script)
+            .args(args)
+            .arg(&cfg)
+            .arg(&slurm)
+            .arg("3")
+            .env("PATH", path_with_stewart());
+        if let Some(k) = task {
+            cmd.env("SLURM_ARRAY_TASK_ID", k.to_string());
+        }
+        cmd.output().unwrap()
+    };
+    for k in 1..=3 {
+        ok(&run(&["shard"], Some(k)));
+    }
+    ok(&run(&["merge"], None));
+    assert_same_files(&whole, &slurm.join("merged"), &["rotational", "vertical"]);
+
+    // Kubernetes: each index's shard command, then the merge command, with /results here.
+    let yaml =
+        std::fs::read_to_string(format!("{root}/examples/cluster/k8s-indexed-job.yaml")).unwrap();
+    assert!(yaml.contains("completionMode: Indexed"));
+    let results = dir.path().join("results");
+    std::fs::create_dir_all(&results).unwrap();
+    let here = |line: String| line.replace("/results", &results.display().to_string());
+    let sh = |line: String, index: Option<u64>| {
+        let mut cmd = Command::new("sh");
+        cmd.arg("-c")
+            .arg(line)
+            .env("PATH", path_with_stewart())
+            .env("SHARDS", "3")
+            .env("CONFIG", &cfg);
+        if let Some(i) = index {
+            cmd.env("JOB_COMPLETION_INDEX", i.to_string());
+        }
+        cmd.output().unwrap()
+    };
+    for i in 0..3 {
+        ok(&sh(here(k8s_line(&yaml, "stewart experiment")), Some(i)));
+    }
+    ok(&sh(
+        here(k8s_line(&yaml, "ls /results/shard-*/shard.toml")),
+        None,
+    ));
+    ok(&sh(here(k8s_line(&yaml, "stewart merge")), None));
+    assert_same_files(&whole, &results.join("merged"), &["rotational", "vertical"]);
+}
