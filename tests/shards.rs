@@ -248,6 +248,28 @@ fn the_envelopes_of_the_first_200_draws_merge_exactly() {
 }
 
 #[test]
+fn more_shards_than_draws_leave_empty_shards_that_merge_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), "experiment.toml", &experiment(2, 4));
+    let extra = ["--scenario", "vertical", "--duration", "0.1"];
+    let whole = dir.path().join("whole");
+    ok(&experiment_run(&cfg, &whole, &extra));
+    let shards: Vec<PathBuf> = (1..=3).map(|k| dir.path().join(format!("s{k}"))).collect();
+    for (k, s) in shards.iter().enumerate() {
+        let shard = format!("{}/3", k + 1);
+        ok(&experiment_run(
+            &cfg,
+            s,
+            &[&extra[..], &["--shard", &shard]].concat(),
+        ));
+    }
+    assert!(csv_lines(&shards[2]).is_empty());
+    let merged = dir.path().join("merged");
+    ok(&merge(&[&shards[0], &shards[1], &shards[2]], &merged));
+    assert_same_files(&whole, &merged, &["vertical"]);
+}
+
+#[test]
 fn draw_i_has_the_same_row_whatever_the_shard_count() {
     use proptest::prelude::*;
     use proptest::test_runner::{Config, TestRunner};
@@ -383,6 +405,61 @@ fn bad_shard_sets_are_refused_naming_the_shards() {
     let err = refused(&merge(&[&s1, &s2, &s3], &out));
     assert!(
         err.contains(&name(&s3)) && err.contains("shard.toml"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_interrupted_shard_says_so_and_the_merge_refuses_it() {
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), "experiment.toml", &experiment(5000, 11));
+    let s1 = dir.path().join("s1");
+    let mut child = stewart()
+        .args(["experiment", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&s1)
+        .args(["--shard", "1/2"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the first chunk is in the shard's CSV, then interrupt.
+    let csv = s1.join("montecarlo.csv");
+    let start = Instant::now();
+    while std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count()) < 3 {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no draws written"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // SAFETY: kill(2) with the pid of our own, not yet reaped, child.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if start.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("did not stop after SIGINT");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    assert_eq!(status.code(), Some(130));
+    let manifest = std::fs::read_to_string(s1.join("shard.toml")).unwrap();
+    assert!(manifest.contains("complete = false"), "{manifest}");
+    let partial = std::fs::read_to_string(s1.join("PARTIAL")).unwrap();
+    assert!(
+        partial.contains("interrupted by SIGINT") && partial.contains("shard 1/2"),
+        "{partial}"
+    );
+    let err = refused(&merge(&[&s1], &dir.path().join("merged")));
+    assert!(err.contains(&s1.display().to_string()), "{err}");
+    assert!(
+        err.contains("(shard 1/2) is incomplete: interrupted by SIGINT"),
         "{err}"
     );
 }

@@ -502,6 +502,7 @@ impl ShardDir {
                     manifest.config_hash
                 ))
             })?;
+        check_plan(&manifest.plan).map_err(bad)?;
         let expected =
             manifest.plan.run.len() as u64 * shard.draws(manifest.plan.draws).count() as u64;
         if manifest.complete && manifest.rows != expected {
@@ -548,6 +549,31 @@ impl ShardDir {
             message,
         }
     }
+}
+
+/// Checks what the merge's writer relies on of a plan read from a file: 1..=[`MAX_RUNS`]
+/// draws, runs of the named scenarios and controllers, positive steps and a positive finite dt.
+fn check_plan(plan: &MonteCarloPlan) -> Result<(), String> {
+    if !(1..=MAX_RUNS).contains(&plan.draws) {
+        return Err(format!(
+            "plan.draws = {} is not in 1..={MAX_RUNS}",
+            plan.draws
+        ));
+    }
+    for (i, r) in plan.run.iter().enumerate() {
+        if !plan.scenarios.contains(&r.scenario) || !plan.controllers.contains(&r.controller) {
+            return Err(format!(
+                "plan.run[{i}] names a scenario or controller the plan does not list"
+            ));
+        }
+        if r.steps == 0 || !(r.dt.is_finite() && r.dt > 0.0) {
+            return Err(format!(
+                "plan.run[{i}]: steps = {} and dt = {} are not a run",
+                r.steps, r.dt
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Checks that `shards` are the N shards 1..=N of one experiment, each once; returns them
