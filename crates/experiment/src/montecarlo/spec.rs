@@ -533,7 +533,7 @@ impl MonteCarloSpec {
         Ok((table, values))
     }
 
-    /// The draws as canonical text, for [`crate::experiment::Experiment::hash`]: `runs`,
+    /// The draws as canonical text, for the experiment's hash (`Experiment::hash`): `runs`,
     /// `seed` and every vary entry (its key, distribution with the parameters' bits, `relative`
     /// and `deliberate`), one line each. `keep_logs` is left out: it decides which logs are
     /// kept, not what the draws give.
