@@ -326,7 +326,7 @@ fn run_montecarlo_cmd(
         );
         return Ok(interrupted_exit());
     }
-    write_montecarlo_figures(out, &report)
+    finish_montecarlo(out, &report)
 }
 
 /// Removes the Monte Carlo figures of `scenarios` from `out` (an earlier run's).
@@ -340,7 +340,7 @@ fn remove_montecarlo_figures(out: &Path, scenarios: &[String]) -> anyhow::Result
 
 /// The end of a whole Monte Carlo, run or merged: its figures, the terminal table, what was
 /// written, the failed draws; an error if every draw failed.
-fn write_montecarlo_figures(out: &Path, report: &MonteCarloReport) -> anyhow::Result<ExitCode> {
+fn finish_montecarlo(out: &Path, report: &MonteCarloReport) -> anyhow::Result<ExitCode> {
     use stewart_experiment::execute::montecarlo::compact_table;
     let failed: u64 = report.failures.iter().sum();
     let ran: u64 = report.done.iter().sum();
@@ -413,7 +413,7 @@ fn run_shard_cmd(
 pub fn run_merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
     let report = merge_shards(&args.shards, &args.out)?;
     remove_montecarlo_figures(&args.out, &report.scenarios)?;
-    write_montecarlo_figures(&args.out, &report)
+    finish_montecarlo(&args.out, &report)
 }
 
 pub fn run_paper(args: PaperArgs) -> anyhow::Result<ExitCode> {
