@@ -7,6 +7,7 @@
 mod command;
 mod errors;
 mod reaching_law;
+mod safety;
 mod scheduler;
 mod sliding_mode;
 mod super_twisting;
@@ -16,6 +17,7 @@ pub use command::{
 };
 pub use errors::SmcError;
 pub use reaching_law::ReachingLaw;
+pub use safety::{Check, SafetyError, SafetyStop, SafetySupervisor, Workspace};
 pub use scheduler::{
     E_SCALE, EDOT_SCALE, FixedGains, FuzzyGains, FuzzyScaling, GAIN_INPUTS, GainScheduler,
     gain_input_order, gain_input_warnings,
