@@ -12,6 +12,7 @@
 //! on it without depending on each other.
 
 use crate::ConfigError;
+use crate::body::BodyKeys;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use stewart_dynamics::{ActuatedPlatform, DisturbanceSchedule, Plant, StewartPlatform};
@@ -26,6 +27,9 @@ pub struct PlantParts {
     pub model: StewartPlatform,
     /// What makes the plant behave like hardware (SPEC §9); the default is the ideal plant.
     pub hardware: PlantHardware,
+    /// The mass properties as the config gives them (the platform's own body and the
+    /// payload), which absent `[controller.nominal]` keys take.
+    pub body: BodyKeys,
 }
 
 /// The hardware effects of a plant beyond its rigid body (SPEC §9).
@@ -55,8 +59,13 @@ pub struct SensingModel {
 /// A `[plant]` table; `type` selects the implementation.
 #[typetag::serde(tag = "type")]
 pub trait PlantConfig: std::fmt::Debug + Send + Sync {
-    /// Builds the plant with the run's disturbance schedule; errors name keys below `plant`.
-    fn build(&self, disturbance: DisturbanceSchedule) -> Result<PlantParts, ConfigError>;
+    /// Builds the plant with the run's disturbance schedule; files it names resolve against
+    /// `base_dir` (the config file's folder); errors name keys below `plant`.
+    fn build(
+        &self,
+        disturbance: DisturbanceSchedule,
+        base_dir: &Path,
+    ) -> Result<PlantParts, ConfigError>;
 }
 
 /// Everything a run is built of (what `RunConfig::components` returns).
@@ -75,6 +84,8 @@ pub struct Components {
     pub estimator_geometry: Geometry,
     /// The encoder offsets the controller-side estimator subtracts, m.
     pub estimator_offsets: [f64; 6],
+    /// The workspace supervisor of `[controller.safety]`, holding with the controller's model.
+    pub safety: Option<stewart_smc::SafetySupervisor>,
 }
 
 /// A desired trajectory, sampled at any time.
@@ -104,6 +115,9 @@ pub struct BuildContext<'a> {
     pub base_dir: &'a Path,
     /// The plant's rigid-body model (the default nominal model).
     pub plant: &'a StewartPlatform,
+    /// The plant's mass properties as its config gives them (the platform's own body and
+    /// the payload), the default of the controller's.
+    pub body: &'a BodyKeys,
     /// The plant's encoder offsets δ (the default of the controller's), m.
     pub leg_offsets: [f64; 6],
     /// Control period, s.
@@ -121,6 +135,13 @@ pub trait ControllerConfig: std::fmt::Debug + Send + Sync {
     fn sensing(&self, ctx: &BuildContext<'_>) -> Result<SensingModel, ConfigError> {
         let _ = ctx;
         Ok(SensingModel::default())
+    }
+
+    /// The controller's own rigid-body model, with which the safety supervisor holds the
+    /// platform (SPEC §13 `[controller.safety]`); the default (`None`) takes the plant's.
+    fn model(&self, ctx: &BuildContext<'_>) -> Result<Option<StewartPlatform>, ConfigError> {
+        let _ = ctx;
+        Ok(None)
     }
 }
 

@@ -5,6 +5,7 @@ use crate::component::{
     BuildContext, Component, Components, ControllerConfig, PlantConfig, PlantParts,
     ReferenceConfig, from_table, marked_error, parse_toml,
 };
+use crate::safety::SafetyConfig;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use stewart_dynamics::DisturbanceSpec;
@@ -442,6 +443,22 @@ pub struct SensorConfig {
     /// Seed of the sensor's random stream (default 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seed: Option<u64>,
+    /// The largest leg residual of a least-squares pose the estimator accepts where Newton
+    /// stalls near a singular pose; `leg_encoders`. See [`AcceptResidual`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accept_residual: Option<AcceptResidual>,
+}
+
+/// `[sensor] accept_residual`: a number of metres (≥ 0; 0, the default, requires Newton to
+/// converge to its tolerance), or `"sensor"`: the bound the encoders' resolution and noise
+/// explain, √6·resolution/2 + 7.1·noise_std (`stewart_kinematics::sensor_residual_bound`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged, expecting = "a residual in m (>= 0) or \"sensor\"")]
+pub enum AcceptResidual {
+    /// A bound, m.
+    Meters(f64),
+    /// `"sensor"`: the bound of the sensor's resolution and noise.
+    Named(String),
 }
 
 /// The sensor types `[sensor] type` accepts.
@@ -451,7 +468,13 @@ pub const SENSOR_TYPES: [&str; 3] = stewart_dynamics::SENSOR_TYPES;
 fn sensor_keys(kind: &str) -> &'static [&'static str] {
     match kind {
         "noisy_state" => &["q_noise_std", "qd_noise_std", "seed"],
-        "leg_encoders" => &["resolution", "noise_std", "velocity_filter_hz", "seed"],
+        "leg_encoders" => &[
+            "resolution",
+            "noise_std",
+            "velocity_filter_hz",
+            "seed",
+            "accept_residual",
+        ],
         _ => &[],
     }
 }
@@ -469,6 +492,37 @@ impl SensorConfig {
     pub fn velocity_filter_hz(&self) -> f64 {
         self.velocity_filter_hz
             .unwrap_or(DEFAULT_VELOCITY_FILTER_HZ)
+    }
+
+    /// The accepted least-squares residual of the estimator, m (0 when absent: Newton must
+    /// converge); errors at `sensor.accept_residual`.
+    pub fn accept_residual(&self) -> Result<f64, ConfigError> {
+        let defaults = stewart_dynamics::SensorParams::default();
+        let value = match &self.accept_residual {
+            None => 0.0,
+            Some(AcceptResidual::Meters(v)) => *v,
+            Some(AcceptResidual::Named(name)) if name == "sensor" => {
+                stewart_kinematics::sensor_residual_bound(
+                    self.resolution.unwrap_or(defaults.resolution),
+                    self.noise_std.unwrap_or(defaults.noise_std),
+                )
+            }
+            Some(AcceptResidual::Named(other)) => {
+                return Err(ConfigError::new(
+                    "sensor.accept_residual",
+                    format!(
+                        "unknown value \"{other}\"; give a residual in m (>= 0; 0 = Newton must converge) or \"sensor\" (the bound of the resolution and noise)"
+                    ),
+                ));
+            }
+        };
+        if !(value.is_finite() && value >= 0.0) {
+            return Err(ConfigError::new(
+                "sensor.accept_residual",
+                format!("must be finite and >= 0 m (0 = Newton must converge), got {value}"),
+            ));
+        }
+        Ok(value)
     }
 
     /// The error for `key`, given but not one of the chosen type's keys: with no `type`, that
@@ -527,6 +581,7 @@ impl SensorConfig {
             ("q_noise_std", self.q_noise_std.is_some()),
             ("qd_noise_std", self.qd_noise_std.is_some()),
             ("seed", self.seed.is_some()),
+            ("accept_residual", self.accept_residual.is_some()),
         ];
         if let Some((key, _)) = given.iter().find(|(k, g)| *g && !own.contains(k)) {
             return Err(self.misplaced_key(key));
@@ -538,6 +593,7 @@ impl SensorConfig {
                 format!("must be finite and >= 0 Hz (0 = raw difference), got {hz}"),
             ));
         }
+        self.accept_residual()?;
         let defaults = stewart_dynamics::SensorParams::default();
         let params = stewart_dynamics::SensorParams {
             resolution: self.resolution.unwrap_or(defaults.resolution),
@@ -611,6 +667,8 @@ pub struct RunConfig {
     pub log: LogConfig,
     /// `[sensor]` (the ideal sensor when absent).
     pub sensor: SensorConfig,
+    /// `[controller.safety]`, the workspace supervisor, if given.
+    pub safety: Option<SafetyConfig>,
     /// Folder that relative paths (e.g. `.fis` files) are resolved against.
     pub base_dir: PathBuf,
     hash: u64,
@@ -702,10 +760,19 @@ impl RunConfig {
     /// Builds from an already parsed TOML table (used by experiments to derive runs).
     pub fn from_table(table: toml::Table, base_dir: &Path) -> Result<RunConfig, ConfigError> {
         let table_copy = table.clone();
+        let mut table = table;
+        // The supervisor belongs to no controller type: its table is read on its own.
+        let safety = SafetyConfig::take(&mut table)?;
         let file: RunFile = from_table(table)?;
         let mut canonical = toml::to_string(&file)
             .map_err(|e| ConfigError::new("file", format!("cannot re-serialise: {e}")))?
             .into_bytes();
+        if let Some(safety) = &safety {
+            let text = toml::to_string(safety)
+                .map_err(|e| ConfigError::new("file", format!("cannot re-serialise: {e}")))?;
+            canonical.extend_from_slice(b"[controller.safety]\n");
+            canonical.extend_from_slice(text.as_bytes());
+        }
         // Files the config points at (`*_fis` keys) are part of what the run is.
         let mut referenced = Vec::new();
         collect_fis_paths(&table_copy, &mut referenced);
@@ -726,6 +793,7 @@ impl RunConfig {
             metrics: file.metrics,
             log: file.log,
             sensor: file.sensor.unwrap_or_default(),
+            safety,
             base_dir: base_dir.to_path_buf(),
             hash: fnv1a(&canonical),
             table: table_copy,
@@ -796,6 +864,7 @@ impl RunConfig {
         let ctx = BuildContext {
             base_dir: &self.base_dir,
             plant: &model.model,
+            body: &model.body,
             leg_offsets: model.hardware.leg_offsets,
             dt: self.simulation.dt,
         };
@@ -808,6 +877,14 @@ impl RunConfig {
             .geometry
             .unwrap_or_else(|| ctx.plant.geometry().clone());
         let estimator_offsets = sensing.leg_offsets.unwrap_or(ctx.leg_offsets);
+        let safety = match &self.safety {
+            None => None,
+            Some(safety) => {
+                let own = controller.model(&ctx).map_err(|e| e.within("controller"))?;
+                let model = own.unwrap_or_else(|| ctx.plant.clone());
+                Some(safety.supervisor(model, self.simulation.initial_pose)?)
+            }
+        };
         Ok(Components {
             plant,
             reference,
@@ -816,6 +893,7 @@ impl RunConfig {
             controller: built,
             estimator_geometry,
             estimator_offsets,
+            safety,
         })
     }
 
@@ -827,7 +905,9 @@ impl RunConfig {
         }
         let schedule = stewart_dynamics::DisturbanceSchedule::new(self.disturbance.clone())
             .map_err(|e| ConfigError::new("disturbance", e.to_string()))?;
-        self.plant.build(schedule).map_err(|e| e.within("plant"))
+        self.plant
+            .build(schedule, &self.base_dir)
+            .map_err(|e| e.within("plant"))
     }
 
     /// Checks everything that can be checked without running: builds each component once.
@@ -861,8 +941,9 @@ pub fn load_geometry(path: &Path) -> Result<Geometry, ConfigError> {
     let plant: Box<dyn PlantConfig> = from_table::<Component<Box<dyn PlantConfig>>>(plant)
         .map_err(|e| e.within("plant"))?
         .0;
+    let base = path.parent().unwrap_or(Path::new("."));
     let parts = plant
-        .build(stewart_dynamics::DisturbanceSchedule::default())
+        .build(stewart_dynamics::DisturbanceSchedule::default(), base)
         .map_err(|e| e.within("plant"))?;
     Ok(parts.model.geometry().clone())
 }

@@ -6,6 +6,7 @@ pub use crate::component::{BuildContext, ControllerConfig, SchedulerConfig, Sens
 use nalgebra::Vector6;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use stewart_dynamics::StewartPlatform;
 mod nominal;
 pub use nominal::{NOMINAL_KEYS, NominalConfig, NominalFile, NominalFriction, NominalKeys};
 use stewart_fuzzy::paper::{self, RuleTable};
@@ -67,6 +68,10 @@ impl ControllerConfig for Component<SlidingModeConfig> {
     fn sensing(&self, ctx: &BuildContext<'_>) -> Result<SensingModel, ConfigError> {
         self.nominal.sensing(ctx)
     }
+
+    fn model(&self, ctx: &BuildContext<'_>) -> Result<Option<StewartPlatform>, ConfigError> {
+        Ok(Some(self.nominal.model(ctx)?.platform().clone()))
+    }
 }
 
 /// `type = "super_twisting"`: the super-twisting sliding mode controller on σ = α∘e + ė,
@@ -106,6 +111,10 @@ impl ControllerConfig for Component<SuperTwistingConfig> {
 
     fn sensing(&self, ctx: &BuildContext<'_>) -> Result<SensingModel, ConfigError> {
         self.nominal.sensing(ctx)
+    }
+
+    fn model(&self, ctx: &BuildContext<'_>) -> Result<Option<StewartPlatform>, ConfigError> {
+        Ok(Some(self.nominal.model(ctx)?.platform().clone()))
     }
 }
 

@@ -9,6 +9,7 @@
 //! This crate knows no closed loop, file layout of a run, process or figure: those are the
 //! crates above it (`stewart-sim`, `stewart-experiment`, `stewart-ipc`, the application).
 
+pub mod body;
 pub mod component;
 pub mod config;
 pub mod controller;
@@ -18,6 +19,7 @@ pub mod key_path;
 pub mod names;
 pub mod plant;
 pub mod reference;
+pub mod safety;
 
 pub use errors::{ConfigError, step_time};
 pub use typetag;

@@ -1,28 +1,21 @@
-//! The `[plant]` table: components that simulate the platform (SPEC §2, §8).
+//! The `[plant]` table: components that simulate the platform (SPEC §2, §8, §9, §13).
+
+mod geometry_file;
+mod stroke;
 
 use crate::ConfigError;
+pub(crate) use crate::body::plant_key;
+pub use crate::body::{BodyKeys, CylinderConfig, InertiaConfig, PAYLOAD_SHAPES, PayloadConfig};
 use crate::component::Component;
 pub use crate::component::{PlantConfig, PlantHardware, PlantParts};
+pub use geometry_file::{GEOMETRY_FILE_KEYS, GeometryKeys, MAX_GEOMETRY_FILE_BYTES};
 use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
 use stewart_dynamics::{
-    ActuatedPlatform, Actuator, ActuatorError, DisturbanceSchedule, LegFriction, Payload,
-    RigidBodyParams, StewartPlatform,
+    ActuatedPlatform, Actuator, ActuatorError, DisturbanceSchedule, LegFriction, StewartPlatform,
 };
-use stewart_kinematics::{Geometry, Matrix3, Vector3};
-
-/// `inertia`: principal moments `[Ixx, Iyy, Izz]` or a full symmetric positive-definite 3×3
-/// matrix `[[..], [..], [..]]` about the centre of mass, platform frame, kg·m² (SPEC §9).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(
-    untagged,
-    expecting = "three principal moments [Ixx, Iyy, Izz] or a 3×3 matrix [[..], [..], [..]], kg·m²"
-)]
-pub enum InertiaConfig {
-    /// Principal moments along the platform axes.
-    Principal([f64; 3]),
-    /// A full tensor, rows of the matrix.
-    Matrix([[f64; 3]; 3]),
-}
+use stewart_kinematics::{Geometry, Vector3};
+pub use stroke::{StopKind, StrokeConfig};
 
 /// Six anchor points, rows `[x, y, z]`, m.
 pub type Anchors = [[f64; 3]; 6];
@@ -83,6 +76,17 @@ pub struct StewartPlatformConfig {
         deserialize_with = "delay_steps"
     )]
     pub delay_steps: Option<usize>,
+    /// `[plant.payload]`: a body fixed to the platform, added to the platform's own body by
+    /// the parallel-axis theorem (SPEC §13).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub payload: Option<PayloadConfig>,
+    /// `[plant.stroke]`: the legs' stroke limits and end stop (SPEC §13).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stroke: Option<StrokeConfig>,
+    /// A geometry file (`stewart calibrate`'s output, relative to the config file) whose
+    /// `base_anchors`, `platform_anchors` and `leg_offsets` take the place of absent keys.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from: Option<PathBuf>,
 }
 
 /// Largest `delay_steps` accepted (10 s at 1 kHz).
@@ -201,85 +205,10 @@ impl Default for StewartPlatformConfig {
             actuator: None,
             friction: None,
             delay_steps: None,
+            payload: None,
+            stroke: None,
+            from: None,
         }
-    }
-}
-
-/// The mass properties of a body as config gives them (the plant's or the controller's).
-#[derive(Clone, Debug, PartialEq)]
-pub(crate) struct MassKeys {
-    /// m, kg.
-    pub mass: f64,
-    /// Principal moments or a full matrix about the centre of mass.
-    pub inertia: InertiaConfig,
-    /// c, m, if the centre of mass is off P.
-    pub com_offset: Option<[f64; 3]>,
-    /// g, m/s².
-    pub gravity: f64,
-}
-
-/// The rigid-body model of a geometry and mass properties; errors name the config key.
-pub(crate) fn body_model(
-    geometry: Geometry,
-    keys: &MassKeys,
-    force_limit: f64,
-    disturbance: DisturbanceSchedule,
-) -> Result<StewartPlatform, ConfigError> {
-    let payload = payload_of(&keys.inertia, keys.com_offset);
-    let key =
-        |e: stewart_dynamics::DynamicsError| ConfigError::new(plant_key(e.field()), e.to_string());
-    let principal = match &keys.inertia {
-        InertiaConfig::Principal(i) => Vector3::from(*i),
-        InertiaConfig::Matrix(rows) => {
-            // A full matrix is checked as a whole first (symmetric, positive definite).
-            if let Some(payload) = &payload {
-                payload.validate().map_err(key)?;
-            }
-            Vector3::new(rows[0][0], rows[1][1], rows[2][2])
-        }
-    };
-    let params = RigidBodyParams {
-        mass: keys.mass,
-        inertia: principal,
-        gravity: keys.gravity,
-    };
-    let model = StewartPlatform::new(geometry, params, force_limit, disturbance).map_err(key)?;
-    match payload {
-        Some(p) => model.with_payload(p).map_err(key),
-        None => Ok(model),
-    }
-}
-
-/// The payload of SPEC §9 if `com_offset` or a full `inertia` matrix is given; `None`
-/// keeps the SPEC §2 rigid body (centre of mass at P, principal moments).
-fn payload_of(inertia: &InertiaConfig, com_offset: Option<[f64; 3]>) -> Option<Payload> {
-    let com = com_offset.map(Vector3::from);
-    match (inertia, com) {
-        (InertiaConfig::Principal(_), None) => None,
-        (InertiaConfig::Principal(i), Some(c)) => Some(Payload::principal(c, Vector3::from(*i))),
-        (InertiaConfig::Matrix(rows), c) => Some(Payload {
-            com_offset: c.unwrap_or_else(Vector3::zeros),
-            inertia: Matrix3::from_fn(|r, k| rows[r][k]),
-        }),
-    }
-}
-
-/// The mass keys of a built model (its payload's, or its principal moments).
-pub(crate) fn mass_keys_of(model: &StewartPlatform) -> MassKeys {
-    let p = model.params();
-    let (inertia, com_offset) = match model.payload() {
-        Some(pl) => {
-            let i = pl.inertia;
-            let rows = [0, 1, 2].map(|r| [i[(r, 0)], i[(r, 1)], i[(r, 2)]]);
-            (InertiaConfig::Matrix(rows), Some(pl.com_offset.into()))
-        }
-        None => (InertiaConfig::Principal(p.inertia.into()), None),
-    };
-    MassKeys {
-        mass: p.mass,
-        inertia,
-        com_offset,
-        gravity: p.gravity,
     }
 }
 
@@ -391,13 +320,13 @@ impl StewartPlatformConfig {
         Ok(offsets)
     }
 
-    /// The body with actuator lag and leg friction, if `[plant.actuator]` or
-    /// `[plant.friction]` is given; errors name the key below `plant`.
+    /// The body with actuator lag, leg friction and stroke limits, if `[plant.actuator]`,
+    /// `[plant.friction]` or `[plant.stroke]` is given; errors name the key below `plant`.
     pub fn actuated(
         &self,
         model: &StewartPlatform,
     ) -> Result<Option<ActuatedPlatform>, ConfigError> {
-        if self.actuator.is_none() && self.friction.is_none() {
+        if self.actuator.is_none() && self.friction.is_none() && self.stroke.is_none() {
             return Ok(None);
         }
         let key = |e: ActuatorError| {
@@ -414,12 +343,26 @@ impl StewartPlatformConfig {
             None => LegFriction::none(),
             Some(f) => LegFriction::new(f.viscous, f.coulomb, f.velocity_scale).map_err(key)?,
         };
-        ActuatedPlatform::new(model.clone(), actuator, friction)
-            .map(Some)
-            .map_err(key)
+        let actuated = ActuatedPlatform::new(model.clone(), actuator, friction).map_err(key)?;
+        Ok(Some(match &self.stroke {
+            Some(stroke) => actuated.with_stroke(stroke.stroke(self.leg_offsets()?)?),
+            None => actuated,
+        }))
     }
 
-    /// The rigid-body model this table describes.
+    /// The mass properties this table gives: the platform's own body and the payload.
+    pub fn body_keys(&self) -> BodyKeys {
+        BodyKeys {
+            mass: self.mass,
+            inertia: self.inertia.clone(),
+            com_offset: self.com_offset,
+            gravity: self.gravity,
+            payload: self.payload.clone(),
+        }
+    }
+
+    /// The rigid-body model this table describes (the `from` file already resolved, see
+    /// [`Self::resolved`]).
     pub fn model(&self, disturbance: DisturbanceSchedule) -> Result<StewartPlatform, ConfigError> {
         if !(self.force_limit.is_finite() && self.force_limit > 0.0) {
             return Err(ConfigError::new(
@@ -427,45 +370,101 @@ impl StewartPlatformConfig {
                 format!("must be finite and > 0, got {}", self.force_limit),
             ));
         }
-        let keys = MassKeys {
-            mass: self.mass,
-            inertia: self.inertia.clone(),
-            com_offset: self.com_offset,
-            gravity: self.gravity,
+        self.body_keys()
+            .model(self.geometry()?, self.force_limit, disturbance)
+    }
+
+    /// Whether any geometry key (the layout or the anchors) is given.
+    fn has_geometry(&self) -> bool {
+        self.layout_keys().iter().any(Option::is_some)
+            || self.base_anchors.is_some()
+            || self.platform_anchors.is_some()
+    }
+
+    /// This table with the `from` file's keys in place of absent ones (relative to
+    /// `base_dir`), and the file's keys, if there is a file. The geometry keys go as a group:
+    /// any layout key or anchor given here hides the file's anchors.
+    pub fn resolved(
+        &self,
+        base_dir: &Path,
+    ) -> Result<(StewartPlatformConfig, Option<GeometryKeys>), ConfigError> {
+        let Some(path) = &self.from else {
+            return Ok((self.clone(), None));
         };
-        body_model(self.geometry()?, &keys, self.force_limit, disturbance)
+        let file = GeometryKeys::read(&base_dir.join(path))
+            .map_err(|e| ConfigError::new("from", e.message))?;
+        let mut out = self.clone();
+        if !self.has_geometry() {
+            out.base_anchors = file.base_anchors;
+            out.platform_anchors = file.platform_anchors;
+        }
+        out.leg_offsets = self.leg_offsets.or(file.leg_offsets);
+        Ok((out, Some(file)))
     }
-}
 
-/// The `[plant]` key of a domain field: the field itself, with `_deg` for the joint
-/// spacings, which the config gives in degrees.
-pub(crate) fn plant_key(field: Option<String>) -> String {
-    match field {
-        Some(f) if f.ends_with("_joint_spacing") => format!("{f}_deg"),
-        Some(f) => f,
-        None => "parameters".to_string(),
+    /// An error of the resolved table at `from`, naming the key in the file, if the value it
+    /// is about came from the file.
+    fn locate(&self, file: Option<&GeometryKeys>, e: ConfigError) -> ConfigError {
+        let (Some(path), Some(file)) = (&self.from, file) else {
+            return e;
+        };
+        let top = e.path.split(['[', '.']).next().unwrap_or_default();
+        let from_file = match top {
+            "" | "base_anchors" | "platform_anchors" => !self.has_geometry() && file.has_anchors(),
+            "leg_offsets" => self.leg_offsets.is_none() && file.leg_offsets.is_some(),
+            _ => false,
+        };
+        if !from_file {
+            return e;
+        }
+        let key = if e.path.is_empty() {
+            "plant".to_string()
+        } else {
+            format!("plant.{}", e.path)
+        };
+        ConfigError::new(
+            "from",
+            format!("{key} in {}: {}", path.display(), e.message),
+        )
     }
-}
 
-#[typetag::serde(name = "stewart_platform")]
-impl PlantConfig for Component<StewartPlatformConfig> {
-    fn build(&self, disturbance: DisturbanceSchedule) -> Result<PlantParts, ConfigError> {
-        let model = self.model(disturbance)?;
-        let actuated = self.actuated(&model)?;
+    /// The plant of this table: the rigid body, its hardware and what the controllers'
+    /// models fall back to; errors name the key below `plant`.
+    fn parts(
+        &self,
+        disturbance: DisturbanceSchedule,
+        base_dir: &Path,
+    ) -> Result<PlantParts, ConfigError> {
+        let (cfg, file) = self.resolved(base_dir)?;
+        let locate = |e| self.locate(file.as_ref(), e);
+        let model = cfg.model(disturbance).map_err(locate)?;
+        let actuated = cfg.actuated(&model).map_err(locate)?;
         let plant: Box<dyn stewart_dynamics::Plant> = match &actuated {
             Some(a) => Box::new(a.clone()),
             None => Box::new(model.clone()),
         };
         let hardware = PlantHardware {
-            leg_offsets: self.leg_offsets()?,
+            leg_offsets: cfg.leg_offsets().map_err(locate)?,
             actuated,
-            actuator_model: self.actuator.is_some(),
-            delay_steps: self.delay_steps.unwrap_or(0),
+            actuator_model: cfg.actuator.is_some(),
+            delay_steps: cfg.delay_steps.unwrap_or(0),
         };
         Ok(PlantParts {
             plant,
             model,
             hardware,
+            body: cfg.body_keys(),
         })
+    }
+}
+
+#[typetag::serde(name = "stewart_platform")]
+impl PlantConfig for Component<StewartPlatformConfig> {
+    fn build(
+        &self,
+        disturbance: DisturbanceSchedule,
+        base_dir: &Path,
+    ) -> Result<PlantParts, ConfigError> {
+        self.parts(disturbance, base_dir)
     }
 }

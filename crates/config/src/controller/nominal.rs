@@ -5,12 +5,18 @@
 //! [`BuildContext::plant`]. `from = "FILE.toml"` reads the same keys from the file's
 //! `[nominal]` table (what identification writes); keys given directly take precedence over
 //! the file's. The relative `mass_scale` and `inertia_scale` apply on top.
+//!
+//! `payload` is the same table as `[plant.payload]` (SPEC §13); absent, the nominal payload is
+//! the plant's, except where the nominal body comes from a file's `[nominal]` (an identified
+//! model is of the whole moving body, the payload in it). A `from` file may also be
+//! `stewart calibrate`'s geometry (`[plant]` with `base_anchors`, `platform_anchors`,
+//! `leg_offsets`).
 
 use crate::ConfigError;
 use crate::component::{BuildContext, SensingModel, from_table, marked_error, parse_toml};
 use crate::plant::{
-    Anchors, InertiaConfig, LAYOUT_KEYS, MassKeys, body_model, check_leg_offsets,
-    geometry_from_anchors, geometry_from_radii, mass_keys_of,
+    Anchors, BodyKeys, GeometryKeys, InertiaConfig, LAYOUT_KEYS, PayloadConfig, check_leg_offsets,
+    geometry_from_anchors, geometry_from_radii,
 };
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -55,10 +61,13 @@ pub struct NominalKeys {
     /// Encoder offsets δᵢ the controller believes in, m (its estimator reads lᵢ = l̃ᵢ − δᵢ).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub leg_offsets: Option<[f64; 6]>,
+    /// The payload the controller believes in (the `[plant.payload]` table's keys).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub payload: Option<PayloadConfig>,
 }
 
 /// The keys of [`NominalKeys`], in the order of its fields.
-pub const NOMINAL_KEYS: [&str; 11] = [
+pub const NOMINAL_KEYS: [&str; 12] = [
     "mass",
     "inertia",
     "com_offset",
@@ -70,6 +79,7 @@ pub const NOMINAL_KEYS: [&str; 11] = [
     "base_anchors",
     "platform_anchors",
     "leg_offsets",
+    "payload",
 ];
 
 /// The keys `[controller.nominal]` takes besides [`NOMINAL_KEYS`].
@@ -126,7 +136,13 @@ impl NominalKeys {
             base_anchors: geometry.base_anchors,
             platform_anchors: geometry.platform_anchors,
             leg_offsets: self.leg_offsets.or(other.leg_offsets),
+            payload: self.payload.clone().or_else(|| other.payload.clone()),
         }
+    }
+
+    /// Whether any of the body's own mass keys (`mass`, `inertia`, `com_offset`) is given.
+    fn has_mass_properties(&self) -> bool {
+        self.mass.is_some() || self.inertia.is_some() || self.com_offset.is_some()
     }
 
     /// The geometry: the plant's, with the given layout keys or anchors in place of its own.
@@ -201,27 +217,32 @@ impl NominalKeys {
             "com_offset" => self.com_offset.is_some(),
             "gravity" => self.gravity.is_some(),
             "leg_offsets" => self.leg_offsets.is_some(),
+            "payload" => self.payload.is_some(),
             _ => false,
         }
     }
 
-    /// The rigid-body model: these keys over the plant's values.
-    pub fn model(&self, plant: &StewartPlatform) -> Result<StewartPlatform, ConfigError> {
-        let own = mass_keys_of(plant);
+    /// The rigid-body model: these keys over the plant's values (`body`, its mass
+    /// properties as its config gives them).
+    pub fn model(
+        &self,
+        plant: &StewartPlatform,
+        body: &BodyKeys,
+    ) -> Result<StewartPlatform, ConfigError> {
         // A com_offset or inertia given alone keeps the plant's other payload term.
-        let keys = MassKeys {
-            mass: self.mass.unwrap_or(own.mass),
-            inertia: self.inertia.clone().unwrap_or(own.inertia),
-            com_offset: self.com_offset.or(own.com_offset),
-            gravity: self.gravity.unwrap_or(own.gravity),
+        let keys = BodyKeys {
+            mass: self.mass.unwrap_or(body.mass),
+            inertia: self.inertia.clone().unwrap_or_else(|| body.inertia.clone()),
+            com_offset: self.com_offset.or(body.com_offset),
+            gravity: self.gravity.unwrap_or(body.gravity),
+            payload: self.payload.clone().or_else(|| body.payload.clone()),
         };
         if let Some(offsets) = &self.leg_offsets {
             check_leg_offsets(offsets)?;
         }
         let geometry = self.geometry(plant.geometry())?;
-        body_model(
+        keys.model(
             geometry,
-            &keys,
             plant.force_limit(),
             DisturbanceSchedule::default(),
         )
@@ -295,23 +316,58 @@ impl NominalFile {
     /// Most bytes a nominal file may have.
     pub const MAX_BYTES: u64 = 1024 * 1024;
 
-    /// Parses the text of a nominal file; errors name the key below `nominal`.
+    /// Parses the text of a nominal file; errors name the key below `nominal` (or below
+    /// `plant` for a geometry file).
     pub fn parse(text: &str) -> Result<NominalFile, ConfigError> {
+        Self::parse_table(text).map(|(file, _)| file)
+    }
+
+    /// [`Self::parse`], and the table the keys came from: `nominal` (identification's model)
+    /// or `plant` (calibration's geometry).
+    fn parse_table(text: &str) -> Result<(NominalFile, &'static str), ConfigError> {
         let mut table = parse_toml(text)?;
-        let nominal = match table.remove("nominal") {
-            Some(toml::Value::Table(t)) => t,
-            Some(_) => return Err(ConfigError::new("nominal", "must be a table")),
-            None => return Err(ConfigError::new("nominal", "missing table [nominal]")),
-        };
-        // Identification writes its statistics beside the model; they are for the reader.
+        // Identification and calibration write their statistics beside the model; they are
+        // for the reader.
         table.remove("report");
+        let nominal = table.remove("nominal");
+        let plant = table.remove("plant");
         if let Some(key) = table.keys().next() {
             return Err(ConfigError::new(
                 key.as_str(),
-                "unknown table; a nominal file holds only [nominal] (and [report])",
+                "unknown table; a nominal file holds [nominal] or a geometry's [plant] (and [report])",
             ));
         }
-        Self::from_nominal_table(nominal).map_err(|e| e.within("nominal"))
+        match (nominal, plant) {
+            (Some(toml::Value::Table(t)), None) => Self::from_nominal_table(t)
+                .map(|f| (f, "nominal"))
+                .map_err(|e| e.within("nominal")),
+            (None, Some(toml::Value::Table(t))) => {
+                let g = GeometryKeys::from_plant_table(t).map_err(|e| e.within("plant"))?;
+                let keys = NominalKeys {
+                    base_anchors: g.base_anchors,
+                    platform_anchors: g.platform_anchors,
+                    leg_offsets: g.leg_offsets,
+                    ..NominalKeys::default()
+                };
+                Ok((
+                    NominalFile {
+                        keys,
+                        friction: None,
+                    },
+                    "plant",
+                ))
+            }
+            (Some(_), Some(_)) => Err(ConfigError::new(
+                "plant",
+                "a nominal file holds [nominal] (identification's model) or [plant] (calibration's geometry), not both",
+            )),
+            (Some(_), None) => Err(ConfigError::new("nominal", "must be a table")),
+            (None, Some(_)) => Err(ConfigError::new("plant", "must be a table")),
+            (None, None) => Err(ConfigError::new(
+                "nominal",
+                "missing table [nominal] (or a geometry file's [plant])",
+            )),
+        }
     }
 
     fn from_nominal_table(mut nominal: toml::Table) -> Result<NominalFile, ConfigError> {
@@ -337,6 +393,11 @@ impl NominalFile {
 
     /// Reads a nominal file (bounded); errors name the file and the key.
     pub fn read(path: &Path) -> Result<NominalFile, ConfigError> {
+        Self::read_table(path).map(|(file, _)| file)
+    }
+
+    /// [`Self::read`], and the table the keys came from (`nominal` or `plant`).
+    fn read_table(path: &Path) -> Result<(NominalFile, &'static str), ConfigError> {
         let text = crate::input::read_text(path, "nominal")?;
         if text.len() as u64 > Self::MAX_BYTES {
             return Err(ConfigError::new(
@@ -344,7 +405,7 @@ impl NominalFile {
                 format!("{}: larger than {} bytes", path.display(), Self::MAX_BYTES),
             ));
         }
-        Self::parse(&text).map_err(|e| {
+        Self::parse_table(&text).map_err(|e| {
             ConfigError::new(
                 "file",
                 format!("{}: {}: {}", path.display(), e.path, e.message),
@@ -446,14 +507,18 @@ impl NominalConfig {
         Ok(self.resolve(base_dir)?.0)
     }
 
-    /// The keys in effect and the `from` file's own keys, if there is a file.
-    fn resolve(&self, base_dir: &Path) -> Result<(NominalKeys, Option<NominalKeys>), ConfigError> {
+    /// The keys in effect and the `from` file's own keys with the table they came from
+    /// (`nominal` or `plant`), if there is a file.
+    fn resolve(
+        &self,
+        base_dir: &Path,
+    ) -> Result<(NominalKeys, Option<(NominalKeys, &'static str)>), ConfigError> {
         match &self.from {
             None => Ok((self.keys.clone(), None)),
             Some(path) => {
-                let file = NominalFile::read(&base_dir.join(path))
+                let (file, table) = NominalFile::read_table(&base_dir.join(path))
                     .map_err(|e| ConfigError::new("nominal.from", e.message))?;
-                Ok((self.keys.or(&file.keys), Some(file.keys)))
+                Ok((self.keys.or(&file.keys), Some((file.keys, table))))
             }
         }
     }
@@ -461,17 +526,17 @@ impl NominalConfig {
     /// An error of the resolved keys (path relative to `nominal`), below `nominal`: at
     /// `nominal.from`, naming the key in the file and the file as given, if the value came
     /// from the file.
-    fn locate(&self, file: Option<&NominalKeys>, e: ConfigError) -> ConfigError {
+    fn locate(&self, file: Option<&(NominalKeys, &'static str)>, e: ConfigError) -> ConfigError {
         if e.path.starts_with("nominal") {
             return e;
         }
-        let from_file = !self.keys.gives(&e.path) && file.is_some_and(|f| f.gives(&e.path));
-        match &self.from {
-            Some(path) if from_file => {
+        let in_file = file.filter(|(f, _)| !self.keys.gives(&e.path) && f.gives(&e.path));
+        match (&self.from, in_file) {
+            (Some(path), Some((_, table))) => {
                 let key = if e.path.is_empty() {
-                    "nominal".to_string()
+                    table.to_string()
                 } else {
-                    format!("nominal.{}", e.path)
+                    format!("{table}.{}", e.path)
                 };
                 ConfigError::new(
                     "nominal.from",
@@ -483,9 +548,23 @@ impl NominalConfig {
     }
 
     /// The controller's rigid-body model (before the scales), with its key-path errors.
+    ///
+    /// Absent keys take the plant's as its config gives them; the payload too, unless the
+    /// body comes from a file's `[nominal]` (an identified body includes the payload).
     pub fn platform(&self, ctx: &BuildContext<'_>) -> Result<StewartPlatform, ConfigError> {
         let (keys, file) = self.resolve(ctx.base_dir)?;
-        keys.model(ctx.plant)
+        let identified = file
+            .as_ref()
+            .is_some_and(|(f, table)| *table == "nominal" && f.has_mass_properties());
+        let body = if identified && keys.payload.is_none() {
+            BodyKeys {
+                payload: None,
+                ..ctx.body.clone()
+            }
+        } else {
+            ctx.body.clone()
+        };
+        keys.model(ctx.plant, &body)
             .map_err(|e| self.locate(file.as_ref(), e))
     }
 

@@ -577,7 +577,8 @@ impl MonteCarloSpec {
 
 /// The `[plant]` keys that make up the controller's model, pinned into
 /// `[controller.nominal]` by [`MonteCarloSpec::rerun_table`] (the model keys both tables take).
-const MODEL_KEYS: [&str; 11] = stewart_config::controller::NOMINAL_KEYS;
+const MODEL_KEYS: [&str; stewart_config::controller::NOMINAL_KEYS.len()] =
+    stewart_config::controller::NOMINAL_KEYS;
 
 /// Controller types whose table has a `nominal` model and a `force_limit`.
 const MODEL_CONTROLLERS: [&str; 2] = ["sliding_mode", "super_twisting"];
