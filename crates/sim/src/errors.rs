@@ -35,6 +35,19 @@ pub enum RuntimeError {
         /// The plant's error.
         source: stewart_dynamics::DynamicsError,
     },
+    /// A leg left its stroke with a failing end stop (SPEC §13 `stop = "fail"`): the message
+    /// is the stop's own, `end stop: leg i at l m, t = T s`.
+    #[error("{source}")]
+    EndStop {
+        /// Time of the step whose state is outside the stroke, s.
+        t: f64,
+        /// The plant's [`stewart_dynamics::DynamicsError::EndStop`].
+        source: stewart_dynamics::DynamicsError,
+    },
+    /// The safety supervisor stopped the run (SPEC §13 `[controller.safety]`): the message is
+    /// `safety stop: <channel> at v, outside [min, max], t = T s`.
+    #[error("{0}")]
+    SafetyStop(stewart_smc::SafetyStop),
     /// Plant and controller were started from different configs.
     #[error(
         "config mismatch: the plant runs config {plant:016x} but the controller {controller:016x}; start both from the same file"

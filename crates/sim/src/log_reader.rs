@@ -1,6 +1,7 @@
 //! Reading a trajectory log back, the one reader of `trajectory.csv`: SPEC §5 columns by
 //! header name, the controller's diagnostics between `ed_psi` and `tau_cmd_1`, SPEC §9's
-//! `force_i`, `qhat_*`, `qdhat_*`, `lmeas_i` when present, other columns ignored, streamed
+//! `force_i`, `qhat_*`, `qdhat_*`, `lmeas_i` and SPEC §13's `stop_i` when present, other
+//! columns ignored, streamed
 //! row by row into typed [`Row`]s with the bounds of [`crate::data_file`] (errors name the
 //! file and line). Replay, the figures, the animation and identification read logs through it.
 //!
@@ -28,8 +29,9 @@ pub const MAX_LOG_ROWS: usize = 10_000_000;
 /// The state blocks of a row after `t`, as (column prefix, block index in [`Row`]).
 const STATE_PREFIXES: [&str; 7] = ["q", "qd", "ref", "refd", "refdd", "e", "ed"];
 
-/// The SPEC §9 column groups a log may have: force, q̂, q̂̇, l̃ (legs 1…6 or channels).
-const HARDWARE_GROUPS: [&str; 4] = ["force_", "qhat_", "qdhat_", "lmeas_"];
+/// The SPEC §9 and §13 column groups a log may have: force, q̂, q̂̇, l̃, end-stop force
+/// (legs 1…6 or channels).
+const HARDWARE_GROUPS: [&str; 5] = ["force_", "qhat_", "qdhat_", "lmeas_", "stop_"];
 
 /// The names of the columns of one SPEC §5 group: `q_x … q_psi` or `tau_1 … tau_6`.
 pub fn group(prefix: &str, legs: bool) -> Vec<String> {
@@ -64,8 +66,8 @@ struct Layout {
     tau: [Option<usize>; 6],
     legs: [Option<usize>; 6],
     wrench: [Option<usize>; 6],
-    /// The SPEC §9 groups, each only when all six of its columns are there.
-    hardware: [Option<[usize; 6]>; 4],
+    /// The SPEC §9 and §13 groups, each only when all six of its columns are there.
+    hardware: [Option<[usize; 6]>; 5],
 }
 
 impl Layout {
@@ -94,8 +96,8 @@ impl Layout {
             .map(|&i| csv.header()[i].clone())
             .collect();
         let columns = LogColumns::new(names).map_err(|m| DataError::file(csv.name(), m))?;
-        let hardware: [Option<[usize; 6]>; 4] = std::array::from_fn(|g| {
-            let legs = g == 0 || g == 3;
+        let hardware: [Option<[usize; 6]>; 5] = std::array::from_fn(|g| {
+            let legs = g == 0 || g >= 3;
             let prefix = HARDWARE_GROUPS[g].trim_end_matches('_');
             let found = six(group(prefix, legs));
             found
@@ -107,6 +109,7 @@ impl Layout {
             force: hardware[0].is_some(),
             estimate: hardware[1].is_some() && hardware[2].is_some(),
             encoders: hardware[3].is_some(),
+            stop: hardware[4].is_some(),
         });
         Ok(Self {
             columns,
@@ -243,6 +246,7 @@ impl<R: BufRead> TrajectoryReader<R> {
             &mut row.qhat,
             &mut row.qdhat,
             &mut row.lmeas,
+            &mut row.stop,
         ];
         for (target, idx) in targets.into_iter().zip(&l.hardware) {
             if let Some(idx) = idx {
@@ -381,15 +385,17 @@ mod tests {
     #[test]
     fn the_hardware_columns_read_back_exactly() {
         let groups = [
-            (true, false, false),
-            (true, true, true),
-            (false, true, false),
+            (true, false, false, false),
+            (true, true, true, true),
+            (false, true, false, false),
+            (false, false, false, true),
         ];
-        for (force, estimate, encoders) in groups {
+        for (force, estimate, encoders, stop) in groups {
             let hw = HardwareColumns {
                 force,
                 estimate,
                 encoders,
+                stop,
             };
             let columns = LogColumns::sliding_mode().with_hardware(hw);
             let mut row = sample_row(0.5);
@@ -402,6 +408,7 @@ mod tests {
                 };
                 row.qdhat[i] = if estimate { -0.5 * i as f64 } else { 0.0 };
                 row.lmeas[i] = if encoders { 0.3 + 1e-6 * i as f64 } else { 0.0 };
+                row.stop[i] = if stop { -1e3 * (i as f64 + 0.5) } else { 0.0 };
             }
             let (read_columns, read) = read_all(&log(&columns, &[row])).unwrap();
             assert_eq!(read, [row]);

@@ -13,10 +13,11 @@ use std::path::PathBuf;
 use stewart_config::component::{Components, ControllerConfig, PlantParts, ReferenceTrajectory};
 use stewart_config::config::RunConfig;
 use stewart_dynamics::{
-    ActuatedPlatform, ActuatorError, Plant, Rk4, Sensor, StewartPlatform, holding_forces,
+    ActuatedPlatform, ActuatorError, DynamicsError, Plant, Rk4, Sensor, StewartPlatform,
+    holding_forces,
 };
 use stewart_kinematics::{EstimatorConfig, Geometry, StateEstimator};
-use stewart_smc::{ControlCommand, Controller, PlatformState};
+use stewart_smc::{Check, ControlCommand, Controller, PlatformState, SafetySupervisor};
 
 /// A run ready to go: both sides of the loop and the metrics accumulator of its config.
 pub struct Run {
@@ -69,6 +70,9 @@ impl Run {
                 parts.estimator_geometry,
                 parts.estimator_offsets,
             )?;
+        }
+        if let Some(supervisor) = parts.safety {
+            controller = controller.with_safety(supervisor);
         }
         Ok(Run {
             plant,
@@ -135,6 +139,31 @@ impl DelayLine {
     }
 }
 
+/// Refuses a run that starts with a leg outside its stroke (`simulation.initial_pose`).
+fn check_initial_stroke(plant: &ActuatedPlatform, q0: &Vector6<f64>) -> Result<(), ConfigError> {
+    let Some(stroke) = plant.stroke() else {
+        return Ok(());
+    };
+    let lengths =
+        plant.body().geometry().leg_lengths(q0).map_err(|e| {
+            ConfigError::new("simulation.initial_pose", format!("no legs there: {e}"))
+        })?;
+    let (window, offsets) = (stroke.window(), stroke.leg_offsets());
+    match (0..6).find(|&i| !window.contains(lengths[i] + offsets[i])) {
+        None => Ok(()),
+        Some(i) => Err(ConfigError::new(
+            "simulation.initial_pose",
+            format!(
+                "leg {} is {} m long there, outside plant.stroke [{}, {}] m",
+                i + 1,
+                lengths[i] + offsets[i],
+                window.min,
+                window.max
+            ),
+        )),
+    }
+}
+
 impl PlantSide {
     /// The plant side of a config.
     pub fn new(cfg: &RunConfig) -> Result<PlantSide, RuntimeError> {
@@ -173,12 +202,20 @@ impl PlantSide {
         } else {
             [0.0; 6]
         };
+        if let Some(a) = &hw.actuated {
+            check_initial_stroke(a, &q0)?;
+        }
         let rk4 = Rk4::new(n, cfg.simulation.substeps as usize)
             .map_err(|e| ConfigError::new("simulation.substeps", e.to_string()))?;
         let hardware_columns = HardwareColumns {
             force: hw.actuator_model,
             estimate: !sensor.is_ideal(),
             encoders: sensor.measures_legs(),
+            stop: hw
+                .actuated
+                .as_ref()
+                .and_then(ActuatedPlatform::stroke)
+                .is_some_and(|s| s.is_spring()),
         };
         Ok(PlantSide {
             rk4,
@@ -217,11 +254,21 @@ impl PlantSide {
     }
 
     /// Reads the sensor at step k, once: later calls of the same step return the same reading.
+    ///
+    /// With a failing end stop, a state with a leg outside its stroke ends the run here, at
+    /// the first step it is outside ([`RuntimeError::EndStop`]).
     fn sense(&mut self) -> Result<(), RuntimeError> {
         if self.sensed == Some(self.k) {
             return Ok(());
         }
         let t = self.time();
+        if let Some(a) = &self.actuated {
+            a.check_end_stops(t, &self.state)
+                .map_err(|source| match source {
+                    DynamicsError::EndStop { .. } => RuntimeError::EndStop { t, source },
+                    source => RuntimeError::Plant { t, source },
+                })?;
+        }
         let mut legs = [0.0; 6];
         self.plant
             .measure(t, &self.state, &mut legs)
@@ -281,14 +328,19 @@ impl PlantSide {
         let mut tau = [0.0; 6];
         self.plant.saturate(applied, &mut tau);
         let mut force = [0.0; 6];
+        let mut stop = [0.0; 6];
+        let hw = self.columns.hardware();
         if let Some(a) = &self.actuated {
             a.actuator_forces(&self.state, applied, &mut force)
                 .map_err(|source| RuntimeError::Plant { t, source })?;
+            if hw.stop {
+                a.stop_forces(&self.state, &mut stop)
+                    .map_err(|source| RuntimeError::Plant { t, source })?;
+            }
         }
         let r = self.reference.sample(t);
         let (qv, qdv) = (Vector6::from(q), Vector6::from(qd));
         // Groups the log does not have stay zero (a row compares equal to itself).
-        let hw = self.columns.hardware();
         let pick = |on: bool, v: &[f64; 6]| if on { *v } else { [0.0; 6] };
         Ok(Row {
             t,
@@ -308,6 +360,7 @@ impl PlantSide {
             qhat: pick(hw.estimate, &cmd.qhat),
             qdhat: pick(hw.estimate, &cmd.qdhat),
             lmeas: pick(hw.encoders, &self.measured.legs),
+            stop,
         })
     }
 
@@ -322,6 +375,12 @@ impl PlantSide {
         self.delay.push(&cmd.tau);
         self.k += 1;
         Ok(())
+    }
+
+    /// The true pose q at the current step, m and rad (what the plant process's safety
+    /// supervisor watches in realtime).
+    pub fn true_pose(&self) -> Vector6<f64> {
+        Vector6::from_column_slice(&self.state[..6])
     }
 
     /// True once all steps of the run have been taken.
@@ -367,12 +426,17 @@ enum Sensing {
 }
 
 /// The controller side of the loop: state in, command with diagnostics out.
+///
+/// With `[controller.safety]` a supervisor checks the state the controller acts on before
+/// the law runs: at the first step outside the workspace the command is the holding forces
+/// of the last safe pose, and the next call ends the run ([`RuntimeError::SafetyStop`]).
 pub struct ControllerSide {
     controller: Box<dyn Controller>,
     reference: Box<dyn ReferenceTrajectory>,
     config_hash: u64,
     command: ControlCommand,
     sensing: Sensing,
+    safety: Option<SafetySupervisor>,
 }
 
 impl ControllerSide {
@@ -398,7 +462,19 @@ impl ControllerSide {
             config_hash: cfg.hash(),
             command: ControlCommand::default(),
             sensing,
+            safety: None,
         }
+    }
+
+    /// The same side with a workspace supervisor (SPEC §13 `[controller.safety]`).
+    pub fn with_safety(mut self, supervisor: SafetySupervisor) -> ControllerSide {
+        self.safety = Some(supervisor);
+        self
+    }
+
+    /// The workspace supervisor, if any.
+    pub fn safety(&self) -> Option<&SafetySupervisor> {
+        self.safety.as_ref()
     }
 
     /// The same side estimating the state from leg readings: warm-started FK of the
@@ -415,6 +491,7 @@ impl ControllerSide {
         config.leg_offsets = offsets;
         config.initial_velocity = Vector6::from(sim.initial_velocity);
         config.velocity_filter_hz = cfg.sensor.velocity_filter_hz();
+        config.accept_residual = cfg.sensor.accept_residual()?;
         let estimator = StateEstimator::new(geometry, config)
             .map_err(|e| ConfigError::new(e.key().unwrap_or("sensor"), e.to_string()))?;
         self.sensing = Sensing::Encoders(Box::new(estimator), None);
@@ -447,19 +524,45 @@ impl ControllerSide {
                 true,
             ),
             Sensing::Encoders(est, last) => {
-                // In lockstep and in-process every state follows the previous one; a realtime
-                // controller may skip some.
-                let periods = last.map_or(1, |l| state.seq.saturating_sub(l).max(1));
-                let (q, qd) = est
-                    .step_after(&state.legs, periods)
-                    .map_err(|source| RuntimeError::Estimator { t, source })?;
+                let (q, qd) = match *last {
+                    // A controller that joins a run under way (a restarted process) has no
+                    // estimate to warm-start from: it seeds one from the first state it gets.
+                    None if state.seq > 0 => {
+                        let guess = est.config().initial_pose;
+                        est.restart(&state.legs, &guess, &Vector6::zeros())
+                    }
+                    // In lockstep and in-process every state follows the previous one; a
+                    // realtime controller may skip some.
+                    _ => {
+                        let periods = last.map_or(1, |l| state.seq.saturating_sub(l).max(1));
+                        est.step_after(&state.legs, periods)
+                    }
+                }
+                .map_err(|source| RuntimeError::Estimator { t, source })?;
                 *last = Some(state.seq);
                 (PlatformState { q, qd }, true)
             }
         };
-        self.controller
-            .step(t, &ps, &reference, &mut self.command)
-            .map_err(|source| RuntimeError::Controller { t, source })?;
+        let held = match &mut self.safety {
+            None => false,
+            Some(supervisor) => match supervisor.check(t, &ps.q) {
+                Ok(Check::Safe) => false,
+                Ok(Check::Tripped(hold)) => {
+                    // Without holding forces (a singular last safe pose) the last command holds.
+                    let tau_cmd = hold.unwrap_or(self.command.tau_cmd);
+                    let limit = supervisor.force_limit();
+                    self.command.tau_cmd = tau_cmd;
+                    self.command.tau = tau_cmd.map(|f| f.clamp(-limit, limit));
+                    true
+                }
+                Err(stop) => return Err(RuntimeError::SafetyStop(stop)),
+            },
+        };
+        if !held {
+            self.controller
+                .step(t, &ps, &reference, &mut self.command)
+                .map_err(|source| RuntimeError::Controller { t, source })?;
+        }
         let c = &self.command;
         let (qhat, qdhat) = if estimate {
             (ps.q.into(), ps.qd.into())

@@ -48,6 +48,8 @@ pub struct Row {
     pub qdhat: [f64; 6],
     /// The encoder readings l̃, m (`lmeas_i`, with leg encoders).
     pub lmeas: [f64; 6],
+    /// The end-stop forces on the legs, N, positive extending (`stop_i`, with a spring stop).
+    pub stop: [f64; 6],
 }
 
 impl Default for Row {
@@ -70,11 +72,12 @@ impl Default for Row {
             qhat: [0.0; 6],
             qdhat: [0.0; 6],
             lmeas: [0.0; 6],
+            stop: [0.0; 6],
         }
     }
 }
 
-/// Which SPEC §9 column groups a log has after SPEC §5's columns.
+/// Which SPEC §9 and §13 column groups a log has after SPEC §5's columns.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct HardwareColumns {
     /// `force_1..6`: an actuator model is configured.
@@ -83,6 +86,8 @@ pub struct HardwareColumns {
     pub estimate: bool,
     /// `lmeas_1..6`: the sensor is leg encoders.
     pub encoders: bool,
+    /// `stop_1..6`: the legs have a spring end stop (SPEC §13).
+    pub stop: bool,
 }
 
 impl HardwareColumns {
@@ -99,20 +104,32 @@ impl HardwareColumns {
         if self.encoders {
             cols.extend((1..=6).map(|i| format!("lmeas_{i}")));
         }
+        if self.stop {
+            cols.extend((1..=6).map(|i| format!("stop_{i}")));
+        }
         cols
     }
 
     /// The blocks of a row these columns hold, in order.
     fn blocks<'a>(&self, row: &'a Row) -> impl Iterator<Item = &'a [f64; 6]> {
-        let take = [self.force, self.estimate, self.estimate, self.encoders];
-        [&row.force, &row.qhat, &row.qdhat, &row.lmeas]
+        let take = [
+            self.force,
+            self.estimate,
+            self.estimate,
+            self.encoders,
+            self.stop,
+        ];
+        [&row.force, &row.qhat, &row.qdhat, &row.lmeas, &row.stop]
             .into_iter()
             .zip(take)
             .filter_map(|(b, t)| t.then_some(b))
     }
 
     fn len(&self) -> usize {
-        6 * (usize::from(self.force) + 2 * usize::from(self.estimate) + usize::from(self.encoders))
+        6 * (usize::from(self.force)
+            + 2 * usize::from(self.estimate)
+            + usize::from(self.encoders)
+            + usize::from(self.stop))
     }
 }
 
