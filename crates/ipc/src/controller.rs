@@ -9,6 +9,7 @@ use super::signals;
 use super::transport::{Link, cleanup_dead_nodes, create_node, has_live_publisher};
 use std::time::{Duration, Instant};
 use stewart_config::config::{Mode, RunConfig};
+use stewart_sim::RuntimeError;
 use stewart_sim::messages::{CommandMsg, StateMsg};
 use stewart_sim::sim::ControllerSide;
 
@@ -103,6 +104,7 @@ pub fn run_controller(
     let mut commands = 0;
     let mut heard = Instant::now();
     let mut checked = Instant::now();
+    let mut holding = false;
     loop {
         if let Some(sig) = signals::received() {
             return Ok(ControllerReport {
@@ -130,7 +132,23 @@ pub fn run_controller(
             let cmd = match last {
                 Some(c) if c.seq == state.seq => c,
                 _ => {
-                    let c = controller.compute(&state)?;
+                    let c = match (controller.compute(&state), last) {
+                        (Ok(c), _) => c,
+                        // A stopped supervisor holds the platform with the command of its
+                        // trip until the plant ends the run.
+                        (Err(RuntimeError::SafetyStop(stop)), Some(hold)) => {
+                            if !holding {
+                                status!("controller: {stop}; holding the platform");
+                                holding = true;
+                            }
+                            CommandMsg {
+                                seq: state.seq,
+                                t: state.t,
+                                ..hold
+                            }
+                        }
+                        (Err(e), _) => return Err(e.into()),
+                    };
                     commands += 1;
                     last = Some(c);
                     c

@@ -12,13 +12,16 @@ use super::settings::Settings;
 use super::signals;
 use super::stats::{Histogram, Percentiles, RealtimeStats};
 use super::transport::{EVENT_FINISHED, Link, cleanup_dead_nodes, create_node, has_live_publisher};
+use nalgebra::Vector6;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 use stewart_config::config::{Clock, Fallback, Mode, RunConfig};
+use stewart_sim::RuntimeError;
 use stewart_sim::messages::{CommandMsg, StateMsg};
 use stewart_sim::run_dir::{LogWriter, RunDir};
-use stewart_sim::sim::PlantSide;
+use stewart_sim::sim::{PlantSide, Run};
+use stewart_smc::{Check, SafetyStop, SafetySupervisor};
 
 /// How often a waiting plant publishes its state again (a restarted controller picks it up).
 const RESEND: Duration = Duration::from_millis(20);
@@ -53,7 +56,12 @@ pub fn run_plant(
 ) -> Result<PlantReport, IpcError> {
     signals::install();
     apply_scheduling(settings.priority, settings.cpu)?;
-    let mut plant = PlantSide::new(cfg)?;
+    let run = Run::build(cfg)?;
+    let mut guard = run
+        .controller
+        .safety()
+        .map(|s| PlantGuard::new(s, settings.mode));
+    let mut plant = run.plant;
     let node = create_node("stewart-plant")?;
     let cleaned = cleanup_dead_nodes(&node);
     let names = &settings.names;
@@ -91,14 +99,24 @@ pub fn run_plant(
     );
     let steps = plant.steps();
     let mut stats = None;
+    let guard = guard.as_mut();
     let run = match settings.mode {
-        Mode::Lockstep => lockstep(&names.instance, &mut plant, &mut link, timeout, &mut log),
-        Mode::Realtime => {
-            realtime(&mut plant, &mut link, settings, timeout, &mut log).map(|(sig, s)| {
+        Mode::Lockstep => lockstep(
+            &names.instance,
+            &mut plant,
+            &mut link,
+            timeout,
+            &mut log,
+            guard,
+        ),
+        Mode::Realtime => realtime(&mut plant, &mut link, settings, timeout, &mut log, guard)
+            .and_then(|(sig, s, stop)| {
                 stats = Some(s);
-                sig
-            })
-        }
+                match stop {
+                    Some(stop) => Err(IpcError::from(RuntimeError::SafetyStop(stop))),
+                    None => Ok(sig),
+                }
+            }),
     };
     // The controller may leave now; then close the log, also after a failure.
     let _ = link.notify(EVENT_FINISHED);
@@ -311,6 +329,7 @@ fn lockstep(
     link: &mut Link<StateMsg, CommandMsg>,
     timeout: Duration,
     log: &mut LogWriter,
+    mut guard: Option<&mut PlantGuard>,
 ) -> Result<Option<i32>, IpcError> {
     while !plant.done() {
         let state = plant.observe()?;
@@ -319,9 +338,87 @@ fn lockstep(
             Err(sig) => return Ok(Some(sig)),
         };
         check_hash(instance, plant, &cmd)?;
+        let stop = guard.as_mut().and_then(|g| g.controller_trip(&state, &cmd));
         log.write_row(&plant.advance(&cmd)?)?;
+        if let Some(stop) = stop {
+            return Err(RuntimeError::SafetyStop(stop).into());
+        }
     }
     Ok(None)
+}
+
+/// The plant process's copy of the workspace supervisor of `[controller.safety]` (SPEC §13).
+///
+/// It follows the state the controller acts on (the estimate its command carries, else the
+/// state published), so it trips at the step the controller does and the run ends after that
+/// step's row, the holding command, as the in-process run does. In realtime it also watches
+/// the true state: outside the workspace, the plant applies the holding forces of the last
+/// safe true pose itself, whatever the controller sends, and ends the run.
+struct PlantGuard {
+    controller: SafetySupervisor,
+    truth: Option<SafetySupervisor>,
+}
+
+impl PlantGuard {
+    fn new(supervisor: &SafetySupervisor, mode: Mode) -> Self {
+        Self {
+            controller: supervisor.clone(),
+            truth: (mode == Mode::Realtime).then(|| supervisor.clone()),
+        }
+    }
+
+    /// The stop, if the state the controller acted on for `cmd` (answering `state`) is the
+    /// first outside the workspace.
+    fn controller_trip(&mut self, state: &StateMsg, cmd: &CommandMsg) -> Option<SafetyStop> {
+        let q = if cmd.qhat.iter().all(|v| v.is_finite()) {
+            cmd.qhat
+        } else {
+            state.q
+        };
+        match self.controller.check(cmd.t, &Vector6::from(q)) {
+            Ok(Check::Safe) => None,
+            Ok(Check::Tripped(_)) => self.controller.tripped().copied(),
+            Err(stop) => Some(stop),
+        }
+    }
+
+    /// Realtime: the command to apply at step k (true pose `q`, time t) and the stop, if the
+    /// true state has left the workspace (then the command is the holding forces of the last
+    /// safe true pose) or, for a `fresh` command carrying an estimate, the controller's has.
+    fn realtime(
+        &mut self,
+        t: f64,
+        q: &Vector6<f64>,
+        cmd: CommandMsg,
+        fresh: bool,
+    ) -> (CommandMsg, Option<SafetyStop>) {
+        if let Some(truth) = self.truth.as_mut() {
+            if let Ok(Check::Tripped(hold)) = truth.check(t, q) {
+                let stop = truth.tripped().copied();
+                let limit = truth.force_limit();
+                let cmd = match hold {
+                    Some(h) => CommandMsg {
+                        tau_cmd: h.into(),
+                        tau: h.map(|f| f.clamp(-limit, limit)).into(),
+                        ..cmd
+                    },
+                    None => cmd,
+                };
+                return (cmd, stop);
+            }
+        }
+        let estimated = cmd.qhat.iter().all(|v| v.is_finite());
+        let stop = if fresh && estimated {
+            match self.controller.check(cmd.t, &Vector6::from(cmd.qhat)) {
+                Ok(Check::Safe) => None,
+                Ok(Check::Tripped(_)) => self.controller.tripped().copied(),
+                Err(stop) => Some(stop),
+            }
+        } else {
+            None
+        };
+        (cmd, stop)
+    }
 }
 
 /// Realtime: tick k is due at start + k·dt on the wall clock; the state is published then,
@@ -332,7 +429,8 @@ fn realtime(
     settings: &Settings,
     timeout: Duration,
     log: &mut LogWriter,
-) -> Result<(Option<i32>, RealtimeStats), IpcError> {
+    mut guard: Option<&mut PlantGuard>,
+) -> Result<(Option<i32>, RealtimeStats, Option<SafetyStop>), IpcError> {
     let instance = settings.names.instance.as_str();
     let steps = plant.steps();
     let dt = plant.dt();
@@ -352,8 +450,10 @@ fn realtime(
     let first = plant.observe()?;
     let mut newest = match exchange(link, &first, timeout, log)? {
         Ok(c) => c,
-        Err(sig) => return Ok((Some(sig), stats)),
+        Err(sig) => return Ok((Some(sig), stats, None)),
     };
+    let mut stopped = None;
+    let mut checked_seq = None;
     check_hash(instance, plant, &newest)?;
     let clock = PeriodicClock::new(Instant::now(), period);
     let mut interrupted = None;
@@ -400,12 +500,20 @@ fn realtime(
         }
         let age_steps = k.saturating_sub(newest.seq);
         let outage = age_steps > timeout_steps;
-        let cmd = applied_command(&newest, outage, settings.fallback);
+        let mut cmd = applied_command(&newest, outage, settings.fallback);
         if outage != last_outage {
             report_outage(settings, outage, state.t);
             last_outage = outage;
         }
         stats.fallback_steps += u64::from(outage);
+        if let Some(g) = guard.as_mut() {
+            // The controller's state is checked once per command it sent.
+            let fresh = checked_seq != Some(newest.seq);
+            checked_seq = Some(newest.seq);
+            let (held, stop) = g.realtime(state.t, &plant.true_pose(), cmd, fresh);
+            cmd = held;
+            stopped = stop;
+        }
         let row = plant.advance(&cmd)?;
         let cmd_age = age_steps as f64 * dt;
         log.write_row_with(&row, |l| {
@@ -418,13 +526,16 @@ fn realtime(
         } else {
             missed_run = 0;
         }
+        if stopped.is_some() {
+            break;
+        }
     }
     stats.steps = log.steps();
     stats.missing = stats.steps.saturating_sub(stats.on_time + stats.late);
     stats.latency_histogram = Histogram::of(&latency.values);
     stats.latency = latency.percentiles();
     stats.jitter = jitter.percentiles();
-    Ok((interrupted, stats))
+    Ok((interrupted, stats, stopped))
 }
 
 /// What the realtime loop keeps about the commands that arrive.
