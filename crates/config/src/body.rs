@@ -194,8 +194,14 @@ impl BodyKeys {
             Some(p) => model.with_payload(p).map_err(key)?,
             None => model,
         };
-        // Positive definite is not enough: the principal moments must make a body.
-        let own = RigidBody::from_platform(model.params(), model.payload()).map_err(body_error)?;
+        // Positive definite is not enough: the principal moments must make a body (checked
+        // in the form given, so that the message shows the values as written).
+        let com = Vector3::from(self.com_offset.unwrap_or([0.0; 3]));
+        let own = match &self.inertia {
+            InertiaConfig::Principal(m) => RigidBody::principal(self.mass, com, Vector3::from(*m)),
+            InertiaConfig::Matrix(rows) => RigidBody::new(self.mass, com, matrix(rows)),
+        }
+        .map_err(body_error)?;
         let Some(load) = &self.payload else {
             return Ok(model);
         };

@@ -33,9 +33,11 @@ impl SafetyConfig {
         };
         match controller.remove(SAFETY_KEY) {
             None => Ok(None),
-            Some(toml::Value::Table(t)) => from_table(t)
-                .map(Some)
-                .map_err(|e| e.within("controller.safety")),
+            Some(toml::Value::Table(t)) => from_table(t).map(Some).map_err(|e| {
+                // An error of the table as a whole (a missing key) is at the table.
+                let inner = if e.path == "config" { "" } else { &e.path };
+                ConfigError::new(inner, e.message).within("controller.safety")
+            }),
             Some(_) => Err(ConfigError::new(
                 "controller.safety",
                 "must be a table: [controller.safety] with workspace_min and workspace_max (6 each)",
