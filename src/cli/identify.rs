@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use stewart_config::config::RunConfig;
 use stewart_identify::data::{MAX_POSES, read_log, read_poses};
-use stewart_identify::model_file::{geometry_toml, model_toml, truth_toml};
+use stewart_identify::model_file::{geometry_toml, physical_model_toml, truth_toml};
 use stewart_identify::synthetic::{SyntheticSpec, poses_csv, synthetic_poses};
 use stewart_identify::{IdentifyOptions, calibrate, identify};
 use stewart_kinematics::Geometry;
@@ -22,7 +22,8 @@ pub struct IdentifyArgs {
     /// The run config whose geometry, gravity and friction velocity scale the logs used.
     #[arg(long)]
     config: PathBuf,
-    /// Where to write the identified model (`[nominal]` and `[report]`).
+    /// Where to write the identified model: `[nominal]` the physically consistent body,
+    /// `[report]` and `[report.unconstrained]` the least-squares estimate.
     #[arg(long)]
     out: PathBuf,
     /// Also identify the viscous and Coulomb friction of every leg.
@@ -204,14 +205,29 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
         id.relative_residual,
         id.residual_rms
     )?;
-    if let Ok((m, body)) = &id.body {
-        let c = body.com_offset;
-        outln!(
-            "mass {m:.6} kg, com_offset [{:.6e}, {:.6e}, {:.6e}] m",
-            c.x,
-            c.y,
-            c.z
-        )?;
+    match (&id.body, &id.physical) {
+        (_, Ok(p)) if p.projected => {
+            let (m, body) = &p.body;
+            let c = body.com_offset;
+            outln!(
+                "the least-squares estimate is not a body ({}); the nearest body: mass {m:.6} kg, com_offset [{:.6e}, {:.6e}, {:.6e}] m (residual norm {:.3e})",
+                id.body.as_ref().err().map_or("", String::as_str),
+                c.x,
+                c.y,
+                c.z,
+                p.residual_norm
+            )?;
+        }
+        (Ok((m, body)), _) => {
+            let c = body.com_offset;
+            outln!(
+                "mass {m:.6} kg, com_offset [{:.6e}, {:.6e}, {:.6e}] m",
+                c.x,
+                c.y,
+                c.z
+            )?;
+        }
+        _ => {}
     }
     for w in &id.warnings {
         eprintln!("warning: {w}");
@@ -230,7 +246,7 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
         )?;
     }
     let sources: Vec<String> = args.logs.iter().map(|p| p.display().to_string()).collect();
-    let text = model_toml(&id, &sources).map_err(|e| {
+    let text = physical_model_toml(&id, &sources).map_err(|e| {
         let hint = if args.friction {
             ""
         } else {
