@@ -356,7 +356,7 @@ impl PlantSide {
             tau,
             legs: self.true_legs,
             disturbance: self.model.disturbance().wrench(t).into(),
-            force,
+            force: pick(hw.force, &force),
             qhat: pick(hw.estimate, &cmd.qhat),
             qdhat: pick(hw.estimate, &cmd.qdhat),
             lmeas: pick(hw.encoders, &self.measured.legs),
