@@ -89,7 +89,8 @@ fn encoder_noise_accuracy_over_seeds() {
 }
 
 /// On a plant with leg friction and first-order actuators (`force_i` logged), `--friction`
-/// recovers b and f_c of every leg, and the body; without it the fit is refused.
+/// recovers b and f_c of every leg, and the body; without it the least squares is no body and
+/// the model holds the nearest one, with a warning.
 #[test]
 fn friction_is_recovered() {
     let dir = tempfile::tempdir().unwrap();
@@ -133,8 +134,13 @@ fn friction_is_recovered() {
         .arg(dir.path().join("no-friction.toml"))
         .output()
         .unwrap();
+    // Without friction the least squares is no body; the model holds the nearest body, and
+    // the warning names the missing friction.
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && err.contains("--friction"), "{err}");
+    assert!(out.status.success() && err.contains("--friction"), "{err}");
+    let text = std::fs::read_to_string(dir.path().join("no-friction.toml")).unwrap();
+    assert!(text.contains("projected = true"), "{text}");
+    assert!(text.contains("not_a_body = "), "{text}");
 }
 
 /// The loop: identify from the excitation, then run the paper's scenario on the payload

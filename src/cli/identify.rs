@@ -217,6 +217,11 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
                 c.z,
                 p.residual_norm
             )?;
+            if !args.friction {
+                eprintln!(
+                    "warning: the body was moved to the nearest physical one; if the legs have friction, identify it too (--friction)"
+                );
+            }
         }
         (Ok((m, body)), _) => {
             let c = body.com_offset;
