@@ -1,6 +1,6 @@
 //! CSV data files with a header row, read line by line with bounds: the lines of a file, its
 //! header (column names, each once) and its records, columns by name. Errors name the file
-//! and line. The trajectory log's reader ([`crate::log_reader`]) and identification's pose
+//! and line. The trajectory log's reader (`log_reader`) and identification's pose
 //! files are read through it.
 //!
 //! | limit | value | what |
