@@ -751,6 +751,8 @@ fn template_controller(
 /// The typed `[controller]` template of tuning: a `sliding_mode` controller.
 fn typed_template(controller: &toml::Table) -> Result<SlidingModeConfig, TuneError> {
     let mut table = controller.clone();
+    // `[controller.safety]` belongs to no controller type: the run configs keep it.
+    table.remove(stewart_config::safety::SAFETY_KEY);
     match table.remove("type").as_ref().and_then(toml::Value::as_str) {
         Some("sliding_mode") => {}
         other => {
