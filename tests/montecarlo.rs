@@ -26,7 +26,7 @@ platform_radius = 0.10
 base_joint_spacing_deg = 20.0
 platform_joint_spacing_deg = 100.0
 mass = 1.1324
-inertia = [0.0025, 0.0025, 0.005]
+inertia = [0.003, 0.003, 0.005]
 com_offset = [0.0, 0.0, 0.0]
 gravity = 9.81
 force_limit = 100.0
@@ -76,7 +76,7 @@ relative = true
 key = "plant.inertia[2]"
 distribution = "normal"
 mean = 0.005
-std = 0.0005
+std = 0.0002
 [[montecarlo.vary]]
 key = "plant.com_offset[2]"
 distribution = "uniform"

@@ -10,7 +10,8 @@ use stewart_experiment::experiment::Experiment;
 use stewart_sim::sim::{Run, run_loop};
 
 /// The paper experiment, 0.5 s long, with a chattering weight, SMC and the paper's αΓ, and a
-/// `[montecarlo]` of 6 draws over the mass and one inertia element.
+/// `[montecarlo]` of 6 draws over the mass and one inertia element (I_z only below I_x + I_y:
+/// the paper's plate is on the triangle-inequality boundary, and every draw must be a body).
 fn experiment(dir: &Path) -> PathBuf {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(root.join("configs/paper-experiment.toml")).unwrap();
@@ -48,9 +49,9 @@ relative = true
 
 [[montecarlo.vary]]
 key = "plant.inertia[2]"
-distribution = "normal"
-mean = 1.0
-std = 0.1
+distribution = "uniform"
+low = 0.8
+high = 1.0
 relative = true
 "#,
     );
