@@ -1068,3 +1068,77 @@ fn a_log_that_fills_up_mid_run_stops_the_run_at_once() {
         );
     }
 }
+
+/// `[controller.safety]` of a box of ±0.05 m in x and y, which the paper's reference (±0.06 m)
+/// drives the platform out of.
+const SAFETY: &str = "\n[controller.safety]\nworkspace_min = [-0.05, -0.05, 0.15, -0.6, -0.6, -0.6]\nworkspace_max = [0.05, 0.05, 0.35, 0.6, 0.6, 0.6]\n";
+
+/// A lockstep deploy whose supervisor trips ends as `simulate` does: the same rows (the last
+/// one holding the last safe pose), byte for byte, and a PARTIAL that names the safety stop.
+#[test]
+fn a_lockstep_safety_stop_ends_the_deploy_at_simulates_row() {
+    let dir = scratch("safety-lockstep");
+    let inst = instance("safety-lockstep");
+    let cfg = write_config(
+        &dir,
+        "run.toml",
+        2.0,
+        50.0,
+        &format!("instance = \"{inst}\""),
+    );
+    let text = std::fs::read_to_string(&cfg).unwrap() + SAFETY;
+    std::fs::write(&cfg, text).unwrap();
+    let (st, out) = run(
+        &[
+            "simulate",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&dir.join("sim")),
+        ],
+        LONG,
+    );
+    assert!(!st.success() && out.contains("safety stop: "), "{out}");
+    let sim = std::fs::read(dir.join("sim/trajectory.csv")).unwrap();
+    let rows = read_log(&dir.join("sim/trajectory.csv")).1.len();
+    assert!(rows > 10 && rows < 2000, "{rows} rows");
+    let (st, out) = run(
+        &["deploy", "--config", s(&cfg), "--out", s(&dir.join("dep"))],
+        LONG,
+    );
+    assert!(!st.success(), "{out}");
+    assert!(
+        std::fs::read(dir.join("dep/trajectory.csv")).unwrap() == sim,
+        "the deploy's log differs from simulate's"
+    );
+    let partial = std::fs::read_to_string(dir.join("dep/PARTIAL")).unwrap();
+    let reason = std::fs::read_to_string(dir.join("sim/PARTIAL")).unwrap();
+    let stop = &reason[reason.find("safety stop: ").unwrap()..];
+    assert!(partial.contains(stop.trim_end()), "{partial}\nvs\n{reason}");
+}
+
+/// In realtime the plant process enforces the workspace too: the run ends with a safety stop.
+#[test]
+fn a_realtime_plant_ends_the_run_at_a_safety_stop() {
+    let dir = scratch("safety-realtime");
+    let inst = instance("safety-realtime");
+    let runtime = format!("mode = \"realtime\"\ninstance = \"{inst}\"");
+    let cfg = write_config(&dir, "run.toml", 2.0, 50.0, &runtime);
+    let text = std::fs::read_to_string(&cfg).unwrap() + SAFETY;
+    std::fs::write(&cfg, text).unwrap();
+    let (st, out) = run(
+        &["deploy", "--config", s(&cfg), "--out", s(&dir.join("dep"))],
+        LONG,
+    );
+    assert!(!st.success(), "{out}");
+    let partial = std::fs::read_to_string(dir.join("dep/PARTIAL")).unwrap();
+    assert!(partial.contains("safety stop: "), "{partial}");
+    let (header, rows) = read_log(&dir.join("dep/trajectory.csv"));
+    assert!(rows.len() < 2000, "{} rows", rows.len());
+    // The last row is outside the box; every row before it inside.
+    let (x, y) = (column(&header, "q_x"), column(&header, "q_y"));
+    let outside = |r: &Vec<f64>| r[x].abs() > 0.05 || r[y].abs() > 0.05;
+    let last = rows.len() - 1;
+    assert!(rows[..last].iter().all(|r| !outside(r)));
+    assert!(dir.join("dep/latency.csv").exists());
+}
