@@ -19,11 +19,10 @@ fn geometry(config: Option<&Bound<'_, PyAny>>) -> PyResult<Geometry> {
         return Ok(Geometry::paper());
     };
     if let Ok(c) = config.cast::<Config>() {
-        let parts = c
-            .get()
-            .cfg
+        let cfg = &c.get().cfg;
+        let parts = cfg
             .plant
-            .build(DisturbanceSchedule::default())
+            .build(DisturbanceSchedule::default(), &cfg.base_dir)
             .map_err(|e| config_error(e.within("plant")))?;
         return Ok(parts.model.geometry().clone());
     }

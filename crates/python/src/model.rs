@@ -27,11 +27,10 @@ impl Model {
     /// The model of `config`'s `[plant]` (a `stewart.Config`).
     #[new]
     fn new(config: &Bound<'_, Config>) -> PyResult<Model> {
-        let parts = config
-            .get()
-            .cfg
+        let cfg = &config.get().cfg;
+        let parts = cfg
             .plant
-            .build(DisturbanceSchedule::default())
+            .build(DisturbanceSchedule::default(), &cfg.base_dir)
             .map_err(|e| config_error(e.within("plant")))?;
         Ok(Model {
             nominal: NominalModel::new(parts.model.clone()),

@@ -371,6 +371,7 @@ fn columns_from_header(names: &[String]) -> Option<LogColumns> {
         force: has("force_1"),
         estimate: has("qhat_x"),
         encoders: has("lmeas_1"),
+        stop: has("stop_1"),
     };
     let columns = LogColumns::new(names.get(start..end)?.to_vec())
         .ok()?

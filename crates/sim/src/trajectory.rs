@@ -426,6 +426,9 @@ impl LogColumns {
         if hw.encoders {
             row.lmeas = six(&mut at);
         }
+        if hw.stop {
+            row.stop = six(&mut at);
+        }
         Some(row)
     }
 }
@@ -440,6 +443,7 @@ mod value_tests {
             force: true,
             estimate: true,
             encoders: true,
+            stop: true,
         };
         let columns = LogColumns::new(vec!["kp_x".into(), "kd_x".into()])
             .unwrap()
