@@ -1,6 +1,8 @@
 //! The closed-loop step functions do not allocate: `PlantSide::observe`,
 //! `ControllerSide::compute` (sliding mode + fuzzy αΓ scheduler) and `PlantSide::advance`
-//! (RK4 over the plant's derivative). A global allocator that counts the allocations of the
+//! (RK4 over the plant's derivative), also on the realistic plant (encoders, actuators,
+//! friction, delay, a payload, failing end stops and a safety supervisor) and with spring
+//! end stops. A global allocator that counts the allocations of the
 //! test's own thread.
 
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -40,8 +42,26 @@ fn closed_loop_steps_do_not_allocate() {
         &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/super-twisting.toml"),
     )
     .unwrap();
-    let mut configs: Vec<(&str, &stewart_config::config::RunConfig)> =
-        vec![("super_twisting", &sta)];
+    let configs_dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+    let realistic = Experiment::load(&configs_dir.join("realistic-experiment.toml")).unwrap();
+    let springs = {
+        let mut table = exp.runs[0].table().clone();
+        let plant = table
+            .get_mut("plant")
+            .and_then(toml::Value::as_table_mut)
+            .unwrap();
+        let stroke: toml::Table =
+            "min = 0.15\nmax = 0.45\nstop = \"spring\"\nstiffness = 1e5\ndamping = 50.0"
+                .parse()
+                .unwrap();
+        plant.insert("stroke".into(), toml::Value::Table(stroke));
+        stewart_config::config::RunConfig::from_table(table, &configs_dir).unwrap()
+    };
+    let mut configs: Vec<(&str, &stewart_config::config::RunConfig)> = vec![
+        ("super_twisting", &sta),
+        ("realistic SMC", &realistic.runs[0].config),
+        ("spring stops", &springs),
+    ];
     for controller in ["SMC", "alphaGamma", "alphaGamma-tuned"] {
         let run = exp
             .runs

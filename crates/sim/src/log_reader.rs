@@ -263,7 +263,7 @@ impl<R: BufRead> TrajectoryReader<R> {
         }
         if l.t.is_some() {
             if let Some(prev) = self.previous_t {
-                if !(row.t > prev) {
+                if row.t.partial_cmp(&prev) != Some(std::cmp::Ordering::Greater) {
                     return Err(record.error(format!(
                         "time {} does not increase (previous row: {prev})",
                         row.t

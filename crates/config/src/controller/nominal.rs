@@ -436,6 +436,9 @@ impl NominalFile {
     }
 }
 
+/// A `from` file's keys and the table they came from (`nominal` or `plant`).
+type FileKeys = (NominalKeys, &'static str);
+
 /// `[controller.nominal]`: the controller's model (SPEC §9).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct NominalConfig {
@@ -509,10 +512,7 @@ impl NominalConfig {
 
     /// The keys in effect and the `from` file's own keys with the table they came from
     /// (`nominal` or `plant`), if there is a file.
-    fn resolve(
-        &self,
-        base_dir: &Path,
-    ) -> Result<(NominalKeys, Option<(NominalKeys, &'static str)>), ConfigError> {
+    fn resolve(&self, base_dir: &Path) -> Result<(NominalKeys, Option<FileKeys>), ConfigError> {
         match &self.from {
             None => Ok((self.keys.clone(), None)),
             Some(path) => {
@@ -526,7 +526,7 @@ impl NominalConfig {
     /// An error of the resolved keys (path relative to `nominal`), below `nominal`: at
     /// `nominal.from`, naming the key in the file and the file as given, if the value came
     /// from the file.
-    fn locate(&self, file: Option<&(NominalKeys, &'static str)>, e: ConfigError) -> ConfigError {
+    fn locate(&self, file: Option<&FileKeys>, e: ConfigError) -> ConfigError {
         if e.path.starts_with("nominal") {
             return e;
         }
