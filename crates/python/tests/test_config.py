@@ -17,13 +17,17 @@ def test_load_and_from_toml_agree():
 
 def test_with_values_sets_numbers_by_key_path():
     config = stewart.Config.load(CONFIGS / "paper.toml")
-    changed = config.with_values({"plant.mass": 1.2, "plant.inertia[2]": 0.006, "disturbance[*].amplitude": 0.07})
+    changed = config.with_values({"plant.mass": 1.2, "plant.inertia[2]": 0.0045, "disturbance[*].amplitude": 0.07})
     again = stewart.Config.from_toml(changed.to_toml(), base_dir=CONFIGS)
     assert again == changed
     text = changed.to_toml()
-    assert "mass = 1.2" in text and "0.006" in text and "amplitude = 0.07" in text
+    assert "mass = 1.2" in text and "0.0045" in text and "amplitude = 0.07" in text
     assert config.to_toml() != text
     assert stewart.simulate(changed, duration=0.01).complete
+    # A plate with I_z > I_x + I_y is no body (SPEC §13): refused with the key and the values.
+    with pytest.raises(stewart.ConfigError) as info:
+        config.with_values({"plant.inertia[2]": 0.006})
+    assert "plant.inertia" in str(info.value) and "is not a body" in str(info.value)
 
 
 def test_a_bad_key_is_a_config_error_listing_the_keys_near_it():

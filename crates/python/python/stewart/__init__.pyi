@@ -31,7 +31,7 @@ class Config:
         """Parse and validate config text; relative paths resolve against ``base_dir`` (default ``.``)."""
     def with_values(self, values: Mapping[str, float]) -> Config:
         """A new config with numbers replaced by Monte Carlo key path, e.g.
-        ``{"plant.mass": 1.2, "plant.inertia[2]": 0.006, "disturbance[*].amplitude": 0.05}``
+        ``{"plant.mass": 1.2, "plant.inertia[2]": 0.0045, "disturbance[*].amplitude": 0.05}``
         (absolute values in the key's unit). Raises ConfigError."""
     def to_toml(self) -> str:
         """The config as TOML text."""
