@@ -96,7 +96,7 @@ impl Config {
         Config::from_table(table, &base).map_err(config_error)
     }
 
-    /// A new config with numbers replaced: `{"plant.mass": 1.2, "plant.inertia[2]": 0.006}`.
+    /// A new config with numbers replaced: `{"plant.mass": 1.2, "plant.inertia[2]": 0.0045}`.
     ///
     /// Keys are the key paths of Monte Carlo's `vary` (`[i]` an element, `[*]` every
     /// element); values are absolute, in the key's unit. Raises `stewart.ConfigError` for a
