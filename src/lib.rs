@@ -16,4 +16,4 @@ pub use stewart_smc as smc;
 pub use stewart_tuning as tuning;
 
 pub mod cli;
-pub mod figures;
+pub use stewart_figures as figures;

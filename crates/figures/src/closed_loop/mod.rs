@@ -20,8 +20,8 @@ use stewart_experiment::execute::RunResult;
 use stewart_experiment::experiment::Experiment;
 use stewart_sim::trajectory::{LogColumns, Row, Trajectory};
 
-use crate::figures::FigureError;
-use crate::figures::style::{SeriesStyle, series_style};
+use crate::FigureError;
+use crate::style::{SeriesStyle, series_style};
 use draw::draw_figure;
 pub(crate) use series::draw_ticked_mesh;
 pub use series::{AxisTicks, decimate_min_max};

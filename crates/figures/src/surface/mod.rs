@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use stewart_fuzzy::{Fis, FuzzyInferenceSystem};
 
-use crate::figures::FigureError;
+use crate::FigureError;
 pub use draw::plot_surface_png;
 
 /// Most grid points per axis: a 1001×1001 grid is a million evaluations and cells to draw.

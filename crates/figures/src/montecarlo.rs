@@ -9,9 +9,9 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use stewart_experiment::execute::montecarlo::{MonteCarloReport, ScenarioEnvelopes};
 use stewart_sim::trajectory::CHANNELS;
 
-use crate::figures::FigureError;
-use crate::figures::closed_loop::{AxisTicks, draw_ticked_mesh};
-use crate::figures::style::{
+use crate::FigureError;
+use crate::closed_loop::{AxisTicks, draw_ticked_mesh};
+use crate::style::{
     BACKGROUND, CONVERGENCE_TEXT, FONT, MESH_BOLD, captioned_chart, draw_mesh, series_colour,
     use_bundled_font,
 };

@@ -6,8 +6,8 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::figures::FigureError;
-use crate::figures::style::{
+use crate::FigureError;
+use crate::style::{
     BACKGROUND, CONVERGENCE_SIZE, CONVERGENCE_TEXT, FONT, LIMIT_COLOUR, MESH_BOLD, MESH_LIGHT,
     series_colour,
 };
@@ -29,7 +29,7 @@ pub fn plot_latency_histogram(
     let lo = used.first().map_or(1.0, |b| b.0).min(budget_us) / 2.0;
     let hi = used.last().map_or(1e3, |b| b.1).max(budget_us) * 2.0;
     let top = used.iter().map(|b| b.2).max().unwrap_or(1) as f64;
-    crate::figures::style::use_bundled_font(path)?;
+    crate::style::use_bundled_font(path)?;
     let root = BitMapBackend::new(path, CONVERGENCE_SIZE).into_drawing_area();
     root.fill(&BACKGROUND).map_err(|e| err(&e))?;
     let t = CONVERGENCE_TEXT;

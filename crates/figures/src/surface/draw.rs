@@ -9,8 +9,8 @@ use plotters::prelude::*;
 use std::path::Path;
 
 use super::SurfaceGrid;
-use crate::figures::FigureError;
-use crate::figures::style::{
+use crate::FigureError;
+use crate::style::{
     BACKGROUND, CONTOUR, FONT, MESH_3D, SURFACE_FACE_OPACITY, SURFACE_SIZE, SURFACE_TEXT, TEXT,
     scale_colour, titled, use_bundled_font,
 };

@@ -7,7 +7,7 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::figures::style::{FONT, SeriesStyle, text_drop};
+use crate::style::{FONT, SeriesStyle, text_drop};
 
 /// Legend geometry, px: line sample length, sample-to-text gap, entry spacing.
 const LEGEND_SAMPLE: i32 = 52;

@@ -11,14 +11,14 @@ use plotters::prelude::{DrawingArea, DrawingAreaErrorKind, DrawingBackend, Text}
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{FontStyle, IntoFont, RGBAColor, RGBColor, TextStyle, register_font};
 
-use crate::figures::FigureError;
+use crate::FigureError;
 
 /// Font family every figure names; [`use_bundled_font`] binds it to the bundled DejaVu Sans.
 pub const FONT: &str = "sans-serif";
 
 /// DejaVu Sans (Bitstream Vera licence, see `assets/fonts/DejaVuSans-LICENSE.txt`), compiled
 /// into the binary so that drawing needs no system font or font library.
-static FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+static FONT_BYTES: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
 
 /// Registers the bundled font as [`FONT`] with plotters' pure-Rust rasteriser, once per
 /// process; every drawing function calls it before it draws text. `figure` names the file

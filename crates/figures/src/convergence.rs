@@ -7,13 +7,13 @@ use plotters::prelude::*;
 use stewart_experiment::tune::TuneOutcome;
 use stewart_tuning::{IterationRecord, System};
 
-use crate::figures::FigureError;
-use crate::figures::closed_loop::{AxisTicks, draw_ticked_mesh};
-use crate::figures::style::{
+use crate::FigureError;
+use crate::closed_loop::{AxisTicks, draw_ticked_mesh};
+use crate::style::{
     BACKGROUND, CONVERGENCE_SIZE, CONVERGENCE_TEXT, captioned_chart, series_colour,
     use_bundled_font,
 };
-use crate::figures::surface::{TUNED_SURFACE_POINTS, write_surface};
+use crate::surface::{TUNED_SURFACE_POINTS, write_surface};
 
 /// The figures [`write_tuning_figures`] wrote.
 #[derive(Debug, Clone, PartialEq)]

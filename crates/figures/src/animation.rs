@@ -133,7 +133,7 @@ pub fn write_animation(
     out: &Path,
 ) -> Result<AnimationInfo, FigureError> {
     check_options(options)?;
-    crate::figures::style::use_bundled_font(out)?;
+    crate::style::use_bundled_font(out)?;
     let samples = read_log(log, options)?;
     let force_range = match options.force_range {
         Some(f) => f,

@@ -8,7 +8,7 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::{DrawingAreaErrorKind, DrawingBackend};
 use stewart_sim::trajectory::Row;
 
-use crate::figures::style::{TextSizes, draw_mesh};
+use crate::style::{TextSizes, draw_mesh};
 
 /// Min/max bucket decimation of `points` to at most `max_points` (≥ 2) finite points.
 ///

@@ -7,8 +7,8 @@ use stewart_sim::trajectory::Row;
 use super::legend::Legend;
 use super::series::{AxisTicks, TickedAxis, data_range, decimate_by, draw_ticked_mesh, windowed};
 use super::{Figure, Quantity};
-use crate::figures::FigureError;
-use crate::figures::style::{
+use crate::FigureError;
+use crate::style::{
     BACKGROUND, Dash, LIMIT_COLOUR, REFERENCE_COLOUR, SeriesStyle, TextSizes, closed_loop_text,
     titled, use_bundled_font,
 };
