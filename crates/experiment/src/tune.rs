@@ -42,8 +42,10 @@
 //! found so far.
 
 mod objective;
+mod remote;
 mod results;
 
+use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicI32, AtomicU64, AtomicUsize};
 use std::time::{Duration, Instant};
@@ -52,11 +54,12 @@ use serde::Serialize;
 use stewart_fuzzy::Fis;
 use stewart_fuzzy::paper::{self, RuleTable};
 use stewart_tuning::{
-    Control, FisProblem, IterationRecord, Observe, Optimizer, PatternSearch, Polling, RangeBounds,
-    RuleTables, SearchResult, StopReason, System, TuningError,
+    Control, Evaluator, Executor, FisProblem, IterationRecord, Observe, Optimizer, PatternSearch,
+    Polling, RangeBounds, RuleTables, SearchResult, Solver, StopReason, System, TuningError,
 };
 
 pub use objective::{ABORT_CHECK_EVERY, ClosedLoopObjective, Halt, run_cost, run_cost_with};
+pub use remote::{DrawCost, DrawRunner, Evaluation, TuneWorker};
 pub use results::{TuneFiles, format_tables, write_results};
 
 use crate::ConfigError;
@@ -126,6 +129,9 @@ pub enum TuneError {
         /// Why it failed.
         reason: String,
     },
+    /// The runner of a distributed tuning ([`DrawRunner`]) failed.
+    #[error("the runs of the tuning failed: {0}")]
+    Runner(String),
     /// Reading or writing a file failed.
     #[error("{}: {message}", path.display())]
     File {
@@ -1086,6 +1092,18 @@ pub fn tune(
     options: &TuneOptions,
     observer: &mut dyn FnMut(&IterationRecord),
 ) -> Result<TuneOutcome, TuneError> {
+    tune_with(setup, options, observer, None)
+}
+
+/// [`tune`] with the runs made by `runner` (module `remote`): the same search, point for
+/// point, and the same outcome, except that `max_time` is checked between batches only. A
+/// runner's error ends the tuning with [`TuneError::Runner`].
+pub fn tune_with(
+    setup: &TuneSetup,
+    options: &TuneOptions,
+    observer: &mut dyn FnMut(&IterationRecord),
+    runner: Option<&dyn DrawRunner>,
+) -> Result<TuneOutcome, TuneError> {
     if options.max_evaluations == 0 {
         return Err(TuneError::InvalidOption {
             option: "max_evaluations",
@@ -1096,7 +1114,7 @@ pub fn tune(
     // A budget too large for the clock is no budget.
     objective.set_deadline(options.max_time.and_then(|t| Instant::now().checked_add(t)));
     let objective = objective;
-    let (result, halt) = search(&objective, options, observer)?;
+    let (result, halt) = search(&objective, options, observer, runner)?;
     let start_cost = result.history.first().map_or(f64::NAN, |r| r.best_cost);
     if !start_cost.is_finite() && halt.is_none() {
         return Err(TuneError::Run {
@@ -1116,8 +1134,16 @@ pub fn tune(
         };
         let everywhere = setup.objective_for(&all)?;
         let tuned_on = objective.scenario_names();
-        let start = everywhere.scenario_costs(&x0)?;
-        let tuned = everywhere.scenario_costs(&result.best_x)?;
+        let (start, tuned) = match runner {
+            None => (
+                everywhere.scenario_costs(&x0)?,
+                everywhere.scenario_costs(&result.best_x)?,
+            ),
+            Some(r) => (
+                everywhere.scenario_costs_with(&x0, r)?,
+                everywhere.scenario_costs_with(&result.best_x, r)?,
+            ),
+        };
         everywhere
             .scenario_names()
             .iter()
@@ -1165,6 +1191,7 @@ fn search(
     objective: &ClosedLoopObjective,
     options: &TuneOptions,
     observer: &mut dyn FnMut(&IterationRecord),
+    runner: Option<&dyn DrawRunner>,
 ) -> Result<(SearchResult, Option<Halt>), TuneError> {
     let problem = objective.problem();
     let x0 = problem.start();
@@ -1179,7 +1206,20 @@ fn search(
         early_abort: options.early_abort,
         observer,
     };
-    let mut result = search.optimize(&|x: &[i64]| objective.cost(x), &x0, &mut watch)?;
+    let mut result = match runner {
+        None => search.optimize(&|x: &[i64]| objective.cost(x), &x0, &mut watch)?,
+        Some(runner) => {
+            let failure = RefCell::new(None);
+            let batch = |points: &[Vec<i64>]| objective.batch_costs(points, runner, &failure);
+            let result = Executor::new(search.budget())
+                .observe(&mut watch)
+                .run_with(&search, Evaluator::Batch(&batch), &x0)?;
+            if let Some(e) = failure.into_inner() {
+                return Err(TuneError::Runner(e));
+            }
+            result
+        }
+    };
     let halt = objective.halt();
     if halt.is_some() {
         uncount_skipped(&mut result, objective.skipped_evaluations());

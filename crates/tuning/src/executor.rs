@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 
 use crate::bounds::validate_start;
 use crate::errors::TuningError;
-use crate::evaluation::{EvaluationCache, Objective};
+use crate::evaluation::{EvaluationCache, Evaluator, Objective};
 use crate::history::{IterationRecord, SearchResult, StopReason};
 
 /// What an observer decides after seeing a record.
@@ -137,9 +137,20 @@ impl<'o> Executor<'o> {
     /// Minimises `objective` with `solver` from `x0`. Fails only if `x0` is not a point of
     /// the solver's box. Never evaluates outside the bounds.
     pub fn run<S: Solver + ?Sized>(
-        mut self,
+        self,
         solver: &S,
         objective: Objective<'_>,
+        x0: &[i64],
+    ) -> Result<SearchResult, TuningError> {
+        self.run_with(solver, Evaluator::Each(objective), x0)
+    }
+
+    /// [`Self::run`] with the points evaluated by `evaluator`: a [`Evaluator::Batch`] gets
+    /// each of the solver's parallel evaluations as one call, and the search is the same.
+    pub fn run_with<S: Solver + ?Sized>(
+        mut self,
+        solver: &S,
+        objective: Evaluator<'_>,
         x0: &[i64],
     ) -> Result<SearchResult, TuningError> {
         validate_start(solver.lower_bounds(), solver.upper_bounds(), x0)?;

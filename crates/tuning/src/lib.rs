@@ -45,7 +45,7 @@ mod rule_consequents;
 pub use annealing::{SimulatedAnnealing, SimulatedAnnealingOptions};
 pub use cost::{CostWeights, QuadraticCost};
 pub use errors::TuningError;
-pub use evaluation::{EvaluationCache, Objective, sanitize_cost};
+pub use evaluation::{BatchObjective, EvaluationCache, Evaluator, Objective, sanitize_cost};
 pub use executor::{Budget, Control, Executor, Observe, Progress, Solver};
 pub use fis_consequents::{FisProblem, RANGE_TICKS_PER_UNIT, RangeBounds};
 pub use history::{IterationRecord, SearchResult, StopReason, write_history_csv};

@@ -333,3 +333,66 @@ fn a_start_outside_the_box_is_an_error_before_any_evaluation() {
     );
     assert_eq!(calls.into_inner(), 0);
 }
+
+/// A batch evaluator sees each of the pattern search's parallel evaluations as one call, and
+/// the search it makes is the search of the point-by-point objective, for both pollings.
+#[test]
+fn a_batch_evaluator_makes_the_same_search_with_the_solvers_batches() {
+    use std::cell::RefCell;
+    use stewart_tuning::{Evaluator, Polling};
+    // A bowl with a ridge, so polls fail and the mesh contracts; one point is non-finite.
+    let f = |x: &[i64]| -> f64 {
+        if x == [3, -2, 1] {
+            return f64::NAN;
+        }
+        let (a, b, c) = (x[0] as f64 - 4.0, x[1] as f64 + 3.0, x[2] as f64);
+        a * a + 2.0 * b * b + 0.5 * c * c + 3.0 * (a * b).abs().sqrt()
+    };
+    for polling in [Polling::Opportunistic, Polling::Complete] {
+        let mut options = PatternSearchOptions::new(vec![-10; 3], vec![10; 3]);
+        options.polling = polling;
+        options.batch_size = 3;
+        options.max_evaluations = 200;
+        let search = PatternSearch::new(options).unwrap();
+        let each = Executor::new(search.budget())
+            .run(&search, &f, &[-7, 6, 9])
+            .unwrap();
+        let batches: RefCell<Vec<usize>> = RefCell::new(Vec::new());
+        let batch = |points: &[Vec<i64>]| -> Vec<f64> {
+            batches.borrow_mut().push(points.len());
+            points.iter().map(|p| f(p)).collect()
+        };
+        let batched = Executor::new(search.budget())
+            .run_with(&search, Evaluator::Batch(&batch), &[-7, 6, 9])
+            .unwrap();
+        assert_eq!(batched.best_x, each.best_x, "{polling:?}");
+        assert_eq!(batched.best_cost.to_bits(), each.best_cost.to_bits());
+        assert_eq!(batched.evaluations, each.evaluations);
+        assert_eq!(batched.iterations, each.iterations);
+        assert_eq!(batched.stop_reason, each.stop_reason);
+        assert_eq!(batched.history, each.history);
+        let sizes = batches.into_inner();
+        assert_eq!(sizes.iter().sum::<usize>(), each.evaluations, "{polling:?}");
+        assert_eq!(sizes[0], 1, "the start alone");
+        match polling {
+            Polling::Opportunistic => assert!(sizes.iter().all(|&n| n <= 3), "{sizes:?}"),
+            Polling::Complete => assert!(sizes.iter().any(|&n| n > 3), "{sizes:?}"),
+        }
+    }
+}
+
+/// A batch result of the wrong length costs +∞ for the points it lacks; it never panics.
+#[test]
+fn a_short_batch_result_costs_infinity_for_the_missing_points() {
+    use stewart_tuning::Evaluator;
+    let mut options = PatternSearchOptions::new(vec![-5], vec![5]);
+    options.max_evaluations = 20;
+    let search = PatternSearch::new(options).unwrap();
+    // Only the first point of each batch gets a cost.
+    let batch = |points: &[Vec<i64>]| -> Vec<f64> { vec![(points[0][0] - 2).pow(2) as f64] };
+    let r = Executor::new(search.budget())
+        .run_with(&search, Evaluator::Batch(&batch), &[0])
+        .unwrap();
+    assert!(r.best_cost.is_finite());
+    assert!(r.best_cost <= 4.0);
+}

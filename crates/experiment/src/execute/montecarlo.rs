@@ -14,6 +14,7 @@
 //! ([`run_montecarlo`]) joins them; a shard (`shard`) keeps its rows in a folder and the merge
 //! of all shards hands them, in draw order, to the same writer.
 
+pub mod chunks;
 mod output;
 mod report;
 pub mod shard;

@@ -239,7 +239,7 @@ impl ClosedLoopObjective {
     }
 
     /// A failed run's J (+∞) as the failure cost.
-    fn failed_as(&self, j: f64) -> f64 {
+    pub(super) fn failed_as(&self, j: f64) -> f64 {
         if j.is_finite() { j } else { self.failure_cost }
     }
 
@@ -268,8 +268,19 @@ impl ClosedLoopObjective {
         self.skipped.load(Ordering::Relaxed)
     }
 
+    /// Halts the objective because the runner of its runs failed (the tuning returns that
+    /// error): later evaluations are skipped and the search stops after this iteration.
+    pub(super) fn halt_for_runner(&self) {
+        let _ = self.halted.compare_exchange(
+            RUNNING,
+            OUT_OF_TIME,
+            Ordering::Relaxed,
+            Ordering::Relaxed,
+        );
+    }
+
     /// Looks for a signal and the end of the budget; the first one seen halts the objective.
-    fn check_halt(&self) -> Option<Halt> {
+    pub(super) fn check_halt(&self) -> Option<Halt> {
         if let Some(h) = self.halt() {
             return Some(h);
         }
@@ -298,7 +309,7 @@ pub(super) fn cell_consequents<'a>(
 }
 
 /// J of one run of a candidate: `Ok(None)` when aborted or halted.
-fn draw_cost(
+pub(super) fn draw_cost(
     run: &EvalRun,
     candidate: &dyn ControllerConfig,
     abort_above: f64,

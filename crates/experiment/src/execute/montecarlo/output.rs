@@ -136,21 +136,21 @@ pub(super) fn remove_files(dir: &Path, names: &[&str]) -> Result<(), RuntimeErro
 /// Writes the files of a Monte Carlo from its rows: `montecarlo.csv` as they come (they must
 /// come in [`MonteCarloPlan::items`] order), then `montecarlo.md` (and `PARTIAL` if it was
 /// interrupted) at [`MonteCarloWriter::finish`].
-pub struct MonteCarloWriter<'a> {
-    plan: &'a MonteCarloPlan,
+pub struct MonteCarloWriter {
+    plan: MonteCarloPlan,
     out: PathBuf,
     csv: CsvOut,
     collector: Collector,
 }
 
-impl<'a> MonteCarloWriter<'a> {
+impl MonteCarloWriter {
     /// Creates `out` if needed, removes an earlier Monte Carlo's files there
     /// ([`MONTECARLO_OUTPUTS`]) and starts `montecarlo.csv` with its header.
-    pub fn create(plan: &'a MonteCarloPlan, out: &Path) -> Result<Self, RuntimeError> {
+    pub fn create(plan: &MonteCarloPlan, out: &Path) -> Result<Self, RuntimeError> {
         std::fs::create_dir_all(out).map_err(|e| RuntimeError::io(out, e))?;
         remove_files(out, &MONTECARLO_OUTPUTS)?;
         Ok(MonteCarloWriter {
-            plan,
+            plan: plan.clone(),
             out: out.to_path_buf(),
             csv: CsvOut::create(out.join(MONTECARLO_CSV), &plan.columns)?,
             collector: Collector::new(plan),
@@ -160,7 +160,7 @@ impl<'a> MonteCarloWriter<'a> {
     /// Writes one row to `montecarlo.csv` and keeps what the summary and the figures need.
     pub fn push(&mut self, row: DrawRow) -> Result<(), RuntimeError> {
         self.csv.row(&row.cells)?;
-        self.collector.push(self.plan, row);
+        self.collector.push(&self.plan, row);
         Ok(())
     }
 
@@ -171,13 +171,24 @@ impl<'a> MonteCarloWriter<'a> {
 
     /// Closes `montecarlo.csv` and writes `montecarlo.md`; after the signal `interrupted`
     /// also `PARTIAL`, saying how many draws ran.
-    pub fn finish(mut self, interrupted: Option<i32>) -> Result<MonteCarloReport, RuntimeError> {
+    pub fn finish(self, interrupted: Option<i32>) -> Result<MonteCarloReport, RuntimeError> {
+        let reason = interrupted.map(|sig| format!("interrupted by {}", signals::name(sig)));
+        self.finish_stopped(interrupted, reason)
+    }
+
+    /// [`Self::finish`] of a run that `reason` stopped before its end (a signal, or a chunk
+    /// that could not be run): `PARTIAL` starts with the reason.
+    pub fn finish_stopped(
+        mut self,
+        interrupted: Option<i32>,
+        reason: Option<String>,
+    ) -> Result<MonteCarloReport, RuntimeError> {
         self.csv.flush()?;
         drop(self.csv);
-        let report = self.collector.finish(self.plan, &self.out, interrupted);
+        let report = self.collector.finish(&self.plan, &self.out, interrupted);
         let md = report::markdown(&report);
         std::fs::write(&report.markdown, md).map_err(|e| RuntimeError::io(&report.markdown, e))?;
-        if let Some(sig) = interrupted {
+        if let Some(reason) = reason {
             let ran: u64 = report.done.iter().sum();
             let total = self.plan.run.len() as u64 * self.plan.draws;
             let partial = self.out.join(PARTIAL);
@@ -185,8 +196,7 @@ impl<'a> MonteCarloWriter<'a> {
                 std::fs::File::create(&partial).map_err(|e| RuntimeError::io(&partial, e))?;
             writeln!(
                 f,
-                "interrupted by {}: {ran} of {total} draws ran; montecarlo.csv holds them and montecarlo.md summarises them",
-                signals::name(sig),
+                "{reason}: {ran} of {total} draws ran; montecarlo.csv holds them and montecarlo.md summarises them",
             )
             .map_err(|e| RuntimeError::io(&partial, e))?;
         }

@@ -264,7 +264,7 @@ struct Manifest {
 /// One line of [`SHARD_DRAWS`]: a [`DrawRow`] with its numbers as round-trip text.
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct StoredRow {
+pub(super) struct StoredRow {
     run: usize,
     draw: u64,
     status: String,
@@ -278,7 +278,7 @@ struct StoredRow {
 }
 
 impl StoredRow {
-    fn new(row: &DrawRow) -> StoredRow {
+    pub(super) fn new(row: &DrawRow) -> StoredRow {
         StoredRow {
             run: row.run,
             draw: row.draw,
@@ -294,7 +294,7 @@ impl StoredRow {
     }
 
     /// The row, checked against the plan; errors say what is wrong.
-    fn into_row(self, plan: &MonteCarloPlan) -> Result<DrawRow, String> {
+    pub(super) fn into_row(self, plan: &MonteCarloPlan) -> Result<DrawRow, String> {
         if self.cells.len() != plan.columns.len() {
             return Err(format!(
                 "{} cells where montecarlo.csv has {} columns",

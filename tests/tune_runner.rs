@@ -1,0 +1,210 @@
+//! A tuning whose runs are made by a `DrawRunner` (the path the Python package's Ray tuning
+//! takes, SPEC §15) is the tuning of `stewart tune`, point for point: here the runner cuts
+//! every candidate's draws into chunks, as cluster tasks would, and runs each chunk with its
+//! own `TuneWorker` built from the same setup and options.
+
+use std::cell::{Cell, RefCell};
+use std::path::{Path, PathBuf};
+
+use stewart_experiment::tune::{
+    DrawCost, DrawRunner, Evaluation, Robust, ScenarioChoice, Statistic, Template, TuneError,
+    TuneOptions, TuneOutcome, TuneSetup, TuneWorker, tune, tune_with,
+};
+use stewart_tuning::System;
+
+/// The paper experiment, 0.4 s long, with a chattering weight and a `[montecarlo]` of 5 draws
+/// (mass and I_z below I_x + I_y, so that every draw is a body).
+fn experiment(dir: &Path) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("configs/paper-experiment.toml")).unwrap();
+    let cut = text.find("[[controllers]]").unwrap();
+    let mut text = text[..cut].replace("duration = 10.0", "duration = 0.4");
+    text.push_str(
+        r#"
+[metrics]
+w_du = 0.001
+
+[[controllers]]
+name = "alphaGamma"
+[controllers.controller]
+type = "sliding_mode"
+reaching_law = { type = "linear" }
+scheduler = { type = "fuzzy", alpha_table = "paper", gamma_table = "paper" }
+
+[montecarlo]
+runs = 5
+seed = 4
+
+[[montecarlo.vary]]
+key = "plant.mass"
+distribution = "uniform"
+low = 0.7
+high = 1.3
+relative = true
+
+[[montecarlo.vary]]
+key = "plant.inertia[2]"
+distribution = "uniform"
+low = 0.8
+high = 1.0
+relative = true
+"#,
+    );
+    let path = dir.join("robust.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Runs each candidate's draws in chunks of `chunk`, each chunk by a worker of its own (built
+/// once per chunk position, as a task on another machine would build its own).
+struct Chunked {
+    workers: Vec<TuneWorker>,
+    chunk: usize,
+    calls: Cell<usize>,
+    fail_at: Option<usize>,
+}
+
+impl DrawRunner for Chunked {
+    fn run(
+        &self,
+        which: Evaluation,
+        scenario: usize,
+        jobs: &[(Vec<i64>, f64)],
+    ) -> Result<Vec<Vec<DrawCost>>, String> {
+        self.calls.set(self.calls.get() + 1);
+        if self.fail_at == Some(self.calls.get()) {
+            return Err("worker lost".into());
+        }
+        let draws = self.workers[0].draws();
+        let mut out = Vec::new();
+        for (x, bound) in jobs {
+            let mut costs = Vec::new();
+            for (k, start) in (0..draws).step_by(self.chunk).enumerate() {
+                let end = (start + self.chunk).min(draws);
+                let worker = &self.workers[k % self.workers.len()];
+                let c = worker
+                    .run(which, scenario, x, *bound, start..end)
+                    .map_err(|e| e.to_string())?;
+                costs.extend(c);
+            }
+            out.push(costs);
+        }
+        Ok(out)
+    }
+}
+
+fn options(statistic: Statistic, scenario: ScenarioChoice) -> TuneOptions {
+    let mut o = TuneOptions::new(System::Alpha);
+    o.montecarlo = Some(Robust {
+        draws: 5,
+        statistic,
+    });
+    o.scenario = scenario;
+    o.max_evaluations = 14;
+    o
+}
+
+fn same(a: &TuneOutcome, b: &TuneOutcome, what: &str) {
+    assert_eq!(a.result.best_x, b.result.best_x, "{what}");
+    assert_eq!(
+        a.result.best_cost.to_bits(),
+        b.result.best_cost.to_bits(),
+        "{what}"
+    );
+    assert_eq!(a.result.evaluations, b.result.evaluations, "{what}");
+    assert_eq!(a.result.iterations, b.result.iterations, "{what}");
+    assert_eq!(a.result.stop_reason, b.result.stop_reason, "{what}");
+    assert_eq!(a.result.history, b.result.history, "{what}");
+    assert_eq!(a.start_cost.to_bits(), b.start_cost.to_bits(), "{what}");
+    assert_eq!(a.per_scenario, b.per_scenario, "{what}");
+    assert_eq!(a.tuned_tables, b.tuned_tables, "{what}");
+}
+
+#[test]
+fn a_runner_in_chunks_makes_the_tuning_of_stewart_tune() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = experiment(dir.path());
+    let setup = TuneSetup::load_controller(&config, &Template::Default).unwrap();
+    for (statistic, scenario, chunk) in [
+        (Statistic::Mean, ScenarioChoice::First, 2),
+        (Statistic::Max, ScenarioChoice::All, 3),
+        (Statistic::P95, ScenarioChoice::All, 5),
+    ] {
+        let options = options(statistic, scenario.clone());
+        let what = format!("{statistic:?} over {scenario:?}, chunks of {chunk}");
+        let local = tune(&setup, &options, &mut |_| {}).unwrap();
+        let runner = Chunked {
+            workers: (0..2)
+                .map(|_| TuneWorker::new(&setup, &options).unwrap())
+                .collect(),
+            chunk,
+            calls: Cell::new(0),
+            fail_at: None,
+        };
+        let records = RefCell::new(Vec::new());
+        let remote = tune_with(
+            &setup,
+            &options,
+            &mut |r| records.borrow_mut().push(r.clone()),
+            Some(&runner),
+        )
+        .unwrap();
+        same(&local, &remote, &what);
+        assert_eq!(records.into_inner(), remote.result.history, "{what}");
+        assert!(local.result.evaluations > 1, "{what}: the search moved");
+        assert!(runner.calls.get() > 1, "{what}");
+    }
+}
+
+#[test]
+fn a_runners_error_ends_the_tuning_with_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = experiment(dir.path());
+    let setup = TuneSetup::load_controller(&config, &Template::Default).unwrap();
+    let options = options(Statistic::Mean, ScenarioChoice::First);
+    let runner = Chunked {
+        workers: vec![TuneWorker::new(&setup, &options).unwrap()],
+        chunk: 2,
+        calls: Cell::new(0),
+        fail_at: Some(3),
+    };
+    match tune_with(&setup, &options, &mut |_| {}, Some(&runner)) {
+        Err(TuneError::Runner(e)) => assert_eq!(e, "worker lost"),
+        other => panic!("{:?}", other.map(|o| o.result.best_cost)),
+    }
+    assert_eq!(runner.calls.get(), 3, "no batch after the failed one");
+}
+
+#[test]
+fn a_worker_refuses_draws_and_scenarios_it_does_not_have() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = experiment(dir.path());
+    let setup = TuneSetup::load_controller(&config, &Template::Default).unwrap();
+    let options = options(Statistic::Mean, ScenarioChoice::First);
+    let worker = TuneWorker::new(&setup, &options).unwrap();
+    assert_eq!(worker.draws(), 5);
+    assert_eq!(worker.scenarios(Evaluation::Search), 1);
+    assert_eq!(worker.scenarios(Evaluation::Check), 2);
+    let x = vec![2; 25];
+    let e = worker
+        .run(Evaluation::Search, 0, &x, f64::INFINITY, 3..9)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("draws 3..9: the tuning has draws 0..5"), "{e}");
+    let e = worker
+        .run(Evaluation::Search, 1, &x, f64::INFINITY, 0..1)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("scenario 1: the search objective has scenarios 0..1"),
+        "{e}"
+    );
+    assert!(
+        worker
+            .run(Evaluation::Search, 0, &[99; 25], f64::INFINITY, 0..1)
+            .is_err()
+    );
+    // A bound of 0 stops every run at its first check.
+    let aborted = worker.run(Evaluation::Search, 0, &x, 0.0, 0..2).unwrap();
+    assert_eq!(aborted, vec![DrawCost::Aborted, DrawCost::Aborted]);
+}
