@@ -281,18 +281,6 @@ pub fn run_experiment_cmd(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
     run_and_report(exp, &args.select, &args.out, &[])
 }
 
-/// The figures a Monte Carlo draws per scenario (removed first, so an interrupted one
-/// leaves none of an earlier one's).
-fn montecarlo_figures() -> Vec<String> {
-    let mut names = vec!["montecarlo_cost.png".to_string()];
-    names.extend(
-        stewart_sim::trajectory::CHANNELS
-            .iter()
-            .map(|c| format!("montecarlo_envelope_{c}.png")),
-    );
-    names
-}
-
 /// `stewart experiment` with a `[montecarlo]` table: every scenario × controller × draw, or
 /// with `--shard K/N` the draws of shard K.
 fn run_montecarlo_cmd(
@@ -331,11 +319,7 @@ fn run_montecarlo_cmd(
 
 /// Removes the Monte Carlo figures of `scenarios` from `out` (an earlier run's).
 fn remove_montecarlo_figures(out: &Path, scenarios: &[String]) -> anyhow::Result<()> {
-    let figures = montecarlo_figures();
-    for scenario in scenarios {
-        remove_outputs(&out.join(scenario), figures.iter().map(String::as_str))?;
-    }
-    Ok(())
+    crate::figures::montecarlo::remove_figures(out, scenarios).context("removing old figures")
 }
 
 /// The end of a whole Monte Carlo, run or merged: its figures, the terminal table, what was

@@ -69,7 +69,35 @@ fn box_stats(values: &[f64]) -> Option<BoxStats> {
     })
 }
 
-/// Writes every scenario's figures into `out/<scenario>/`; returns their paths.
+/// The file names of the figures [`plot_montecarlo`] draws in each scenario's folder.
+pub fn figure_files() -> Vec<String> {
+    let mut names = vec!["montecarlo_cost.png".to_string()];
+    names.extend(
+        stewart_sim::trajectory::CHANNELS
+            .iter()
+            .map(|c| format!("montecarlo_envelope_{c}.png")),
+    );
+    names
+}
+
+/// Removes the Monte Carlo figures of `scenarios` from `out` (an earlier run's), so that a
+/// run that draws none (interrupted) leaves none of an earlier one's; a missing one is fine.
+pub fn remove_figures(out: &Path, scenarios: &[String]) -> Result<(), FigureError> {
+    for scenario in scenarios {
+        for name in figure_files() {
+            let file = out.join(scenario).join(name);
+            match std::fs::remove_file(&file) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => return Err(FigureError::io(&file, e)),
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Writes every scenario's figures ([`figure_files`]) into `out/<scenario>/`; returns their
+/// paths.
 pub fn plot_montecarlo(out: &Path, report: &MonteCarloReport) -> Result<Vec<PathBuf>, FigureError> {
     let mut written = Vec::new();
     for env in &report.envelopes {

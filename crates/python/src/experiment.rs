@@ -13,8 +13,8 @@ use stewart_experiment::execute::montecarlo::run_montecarlo;
 use stewart_experiment::execute::run_experiment;
 use stewart_experiment::experiment::Experiment;
 
-/// An experiment from a path, or from TOML text given as `stewart.Config`-free text.
-fn load(config: &Bound<'_, PyAny>) -> PyResult<Experiment> {
+/// An experiment file from its path (a `str` or `os.PathLike`), with the path.
+pub(crate) fn load_experiment(config: &Bound<'_, PyAny>) -> PyResult<(PathBuf, Experiment)> {
     if config.cast::<Config>().is_ok() {
         return Err(PyTypeError::new_err(
             "an experiment is a file with [[scenario]] and [[controllers]]; give its path (a single run config is for stewart.simulate)",
@@ -23,12 +23,18 @@ fn load(config: &Bound<'_, PyAny>) -> PyResult<Experiment> {
     let path: PathBuf = config
         .extract()
         .map_err(|_| PyTypeError::new_err("config must be the path of an experiment file"))?;
-    Experiment::load(&path).map_err(config_error)
+    let exp = Experiment::load(&path).map_err(config_error)?;
+    Ok((path, exp))
+}
+
+/// An experiment file from its path.
+fn load(config: &Bound<'_, PyAny>) -> PyResult<Experiment> {
+    load_experiment(config).map(|(_, exp)| exp)
 }
 
 /// The columns of a CSV file: numeric columns as float64 arrays (an empty cell is NaN),
 /// the others as lists of str.
-fn csv_columns<'py>(py: Python<'py>, path: &Path) -> PyResult<Bound<'py, PyDict>> {
+pub(crate) fn csv_columns<'py>(py: Python<'py>, path: &Path) -> PyResult<Bound<'py, PyDict>> {
     let mut reader = csv::Reader::from_path(path)
         .map_err(|e| SimulationError::new_err(format!("{}: {e}", path.display())))?;
     let header: Vec<String> = reader

@@ -6,6 +6,7 @@
 mod arrays;
 mod config;
 mod controller;
+mod distributed;
 mod errors;
 mod experiment;
 mod fis;
@@ -23,6 +24,9 @@ fn _stewart(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<run::PyRun>()?;
     m.add_class::<fis::Fis>()?;
     m.add_class::<model::Model>()?;
+    m.add_class::<distributed::MonteCarloJob>()?;
+    m.add_class::<distributed::MonteCarloOutput>()?;
+    m.add_class::<distributed::TuneJob>()?;
     m.add("ConfigError", py.get_type::<errors::ConfigError>())?;
     m.add("FisError", py.get_type::<errors::FisError>())?;
     m.add("SimulationError", py.get_type::<errors::SimulationError>())?;

@@ -1,0 +1,222 @@
+"""stewart.distributed on a real local Ray (ray.init(num_cpus=2)) against the command line:
+a Monte Carlo written byte for byte as `stewart experiment` writes it, a robust tuning equal
+to `stewart tune --montecarlo N`, and tasks whose worker is killed mid-chunk retried with the
+files still exact."""
+
+import filecmp
+import json
+import os
+import pathlib
+import sys
+
+import pytest
+
+import stewart
+import stewart.distributed as distributed
+from conftest import CONFIGS
+
+# Ray is a requirement of these tests, not an option: CI installs it, and they must run.
+import ray  # noqa: E402
+
+# The task of items 9..18 (chunks of 9) or the tuning's draws 2..4 of a search candidate: killed
+# once, while running, when the marker file does not exist yet.
+KILL_MONTECARLO = "9-18"
+
+
+def experiment_file(dir, runs=20, seed=7, duration=0.3, keep_logs=False):
+    """The paper's platform, one scenario with a disturbance, SMC and the paper's αΓ, and a
+    [montecarlo] of `runs` draws over the mass and I_z (below I_x + I_y: every draw is a body),
+    one in four with a disturbance the controllers cannot hold (a failed draw)."""
+    text = (CONFIGS / "paper-experiment.toml").read_text()
+    text = text[: text.index("[[controllers]]")].replace("duration = 10.0", f"duration = {duration}")
+    # The disturbances start within the run.
+    text = text.replace("start = 2.0, end = 8.0", "start = 0.1, end = 0.25")
+    text = text.replace("start = 3.0, end = 7.0", "start = 0.1, end = 0.25")
+    text += f"""
+[metrics]
+w_du = 0.001
+
+[[controllers]]
+name = "SMC"
+[controllers.controller]
+type = "sliding_mode"
+reaching_law = {{ type = "linear" }}
+scheduler = {{ type = "fixed" }}
+
+[[controllers]]
+name = "alphaGamma"
+[controllers.controller]
+type = "sliding_mode"
+reaching_law = {{ type = "linear" }}
+scheduler = {{ type = "fuzzy", alpha_table = "paper", gamma_table = "paper" }}
+
+[montecarlo]
+runs = {runs}
+seed = {seed}
+keep_logs = {"true" if keep_logs else "false"}
+
+[[montecarlo.vary]]
+key = "plant.mass"
+distribution = "uniform"
+low = 0.85
+high = 1.15
+relative = true
+
+[[montecarlo.vary]]
+key = "plant.inertia[2]"
+distribution = "uniform"
+low = 0.8
+high = 1.0
+relative = true
+
+[[montecarlo.vary]]
+key = "disturbance[*].amplitude"
+distribution = "choice"
+values = [0.7, 1.0, 1.3, 100000.0]
+relative = true
+"""
+    path = pathlib.Path(dir) / "robust.toml"
+    path.write_text(text)
+    return path
+
+
+def files_of(dir):
+    return sorted(
+        str(p.relative_to(dir)) for p in pathlib.Path(dir).rglob("*") if p.is_file()
+    )
+
+
+def assert_same_files(a, b):
+    assert files_of(a) == files_of(b)
+    for name in files_of(a):
+        assert filecmp.cmp(a / name, b / name, shallow=False), name
+
+
+@pytest.fixture(scope="module")
+def local_ray(tmp_path_factory):
+    marker = tmp_path_factory.mktemp("fault") / "killed"
+    ray.init(
+        num_cpus=2,
+        include_dashboard=False,
+        log_to_driver=False,
+        runtime_env={"env_vars": {"STEWART_RAY_KILL_ONCE": f"{marker}:{KILL_MONTECARLO}"}},
+    )
+    yield marker
+    ray.shutdown()
+
+
+def test_a_montecarlo_on_ray_writes_the_command_lines_files(cli, local_ray, tmp_path):
+    config = experiment_file(tmp_path, runs=40)
+    cli("experiment", "--config", config, "--out", tmp_path / "cli")
+    result = distributed.experiment(config, tmp_path / "ray", chunk=7, progress=False)
+    assert_same_files(tmp_path / "cli", tmp_path / "ray")
+    # 40 draws × 2 scenarios × 2 controllers, the figures among the files, failed draws kept.
+    assert len(result["draw"]) == 160
+    assert sum(s != "ok" for s in result["status"]) > 0
+    assert any(p.name == "montecarlo_cost.png" for p in map(pathlib.Path, result.figures))
+    assert result.summary == (tmp_path / "cli" / "montecarlo.md").read_text()
+
+
+def test_runs_seed_and_kept_logs_as_the_command_line(cli, local_ray, tmp_path):
+    config = experiment_file(tmp_path, keep_logs=True)
+    cli("experiment", "--config", config, "--out", tmp_path / "cli", "--runs", 6, "--seed", 3)
+    distributed.experiment(config, tmp_path / "ray", runs=6, seed=3, chunk=4, progress=False)
+    assert_same_files(tmp_path / "cli", tmp_path / "ray")
+    assert (tmp_path / "ray" / "rotational" / "SMC" / "draw-5" / "trajectory.csv").is_file()
+
+
+def test_a_killed_worker_is_retried_and_the_files_are_exact(cli, local_ray, tmp_path):
+    # 1-s runs: the chunk of items 9..18 takes far longer than the 20 ms to its kill.
+    config = experiment_file(tmp_path, duration=1.0)
+    cli("experiment", "--config", config, "--out", tmp_path / "cli")
+    assert not local_ray.exists()
+    distributed.experiment(config, tmp_path / "ray", chunk=9, progress=False)
+    assert local_ray.exists(), "the task of items 9..18 was killed once"
+    pid = int(local_ray.read_text().split()[2])
+    assert pid != os.getpid()
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)
+    assert not pathlib.Path(f"{local_ray}.late").exists(), "killed mid-chunk, not after it"
+    assert_same_files(tmp_path / "cli", tmp_path / "ray")
+
+
+def test_the_progress_bar_counts_every_draw_once(local_ray, tmp_path):
+    class Count:
+        def __init__(self):
+            self.done, self.closed = 0, False
+
+        def update(self, n=1):
+            self.done += n
+
+        def close(self):
+            self.closed = True
+
+    config = experiment_file(tmp_path, runs=5)
+    count = Count()
+    distributed.experiment(config, tmp_path / "ray", chunk=3, progress=count)
+    assert (count.done, count.closed) == (20, True)
+    # Off a terminal the bar is plain lines: done, total, ETA.
+    lines = []
+
+    class Stream:
+        def write(self, s):
+            lines.append(s)
+
+        def flush(self):
+            pass
+
+    bar = distributed.Progress(10, "10 draws", stream=Stream(), every=0.0)
+    bar.update(4)
+    bar.close()
+    assert lines[0].startswith("10 draws [") and "4/10 ETA" in lines[0]
+    assert "4/10" in lines[-1]
+
+
+def test_a_robust_tuning_on_ray_is_stewart_tunes(cli, local_ray, tmp_path):
+    config = experiment_file(tmp_path, runs=5)
+    cli(
+        "tune", "--config", config, "--montecarlo", 5, "--max-evaluations", 12,
+        "--out", tmp_path / "cli",
+    )
+    seen = []
+    result = distributed.tune(
+        config,
+        tmp_path / "ray",
+        montecarlo=5,
+        max_evaluations=12,
+        chunk=2,
+        progress=lambda i, n, j: seen.append((i, n, j)),
+    )
+    for name in ["tuned_alpha.fis", "tuned_gamma.fis", "table.txt", "history.csv"]:
+        assert filecmp.cmp(tmp_path / "cli" / name, tmp_path / "ray" / name, shallow=False), name
+    a = json.loads((tmp_path / "cli" / "summary.json").read_text())
+    b = json.loads((tmp_path / "ray" / "summary.json").read_text())
+    timing = {"seconds", "evaluations_per_second", "elapsed_s"}
+    strip = lambda d: {k: v for k, v in d.items() if k not in timing}  # noqa: E731
+    assert strip(a) == strip(b)
+    assert result["evaluations"] == 12 or result["stop"] != "evaluation budget reached"
+    assert seen and seen[-1][2] == result["best_cost"]
+    # Tuned on the first scenario, checked on both, as the command line does.
+    assert [(r["scenario"], r["tuned_on"]) for r in result["per_scenario"]] == [
+        ("rotational", True),
+        ("vertical", False),
+    ]
+    assert b["per_scenario"] == a["per_scenario"]
+
+
+def test_without_ray_the_call_says_how_to_install_it(monkeypatch, tmp_path):
+    monkeypatch.setitem(sys.modules, "ray", None)
+    with pytest.raises(ImportError, match=r'pip install "\./crates/python\[ray\]"'):
+        distributed.experiment(experiment_file(tmp_path), tmp_path / "out")
+
+
+def test_bad_arguments_are_clear_errors(local_ray, tmp_path):
+    config = experiment_file(tmp_path, runs=2)
+    with pytest.raises(ValueError, match="chunk must be at least 1"):
+        distributed.experiment(config, tmp_path / "a", chunk=0, progress=False)
+    with pytest.raises(TypeError, match="unknown tuning option `max_evals`; known: controller"):
+        distributed.tune(config, tmp_path / "b", montecarlo=2, max_evals=3)
+    with pytest.raises(stewart.ConfigError, match="montecarlo"):
+        distributed.experiment(CONFIGS / "paper-experiment.toml", tmp_path / "c", progress=False)
+    with pytest.raises(ValueError, match="montecarlo=N"):
+        distributed.tune(config, tmp_path / "d", montecarlo=None)
