@@ -220,3 +220,21 @@ def test_bad_arguments_are_clear_errors(local_ray, tmp_path):
         distributed.experiment(CONFIGS / "paper-experiment.toml", tmp_path / "c", progress=False)
     with pytest.raises(ValueError, match="montecarlo=N"):
         distributed.tune(config, tmp_path / "d", montecarlo=None)
+
+
+def test_the_cluster_recipe_writes_the_command_lines_files(cli, tmp_path):
+    """examples/cluster/ray_experiment.py as the docs run it: its own local Ray, a process."""
+    import subprocess
+
+    from conftest import REPO
+
+    config = experiment_file(tmp_path, runs=4)
+    cli("experiment", "--config", config, "--out", tmp_path / "cli")
+    done = subprocess.run(
+        [sys.executable, str(REPO / "examples/cluster/ray_experiment.py"), str(config),
+         str(tmp_path / "ray"), "--chunk", "5"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "wrote 16 rows and 14 figures" in done.stdout
+    assert_same_files(tmp_path / "cli", tmp_path / "ray")
