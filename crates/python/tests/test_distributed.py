@@ -238,3 +238,27 @@ def test_the_cluster_recipe_writes_the_command_lines_files(cli, tmp_path):
     assert done.returncode == 0, done.stderr
     assert "wrote 16 rows and 14 figures" in done.stdout
     assert_same_files(tmp_path / "cli", tmp_path / "ray")
+
+
+def test_the_jobs_pickle_as_their_arguments(tmp_path):
+    """Ray ships a job's arguments; a job also pickles whole and is rebuilt from its files."""
+    import pickle
+
+    from stewart._stewart import _MonteCarloJob, _TuneJob
+
+    config = experiment_file(tmp_path, runs=3)
+    job = _MonteCarloJob(str(config), 2, 9)
+    back = pickle.loads(pickle.dumps(job))
+    assert (back.items, back.draws, back.config_hash) == (job.items, 2, job.config_hash)
+    assert back.run_chunk(0, 3, str(tmp_path / "a")) == job.run_chunk(0, 3, str(tmp_path / "b"))
+    tune = _TuneJob(str(config), {"montecarlo": 3, "max_evaluations": 5})
+    again = pickle.loads(pickle.dumps(tune))
+    assert (again.draws, again.max_evaluations, again.scenarios("check")) == (3, 5, 2)
+    x = [2] * 50  # alphaGamma: the α and the Γ table
+    costs = again.draw_costs("search", 0, x, float("inf"), 0, 3)
+    assert costs == tune.draw_costs("search", 0, x, float("inf"), 0, 3)
+    assert all(isinstance(c, float) and c > 0 for c in costs)
+    with pytest.raises(ValueError, match="draws 2..7: the tuning has draws 0..3"):
+        tune.draw_costs("search", 0, x, 1.0, 2, 7)
+    with pytest.raises(ValueError, match='which: `both`; use "search" or "check"'):
+        tune.draw_costs("both", 0, x, 1.0, 0, 1)
