@@ -2,63 +2,15 @@
 //! statistic of J over the draws computed by hand, its cost never rises, its results do not
 //! depend on the thread count, and bad input is a clear error.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::robust_experiment as experiment;
+use std::path::Path;
 use std::process::{Command, Output};
 
 use stewart_config::config::RunConfig;
 use stewart_experiment::experiment::Experiment;
 use stewart_sim::sim::{Run, run_loop};
-
-/// The paper experiment, 0.5 s long, with a chattering weight, SMC and the paper's αΓ, and a
-/// `[montecarlo]` of 6 draws over the mass and one inertia element (I_z only below I_x + I_y:
-/// the paper's plate is on the triangle-inequality boundary, and every draw must be a body).
-fn experiment(dir: &Path) -> PathBuf {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(root.join("configs/paper-experiment.toml")).unwrap();
-    let cut = text.find("[[controllers]]").unwrap();
-    let mut text = text[..cut].replace("duration = 10.0", "duration = 0.5");
-    text.push_str(
-        r#"
-[metrics]
-w_du = 0.001
-
-[[controllers]]
-name = "SMC"
-[controllers.controller]
-type = "sliding_mode"
-reaching_law = { type = "linear" }
-scheduler = { type = "fixed" }
-
-[[controllers]]
-name = "alphaGamma"
-[controllers.controller]
-type = "sliding_mode"
-reaching_law = { type = "linear" }
-scheduler = { type = "fuzzy", alpha_table = "paper", gamma_table = "paper" }
-
-[montecarlo]
-runs = 6
-seed = 11
-
-[[montecarlo.vary]]
-key = "plant.mass"
-distribution = "uniform"
-low = 0.85
-high = 1.15
-relative = true
-
-[[montecarlo.vary]]
-key = "plant.inertia[2]"
-distribution = "uniform"
-low = 0.8
-high = 1.0
-relative = true
-"#,
-    );
-    let path = dir.join("robust.toml");
-    std::fs::write(&path, text).unwrap();
-    path
-}
 
 fn tune(config: &Path, extra: &[&str], out: &Path, threads: &str) -> Output {
     Command::new(env!("CARGO_BIN_EXE_stewart"))

@@ -3,57 +3,16 @@
 //! every candidate's draws into chunks, as cluster tasks would, and runs each chunk with its
 //! own `TuneWorker` built from the same setup and options.
 
+mod common;
+
+use common::robust_experiment as experiment;
 use std::cell::{Cell, RefCell};
-use std::path::{Path, PathBuf};
 
 use stewart_experiment::tune::{
     DrawCost, DrawRunner, Evaluation, Robust, ScenarioChoice, Statistic, Template, TuneError,
     TuneOptions, TuneOutcome, TuneSetup, TuneWorker, tune, tune_with,
 };
 use stewart_tuning::System;
-
-/// The paper experiment, 0.4 s long, with a chattering weight and a `[montecarlo]` of 5 draws
-/// (mass and I_z below I_x + I_y, so that every draw is a body).
-fn experiment(dir: &Path) -> PathBuf {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(root.join("configs/paper-experiment.toml")).unwrap();
-    let cut = text.find("[[controllers]]").unwrap();
-    let mut text = text[..cut].replace("duration = 10.0", "duration = 0.4");
-    text.push_str(
-        r#"
-[metrics]
-w_du = 0.001
-
-[[controllers]]
-name = "alphaGamma"
-[controllers.controller]
-type = "sliding_mode"
-reaching_law = { type = "linear" }
-scheduler = { type = "fuzzy", alpha_table = "paper", gamma_table = "paper" }
-
-[montecarlo]
-runs = 5
-seed = 4
-
-[[montecarlo.vary]]
-key = "plant.mass"
-distribution = "uniform"
-low = 0.7
-high = 1.3
-relative = true
-
-[[montecarlo.vary]]
-key = "plant.inertia[2]"
-distribution = "uniform"
-low = 0.8
-high = 1.0
-relative = true
-"#,
-    );
-    let path = dir.join("robust.toml");
-    std::fs::write(&path, text).unwrap();
-    path
-}
 
 /// Runs each candidate's draws in chunks of `chunk`, each chunk by a worker of its own (built
 /// once per chunk position, as a task on another machine would build its own).
@@ -124,7 +83,7 @@ fn same(a: &TuneOutcome, b: &TuneOutcome, what: &str) {
 fn a_runner_in_chunks_makes_the_tuning_of_stewart_tune() {
     let dir = tempfile::tempdir().unwrap();
     let config = experiment(dir.path());
-    let setup = TuneSetup::load_controller(&config, &Template::Default).unwrap();
+    let setup = TuneSetup::load_controller(&config, &Template::Named("alphaGamma".into())).unwrap();
     for (statistic, scenario, chunk) in [
         (Statistic::Mean, ScenarioChoice::First, 2),
         (Statistic::Max, ScenarioChoice::All, 3),
@@ -160,7 +119,7 @@ fn a_runner_in_chunks_makes_the_tuning_of_stewart_tune() {
 fn a_runners_error_ends_the_tuning_with_it() {
     let dir = tempfile::tempdir().unwrap();
     let config = experiment(dir.path());
-    let setup = TuneSetup::load_controller(&config, &Template::Default).unwrap();
+    let setup = TuneSetup::load_controller(&config, &Template::Named("alphaGamma".into())).unwrap();
     let options = options(Statistic::Mean, ScenarioChoice::First);
     let runner = Chunked {
         workers: vec![TuneWorker::new(&setup, &options).unwrap()],
@@ -179,7 +138,7 @@ fn a_runners_error_ends_the_tuning_with_it() {
 fn a_worker_refuses_draws_and_scenarios_it_does_not_have() {
     let dir = tempfile::tempdir().unwrap();
     let config = experiment(dir.path());
-    let setup = TuneSetup::load_controller(&config, &Template::Default).unwrap();
+    let setup = TuneSetup::load_controller(&config, &Template::Named("alphaGamma".into())).unwrap();
     let options = options(Statistic::Mean, ScenarioChoice::First);
     let worker = TuneWorker::new(&setup, &options).unwrap();
     assert_eq!(worker.draws(), 5);

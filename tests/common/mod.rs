@@ -1,7 +1,9 @@
-//! Helpers shared by the identification and calibration tests, which run the built binary.
+//! Helpers shared by the tests that run the built binary (identification, calibration) and by
+//! the robust-tuning tests (their experiment file).
 // Each test file uses its own subset.
 #![allow(dead_code)]
 
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// The built `stewart` binary.
@@ -79,4 +81,55 @@ pub fn excite_parameters() -> [f64; 10] {
         ip(1, 2),
         ip(2, 2),
     ]
+}
+
+/// The paper experiment, 0.5 s long, with a chattering weight, SMC and the paper's αΓ, and a
+/// `[montecarlo]` of 6 draws over the mass and one inertia element (I_z only below I_x + I_y:
+/// the paper's plate is on the triangle-inequality boundary, and every draw must be a body).
+pub fn robust_experiment(dir: &Path) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("configs/paper-experiment.toml")).unwrap();
+    let cut = text.find("[[controllers]]").unwrap();
+    let mut text = text[..cut].replace("duration = 10.0", "duration = 0.5");
+    text.push_str(
+        r#"
+[metrics]
+w_du = 0.001
+
+[[controllers]]
+name = "SMC"
+[controllers.controller]
+type = "sliding_mode"
+reaching_law = { type = "linear" }
+scheduler = { type = "fixed" }
+
+[[controllers]]
+name = "alphaGamma"
+[controllers.controller]
+type = "sliding_mode"
+reaching_law = { type = "linear" }
+scheduler = { type = "fuzzy", alpha_table = "paper", gamma_table = "paper" }
+
+[montecarlo]
+runs = 6
+seed = 11
+
+[[montecarlo.vary]]
+key = "plant.mass"
+distribution = "uniform"
+low = 0.85
+high = 1.15
+relative = true
+
+[[montecarlo.vary]]
+key = "plant.inertia[2]"
+distribution = "uniform"
+low = 0.8
+high = 1.0
+relative = true
+"#,
+    );
+    let path = dir.join("robust.toml");
+    std::fs::write(&path, text).unwrap();
+    path
 }
