@@ -100,13 +100,17 @@ def main():
     for lo in range(0, items, 20):
         texts.append((lo, min(lo + 20, items), job.run_chunk(lo, min(lo + 20, items), str(tmp / "w"), 2)))
 
-    def write():
+    def pushes(chunks):
+        """Seconds of the writer's pushes alone (what the driver does as chunks arrive)."""
         w = job.writer(str(tmp / "w"))
-        for lo, hi, text in texts:
+        t = time.perf_counter()
+        for lo, hi, text in chunks:
             w.push(lo, hi - lo, text)
+        spent = time.perf_counter() - t
         w.finish(reason="benchmark: no figures")
+        return spent
 
-    driver = best(a.repeat, write) / items
+    driver = min(pushes(texts) for _ in range(a.repeat)) / items
     # Rows after the first 200 draws carry no e(t) samples: the same rows without them.
     import json
 
@@ -120,13 +124,7 @@ def main():
 
     plain_texts = [(lo, hi, strip(t)) for lo, hi, t in texts]
 
-    def write_plain():
-        w = job.writer(str(tmp / "w"))
-        for lo, hi, text in plain_texts:
-            w.push(lo, hi - lo, text)
-        w.finish(reason="benchmark: no figures")
-
-    driver_plain = best(a.repeat, write_plain) / items
+    driver_plain = min(pushes(plain_texts) for _ in range(a.repeat)) / items
     print(f"load after: {os.getloadavg()[0]:.2f}")
     per_run = cli1 / items
     rows = [

@@ -16,6 +16,7 @@ use super::{
 };
 use crate::RuntimeError;
 use crate::experiment::Experiment;
+use rayon::prelude::*;
 use std::ops::Range;
 use std::path::Path;
 use stewart_sim::signals;
@@ -92,37 +93,48 @@ pub fn encode_rows(rows: &[DrawRow]) -> String {
 }
 
 /// The rows of `text` ([`encode_rows`]), each checked against the plan and against the
-/// item it must be, in order; an error names the line and what is wrong.
+/// item it must be, in order; an error names the line and what is wrong. The lines are
+/// decoded in parallel (rayon) and kept in their order; an error is the first in line order.
 pub fn decode_rows(
     text: &str,
     plan: &MonteCarloPlan,
     expected: &[(usize, u64)],
 ) -> Result<Vec<DrawRow>, String> {
-    let mut rows = Vec::with_capacity(expected.len());
-    let mut lines = text.lines();
-    for (k, &(run, draw)) in expected.iter().enumerate() {
-        let line = lines
-            .next()
-            .ok_or_else(|| format!("{} rows where {} were expected", k, expected.len()))?;
-        let stored: StoredRow =
-            serde_json::from_str(line).map_err(|e| format!("line {}: {e}", k + 1))?;
-        let row = stored
-            .into_row(plan)
-            .map_err(|e| format!("line {}: {e}", k + 1))?;
-        if (row.run, row.draw) != (run, draw) {
-            return Err(format!(
-                "line {}: run {} draw {} where run {run} draw {draw} was expected",
-                k + 1,
-                row.run,
-                row.draw
-            ));
-        }
-        rows.push(row);
+    let lines: Vec<&str> = text.lines().collect();
+    if lines.len() < expected.len() {
+        return Err(format!(
+            "{} rows where {} were expected",
+            lines.len(),
+            expected.len()
+        ));
     }
-    if lines.next().is_some() {
+    if lines.len() > expected.len() {
         return Err(format!("more than the {} rows expected", expected.len()));
     }
-    Ok(rows)
+    lines
+        .par_iter()
+        .zip(expected.par_iter())
+        .enumerate()
+        .map(|(k, (line, &(run, draw)))| {
+            let stored: StoredRow =
+                serde_json::from_str(line).map_err(|e| format!("line {}: {e}", k + 1))?;
+            let row = stored
+                .into_row(plan)
+                .map_err(|e| format!("line {}: {e}", k + 1))?;
+            if (row.run, row.draw) != (run, draw) {
+                return Err(format!(
+                    "line {}: run {} draw {} where run {run} draw {draw} was expected",
+                    k + 1,
+                    row.run,
+                    row.draw
+                ));
+            }
+            Ok(row)
+        })
+        .collect::<Vec<Result<DrawRow, String>>>()
+        // The first error in line order, whatever the thread count.
+        .into_iter()
+        .collect()
 }
 
 /// The output half of a Monte Carlo run in chunks: each chunk's rows, in item order, to the
