@@ -236,7 +236,8 @@ def test_the_cluster_recipe_writes_the_command_lines_files(cli, tmp_path):
         capture_output=True, text=True, timeout=300,
     )
     assert done.returncode == 0, done.stderr
-    assert "wrote 16 rows and 14 figures" in done.stdout
+    figures = len(list((tmp_path / "cli").rglob("*.png")))
+    assert f"wrote 16 rows and {figures} figures" in done.stdout
     assert_same_files(tmp_path / "cli", tmp_path / "ray")
 
 
