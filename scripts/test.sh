@@ -17,7 +17,7 @@ cargo test --workspace --release
 test -x "$CARGO_TARGET_DIR/release/stewart" || cargo build --release --bin stewart
 python3 -c "import pytest, numpy" 2>/dev/null || pip_install pytest numpy
 # stewart.distributed's tests start a local Ray.
-python3 -c "import ray" 2>/dev/null || pip_install ray
+python3 -c "import ray" 2>/dev/null || pip_install "ray==2.61.0"
 pip_install ./crates/python
 export STEWART_BIN="${STEWART_BIN:-$CARGO_TARGET_DIR/release/stewart}"
 # Run from outside the source folder, so `import stewart` is the installed package.

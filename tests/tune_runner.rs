@@ -9,8 +9,8 @@ use common::robust_experiment as experiment;
 use std::cell::{Cell, RefCell};
 
 use stewart_experiment::tune::{
-    DrawCost, DrawRunner, Evaluation, Robust, ScenarioChoice, Statistic, Template, TuneError,
-    TuneOptions, TuneOutcome, TuneSetup, TuneWorker, tune, tune_with,
+    DrawCost, DrawRunner, Evaluation, Halt, Robust, RunnerError, ScenarioChoice, Statistic,
+    Template, TuneError, TuneOptions, TuneOutcome, TuneSetup, TuneWorker, tune, tune_with,
 };
 use stewart_tuning::System;
 
@@ -20,7 +20,20 @@ struct Chunked {
     workers: Vec<TuneWorker>,
     chunk: usize,
     calls: Cell<usize>,
-    fail_at: Option<usize>,
+    aborted: Cell<usize>,
+    fail_at: Option<(usize, RunnerError)>,
+}
+
+impl Chunked {
+    fn new(workers: Vec<TuneWorker>, chunk: usize, fail_at: Option<(usize, RunnerError)>) -> Self {
+        Chunked {
+            workers,
+            chunk,
+            calls: Cell::new(0),
+            aborted: Cell::new(0),
+            fail_at,
+        }
+    }
 }
 
 impl DrawRunner for Chunked {
@@ -29,10 +42,12 @@ impl DrawRunner for Chunked {
         which: Evaluation,
         scenario: usize,
         jobs: &[(Vec<i64>, f64)],
-    ) -> Result<Vec<Vec<DrawCost>>, String> {
+    ) -> Result<Vec<Vec<DrawCost>>, RunnerError> {
         self.calls.set(self.calls.get() + 1);
-        if self.fail_at == Some(self.calls.get()) {
-            return Err("worker lost".into());
+        if let Some((at, e)) = &self.fail_at {
+            if *at == self.calls.get() {
+                return Err(e.clone());
+            }
         }
         let draws = self.workers[0].draws();
         let mut out = Vec::new();
@@ -43,7 +58,9 @@ impl DrawRunner for Chunked {
                 let worker = &self.workers[k % self.workers.len()];
                 let c = worker
                     .run(which, scenario, x, *bound, start..end)
-                    .map_err(|e| e.to_string())?;
+                    .map_err(|e| RunnerError::Failed(e.to_string()))?;
+                let aborted = c.iter().filter(|c| **c == DrawCost::Aborted).count();
+                self.aborted.set(self.aborted.get() + aborted);
                 costs.extend(c);
             }
             out.push(costs);
@@ -52,8 +69,9 @@ impl DrawRunner for Chunked {
     }
 }
 
-fn options(statistic: Statistic, scenario: ScenarioChoice) -> TuneOptions {
+fn options(statistic: Statistic, scenario: ScenarioChoice, failure_cost: f64) -> TuneOptions {
     let mut o = TuneOptions::new(System::Alpha);
+    o.failure_cost = failure_cost;
     o.montecarlo = Some(Robust {
         draws: 5,
         statistic,
@@ -84,22 +102,22 @@ fn a_runner_in_chunks_makes_the_tuning_of_stewart_tune() {
     let dir = tempfile::tempdir().unwrap();
     let config = experiment(dir.path());
     let setup = TuneSetup::load_controller(&config, &Template::Named("alphaGamma".into())).unwrap();
-    for (statistic, scenario, chunk) in [
-        (Statistic::Mean, ScenarioChoice::First, 2),
-        (Statistic::Max, ScenarioChoice::All, 3),
-        (Statistic::P95, ScenarioChoice::All, 5),
+    let mut aborted = 0;
+    for (statistic, scenario, chunk, failure_cost) in [
+        (Statistic::Mean, ScenarioChoice::First, 2, f64::INFINITY),
+        (Statistic::Max, ScenarioChoice::All, 3, 40.0),
+        (Statistic::P95, ScenarioChoice::All, 5, f64::INFINITY),
+        (Statistic::Mean, ScenarioChoice::All, 4, 25.0),
     ] {
-        let options = options(statistic, scenario.clone());
-        let what = format!("{statistic:?} over {scenario:?}, chunks of {chunk}");
+        let options = options(statistic, scenario.clone(), failure_cost);
+        let what = format!(
+            "{statistic:?} over {scenario:?}, chunks of {chunk}, failure cost {failure_cost}"
+        );
         let local = tune(&setup, &options, &mut |_| {}).unwrap();
-        let runner = Chunked {
-            workers: (0..2)
-                .map(|_| TuneWorker::new(&setup, &options).unwrap())
-                .collect(),
-            chunk,
-            calls: Cell::new(0),
-            fail_at: None,
-        };
+        let workers = (0..2)
+            .map(|_| TuneWorker::new(&setup, &options).unwrap())
+            .collect();
+        let runner = Chunked::new(workers, chunk, None);
         let records = RefCell::new(Vec::new());
         let remote = tune_with(
             &setup,
@@ -112,7 +130,12 @@ fn a_runner_in_chunks_makes_the_tuning_of_stewart_tune() {
         assert_eq!(records.into_inner(), remote.result.history, "{what}");
         assert!(local.result.evaluations > 1, "{what}: the search moved");
         assert!(runner.calls.get() > 1, "{what}");
+        aborted += runner.aborted.get();
     }
+    assert!(
+        aborted > 0,
+        "the early abort stopped some runs, with the bounds of the CLI"
+    );
 }
 
 #[test]
@@ -120,18 +143,37 @@ fn a_runners_error_ends_the_tuning_with_it() {
     let dir = tempfile::tempdir().unwrap();
     let config = experiment(dir.path());
     let setup = TuneSetup::load_controller(&config, &Template::Named("alphaGamma".into())).unwrap();
-    let options = options(Statistic::Mean, ScenarioChoice::First);
-    let runner = Chunked {
-        workers: vec![TuneWorker::new(&setup, &options).unwrap()],
-        chunk: 2,
-        calls: Cell::new(0),
-        fail_at: Some(3),
-    };
-    match tune_with(&setup, &options, &mut |_| {}, Some(&runner)) {
+    let options = options(Statistic::Mean, ScenarioChoice::First, f64::INFINITY);
+    let worker = || vec![TuneWorker::new(&setup, &options).unwrap()];
+    let lost = Chunked::new(
+        worker(),
+        2,
+        Some((3, RunnerError::Failed("worker lost".into()))),
+    );
+    match tune_with(&setup, &options, &mut |_| {}, Some(&lost)) {
         Err(TuneError::Runner(e)) => assert_eq!(e, "worker lost"),
         other => panic!("{:?}", other.map(|o| o.result.best_cost)),
     }
-    assert_eq!(runner.calls.get(), 3, "no batch after the failed one");
+    assert_eq!(lost.calls.get(), 3, "no batch after the failed one");
+}
+
+/// Ctrl-C in the runner stops the tuning as SIGINT stops `stewart tune`: the best point so
+/// far, the history up to the iteration under way, the halt set, no check runs.
+#[test]
+fn an_interrupted_runner_stops_the_tuning_with_the_best_point_so_far() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = experiment(dir.path());
+    let setup = TuneSetup::load_controller(&config, &Template::Named("alphaGamma".into())).unwrap();
+    let options = options(Statistic::Mean, ScenarioChoice::First, f64::INFINITY);
+    let worker = vec![TuneWorker::new(&setup, &options).unwrap()];
+    let runner = Chunked::new(worker, 2, Some((3, RunnerError::Interrupted(2))));
+    let outcome = tune_with(&setup, &options, &mut |_| {}, Some(&runner)).unwrap();
+    assert_eq!(outcome.halt, Some(Halt::Signal(2)));
+    assert_eq!(outcome.stop_description(), "interrupted by SIGINT");
+    assert!(outcome.start_cost.is_finite());
+    assert!(outcome.result.best_cost <= outcome.start_cost);
+    assert!(outcome.per_scenario.is_empty());
+    assert_eq!(runner.calls.get(), 3, "no batch after the interrupted one");
 }
 
 #[test]
@@ -139,7 +181,7 @@ fn a_worker_refuses_draws_and_scenarios_it_does_not_have() {
     let dir = tempfile::tempdir().unwrap();
     let config = experiment(dir.path());
     let setup = TuneSetup::load_controller(&config, &Template::Named("alphaGamma".into())).unwrap();
-    let options = options(Statistic::Mean, ScenarioChoice::First);
+    let options = options(Statistic::Mean, ScenarioChoice::First, f64::INFINITY);
     let worker = TuneWorker::new(&setup, &options).unwrap();
     assert_eq!(worker.draws(), 5);
     assert_eq!(worker.scenarios(Evaluation::Search), 1);

@@ -59,7 +59,7 @@ use stewart_tuning::{
 };
 
 pub use objective::{ABORT_CHECK_EVERY, ClosedLoopObjective, Halt, run_cost, run_cost_with};
-pub use remote::{DrawCost, DrawRunner, Evaluation, TuneWorker};
+pub use remote::{DrawCost, DrawRunner, Evaluation, RunnerError, TuneWorker};
 pub use results::{TuneFiles, format_tables, write_results};
 
 use crate::ConfigError;

@@ -17,7 +17,8 @@ use stewart_experiment::execute::montecarlo::MonteCarloPlan;
 use stewart_experiment::execute::montecarlo::chunks::{self, ChunkWriter};
 use stewart_experiment::experiment::Experiment;
 use stewart_experiment::tune::{
-    DrawCost, DrawRunner, Evaluation, TuneOptions, TuneSetup, TuneWorker, tune_with, write_results,
+    DrawCost, DrawRunner, Evaluation, RunnerError, TuneOptions, TuneSetup, TuneWorker, tune_with,
+    write_results,
 };
 use stewart_figures::convergence::write_tuning_figures;
 use stewart_figures::montecarlo::{plot_montecarlo, remove_figures};
@@ -246,6 +247,8 @@ impl MonteCarloOutput {
 #[pyclass(module = "stewart._stewart", name = "_TuneJob", frozen)]
 pub struct TuneJob {
     args: TuneArgs,
+    /// The experiment file's hash (its runs, draws and the bytes of the files it names).
+    config_hash: u64,
     setup: TuneSetup,
     options: TuneOptions,
     worker: OnceLock<Result<TuneWorker, String>>,
@@ -260,6 +263,13 @@ impl TuneJob {
     }
 }
 
+/// The config path of a distributed tuning's arguments.
+fn config_path(args: &TuneArgs) -> PyResult<PathBuf> {
+    args.config
+        .clone()
+        .ok_or_else(|| PyValueError::new_err("a distributed tuning needs the path of its config"))
+}
+
 fn evaluation(which: &str) -> PyResult<Evaluation> {
     match which {
         "search" => Ok(Evaluation::Search),
@@ -270,8 +280,10 @@ fn evaluation(which: &str) -> PyResult<Evaluation> {
     }
 }
 
-/// A [`DrawRunner`] that calls a Python function with the GIL; its exception is kept and
-/// raised once the tuning has stopped.
+/// A [`DrawRunner`] that calls a Python function with the GIL. Its exception (or one of the
+/// progress callable, seen at the next batch) is kept and raised once the tuning has stopped:
+/// `KeyboardInterrupt` stops it as SIGINT stops `stewart tune`, with the best point so far
+/// written; any other ends it.
 struct PyRunner {
     runner: Py<PyAny>,
     error: Mutex<Option<PyErr>>,
@@ -300,7 +312,41 @@ impl PyRunner {
             })
             .collect()
     }
+
+    /// Keeps `e` (the first error) and says how the tuning takes it.
+    fn keep(&self, py: Python<'_>, e: PyErr) -> RunnerError {
+        let interrupted = e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py);
+        let message = e.to_string();
+        if let Ok(mut slot) = self.error.lock() {
+            slot.get_or_insert(e);
+        }
+        if interrupted {
+            RunnerError::Interrupted(SIGINT)
+        } else {
+            RunnerError::Failed(message)
+        }
+    }
+
+    fn take_error(&self) -> Option<PyErr> {
+        self.error.lock().ok().and_then(|mut s| s.take())
+    }
+
+    /// How the tuning takes the error kept from the progress callable, if there is one.
+    fn pending(&self, py: Python<'_>) -> Option<RunnerError> {
+        let slot = self.error.lock().ok()?;
+        let e = slot.as_ref()?;
+        Some(
+            if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
+                RunnerError::Interrupted(SIGINT)
+            } else {
+                RunnerError::Failed(format!("the progress callable raised: {e}"))
+            },
+        )
+    }
 }
+
+/// SIGINT's number, the signal a `KeyboardInterrupt` stands for.
+const SIGINT: i32 = 2;
 
 /// A draw cost from Python: a float (J), None (aborted) or a str (why the run failed).
 fn draw_cost_of(v: &Bound<'_, PyAny>) -> PyResult<DrawCost> {
@@ -330,16 +376,14 @@ impl DrawRunner for PyRunner {
         which: Evaluation,
         scenario: usize,
         jobs: &[(Vec<i64>, f64)],
-    ) -> Result<Vec<Vec<DrawCost>>, String> {
-        Python::attach(|py| match self.call(py, which, scenario, jobs) {
-            Ok(costs) => Ok(costs),
-            Err(e) => {
-                let message = e.to_string();
-                if let Ok(mut slot) = self.error.lock() {
-                    slot.get_or_insert(e);
-                }
-                Err(message)
+    ) -> Result<Vec<Vec<DrawCost>>, RunnerError> {
+        Python::attach(|py| {
+            if let Some(e) = self.pending(py) {
+                // The progress callable raised: the tuning stops with its error.
+                return Err(e);
             }
+            self.call(py, which, scenario, jobs)
+                .map_err(|e| self.keep(py, e))
         })
     }
 }
@@ -356,7 +400,11 @@ impl TuneJob {
             ));
         }
         let (setup, options) = args.build()?;
+        let config_hash = Experiment::load(&config_path(&args)?)
+            .map_err(config_error)?
+            .hash();
         Ok(TuneJob {
+            config_hash,
             args,
             setup,
             options,
@@ -367,6 +415,12 @@ impl TuneJob {
     fn __getnewargs__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let config = self.args.config.clone();
         (config, self.args.to_dict(py)?).into_pyobject(py)
+    }
+
+    /// The experiment file's hash (16 hex digits): a worker checks it is tuning the same file.
+    #[getter]
+    fn config_hash(&self) -> String {
+        format!("{:016x}", self.config_hash)
     }
 
     /// Draws per scenario.
@@ -435,15 +489,12 @@ impl TuneJob {
             runner,
             error: Mutex::new(None),
         };
-        let progress_error: Mutex<Option<PyErr>> = Mutex::new(None);
         let result = py.detach(|| -> Result<_, String> {
             let mut observe = |r: &stewart_tuning::IterationRecord| {
                 if let Some(p) = &progress {
                     Python::attach(|py| {
                         if let Err(e) = p.call1(py, (r.iteration, r.evaluations, r.best_cost)) {
-                            if let Ok(mut slot) = progress_error.lock() {
-                                slot.get_or_insert(e);
-                            }
+                            runner.keep(py, e);
                         }
                     });
                 }
@@ -455,10 +506,9 @@ impl TuneJob {
             write_tuning_figures(&outcome, &out).map_err(|e| format!("figures: {e}"))?;
             Ok((outcome, files))
         });
-        if let Some(e) = runner.error.lock().ok().and_then(|mut s| s.take()) {
-            return Err(e);
-        }
-        if let Some(e) = progress_error.lock().ok().and_then(|mut s| s.take()) {
+        // A KeyboardInterrupt is raised after the best point so far is written, as the
+        // command line writes it after SIGINT; any other error instead of the results.
+        if let Some(e) = runner.take_error() {
             return Err(e);
         }
         let (outcome, files) = result.map_err(SimulationError::new_err)?;

@@ -193,7 +193,7 @@ impl TuneArgs {
             return Err(PyValueError::new_err("statistic needs montecarlo=N"));
         }
         let statistic: Statistic = match &self.statistic {
-            Some(s) => parse(s, "statistic")?,
+            Some(s) => s.parse::<Statistic>().map_err(tune_error)?,
             None => Statistic::default(),
         };
         let mut options = TuneOptions::new(system);

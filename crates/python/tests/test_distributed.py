@@ -18,9 +18,11 @@ from conftest import CONFIGS
 # Ray is a requirement of these tests, not an option: CI installs it, and they must run.
 import ray  # noqa: E402
 
-# The task of items 9..18 (chunks of 9) or the tuning's draws 2..4 of a search candidate: killed
-# once, while running, when the marker file does not exist yet.
+# The task of items 9..18 (chunks of 9), and the first task of draws 2..4 of scenario 0 of the
+# tuning's search (chunks of 2): each killed once, while running, when its marker file does not
+# exist yet.
 KILL_MONTECARLO = "9-18"
+KILL_TUNE = "search-0-2-4"
 
 
 def experiment_file(dir, runs=20, seed=7, duration=0.3, keep_logs=False):
@@ -93,15 +95,21 @@ def assert_same_files(a, b):
 
 
 @pytest.fixture(scope="module")
-def local_ray(tmp_path_factory):
-    marker = tmp_path_factory.mktemp("fault") / "killed"
+def markers(tmp_path_factory):
+    dir = tmp_path_factory.mktemp("fault")
+    return {"montecarlo": dir / "killed", "tune": dir / "killed-tune"}
+
+
+@pytest.fixture(scope="module")
+def local_ray(markers):
+    kill = f"{markers['montecarlo']}:{KILL_MONTECARLO},{markers['tune']}:{KILL_TUNE}"
     ray.init(
         num_cpus=2,
         include_dashboard=False,
         log_to_driver=False,
-        runtime_env={"env_vars": {"STEWART_RAY_KILL_ONCE": f"{marker}:{KILL_MONTECARLO}"}},
+        runtime_env={"env_vars": {"STEWART_RAY_KILL_ONCE": kill}},
     )
-    yield marker
+    yield markers["montecarlo"]
     ray.shutdown()
 
 
@@ -172,13 +180,14 @@ def test_the_progress_bar_counts_every_draw_once(local_ray, tmp_path):
     assert "4/10" in lines[-1]
 
 
-def test_a_robust_tuning_on_ray_is_stewart_tunes(cli, local_ray, tmp_path):
+def test_a_robust_tuning_on_ray_is_stewart_tunes(cli, local_ray, markers, tmp_path):
     config = experiment_file(tmp_path, runs=5)
     cli(
         "tune", "--config", config, "--montecarlo", 5, "--max-evaluations", 12,
         "--out", tmp_path / "cli",
     )
     seen = []
+    assert not markers["tune"].exists()
     result = distributed.tune(
         config,
         tmp_path / "ray",
@@ -187,6 +196,9 @@ def test_a_robust_tuning_on_ray_is_stewart_tunes(cli, local_ray, tmp_path):
         chunk=2,
         progress=lambda i, n, j: seen.append((i, n, j)),
     )
+    # One of its tasks was killed mid-run and retried: the tuning is still the command line's.
+    assert markers["tune"].exists()
+    assert not pathlib.Path(f"{markers['tune']}.late").exists()
     for name in ["tuned_alpha.fis", "tuned_gamma.fis", "table.txt", "history.csv"]:
         assert filecmp.cmp(tmp_path / "cli" / name, tmp_path / "ray" / name, shallow=False), name
     a = json.loads((tmp_path / "cli" / "summary.json").read_text())
@@ -204,6 +216,31 @@ def test_a_robust_tuning_on_ray_is_stewart_tunes(cli, local_ray, tmp_path):
     assert b["per_scenario"] == a["per_scenario"]
 
 
+def test_an_edited_config_is_read_again_and_relative_paths_are_the_drivers(
+    cli, local_ray, tmp_path, monkeypatch
+):
+    config = experiment_file(tmp_path, runs=3, seed=7)
+    monkeypatch.chdir(tmp_path)
+    distributed.experiment("robust.toml", "first", chunk=4, progress=False)
+    config.write_text(config.read_text().replace("seed = 7", "seed = 99"))
+    distributed.experiment("robust.toml", "second", chunk=4, progress=False)
+    cli("experiment", "--config", config, "--out", tmp_path / "cli")
+    assert_same_files(tmp_path / "cli", tmp_path / "second")
+    first = (tmp_path / "first" / "montecarlo.csv").read_text()
+    assert first != (tmp_path / "second" / "montecarlo.csv").read_text()
+
+
+def test_a_progress_error_stops_the_tuning_with_it(local_ray, tmp_path):
+    config = experiment_file(tmp_path, runs=2)
+
+    def fail(iteration, evaluations, best_cost):
+        if iteration == 1:
+            raise OSError("the terminal went away")
+
+    with pytest.raises(OSError, match="the terminal went away"):
+        distributed.tune(config, tmp_path / "t", montecarlo=2, max_evaluations=40, progress=fail)
+
+
 def test_without_ray_the_call_says_how_to_install_it(monkeypatch, tmp_path):
     monkeypatch.setitem(sys.modules, "ray", None)
     with pytest.raises(ImportError, match=r'pip install "\./crates/python\[ray\]"'):
@@ -212,14 +249,62 @@ def test_without_ray_the_call_says_how_to_install_it(monkeypatch, tmp_path):
 
 def test_bad_arguments_are_clear_errors(local_ray, tmp_path):
     config = experiment_file(tmp_path, runs=2)
-    with pytest.raises(ValueError, match="chunk must be at least 1"):
-        distributed.experiment(config, tmp_path / "a", chunk=0, progress=False)
+    for bad, error, says in [
+        ({"chunk": 0}, ValueError, "chunk must be at least 1, got 0"),
+        ({"chunk": 2.5}, TypeError, "chunk must be a whole number, got 2.5"),
+        ({"runs": -1}, ValueError, "runs must be at least 1, got -1"),
+        ({"scenarios": "vertical"}, TypeError, "scenarios must be a list"),
+        ({"threads": 0}, ValueError, "threads must be at least 1"),
+    ]:
+        with pytest.raises(error, match=says):
+            distributed.experiment(config, tmp_path / "a", progress=False, **bad)
     with pytest.raises(TypeError, match="unknown tuning option `max_evals`; known: controller"):
         distributed.tune(config, tmp_path / "b", montecarlo=2, max_evals=3)
     with pytest.raises(stewart.ConfigError, match="montecarlo"):
         distributed.experiment(CONFIGS / "paper-experiment.toml", tmp_path / "c", progress=False)
     with pytest.raises(ValueError, match="montecarlo=N"):
         distributed.tune(config, tmp_path / "d", montecarlo=None)
+    with pytest.raises(ValueError, match="unknown statistic `median`; known: mean, p95, max"):
+        distributed.tune(config, tmp_path / "e", montecarlo=2, statistic="median")
+
+
+def test_a_stopped_run_marks_the_files_partial_with_its_cause(local_ray, tmp_path):
+    """An error in the driver's loop (here the progress object's) cancels the tasks; the files
+    hold the chunks written before it, and PARTIAL names the cause, without Ray's wrapper or
+    terminal colours when a task failed."""
+    from stewart.distributed import _cause
+
+    config = experiment_file(tmp_path, runs=4)
+
+    class Broken:
+        def update(self, n):
+            raise OSError("the terminal went away")
+
+        def close(self):
+            pass
+
+    with pytest.raises(OSError, match="the terminal went away"):
+        distributed.experiment(config, tmp_path / "out", chunk=4, progress=Broken())
+    partial = (tmp_path / "out" / "PARTIAL").read_text()
+    assert partial.startswith("stopped: OSError: the terminal went away: "), partial
+    assert (tmp_path / "out" / "montecarlo.md").is_file()
+
+    class Boom(Exception):
+        pass
+
+    class Wrapped(Exception):
+        cause = Boom("\x1b[36mthe real reason\x1b[39m")
+
+    assert _cause(Wrapped("ray::_run_chunk() (pid=1)")) == "Boom: the real reason"
+
+
+def test_a_worker_refuses_files_that_are_not_the_drivers(local_ray, tmp_path):
+    config = experiment_file(tmp_path, runs=2)
+    args = (str(config), None, None, None, None)
+    task = ray.remote(distributed._run_chunk).options(max_retries=0)
+    ref = task.remote(args, "0123456789abcdef", 0, 1, str(tmp_path / "o"), 1)
+    with pytest.raises(ray.exceptions.RayTaskError, match="is not the driver's"):
+        ray.get(ref)
 
 
 def test_the_cluster_recipe_writes_the_command_lines_files(cli, tmp_path):
@@ -263,3 +348,40 @@ def test_the_jobs_pickle_as_their_arguments(tmp_path):
         tune.draw_costs("search", 0, x, 1.0, 2, 7)
     with pytest.raises(ValueError, match='which: `both`; use "search" or "check"'):
         tune.draw_costs("both", 0, x, 1.0, 0, 1)
+
+
+def test_ctrl_c_stops_a_tuning_with_the_best_point_so_far_written(tmp_path):
+    """SIGINT to a process running distributed.tune (its own local Ray): it writes what
+    `stewart tune` writes after SIGINT, marked interrupted, then raises KeyboardInterrupt."""
+    import signal as signals
+    import subprocess
+
+    config = experiment_file(tmp_path, runs=5, duration=1.0)
+    script = tmp_path / "tune.py"
+    script.write_text(
+        "import sys\n"
+        "import stewart.distributed as d\n"
+        "try:\n"
+        "    d.tune(sys.argv[1], sys.argv[2], montecarlo=5, max_evaluations=2000,\n"
+        "           progress=lambda i, n, j: print('iteration', i, flush=True))\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted', flush=True)\n"
+        "    sys.exit(130)\n"
+    )
+    p = subprocess.Popen(
+        [sys.executable, str(script), str(config), str(tmp_path / "out")],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        for line in p.stdout:
+            if line.startswith("iteration 2"):
+                break
+        p.send_signal(signals.SIGINT)
+        out, err = p.communicate(timeout=120)
+    finally:
+        p.kill()
+    assert p.returncode == 130, err[-2000:]
+    assert "interrupted" in out
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["interrupted"] is True
+    assert (tmp_path / "out" / "tuned_alpha.fis").is_file()

@@ -279,6 +279,13 @@ impl ClosedLoopObjective {
         );
     }
 
+    /// Halts the objective as the signal `sig` does (a runner saw the user interrupt it).
+    pub(super) fn halt_for_signal(&self, sig: i32) {
+        let _ = self
+            .halted
+            .compare_exchange(RUNNING, sig, Ordering::Relaxed, Ordering::Relaxed);
+    }
+
     /// Looks for a signal and the end of the budget; the first one seen halts the objective.
     pub(super) fn check_halt(&self) -> Option<Halt> {
         if let Some(h) = self.halt() {

@@ -52,17 +52,28 @@ pub enum DrawCost {
     Failed(String),
 }
 
+/// Why a runner gave no costs.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum RunnerError {
+    /// The runs failed: the tuning ends with [`TuneError::Runner`].
+    Failed(String),
+    /// The user interrupted it (the signal's number): the tuning stops as `stewart tune` does
+    /// after that signal, with the best point found so far and its halt set.
+    Interrupted(i32),
+}
+
 /// Runs the draws of candidates wherever it likes.
 pub trait DrawRunner {
     /// For each `(x, bound)` of `jobs`, the [`DrawCost`] of every draw of scenario
     /// `scenario` of objective `which`, in draw order, each run stopped once its partial J
-    /// passes `bound` ([`TuneWorker::run`] makes them). An error stops the tuning with it.
+    /// passes `bound` ([`TuneWorker::run`] makes them). A result of another shape than the
+    /// jobs' is a failure.
     fn run(
         &self,
         which: Evaluation,
         scenario: usize,
         jobs: &[(Vec<i64>, f64)],
-    ) -> Result<Vec<Vec<DrawCost>>, String>;
+    ) -> Result<Vec<Vec<DrawCost>>, RunnerError>;
 }
 
 /// What a runner's task builds once and then runs draws with: the objectives of a tuning.
@@ -181,20 +192,36 @@ impl ClosedLoopObjective {
                     (points[i].clone(), bound)
                 })
                 .collect();
+            let shaped = |costs: &Vec<Vec<DrawCost>>| {
+                costs.len() == jobs.len() && costs.iter().all(|c| c.len() == runs.len())
+            };
             let costs = match runner.run(Evaluation::Search, scenario, &jobs) {
-                Ok(costs) => costs,
-                Err(e) => {
+                Ok(costs) if shaped(&costs) => costs,
+                Ok(costs) => {
+                    *failure.borrow_mut() = Some(format!(
+                        "the runner returned {} lists where {} jobs of {} draws were asked for",
+                        costs.len(),
+                        jobs.len(),
+                        runs.len()
+                    ));
+                    self.halt_for_runner();
+                    return vec![f64::INFINITY; n];
+                }
+                Err(RunnerError::Failed(e)) => {
                     *failure.borrow_mut() = Some(e);
                     self.halt_for_runner();
                     return vec![f64::INFINITY; n];
                 }
+                Err(RunnerError::Interrupted(sig)) => {
+                    self.halt_for_signal(sig);
+                    self.skipped
+                        .fetch_add(n, std::sync::atomic::Ordering::Relaxed);
+                    return vec![f64::INFINITY; n];
+                }
             };
             for (k, &i) in index.iter().enumerate() {
-                match costs.get(k).filter(|c| c.len() == runs.len()) {
-                    Some(c) => match self.statistic_of(c) {
-                        Some(j) => totals[i] += j,
-                        None => alive[i] = false,
-                    },
+                match self.statistic_of(&costs[k]) {
+                    Some(j) => totals[i] += j,
                     None => alive[i] = false,
                 }
             }
@@ -243,7 +270,13 @@ impl ClosedLoopObjective {
                 };
                 let costs = runner
                     .run(Evaluation::Check, scenario, &job)
-                    .map_err(run_error)?;
+                    .map_err(|e| match e {
+                        RunnerError::Failed(reason) => run_error(reason),
+                        RunnerError::Interrupted(sig) => run_error(format!(
+                            "interrupted by {}",
+                            stewart_sim::signals::name(sig)
+                        )),
+                    })?;
                 let costs = costs
                     .into_iter()
                     .next()

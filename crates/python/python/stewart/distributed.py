@@ -94,7 +94,7 @@ class Progress:
         self.done += n
         now = time.monotonic()
         if self.tty:
-            self.stream.write("\r" + self.text())
+            self.stream.write("\r" + self.text() + "\x1b[K")
             self.stream.flush()
         elif self.shown is None or now - self.shown >= self.every:
             self.stream.write(self.text() + "\n")
@@ -103,7 +103,7 @@ class Progress:
 
     def close(self):
         if self.tty:
-            self.stream.write("\r" + self.text() + "\n")
+            self.stream.write("\r" + self.text() + "\x1b[K\n")
         else:
             self.stream.write(self.text() + "\n")
         self.stream.flush()
@@ -125,67 +125,109 @@ def _progress(progress, total, what):
     return progress
 
 
-# Jobs unpickled on a worker, kept for the worker's later tasks of the same job (a job is
-# rebuilt from its files once per worker process, not once per task).
+# The job of a worker's last task, kept for its later tasks of the same job (a job is rebuilt
+# from its files once per worker process, not once per task).
 _JOBS = {}
 
 
-def _job(kind, args):
+def _build(kind, args):
+    if kind == "montecarlo":
+        config, runs, seed, duration, scenarios = args
+        return _MonteCarloJob(config, runs, seed, duration, list(scenarios) if scenarios else None)
+    config, options = args
+    return _TuneJob(config, dict(options))
+
+
+def _job(kind, args, config_hash):
+    """The job of `args` whose files hash to the driver's `config_hash`: the kept one if it is
+    that, else built anew from the files (an edited config is read again); an error if this
+    worker's files are not the driver's."""
     key = (kind, args)
     job = _JOBS.get(key)
-    if job is None:
-        if kind == "montecarlo":
-            config, runs, seed, duration, scenarios = args
-            job = _MonteCarloJob(
-                config, runs, seed, duration, list(scenarios) if scenarios else None
-            )
-        else:
-            config, options = args
-            job = _TuneJob(config, dict(options))
+    if job is None or job.config_hash != config_hash:
+        job = _build(kind, args)
         _JOBS.clear()
         _JOBS[key] = job
+    if job.config_hash != config_hash:
+        raise RuntimeError(
+            f"{args[0]} on this worker (config hash {job.config_hash}) is not the driver's "
+            f"({config_hash}): every node must read the same config and .fis files"
+        )
     return job
 
 
 def _fault_hook(tag):
-    """Test hook: ``STEWART_RAY_KILL_ONCE=<marker file>:<tag>`` kills the worker that runs the
-    task tagged ``tag`` 20 ms into its work, once (the marker file records the pid), so that
-    the tests see a task killed mid-chunk and retried. Returns whether this task is the one
-    to die. Unset, it does nothing."""
+    """Test hook: ``STEWART_RAY_KILL_ONCE=<marker file>:<tag>[,<marker file>:<tag> ...]`` kills
+    the worker that runs a task tagged ``tag`` 20 ms into its work, once per marker (the
+    marker file records the pid), so that the tests see a task killed mid-chunk and retried.
+    Returns the marker of the task that is to die, or None. Unset, it does nothing."""
     spec = os.environ.get("STEWART_RAY_KILL_ONCE")
     if not spec:
-        return False
-    marker, _, want = spec.rpartition(":")
-    if want != str(tag) or os.path.exists(marker):
-        return False
-    with open(marker, "w") as f:
-        f.write(f"killed pid {os.getpid()} in task {tag}\n")
-    import threading
+        return None
+    for entry in spec.split(","):
+        marker, _, want = entry.rpartition(":")
+        if want == str(tag) and not os.path.exists(marker):
+            with open(marker, "w") as f:
+                f.write(f"killed pid {os.getpid()} in task {tag}\n")
+            import threading
 
-    threading.Timer(0.02, lambda: os.kill(os.getpid(), signal.SIGKILL)).start()
-    return True
+            threading.Timer(0.02, lambda: os.kill(os.getpid(), signal.SIGKILL)).start()
+            return marker
+    return None
 
 
-def _doomed(marker_tag, result):
+def _doomed(marker, result):
     """A task the hook is killing never returns: it records that its work ended before the
     kill (``<marker>.late``) and waits for the signal."""
-    if marker_tag:
-        marker = os.environ["STEWART_RAY_KILL_ONCE"].rpartition(":")[0]
+    if marker:
         with open(marker + ".late", "w") as f:
             f.write("the chunk ended before the kill\n")
         time.sleep(60)
     return result
 
 
-def _run_chunk(args, start, stop, out, threads):
+def _run_chunk(args, config_hash, start, stop, out, threads):
     dying = _fault_hook(f"{start}-{stop}")
-    return _doomed(dying, _job("montecarlo", args).run_chunk(start, stop, out, threads))
+    job = _job("montecarlo", args, config_hash)
+    return _doomed(dying, job.run_chunk(start, stop, out, threads))
 
 
-def _draw_costs(args, which, scenario, x, bound, start, stop, threads):
+def _draw_costs(args, config_hash, which, scenario, x, bound, start, stop, threads):
     dying = _fault_hook(f"{which}-{scenario}-{start}-{stop}")
-    job = _job("tune", args)
+    job = _job("tune", args, config_hash)
     return _doomed(dying, job.draw_costs(which, scenario, x, bound, start, stop, threads))
+
+
+def _cancel(ray, refs):
+    """Cancels the tasks of `refs` that have not finished (a finished one is left alone)."""
+    refs = list(refs)
+    if not refs:
+        return
+    _, running = ray.wait(refs, num_returns=len(refs), timeout=0)
+    for ref in running:
+        ray.cancel(ref, force=True)
+
+
+def _cause(e):
+    """The cause of a failed task as one line: the task's own exception rather than Ray's
+    wrapper of it, without terminal colours."""
+    import re
+
+    cause = getattr(e, "cause", None) or e
+    text = f"{type(cause).__name__}: {cause}"
+    text = re.sub(r"\x1b\[[0-9;]*m", "", text)
+    return text.strip().splitlines()[-1] if text.strip() else type(cause).__name__
+
+
+def _count(value, name, low=1):
+    """`value` as a whole number ≥ `low` (None stays None), or a clear error naming it."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise TypeError(f"{name} must be a whole number, got {value!r}")
+    if value < low:
+        raise ValueError(f"{name} must be at least {low}, got {value}")
+    return value
 
 
 def _cluster_cpus(ray):
@@ -218,10 +260,13 @@ def experiment(
     ``config``: the path of an experiment file with ``[montecarlo]``; ``runs``, ``seed``,
     ``duration`` and ``scenarios`` as ``--runs``, ``--seed``, ``--duration``, ``--scenario``.
     ``address``: a Ray cluster's address (None: a local Ray, started here if none runs; one
-    started here is shut down at the end). ``chunk``: (run, draw) items per task (default:
-    enough for four tasks per CPU of the cluster, at least 20). ``threads``: threads per task
-    (Ray's ``num_cpus`` of each task). ``progress``: a bar on stderr (True), none (False), or
-    an object with ``update(n)`` and ``close()``.
+    started here is shut down at the end; if Ray is already initialised in this process, that
+    Ray is used and ``address`` is not looked at). ``chunk``: (run, draw) items per task
+    (default: enough for four tasks per CPU of the cluster, at least 20). ``threads``: threads
+    per task and Ray's ``num_cpus`` of each task (None: the worker's every core, one CPU
+    reserved). ``max_retries``: Ray's retries of a task whose worker died. ``progress``: a bar
+    on stderr (True), none (False), or an object with ``update(n)`` and ``close()``.
+    Relative paths are made absolute here, so every worker reads and writes the same files.
 
     Returns the :class:`stewart.ExperimentResult` of ``stewart.experiment`` (the columns of
     ``montecarlo.csv`` and ``.summary``), with ``.figures`` (the files drawn). On Ctrl-C the
@@ -230,27 +275,30 @@ def experiment(
     from . import ExperimentResult
 
     ray = _ray()
-    out = os.fspath(out)
-    config = os.fspath(config)
+    if isinstance(scenarios, (str, bytes)):
+        raise TypeError("scenarios must be a list of scenario names, not one string")
+    runs = _count(runs, "runs")
+    chunk = _count(chunk, "chunk")
+    threads = _count(threads, "threads")
+    _count(max_retries, "max_retries", low=0)
+    # The workers read and write the same paths, whatever their working folder.
+    out = os.path.abspath(os.fspath(out))
+    config = os.path.abspath(os.fspath(config))
     scenarios = tuple(scenarios) if scenarios is not None else None
     worker_args = (config, runs, seed, duration, scenarios)
-    job = _job("montecarlo", worker_args)
-    if threads is not None and threads < 1:
-        raise ValueError("threads must be at least 1")
+    job = _build("montecarlo", worker_args)
     started = _connect(ray, address)
     try:
         total = job.items
         if chunk is None:
             chunk = max(MIN_CHUNK, math.ceil(total / (4 * _cluster_cpus(ray))))
-        if chunk < 1:
-            raise ValueError("chunk must be at least 1")
         job.prepare(out)
         remote = ray.remote(_run_chunk).options(
             num_cpus=threads or 1, max_retries=max_retries, retry_exceptions=False
         )
-        ranges = _chunks(total, chunk)
         pending = {
-            remote.remote(worker_args, lo, hi, out, threads): (lo, hi) for lo, hi in ranges
+            remote.remote(worker_args, job.config_hash, lo, hi, out, threads): (lo, hi)
+            for lo, hi in _chunks(total, chunk)
         }
         writer = job.writer(out)
         bar = _progress(progress, total, f"{total} draws")
@@ -267,18 +315,17 @@ def experiment(
                     lo = writer.next_item
                     hi, text = done.pop(lo)
                     writer.push(lo, hi - lo, text)
-        except KeyboardInterrupt:
-            for ref in pending:
-                ray.cancel(ref, force=True)
-            bar.close()
-            writer.finish(interrupted=int(signal.SIGINT))
-            raise
         except BaseException as e:
-            for ref in pending:
-                ray.cancel(ref, force=True)
-            bar.close()
-            writer.finish(reason=f"a chunk failed: {type(e).__name__}: {e}".splitlines()[0])
-            raise
+            _cancel(ray, pending)
+            # The files first: they hold what was written, marked by PARTIAL with why.
+            if isinstance(e, KeyboardInterrupt):
+                writer.finish(interrupted=int(signal.SIGINT))
+            else:
+                writer.finish(reason=f"stopped: {_cause(e)}")
+            try:
+                bar.close()
+            finally:
+                raise
         bar.close()
         columns, summary, figures = writer.finish()
         result = ExperimentResult(columns, summary)
@@ -310,22 +357,28 @@ def tune(
     ``max_time``, ``duration``, ``w_du``, ``polling``, ``early_abort``); ``max_time`` is
     checked between batches. Writes what ``stewart tune`` writes into ``out``
     (``tuned_*.fis``, ``table.txt``, ``history.csv``, ``summary.json`` and the figures) and
-    returns the dict of :func:`stewart.tune`. ``progress``: a line per iteration on stderr
-    (True), none (False), or a callable ``progress(iteration, evaluations, best_cost)``.
+    returns the dict of :func:`stewart.tune`. ``progress``: a bar of evaluations on stderr
+    (True), none (False), or a callable ``progress(iteration, evaluations, best_cost)``; an
+    exception it raises stops the tuning at the next batch and is raised. On Ctrl-C the search
+    stops as ``stewart tune`` stops after SIGINT: the best point found so far is written,
+    marked interrupted in ``summary.json``, and then ``KeyboardInterrupt`` is raised.
+    ``address``, ``threads`` and ``max_retries`` as for :func:`experiment`.
     """
     ray = _ray()
-    out = os.fspath(out)
-    config = os.fspath(config)
+    chunk = _count(chunk, "chunk")
+    threads = _count(threads, "threads")
+    _count(max_retries, "max_retries", low=0)
+    if montecarlo is None:
+        raise ValueError("a distributed tuning is a robust one: give montecarlo=N")
+    # The workers read the same paths, whatever their working folder.
+    out = os.path.abspath(os.fspath(out))
+    config = os.path.abspath(os.fspath(config))
     options = dict(tune_options)
     options["montecarlo"] = montecarlo
-    job = _TuneJob(config, options)
-    if threads is not None and threads < 1:
-        raise ValueError("threads must be at least 1")
+    worker_args = (config, tuple(sorted(options.items())))
+    job = _build("tune", worker_args)
     draws = job.draws
     chunk = draws if chunk is None else chunk
-    if chunk < 1:
-        raise ValueError("chunk must be at least 1")
-    worker_args = (config, tuple(sorted(options.items())))
     started = _connect(ray, address)
     try:
         remote = ray.remote(_draw_costs).options(
@@ -333,41 +386,40 @@ def tune(
         )
 
         def runner(which, scenario, jobs):
-            refs = []
-            for x, bound in jobs:
-                refs.append(
-                    [
-                        remote.remote(worker_args, which, scenario, x, bound, lo, hi, threads)
-                        for lo, hi in _chunks(draws, chunk)
-                    ]
-                )
+            refs = [
+                [
+                    remote.remote(
+                        worker_args, job.config_hash, which, scenario, x, bound, lo, hi, threads
+                    )
+                    for lo, hi in _chunks(draws, chunk)
+                ]
+                for x, bound in jobs
+            ]
             try:
                 results = [ray.get(parts) for parts in refs]
             except BaseException:
-                for parts in refs:
-                    for ref in parts:
-                        ray.cancel(ref, force=True)
+                _cancel(ray, [ref for parts in refs for ref in parts])
                 raise
             return [[c for part in parts for c in part] for parts in results]
 
+        bar = None
         if progress is True:
-            budget = job.max_evaluations
-            started_at = time.monotonic()
+            bar = Progress(job.max_evaluations, "tune: evaluations")
 
             def show(iteration, evaluations, best_cost):
-                elapsed = time.monotonic() - started_at
-                sys.stderr.write(
-                    f"tune: iteration {iteration}, {evaluations}/{budget} evaluations, "
-                    f"best J {best_cost:.6g}, {elapsed:.1f} s\n"
-                )
-                sys.stderr.flush()
+                bar.what = f"tune: iteration {iteration}, best J {best_cost:.6g}, evaluations"
+                bar.update(evaluations - bar.done)
 
             observer = show
         elif progress:
             observer = progress
         else:
             observer = None
-        return job.run(out, runner, observer)
+        try:
+            return job.run(out, runner, observer)
+        finally:
+            if bar is not None:
+                bar.close()
     finally:
         if started:
             ray.shutdown()
