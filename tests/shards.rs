@@ -135,7 +135,11 @@ fn outputs(out: &Path, scenarios: &[&str]) -> Vec<PathBuf> {
             .map(|n| Path::new(s).join(n))
             .collect();
         figures.sort();
-        assert_eq!(figures.len(), 7, "{s}: the cost box plot and 6 envelopes");
+        assert_eq!(
+            figures.len(),
+            8,
+            "{s}: the cost box plot, 6 envelopes and the trade-off"
+        );
         files.extend(figures);
     }
     files

@@ -290,6 +290,7 @@ fn montecarlo_figures() -> Vec<String> {
             .iter()
             .map(|c| format!("montecarlo_envelope_{c}.png")),
     );
+    names.push("montecarlo_tradeoff.png".to_string());
     names
 }
 

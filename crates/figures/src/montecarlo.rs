@@ -1,12 +1,16 @@
 //! The figures of a Monte Carlo (SPEC §10), per scenario: `montecarlo_cost.png` (J per
-//! controller as box plots) and `montecarlo_envelope_<channel>.png` (median and p5–p95 band
-//! of e(t) per controller).
+//! controller as box plots), `montecarlo_envelope_<channel>.png` (median and p5–p95 band
+//! of e(t) per controller) and `montecarlo_tradeoff.png` (median J against median chatter,
+//! p5–p95 bars on both axes; families such as `SMC-3-30 … SMC-30-300` joined as a curve).
 
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use stewart_experiment::execute::montecarlo::{MonteCarloReport, ScenarioEnvelopes};
+use stewart_experiment::execute::montecarlo::{
+    MonteCarloReport, SUMMARY_METRICS, ScenarioEnvelopes,
+};
+use stewart_experiment::montecarlo::quantile as summary_quantile;
 use stewart_sim::trajectory::CHANNELS;
 
 use crate::FigureError;
@@ -93,8 +97,248 @@ pub fn plot_montecarlo(out: &Path, report: &MonteCarloReport) -> Result<Vec<Path
             plot_envelope(env, c, &path)?;
             written.push(path);
         }
+        let path = dir.join("montecarlo_tradeoff.png");
+        plot_tradeoff(
+            &env.scenario,
+            report.runs,
+            &tradeoff_points(report, &env.scenario),
+            &path,
+        )?;
+        written.push(path);
     }
     Ok(written)
+}
+
+/// One controller's point of `montecarlo_tradeoff.png`: the p5, p50 and p95 of J and of
+/// chatter over its completed draws (quantiles by linear interpolation, as in
+/// `montecarlo.md`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TradeoffPoint {
+    /// The controller's name.
+    pub controller: String,
+    /// Completed draws (J and chatter finite).
+    pub draws: usize,
+    /// J: p5, p50, p95.
+    pub j: [f64; 3],
+    /// Chatter (Σᵢ total variation of τᵢ per second, N/s): p5, p50, p95.
+    pub chatter: [f64; 3],
+}
+
+/// The trade-off points of `scenario`, one per controller with a completed draw, in
+/// experiment order.
+pub fn tradeoff_points(report: &MonteCarloReport, scenario: &str) -> Vec<TradeoffPoint> {
+    let stats = |mut v: Vec<f64>| -> [f64; 3] {
+        v.sort_by(f64::total_cmp);
+        [0.05, 0.5, 0.95].map(|p| summary_quantile(&v, p))
+    };
+    (0..report.run_names.len())
+        .filter(|&i| report.run_names[i].0 == scenario)
+        .filter_map(|i| {
+            let done: Vec<&[f64; SUMMARY_METRICS]> = report.values[i]
+                .iter()
+                .filter(|v| v[0].is_finite() && v[4].is_finite())
+                .collect();
+            (!done.is_empty()).then(|| TradeoffPoint {
+                controller: report.run_names[i].1.clone(),
+                draws: done.len(),
+                j: stats(done.iter().map(|v| v[0]).collect()),
+                chatter: stats(done.iter().map(|v| v[4]).collect()),
+            })
+        })
+        .collect()
+}
+
+/// The families among `names`: the names `<prefix>-<number>[-<number>…]` (such as
+/// `SMC-9-90`, a fixed-gain SMC with α = 9, Γ = 90) grouped by prefix, where at least two
+/// share one. Each family is (prefix, the indices of its members ordered by their numbers,
+/// first number first); families are in the order of their first member.
+pub fn tradeoff_families(names: &[String]) -> Vec<(String, Vec<usize>)> {
+    let parsed: Vec<Option<(&str, Vec<f64>)>> = names
+        .iter()
+        .map(|n| {
+            let (prefix, rest) = n.split_once('-')?;
+            let numbers: Option<Vec<f64>> = rest
+                .split('-')
+                .map(|s| s.parse::<f64>().ok().filter(|v| v.is_finite()))
+                .collect();
+            Some((prefix, numbers?)).filter(|(p, _)| !p.is_empty())
+        })
+        .collect();
+    let mut families: Vec<(String, Vec<usize>)> = Vec::new();
+    for (i, p) in parsed.iter().enumerate() {
+        let Some((prefix, _)) = p else { continue };
+        match families.iter_mut().find(|f| f.0 == *prefix) {
+            Some(f) => f.1.push(i),
+            None => families.push((prefix.to_string(), vec![i])),
+        }
+    }
+    families.retain(|f| f.1.len() >= 2);
+    for (_, members) in &mut families {
+        let key = |i: &usize| &parsed[*i].as_ref().expect("a member parses").1;
+        members.sort_by(|a, b| {
+            key(a)
+                .iter()
+                .zip(key(b))
+                .map(|(x, y)| x.total_cmp(y))
+                .find(|o| o.is_ne())
+                .unwrap_or_else(|| key(a).len().cmp(&key(b).len()))
+                .then(a.cmp(b))
+        });
+    }
+    families
+}
+
+/// An axis over `values` (all positive: log scale when they span more than [`LOG_RATIO`]):
+/// (lo, hi, log?) in the mapped coordinate (log10 or linear), padded.
+fn value_axis(values: impl Iterator<Item = f64>) -> (f64, f64, bool) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (0.0, 1.0, false);
+    }
+    if lo > 0.0 && hi / lo > LOG_RATIO {
+        let (a, b) = (lo.log10(), hi.log10());
+        let pad = 0.04 * (b - a);
+        (a - pad, b + pad, true)
+    } else {
+        let pad = 0.05 * (hi - lo).max(1e-12 + 1e-3 * hi.abs());
+        (lo - pad, hi + pad, false)
+    }
+}
+
+/// Median J against median chatter per controller, with p5–p95 bars on both axes; each
+/// family of [`tradeoff_families`] joined as a curve (its members labelled by their numbers),
+/// the other controllers as labelled triangles.
+fn plot_tradeoff(
+    scenario: &str,
+    runs: u64,
+    points: &[TradeoffPoint],
+    path: &Path,
+) -> Result<(), FigureError> {
+    use_bundled_font(path)?;
+    let err = |e: DrawingAreaErrorKind<_>| FigureError::drawing(path, e);
+    let (xlo, xhi, xlog) = value_axis(points.iter().flat_map(|p| p.chatter));
+    let (ylo, yhi, ylog) = value_axis(points.iter().flat_map(|p| p.j));
+    let (x, y) = (AxisTicks::new(xlo, xhi, 11), AxisTicks::new(ylo, yhi, 9));
+    let xmap = |v: f64| if xlog { v.log10() } else { v };
+    let ymap = |v: f64| if ylog { v.log10() } else { v };
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&BACKGROUND).map_err(err)?;
+    let text = CONVERGENCE_TEXT;
+    let title = format!("Median J against median chatter (bars p5–p95), {runs} draws — {scenario}");
+    let mut chart = captioned_chart(&root, &title, text, 90)
+        .build_cartesian_2d(x.axis(), y.axis())
+        .map_err(err)?;
+    let fmt = |ticks: &AxisTicks, log: bool, v: f64| {
+        if log {
+            format_cost(10f64.powf(v))
+        } else {
+            ticks.label(v)
+        }
+    };
+    let x_fmt = |v: &f64| fmt(&x, xlog, *v);
+    let y_fmt = |v: &f64| fmt(&y, ylog, *v);
+    let log_note = |log: bool| if log { " (log scale)" } else { "" };
+    draw_mesh(
+        chart
+            .configure_mesh()
+            .x_desc(format!("chatter [N/s]{}", log_note(xlog)))
+            .x_labels(x.values.len())
+            .x_label_formatter(&x_fmt)
+            .y_desc(format!("J{}", log_note(ylog)))
+            .y_labels(y.values.len())
+            .y_label_formatter(&y_fmt),
+        text,
+    )
+    .map_err(err)?;
+    let names: Vec<String> = points.iter().map(|p| p.controller.clone()).collect();
+    let families = tradeoff_families(&names);
+    // A colour per point: family k's is the k-th, then one per point outside the families.
+    let family_of = |i: usize| families.iter().position(|f| f.1.contains(&i));
+    let mut colours = Vec::with_capacity(points.len());
+    let mut next = families.len();
+    for i in 0..points.len() {
+        colours.push(match family_of(i) {
+            Some(k) => series_colour(k),
+            None => {
+                next += 1;
+                series_colour(next - 1)
+            }
+        });
+    }
+    let centre = |p: &TradeoffPoint| (xmap(p.chatter[1]), ymap(p.j[1]));
+    for (p, colour) in points.iter().zip(&colours) {
+        let (cx, cy) = centre(p);
+        let line = colour.mix(0.5).stroke_width(2);
+        chart
+            .draw_series([
+                PathElement::new(
+                    vec![(xmap(p.chatter[0]), cy), (xmap(p.chatter[2]), cy)],
+                    line,
+                ),
+                PathElement::new(vec![(cx, ymap(p.j[0])), (cx, ymap(p.j[2]))], line),
+            ])
+            .map_err(err)?;
+    }
+    let font = (FONT, text.tick).into_font();
+    for (k, (prefix, members)) in families.iter().enumerate() {
+        let colour = series_colour(k);
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                members
+                    .iter()
+                    .map(|&i| centre(&points[i]))
+                    .collect::<Vec<_>>(),
+                colour.stroke_width(3),
+            )))
+            .map_err(err)?
+            .label(format!("{prefix}-…, in the order of their numbers"))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
+            });
+        for &i in members {
+            let suffix = points[i].controller[prefix.len() + 1..].to_string();
+            chart
+                .draw_series(std::iter::once(
+                    EmptyElement::at(centre(&points[i]))
+                        + Circle::new((0, 0), 5, colour.filled())
+                        + Text::new(suffix, (7, 4), font.clone().color(&colour)),
+                ))
+                .map_err(err)?;
+        }
+    }
+    for (i, p) in points.iter().enumerate() {
+        if family_of(i).is_some() {
+            continue;
+        }
+        let colour = colours[i];
+        let label = if (p.draws as u64) < runs {
+            format!("{} ({} draws)", p.controller, p.draws)
+        } else {
+            p.controller.clone()
+        };
+        chart
+            .draw_series(std::iter::once(
+                EmptyElement::at(centre(p))
+                    + TriangleMarker::new((0, 0), 8, colour.filled())
+                    + Text::new(label, (9, -24), font.clone().color(&colour)),
+            ))
+            .map_err(err)?;
+    }
+    if !families.is_empty() {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(BACKGROUND.mix(0.85))
+            .border_style(MESH_BOLD)
+            .label_font((FONT, text.tick))
+            .draw()
+            .map_err(err)?;
+    }
+    root.present().map_err(err)
 }
 
 /// The y axis of the box plot: (lo, hi, log scale?) over every value.
@@ -345,5 +589,38 @@ mod tests {
         assert!(cost_axis(&costs).2);
         let narrow = vec![("a".to_string(), vec![1.0, 1.5], 0)];
         assert!(!cost_axis(&narrow).2);
+    }
+
+    #[test]
+    fn families_are_names_with_numbers_that_share_a_prefix() {
+        let names: Vec<String> = [
+            "SMC",
+            "SMC-9-90",
+            "super-twisting",
+            "SMC-3-30",
+            "alphaGamma-tuned",
+            "SMC-12-120",
+            "ST-1",
+            "-2",
+            "SMC-9-80",
+            "alphaGamma-robust",
+        ]
+        .map(String::from)
+        .to_vec();
+        // SMC-9-80 before SMC-9-90 (the second number decides), 12 after 9 (numbers, not text).
+        assert_eq!(
+            tradeoff_families(&names),
+            [("SMC".to_string(), vec![3, 8, 1, 5])]
+        );
+        assert!(tradeoff_families(&names[..3]).is_empty());
+    }
+
+    #[test]
+    fn value_axes_go_logarithmic_over_wide_spans() {
+        let (lo, hi, log) = value_axis([1.0, 1000.0, f64::NAN].into_iter());
+        assert!(log);
+        assert!((lo - (0.0 - 0.12)).abs() < 1e-12 && (hi - 3.12).abs() < 1e-12);
+        assert!(!value_axis([400.0, 900.0].into_iter()).2);
+        assert_eq!(value_axis(std::iter::empty()), (0.0, 1.0, false));
     }
 }
