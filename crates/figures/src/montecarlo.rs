@@ -14,7 +14,7 @@ use stewart_experiment::montecarlo::quantile as summary_quantile;
 use stewart_sim::trajectory::CHANNELS;
 
 use crate::FigureError;
-use crate::closed_loop::{AxisTicks, draw_ticked_mesh};
+use crate::closed_loop::{AxisTicks, TickedAxis, draw_ticked_mesh, log_axis};
 use crate::style::{
     BACKGROUND, CONVERGENCE_TEXT, FONT, MESH_BOLD, captioned_chart, draw_mesh, series_colour,
     use_bundled_font,
@@ -188,6 +188,18 @@ pub fn tradeoff_families(names: &[String]) -> Vec<(String, Vec<usize>)> {
     families
 }
 
+/// The ticks of an axis over [lo, hi] (decades if `log`): the linear ticks (for their labels),
+/// the number of ticks and the coordinate.
+fn ticked(lo: f64, hi: f64, log: bool, max_ticks: usize) -> (AxisTicks, usize, TickedAxis) {
+    let linear = AxisTicks::new(lo, hi, max_ticks);
+    if log {
+        let (ticks, axis) = log_axis(lo, hi);
+        (linear, ticks.len(), axis)
+    } else {
+        (linear.clone(), linear.values.len(), linear.axis())
+    }
+}
+
 /// An axis over `values` (all positive: log scale when they span more than [`LOG_RATIO`]):
 /// (lo, hi, log?) in the mapped coordinate (log10 or linear), padded.
 fn value_axis(values: impl Iterator<Item = f64>) -> (f64, f64, bool) {
@@ -222,7 +234,8 @@ fn plot_tradeoff(
     let err = |e: DrawingAreaErrorKind<_>| FigureError::drawing(path, e);
     let (xlo, xhi, xlog) = value_axis(points.iter().flat_map(|p| p.chatter));
     let (ylo, yhi, ylog) = value_axis(points.iter().flat_map(|p| p.j));
-    let (x, y) = (AxisTicks::new(xlo, xhi, 11), AxisTicks::new(ylo, yhi, 9));
+    let (x, x_ticks, x_axis) = ticked(xlo, xhi, xlog, 11);
+    let (y, y_ticks, y_axis) = ticked(ylo, yhi, ylog, 9);
     let xmap = |v: f64| if xlog { v.log10() } else { v };
     let ymap = |v: f64| if ylog { v.log10() } else { v };
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
@@ -230,7 +243,8 @@ fn plot_tradeoff(
     let text = CONVERGENCE_TEXT;
     let title = format!("Median J against median chatter (bars p5–p95), {runs} draws — {scenario}");
     let mut chart = captioned_chart(&root, &title, text, 90)
-        .build_cartesian_2d(x.axis(), y.axis())
+        .margin_right(48)
+        .build_cartesian_2d(x_axis, y_axis)
         .map_err(err)?;
     let fmt = |ticks: &AxisTicks, log: bool, v: f64| {
         if log {
@@ -246,10 +260,10 @@ fn plot_tradeoff(
         chart
             .configure_mesh()
             .x_desc(format!("chatter [N/s]{}", log_note(xlog)))
-            .x_labels(x.values.len())
+            .x_labels(x_ticks)
             .x_label_formatter(&x_fmt)
             .y_desc(format!("J{}", log_note(ylog)))
-            .y_labels(y.values.len())
+            .y_labels(y_ticks)
             .y_label_formatter(&y_fmt),
         text,
     )
@@ -622,5 +636,17 @@ mod tests {
         assert!((lo - (0.0 - 0.12)).abs() < 1e-12 && (hi - 3.12).abs() < 1e-12);
         assert!(!value_axis([400.0, 900.0].into_iter()).2);
         assert_eq!(value_axis(std::iter::empty()), (0.0, 1.0, false));
+    }
+
+    #[test]
+    fn log_axes_tick_at_one_two_five_or_at_decades() {
+        let (ticks, _) = log_axis(300f64.log10(), 5001f64.log10());
+        let values: Vec<f64> = ticks.iter().map(|t| 10f64.powf(*t)).collect();
+        for (v, w) in values.iter().zip([500.0, 1000.0, 2000.0, 5000.0]) {
+            assert!((v - w).abs() < 1e-9 * w, "{values:?}");
+        }
+        assert_eq!(values.len(), 4);
+        let (ticks, _) = log_axis(-1.5, 3.2);
+        assert_eq!(ticks, vec![-1.0, 0.0, 1.0, 2.0, 3.0]);
     }
 }

@@ -23,8 +23,8 @@ use stewart_sim::trajectory::{LogColumns, Row, Trajectory};
 use crate::FigureError;
 use crate::style::{SeriesStyle, series_style};
 use draw::draw_figure;
-pub(crate) use series::draw_ticked_mesh;
 pub use series::{AxisTicks, decimate_min_max};
+pub(crate) use series::{TickedAxis, draw_ticked_mesh, log_axis};
 
 /// The quantity of a row drawn in a figure; `index` selects the channel or actuator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -213,6 +213,42 @@ impl AxisTicks {
     }
 }
 
+/// A coordinate over [lo, hi] in decades (log10 of the data): ticks at 1, 2 and 5 × 10^k
+/// within it (at the powers of ten alone when it spans more than three decades), light points
+/// at the other whole multiples of 10^k. Returns the ticks and the coordinate.
+pub(crate) fn log_axis(lo: f64, hi: f64) -> (Vec<f64>, TickedAxis) {
+    let (lo, hi) = if lo.is_finite() && hi.is_finite() && hi > lo {
+        (lo, hi)
+    } else {
+        (0.0, 1.0)
+    };
+    let marks: &[f64] = if hi - lo > 3.0 {
+        &[1.0]
+    } else {
+        &[1.0, 2.0, 5.0]
+    };
+    let (mut ticks, mut light) = (Vec::new(), Vec::new());
+    for k in (lo.floor() as i32)..=(hi.ceil() as i32) {
+        for m in 1..10 {
+            let v = (f64::from(m)).log10() + f64::from(k);
+            if v < lo || v > hi {
+                continue;
+            }
+            if marks.contains(&f64::from(m)) {
+                ticks.push(v);
+            } else {
+                light.push(v);
+            }
+        }
+    }
+    let axis = TickedAxis {
+        linear: (lo..hi).into(),
+        ticks: ticks.clone(),
+        light,
+    };
+    (ticks, axis)
+}
+
 /// A linear coordinate whose key points are exactly given ticks (bold grid lines and
 /// labels) and the light points between them.
 pub(crate) struct TickedAxis {
