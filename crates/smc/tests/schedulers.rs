@@ -133,3 +133,276 @@ fn a_negative_scheduled_gain_is_an_error() {
         "{err}"
     );
 }
+
+mod any_system {
+    //! Positivity for any valid gain system (SPEC §3): random `.fis` systems with any MF
+    //! shapes, any rule tables (NOT, don't-care, OR, weights), any operators and
+    //! defuzzification, and an output range above 0, written to `.fis` text and read back.
+
+    use super::*;
+    use stewart_fuzzy::strategies::membership_function;
+    use stewart_fuzzy::{
+        AggMethod, AndMethod, Connection, Defuzz, Fis, FisDefinition, FisKind, ImpMethod,
+        MembershipFunction, NamedMf, OrMethod, Rule, Variable,
+    };
+    use stewart_smc::SmcError;
+
+    fn variable(name: &'static str, range: (f64, f64)) -> impl Strategy<Value = Variable> {
+        prop::collection::vec(membership_function(range), 1..5).prop_map(move |mfs| {
+            let mfs = mfs
+                .into_iter()
+                .enumerate()
+                .map(|(k, m)| NamedMf::new(format!("mf{}", k + 1), m))
+                .collect();
+            Variable::new(name, range, mfs)
+        })
+    }
+
+    /// An output range [lo, hi] with 0 < lo < hi (lo down to 1e-6).
+    fn positive_range() -> impl Strategy<Value = (f64, f64)> {
+        (-6.0..2.0f64, 0.01..100.0f64).prop_map(|(l, w)| {
+            let lo = 10f64.powf(l);
+            (lo, lo + w)
+        })
+    }
+
+    fn rules(n_e: usize, n_ed: usize, n_out: usize, negate: bool) -> BoxedStrategy<Vec<Rule>> {
+        let (n_e, n_ed, n_out) = (n_e as i32, n_ed as i32, n_out as i32);
+        let out = if negate { -n_out..=n_out } else { 1..=n_out };
+        prop::collection::vec(
+            (
+                -n_e..=n_e,
+                -n_ed..=n_ed,
+                out,
+                prop_oneof![Just(1.0), 0.0..=1.0f64],
+                any::<bool>(),
+            )
+                .prop_map(|(a, b, c, weight, and)| Rule {
+                    antecedents: vec![if a == 0 && b == 0 { 1 } else { a }, b],
+                    consequents: vec![c],
+                    weight,
+                    connection: if and { Connection::And } else { Connection::Or },
+                }),
+            1..26,
+        )
+        .boxed()
+    }
+
+    fn operators() -> impl Strategy<Value = (AndMethod, OrMethod, ImpMethod)> {
+        (
+            prop_oneof![Just(AndMethod::Min), Just(AndMethod::Prod)],
+            prop_oneof![Just(OrMethod::Max), Just(OrMethod::Probor)],
+            prop_oneof![Just(ImpMethod::Min), Just(ImpMethod::Prod)],
+        )
+    }
+
+    /// A Mamdani gain system: inputs `e`, `e_dot` on [−1, 1], one output on a positive range.
+    fn mamdani() -> impl Strategy<Value = Fis> {
+        (
+            variable("e", (-1.0, 1.0)),
+            variable("e_dot", (-1.0, 1.0)),
+            positive_range().prop_flat_map(|r| variable("gain", r)),
+            operators(),
+            prop_oneof![Just(AggMethod::Max), Just(AggMethod::Sum), Just(AggMethod::Probor)],
+            prop_oneof![
+                (2..300usize).prop_map(|points| Defuzz::Centroid { points }),
+                Just(Defuzz::default()),
+                Just(Defuzz::CentroidExact),
+                Just(Defuzz::Bisector { points: 101 }),
+                Just(Defuzz::Mom { points: 101 }),
+                Just(Defuzz::Som { points: 51 }),
+                Just(Defuzz::Lom { points: 101 }),
+            ],
+        )
+            .prop_flat_map(|(e, ed, out, ops, agg, defuzz)| {
+                let r = rules(e.mfs.len(), ed.mfs.len(), out.mfs.len(), true);
+                (Just((e, ed, out, ops, agg, defuzz)), r)
+            })
+            .prop_filter_map(
+                "the exact centroid needs piecewise-linear outputs",
+                |((e, ed, out, (and, or, imp), agg, defuzz), rules)| {
+                    Fis::new(FisDefinition {
+                        and_method: and,
+                        or_method: or,
+                        implication: imp,
+                        aggregation: agg,
+                        defuzz,
+                        inputs: vec![e, ed],
+                        outputs: vec![out],
+                        rules,
+                        ..FisDefinition::mamdani("generated")
+                    })
+                    .ok()
+                },
+            )
+    }
+
+    /// A Sugeno gain system whose constants lie in its positive output range (weighted average).
+    fn sugeno() -> impl Strategy<Value = Fis> {
+        (
+            variable("e", (-1.0, 1.0)),
+            variable("e_dot", (-1.0, 1.0)),
+            positive_range(),
+            operators(),
+        )
+            .prop_flat_map(|(e, ed, range, ops)| {
+                let consts = prop::collection::vec(0.0..=1.0f64, 1..6).prop_map(move |u| {
+                    Variable::new(
+                        "gain",
+                        range,
+                        u.into_iter()
+                            .enumerate()
+                            .map(|(k, u)| {
+                                let c = range.0 + u * (range.1 - range.0);
+                                NamedMf::new(format!("c{k}"), MembershipFunction::Constant(c))
+                            })
+                            .collect(),
+                    )
+                });
+                (Just((e, ed, ops)), consts)
+            })
+            .prop_flat_map(|((e, ed, ops), out)| {
+                let r = rules(e.mfs.len(), ed.mfs.len(), out.mfs.len(), false);
+                (Just((e, ed, out, ops)), r)
+            })
+            .prop_map(|((e, ed, out, (and, or, imp)), rules)| {
+                Fis::new(FisDefinition {
+                    kind: FisKind::Sugeno,
+                    and_method: and,
+                    or_method: or,
+                    implication: imp,
+                    defuzz: Defuzz::WtAver,
+                    inputs: vec![e, ed],
+                    outputs: vec![out],
+                    rules,
+                    ..FisDefinition::sugeno("generated")
+                })
+                .expect("generated Sugeno systems are valid")
+            })
+    }
+
+    /// Finite inputs of every kind: in range, far outside (clamped), huge (±f64::MAX, the
+    /// largest values clamped), subnormal, zero of both signs.
+    fn input() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            -0.2..=0.2f64,
+            -1e6..=1e6f64,
+            Just(f64::MAX),
+            Just(-f64::MAX),
+            Just(f64::MIN_POSITIVE / 2.0),
+            Just(-f64::MIN_POSITIVE / 3.0),
+            Just(0.0),
+            Just(-0.0),
+            proptest::num::f64::NORMAL | proptest::num::f64::SUBNORMAL,
+        ]
+    }
+
+    /// Round-trips through `.fis` text, so the system is one a user could write.
+    fn via_text(fis: &Fis) -> Fis {
+        Fis::from_fis_str(&fis.to_fis_string()).expect("a written system reads back")
+    }
+
+    fn check(
+        s: &mut FuzzyGains,
+        range: (f64, f64),
+        e: [f64; 6],
+        ed: [f64; 6],
+    ) -> Result<(), TestCaseError> {
+        let (mut a, mut g) = (Vector6::zeros(), Vector6::zeros());
+        match s.gains(&Vector6::from(e), &Vector6::from(ed), &mut a, &mut g) {
+            Ok(()) => {
+                for v in a.iter().chain(g.iter()) {
+                    prop_assert!(v.is_finite() && *v > 0.0, "gain {v} for e {e:?}, ė {ed:?}");
+                }
+                for v in a.iter() {
+                    // Mamdani and a weighted average of in-range constants stay in range
+                    // (1e-9 relative for the sampled defuzzifiers' rounding).
+                    prop_assert!(*v >= range.0 * (1.0 - 1e-9) && *v <= range.1 * (1.0 + 1e-9),
+                        "α = {v} outside {range:?}");
+                }
+            }
+            Err(err) => prop_assert!(false, "{err}"),
+        }
+        Ok(())
+    }
+
+    fn scheduler(fis: &Fis) -> FuzzyGains {
+        let fis = via_text(fis);
+        FuzzyGains::new(
+            FixedGains::paper(),
+            Some(fis.clone()),
+            Some(fis),
+            FuzzyScaling::default(),
+        )
+        .unwrap()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+
+        /// Any valid Mamdani gain system gives α, Γ > 0 (inside the output range) for every
+        /// finite input; ±∞ and NaN are refused as a typed error, not turned into gains.
+        #[test]
+        fn any_mamdani_gain_system_is_positive(
+            fis in mamdani(),
+            e in proptest::array::uniform6(input()),
+            ed in proptest::array::uniform6(input()),
+            bad in prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)],
+            at in 0..12usize,
+        ) {
+            let range = fis.output_range(0);
+            let mut s = scheduler(&fis);
+            check(&mut s, range, e, ed)?;
+            let (mut e, mut ed) = (e, ed);
+            if at < 6 { e[at] = bad } else { ed[at - 6] = bad }
+            let (mut a, mut g) = (Vector6::zeros(), Vector6::zeros());
+            let err = s.gains(&Vector6::from(e), &Vector6::from(ed), &mut a, &mut g).unwrap_err();
+            prop_assert!(matches!(err, SmcError::NonFinite { .. }), "{err}");
+        }
+
+        /// Any Sugeno gain system with its constants in a positive range gives α, Γ > 0.
+        #[test]
+        fn any_sugeno_gain_system_is_positive(
+            fis in sugeno(),
+            e in proptest::array::uniform6(input()),
+            ed in proptest::array::uniform6(input()),
+        ) {
+            let range = fis.output_range(0);
+            check(&mut scheduler(&fis), range, e, ed)?;
+        }
+
+        /// A system whose output range reaches 0 or below is refused when
+        /// the scheduler is built, for α and for Γ, whatever its rules.
+        #[test]
+        fn a_range_reaching_zero_is_refused(
+            fis in mamdani(),
+            lo in prop_oneof![Just(0.0), Just(-0.0), Just(-f64::MIN_POSITIVE), -100.0..0.0f64],
+            as_alpha in any::<bool>(),
+        ) {
+            let mut def = via_text(&fis).into_definition();
+            let hi = def.outputs[0].range.1;
+            def.outputs[0].range = (lo, hi);
+            let fis = Fis::new(def).unwrap();
+            let (a, g) = if as_alpha { (Some(fis), None) } else { (None, Some(fis)) };
+            let err = FuzzyGains::new(FixedGains::paper(), a, g, FuzzyScaling::default())
+                .unwrap_err();
+            prop_assert!(
+                matches!(&err, SmcError::InvalidParameter { name, .. }
+                    if *name == if as_alpha { "alpha_fis" } else { "gamma_fis" }),
+                "{err}"
+            );
+            prop_assert!(err.to_string().contains("above zero"), "{err}");
+        }
+    }
+
+    /// The paper's gain system with its range moved to [0, 90]: refused, and the message says why.
+    #[test]
+    fn the_paper_system_with_a_zero_floor_is_refused() {
+        let g = stewart_fuzzy::paper::gamma_system((0.0, 90.0), &stewart_fuzzy::paper::GAMMA_TABLE)
+            .unwrap();
+        let err = FuzzyGains::new(FixedGains::paper(), None, Some(g), FuzzyScaling::default())
+            .unwrap_err();
+        assert!(err.to_string().contains("[0, 90]"), "{err}");
+        assert!(err.to_string().contains("above zero"), "{err}");
+    }
+}
