@@ -1,0 +1,289 @@
+//! Identification on data from an independent Newton–Euler simulation (not the regressor
+//! under test): the payload body of SPEC §9 moved by held leg forces and a held disturbance
+//! wrench, integrated here by RK4, and the statistics of the fit against the spread over seeds.
+//!
+//! The forward dynamics is the one of `crates/dynamics/tests/payload.rs` (copied: tests of two
+//! crates do not share code): m(p̈ + α × r + ω × (ω × r)) = Σ ŝᵢτᵢ + f_d − m g ẑ and, about P,
+//! I_A α + ω × I_A ω + r × m a_c = Σ bᵢ × ŝᵢτᵢ + n_d + r × (−m g ẑ), written from the rotation
+//! matrices and leg vectors, with none of the crate's E, Ė, M, C, regressors or momentum terms.
+
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use stewart_dynamics::Payload;
+use stewart_dynamics::regressor::InertialParameters;
+use stewart_identify::{IdentifyOptions, LogData, identify};
+use stewart_kinematics::Geometry;
+
+const G: f64 = 9.81;
+const DT: f64 = 1e-3;
+
+fn rot_x(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+}
+fn rot_y(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+}
+fn rot_z(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// ω in frame A, the Euler-rate basis (v, u, ẑ) and its rate applied to η̇.
+fn angular(q: &Vector6<f64>, qd: &Vector6<f64>) -> (Vector3<f64>, Matrix3<f64>, Vector3<f64>) {
+    let (phi_d, theta_d, psi_d) = (qd[3], qd[4], qd[5]);
+    let rz = rot_z(q[5]);
+    let z = Vector3::z();
+    let u = rz * Vector3::y();
+    let v = rz * rot_y(q[4]) * Vector3::x();
+    let omega = z * psi_d + u * theta_d + v * phi_d;
+    let u_dot = (z * psi_d).cross(&u);
+    let v_dot = (z * psi_d + u * theta_d).cross(&v);
+    (
+        omega,
+        Matrix3::from_columns(&[v, u, z]),
+        u_dot * theta_d + v_dot * phi_d,
+    )
+}
+
+/// Leg unit vectors ŝᵢ and arms bᵢ = R pᵢ in frame A.
+fn legs(geometry: &Geometry, q: &Vector6<f64>) -> [(Vector3<f64>, Vector3<f64>); 6] {
+    let r = rot_z(q[5]) * rot_y(q[4]) * rot_x(q[3]);
+    let p = Vector3::new(q[0], q[1], q[2]);
+    std::array::from_fn(|i| {
+        let arm = r * geometry.platform_anchors()[i];
+        ((p + arm - geometry.base_anchors()[i]).normalize(), arm)
+    })
+}
+
+/// q̈ of the payload body under leg forces τ and a wrench w_d at P (frame A).
+fn newton_euler(
+    geometry: &Geometry,
+    mass: f64,
+    payload: &Payload,
+    q: &Vector6<f64>,
+    qd: &Vector6<f64>,
+    tau: &Vector6<f64>,
+    wrench: &Vector6<f64>,
+) -> Vector6<f64> {
+    let m = mass;
+    let r = rot_z(q[5]) * rot_y(q[4]) * rot_x(q[3]);
+    let arm_c = r * payload.com_offset;
+    let weight = Vector3::new(0.0, 0.0, -m * G);
+    let mut force = Vector3::new(wrench[0], wrench[1], wrench[2]) + weight;
+    let mut moment = Vector3::new(wrench[3], wrench[4], wrench[5]) + arm_c.cross(&weight);
+    for (i, (s, arm)) in legs(geometry, q).iter().enumerate() {
+        force += s * tau[i];
+        moment += arm.cross(&(s * tau[i]));
+    }
+    let (omega, basis, basis_dot_rate) = angular(q, qd);
+    let inertia = r * payload.inertia * r.transpose();
+    let centripetal = omega.cross(&omega.cross(&arm_c));
+    let mut a = Matrix6::zeros();
+    for j in 0..3 {
+        let ej = Vector3::ith(j, 1.0);
+        let lin = ej * m;
+        let lin_m = arm_c.cross(&lin);
+        let ang = ej.cross(&arm_c) * m;
+        let ang_m = inertia * ej + arm_c.cross(&ang);
+        for k in 0..3 {
+            a[(k, j)] = lin[k];
+            a[(k + 3, j)] = lin_m[k];
+            a[(k, j + 3)] = ang[k];
+            a[(k + 3, j + 3)] = ang_m[k];
+        }
+    }
+    let bf = force - centripetal * m;
+    let bn = moment - omega.cross(&(inertia * omega)) - arm_c.cross(&(centripetal * m));
+    let x = a
+        .lu()
+        .solve(&Vector6::new(bf.x, bf.y, bf.z, bn.x, bn.y, bn.z))
+        .unwrap();
+    let alpha = Vector3::new(x[3], x[4], x[5]);
+    let eta_dd = basis.lu().solve(&(alpha - basis_dot_rate)).unwrap();
+    Vector6::new(x[0], x[1], x[2], eta_dd.x, eta_dd.y, eta_dd.z)
+}
+
+/// The body to identify: mass, centre of mass off P, a full inertia tensor.
+fn body() -> (f64, Payload) {
+    (
+        1.6,
+        Payload {
+            com_offset: Vector3::new(0.012, -0.007, 0.03),
+            inertia: Matrix3::new(
+                0.0071, 0.0004, -0.0003, 0.0004, 0.0064, 0.0005, -0.0003, 0.0005, 0.0102,
+            ),
+        },
+    )
+}
+
+/// `n` periods of a task-space PD on a six-sine reference about the home pose: the leg forces
+/// held over each period (from the wrench by Σ ŝᵢτᵢ, Σ bᵢ × ŝᵢτᵢ built here), a disturbance
+/// wrench held per period, RK4 with 8 substeps of the independent Newton–Euler.
+fn simulate(n: usize) -> LogData {
+    let geometry = Geometry::paper();
+    let (mass, payload) = body();
+    let home = Vector6::new(0.0, 0.0, 0.25, 0.0, 0.0, 0.0);
+    let amp = [0.02, 0.02, 0.015, 0.2, 0.2, 0.25];
+    let w = [2.1, 2.9, 3.7, 4.3, 5.3, 6.1];
+    let kp = Vector6::new(300.0, 300.0, 300.0, 4.0, 4.0, 4.0);
+    let kd = Vector6::new(40.0, 40.0, 40.0, 0.3, 0.3, 0.3);
+    let (mut q, mut qd) = (home, Vector6::zeros());
+    let mut log = LogData {
+        name: "newton-euler".into(),
+        lines: Vec::with_capacity(n),
+        t: Vec::with_capacity(n),
+        q: Vec::with_capacity(n),
+        qd: Vec::with_capacity(n),
+        force: Vec::with_capacity(n),
+        force_is_state: false,
+        wrench: Vec::with_capacity(n),
+        true_legs: None,
+    };
+    for k in 0..n {
+        let t = k as f64 * DT;
+        let qr = home + Vector6::from_fn(|c, _| amp[c] * (w[c] * t).sin());
+        let qdr = Vector6::from_fn(|c, _| amp[c] * w[c] * (w[c] * t).cos());
+        let mut want = kp.component_mul(&(qr - q)) + kd.component_mul(&(qdr - qd));
+        want[2] += mass * G;
+        let mut map = Matrix6::zeros();
+        for (i, (s, arm)) in legs(&geometry, &q).iter().enumerate() {
+            let m = arm.cross(s);
+            map.set_column(i, &Vector6::new(s.x, s.y, s.z, m.x, m.y, m.z));
+        }
+        let tau = map.lu().solve(&want).unwrap();
+        let wrench = Vector6::new(
+            1.5 * (1.3 * t).sin(),
+            -0.8,
+            2.0 * (0.7 * t).cos(),
+            0.05 * (1.1 * t).sin(),
+            0.02,
+            -0.03 * (0.9 * t).cos(),
+        );
+        log.lines.push(k + 2);
+        log.t.push(t);
+        log.q.push(q);
+        log.qd.push(qd);
+        log.force.push(tau);
+        log.wrench.push(wrench);
+        let f = |q: &Vector6<f64>, qd: &Vector6<f64>| {
+            (
+                *qd,
+                newton_euler(&geometry, mass, &payload, q, qd, &tau, &wrench),
+            )
+        };
+        let h = DT / 8.0;
+        for _ in 0..8 {
+            let (a1, b1) = f(&q, &qd);
+            let (a2, b2) = f(&(q + a1 * (h / 2.0)), &(qd + b1 * (h / 2.0)));
+            let (a3, b3) = f(&(q + a2 * (h / 2.0)), &(qd + b2 * (h / 2.0)));
+            let (a4, b4) = f(&(q + a3 * h), &(qd + b3 * h));
+            q += (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0);
+            qd += (b1 + b2 * 2.0 + b3 * 2.0 + b4) * (h / 6.0);
+        }
+    }
+    log
+}
+
+fn truth() -> [f64; 10] {
+    let (m, p) = body();
+    InertialParameters::from_body(m, &p).to_vector()
+}
+
+/// Per-parameter scale for relative errors: m, m·|c|, the largest inertia entry.
+fn scales(pi: &[f64; 10]) -> [f64; 10] {
+    let h = pi[1..4].iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let i = pi[4..].iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    std::array::from_fn(|k| match k {
+        0 => pi[0],
+        1..=3 => h,
+        _ => i,
+    })
+}
+
+/// Noise-free held-force data: the momentum form is exact for the acceleration terms and
+/// fourth order for the rest, so π is recovered to 1e-9 of each parameter's scale (the RK4
+/// and Simpson errors at dt = 1 ms; a wrong sign anywhere in the equations is off by O(1)).
+#[test]
+fn identification_recovers_a_body_simulated_by_newton_euler() {
+    let log = simulate(3000);
+    let options = IdentifyOptions {
+        typical_mass: 1.6,
+        ..IdentifyOptions::default()
+    };
+    let id = identify(&[log], &Geometry::paper(), &options).unwrap();
+    let pi = truth();
+    let scale = scales(&pi);
+    for k in 0..10 {
+        let err = (id.estimate[k] - pi[k]).abs() / scale[k];
+        assert!(
+            err < 1e-9,
+            "{}: {} vs true {} (relative {err:e})",
+            id.names[k],
+            id.estimate[k],
+            pi[k]
+        );
+    }
+    let (m, body) = id.body.unwrap();
+    assert!((m - 1.6).abs() < 1e-9 * 1.6);
+    assert!((body.com_offset - self::body().1.com_offset).amax() < 1e-9);
+    assert!(id.relative_residual < 1e-8, "{}", id.relative_residual);
+}
+
+/// Without the disturbance in the log the same data do not fit: the wrench term is used with
+/// its sign (its omission leaves a residual and biases π).
+#[test]
+fn the_logged_disturbance_enters_the_equations() {
+    let mut log = simulate(3000);
+    log.wrench.iter_mut().for_each(|w| *w = Vector6::zeros());
+    let id = identify(&[log], &Geometry::paper(), &IdentifyOptions::default()).unwrap();
+    assert!(id.relative_residual > 1e-3, "{}", id.relative_residual);
+}
+
+/// The reported standard errors against the empirical spread over 40 seeds of equation noise
+/// (i.i.d. N(0, 0.02²) on each logged wrench component, the model's assumption): for every
+/// parameter the ratio mean(reported SE) / std(estimates) lies in [0.6, 1.6]. The sampling
+/// spread of a standard deviation over 40 seeds is ≈ 11 %, so this holds with margin, and
+/// standard errors inflated or deflated by 2 or more fail it.
+#[test]
+fn standard_errors_match_the_spread_over_seeds() {
+    let clean = simulate(1500);
+    let seeds = 40;
+    let noise = Normal::new(0.0, 0.02).unwrap();
+    let mut estimates = vec![[0.0; 10]; seeds];
+    let mut reported = [0.0; 10];
+    for (s, est) in estimates.iter_mut().enumerate() {
+        let mut rng = ChaCha8Rng::seed_from_u64(100 + s as u64);
+        let mut log = clean.clone();
+        for w in log.wrench.iter_mut() {
+            *w += Vector6::from_fn(|_, _| noise.sample(&mut rng));
+        }
+        let id = identify(&[log], &Geometry::paper(), &IdentifyOptions::default()).unwrap();
+        for k in 0..10 {
+            est[k] = id.estimate[k];
+            reported[k] += id.std_error[k] / seeds as f64;
+        }
+    }
+    for k in 0..10 {
+        let mean = estimates.iter().map(|e| e[k]).sum::<f64>() / seeds as f64;
+        let var = estimates.iter().map(|e| (e[k] - mean).powi(2)).sum::<f64>() / (seeds - 1) as f64;
+        let ratio = reported[k] / var.sqrt();
+        assert!(
+            (0.6..=1.6).contains(&ratio),
+            "parameter {k}: reported SE {:e}, empirical spread {:e}, ratio {ratio}",
+            reported[k],
+            var.sqrt()
+        );
+        // The estimates are unbiased: the mean lies within 4 empirical standard errors of
+        // the mean of the truth.
+        let pi = truth();
+        assert!(
+            (mean - pi[k]).abs() < 4.0 * var.sqrt() / (seeds as f64).sqrt() + 1e-6 * scales(&pi)[k],
+            "parameter {k}: mean {mean} vs true {}",
+            pi[k]
+        );
+    }
+}
