@@ -110,6 +110,43 @@ fn calibrated_geometry_is_a_plant_table() {
         "--out",
         dir.path().join("run").to_str().unwrap(),
     ]));
+    // The run used the calibrated anchors: its logged legs at the first pose are what
+    // `stewart ik` gives with the calibrated config, and not what the nominal one gives.
+    let log = std::fs::read_to_string(dir.path().join("run/trajectory.csv")).unwrap();
+    let mut lines = log.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let row: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let pose: Vec<String> = ["q_x", "q_y", "q_z", "q_phi", "q_theta", "q_psi"]
+        .iter()
+        .map(|c| format!("{:?}", row[col(c)]))
+        .collect();
+    let legs: Vec<f64> = (1..=6).map(|i| row[col(&format!("leg_{i}"))]).collect();
+    let ik = |config: &Path| -> Vec<f64> {
+        let out = ok(run(&[
+            "ik",
+            "--config",
+            config.to_str().unwrap(),
+            "--pose",
+            &pose.join(","),
+            "--json",
+        ]));
+        let start = out.find("\"legs\":[").unwrap() + 8;
+        let end = start + out[start..].find(']').unwrap();
+        out[start..end].split(',').map(|v| v.parse().unwrap()).collect()
+    };
+    let calibrated = ik(&cfg);
+    let nominal = ik(&config());
+    for i in 0..6 {
+        assert!((legs[i] - calibrated[i]).abs() < 1e-12, "leg {i}: {legs:?} vs {calibrated:?}");
+    }
+    let moved = (0..6).map(|i| (legs[i] - nominal[i]).abs()).fold(0.0, f64::max);
+    assert!(moved > 1e-5, "the calibrated legs are the nominal ones ({moved:e})");
 }
 
 /// Too few poses, poses of a single orientation, NaN and non-numeric cells and missing columns.

@@ -42,8 +42,63 @@ fn ik_at_the_neutral_pose_prints_six_equal_legs() {
         + 0.25f64.powi(2))
     .sqrt();
     assert!((l - expected).abs() < 1e-14, "{l} vs {expected}");
-    assert!(text.contains("condition number:"), "{text}");
     assert!(text.contains("stroke check: ok"), "{text}");
+    // cond(J) at the neutral pose: the printed value against the SVD of a Jacobian built here
+    // by central differences of the printed leg lengths (IK only, none of the crate's J).
+    let printed: f64 = text
+        .lines()
+        .find_map(|l| l.strip_prefix("condition number: "))
+        .unwrap()
+        .parse()
+        .unwrap();
+    let expected = finite_difference_condition([0.0, 0.0, 0.25, 0.0, 0.0, 0.0]);
+    assert!((printed - expected).abs() <= 5e-7, "{printed} vs {expected}");
+}
+
+/// Leg lengths of `stewart ik --json` at `pose`.
+fn ik_legs(pose: [f64; 6]) -> Vec<f64> {
+    let arg = pose.map(|v| format!("{v:?}")).join(",");
+    let out = stewart(&["ik", "--pose", &arg, "--json"]);
+    assert!(out.status.success(), "{out:?}");
+    let json: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    floats(&json["legs"])
+}
+
+/// cond(∂l/∂q) at `pose` from central differences (h = 1e-6) of `stewart ik`'s legs, by SVD.
+fn finite_difference_condition(pose: [f64; 6]) -> f64 {
+    let h = 1e-6;
+    let mut j = nalgebra::Matrix6::<f64>::zeros();
+    for c in 0..6 {
+        let (mut up, mut down) = (pose, pose);
+        up[c] += h;
+        down[c] -= h;
+        let (lu, ld) = (ik_legs(up), ik_legs(down));
+        for i in 0..6 {
+            j[(i, c)] = (lu[i] - ld[i]) / (2.0 * h);
+        }
+    }
+    let sv = j.singular_values();
+    sv.max() / sv.min()
+}
+
+/// The JSON condition number at the paper's neutral pose and at a tilted pose equals the
+/// finite-difference one to 1e-7 relative (differences of order h² ≈ 1e-12 and rounding).
+#[test]
+fn ik_condition_number_equals_an_independent_jacobian() {
+    for pose in [
+        [0.0, 0.0, 0.25, 0.0, 0.0, 0.0],
+        [0.02, -0.03, 0.27, 0.2, -0.1, 0.3],
+    ] {
+        let arg = pose.map(|v| v.to_string()).join(",");
+        let out = stewart(&["ik", "--pose", &arg, "--json"]);
+        let json: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+        let printed = json["condition"].as_f64().unwrap();
+        let expected = finite_difference_condition(pose);
+        assert!(
+            (printed - expected).abs() <= 1e-7 * expected,
+            "{pose:?}: {printed} vs {expected}"
+        );
+    }
 }
 
 #[test]

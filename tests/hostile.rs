@@ -155,7 +155,22 @@ fn the_base_config_runs() {
     let out_dir = dir.path().join("out");
     let out = stewart(&["simulate", "--config", s(&cfg), "--out", s(&out_dir)]);
     assert_clean_exit(&out, &[0], "base config");
-    assert!(out_dir.join("trajectory.csv").is_file());
+    // 0.01 s at dt = 1 ms: a header and the rows of t = 0 … 0.009 (or 0.01), starting at the
+    // configured initial pose; metrics.csv has its header and one row.
+    let log = std::fs::read_to_string(out_dir.join("trajectory.csv")).unwrap();
+    let mut lines = log.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(&header[..4], &["t", "q_x", "q_y", "q_z"], "{header:?}");
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert!((10..=11).contains(&rows.len()), "{} rows", rows.len());
+    assert_eq!(&rows[0][..4], &[0.0, 0.0, 0.0, 0.25]);
+    for (k, r) in rows.iter().enumerate() {
+        assert!((r[0] - k as f64 * 0.001).abs() < 1e-12, "row {k}: t = {}", r[0]);
+    }
+    let metrics = std::fs::read_to_string(out_dir.join("metrics.csv")).unwrap();
+    assert_eq!(metrics.lines().count(), 2, "{metrics}");
 }
 
 #[test]

@@ -1,5 +1,7 @@
-//! The sliding mode law on its own nominal model: σ̇ = −r(σ), hence V = ½σᵀσ decreases
-//! (SPEC §3, paper Eqs. 19–21).
+//! The sliding mode law on its own nominal model at one instant: σ̇ = −r(σ), hence V = ½σᵀσ
+//! decreases (SPEC §3, paper Eqs. 19–21). σ here is the controller's diagnostic; the
+//! trajectories of the plant, with σ recomputed from the logged state, fuzzy gains and model
+//! mismatch, are in `plant_lyapunov.rs`.
 
 use nalgebra::Vector6;
 use proptest::prelude::*;
