@@ -138,15 +138,26 @@ fn calibrated_geometry_is_a_plant_table() {
         ]));
         let start = out.find("\"legs\":[").unwrap() + 8;
         let end = start + out[start..].find(']').unwrap();
-        out[start..end].split(',').map(|v| v.parse().unwrap()).collect()
+        out[start..end]
+            .split(',')
+            .map(|v| v.parse().unwrap())
+            .collect()
     };
     let calibrated = ik(&cfg);
     let nominal = ik(&config());
     for i in 0..6 {
-        assert!((legs[i] - calibrated[i]).abs() < 1e-12, "leg {i}: {legs:?} vs {calibrated:?}");
+        assert!(
+            (legs[i] - calibrated[i]).abs() < 1e-12,
+            "leg {i}: {legs:?} vs {calibrated:?}"
+        );
     }
-    let moved = (0..6).map(|i| (legs[i] - nominal[i]).abs()).fold(0.0, f64::max);
-    assert!(moved > 1e-5, "the calibrated legs are the nominal ones ({moved:e})");
+    let moved = (0..6)
+        .map(|i| (legs[i] - nominal[i]).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        moved > 1e-5,
+        "the calibrated legs are the nominal ones ({moved:e})"
+    );
 }
 
 /// Too few poses, poses of a single orientation, NaN and non-numeric cells and missing columns.

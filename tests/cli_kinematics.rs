@@ -52,7 +52,10 @@ fn ik_at_the_neutral_pose_prints_six_equal_legs() {
         .parse()
         .unwrap();
     let expected = finite_difference_condition([0.0, 0.0, 0.25, 0.0, 0.0, 0.0]);
-    assert!((printed - expected).abs() <= 5e-7, "{printed} vs {expected}");
+    assert!(
+        (printed - expected).abs() <= 5e-7,
+        "{printed} vs {expected}"
+    );
 }
 
 /// Leg lengths of `stewart ik --json` at `pose`.

@@ -167,7 +167,11 @@ fn the_base_config_runs() {
     assert!((10..=11).contains(&rows.len()), "{} rows", rows.len());
     assert_eq!(&rows[0][..4], &[0.0, 0.0, 0.0, 0.25]);
     for (k, r) in rows.iter().enumerate() {
-        assert!((r[0] - k as f64 * 0.001).abs() < 1e-12, "row {k}: t = {}", r[0]);
+        assert!(
+            (r[0] - k as f64 * 0.001).abs() < 1e-12,
+            "row {k}: t = {}",
+            r[0]
+        );
     }
     let metrics = std::fs::read_to_string(out_dir.join("metrics.csv")).unwrap();
     assert_eq!(metrics.lines().count(), 2, "{metrics}");

@@ -165,7 +165,9 @@ fn run(
         let r = reference.at(t);
         smc.step(t, &PlatformState { q, qd }, &r, &mut cmd).unwrap();
         let mut dx = [0.0; 12];
-        plant.derivative(t, &x, cmd.tau.as_slice(), &mut dx).unwrap();
+        plant
+            .derivative(t, &x, cmd.tau.as_slice(), &mut dx)
+            .unwrap();
         log.push(Sample {
             t,
             q,
@@ -368,7 +370,13 @@ proptest! {
 
 /// Runs the mismatched loop with the sign law and Γ, and checks σ̇ = −s∘r(σ) + d at every sample
 /// (d as in the module documentation); returns per sample (σ, σ̇, d, B, s∘Γ).
-type Mismatch = Vec<(Vector6<f64>, Vector6<f64>, Vector6<f64>, Vector6<f64>, Vector6<f64>)>;
+type Mismatch = Vec<(
+    Vector6<f64>,
+    Vector6<f64>,
+    Vector6<f64>,
+    Vector6<f64>,
+    Vector6<f64>,
+)>;
 
 fn mismatch_run(
     mass_scale: f64,
@@ -378,12 +386,16 @@ fn mismatch_run(
     reference: &Sine,
     x0: (Vector6<f64>, Vector6<f64>),
 ) -> Result<Mismatch, TestCaseError> {
-    let specs: Vec<DisturbanceSpec> = [WrenchComponent::Fx, WrenchComponent::Fy, WrenchComponent::Fz]
-        .into_iter()
-        .zip(force)
-        .filter(|(_, a)| *a != 0.0)
-        .map(|(c, a)| DisturbanceSpec::square(c, 0.0, 10.0, a, 0.037))
-        .collect();
+    let specs: Vec<DisturbanceSpec> = [
+        WrenchComponent::Fx,
+        WrenchComponent::Fy,
+        WrenchComponent::Fz,
+    ]
+    .into_iter()
+    .zip(force)
+    .filter(|(_, a)| *a != 0.0)
+    .map(|(c, a)| DisturbanceSpec::square(c, 0.0, 10.0, a, 0.037))
+    .collect();
     let plant = plant(DisturbanceSchedule::new(specs).unwrap());
     let model = NominalModel::perturbed(&plant, mass_scale, inertia_scale).unwrap();
     let alpha = Vector6::repeat(5.0);
@@ -391,7 +403,12 @@ fn mismatch_run(
     let law = ReachingLaw::Sign;
     let log = run(&plant, model, law, &gains, reference, x0, 150);
     let s = Vector6::new(
-        mass_scale, mass_scale, mass_scale, inertia_scale, inertia_scale, inertia_scale,
+        mass_scale,
+        mass_scale,
+        mass_scale,
+        inertia_scale,
+        inertia_scale,
+        inertia_scale,
     );
     let m = plant.params().mass;
     let mut out = Vec::with_capacity(log.len());
@@ -406,11 +423,22 @@ fn mismatch_run(
         let one_minus_s = Vector6::repeat(1.0) - s;
         let dist = one_minus_s.component_mul(&(a0 + bias)) - fd;
         let bound = one_minus_s.abs().component_mul(&(a0.abs() + bias.abs()))
-            + Vector6::new(force[0].abs() / m, force[1].abs() / m, force[2].abs() / m, 0.0, 0.0, 0.0);
+            + Vector6::new(
+                force[0].abs() / m,
+                force[1].abs() / m,
+                force[2].abs() / m,
+                0.0,
+                0.0,
+                0.0,
+            );
         let expected = -s.component_mul(&d.r) + dist;
         let err = (d.sigma_dot - expected).amax();
-        prop_assert!(err <= 1e-9 * (1.0 + expected.amax() + d.r.amax()),
-            "sample {k}: σ̇ {:?} vs −s∘r + d {:?}", d.sigma_dot, expected);
+        prop_assert!(
+            err <= 1e-9 * (1.0 + expected.amax() + d.r.amax()),
+            "sample {k}: σ̇ {:?} vs −s∘r + d {:?}",
+            d.sigma_dot,
+            expected
+        );
         out.push((d.sigma, d.sigma_dot, dist, bound, s.component_mul(&gamma)));
     }
     Ok(out)

@@ -203,7 +203,11 @@ mod any_system {
             variable("e_dot", (-1.0, 1.0)),
             positive_range().prop_flat_map(|r| variable("gain", r)),
             operators(),
-            prop_oneof![Just(AggMethod::Max), Just(AggMethod::Sum), Just(AggMethod::Probor)],
+            prop_oneof![
+                Just(AggMethod::Max),
+                Just(AggMethod::Sum),
+                Just(AggMethod::Probor)
+            ],
             prop_oneof![
                 (2..300usize).prop_map(|points| Defuzz::Centroid { points }),
                 Just(Defuzz::default()),
@@ -317,8 +321,10 @@ mod any_system {
                 for v in a.iter() {
                     // Mamdani and a weighted average of in-range constants stay in range
                     // (1e-9 relative for the sampled defuzzifiers' rounding).
-                    prop_assert!(*v >= range.0 * (1.0 - 1e-9) && *v <= range.1 * (1.0 + 1e-9),
-                        "α = {v} outside {range:?}");
+                    prop_assert!(
+                        *v >= range.0 * (1.0 - 1e-9) && *v <= range.1 * (1.0 + 1e-9),
+                        "α = {v} outside {range:?}"
+                    );
                 }
             }
             Err(err) => prop_assert!(false, "{err}"),
