@@ -32,7 +32,7 @@ const BOM: &str = "\u{feff}";
 /// Errors (key path `file`) name the file and, for a file past the cap, the limit.
 pub fn read_bytes(path: &Path, what: &str) -> Result<Vec<u8>, ConfigError> {
     let fail = |message: String| ConfigError::new("file", format!("{}: {message}", path.display()));
-    let file = std::fs::File::open(path).map_err(|e| fail(e.to_string()))?;
+    let file = open_input(path).map_err(|e| fail(e.to_string()))?;
     let mut bytes = Vec::new();
     file.take(MAX_INPUT_BYTES + 1)
         .read_to_end(&mut bytes)
@@ -81,5 +81,9 @@ pub fn seconds(value: f64, key: &str) -> Result<Duration, ConfigError> {
     Duration::try_from_secs_f64(value)
         .map_err(|e| ConfigError::new(key, format!("{value:?} s as a duration: {e}")))
 }
+
+/// Opens an input file without blocking (see [`stewart_fuzzy::limits::open_input`]): a named
+/// pipe, a socket or a folder is refused at once.
+pub use stewart_fuzzy::limits::open_input;
 
 pub use crate::errors::{QUOTE_CHARS, QUOTE_LINE_CHARS, QUOTE_TAIL_CHARS};

@@ -707,7 +707,7 @@ fn parse(text: &str) -> Result<Fis, FisFileError> {
 /// The text of the file at `path`, refused once past [`MAX_FIS_FILE_BYTES`] (so that an
 /// endless stream such as `/dev/zero` is not read on).
 fn read_capped(path: &Path) -> Result<String, String> {
-    let file = std::fs::File::open(path).map_err(|e| format!("cannot read: {e}"))?;
+    let file = crate::limits::open_input(path).map_err(|e| format!("cannot read: {e}"))?;
     let mut text = String::new();
     file.take(MAX_FIS_FILE_BYTES + 1)
         .read_to_string(&mut text)

@@ -60,3 +60,33 @@ const _: () = assert!(MAX_OUTPUT_SAMPLES * 8 <= 80_000_000);
 // rule, times the rules, is about 6.5e29.
 const _: () =
     assert!(((MAX_INPUTS + 1) * MAX_RULES) as f64 * MAX_ABS_VALUE * MAX_ABS_VALUE < 1e300);
+
+/// Opens the input file at `path` for reading without ever blocking: the file is opened with
+/// `O_NONBLOCK` (so a named pipe without a writer does not hang `open`) and then refused unless
+/// it is a regular file or a character device (`/dev/zero`, `/dev/null`: read under the size
+/// caps). A named pipe, a socket, a block device or a folder is an error that says what it is.
+pub fn open_input(path: &std::path::Path) -> std::io::Result<std::fs::File> {
+    use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)?;
+    let kind = file.metadata()?.file_type();
+    let what = if kind.is_file() || kind.is_char_device() {
+        return Ok(file);
+    } else if kind.is_fifo() {
+        "a named pipe"
+    } else if kind.is_socket() {
+        "a socket"
+    } else if kind.is_block_device() {
+        "a block device"
+    } else if kind.is_dir() {
+        "a folder"
+    } else {
+        "not a file"
+    };
+    Err(std::io::Error::new(
+        std::io::ErrorKind::InvalidInput,
+        format!("{what}, not a regular file (an input is read from a regular file)"),
+    ))
+}

@@ -143,7 +143,8 @@ impl TrajectoryReader<BufReader<File>> {
     /// Opens the log at `path` (named in messages as the path).
     pub fn open(path: &Path) -> Result<Self, DataError> {
         let name = path.display().to_string();
-        let file = File::open(path).map_err(|e| DataError::file(&name, e.to_string()))?;
+        let file = stewart_config::input::open_input(path)
+            .map_err(|e| DataError::file(&name, e.to_string()))?;
         Self::new(BufReader::new(file), &name)
     }
 }

@@ -653,7 +653,7 @@ struct RowReader<'a> {
 impl<'a> RowReader<'a> {
     fn open(shard: &'a ShardDir) -> Result<RowReader<'a>, ShardError> {
         let path = shard.dir.join(SHARD_DRAWS);
-        let file = std::fs::File::open(&path)
+        let file = stewart_config::input::open_input(&path)
             .map_err(|e| shard.data_error(format!("cannot open: {e}")))?;
         Ok(RowReader {
             shard,
