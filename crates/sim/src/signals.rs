@@ -6,11 +6,17 @@
 //! once with exit status [`EXIT_INTERRUPTED`] (`_exit` from the handler: nothing more is
 //! flushed), for a user who does not want to wait for the clean stop.
 //!
+//! A command line (not a library user) also starts the [`watchdog`]: once a signal has
+//! arrived, a process that is not inside a [`clean_stop`] section (a loop that polls
+//! [`received`] and then writes its outcome) ends within [`WATCHDOG_POLL`] with
+//! [`EXIT_INTERRUPTED`], so a command blocked anywhere else (reading its inputs, fitting,
+//! drawing) still ends within a second.
+//!
 //! iceoryx2's own handler is disabled on the nodes of the processes, so this handler is
 //! the only one. Without [`install`], [`received`] stays `None` (a library user's process
 //! keeps its own signal handling).
 
-use std::sync::atomic::{AtomicI32, AtomicI64, Ordering};
+use std::sync::atomic::{AtomicI32, AtomicI64, AtomicUsize, Ordering};
 
 /// Exit status of a command stopped by a signal (128 + SIGINT, as shells report it).
 pub const EXIT_INTERRUPTED: u8 = 130;
@@ -69,6 +75,55 @@ pub fn install() {
             libc::sigaction(sig, &action, std::ptr::null_mut());
         }
     }
+}
+
+/// How often the [`watchdog`] looks for a signal outside a [`clean_stop`] section.
+pub const WATCHDOG_POLL: std::time::Duration = std::time::Duration::from_millis(50);
+
+/// Sections that stop cleanly on a signal (see [`clean_stop`]).
+static CLEAN_STOPS: AtomicUsize = AtomicUsize::new(0);
+
+/// A section of a command that polls [`received`] and stops cleanly: while one is alive the
+/// [`watchdog`] leaves the process alone. Dropping it ends the section.
+#[must_use = "the section ends when the guard is dropped"]
+#[derive(Debug)]
+pub struct CleanStop(());
+
+impl Drop for CleanStop {
+    fn drop(&mut self) {
+        CLEAN_STOPS.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+/// Starts a section that stops cleanly on a signal (its loops poll [`received`]).
+pub fn clean_stop() -> CleanStop {
+    CLEAN_STOPS.fetch_add(1, Ordering::SeqCst);
+    CleanStop(())
+}
+
+/// Starts (once) the thread that ends the process with [`EXIT_INTERRUPTED`] when a signal
+/// has arrived and no [`clean_stop`] section is running, within [`WATCHDOG_POLL`]; it says so
+/// on stderr first. For the command line only: a library user keeps its own policy.
+pub fn watchdog() {
+    static STARTED: std::sync::Once = std::sync::Once::new();
+    STARTED.call_once(|| {
+        let spawned = std::thread::Builder::new()
+            .name("signal-watchdog".into())
+            .spawn(|| {
+                loop {
+                    std::thread::sleep(WATCHDOG_POLL);
+                    let sig = RECEIVED.load(Ordering::SeqCst);
+                    if sig != 0 && CLEAN_STOPS.load(Ordering::SeqCst) == 0 {
+                        eprintln!("error: interrupted by {}", name(sig));
+                        // SAFETY: _exit ends the process at once; nothing the command was
+                        // doing outside a clean-stop section has output to flush.
+                        unsafe { libc::_exit(i32::from(EXIT_INTERRUPTED)) }
+                    }
+                }
+            });
+        // Without the thread, signals keep the flag policy alone.
+        drop(spawned);
+    });
 }
 
 /// The first termination signal received so far, if any (SIGINT or SIGTERM).
