@@ -672,6 +672,8 @@ pub struct RunConfig {
     /// Folder that relative paths (e.g. `.fis` files) are resolved against.
     pub base_dir: PathBuf,
     hash: u64,
+    /// [`RunConfig::handshake_hash`].
+    handshake: u64,
     /// The TOML table the config was read from.
     table: toml::Table,
     /// The components that validating the config built, until a run takes them.
@@ -763,10 +765,20 @@ impl RunConfig {
         let mut table = table;
         // The supervisor belongs to no controller type: its table is read on its own.
         let safety = SafetyConfig::take(&mut table)?;
-        let file: RunFile = from_table(table)?;
-        let mut canonical = toml::to_string(&file)
-            .map_err(|e| ConfigError::new("file", format!("cannot re-serialise: {e}")))?
-            .into_bytes();
+        let mut file: RunFile = from_table(table)?;
+        let serialise = |file: &RunFile| {
+            toml::to_string(file)
+                .map_err(|e| ConfigError::new("file", format!("cannot re-serialise: {e}")))
+        };
+        let mut canonical = serialise(&file)?.into_bytes();
+        // The handshake's canonical form leaves out the run's length: plant and controller
+        // must agree on everything else, but `deploy --duration`/`--soak` shorten only the
+        // plant's run (the controller runs until the plant finishes).
+        let duration = file.simulation.duration;
+        file.simulation.duration = 0.0;
+        let mut shared = serialise(&file)?.into_bytes();
+        file.simulation.duration = duration;
+        let common_start = canonical.len();
         if let Some(safety) = &safety {
             let text = toml::to_string(safety)
                 .map_err(|e| ConfigError::new("file", format!("cannot re-serialise: {e}")))?;
@@ -783,6 +795,7 @@ impl RunConfig {
                 canonical.extend_from_slice(&bytes);
             }
         }
+        shared.extend_from_slice(&canonical[common_start..]);
         let cfg = RunConfig {
             simulation: file.simulation,
             plant: file.plant.0,
@@ -796,6 +809,7 @@ impl RunConfig {
             safety,
             base_dir: base_dir.to_path_buf(),
             hash: fnv1a(&canonical),
+            handshake: fnv1a(&shared),
             table: table_copy,
             built: BuiltOnce::default(),
         };
@@ -813,6 +827,13 @@ impl RunConfig {
     /// `runtime.mode` and the deployment keys are part of it, so both processes must agree.
     pub fn hash(&self) -> u64 {
         self.hash
+    }
+
+    /// The hash plant and controller compare at their handshake: [`hash`](Self::hash)
+    /// without `[simulation] duration`, so a `deploy --duration` or `--soak` plant works
+    /// with an outside `stewart controller` started from the original file.
+    pub fn handshake_hash(&self) -> u64 {
+        self.handshake
     }
 
     /// Builds every component of the run: plant, reference (one per side), sensor and

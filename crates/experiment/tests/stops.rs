@@ -524,7 +524,7 @@ fn a_restarted_controller_seeds_its_estimate_from_the_first_state() {
     let q = Vector6::new(0.12, -0.03, 0.3, 0.2, -0.1, 0.15);
     let state = |seq: u64, q: &Vector6<f64>| StateMsg {
         seq,
-        config_hash: cfg.hash(),
+        config_hash: cfg.handshake_hash(),
         t: seq as f64 * 0.001,
         q: [f64::NAN; 6],
         qd: [f64::NAN; 6],

@@ -94,7 +94,7 @@ pub fn run_controller(
     // Realtime states come every dt: the hybrid wait polls only shortly before the next.
     let mut phase = (settings.mode == Mode::Realtime)
         .then(|| Phase::new(Duration::from_secs_f64(cfg.simulation.dt)));
-    let hash = cfg.hash();
+    let hash = cfg.handshake_hash();
     let node = create_node("stewart-controller")?;
     let names = &settings.names;
     let mut link = open_link(&node, settings, timeout)?;

@@ -19,6 +19,19 @@ use stewart_sim::run_dir::RunDir;
 const POLL: Duration = Duration::from_millis(10);
 /// How long a child gets to stop after SIGTERM before SIGKILL.
 const GRACE: Duration = Duration::from_secs(5);
+/// How long a controller that exited while the plant runs is given before its exit counts
+/// as early (the plant's log shows within its flush interval whether a step was answered).
+const EARLY_EXIT_WAIT: Duration = Duration::from_millis(650);
+
+/// Whether the plant's log holds a row yet (`None` without a log); reads its start only.
+fn log_has_rows(out: &Path) -> Option<bool> {
+    use std::io::Read;
+    let file = std::fs::File::open(out.join(stewart_sim::run_dir::LOG)).ok()?;
+    let mut start = Vec::new();
+    file.take(1 << 16).read_to_end(&mut start).ok()?;
+    Some(start.iter().filter(|&&b| b == b'\n').count() > 1)
+}
+
 /// How long the controller may outlive a finished plant before it is told to stop.
 const LINGER: Duration = Duration::from_secs(2);
 
@@ -118,18 +131,75 @@ fn spawn_plant(plan: &DeployPlan, settings: &Settings) -> Result<Child, IpcError
     start(cmd, || format!("starting `{} plant`", plan.exe.display()))
 }
 
-/// Starts the controller: `<exe> controller …` or the plan's outside command.
-fn spawn_controller(plan: &DeployPlan, settings: &Settings) -> Result<Child, IpcError> {
-    let cmd = match &plan.controller {
+/// Lines of a controller's stderr kept for the message of its early exit.
+const TAIL_LINES: usize = 5;
+/// Characters of one kept stderr line.
+const TAIL_LINE_CHARS: usize = 300;
+
+/// The last lines a child wrote to its stderr (which is passed on to deploy's own stderr).
+type Tail = std::sync::Arc<std::sync::Mutex<std::collections::VecDeque<String>>>;
+
+/// Starts the controller: `<exe> controller …` or the plan's outside command. Its stderr is
+/// passed on line by line, and its last lines kept in the returned [`Tail`].
+fn spawn_controller(plan: &DeployPlan, settings: &Settings) -> Result<(Child, Tail), IpcError> {
+    let mut cmd = match &plan.controller {
         ControllerProgram::Builtin => stewart_command("controller", plan, settings),
         ControllerProgram::Command(argv) => outside_command(argv, plan, settings)?,
     };
-    start(cmd, || {
+    cmd.stderr(Stdio::piped());
+    let mut child = start(cmd, || {
         format!(
             "starting the controller `{}`",
             plan.controller.describe(&plan.exe)
         )
-    })
+    })?;
+    let tail = Tail::default();
+    if let Some(stderr) = child.stderr.take() {
+        let kept = tail.clone();
+        let _ = std::thread::Builder::new()
+            .name("controller-stderr".into())
+            .spawn(move || {
+                use std::io::{BufRead, Read, Write};
+                let mut reader = std::io::BufReader::new(stderr);
+                let mut line = Vec::new();
+                // Bounded lines: a child writing without newlines cannot fill memory.
+                loop {
+                    line.clear();
+                    match (&mut reader).take(64 * 1024).read_until(b'\n', &mut line) {
+                        Ok(0) | Err(_) => break,
+                        Ok(_) => {}
+                    }
+                    let _ = std::io::stderr().lock().write_all(&line);
+                    let text = String::from_utf8_lossy(&line);
+                    let text: String = text.trim_end().chars().take(TAIL_LINE_CHARS).collect();
+                    if text.is_empty() {
+                        continue;
+                    }
+                    if let Ok(mut t) = kept.lock() {
+                        if t.len() == TAIL_LINES {
+                            t.pop_front();
+                        }
+                        t.push_back(text);
+                    }
+                }
+            });
+    }
+    Ok((child, tail))
+}
+
+/// The kept stderr lines, as `; its last stderr lines: "…" | "…"`, or nothing.
+fn tail_text(tail: &Tail) -> String {
+    // The reader thread may still be passing on the last lines of an exited child.
+    std::thread::sleep(Duration::from_millis(50));
+    let lines: Vec<String> = tail
+        .lock()
+        .map(|t| t.iter().map(|l| format!("{l:?}")).collect())
+        .unwrap_or_default();
+    if lines.is_empty() {
+        String::new()
+    } else {
+        format!("; its last stderr lines: {}", lines.join(" | "))
+    }
 }
 
 /// `<exe> <role>` with the flags both sides share.
@@ -226,6 +296,7 @@ struct Supervised {
     status: Option<ExitStatus>,
     stop_sent: Option<Instant>,
     handled: bool,
+    tail: Option<Tail>,
 }
 
 impl Supervised {
@@ -235,7 +306,13 @@ impl Supervised {
             status: None,
             stop_sent: None,
             handled: false,
+            tail: None,
         }
+    }
+
+    fn with_tail(mut self, tail: Tail) -> Self {
+        self.tail = Some(tail);
+        self
     }
 
     /// Reaps the child if it exited; returns its status once known.
@@ -274,7 +351,7 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
     let cleaned = prepare_instance(settings)?;
     let mut plant = Supervised::new(spawn_plant(plan, settings)?);
     let mut controller = match spawn_controller(plan, settings) {
-        Ok(c) => Supervised::new(c),
+        Ok((c, tail)) => Supervised::new(c).with_tail(tail),
         Err(e) => {
             plant.stop(libc::SIGTERM);
             let _ = plant.child.wait();
@@ -295,6 +372,10 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
     let mut controller_failed = false;
     let mut interrupted = None;
     let mut plant_done_at: Option<Instant> = None;
+    // When the controller exited while the plant still ran (for a controller that exits 0
+    // before it answered step 0).
+    let mut controller_gone_at: Option<Instant> = None;
+    let mut early_exit: Option<String> = None;
     loop {
         if let Some(sig) = signals::received() {
             if interrupted.is_none() {
@@ -309,6 +390,37 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
             plant_done_at = Some(Instant::now());
         }
         let exited = controller.poll()?;
+        if let (Some(status), false, None) = (exited, controller.handled, plant_status) {
+            let at = *controller_gone_at.get_or_insert_with(Instant::now);
+            // A controller that ended before the plant has answered no step if the plant's
+            // log (flushed every 0.5 s while it waits) still holds no row.
+            if interrupted.is_none()
+                && at.elapsed() > EARLY_EXIT_WAIT
+                && log_has_rows(&plan.out) != Some(true)
+            {
+                controller.handled = true;
+                let mut tail = controller.tail.as_ref().map(tail_text).unwrap_or_default();
+                if tail.is_empty() {
+                    tail = "; nothing on its stderr".to_string();
+                }
+                let why = format!(
+                    "the controller `{}` {} before it answered step 0{tail}",
+                    plan.controller.describe(&plan.exe),
+                    ended(&status)
+                );
+                status!("deploy: {why}; stopping the plant");
+                early_exit = Some(why);
+                controller_failed = true;
+                plant.stop(libc::SIGTERM);
+            } else if !status.success() || interrupted.is_some() {
+                controller_gone_at = None;
+            } else {
+                // Exit 0 while the plant runs: wait for the plant to finish or to show that
+                // no step was answered.
+                std::thread::sleep(POLL);
+                continue;
+            }
+        }
         if let (Some(status), false) = (exited, controller.handled) {
             controller.handled = true;
             let failed = !status.success() && interrupted.is_none();
@@ -326,7 +438,15 @@ pub fn deploy(plan: &DeployPlan, settings: &Settings) -> Result<DeployReport, Ip
         }
         match (plant_status, controller.status) {
             (Some(p), Some(c)) => {
-                let partial = mark_outcome(&plan.out, p, c, controller_failed, restarts)?;
+                let tail = controller.tail.as_ref().map(tail_text).unwrap_or_default();
+                let partial = match &early_exit {
+                    Some(why) => {
+                        let dir = RunDir::existing(&plan.out);
+                        dir.mark_partial(&format!("partial run: {why}; no step was run"))?;
+                        dir.partial_reason()
+                    }
+                    None => mark_outcome(&plan.out, p, c, controller_failed, restarts, &tail)?,
+                };
                 let realtime = match settings.mode {
                     Mode::Realtime => RealtimeStats::read_dir(&plan.out)?,
                     Mode::Lockstep => None,
@@ -384,8 +504,8 @@ fn restart_controller(
     restarts: u32,
 ) -> Option<Supervised> {
     match spawn_controller(plan, settings) {
-        Ok(child) => {
-            let controller = Supervised::new(child);
+        Ok((child, tail)) => {
+            let controller = Supervised::new(child).with_tail(tail);
             status!(
                 "deploy: controller {}; restarted ({restarts}/{}) as pid {}",
                 describe(status),
@@ -440,6 +560,7 @@ fn mark_outcome(
     controller: ExitStatus,
     controller_failed: bool,
     restarts: u32,
+    tail: &str,
 ) -> Result<Option<String>, IpcError> {
     let dir = RunDir::existing(out);
     // A failed controller is the cause even when deploy's SIGTERM reached the plant before
@@ -451,7 +572,7 @@ fn mark_outcome(
             n => format!("not restarted again after {n} restart(s)"),
         };
         Some(format!(
-            "partial run: the controller {}; {restarted}; deploy stopped the plant at step {rows}",
+            "partial run: the controller {}; {restarted}; deploy stopped the plant at step {rows}{tail}",
             ended(&controller)
         ))
     } else if let Some(sig) = plant.signal() {

@@ -233,7 +233,7 @@ impl PlantSide {
             k: 0,
             steps: cfg.simulation.steps(),
             dt: cfg.simulation.dt,
-            config_hash: cfg.hash(),
+            config_hash: cfg.handshake_hash(),
             columns: LogColumns::default().with_hardware(hardware_columns),
         })
     }
@@ -460,7 +460,7 @@ impl ControllerSide {
         ControllerSide {
             controller,
             reference,
-            config_hash: cfg.hash(),
+            config_hash: cfg.handshake_hash(),
             command: ControlCommand::default(),
             sensing,
             safety: None,
