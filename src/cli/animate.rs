@@ -44,6 +44,21 @@ pub struct AnimateArgs {
 
 /// Runs `stewart animate`.
 pub fn run(args: AnimateArgs) -> anyhow::Result<ExitCode> {
+    // The log first: a missing log is named as such, not as a missing config beside it.
+    let log = stewart_config::input::open_input(&args.log)
+        .with_context(|| format!("--log {}", args.log.display()))?;
+    if !log.metadata().is_ok_and(|m| m.is_file()) {
+        anyhow::bail!(
+            "--log {}: not a regular file (a trajectory log is a file a run wrote)",
+            args.log.display()
+        );
+    }
+    drop(log);
+    let mut inputs: Vec<(&str, &std::path::Path)> = vec![("--log", &args.log)];
+    if let Some(c) = &args.config {
+        inputs.push(("--config", c));
+    }
+    super::not_an_input(("--out", &args.out), &inputs)?;
     let config = args.config.unwrap_or_else(|| default_config(&args.log));
     let geometry = stewart_config::config::load_geometry(&config)
         .with_context(|| format!("reading the geometry from {}", config.display()))?;

@@ -162,6 +162,7 @@ fn eval(a: EvalArgs) -> anyhow::Result<ExitCode> {
     // The signal policy of long commands: on SIGINT/SIGTERM the rows done so far are flushed
     // and the command exits 130.
     stewart_sim::signals::install();
+    let _clean = stewart_sim::signals::clean_stop();
     let fis = a.defuzz.apply(read(&a.file)?)?;
     let stdin = std::io::stdin();
     let mut reader = csv::ReaderBuilder::new()

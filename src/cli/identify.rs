@@ -88,7 +88,8 @@ pub struct CalibrationDataArgs {
 
 /// A data file (log or poses) opened for streaming; errors name the file.
 fn open_data(path: &Path) -> anyhow::Result<std::io::BufReader<std::fs::File>> {
-    let file = std::fs::File::open(path).with_context(|| format!("{}", path.display()))?;
+    let file =
+        stewart_config::input::open_input(path).with_context(|| format!("{}", path.display()))?;
     Ok(std::io::BufReader::new(file))
 }
 
@@ -154,6 +155,21 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
             "--rank-tolerance must be in (0, 1), got {}",
             args.rank_tolerance
         );
+    }
+    let mut inputs: Vec<(&str, &Path)> = vec![("--config", &args.config)];
+    inputs.extend(args.logs.iter().map(|p| ("--log", p.as_path())));
+    inputs.extend(args.validate.iter().map(|p| ("--validate", p.as_path())));
+    crate::cli::not_an_input(("--out", &args.out), &inputs)?;
+    for (i, a) in args.logs.iter().enumerate() {
+        for b in &args.logs[..i] {
+            if stewart_sim::outputs::same_file(a, b) {
+                bail!(
+                    "--log {} and --log {} are the same file: a log given twice would count its equations twice and understate the standard errors",
+                    b.display(),
+                    a.display()
+                );
+            }
+        }
     }
     let plant = plant_of(&args.config)?;
     let geometry = plant.geometry;
@@ -269,6 +285,10 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
 
 /// Runs `stewart calibrate`.
 pub fn run_calibrate(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
+    crate::cli::not_an_input(
+        ("--out", &args.out),
+        &[("--data", &args.data), ("--config", &args.config)],
+    )?;
     let plant = plant_of(&args.config)?;
     let poses = read_poses(open_data(&args.data)?, &args.data.display().to_string())?;
     let cal = calibrate(&poses, &plant.geometry, &plant.leg_offsets)?;
@@ -326,6 +346,10 @@ pub fn run_calibration_data(args: CalibrationDataArgs) -> anyhow::Result<ExitCod
                 truth.display()
             );
         }
+    }
+    crate::cli::not_an_input(("--out", &args.out), &[("--config", &args.config)])?;
+    if let Some(truth) = &args.truth {
+        crate::cli::not_an_input(("--truth", truth), &[("--config", &args.config)])?;
     }
     let geometry = plant_of(&args.config)?.geometry;
     let spec = SyntheticSpec {

@@ -91,6 +91,8 @@ where
             return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
         }
     };
+    // A signal outside a clean-stop section ends the command within a second.
+    stewart_sim::signals::watchdog();
     let result = match cli.command {
         Command::Ik(args) => kinematics::run_ik(args),
         Command::Fk(args) => kinematics::run_fk(args),
@@ -108,6 +110,8 @@ where
         Command::Calibrate(args) => identify::run_calibrate(args),
         Command::CalibrationData(args) => identify::run_calibration_data(args),
     };
+    // The command is done: what is left (its message, the exit) is not cut short.
+    std::mem::forget(stewart_sim::signals::clean_stop());
     match result {
         Ok(code) => code,
         Err(err) if is_broken_pipe(&err) => ExitCode::SUCCESS,
@@ -151,3 +155,51 @@ macro_rules! outln {
     }};
 }
 pub(crate) use outln;
+
+/// Refuses an output file that is one of the command's inputs (see
+/// [`stewart_sim::outputs::refuse_same`]).
+pub(crate) fn not_an_input(
+    output: (&str, &std::path::Path),
+    inputs: &[(&str, &std::path::Path)],
+) -> anyhow::Result<()> {
+    stewart_sim::outputs::refuse_same(output, inputs).map_err(anyhow::Error::msg)
+}
+
+/// Refuses an output folder whose files `names` (at its top) include one of the inputs.
+pub(crate) fn folder_holds_no_input(
+    out: &std::path::Path,
+    names: &[&str],
+    inputs: &[(&str, &std::path::Path)],
+) -> anyhow::Result<()> {
+    for name in names {
+        not_an_input(("--out", &out.join(name)), inputs)?;
+    }
+    Ok(())
+}
+
+/// Refuses an output folder that holds an input, at any depth, under a name the command
+/// writes (an experiment's run folders).
+pub(crate) fn tree_holds_no_input(
+    out: &std::path::Path,
+    names: &[&str],
+    inputs: &[(&str, &std::path::Path)],
+) -> anyhow::Result<()> {
+    stewart_sim::outputs::refuse_inside("--out", out, names, inputs).map_err(anyhow::Error::msg)
+}
+
+/// Takes the lock of the output folder `out` (creating it): a second run into it fails at
+/// once, naming the holder.
+pub(crate) fn lock_out(out: &std::path::Path) -> anyhow::Result<stewart_sim::outputs::FolderLock> {
+    stewart_sim::outputs::FolderLock::acquire(out).map_err(anyhow::Error::msg)
+}
+
+/// The files a run writes at the top of its folder.
+pub(crate) const RUN_FILES: [&str; 7] = [
+    stewart_sim::run_dir::CONFIG,
+    stewart_sim::run_dir::LOG,
+    stewart_sim::run_dir::PARTIAL,
+    stewart_sim::run_dir::METRICS_MD,
+    stewart_sim::run_dir::METRICS_CSV,
+    stewart_sim::run_dir::LATENCY_CSV,
+    stewart_sim::run_dir::LATENCY_HISTOGRAM_CSV,
+];

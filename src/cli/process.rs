@@ -58,16 +58,18 @@ impl From<ClockArg> for Clock {
 /// Flags shared by the three commands; each overrides the config's `[runtime]` table.
 #[derive(Args)]
 struct Common {
-    /// Run config (TOML, SPEC §8); plant and controller must use the same one.
+    /// Run config (TOML, SPEC §8); plant and controller must use the same one (required;
+    /// `stewart controller` falls back on STEWART_CONFIG).
     #[arg(long)]
-    config: PathBuf,
+    config: Option<PathBuf>,
     /// Lockstep or realtime (default: `[runtime] mode`).
     #[arg(long, value_enum)]
     mode: Option<ModeArg>,
     /// Event, spin or hybrid wake-ups (default: `[runtime] wait`).
     #[arg(long, value_enum)]
     wait: Option<WaitArg>,
-    /// Instance name in the iceoryx2 service names (default: `[runtime] instance`).
+    /// Instance name in the iceoryx2 service names (default: `[runtime] instance`;
+    /// `stewart controller` falls back on STEWART_INSTANCE first).
     #[arg(long)]
     instance: Option<String>,
     /// Run plant and controller under SCHED_FIFO at this priority (1-99; needs root).
@@ -104,6 +106,39 @@ fn parse_seconds(s: &str) -> Result<Duration, String> {
 }
 
 impl Common {
+    /// The `--config` path; `env` (for `stewart controller`: STEWART_CONFIG) stands in for
+    /// a missing flag.
+    fn config_path(&self) -> anyhow::Result<&Path> {
+        match &self.config {
+            Some(p) => Ok(p),
+            None => anyhow::bail!("--config FILE is required"),
+        }
+    }
+
+    /// Fills absent `--config` and `--instance` from STEWART_CONFIG and STEWART_INSTANCE
+    /// (what `deploy --controller-command` hands its program), for `stewart controller`.
+    fn from_env(&mut self) -> anyhow::Result<()> {
+        if self.config.is_none() {
+            match std::env::var_os(stewart_ipc::supervisor::ENV_CONFIG) {
+                Some(p) if !p.is_empty() => self.config = Some(PathBuf::from(p)),
+                _ => anyhow::bail!(
+                    "--config FILE is required (or STEWART_CONFIG naming the run config)"
+                ),
+            }
+        }
+        if self.instance.is_none() {
+            if let Some(i) = std::env::var_os(stewart_ipc::supervisor::ENV_INSTANCE) {
+                let i = i
+                    .into_string()
+                    .map_err(|i| anyhow::anyhow!("STEWART_INSTANCE {i:?} is not UTF-8 text"))?;
+                if !i.is_empty() {
+                    self.instance = Some(i);
+                }
+            }
+        }
+        Ok(())
+    }
+
     fn load(&self) -> anyhow::Result<(RunConfig, Settings)> {
         self.load_with(None, None)
     }
@@ -128,8 +163,9 @@ impl Common {
         clock: Option<ClockArg>,
     ) -> anyhow::Result<(RunConfig, Settings)> {
         let duration = soak.or(self.duration);
-        let context = || format!("loading {}", self.config.display());
-        let cfg = RunConfig::load_with_duration(&self.config, duration).with_context(context)?;
+        let config = self.config_path()?;
+        let context = || format!("loading {}", config.display());
+        let cfg = RunConfig::load_with_duration(config, duration).with_context(context)?;
         let mode = match (soak, self.mode) {
             (Some(_), Some(ModeArg::Lockstep)) => {
                 anyhow::bail!("--soak runs in realtime mode; it does not go with --mode lockstep")
@@ -270,6 +306,17 @@ fn parse_command_line(line: &str) -> Result<CommandLine, String> {
 pub fn run_plant(args: PlantArgs) -> anyhow::Result<ExitCode> {
     args.common.check_cpus("plant", 1)?;
     let (cfg, settings) = args.common.load_with(None, args.clock)?;
+    crate::cli::folder_holds_no_input(
+        &args.out,
+        &crate::cli::RUN_FILES,
+        &[("--config", args.common.config_path()?)],
+    )?;
+    // The folder of a deploy is held by the deploy, the plant's parent.
+    // SAFETY: getppid(2) has no preconditions.
+    let parent = unsafe { libc::getppid() } as u32;
+    let _lock = stewart_sim::outputs::FolderLock::acquire_unless(&args.out, |h| h.pid == parent)
+        .map_err(anyhow::Error::msg)?;
+    let _clean = stewart_sim::signals::clean_stop();
     let report = stewart_ipc::run_plant(&cfg, &settings, &args.out, args.common.timeout())?;
     if report.cleaned > 0 {
         eprintln!(
@@ -300,9 +347,11 @@ pub fn run_plant(args: PlantArgs) -> anyhow::Result<ExitCode> {
 }
 
 /// Runs the controller process.
-pub fn run_controller(args: ControllerArgs) -> anyhow::Result<ExitCode> {
+pub fn run_controller(mut args: ControllerArgs) -> anyhow::Result<ExitCode> {
     args.common.check_cpus("controller", 1)?;
+    args.common.from_env()?;
     let (cfg, settings) = args.common.load()?;
+    let _clean = stewart_sim::signals::clean_stop();
     let report = stewart_ipc::run_controller(&cfg, &settings, args.common.timeout())?;
     Ok(match report.interrupted {
         Some(sig) => {
@@ -418,9 +467,16 @@ fn write_report(
 pub fn run_deploy(args: DeployArgs) -> anyhow::Result<ExitCode> {
     args.common.check_cpus("deploy", 2)?;
     let (cfg, settings) = args.common.load_with(args.soak, args.clock)?;
+    crate::cli::folder_holds_no_input(
+        &args.out,
+        &crate::cli::RUN_FILES,
+        &[("--config", args.common.config_path()?)],
+    )?;
+    let _lock = crate::cli::lock_out(&args.out)?;
+    let _clean = stewart_sim::signals::clean_stop();
     let plan = DeployPlan {
         exe: std::env::current_exe().context("locating the stewart executable")?,
-        config: args.common.config.clone(),
+        config: args.common.config_path()?.to_path_buf(),
         out: args.out.clone(),
         timeout: args.common.timeout(),
         controller: match args.controller_command {

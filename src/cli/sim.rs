@@ -135,6 +135,13 @@ pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     }
     let context = || format!("config {}", args.config.display());
     let cfg = RunConfig::load_with_duration(&args.config, args.duration).with_context(context)?;
+    crate::cli::folder_holds_no_input(
+        &args.out,
+        &crate::cli::RUN_FILES,
+        &[("--config", &args.config)],
+    )?;
+    let _lock = crate::cli::lock_out(&args.out)?;
+    let _clean = signals::clean_stop();
     // The figures of an earlier run go first: a new run may not draw all of them (no
     // alpha.png for a fixed SMC), and an interrupted one draws none.
     remove_outputs(&args.out, SCENARIO_FIGURES)?;
@@ -170,6 +177,22 @@ pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     }
     Ok(ExitCode::SUCCESS)
 }
+
+/// The files an experiment writes in its folder tree: a run's, the Monte Carlo's and a
+/// shard's (an input under one of these names inside `--out` is refused).
+const EXPERIMENT_FILES: [&str; 11] = [
+    CONFIG,
+    LOG,
+    PARTIAL,
+    METRICS_MD,
+    METRICS_CSV,
+    stewart_sim::run_dir::LATENCY_CSV,
+    stewart_sim::run_dir::LATENCY_HISTOGRAM_CSV,
+    stewart_experiment::execute::montecarlo::MONTECARLO_CSV,
+    stewart_experiment::execute::montecarlo::MONTECARLO_MD,
+    stewart_experiment::execute::montecarlo::shard::SHARD_MANIFEST,
+    stewart_experiment::execute::montecarlo::shard::SHARD_DRAWS,
+];
 
 /// The controllers whose runs `stewart paper` animates, one GIF per scenario each.
 pub const PAPER_ANIMATED: [&str; 2] = ["alphaGamma", "alphaGamma-tuned"];
@@ -263,6 +286,9 @@ pub fn run_experiment_cmd(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
     signals::install();
     let context = || format!("experiment {}", args.config.display());
     let mut exp = Experiment::load(&args.config).with_context(context)?;
+    crate::cli::tree_holds_no_input(&args.out, &EXPERIMENT_FILES, &[("--config", &args.config)])?;
+    let _lock = crate::cli::lock_out(&args.out)?;
+    let _clean = signals::clean_stop();
     if let Some(n) = args.runs {
         exp.set_montecarlo_runs(n).with_context(context)?;
     }
@@ -411,6 +437,21 @@ fn run_shard_cmd(
 
 /// `stewart merge`: the files of the whole Monte Carlo from its shards.
 pub fn run_merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
+    let shards: Vec<(&str, &Path)> = args
+        .shards
+        .iter()
+        .map(|s| ("shard folder", s.as_path()))
+        .collect();
+    for &(_, shard) in &shards {
+        if stewart_sim::outputs::same_file(shard, &args.out) {
+            bail!(
+                "--out {} is the shard folder {}: the merge would write over its shard; give another --out",
+                args.out.display(),
+                shard.display()
+            );
+        }
+    }
+    let _lock = crate::cli::lock_out(&args.out)?;
     let report = merge_shards(&args.shards, &args.out)?;
     remove_montecarlo_figures(&args.out, &report.scenarios)?;
     finish_montecarlo(&args.out, &report)
@@ -418,6 +459,8 @@ pub fn run_merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
 
 pub fn run_paper(args: PaperArgs) -> anyhow::Result<ExitCode> {
     signals::install();
+    let _lock = crate::cli::lock_out(&args.out)?;
+    let _clean = signals::clean_stop();
     run_and_report(
         Experiment::paper(),
         &args.select,

@@ -5,7 +5,10 @@
 //! [`stewart_sim::signals`]); the best point found so far is written as usual, marked
 //! interrupted in `summary.json`, and the command exits with 130. Before writing, the
 //! outputs of an earlier tuning in `--out` are removed (a later α tuning leaves no
-//! `tuned_gamma.fis`).
+//! `tuned_gamma.fis`): only the files that tuning wrote itself, as its manifest
+//! [`MANIFEST`] in `--out` lists them, so a user's own `tuned_alpha.fis` in the folder stays.
+//! A `.fis` file the config reads that tuning would write (`--out` the config's `fis/`
+//! folder, say) is refused.
 
 use crate::cli::outln;
 use crate::figures::convergence::{TuningFigures, write_tuning_figures};
@@ -105,8 +108,58 @@ pub const TUNE_OUTPUTS: [&str; 10] = [
     "surface_gamma.csv",
 ];
 
+/// The manifest of a tuning's own files in `--out`, one name a line.
+pub const MANIFEST: &str = ".stewart-tune-files";
+
+/// The `.fis` files a config names (any string value ending in `.fis`, relative to the
+/// config's folder); unreadable configs give none (their own error comes later).
+fn fis_inputs(config: &std::path::Path) -> Vec<PathBuf> {
+    fn walk(v: &toml::Value, base: &std::path::Path, out: &mut Vec<PathBuf>) {
+        match v {
+            toml::Value::String(s) if s.ends_with(".fis") => out.push(base.join(s)),
+            toml::Value::Array(a) => a.iter().for_each(|v| walk(v, base, out)),
+            toml::Value::Table(t) => t.values().for_each(|v| walk(v, base, out)),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    let Ok(text) = stewart_config::input::read_text(config, "config") else {
+        return out;
+    };
+    if let Ok(value) = text.parse::<toml::Table>() {
+        let base = config.parent().unwrap_or(std::path::Path::new("."));
+        walk(&toml::Value::Table(value), base, &mut out);
+    }
+    out
+}
+
+/// The names an earlier tuning recorded in `dir`'s manifest (only names of
+/// [`TUNE_OUTPUTS`]: the manifest cannot make tuning remove anything else).
+fn own_outputs(dir: &std::path::Path) -> Vec<&'static str> {
+    let text =
+        stewart_config::input::read_text(&dir.join(MANIFEST), "manifest").unwrap_or_default();
+    TUNE_OUTPUTS
+        .into_iter()
+        .filter(|name| text.lines().any(|l| l.trim() == *name))
+        .collect()
+}
+
+/// Records the files this tuning wrote in `dir`'s manifest.
+fn write_manifest(dir: &std::path::Path, files: &[&PathBuf]) -> anyhow::Result<()> {
+    let mut text = String::new();
+    for f in files {
+        if let Some(name) = f.file_name().and_then(|n| n.to_str()) {
+            text.push_str(name);
+            text.push('\n');
+        }
+    }
+    let path = dir.join(MANIFEST);
+    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
+}
+
 pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
     signals::install();
+
     let template = match (&args.controller, args.system) {
         (Some(name), _) => Template::Named(name.clone()),
         (None, Some(system)) => Template::WithSystems(system),
@@ -141,6 +194,31 @@ pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
             setup.controller_name()
         ),
     };
+    let mut inputs: Vec<(&str, PathBuf)> = Vec::new();
+    if let Some(config) = &args.config {
+        // What this tuning writes: the files of the systems it tunes, and the rest.
+        let other = match system.name() {
+            "alpha" => "gamma",
+            "gamma" => "alpha",
+            _ => "none",
+        };
+        let writes: Vec<&str> = TUNE_OUTPUTS
+            .into_iter()
+            .filter(|n| !n.contains(other))
+            .chain([MANIFEST])
+            .collect();
+        inputs.push(("--config", config.clone()));
+        inputs.extend(
+            fis_inputs(config)
+                .into_iter()
+                .map(|f| ("config's system", f)),
+        );
+        let inputs: Vec<(&str, &std::path::Path)> =
+            inputs.iter().map(|(k, p)| (*k, p.as_path())).collect();
+        crate::cli::folder_holds_no_input(&args.out, &writes, &inputs)?;
+    }
+    let _lock = crate::cli::lock_out(&args.out)?;
+    let _clean = signals::clean_stop();
     if args.statistic.is_some() && args.montecarlo.is_none() {
         anyhow::bail!("--statistic needs --montecarlo N");
     }
@@ -181,9 +259,31 @@ pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
     })
     .context("tuning")?;
     bar.finish_and_clear();
-    super::sim::remove_outputs(&args.out, TUNE_OUTPUTS)?;
+    // An earlier tuning's own files, except one this tuning reads (its result, tuned on).
+    let stale: Vec<&str> = own_outputs(&args.out)
+        .into_iter()
+        .filter(|n| {
+            let file = args.out.join(n);
+            !inputs
+                .iter()
+                .any(|(_, p)| stewart_sim::outputs::same_file(&file, p))
+        })
+        .collect();
+    super::sim::remove_outputs(&args.out, stale)?;
     let files = write_results(&outcome, &args.out).context("writing results")?;
     let figures = write_tuning_figures(&outcome, &args.out).context("writing figures")?;
+    let written: Vec<&PathBuf> = files
+        .fis
+        .iter()
+        .chain([
+            &files.table,
+            &files.history,
+            &files.summary,
+            &figures.convergence,
+        ])
+        .chain(&figures.surfaces)
+        .collect();
+    write_manifest(&args.out, &written)?;
 
     print_report(&outcome, &files, &figures)?;
     if let Some(sig) = outcome.interrupted().or(signals::received()) {

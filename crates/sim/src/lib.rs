@@ -12,6 +12,7 @@ pub mod log_reader;
 pub mod messages;
 pub mod metrics;
 pub mod observer;
+pub mod outputs;
 pub mod run_dir;
 pub mod signals;
 pub mod sim;
