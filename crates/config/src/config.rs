@@ -718,6 +718,9 @@ fn collect_fis_paths(table: &toml::Table, out: &mut Vec<String>) {
     }
 }
 
+/// RK4's stability bound on the negative real axis: h·λ ≤ 2.785.
+pub const RK4_STABILITY: f64 = 2.785;
+
 /// FNV-1a, 64 bit: a stable hash that does not change across Rust versions.
 pub fn fnv1a(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -931,6 +934,66 @@ impl RunConfig {
             .map_err(|e| e.within("plant"))
     }
 
+    /// Refuses a plant time scale the integrator cannot resolve: RK4 is stable for a decay
+    /// rate λ only while h·λ ≤ [`RK4_STABILITY`] (h = dt/substeps), so the actuator's time
+    /// constant T must exceed h/2.785, and so must the viscous friction's fastest time scale,
+    /// bounded by 1/(6 b·max(1/m, r²/I_min)) (six legs, r the largest platform anchor
+    /// radius, I_min the smallest principal moment). The error names the key, the bound and
+    /// the `substeps` that would serve.
+    fn check_resolvable(
+        &self,
+        actuated: &stewart_dynamics::ActuatedPlatform,
+    ) -> Result<(), ConfigError> {
+        let dt = self.simulation.dt;
+        let substeps = f64::from(self.simulation.substeps);
+        let h = dt / substeps;
+        let refuse = |key: &str, what: String, tau: f64| {
+            let needed = (dt / (tau * RK4_STABILITY)).ceil();
+            ConfigError::new(
+                key,
+                format!(
+                    "{what} is faster than RK4 resolves at dt = {dt} s with substeps = {substeps}: \
+                     a time scale must exceed (dt/substeps)/{RK4_STABILITY} = {:.3e} s; \
+                     substeps = {needed} (or more) would serve",
+                    h / RK4_STABILITY
+                ),
+            )
+        };
+        if let stewart_dynamics::Actuator::FirstOrder { time_constant } = actuated.actuator() {
+            if time_constant * RK4_STABILITY < h {
+                return Err(refuse(
+                    "plant.actuator.time_constant",
+                    format!("time_constant = {time_constant} s"),
+                    time_constant,
+                ));
+            }
+        }
+        let b = actuated.friction().viscous();
+        if b > 0.0 {
+            let body = actuated.body();
+            let p = body.params();
+            let r2 = body
+                .geometry()
+                .platform_anchors()
+                .iter()
+                .map(|a| a.norm_squared())
+                .fold(0.0, f64::max);
+            let i_min = p.inertia.min();
+            let rate = 6.0 * b * (1.0 / p.mass).max(if i_min > 0.0 { r2 / i_min } else { 0.0 });
+            let tau = 1.0 / rate;
+            if rate * h > RK4_STABILITY {
+                return Err(refuse(
+                    "plant.friction.viscous",
+                    format!(
+                        "the time scale of viscous = {b} N·s/m, about 1/(6 b·max(1/m, r²/I_min)) = {tau:.3e} s,"
+                    ),
+                    tau,
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Checks everything that can be checked without running: builds each component once.
     fn validate(&self) -> Result<(), ConfigError> {
         self.simulation.validate()?;
@@ -938,6 +1001,21 @@ impl RunConfig {
         self.metrics.validate()?;
         self.log.validate()?;
         let parts = self.build_with(self.controller.as_ref(), None)?;
+        if let Some(actuated) = &parts.plant.hardware.actuated {
+            self.check_resolvable(actuated)?;
+        }
+        if let Some(hz) = self.sensor.velocity_filter_hz {
+            let nyquist = 0.5 / self.simulation.dt;
+            if hz >= nyquist {
+                return Err(ConfigError::new(
+                    "sensor.velocity_filter_hz",
+                    format!(
+                        "must be below the Nyquist frequency 1/(2·dt) = {nyquist} Hz at simulation.dt = {} s, got {hz:e}",
+                        self.simulation.dt
+                    ),
+                ));
+            }
+        }
         self.reference
             .check_sampling(self.simulation.dt)
             .map_err(|e| e.within("reference"))?;
