@@ -154,8 +154,18 @@ pub trait SchedulerConfig: std::fmt::Debug + Send + Sync {
 
 /// Parses TOML text into a table, reporting syntax errors with their line.
 pub fn parse_toml(text: &str) -> Result<toml::Table, ConfigError> {
-    text.parse::<toml::Table>()
-        .map_err(|e| ConfigError::new("file", e.to_string().trim_end().to_string()))
+    text.parse::<toml::Table>().map_err(|e| {
+        let mut message = e.to_string().trim_end().to_string();
+        if message.ends_with("value was too large") {
+            // TOML integers are 64-bit signed: say so instead of naming a Rust type.
+            message.push_str(&format!(
+                " (a TOML integer is a signed 64-bit number, at most {}; seeds are in 0..={})",
+                i64::MAX,
+                i64::MAX
+            ));
+        }
+        ConfigError::new("file", message)
+    })
 }
 
 /// Marks a key path carried inside an error message across a typetag boundary.

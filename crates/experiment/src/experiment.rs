@@ -156,7 +156,7 @@ impl Experiment {
                     ConfigError::new(path, e.message)
                 })?;
                 if let Some(mc) = &montecarlo {
-                    mc.check(&run).map_err(|e| {
+                    mc.check(&run, base_dir).map_err(|e| {
                         ConfigError::new(
                             e.path,
                             format!(
@@ -225,6 +225,16 @@ impl Experiment {
 
     /// Overrides `[montecarlo] seed` (`--seed`); an error without `[montecarlo]`.
     pub fn set_montecarlo_seed(&mut self, seed: u64) -> Result<(), ConfigError> {
+        // As in the file (SPEC §10): a TOML integer, so at most i64::MAX.
+        if seed > i64::MAX as u64 {
+            return Err(ConfigError::new(
+                "--seed",
+                format!(
+                    "must be in 0..={} (the range of `[montecarlo] seed`, a TOML integer), got {seed}",
+                    i64::MAX
+                ),
+            ));
+        }
         self.montecarlo_mut("--seed")?.seed = seed;
         Ok(())
     }
