@@ -121,7 +121,9 @@ fn walk(
         (Segment::Index(i), toml::Value::Array(a)) => {
             (*i >= a.len()).then(|| format!("has {} elements, no [{i}]", a.len()))
         }
-        (Segment::All, toml::Value::Array(_)) => None,
+        (Segment::All, toml::Value::Array(a)) => a.is_empty().then(|| {
+            "is an empty array: `[*]` matches no element, so nothing would vary".to_string()
+        }),
         (Segment::Key(k), _) => Some(format!("is not a table (no key `{k}`)")),
         _ => Some("is not an array".to_string()),
     };

@@ -448,10 +448,27 @@ impl MonteCarloSpec {
 
     /// Checks every key path against a run table (each leads to a number, a relative one
     /// to a non-zero number; an integer key takes integer choices) by applying draw 0.
-    pub fn check(&self, run: &toml::Table) -> Result<(), ConfigError> {
+    ///
+    /// An integer key's `choice` values are each checked as the run would take them (the
+    /// run config built with the value, relative paths against `base_dir`), so a value such
+    /// as `delay_steps = -1` is refused when the file is read, not draw by draw.
+    pub fn check(&self, run: &toml::Table, base_dir: &std::path::Path) -> Result<(), ConfigError> {
         let mut table = run.clone();
         for (i, v) in self.vary.iter().enumerate() {
             if let toml::Value::Integer(_) = Self::first_number(run, v) {
+                if let Distribution::Choice(values) = &v.distribution {
+                    for (j, &x) in values.iter().enumerate() {
+                        let mut one = run.clone();
+                        v.apply(&mut one, x, i)?;
+                        if let Err(e) = stewart_config::config::RunConfig::from_table(one, base_dir)
+                        {
+                            return Err(ConfigError::new(
+                                format!("montecarlo.vary[{i}].values[{j}]"),
+                                format!("{x} for `{}`: {}: {}", v.key, e.path, e.message),
+                            ));
+                        }
+                    }
+                }
                 if !v.distribution.integral() || v.relative {
                     return Err(ConfigError::new(
                         format!("montecarlo.vary[{i}].distribution"),
@@ -748,7 +765,7 @@ mod tests {
         let rel = spec(
             "[montecarlo]\nruns = 1\n[[montecarlo.vary]]\nkey = \"plant.inertia[1]\"\ndistribution = \"uniform\"\nlow = 0.5\nhigh = 1.5\nrelative = true\n[[montecarlo.vary]]\nkey = \"disturbance[*].amplitude\"\ndistribution = \"uniform\"\nlow = 0.5\nhigh = 1.5\nrelative = true\n",
         );
-        rel.check(&run).unwrap();
+        rel.check(&run, std::path::Path::new(".")).unwrap();
         let (t, x) = rel.perturb(&run, 4).unwrap();
         let inertia = t["plant"]["inertia"].as_array().unwrap();
         assert_eq!(inertia[1].as_float(), Some(2.0 * x[0]));
@@ -775,13 +792,13 @@ mod tests {
         let ok = spec(
             "[montecarlo]\nruns = 1\n[[montecarlo.vary]]\nkey = \"plant.delay_steps\"\ndistribution = \"choice\"\nvalues = [0, 2]\n",
         );
-        ok.check(&run).unwrap();
+        ok.check(&run, std::path::Path::new(".")).unwrap();
         let (t, x) = ok.perturb(&run, 1).unwrap();
         assert_eq!(t["plant"]["delay_steps"].as_integer(), Some(x[0] as i64));
         let bad = spec(
             "[montecarlo]\nruns = 1\n[[montecarlo.vary]]\nkey = \"plant.delay_steps\"\ndistribution = \"uniform\"\nlow = 0.0\nhigh = 2.0\n",
         );
-        let e = bad.check(&run).unwrap_err();
+        let e = bad.check(&run, std::path::Path::new(".")).unwrap_err();
         assert_eq!(e.path, "montecarlo.vary[0].distribution");
     }
 }
