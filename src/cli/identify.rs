@@ -120,6 +120,7 @@ fn resolved(path: &Path) -> PathBuf {
 /// What identification and calibration take from a run config's plant.
 struct PlantFacts {
     geometry: Geometry,
+    dt: f64,
     gravity: f64,
     mass: f64,
     velocity_scale: f64,
@@ -140,11 +141,54 @@ fn plant_of(config: &Path) -> anyhow::Result<PlantFacts> {
         .unwrap_or(stewart_dynamics::DEFAULT_VELOCITY_SCALE);
     Ok(PlantFacts {
         geometry: model.geometry().clone(),
+        dt: run.simulation.dt,
         gravity: model.params().gravity,
         mass: model.params().mass,
         velocity_scale,
         leg_offsets: hardware.leg_offsets,
     })
+}
+
+/// Largest difference between a log's time step and the config's dt, s.
+const DT_TOLERANCE: f64 = 1e-9;
+
+/// Refuses a log whose `t` is not evenly spaced at `dt` (rows missing, or `[log] every > 1`):
+/// the equations of consecutive periods would span the gap. Names the first gap.
+fn evenly_spaced(log: &stewart_identify::data::LogData, dt: f64) -> anyhow::Result<()> {
+    for k in 1..log.t.len() {
+        let step = log.t[k] - log.t[k - 1];
+        if (step - dt).abs() > DT_TOLERANCE {
+            let missing = step / dt - 1.0;
+            bail!(
+                "{}:{}: t = {} follows t = {} (line {}), a step of {step:e} s, not the config's dt = {dt} s{}; identification needs every control period in order: give a log written with [log] every = 1 and no rows missing",
+                log.name,
+                log.lines[k],
+                log.t[k],
+                log.t[k - 1],
+                log.lines[k - 1],
+                if missing > 0.5 {
+                    format!(" (about {:.0} rows missing)", missing)
+                } else {
+                    String::new()
+                }
+            );
+        }
+    }
+    Ok(())
+}
+
+/// True unless the file at `path` is a regular file with bytes whose last is not a line end.
+fn ends_with_newline(path: &Path) -> bool {
+    use std::io::{Read, Seek, SeekFrom};
+    let Ok(mut file) = stewart_config::input::open_input(path) else {
+        return true;
+    };
+    match file.metadata() {
+        Ok(m) if m.is_file() && m.len() > 0 => {}
+        _ => return true,
+    }
+    let mut last = [0u8; 1];
+    file.seek(SeekFrom::End(-1)).is_err() || file.read_exact(&mut last).is_err() || last[0] == b'\n'
 }
 
 /// Runs `stewart identify`.
@@ -200,6 +244,9 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
             .collect()
     };
     let logs = read(&args.logs)?;
+    for log in &logs {
+        evenly_spaced(log, plant.dt)?;
+    }
     let id = identify(&logs, &geometry, &options)?;
     outln!(
         "{} equations from {} control periods of {} log(s){}",
@@ -255,6 +302,9 @@ pub fn run_identify(args: IdentifyArgs) -> anyhow::Result<ExitCode> {
     }
     if !args.validate.is_empty() {
         let held_out = read(&args.validate)?;
+        for log in &held_out {
+            evenly_spaced(log, plant.dt)?;
+        }
         let r = stewart_identify::dynamic::validation_residual(
             &held_out,
             &geometry,
@@ -291,7 +341,26 @@ pub fn run_calibrate(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
     )?;
     let plant = plant_of(&args.config)?;
     let poses = read_poses(open_data(&args.data)?, &args.data.display().to_string())?;
+    if !ends_with_newline(&args.data) {
+        let line = poses.last().map_or(0, |p| p.line);
+        eprintln!(
+            "warning: {}:{line}: the last line has no line end; it may have been cut short by a torn write (check its values)",
+            args.data.display()
+        );
+    }
     let cal = calibrate(&poses, &plant.geometry, &plant.leg_offsets)?;
+    for &(line, leg, res, sigma) in cal.outliers.iter().take(20) {
+        eprintln!(
+            "warning: {}:{line}: leg {leg}'s residual {:.3} µm is {:.1} σ of its leg's residuals (σ = {:.3} µm): an outlier",
+            args.data.display(),
+            res * 1e6,
+            res.abs() / sigma,
+            sigma * 1e6
+        );
+    }
+    if cal.outliers.len() > 20 {
+        eprintln!("warning: {} more outliers", cal.outliers.len() - 20);
+    }
     outln!(
         "{} poses, 42 parameters (a_i, b_i, delta_i per leg)",
         cal.poses

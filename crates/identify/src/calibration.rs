@@ -56,7 +56,13 @@ pub struct Calibration {
     pub condition_number: [f64; 6],
     /// Poses used.
     pub poses: usize,
+    /// Residuals beyond [`OUTLIER_SIGMAS`] standard deviations of their leg's residuals:
+    /// (1-based line of the pose in its file, leg 1–6, residual in m, the leg's σ in m).
+    pub outliers: Vec<(usize, usize, f64, f64)>,
 }
+
+/// A residual beyond this many of its leg's residual standard deviations is an outlier.
+pub const OUTLIER_SIGMAS: f64 = 5.0;
 
 /// One leg's parameters θ = [a, b, δ].
 type LegParams = [f64; LEG_PARAMETERS];
@@ -214,6 +220,7 @@ pub fn calibrate(
         rank: [0; 6],
         condition_number: [0.0; 6],
         poses: poses.len(),
+        outliers: Vec::new(),
     };
     let (mut before, mut after) = (0.0, 0.0);
     #[allow(clippy::needless_range_loop)]
@@ -242,6 +249,17 @@ pub fn calibrate(
             });
         }
         after += solution.residual_norm.powi(2);
+        let dof = poses.len().saturating_sub(LEG_PARAMETERS).max(1) as f64;
+        let sigma = solution.residual_norm / dof.sqrt();
+        if sigma > 0.0 {
+            for (f, m) in frames.iter().zip(poses) {
+                if let Some((res, _)) = leg_residual(&theta, &f.p, &f.r, m.lengths[leg]) {
+                    if res.abs() > OUTLIER_SIGMAS * sigma {
+                        out.outliers.push((m.line, leg + 1, res, sigma));
+                    }
+                }
+            }
+        }
         out.base_anchors[leg] = Vector3::new(theta[0], theta[1], theta[2]);
         out.platform_anchors[leg] = Vector3::new(theta[3], theta[4], theta[5]);
         out.leg_offsets[leg] = theta[6];
