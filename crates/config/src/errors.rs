@@ -1,14 +1,29 @@
 //! Errors of configs: where (the key path) and what.
 
 /// A problem with a config: where (the key path, e.g. `controller.scheduler.gamma_fis`) and what.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{path}: {message}")]
+///
+/// Shown as `path: message`; a message that starts with its own path (a lower crate's error
+/// that names its key) is shown without repeating it.
+#[derive(Debug, Clone, PartialEq)]
 pub struct ConfigError {
     /// Dotted key path into the config (`file` for problems with the file as a whole).
     pub path: String,
     /// What is wrong.
     pub message: String,
 }
+
+impl std::fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let message = match self.message.strip_prefix(self.path.as_str()) {
+            Some(rest) if !self.path.is_empty() && rest.starts_with(' ') => rest.trim_start(),
+            Some(rest) if !self.path.is_empty() && rest.starts_with(": ") => &rest[2..],
+            _ => &self.message,
+        };
+        write!(f, "{}: {message}", self.path)
+    }
+}
+
+impl std::error::Error for ConfigError {}
 
 impl ConfigError {
     /// An error at `path`.

@@ -86,6 +86,8 @@ pub fn run_to_dir(
     progress(since_report + (outcome.steps - outcome.rows));
     let log = out.path().to_path_buf();
     let closed = out.finish();
+    // The rows the log holds: every step's, or with `[log] every = n` every n-th.
+    let log_rows = closed.as_ref().ok().copied().unwrap_or(outcome.rows);
     let (error, log_error) = match (log_failed, outcome.error) {
         (true, e) => (None, e),
         (false, e) => (e, None),
@@ -108,8 +110,11 @@ pub fn run_to_dir(
         acc.mark_incomplete();
         run_dir.mark_partial(&match stopped_by {
             Some(_) => format!(
-                "{reason}; the log holds the {} rows before it",
-                outcome.rows
+                "{reason}; the log holds the {log_rows} rows before it"
+            ),
+            None if log_rows != outcome.rows => format!(
+                "partial run: {} of {} steps (the log holds {log_rows} rows of them); stopped by: {reason}",
+                outcome.rows, outcome.steps
             ),
             None => format!(
                 "partial run: {} of {} steps; stopped by: {reason}",

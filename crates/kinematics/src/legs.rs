@@ -75,7 +75,15 @@ impl Geometry {
             let b = r * self.platform_anchors()[i];
             let leg = p + b - self.base_anchors()[i];
             let l = leg.norm();
-            if l.is_nan() || l < MIN_LEG_LENGTH {
+            if !l.is_finite() {
+                // A pose too far out (x = 1e300) overflows the length: not a zero-length leg.
+                return Err(KinematicsError::NonFinite {
+                    what: "leg length (the pose is too far out to compute it)",
+                    index: i,
+                    value: l,
+                });
+            }
+            if l < MIN_LEG_LENGTH {
                 return Err(KinematicsError::ZeroLengthLeg {
                     leg: i + 1,
                     length: l,

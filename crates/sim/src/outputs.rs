@@ -117,6 +117,14 @@ impl FolderLock {
 
     /// The lock, or the holder that has it.
     pub fn try_acquire(dir: &Path) -> Result<Result<Self, Holder>, String> {
+        if let Ok(m) = std::fs::metadata(dir) {
+            if !m.is_dir() {
+                return Err(format!(
+                    "{}: not a folder (an output folder holds a run's files; give a folder's path)",
+                    dir.display()
+                ));
+            }
+        }
         std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
         let path = dir.join(LOCK_FILE);
         let io = |e: std::io::Error| format!("{}: {e}", path.display());
