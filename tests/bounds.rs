@@ -148,7 +148,6 @@ fn a_seed_beyond_the_toml_range_is_refused_at_the_command_line_and_in_the_file()
 fn montecarlo(dir: &Path, vary: &str, scenario_disturbance: &str) -> PathBuf {
     let text = std::fs::read_to_string(root().join("configs/realistic-experiment.toml")).unwrap();
     let start = text.find("[[montecarlo.vary]]").unwrap();
-    let end = text.find("[[scenario]]").unwrap();
     let scenarios =
         format!("[[scenario]]\nname = \"still\"\ndisturbance = {scenario_disturbance}\n\n");
     let controllers = &text[text.find("[[controllers]]").unwrap()..];
@@ -160,7 +159,6 @@ fn montecarlo(dir: &Path, vary: &str, scenario_disturbance: &str) -> PathBuf {
         "\"fis/",
         &format!("\"{}/", root().join("configs/fis").display()),
     );
-    let _ = end;
     let path = dir.join("mc.toml");
     std::fs::write(&path, text).unwrap();
     path

@@ -516,3 +516,76 @@ fn number_spans_find_every_number() {
     let found: Vec<&str> = spans.iter().map(|&(a, b)| &text[a..b]).collect();
     assert_eq!(found, ["1", "-0.5", "3e-4"]);
 }
+
+/// The probe of issue 25: a named pipe without a writer as `--config`, as a `.fis` file and as
+/// a nominal model's `from =` fails at once naming the pipe (it used to block in open(2)
+/// for ever); `--out` a device is "not a folder"; a seed of 2⁶⁴ − 1 is refused.
+#[test]
+fn named_pipes_devices_and_huge_seeds_fail_at_once() {
+    let dir = scratch();
+    let fifo = dir.path().join("pipe");
+    let c = std::ffi::CString::new(s(&fifo)).unwrap();
+    // SAFETY: mkfifo(3) with a valid C string.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    let out_dir = dir.path().join("out");
+    let fis_pipe = write(
+        dir.path(),
+        "fis.toml",
+        &base_config().replace(&fis("paper_alpha.fis"), s(&fifo)),
+    );
+    let loop_cfg =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/identify/loop-identified.toml");
+    let nominal_pipe = write(
+        dir.path(),
+        "nominal.toml",
+        &std::fs::read_to_string(&loop_cfg)
+            .unwrap()
+            .replace("from = \"model.toml\"", &format!("from = \"{}\"", s(&fifo))),
+    );
+    let runs: [&[&str]; 7] = [
+        &["simulate", "--config", s(&fifo), "--out", s(&out_dir)],
+        &["experiment", "--config", s(&fifo), "--out", s(&out_dir)],
+        &[
+            "tune",
+            "--system",
+            "alpha",
+            "--config",
+            s(&fifo),
+            "--out",
+            s(&out_dir),
+        ],
+        &["controller", "--config", s(&fifo)],
+        &["ik", "--pose", "0,0,0.25,0,0,0", "--config", s(&fifo)],
+        &["simulate", "--config", s(&fis_pipe), "--out", s(&out_dir)],
+        &[
+            "simulate",
+            "--config",
+            s(&nominal_pipe),
+            "--out",
+            s(&out_dir),
+        ],
+    ];
+    for args in runs {
+        let out = stewart(args);
+        assert_error(&out, 1, &[s(&fifo), "named pipe"], args[0]);
+    }
+    let cfg = write(dir.path(), "run.toml", &base_config());
+    let out = stewart(&["deploy", "--config", s(&cfg), "--out", "/dev/full"]);
+    assert_error(
+        &out,
+        1,
+        &["/dev/full: not a folder"],
+        "deploy --out /dev/full",
+    );
+    let exp = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/realistic-experiment.toml");
+    let out = stewart(&[
+        "experiment",
+        "--config",
+        s(&exp),
+        "--out",
+        s(&out_dir),
+        "--seed",
+        "18446744073709551615",
+    ]);
+    assert_error(&out, 1, &["--seed", "9223372036854775807"], "--seed 2^64-1");
+}

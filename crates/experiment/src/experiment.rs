@@ -156,7 +156,7 @@ impl Experiment {
                     ConfigError::new(path, e.message)
                 })?;
                 if let Some(mc) = &montecarlo {
-                    mc.check(&run, base_dir).map_err(|e| {
+                    mc.check(&run, Some(base_dir)).map_err(|e| {
                         ConfigError::new(
                             e.path,
                             format!(

@@ -450,13 +450,19 @@ impl MonteCarloSpec {
     /// to a non-zero number; an integer key takes integer choices) by applying draw 0.
     ///
     /// An integer key's `choice` values are each checked as the run would take them (the
-    /// run config built with the value, relative paths against `base_dir`), so a value such
-    /// as `delay_steps = -1` is refused when the file is read, not draw by draw.
-    pub fn check(&self, run: &toml::Table, base_dir: &std::path::Path) -> Result<(), ConfigError> {
+    /// run config built with the value, relative paths against `base_dir`; `None` skips
+    /// this for a table that is not a whole run config), so a value such as
+    /// `delay_steps = -1` is refused when the file is read, not draw by draw.
+    pub fn check(
+        &self,
+        run: &toml::Table,
+        base_dir: Option<&std::path::Path>,
+    ) -> Result<(), ConfigError> {
         let mut table = run.clone();
         for (i, v) in self.vary.iter().enumerate() {
             if let toml::Value::Integer(_) = Self::first_number(run, v) {
-                if let Distribution::Choice(values) = &v.distribution {
+                if let (Distribution::Choice(values), Some(base_dir)) = (&v.distribution, base_dir)
+                {
                     for (j, &x) in values.iter().enumerate() {
                         let mut one = run.clone();
                         v.apply(&mut one, x, i)?;
@@ -765,7 +771,7 @@ mod tests {
         let rel = spec(
             "[montecarlo]\nruns = 1\n[[montecarlo.vary]]\nkey = \"plant.inertia[1]\"\ndistribution = \"uniform\"\nlow = 0.5\nhigh = 1.5\nrelative = true\n[[montecarlo.vary]]\nkey = \"disturbance[*].amplitude\"\ndistribution = \"uniform\"\nlow = 0.5\nhigh = 1.5\nrelative = true\n",
         );
-        rel.check(&run, std::path::Path::new(".")).unwrap();
+        rel.check(&run, None).unwrap();
         let (t, x) = rel.perturb(&run, 4).unwrap();
         let inertia = t["plant"]["inertia"].as_array().unwrap();
         assert_eq!(inertia[1].as_float(), Some(2.0 * x[0]));
@@ -792,13 +798,13 @@ mod tests {
         let ok = spec(
             "[montecarlo]\nruns = 1\n[[montecarlo.vary]]\nkey = \"plant.delay_steps\"\ndistribution = \"choice\"\nvalues = [0, 2]\n",
         );
-        ok.check(&run, std::path::Path::new(".")).unwrap();
+        ok.check(&run, None).unwrap();
         let (t, x) = ok.perturb(&run, 1).unwrap();
         assert_eq!(t["plant"]["delay_steps"].as_integer(), Some(x[0] as i64));
         let bad = spec(
             "[montecarlo]\nruns = 1\n[[montecarlo.vary]]\nkey = \"plant.delay_steps\"\ndistribution = \"uniform\"\nlow = 0.0\nhigh = 2.0\n",
         );
-        let e = bad.check(&run, std::path::Path::new(".")).unwrap_err();
+        let e = bad.check(&run, None).unwrap_err();
         assert_eq!(e.path, "montecarlo.vary[0].distribution");
     }
 }
