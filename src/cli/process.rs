@@ -117,7 +117,7 @@ impl Common {
 
     /// Fills absent `--config` and `--instance` from STEWART_CONFIG and STEWART_INSTANCE
     /// (what `deploy --controller-command` hands its program), for `stewart controller`.
-    fn from_env(&mut self) -> anyhow::Result<()> {
+    fn fill_from_env(&mut self) -> anyhow::Result<()> {
         if self.config.is_none() {
             match std::env::var_os(stewart_ipc::supervisor::ENV_CONFIG) {
                 Some(p) if !p.is_empty() => self.config = Some(PathBuf::from(p)),
@@ -349,7 +349,7 @@ pub fn run_plant(args: PlantArgs) -> anyhow::Result<ExitCode> {
 /// Runs the controller process.
 pub fn run_controller(mut args: ControllerArgs) -> anyhow::Result<ExitCode> {
     args.common.check_cpus("controller", 1)?;
-    args.common.from_env()?;
+    args.common.fill_from_env()?;
     let (cfg, settings) = args.common.load()?;
     let _clean = stewart_sim::signals::clean_stop();
     let report = stewart_ipc::run_controller(&cfg, &settings, args.common.timeout())?;
