@@ -358,12 +358,9 @@ fn out_naming_a_regular_file_gives_one_clear_error() {
         let out = stewart(args);
         assert_error(&out, 1, &["taken"], args[0]);
         let err = stderr(&out);
-        let cause = "File exists (os error 17)";
-        assert!(
-            err.matches(cause).count() <= 1 && err.matches("os error").count() == 1,
-            "{}: {err}",
-            args[0]
-        );
+        // Said once, as what it is (not "File exists (os error 17)").
+        assert_eq!(err.matches("not a folder").count(), 1, "{}: {err}", args[0]);
+        assert!(!err.contains("os error"), "{}: {err}", args[0]);
     }
     assert_eq!(
         std::fs::read_to_string(&file).unwrap(),

@@ -437,20 +437,6 @@ fn run_shard_cmd(
 
 /// `stewart merge`: the files of the whole Monte Carlo from its shards.
 pub fn run_merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
-    let shards: Vec<(&str, &Path)> = args
-        .shards
-        .iter()
-        .map(|s| ("shard folder", s.as_path()))
-        .collect();
-    for &(_, shard) in &shards {
-        if stewart_sim::outputs::same_file(shard, &args.out) {
-            bail!(
-                "--out {} is the shard folder {}: the merge would write over its shard; give another --out",
-                args.out.display(),
-                shard.display()
-            );
-        }
-    }
     let _lock = crate::cli::lock_out(&args.out)?;
     let report = merge_shards(&args.shards, &args.out)?;
     remove_montecarlo_figures(&args.out, &report.scenarios)?;

@@ -77,6 +77,8 @@ pub fn refuse_inside(
 pub struct FolderLock {
     file: File,
     path: PathBuf,
+    /// The folder did not exist before: a run that wrote nothing leaves none behind.
+    created: bool,
 }
 
 /// What a lock file says of its holder: its PID and command line.
@@ -125,6 +127,7 @@ impl FolderLock {
                 ));
             }
         }
+        let created = !dir.exists();
         std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
         let path = dir.join(LOCK_FILE);
         let io = |e: std::io::Error| format!("{}: {e}", path.display());
@@ -157,7 +160,11 @@ impl FolderLock {
         file.seek(SeekFrom::Start(0)).map_err(io)?;
         writeln!(file, "{}\n{}", std::process::id(), command.join(" ")).map_err(io)?;
         file.flush().map_err(io)?;
-        Ok(Ok(Self { file, path }))
+        Ok(Ok(Self {
+            file,
+            path,
+            created,
+        }))
     }
 
     /// The lock file's path.
@@ -168,8 +175,20 @@ impl FolderLock {
 
 impl Drop for FolderLock {
     fn drop(&mut self) {
-        // Emptied while still held, then released when the file closes.
+        // Emptied while still held, then released when the file closes. A folder this lock
+        // created and nothing else wrote into goes again.
         let _ = self.file.set_len(0);
+        if self.created {
+            if let Some(dir) = self.path.parent() {
+                let only_lock = std::fs::read_dir(dir)
+                    .map(|mut entries| entries.all(|e| e.is_ok_and(|e| e.file_name() == LOCK_FILE)))
+                    .unwrap_or(false);
+                if only_lock {
+                    let _ = std::fs::remove_file(&self.path);
+                    let _ = std::fs::remove_dir(dir);
+                }
+            }
+        }
     }
 }
 
