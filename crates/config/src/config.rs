@@ -672,6 +672,8 @@ pub struct RunConfig {
     /// Folder that relative paths (e.g. `.fis` files) are resolved against.
     pub base_dir: PathBuf,
     hash: u64,
+    /// [`RunConfig::handshake_hash`].
+    handshake: u64,
     /// The TOML table the config was read from.
     table: toml::Table,
     /// The components that validating the config built, until a run takes them.
@@ -715,6 +717,9 @@ fn collect_fis_paths(table: &toml::Table, out: &mut Vec<String>) {
         }
     }
 }
+
+/// RK4's stability bound on the negative real axis: h·λ ≤ 2.785.
+pub const RK4_STABILITY: f64 = 2.785;
 
 /// FNV-1a, 64 bit: a stable hash that does not change across Rust versions.
 pub fn fnv1a(bytes: &[u8]) -> u64 {
@@ -763,10 +768,20 @@ impl RunConfig {
         let mut table = table;
         // The supervisor belongs to no controller type: its table is read on its own.
         let safety = SafetyConfig::take(&mut table)?;
-        let file: RunFile = from_table(table)?;
-        let mut canonical = toml::to_string(&file)
-            .map_err(|e| ConfigError::new("file", format!("cannot re-serialise: {e}")))?
-            .into_bytes();
+        let mut file: RunFile = from_table(table)?;
+        let serialise = |file: &RunFile| {
+            toml::to_string(file)
+                .map_err(|e| ConfigError::new("file", format!("cannot re-serialise: {e}")))
+        };
+        let mut canonical = serialise(&file)?.into_bytes();
+        // The handshake's canonical form leaves out the run's length: plant and controller
+        // must agree on everything else, but `deploy --duration`/`--soak` shorten only the
+        // plant's run (the controller runs until the plant finishes).
+        let duration = file.simulation.duration;
+        file.simulation.duration = 0.0;
+        let mut shared = serialise(&file)?.into_bytes();
+        file.simulation.duration = duration;
+        let common_start = canonical.len();
         if let Some(safety) = &safety {
             let text = toml::to_string(safety)
                 .map_err(|e| ConfigError::new("file", format!("cannot re-serialise: {e}")))?;
@@ -783,6 +798,7 @@ impl RunConfig {
                 canonical.extend_from_slice(&bytes);
             }
         }
+        shared.extend_from_slice(&canonical[common_start..]);
         let cfg = RunConfig {
             simulation: file.simulation,
             plant: file.plant.0,
@@ -796,6 +812,7 @@ impl RunConfig {
             safety,
             base_dir: base_dir.to_path_buf(),
             hash: fnv1a(&canonical),
+            handshake: fnv1a(&shared),
             table: table_copy,
             built: BuiltOnce::default(),
         };
@@ -813,6 +830,13 @@ impl RunConfig {
     /// `runtime.mode` and the deployment keys are part of it, so both processes must agree.
     pub fn hash(&self) -> u64 {
         self.hash
+    }
+
+    /// The hash plant and controller compare at their handshake: [`hash`](Self::hash)
+    /// without `[simulation] duration`, so a `deploy --duration` or `--soak` plant works
+    /// with an outside `stewart controller` started from the original file.
+    pub fn handshake_hash(&self) -> u64 {
+        self.handshake
     }
 
     /// Builds every component of the run: plant, reference (one per side), sensor and
@@ -910,6 +934,66 @@ impl RunConfig {
             .map_err(|e| e.within("plant"))
     }
 
+    /// Refuses a plant time scale the integrator cannot resolve: RK4 is stable for a decay
+    /// rate λ only while h·λ ≤ [`RK4_STABILITY`] (h = dt/substeps), so the actuator's time
+    /// constant T must exceed h/2.785, and so must the viscous friction's fastest time scale,
+    /// bounded by 1/(6 b·max(1/m, r²/I_min)) (six legs, r the largest platform anchor
+    /// radius, I_min the smallest principal moment). The error names the key, the bound and
+    /// the `substeps` that would serve.
+    fn check_resolvable(
+        &self,
+        actuated: &stewart_dynamics::ActuatedPlatform,
+    ) -> Result<(), ConfigError> {
+        let dt = self.simulation.dt;
+        let substeps = f64::from(self.simulation.substeps);
+        let h = dt / substeps;
+        let refuse = |key: &str, what: String, tau: f64| {
+            let needed = (dt / (tau * RK4_STABILITY)).ceil();
+            ConfigError::new(
+                key,
+                format!(
+                    "{what} is faster than RK4 resolves at dt = {dt} s with substeps = {substeps}: \
+                     a time scale must exceed (dt/substeps)/{RK4_STABILITY} = {:.3e} s; \
+                     substeps = {needed} (or more) would serve",
+                    h / RK4_STABILITY
+                ),
+            )
+        };
+        if let stewart_dynamics::Actuator::FirstOrder { time_constant } = actuated.actuator() {
+            if time_constant * RK4_STABILITY < h {
+                return Err(refuse(
+                    "plant.actuator.time_constant",
+                    format!("time_constant = {time_constant} s"),
+                    time_constant,
+                ));
+            }
+        }
+        let b = actuated.friction().viscous();
+        if b > 0.0 {
+            let body = actuated.body();
+            let p = body.params();
+            let r2 = body
+                .geometry()
+                .platform_anchors()
+                .iter()
+                .map(|a| a.norm_squared())
+                .fold(0.0, f64::max);
+            let i_min = p.inertia.min();
+            let rate = 6.0 * b * (1.0 / p.mass).max(if i_min > 0.0 { r2 / i_min } else { 0.0 });
+            let tau = 1.0 / rate;
+            if rate * h > RK4_STABILITY {
+                return Err(refuse(
+                    "plant.friction.viscous",
+                    format!(
+                        "the time scale of viscous = {b} N·s/m, about 1/(6 b·max(1/m, r²/I_min)) = {tau:.3e} s,"
+                    ),
+                    tau,
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Checks everything that can be checked without running: builds each component once.
     fn validate(&self) -> Result<(), ConfigError> {
         self.simulation.validate()?;
@@ -917,6 +1001,21 @@ impl RunConfig {
         self.metrics.validate()?;
         self.log.validate()?;
         let parts = self.build_with(self.controller.as_ref(), None)?;
+        if let Some(actuated) = &parts.plant.hardware.actuated {
+            self.check_resolvable(actuated)?;
+        }
+        if let Some(hz) = self.sensor.velocity_filter_hz {
+            let nyquist = 0.5 / self.simulation.dt;
+            if hz >= nyquist {
+                return Err(ConfigError::new(
+                    "sensor.velocity_filter_hz",
+                    format!(
+                        "must be below the Nyquist frequency 1/(2·dt) = {nyquist} Hz at simulation.dt = {} s, got {hz:e}",
+                        self.simulation.dt
+                    ),
+                ));
+            }
+        }
         self.reference
             .check_sampling(self.simulation.dt)
             .map_err(|e| e.within("reference"))?;
