@@ -3,7 +3,6 @@
 //! Ė is the central difference of that E along η̇ (h = 1e-6, error O(h²)).
 
 use proptest::prelude::*;
-use stewart_kinematics::strategies::pose_and_velocity;
 use stewart_kinematics::{EulerTrig, Matrix3, Vector3};
 
 fn rot_y(a: f64) -> Matrix3<f64> {
@@ -29,12 +28,15 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
 
     #[test]
-    fn rate_map_and_its_rate_match_an_independent_construction((q, qd) in pose_and_velocity()) {
-        let eta = Vector3::new(q[3], q[4], q[5]);
-        let rate = Vector3::new(qd[3], qd[4], qd[5]);
+    fn rate_map_and_its_rate_match_an_independent_construction(
+        eta in proptest::array::uniform3(-0.5..=0.5f64),
+        rate in proptest::array::uniform3(-2.0..=2.0f64),
+    ) {
+        let (eta, rate) = (Vector3::from(eta), Vector3::from(rate));
         let trig = EulerTrig::new(&eta);
         prop_assert!((trig.rate_map() - rate_map(&eta)).amax() <= 1e-15);
-        prop_assert!((trig.omega(&rate) - rate_map(&eta) * rate).amax() <= 1e-14);
+        let omega: Vector3<f64> = rate_map(&eta) * rate;
+        prop_assert!((trig.omega(&rate) - omega).amax() <= 1e-14);
         let h = 1e-6;
         let fd = (rate_map(&(eta + rate * h)) - rate_map(&(eta - rate * h))) / (2.0 * h);
         let err = (trig.rate_map_dot(&rate) - fd).amax();
