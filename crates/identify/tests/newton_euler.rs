@@ -262,9 +262,9 @@ fn standard_errors_match_the_spread_over_seeds() {
             *w += Vector6::from_fn(|_, _| noise.sample(&mut rng));
         }
         let id = identify(&[log], &Geometry::paper(), &IdentifyOptions::default()).unwrap();
-        for k in 0..10 {
-            est[k] = id.estimate[k];
-            reported[k] += id.std_error[k] / seeds as f64;
+        est.copy_from_slice(&id.estimate[..10]);
+        for (r, se) in reported.iter_mut().zip(&id.std_error) {
+            *r += se / seeds as f64;
         }
     }
     for k in 0..10 {

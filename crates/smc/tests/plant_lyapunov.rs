@@ -80,8 +80,8 @@ enum Gains {
     /// Optional α and Γ systems over the fixed ones, SPEC §3 normalisation.
     Fuzzy {
         fixed: (Vector6<f64>, Vector6<f64>),
-        alpha: Option<Fis>,
-        gamma: Option<Fis>,
+        alpha: Option<Box<Fis>>,
+        gamma: Option<Box<Fis>>,
     },
 }
 
@@ -122,8 +122,8 @@ impl Gains {
             } => Box::new(
                 FuzzyGains::new(
                     FixedGains::new(fixed.0, fixed.1).unwrap(),
-                    alpha.clone(),
-                    gamma.clone(),
+                    alpha.as_deref().cloned(),
+                    gamma.as_deref().cloned(),
                     FuzzyScaling::default(),
                 )
                 .unwrap(),
@@ -275,8 +275,12 @@ fn fixed_gains() -> impl Strategy<Value = (Vector6<f64>, Vector6<f64>)> {
 fn paper_fuzzy(alpha: bool, gamma: bool) -> Gains {
     Gains::Fuzzy {
         fixed: (Vector6::repeat(5.0), Vector6::repeat(50.0)),
-        alpha: alpha.then(|| paper::alpha_system(paper::ALPHA_RANGE, &paper::ALPHA_TABLE).unwrap()),
-        gamma: gamma.then(|| paper::gamma_system(paper::GAMMA_RANGE, &paper::GAMMA_TABLE).unwrap()),
+        alpha: alpha.then(|| {
+            Box::new(paper::alpha_system(paper::ALPHA_RANGE, &paper::ALPHA_TABLE).unwrap())
+        }),
+        gamma: gamma.then(|| {
+            Box::new(paper::gamma_system(paper::GAMMA_RANGE, &paper::GAMMA_TABLE).unwrap())
+        }),
     }
 }
 
