@@ -123,6 +123,71 @@ fn noise_free_excitation_recovers_the_body() {
     );
 }
 
+/// The body of inertial parameters π = [m, h = m c, I_P (xx, xy, xz, yy, yz, zz)], computed
+/// here: m, c = h / m and I_c = I_P − m(|c|² 1 − c cᵀ) (the parallel-axis theorem).
+fn body_of(pi: &[f64]) -> (f64, [f64; 3], nalgebra::Matrix3<f64>) {
+    let m = pi[0];
+    let c = nalgebra::Vector3::new(pi[1] / m, pi[2] / m, pi[3] / m);
+    let ip = nalgebra::Matrix3::new(
+        pi[4], pi[5], pi[6], pi[5], pi[7], pi[8], pi[6], pi[8], pi[9],
+    );
+    let ic = ip - m * (c.norm_squared() * nalgebra::Matrix3::identity() - c * c.transpose());
+    (m, [c.x, c.y, c.z], ic)
+}
+
+/// On a log simulated from the repository's `configs/identify/excite.toml` (20 s, the true
+/// state) the least-squares estimate is a body (checked here: m > 0, I_c positive definite,
+/// its principal moments within the triangle inequality), so the physically constrained
+/// estimate is it: the two agree to 1e-9, `projected = false`, and `[nominal]` is the body of
+/// the unconstrained estimate. The committed `configs/identify/model.toml` is this log's.
+#[test]
+fn on_excite_toml_the_constrained_and_unconstrained_estimates_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("excite");
+    ok(run(&[
+        "simulate",
+        "--config",
+        excite().to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    let model = dir.path().join("model.toml");
+    ok(identify(
+        &out.join("trajectory.csv"),
+        &excite(),
+        &model,
+        &[],
+    ));
+    let text = std::fs::read_to_string(&model).unwrap();
+    let (head, unconstrained) = text.split_once("[report.unconstrained]").unwrap();
+    assert!(head.contains("\nprojected = false\n"), "{text}");
+    let (physical, least_squares) = (array(head, "estimate"), array(unconstrained, "estimate"));
+    assert_eq!(physical.len(), 10);
+    let (m, c, ic) = body_of(&least_squares);
+    let moments = ic.symmetric_eigen().eigenvalues;
+    assert!(m > 0.0 && moments.min() > 0.0, "{m} {moments}");
+    for k in 0..3 {
+        let others = moments.sum() - moments[k];
+        assert!(moments[k] < others, "{moments}: no body");
+    }
+    for (k, (a, b)) in physical.iter().zip(&least_squares).enumerate() {
+        assert!((a - b).abs() <= 1e-9 * b.abs(), "parameter {k}: {a} vs {b}");
+    }
+    let committed = std::fs::read_to_string(root().join("configs/identify/model.toml")).unwrap();
+    for nominal in [&text, &committed] {
+        assert!((array(nominal, "mass")[0] - m).abs() <= 1e-9 * m);
+        for (a, b) in array(nominal, "com_offset").iter().zip(c) {
+            assert!((a - b).abs() <= 1e-9 * b.abs(), "com {a} vs {b}");
+        }
+        let inertia = array(nominal, "inertia");
+        assert_eq!(inertia.len(), 9);
+        for (k, a) in inertia.iter().enumerate() {
+            let b = ic[(k / 3, k % 3)];
+            assert!((a - b).abs() <= 1e-9 * ic.norm(), "I_c[{k}] {a} vs {b}");
+        }
+    }
+}
+
 /// An excitation that only turns about z cannot separate the roll/pitch inertia entries: the
 /// command fails, names them, and writes no model. (The controller keeps the plant's own model
 /// here, so roll and pitch stay within about 4e-5 rad of zero.)

@@ -9,9 +9,8 @@ use rand_distr::{Distribution, Normal};
 use stewart_dynamics::regressor::InertialParameters;
 use stewart_dynamics::{Payload, check_inertia};
 use stewart_identify::data::LogData;
-use stewart_identify::model_file::{model_toml, physical_model_toml};
 use stewart_identify::physical::{is_physical, pseudo_inertia};
-use stewart_identify::synthetic::{excitation_body, excitation_log, excitation_log_of};
+use stewart_identify::synthetic::excitation_log_of;
 use stewart_identify::{IdentifyOptions, identify};
 use stewart_kinematics::{EstimatorConfig, Geometry, StateEstimator};
 
@@ -25,28 +24,9 @@ fn options(typical_mass: f64, estimated: bool) -> IdentifyOptions {
     }
 }
 
-/// On noise-free data of a body well inside the physical set, the physical estimate is the
-/// least-squares one, bit for bit, and `model.toml` has the same `[nominal]` either way.
-#[test]
-fn a_physical_estimate_is_kept_as_it_is() {
-    let geometry = Geometry::paper();
-    let logs = [excitation_log(6000, &geometry).unwrap()];
-    let (mass, _) = excitation_body();
-    let id = identify(&logs, &geometry, &options(mass, false)).unwrap();
-    let physical = id.physical.clone().unwrap();
-    assert!(!physical.projected);
-    assert_eq!(physical.estimate, id.estimate);
-    assert_eq!(physical.iterations, 0);
-    assert_eq!(Ok(physical.body), id.body);
-    let sources = ["excite.csv".to_string()];
-    let plain = model_toml(&id, &sources).unwrap();
-    let with_report = physical_model_toml(&id, &sources).unwrap();
-    let nominal = |text: &str| text.split("\n[report]").next().unwrap().to_string();
-    assert_eq!(nominal(&plain), nominal(&with_report));
-    assert!(
-        with_report.contains("[report.unconstrained]") && with_report.contains("projected = false")
-    );
-}
+// That a physical least-squares estimate is kept as it is is tested on a real log of the
+// repository's configs/identify/excite.toml (tests/identify.rs,
+// on_excite_toml_the_constrained_and_unconstrained_estimates_agree).
 
 /// The log of `body` with the pose replaced by the estimate from 1 µm encoders with 0.5 µm
 /// noise (seeded), as `stewart identify --estimated` would read it.
