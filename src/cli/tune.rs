@@ -11,15 +11,16 @@
 //! folder, say) is refused.
 
 use crate::cli::outln;
-use crate::figures::convergence::{TuningFigures, write_tuning_figures};
+use crate::figures::convergence::{TuningFigures, write_tuning_outputs};
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use stewart_experiment::tune::{
-    DEFAULT_MAX_EVALUATIONS, Robust, ScenarioChoice, StartPoint, Statistic, Template, TuneError,
-    TuneFiles, TuneOptions, TuneOutcome, TuneSetup, format_tables, tune, write_results,
+    DEFAULT_MAX_EVALUATIONS, Robust, ScenarioChoice, StartPoint, Statistic, TUNE_MANIFEST,
+    TUNE_OUTPUTS, Template, TuneError, TuneFiles, TuneOptions, TuneOutcome, TuneSetup, fis_inputs,
+    format_tables, tune,
 };
 use stewart_sim::signals;
 use stewart_tuning::{IterationRecord, Polling, System};
@@ -94,69 +95,6 @@ enum PollArg {
     Complete,
 }
 
-/// The files a tuning writes into `--out` (and removes first): results and figures.
-pub const TUNE_OUTPUTS: [&str; 10] = [
-    "tuned_alpha.fis",
-    "tuned_gamma.fis",
-    "table.txt",
-    "history.csv",
-    "summary.json",
-    "convergence.png",
-    "surface_alpha.png",
-    "surface_alpha.csv",
-    "surface_gamma.png",
-    "surface_gamma.csv",
-];
-
-/// The manifest of a tuning's own files in `--out`, one name a line.
-pub const MANIFEST: &str = ".stewart-tune-files";
-
-/// The `.fis` files a config names (any string value ending in `.fis`, relative to the
-/// config's folder); unreadable configs give none (their own error comes later).
-fn fis_inputs(config: &std::path::Path) -> Vec<PathBuf> {
-    fn walk(v: &toml::Value, base: &std::path::Path, out: &mut Vec<PathBuf>) {
-        match v {
-            toml::Value::String(s) if s.ends_with(".fis") => out.push(base.join(s)),
-            toml::Value::Array(a) => a.iter().for_each(|v| walk(v, base, out)),
-            toml::Value::Table(t) => t.values().for_each(|v| walk(v, base, out)),
-            _ => {}
-        }
-    }
-    let mut out = Vec::new();
-    let Ok(text) = stewart_config::input::read_text(config, "config") else {
-        return out;
-    };
-    if let Ok(value) = text.parse::<toml::Table>() {
-        let base = config.parent().unwrap_or(std::path::Path::new("."));
-        walk(&toml::Value::Table(value), base, &mut out);
-    }
-    out
-}
-
-/// The names an earlier tuning recorded in `dir`'s manifest (only names of
-/// [`TUNE_OUTPUTS`]: the manifest cannot make tuning remove anything else).
-fn own_outputs(dir: &std::path::Path) -> Vec<&'static str> {
-    let text =
-        stewart_config::input::read_text(&dir.join(MANIFEST), "manifest").unwrap_or_default();
-    TUNE_OUTPUTS
-        .into_iter()
-        .filter(|name| text.lines().any(|l| l.trim() == *name))
-        .collect()
-}
-
-/// Records the files this tuning wrote in `dir`'s manifest.
-fn write_manifest(dir: &std::path::Path, files: &[&PathBuf]) -> anyhow::Result<()> {
-    let mut text = String::new();
-    for f in files {
-        if let Some(name) = f.file_name().and_then(|n| n.to_str()) {
-            text.push_str(name);
-            text.push('\n');
-        }
-    }
-    let path = dir.join(MANIFEST);
-    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
-}
-
 pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
     signals::install();
 
@@ -205,7 +143,7 @@ pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
         let writes: Vec<&str> = TUNE_OUTPUTS
             .into_iter()
             .filter(|n| !n.contains(other))
-            .chain([MANIFEST])
+            .chain([TUNE_MANIFEST])
             .collect();
         inputs.push(("--config", config.clone()));
         inputs.extend(
@@ -259,31 +197,9 @@ pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
     })
     .context("tuning")?;
     bar.finish_and_clear();
-    // An earlier tuning's own files, except one this tuning reads (its result, tuned on).
-    let stale: Vec<&str> = own_outputs(&args.out)
-        .into_iter()
-        .filter(|n| {
-            let file = args.out.join(n);
-            !inputs
-                .iter()
-                .any(|(_, p)| stewart_sim::outputs::same_file(&file, p))
-        })
-        .collect();
-    super::sim::remove_outputs(&args.out, stale)?;
-    let files = write_results(&outcome, &args.out).context("writing results")?;
-    let figures = write_tuning_figures(&outcome, &args.out).context("writing figures")?;
-    let written: Vec<&PathBuf> = files
-        .fis
-        .iter()
-        .chain([
-            &files.table,
-            &files.history,
-            &files.summary,
-            &figures.convergence,
-        ])
-        .chain(&figures.surfaces)
-        .collect();
-    write_manifest(&args.out, &written)?;
+    let inputs: Vec<PathBuf> = inputs.into_iter().map(|(_, p)| p).collect();
+    let (files, figures) =
+        write_tuning_outputs(&outcome, &args.out, &inputs).map_err(anyhow::Error::msg)?;
 
     print_report(&outcome, &files, &figures)?;
     if let Some(sig) = outcome.interrupted().or(signals::received()) {

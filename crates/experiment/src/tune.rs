@@ -60,7 +60,10 @@ use stewart_tuning::{
 
 pub use objective::{ABORT_CHECK_EVERY, ClosedLoopObjective, Halt, run_cost, run_cost_with};
 pub use remote::{DrawCost, DrawRunner, Evaluation, RunnerError, TuneWorker};
-pub use results::{TuneFiles, format_tables, write_results};
+pub use results::{
+    TUNE_MANIFEST, TUNE_OUTPUTS, TuneFiles, fis_inputs, format_tables, own_outputs,
+    remove_own_outputs, write_manifest, write_results,
+};
 
 use crate::ConfigError;
 use crate::experiment::Experiment;

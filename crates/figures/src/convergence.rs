@@ -4,7 +4,9 @@
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
-use stewart_experiment::tune::TuneOutcome;
+use stewart_experiment::tune::{
+    TuneFiles, TuneOutcome, remove_own_outputs, write_manifest, write_results,
+};
 use stewart_tuning::{IterationRecord, System};
 
 use crate::FigureError;
@@ -50,6 +52,34 @@ pub fn write_tuning_figures(
         convergence,
         surfaces,
     })
+}
+
+/// Writes everything a tuning writes into `dir`, as `stewart tune` does: first removes the
+/// files an earlier tuning recorded in its manifest (except one of `inputs`, which this tuning
+/// reads), then writes the results ([`write_results`]) and the figures
+/// ([`write_tuning_figures`]), and records them in the manifest
+/// ([`stewart_experiment::tune::TUNE_MANIFEST`]).
+pub fn write_tuning_outputs(
+    outcome: &TuneOutcome,
+    dir: &Path,
+    inputs: &[PathBuf],
+) -> Result<(TuneFiles, TuningFigures), String> {
+    remove_own_outputs(dir, inputs).map_err(|e| e.to_string())?;
+    let files = write_results(outcome, dir).map_err(|e| e.to_string())?;
+    let figures = write_tuning_figures(outcome, dir).map_err(|e| format!("figures: {e}"))?;
+    let written: Vec<&PathBuf> = files
+        .fis
+        .iter()
+        .chain([
+            &files.table,
+            &files.history,
+            &files.summary,
+            &figures.convergence,
+        ])
+        .chain(&figures.surfaces)
+        .collect();
+    write_manifest(dir, &written).map_err(|e| e.to_string())?;
+    Ok((files, figures))
 }
 
 /// The title of a tuning's convergence figure: system, scenarios, start and evaluations.

@@ -7,7 +7,7 @@
 
 use crate::errors::{SimulationError, config_error, runtime_error};
 use crate::experiment::{csv_columns, load_experiment};
-use crate::tune::{TuneArgs, outcome_dict, remove_results, tune_error};
+use crate::tune::{TuneArgs, claim_output, outcome_dict, tune_error, tune_inputs};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList, PyTuple};
@@ -18,10 +18,10 @@ use stewart_experiment::execute::montecarlo::chunks::{self, ChunkWriter};
 use stewart_experiment::experiment::Experiment;
 use stewart_experiment::tune::{
     DrawCost, DrawRunner, Evaluation, RunnerError, TuneOptions, TuneSetup, TuneWorker, tune_with,
-    write_results,
 };
-use stewart_figures::convergence::write_tuning_figures;
+use stewart_figures::convergence::write_tuning_outputs;
 use stewart_figures::montecarlo::{plot_montecarlo, remove_figures};
+use stewart_sim::outputs::FolderLock;
 
 /// Runs `work` on a rayon pool of `threads` threads (the global pool if None).
 fn on_threads<T: Send>(threads: Option<usize>, work: impl FnOnce() -> T + Send) -> PyResult<T> {
@@ -119,16 +119,6 @@ impl MonteCarloJob {
         format!("{:016x}", self.exp.hash())
     }
 
-    /// Prepares `out` for the chunks: creates it and removes an earlier Monte Carlo's kept
-    /// logs and figures there.
-    fn prepare(&self, py: Python<'_>, out: PathBuf) -> PyResult<()> {
-        py.detach(|| -> Result<(), String> {
-            chunks::prepare_output(&out).map_err(|e| e.to_string())?;
-            remove_figures(&out, &self.exp.scenarios).map_err(|e| e.to_string())
-        })
-        .map_err(SimulationError::new_err)
-    }
-
     /// Runs items `start..stop` (with `keep_logs`, their logs go under `out`) on `threads`
     /// threads, with the GIL released, and returns their rows as text for the writer.
     #[pyo3(signature = (start, stop, out, threads=None))]
@@ -150,15 +140,24 @@ impl MonteCarloJob {
         Ok(PyBytes::new(py, text.as_bytes()))
     }
 
-    /// The writer of the files into `out`.
+    /// The writer of the files into `out`, as `stewart experiment` begins them: it takes the
+    /// folder's lock (a second run into it fails at once, naming the holder; released at
+    /// `finish`), removes an earlier Monte Carlo's files, kept logs and figures there, and
+    /// starts `montecarlo.csv`. Make it before the chunks run: with `keep_logs` they write
+    /// into `out`.
     fn writer(&self, py: Python<'_>, out: PathBuf) -> PyResult<MonteCarloOutput> {
+        let lock = FolderLock::acquire(&out).map_err(pyo3::exceptions::PyOSError::new_err)?;
         let writer = py
-            .detach(|| ChunkWriter::create(&self.plan, &out))
-            .map_err(runtime_error)?;
+            .detach(|| -> Result<ChunkWriter, String> {
+                chunks::prepare_output(&out).map_err(|e| e.to_string())?;
+                remove_figures(&out, &self.exp.scenarios).map_err(|e| e.to_string())?;
+                ChunkWriter::create(&self.plan, &out).map_err(|e| e.to_string())
+            })
+            .map_err(SimulationError::new_err)?;
         Ok(MonteCarloOutput {
             plan: self.plan.clone(),
             out,
-            writer: Mutex::new(Some(writer)),
+            writer: Mutex::new(Some((writer, lock))),
         })
     }
 }
@@ -168,11 +167,14 @@ impl MonteCarloJob {
 pub struct MonteCarloOutput {
     plan: MonteCarloPlan,
     out: PathBuf,
-    writer: Mutex<Option<ChunkWriter>>,
+    writer: Mutex<Option<(ChunkWriter, FolderLock)>>,
 }
 
 impl MonteCarloOutput {
-    fn with<T>(&self, f: impl FnOnce(&mut Option<ChunkWriter>) -> PyResult<T>) -> PyResult<T> {
+    fn with<T>(
+        &self,
+        f: impl FnOnce(&mut Option<(ChunkWriter, FolderLock)>) -> PyResult<T>,
+    ) -> PyResult<T> {
         let mut guard = self
             .writer
             .lock()
@@ -186,7 +188,7 @@ impl MonteCarloOutput {
     /// The next item the writer takes.
     #[getter]
     fn next_item(&self) -> PyResult<usize> {
-        self.with(|w| Ok(w.as_ref().map_or(0, ChunkWriter::next_item)))
+        self.with(|w| Ok(w.as_ref().map_or(0, |(w, _)| w.next_item())))
     }
 
     /// Writes the chunk of `count` items from `start` (its text from `run_chunk`); an error,
@@ -195,7 +197,7 @@ impl MonteCarloOutput {
         let text = std::str::from_utf8(text)
             .map_err(|e| PyValueError::new_err(format!("chunk {start}: not UTF-8: {e}")))?;
         self.with(|w| {
-            let writer = w
+            let (writer, _) = w
                 .as_mut()
                 .ok_or_else(|| SimulationError::new_err("the writer is finished"))?;
             py.detach(|| writer.push(&self.plan, start, count, text))
@@ -214,7 +216,7 @@ impl MonteCarloOutput {
         interrupted: Option<i32>,
         reason: Option<String>,
     ) -> PyResult<(Bound<'py, PyDict>, String, Vec<PathBuf>)> {
-        let writer = self
+        let (writer, _lock) = self
             .with(|w| Ok(w.take()))?
             .ok_or_else(|| SimulationError::new_err("the writer is finished"))?;
         let whole = interrupted.is_none() && reason.is_none();
@@ -485,6 +487,8 @@ impl TuneJob {
         runner: Py<PyAny>,
         progress: Option<Py<PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
+        let inputs = tune_inputs(&self.args);
+        let _lock = claim_output(&out, &inputs)?;
         let runner = PyRunner {
             runner,
             error: Mutex::new(None),
@@ -501,9 +505,7 @@ impl TuneJob {
             };
             let outcome = tune_with(&self.setup, &self.options, &mut observe, Some(&runner))
                 .map_err(|e| e.to_string())?;
-            remove_results(&out);
-            let files = write_results(&outcome, &out).map_err(|e| e.to_string())?;
-            write_tuning_figures(&outcome, &out).map_err(|e| format!("figures: {e}"))?;
+            let (files, _) = write_tuning_outputs(&outcome, &out, &inputs)?;
             Ok((outcome, files))
         });
         // A KeyboardInterrupt is raised after the best point so far is written, as the

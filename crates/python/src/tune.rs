@@ -7,19 +7,11 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::path::PathBuf;
 use stewart_experiment::tune::{
-    Robust, ScenarioChoice, StartPoint, Statistic, Template, TuneError, TuneFiles, TuneOptions,
-    TuneOutcome, TuneSetup, format_tables, tune as run_tune, write_results,
+    Robust, ScenarioChoice, StartPoint, Statistic, TUNE_MANIFEST, TUNE_OUTPUTS, Template,
+    TuneError, TuneFiles, TuneOptions, TuneOutcome, TuneSetup, fis_inputs, format_tables,
+    remove_own_outputs, tune as run_tune, write_manifest, write_results,
 };
 use stewart_tuning::{Polling, System};
-
-/// The files `stewart tune` writes besides its figures (removed first, as it does).
-const RESULT_FILES: [&str; 5] = [
-    "tuned_alpha.fis",
-    "tuned_gamma.fis",
-    "table.txt",
-    "history.csv",
-    "summary.json",
-];
 
 pub fn tune_error(e: TuneError) -> PyErr {
     match e {
@@ -223,11 +215,29 @@ impl TuneArgs {
     }
 }
 
-/// Removes an earlier tuning's result files from `dir` (as `stewart tune` does first).
-pub fn remove_results(dir: &std::path::Path) {
-    for name in RESULT_FILES {
-        let _ = std::fs::remove_file(dir.join(name));
+/// The files a tuning of `args` reads: its config and the `.fis` files the config names.
+pub fn tune_inputs(args: &TuneArgs) -> Vec<PathBuf> {
+    match &args.config {
+        Some(config) => std::iter::once(config.clone())
+            .chain(fis_inputs(config))
+            .collect(),
+        None => Vec::new(),
     }
+}
+
+/// Readies `dir` for a tuning's files, as `stewart tune` does: refuses a folder where one of
+/// them would replace an input, and takes the folder's lock (held while the value lives).
+pub fn claim_output(
+    dir: &std::path::Path,
+    inputs: &[PathBuf],
+) -> PyResult<stewart_sim::outputs::FolderLock> {
+    let named: Vec<(&str, &std::path::Path)> =
+        inputs.iter().map(|p| ("input", p.as_path())).collect();
+    for name in TUNE_OUTPUTS.into_iter().chain([TUNE_MANIFEST]) {
+        stewart_sim::outputs::refuse_same(("out", &dir.join(name)), &named)
+            .map_err(PyValueError::new_err)?;
+    }
+    stewart_sim::outputs::FolderLock::acquire(dir).map_err(PyOSError::new_err)
 }
 
 /// The dict `stewart.tune` returns for `outcome` (with `files` written).
@@ -314,13 +324,25 @@ pub fn tune<'py>(
         early_abort,
     };
     let (setup, options) = args.build()?;
+    let inputs = tune_inputs(&args);
+    let _lock = out
+        .as_deref()
+        .map(|dir| claim_output(dir, &inputs))
+        .transpose()?;
     let (outcome, files) = py
         .detach(|| -> Result<_, TuneError> {
             let outcome = run_tune(&setup, &options, &mut |_| {})?;
             let files = match &out {
                 Some(dir) => {
-                    remove_results(dir);
-                    Some(write_results(&outcome, dir)?)
+                    remove_own_outputs(dir, &inputs)?;
+                    let files = write_results(&outcome, dir)?;
+                    let written: Vec<&PathBuf> = files
+                        .fis
+                        .iter()
+                        .chain([&files.table, &files.history, &files.summary])
+                        .collect();
+                    write_manifest(dir, &written)?;
+                    Some(files)
                 }
                 None => None,
             };

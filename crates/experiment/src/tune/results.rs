@@ -204,6 +204,90 @@ pub struct TuneFiles {
 /// Writes the results of a tuning into `dir`: `tuned_<alpha|gamma>.fis` (the tuned systems,
 /// of their own size, with their tuned output ranges), `table.txt`, `history.csv` and
 /// `summary.json` (the application draws the figures).
+/// The files a tuning writes into `--out` (and removes first): results and figures.
+pub const TUNE_OUTPUTS: [&str; 10] = [
+    "tuned_alpha.fis",
+    "tuned_gamma.fis",
+    "table.txt",
+    "history.csv",
+    "summary.json",
+    "convergence.png",
+    "surface_alpha.png",
+    "surface_alpha.csv",
+    "surface_gamma.png",
+    "surface_gamma.csv",
+];
+
+/// The manifest of a tuning's own files in its folder, one name a line: a later tuning
+/// removes only these (a user's own `tuned_alpha.fis` there stays).
+pub const TUNE_MANIFEST: &str = ".stewart-tune-files";
+
+/// The `.fis` files a config names (any string value ending in `.fis`, relative to the
+/// config's folder); unreadable configs give none (their own error comes later).
+pub fn fis_inputs(config: &std::path::Path) -> Vec<PathBuf> {
+    fn walk(v: &toml::Value, base: &std::path::Path, out: &mut Vec<PathBuf>) {
+        match v {
+            toml::Value::String(s) if s.ends_with(".fis") => out.push(base.join(s)),
+            toml::Value::Array(a) => a.iter().for_each(|v| walk(v, base, out)),
+            toml::Value::Table(t) => t.values().for_each(|v| walk(v, base, out)),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    let Ok(text) = stewart_config::input::read_text(config, "config") else {
+        return out;
+    };
+    if let Ok(value) = text.parse::<toml::Table>() {
+        let base = config.parent().unwrap_or(std::path::Path::new("."));
+        walk(&toml::Value::Table(value), base, &mut out);
+    }
+    out
+}
+
+/// The names an earlier tuning recorded in `dir`'s manifest (only names of
+/// [`TUNE_OUTPUTS`]: the manifest cannot make tuning remove anything else).
+pub fn own_outputs(dir: &std::path::Path) -> Vec<&'static str> {
+    let text =
+        stewart_config::input::read_text(&dir.join(TUNE_MANIFEST), "manifest").unwrap_or_default();
+    TUNE_OUTPUTS
+        .into_iter()
+        .filter(|name| text.lines().any(|l| l.trim() == *name))
+        .collect()
+}
+
+/// Records the files this tuning wrote in `dir`'s manifest.
+pub fn write_manifest(dir: &std::path::Path, files: &[&PathBuf]) -> Result<(), TuneError> {
+    let mut text = String::new();
+    for f in files {
+        if let Some(name) = f.file_name().and_then(|n| n.to_str()) {
+            text.push_str(name);
+            text.push('\n');
+        }
+    }
+    let path = dir.join(TUNE_MANIFEST);
+    std::fs::write(&path, text).map_err(|e| TuneError::file(&path, e))
+}
+
+/// Removes the files an earlier tuning wrote into `dir` ([`own_outputs`]), except one of
+/// `inputs` (the result of that tuning that this one reads).
+pub fn remove_own_outputs(dir: &std::path::Path, inputs: &[PathBuf]) -> Result<(), TuneError> {
+    for name in own_outputs(dir) {
+        let file = dir.join(name);
+        if inputs
+            .iter()
+            .any(|p| stewart_sim::outputs::same_file(&file, p))
+        {
+            continue;
+        }
+        match std::fs::remove_file(&file) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(TuneError::file(&file, e)),
+        }
+    }
+    Ok(())
+}
+
 pub fn write_results(outcome: &TuneOutcome, dir: &Path) -> Result<TuneFiles, TuneError> {
     std::fs::create_dir_all(dir).map_err(|e| TuneError::file(dir, e))?;
     let mut fis_files = Vec::new();

@@ -292,7 +292,8 @@ def experiment(
         total = job.items
         if chunk is None:
             chunk = max(MIN_CHUNK, math.ceil(total / (4 * _cluster_cpus(ray))))
-        job.prepare(out)
+        # The writer first: it takes out's lock and clears an earlier run's files there.
+        writer = job.writer(out)
         remote = ray.remote(_run_chunk).options(
             num_cpus=threads or 1, max_retries=max_retries, retry_exceptions=False
         )
@@ -300,7 +301,6 @@ def experiment(
             remote.remote(worker_args, job.config_hash, lo, hi, out, threads): (lo, hi)
             for lo, hi in _chunks(total, chunk)
         }
-        writer = job.writer(out)
         bar = _progress(progress, total, f"{total} draws")
         done = {}
         try:
