@@ -134,8 +134,8 @@ def test_runs_seed_and_kept_logs_as_the_command_line(cli, local_ray, tmp_path):
 
 
 def test_a_killed_worker_is_retried_and_the_files_are_exact(cli, local_ray, tmp_path):
-    # 1-s runs: the chunk of items 9..18 takes far longer than the 20 ms to its kill.
-    config = experiment_file(tmp_path, duration=1.0)
+    # 10-s runs: the chunk of items 9..18 takes far longer than the 5 ms to its kill.
+    config = experiment_file(tmp_path, duration=10.0)
     cli("experiment", "--config", config, "--out", tmp_path / "cli")
     assert not local_ray.exists()
     distributed.experiment(config, tmp_path / "ray", chunk=9, progress=False)
@@ -181,7 +181,8 @@ def test_the_progress_bar_counts_every_draw_once(local_ray, tmp_path):
 
 
 def test_a_robust_tuning_on_ray_is_stewart_tunes(cli, local_ray, markers, tmp_path):
-    config = experiment_file(tmp_path, runs=5)
+    # 3-s runs: a task of two draws takes several times the 5 ms to its kill.
+    config = experiment_file(tmp_path, runs=5, duration=3.0)
     cli(
         "tune", "--config", config, "--montecarlo", 5, "--max-evaluations", 12,
         "--out", tmp_path / "cli",

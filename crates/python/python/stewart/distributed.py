@@ -158,7 +158,7 @@ def _job(kind, args, config_hash):
 
 def _fault_hook(tag):
     """Test hook: ``STEWART_RAY_KILL_ONCE=<marker file>:<tag>[,<marker file>:<tag> ...]`` kills
-    the worker that runs a task tagged ``tag`` 20 ms into its work, once per marker (the
+    the worker that runs a task tagged ``tag`` 5 ms into its chunk, once per marker (the
     marker file records the pid), so that the tests see a task killed mid-chunk and retried.
     Returns the marker of the task that is to die, or None. Unset, it does nothing."""
     spec = os.environ.get("STEWART_RAY_KILL_ONCE")
@@ -171,7 +171,7 @@ def _fault_hook(tag):
                 f.write(f"killed pid {os.getpid()} in task {tag}\n")
             import threading
 
-            threading.Timer(0.02, lambda: os.kill(os.getpid(), signal.SIGKILL)).start()
+            threading.Timer(0.005, lambda: os.kill(os.getpid(), signal.SIGKILL)).start()
             return marker
     return None
 
@@ -187,14 +187,14 @@ def _doomed(marker, result):
 
 
 def _run_chunk(args, config_hash, start, stop, out, threads):
-    dying = _fault_hook(f"{start}-{stop}")
     job = _job("montecarlo", args, config_hash)
+    dying = _fault_hook(f"{start}-{stop}")
     return _doomed(dying, job.run_chunk(start, stop, out, threads))
 
 
 def _draw_costs(args, config_hash, which, scenario, x, bound, start, stop, threads):
-    dying = _fault_hook(f"{which}-{scenario}-{start}-{stop}")
     job = _job("tune", args, config_hash)
+    dying = _fault_hook(f"{which}-{scenario}-{start}-{stop}")
     return _doomed(dying, job.draw_costs(which, scenario, x, bound, start, stop, threads))
 
 
