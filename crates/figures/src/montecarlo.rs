@@ -386,21 +386,7 @@ fn plot_tradeoff(
 
 /// The y axis of the box plot: (lo, hi, log scale?) over every value.
 fn cost_axis(costs: &[(String, Vec<f64>, u64)]) -> (f64, f64, bool) {
-    let all = costs.iter().flat_map(|c| c.1.iter().copied());
-    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-        (a.min(v), b.max(v))
-    });
-    if !(lo.is_finite() && hi.is_finite()) {
-        return (0.0, 1.0, false);
-    }
-    if lo > 0.0 && hi / lo > LOG_RATIO {
-        let (a, b) = (lo.log10(), hi.log10());
-        let pad = 0.04 * (b - a);
-        (a - pad, b + pad, true)
-    } else {
-        let pad = 0.05 * (hi - lo).max(1e-12 + 1e-3 * hi.abs());
-        (lo - pad, hi + pad, false)
-    }
+    value_axis(costs.iter().flat_map(|c| c.1.iter().copied()))
 }
 
 /// J per controller as Tukey box plots (log scale when J spans more than [`LOG_RATIO`]).
