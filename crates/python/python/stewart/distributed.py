@@ -199,13 +199,16 @@ def _draw_costs(args, config_hash, which, scenario, x, bound, start, stop, threa
 
 
 def _cancel(ray, refs):
-    """Cancels the tasks of `refs` that have not finished (a finished one is left alone)."""
+    """Cancels the tasks of `refs` that have not finished (a finished one is left alone).
+
+    Not forced: a task not yet started never starts, and one running ends at its chunk's end
+    (a forced cancel kills the worker process, and may hit the next task that worker took)."""
     refs = list(refs)
     if not refs:
         return
     _, running = ray.wait(refs, num_returns=len(refs), timeout=0)
     for ref in running:
-        ray.cancel(ref, force=True)
+        ray.cancel(ref, force=False)
 
 
 def _cause(e):
