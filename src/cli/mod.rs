@@ -22,6 +22,7 @@ pub mod fis;
 pub mod identify;
 pub mod kinematics;
 pub mod process;
+pub mod record;
 pub mod sim;
 pub mod tune;
 
@@ -58,6 +59,8 @@ enum Command {
     Tune(tune::TuneArgs),
     /// An animated GIF of the platform moving through a run's trajectory log.
     Animate(animate::AnimateArgs),
+    /// A run's recording for Foxglove (.mcap) or Rerun (.rrd): the platform in 3D and its signals.
+    Record(record::RecordArgs),
     /// Run the plant as a process that talks to a controller over iceoryx2.
     Plant(process::PlantArgs),
     /// Run the controller as a process that talks to a plant over iceoryx2.
@@ -103,6 +106,7 @@ where
         Command::Paper(args) => sim::run_paper(args),
         Command::Tune(args) => tune::run(args),
         Command::Animate(args) => animate::run(args),
+        Command::Record(args) => record::run(args),
         Command::Plant(args) => process::run_plant(args),
         Command::Controller(args) => process::run_controller(args),
         Command::Deploy(args) => process::run_deploy(args),

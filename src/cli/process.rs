@@ -245,6 +245,10 @@ pub struct DeployArgs {
     /// counts, the longest run of missed deadlines, and the latency histogram.
     #[arg(long, value_name = "SECONDS", value_parser = parse_duration)]
     soak: Option<f64>,
+    /// Also write the run's recording, FILE.mcap (Foxglove) or FILE.rrd (Rerun), as
+    /// `stewart record` does.
+    #[arg(long, value_name = "FILE")]
+    record: Option<PathBuf>,
 }
 
 /// A `--controller-command` split into the program and its arguments.
@@ -467,6 +471,13 @@ fn write_report(
 pub fn run_deploy(args: DeployArgs) -> anyhow::Result<ExitCode> {
     args.common.check_cpus("deploy", 2)?;
     let (cfg, settings) = args.common.load_with(args.soak, args.clock)?;
+    if let Some(rec) = &args.record {
+        stewart_record::Format::of(rec).map_err(|e| anyhow::anyhow!("--record {e}"))?;
+        crate::cli::not_an_input(
+            ("--record", rec),
+            &[("--config", args.common.config_path()?)],
+        )?;
+    }
     crate::cli::folder_holds_no_input(
         &args.out,
         &crate::cli::RUN_FILES,
@@ -485,8 +496,15 @@ pub fn run_deploy(args: DeployArgs) -> anyhow::Result<ExitCode> {
         },
     };
     let report = stewart_ipc::deploy(&plan, &settings)?;
+    // The run's config beside its log, as `simulate` writes it (`animate` and `record` read
+    // the geometry from it).
+    stewart_experiment::experiment::write_config_table(&args.out, cfg.table(), &cfg.base_dir)?;
     print_summary(&args.out, &report)?;
     write_report(&cfg, &args.out, report.realtime.as_ref())?;
+    if let (Some(rec), None) = (&args.record, report.interrupted) {
+        let rows = crate::cli::record::record_run(&args.out, rec, 1, "--record")?;
+        outln!("recording: {} ({rows} rows)", rec.display())?;
+    }
     Ok(if report.success() {
         ExitCode::SUCCESS
     } else if report.interrupted.is_some() {

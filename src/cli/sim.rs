@@ -35,6 +35,10 @@ pub struct SimulateArgs {
     /// The run's name in the metrics table and the figures' legends.
     #[arg(long, default_value = "controller")]
     name: String,
+    /// Also write the run's recording, FILE.mcap (Foxglove) or FILE.rrd (Rerun), as
+    /// `stewart record` does.
+    #[arg(long, value_name = "FILE")]
+    record: Option<PathBuf>,
 }
 
 /// `stewart experiment`.
@@ -91,6 +95,10 @@ struct Selection {
     /// Override the duration of every run, s (e.g. a quick smoke run).
     #[arg(long)]
     duration: Option<f64>,
+    /// Also write each run's recording into its folder under this name: NAME.mcap
+    /// (Foxglove) or NAME.rrd (Rerun), as `stewart record` does.
+    #[arg(long, value_name = "NAME")]
+    record: Option<PathBuf>,
 }
 
 fn progress_bar(total: u64, what: &str) -> ProgressBar {
@@ -135,6 +143,10 @@ pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     }
     let context = || format!("config {}", args.config.display());
     let cfg = RunConfig::load_with_duration(&args.config, args.duration).with_context(context)?;
+    if let Some(rec) = &args.record {
+        stewart_record::Format::of(rec).map_err(|e| anyhow::anyhow!("--record {e}"))?;
+        crate::cli::not_an_input(("--record", rec), &[("--config", &args.config)])?;
+    }
     crate::cli::folder_holds_no_input(
         &args.out,
         &crate::cli::RUN_FILES,
@@ -168,6 +180,10 @@ pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     outln!("{}", table.to_terminal())?;
     outln!("log: {}", result.log.display())?;
     outln!("figures: {}", figures.len())?;
+    if let Some(rec) = &args.record {
+        let rows = crate::cli::record::record_run(&args.out, rec, 1, "--record")?;
+        outln!("recording: {} ({rows} rows)", rec.display())?;
+    }
     if let Some(e) = result.error {
         eprintln!(
             "partial run (log kept, marked in {}): {e}",
@@ -234,6 +250,9 @@ fn run_and_report(
     animate: &[&str],
 ) -> anyhow::Result<ExitCode> {
     exp.retain_scenarios(&select.scenarios)?;
+    if let Some(name) = &select.record {
+        crate::cli::record::check_name(name)?;
+    }
     if let Some(d) = select.duration {
         exp.set_duration(d).context("--duration")?;
     }
@@ -265,6 +284,15 @@ fn run_and_report(
     } else {
         0
     };
+    if let Some(name) = &select.record {
+        let dirs: Vec<PathBuf> = exp
+            .runs
+            .iter()
+            .map(|r| Experiment::run_dir(out, r))
+            .collect();
+        let n = crate::cli::record::record_each(&dirs, name)?;
+        outln!("recordings: {n} ({} in each run's folder)", name.display())?;
+    }
     outln!("{}", report.table.to_terminal())?;
     outln!(
         "wrote {} runs, {} figures, {animations} animations, {} and {}",
@@ -317,6 +345,12 @@ fn run_montecarlo_cmd(
 ) -> anyhow::Result<ExitCode> {
     use stewart_experiment::execute::montecarlo::run_montecarlo;
     exp.retain_scenarios(&select.scenarios)?;
+    if select.record.is_some() {
+        bail!(
+            "--record records the runs of a plain experiment; a Monte Carlo's draws keep no run \
+             folders (record a draw that keep_logs kept with `stewart record --run DIR`)"
+        );
+    }
     if let Some(d) = select.duration {
         exp.set_duration(d).context("--duration")?;
     }

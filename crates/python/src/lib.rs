@@ -12,6 +12,7 @@ mod experiment;
 mod fis;
 mod kinematics;
 mod model;
+mod record;
 mod run;
 mod tune;
 
@@ -37,6 +38,9 @@ fn _stewart(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(kinematics::ik, m)?)?;
     m.add_function(wrap_pyfunction!(kinematics::fk, m)?)?;
     m.add_function(wrap_pyfunction!(tune::tune, m)?)?;
+    m.add_function(wrap_pyfunction!(record::_recording, m)?)?;
+    m.add_function(wrap_pyfunction!(record::_record_mcap, m)?)?;
+    m.add_function(wrap_pyfunction!(record::_record_check, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
