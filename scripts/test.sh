@@ -18,6 +18,8 @@ test -x "$CARGO_TARGET_DIR/release/stewart" || cargo build --release --bin stewa
 python3 -c "import pytest, numpy" 2>/dev/null || pip_install pytest numpy
 # stewart.distributed's tests start a local Ray.
 python3 -c "import ray" 2>/dev/null || pip_install "ray==2.61.0"
+# stewart.record's tests write .rrd with Rerun's SDK and read it back with its dataframe API.
+python3 -c "import rerun.server, mcap" 2>/dev/null || pip_install "rerun-sdk[catalog]==0.46.1" mcap
 pip_install ./crates/python
 export STEWART_BIN="${STEWART_BIN:-$CARGO_TARGET_DIR/release/stewart}"
 # Run from outside the source folder, so `import stewart` is the installed package.
