@@ -170,9 +170,17 @@ fn the_mcap_legs_join_the_anchors_and_are_coloured_by_force() {
     let legs = &topics["/platform/legs"];
     assert_eq!(legs.len(), log["t"].len());
     let geometry = stewart_config::config::load_geometry(&dir.join("config.toml")).unwrap();
-    let peak = (1..=6)
+    // The colour scale: the 95th percentile (nearest rank) of |force_i| over legs and rows.
+    let mut all: Vec<f64> = (1..=6)
         .flat_map(|i| log[&format!("force_{i}")].iter().map(|f| f.abs()))
-        .fold(1.0, f64::max);
+        .collect();
+    all.sort_by(f64::total_cmp);
+    let scale = all[(0.95 * all.len() as f64).ceil() as usize - 1].max(1.0);
+    let (summary_bytes, _) = (std::fs::read(rec).unwrap(), ());
+    let summary = mcap::Summary::read(&summary_bytes).unwrap().unwrap();
+    let run = mcap::read::metadata(&summary_bytes, &summary.metadata_indexes[0]).unwrap();
+    assert_eq!(run.name, "stewart.run");
+    assert_eq!(run.metadata["force_range_n"].parse::<f64>().unwrap(), scale);
     for k in [0, legs.len() / 3, legs.len() - 1] {
         let entity = &legs[k].1["entities"][0];
         assert_eq!(entity["frame_id"], "base");
@@ -189,20 +197,18 @@ fn the_mcap_legs_join_the_anchors_and_are_coloured_by_force() {
             // Its length is the logged leg length (a kinematic check of the scene).
             let len = (tip - a).norm();
             assert!((len - log[&format!("leg_{}", i + 1)][k]).abs() < 1e-9);
-            // Red in tension, blue in compression, on ±(largest |force_i|).
-            let f = log[&format!("force_{}", i + 1)][k] / peak;
+            // Grey at 0, blending to red (178, 24, 43) in tension and blue (33, 102, 172) in
+            // compression at ±scale, clamped beyond.
+            let u = (log[&format!("force_{}", i + 1)][k] / scale).clamp(-1.0, 1.0);
+            let end = if u < 0.0 {
+                [33.0, 102.0, 172.0]
+            } else {
+                [178.0, 24.0, 43.0]
+            };
             let c = &line["color"];
-            let (red, blue) = (c["r"].as_f64().unwrap(), c["b"].as_f64().unwrap());
-            if f > 0.2 {
-                assert!(
-                    red > blue,
-                    "row {k} leg {i}: f/peak {f} but r {red} b {blue}"
-                );
-            } else if f < -0.2 {
-                assert!(
-                    blue > red,
-                    "row {k} leg {i}: f/peak {f} but r {red} b {blue}"
-                );
+            for (ch, e) in ["r", "g", "b"].iter().zip(end) {
+                let want = (190.0 + u.abs() * (e - 190.0)).round() / 255.0;
+                assert_eq!(c[*ch].as_f64().unwrap(), want, "row {k} leg {i} {ch}");
             }
         }
     }

@@ -93,7 +93,9 @@ pub struct Recording {
     pub leg_force: Vec<[f64; 6]>,
     /// The log column the leg forces come from: `force` or `tau`.
     pub leg_force_column: &'static str,
-    /// The colour scale of the leg forces spans ±this, N (the largest |force|, at least 1).
+    /// The colour scale of the leg forces spans ±this, N: the 95th percentile of |force| over
+    /// the legs and the recorded rows (at least 1 N), so that a short peak (a runaway's last
+    /// steps) does not wash out the rest of the run; larger forces take the scale's end colour.
     pub force_range: f64,
     /// Base anchors aᵢ in frame A, m.
     pub base_anchors: [[f64; 3]; 6],
@@ -374,6 +376,17 @@ fn read_latency(dir: &Path) -> Result<Option<Latency>, RecordError> {
     Ok(Some(Latency { metrics, histogram }))
 }
 
+/// The 95th percentile of |f| over every leg and row (nearest rank), at least 1 N.
+fn force_scale(forces: &[[f64; 6]]) -> f64 {
+    let mut all: Vec<f64> = forces.iter().flatten().map(|f| f.abs()).collect();
+    if all.is_empty() {
+        return 1.0;
+    }
+    all.sort_by(f64::total_cmp);
+    let rank = ((0.95 * all.len() as f64).ceil() as usize).clamp(1, all.len());
+    all[rank - 1].max(1.0)
+}
+
 impl Recording {
     /// Reads the run folder `dir` (see the crate docs), recording every `every`-th row of its
     /// log and always its last row.
@@ -436,7 +449,6 @@ impl Recording {
             } else {
                 row.tau
             };
-            rec.force_range = f.iter().fold(rec.force_range, |m, x| m.max(x.abs()));
             rec.leg_force.push(f);
             for fill in fills.iter_mut() {
                 (fill.take)(row, &mut fill.group.values);
@@ -474,6 +486,7 @@ impl Recording {
             return Err(RecordError(reader.no_rows("record").to_string()));
         }
         rec.groups = fills.into_iter().map(|f| f.group).collect();
+        rec.force_range = force_scale(&rec.leg_force);
         if let Some(reason) = run_dir::RunDir::existing(dir).partial_reason() {
             rec.stop = Some(Stop {
                 t: *rec.t.last().expect("rows were read"),
@@ -580,6 +593,22 @@ mod tests {
             gamma_units("[controller]\ntype = \"sliding_mode\"\n"),
             ["1/s", "1/s"]
         );
+    }
+
+    #[test]
+    fn the_force_scale_is_the_95th_percentile_of_the_magnitudes() {
+        // 20 rows of legs at 1…120 N: |f| takes the values 1…120, each once.
+        let rows: Vec<[f64; 6]> = (0..20)
+            .map(|k| {
+                std::array::from_fn(|i| {
+                    (1 + 6 * k + i) as f64 * if i % 2 == 0 { 1.0 } else { -1.0 }
+                })
+            })
+            .collect();
+        // Nearest rank: the 114th of 120 sorted values.
+        assert_eq!(force_scale(&rows), 114.0);
+        assert_eq!(force_scale(&[[0.1; 6]]), 1.0);
+        assert_eq!(force_scale(&[]), 1.0);
     }
 
     #[test]

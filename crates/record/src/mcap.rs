@@ -271,7 +271,7 @@ fn mcap_error(e: mcap::McapError) -> RecordError {
 /// The colour of the outlines and the ghost.
 const BODY: [u8; 4] = [31, 94, 160, 255];
 const BASE: [u8; 4] = [90, 90, 98, 255];
-const GHOST: [u8; 4] = [20, 20, 20, 255];
+const GHOST: [u8; 4] = [235, 235, 235, 255];
 
 /// Writes `rec` as MCAP to `out` (see the module docs).
 ///

@@ -13,7 +13,8 @@ The Rerun recording holds, on the timeline ``t`` (seconds):
 - ``platform``: a ``Transform3D`` per row (translation in m, the quaternion of SPEC §2's ZYX
   angles), ``platform/body`` its outline and ``platform/legs`` the six legs (from each base
   anchor to its platform anchor, in the platform's frame), coloured by force: blue in
-  compression, grey at 0, red in tension, on ±``force_range`` N;
+  compression, grey at 0, red in tension, on ±``force_range`` N (the 95th percentile of
+  the legs' |force|);
 - ``reference`` the reference pose, with its outline as a ghost; ``base`` the base outline;
 - ``signals/<group>/<channel>``: one ``Scalars`` entity per channel, named with its unit;
 - ``config``: the run's config as a text document; ``events``: the stop of a partial run, a
@@ -45,7 +46,7 @@ RERUN_VERSION = "0.46.1"
 # Colours of the bodies: the base, the platform, the reference ghost.
 _BASE = (90, 90, 98, 255)
 _BODY = (31, 94, 160, 255)
-_GHOST = (20, 20, 20, 90)
+_GHOST = (235, 235, 235, 110)
 
 
 def recording(run: "os.PathLike[str] | str", every: int = 1) -> Dict[str, Any]:
@@ -74,13 +75,45 @@ def _recording_id(data: Dict[str, Any]) -> str:
     return f"stewart-{digest[:32]}"
 
 
+# The time series the default layout shows, in this order, where the run has them.
+_SHOWN = ("error", "sigma", "alpha", "gamma", "force", "tau", "legs", "estimate")
+
+
+def _blueprint(rr, data: Dict[str, Any]):
+    """The default layout: the platform in 3D with the events and the config below it, and
+    the main signal groups beside it, one plot per group (every entity stays in the
+    streams panel)."""
+    import rerun.blueprint as rrb  # noqa: PLC0415
+
+    names = [g["name"] for g in data["groups"]]
+    shown = [g for g in _SHOWN if g in names]
+    if "force" in shown and "tau" in shown:
+        shown.remove("tau")
+    plots = [rrb.TimeSeriesView(origin=f"signals/{g}", name=g) for g in shown]
+    scene = rrb.Spatial3DView(
+        origin="/", contents=["/base", "/platform/**", "/reference/**"], name="platform"
+    )
+    below = rrb.Tabs(
+        rrb.TextLogView(origin="events", name="events"),
+        rrb.TextDocumentView(origin="config", name="config"),
+    )
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(scene, below, row_shares=[3, 1]),
+            rrb.Grid(*plots),
+            column_shares=[2, 3],
+        ),
+        collapse_panels=True,
+    )
+
+
 def _write_rrd(data: Dict[str, Any], out: str) -> None:
     import numpy as np  # noqa: PLC0415
 
     rr = _import_rerun()
     rec = rr.RecordingStream("stewart", recording_id=_recording_id(data), send_properties=False)
     tmp = os.path.join(os.path.dirname(out) or ".", "." + os.path.basename(out) + ".partial")
-    rec.save(tmp)
+    rec.save(tmp, default_blueprint=_blueprint(rr, data))
     rec.set_log_time_enabled(False)
     rec.send_recording_name(data["name"])
     t = np.asarray(data["t"], dtype=np.float64)
