@@ -376,8 +376,8 @@ fn realtime_1khz_for_2s_completes_and_reports_statistics() {
     let (header, rows) = read_log(&out_dir.join("trajectory.csv"));
     assert_eq!(rows.len(), 2000);
     assert_eq!(
-        &header[header.len() - 3..],
-        ["cmd_seq", "cmd_age", "outage"]
+        &header[header.len() - 4..],
+        ["cmd_seq", "cmd_age", "outage", "cmd_latency_us"]
     );
     let seq = column(&header, "cmd_seq");
     for (k, r) in rows.iter().enumerate() {
@@ -386,6 +386,40 @@ fn realtime_1khz_for_2s_completes_and_reports_statistics() {
             "row {k} applied a command from the future"
         );
     }
+    // Each row's cmd_latency_us is the latency of the command it applied: one of the samples
+    // the statistics were drawn from, so within their range, and the same for rows that
+    // applied the same command. Only the handshake's command is untimed (NaN).
+    let lat = column(&header, "cmd_latency_us");
+    let mut first_timed = None;
+    for (k, r) in rows.iter().enumerate() {
+        if r[lat].is_nan() {
+            assert_eq!(
+                r[seq], 0.0,
+                "row {k}: only the handshake's command is untimed"
+            );
+            continue;
+        }
+        first_timed.get_or_insert(k);
+        assert!(
+            r[lat] > 0.0 && r[lat] <= max,
+            "row {k}: {} µs, max {max}",
+            r[lat]
+        );
+        if k > 0 && rows[k - 1][seq] == r[seq] && !rows[k - 1][lat].is_nan() {
+            assert_eq!(
+                rows[k - 1][lat],
+                r[lat],
+                "row {k}: the same command, the same latency"
+            );
+        }
+    }
+    assert!(
+        first_timed.is_some_and(|k| k < 10),
+        "the commands are timed from the start"
+    );
+    let timed = rows.iter().filter(|r| !r[lat].is_nan());
+    let largest = timed.map(|r| r[lat]).fold(0.0, f64::max);
+    assert!(largest <= max);
 }
 
 #[test]

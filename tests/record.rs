@@ -533,3 +533,69 @@ fn a_lockstep_deploy_records_the_bytes_of_simulate() {
     let (topics, _) = messages(&b);
     assert_eq!(topics["/platform/pose"].len(), 10_000, "t = 0 … 9.999 s");
 }
+
+#[test]
+fn a_realtime_deploy_records_each_commands_latency_and_the_statistics() {
+    let dir = scratch("realtime");
+    let out = dir.join("run");
+    let rec = dir.join("rt.mcap");
+    let cfg = dir.join("rt.toml");
+    let paper = std::fs::read_to_string("configs/paper.toml").unwrap();
+    // The paper's run, made absolute-path and realtime, 0.5 s long.
+    let fis = std::fs::canonicalize("configs/fis").unwrap();
+    let text = paper
+        .replace("duration = 10.0", "duration = 0.5")
+        .replace("\"fis/", &format!("\"{}/", fis.display()))
+        .replace(
+            "mode = \"lockstep\"",
+            &format!(
+                "mode = \"realtime\"\ninstance = \"rt{}\"",
+                std::process::id()
+            ),
+        );
+    assert!(text.contains("mode = \"realtime\""));
+    std::fs::write(&cfg, text).unwrap();
+    ok(stewart()
+        .args(["deploy", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .arg("--record")
+        .arg(&rec)
+        .output()
+        .unwrap());
+    let log = log_columns(&out);
+    let (topics, _) = messages(&rec);
+    let rt = &topics["/signals/realtime"];
+    assert_eq!(rt.len(), log["t"].len());
+    for (k, (_, m)) in rt.iter().enumerate() {
+        for c in ["cmd_seq", "cmd_age", "outage"] {
+            assert_eq!(m[c].as_f64().unwrap(), log[c][k], "{c} row {k}");
+        }
+        let l = log["cmd_latency_us"][k];
+        if l.is_nan() {
+            assert!(m["cmd_latency_us"].is_null(), "NaN is JSON null");
+        } else {
+            assert_eq!(m["cmd_latency_us"].as_f64().unwrap(), l);
+        }
+    }
+    let bytes = std::fs::read(&rec).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let latency = summary
+        .metadata_indexes
+        .iter()
+        .map(|i| mcap::read::metadata(&bytes, i).unwrap())
+        .find(|m| m.name == "stewart.latency")
+        .expect("a realtime run records its latency statistics");
+    let stats = std::fs::read_to_string(out.join("latency.csv")).unwrap();
+    let max: f64 = stats
+        .lines()
+        .find_map(|l| l.strip_prefix("latency_max_us,"))
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(
+        latency.metadata["latency_max_us"].parse::<f64>().unwrap(),
+        max
+    );
+}

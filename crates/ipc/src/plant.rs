@@ -27,7 +27,7 @@ use stewart_smc::{Check, SafetyStop, SafetySupervisor};
 const RESEND: Duration = Duration::from_millis(20);
 
 /// Extra columns of a realtime log, after the SPEC §5 columns.
-pub const REALTIME_COLUMNS: [&str; 3] = ["cmd_seq", "cmd_age", "outage"];
+pub const REALTIME_COLUMNS: [&str; 4] = ["cmd_seq", "cmd_age", "outage", "cmd_latency_us"];
 
 /// How the plant process ended.
 #[derive(Clone, Debug, PartialEq)]
@@ -454,6 +454,8 @@ fn realtime(
     };
     let mut stopped = None;
     let mut checked_seq = None;
+    // The latency of the newest command, µs (the handshake's is not measured).
+    let mut newest_latency = f64::NAN;
     check_hash(instance, plant, &newest)?;
     let clock = PeriodicClock::new(Instant::now(), period);
     let mut interrupted = None;
@@ -483,6 +485,7 @@ fn realtime(
         let apply_by = due + budget;
         let mut arrivals = Arrivals {
             newest: &mut newest,
+            newest_latency: &mut newest_latency,
             published: &published,
             latency: &mut latency,
             stats: &mut stats,
@@ -517,7 +520,12 @@ fn realtime(
         let row = plant.advance(&cmd)?;
         let cmd_age = age_steps as f64 * dt;
         log.write_row_with(&row, |l| {
-            write!(l, ",{},{cmd_age},{}", newest.seq, u8::from(outage))
+            write!(
+                l,
+                ",{},{cmd_age},{},{newest_latency}",
+                newest.seq,
+                u8::from(outage)
+            )
         })?;
         if Instant::now() > clock.deadline(k + 1) {
             stats.missed_deadlines += 1;
@@ -541,6 +549,9 @@ fn realtime(
 /// What the realtime loop keeps about the commands that arrive.
 struct Arrivals<'a> {
     newest: &'a mut CommandMsg,
+    /// The latency of [`Self::newest`], µs: from the publication of its state to its arrival
+    /// (NaN when its state's publication time has left the ring).
+    newest_latency: &'a mut f64,
     published: &'a [(u64, Instant)],
     latency: &'a mut BoundedSample,
     stats: &'a mut RealtimeStats,
@@ -568,9 +579,13 @@ impl Arrivals<'_> {
                 }
                 check_hash(instance, plant, &c)?;
                 let (seq, at) = self.published[(c.seq % self.published.len() as u64) as usize];
-                if seq == c.seq {
-                    self.latency.push(at.elapsed().as_secs_f64() * 1e6);
-                }
+                *self.newest_latency = if seq == c.seq {
+                    let us = at.elapsed().as_secs_f64() * 1e6;
+                    self.latency.push(us);
+                    us
+                } else {
+                    f64::NAN
+                };
                 if c.seq == k {
                     have_k = true;
                 } else if c.seq < k {

@@ -376,6 +376,57 @@ fn read_latency(dir: &Path) -> Result<Option<Latency>, RecordError> {
     Ok(Some(Latency { metrics, histogram }))
 }
 
+/// The columns a realtime plant adds to its log (`stewart-ipc`'s `REALTIME_COLUMNS`) and
+/// their units.
+const REALTIME: [(&str, &str); 4] = [
+    ("cmd_seq", ""),
+    ("cmd_age", "s"),
+    ("outage", ""),
+    ("cmd_latency_us", "µs"),
+];
+
+/// The realtime columns of the log's rows `kept` (in order), read in a second pass.
+fn realtime_group(log: &Path, kept: &[usize]) -> Result<SignalGroup, RecordError> {
+    let file = stewart_config::input::open_input(log).map_err(|e| RecordError::at(log, e))?;
+    let name = log.display().to_string();
+    let mut csv = stewart_sim::data_file::CsvFile::new(std::io::BufReader::new(file), &name, "log")
+        .map_err(|e| RecordError(e.to_string()))?;
+    let idx: Vec<usize> = REALTIME
+        .iter()
+        .map(|(c, _)| csv.find(c).expect("the first pass found the column"))
+        .collect();
+    let mut values = Vec::with_capacity(kept.len() * REALTIME.len());
+    let (mut k, mut next) = (0usize, kept.iter().peekable());
+    while let Some(record) = csv.next_record().map_err(|e| RecordError(e.to_string()))? {
+        if next.peek() == Some(&&k) {
+            next.next();
+            for &i in &idx {
+                values.push(record.value(i).map_err(|e| RecordError(e.to_string()))?);
+            }
+        }
+        k += 1;
+    }
+    if next.peek().is_some() {
+        return Err(RecordError::at(
+            log,
+            "the log changed while it was being recorded",
+        ));
+    }
+    Ok(SignalGroup {
+        name: "realtime".into(),
+        description: "the realtime plant's command: its seq, age, outage flag and latency".into(),
+        channels: REALTIME
+            .iter()
+            .map(|(c, u)| Channel {
+                name: c.to_string(),
+                column: c.to_string(),
+                unit: u.to_string(),
+            })
+            .collect(),
+        values,
+    })
+}
+
 /// The 95th percentile of |f| over every leg and row (nearest rank), at least 1 N.
 fn force_scale(forces: &[[f64; 6]]) -> f64 {
     let mut all: Vec<f64> = forces.iter().flatten().map(|f| f.abs()).collect();
@@ -455,6 +506,7 @@ impl Recording {
             }
         };
         let mut last: Option<(usize, Row)> = None;
+        let mut kept: Vec<usize> = Vec::new();
         while let Some(row) = reader.next_row().map_err(|e| RecordError(e.to_string()))? {
             let k = reader.rows() - 1;
             if row.t < 0.0 {
@@ -474,18 +526,23 @@ impl Recording {
                     )));
                 }
                 take(&row, &mut rec, &mut fills);
+                kept.push(k);
                 last = None;
             } else {
                 last = Some((k, row));
             }
         }
-        if let Some((_, row)) = last {
+        if let Some((k, row)) = last {
             take(&row, &mut rec, &mut fills);
+            kept.push(k);
         }
         if rec.t.is_empty() {
             return Err(RecordError(reader.no_rows("record").to_string()));
         }
         rec.groups = fills.into_iter().map(|f| f.group).collect();
+        if REALTIME.iter().all(|(c, _)| reader.has(c)) {
+            rec.groups.push(realtime_group(&log, &kept)?);
+        }
         rec.force_range = force_scale(&rec.leg_force);
         if let Some(reason) = run_dir::RunDir::existing(dir).partial_reason() {
             rec.stop = Some(Stop {

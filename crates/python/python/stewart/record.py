@@ -18,7 +18,8 @@ The Rerun recording holds, on the timeline ``t`` (seconds):
 - ``reference`` the reference pose, with its outline as a ghost; ``base`` the base outline;
 - ``signals/<group>/<channel>``: one ``Scalars`` entity per channel, named with its unit;
 - ``config``: the run's config as a text document; ``events``: the stop of a partial run, a
-  ``TextLog`` at its time; ``latency``: a realtime run's statistics and histogram.
+  ``TextLog`` at its time; ``latency``: a realtime run's statistics and histogram, and
+  ``signals/realtime`` each step's applied command (seq, age, outage, latency in µs).
 
 The recording's ID is fixed by the run (its name and config), so the same run gives the same
 data; the file still differs between writes in Rerun's chunk and row IDs (time-ordered
@@ -76,7 +77,7 @@ def _recording_id(data: Dict[str, Any]) -> str:
 
 
 # The time series the default layout shows, in this order, where the run has them.
-_SHOWN = ("error", "sigma", "alpha", "gamma", "force", "tau", "legs", "estimate")
+_SHOWN = ("error", "sigma", "alpha", "gamma", "force", "tau", "legs", "estimate", "realtime")
 
 
 def _blueprint(rr, data: Dict[str, Any]):
