@@ -59,15 +59,13 @@ fn log_columns(dir: &Path) -> BTreeMap<String, Vec<f64>> {
     cols
 }
 
-/// Every message of the file, by topic: (log time ns, JSON), in file order.
-fn messages(
-    file: &Path,
-) -> (
-    BTreeMap<String, Vec<(u64, Value)>>,
-    BTreeMap<String, String>,
-) {
+/// Each topic's messages: (log time ns, JSON), in file order.
+type Topics = BTreeMap<String, Vec<(u64, Value)>>;
+
+/// Every message of the file, by topic, and each topic's schema name.
+fn messages(file: &Path) -> (Topics, BTreeMap<String, String>) {
     let bytes = std::fs::read(file).unwrap();
-    let mut topics: BTreeMap<String, Vec<(u64, Value)>> = BTreeMap::new();
+    let mut topics: Topics = BTreeMap::new();
     let mut schemas = BTreeMap::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();

@@ -147,10 +147,13 @@ fn leg_units(prefix: &str, unit: &str) -> Vec<Channel> {
         .collect()
 }
 
+/// Appends a row's values of one group to its values.
+type Take = Box<dyn Fn(&Row, &mut Vec<f64>)>;
+
 /// A group being filled row by row: its header and a function taking a row's values.
 struct GroupFill {
     group: SignalGroup,
-    take: Box<dyn Fn(&Row, &mut Vec<f64>)>,
+    take: Take,
 }
 
 impl GroupFill {
@@ -320,7 +323,10 @@ fn group_fills(reader: &TrajectoryReader<impl std::io::BufRead>, config: &str) -
 
 /// The data lines of a small CSV of a realtime run, split at commas, each with its line
 /// number; `None` when the file is not there.
-fn csv_lines(path: &Path, what: &str) -> Result<Option<Vec<(usize, Vec<String>)>>, RecordError> {
+/// A data line of a small CSV: its 1-based line number and its fields.
+type CsvLine = (usize, Vec<String>);
+
+fn csv_lines(path: &Path, what: &str) -> Result<Option<Vec<CsvLine>>, RecordError> {
     if !path.exists() {
         return Ok(None);
     }
