@@ -12,6 +12,7 @@ pub mod convergence;
 mod error;
 pub mod latency;
 pub mod montecarlo;
+pub mod stop;
 pub mod style;
 pub mod surface;
 

@@ -2,15 +2,16 @@
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use stewart_sim::trajectory::Row;
 
 use super::legend::Legend;
 use super::series::{AxisTicks, TickedAxis, data_range, decimate_by, draw_ticked_mesh, windowed};
-use super::{Figure, Quantity};
+use super::{Figure, Quantity, StopMark};
 use crate::FigureError;
 use crate::style::{
-    BACKGROUND, Dash, LIMIT_COLOUR, REFERENCE_COLOUR, SeriesStyle, TextSizes, closed_loop_text,
-    titled, use_bundled_font,
+    BACKGROUND, Dash, FONT, LIMIT_COLOUR, REFERENCE_COLOUR, SeriesStyle, TEXT, TextSizes,
+    closed_loop_text, text_drop, titled, use_bundled_font,
 };
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
@@ -35,6 +36,8 @@ struct Panels<'f, 'a> {
     slices: Vec<&'a [Row]>,
     /// The time axis.
     time: AxisTicks,
+    /// Where stopped curves end.
+    stops: Vec<StopMark>,
     text: TextSizes,
     max_points: usize,
 }
@@ -72,6 +75,7 @@ pub(super) fn draw_figure(figure: &Figure<'_>, max_points: usize) -> Result<(), 
         figure,
         slices,
         time: AxisTicks::spanning(t0, t1, if single { 12 } else { 7 }),
+        stops: figure.stop_marks(),
         text,
         max_points,
     };
@@ -160,6 +164,52 @@ fn draw_panel(panel: &Area<'_>, shared: &Panels<'_, '_>, index: usize) -> Result
     }
     if let Some(r) = reference {
         draw_line(&mut chart, r, REFERENCE_STYLE, stroke).map_err(err)?;
+    }
+    draw_stops(&mut chart, panel, shared, &y).map_err(err)
+}
+
+/// The stop marks of a panel: a dashed vertical line in the stopped curve's colour over the
+/// whole y axis, and its label at the top, on a white ground, on the side of the line with
+/// more room (the k-th mark's label in the k-th line).
+fn draw_stops(
+    chart: &mut Chart<'_, '_>,
+    panel: &Area<'_>,
+    shared: &Panels<'_, '_>,
+    y: &AxisTicks,
+) -> Result<(), DrawingAreaErrorKind<<BitMapBackend<'static> as DrawingBackend>::ErrorType>> {
+    let x = &shared.time;
+    let px = shared.text.tick;
+    let stroke = shared.figure.stroke + 1;
+    for (k, mark) in shared.stops.iter().enumerate() {
+        let style = SeriesStyle {
+            colour: mark.style.colour,
+            dash: Dash::Dashed,
+        };
+        draw_line(
+            chart,
+            vec![(mark.t, y.start), (mark.t, y.end)],
+            style,
+            stroke,
+        )?;
+        let left = mark.t > 0.5 * (x.start + x.end);
+        let anchor = Pos::new(if left { HPos::Right } else { HPos::Left }, VPos::Top);
+        let font = TextStyle::from((FONT, px).into_font())
+            .color(&TEXT)
+            .pos(anchor);
+        let (w, h) = panel.estimate_text_size(&mark.text, &font)?;
+        let (w, h) = (w as i32, h as i32);
+        let dx = if left { -6 } else { 6 };
+        let top = 6 + k as i32 * (h + 8);
+        let (x0, x1) = if left {
+            (dx - w - 3, dx + 3)
+        } else {
+            (dx - 3, dx + w + 3)
+        };
+        chart.plotting_area().draw(
+            &(EmptyElement::at((mark.t, y.end))
+                + Rectangle::new([(x0, top - 2), (x1, top + h + 4)], BACKGROUND.filled())
+                + Text::new(mark.text.clone(), (dx, top + text_drop(px)), font)),
+        )?;
     }
     Ok(())
 }

@@ -317,11 +317,55 @@ impl PlotOptions {
     }
 }
 
-/// One drawn run: name, data and look.
+/// A run to draw: its name in the legends, its rows and, if it stopped early, why (the
+/// reason of its `PARTIAL` marker or run result, see [`crate::stop::stop_label`]).
+#[derive(Clone, Copy, Debug)]
+pub struct DrawnRun<'a> {
+    /// The name in the legends.
+    pub name: &'a str,
+    /// The rows.
+    pub trajectory: &'a Trajectory,
+    /// Why the run stopped early, if it did: its figures mark where its data ends.
+    pub stop: Option<&'a str>,
+}
+
+impl<'a> DrawnRun<'a> {
+    /// A run that did not stop early.
+    pub fn new(name: &'a str, trajectory: &'a Trajectory) -> Self {
+        Self {
+            name,
+            trajectory,
+            stop: None,
+        }
+    }
+
+    /// The run of `result`, named `name`, stopped where its error says it stopped.
+    pub fn of_result(name: &'a str, result: &'a RunResult) -> Self {
+        Self {
+            name,
+            trajectory: &result.trajectory,
+            stop: result.error.as_deref(),
+        }
+    }
+}
+
+/// One drawn run: name, data, look and the reason it stopped early, if it did.
 struct Curve<'a> {
     name: &'a str,
     trajectory: &'a Trajectory,
     style: SeriesStyle,
+    stop: Option<&'a str>,
+}
+
+/// A vertical line where the data of a stopped run ends, labelled with why.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct StopMark {
+    /// Time of the run's last row, s.
+    pub t: f64,
+    /// `stopped: <reason>` (with the run's name first when the figure has several runs).
+    pub text: String,
+    /// The run's look.
+    pub style: SeriesStyle,
 }
 
 /// A figure to draw.
@@ -343,6 +387,33 @@ struct Figure<'a> {
 }
 
 impl Figure<'_> {
+    /// The stop marks of the stopped curves whose last row is inside the figure's window.
+    fn stop_marks(&self) -> Vec<StopMark> {
+        let several = self.curves.len() > 1;
+        self.curves
+            .iter()
+            .filter_map(|c| {
+                let reason = c.stop?;
+                let t = c.trajectory.rows.last()?.t;
+                if let Some((a, b)) = self.window
+                    && !(a..=b).contains(&t)
+                {
+                    return None;
+                }
+                let label = crate::stop::stop_label(reason);
+                let text = match several {
+                    true => format!("{} stopped: {label}", c.name),
+                    false => format!("stopped: {label}"),
+                };
+                Some(StopMark {
+                    t,
+                    text,
+                    style: c.style,
+                })
+            })
+            .collect()
+    }
+
     /// What is drawn of each curve ([`Quantity::drawn_for`] its log).
     fn drawn(&self) -> Vec<Quantity> {
         self.curves
@@ -387,25 +458,31 @@ impl Figure<'_> {
     }
 }
 
-fn check_runs(runs: &[(&str, &Trajectory)]) -> Result<(), FigureError> {
+fn check_runs(runs: &[DrawnRun<'_>]) -> Result<(), FigureError> {
     if runs.is_empty() {
         return Err(FigureError::NoRuns);
     }
-    if let Some((name, _)) = runs.iter().find(|(_, t)| t.rows.is_empty()) {
+    if let Some(run) = runs.iter().find(|r| r.trajectory.rows.is_empty()) {
         return Err(FigureError::EmptyRun {
-            run: (*name).to_string(),
+            run: run.name.to_string(),
         });
     }
     Ok(())
 }
 
-fn curves<'a>(runs: &[(&'a str, &'a Trajectory)]) -> Vec<Curve<'a>> {
+/// Runs that did not stop early, from (name, rows) pairs.
+fn unstopped<'a>(runs: &[(&'a str, &'a Trajectory)]) -> Vec<DrawnRun<'a>> {
+    runs.iter().map(|(n, t)| DrawnRun::new(n, t)).collect()
+}
+
+fn curves<'a>(runs: &[DrawnRun<'a>]) -> Vec<Curve<'a>> {
     runs.iter()
         .enumerate()
-        .map(|(k, (name, trajectory))| Curve {
-            name,
-            trajectory,
+        .map(|(k, r)| Curve {
+            name: r.name,
+            trajectory: r.trajectory,
             style: series_style(k),
+            stop: r.stop,
         })
         .collect()
 }
@@ -450,6 +527,18 @@ pub fn plot_scenario_with(
     runs: &[(&str, &Trajectory)],
     options: &PlotOptions,
 ) -> Result<Vec<PathBuf>, FigureError> {
+    plot_runs(dir, title_prefix, &unstopped(runs), options)
+}
+
+/// [`plot_scenario_with`] of runs that may have stopped early: every time-series figure
+/// of a stopped run has a vertical dashed line in the run's colour where its data ends,
+/// labelled `stopped: <reason>` ([`crate::stop::stop_label`]).
+pub fn plot_runs(
+    dir: &Path,
+    title_prefix: &str,
+    runs: &[DrawnRun<'_>],
+    options: &PlotOptions,
+) -> Result<Vec<PathBuf>, FigureError> {
     check_runs(runs)?;
     options.validate()?;
     std::fs::create_dir_all(dir).map_err(|e| FigureError::io(dir, e))?;
@@ -477,7 +566,7 @@ pub const SCENARIO_FIGURES: [&str; 11] = [
 ];
 /// The curves of a disturbance figure: none if the wrench is zero everywhere, the first run
 /// alone (named "all runs") if several runs all have the same wrench, else every run.
-fn disturbance_curves<'a>(runs: &[(&'a str, &'a Trajectory)]) -> Vec<Curve<'a>> {
+fn disturbance_curves<'a>(runs: &[DrawnRun<'a>]) -> Vec<Curve<'a>> {
     let all = curves(runs);
     let non_zero = all.iter().any(|c| {
         c.trajectory
@@ -515,12 +604,12 @@ fn disturbance_curves<'a>(runs: &[(&'a str, &'a Trajectory)]) -> Vec<Curve<'a>> 
 fn scenario_figures<'a>(
     dir: &Path,
     title_prefix: &str,
-    runs: &[(&'a str, &'a Trajectory)],
+    runs: &[DrawnRun<'a>],
     options: &PlotOptions,
 ) -> Vec<Figure<'a>> {
     let end = runs
         .iter()
-        .filter_map(|(_, t)| t.rows.last().map(|r| r.t))
+        .filter_map(|r| r.trajectory.rows.last().map(|r| r.t))
         .fold(f64::NEG_INFINITY, f64::max);
     let settled = (end > options.settle_time).then(|| {
         let title = format!("{title_prefix}, t ≥ {} s", options.settle_time);
@@ -659,6 +748,7 @@ pub fn plot_channel(
     index: usize,
     options: &PlotOptions,
 ) -> Result<PathBuf, FigureError> {
+    let runs = &unstopped(runs);
     check_runs(runs)?;
     options.validate()?;
     if index >= 6 {
@@ -685,6 +775,7 @@ pub fn plot_panels(
     quantity: Quantity,
     options: &PlotOptions,
 ) -> Result<PathBuf, FigureError> {
+    let runs = &unstopped(runs);
     check_runs(runs)?;
     options.validate()?;
     let figure = panel_figure(
@@ -704,8 +795,9 @@ pub fn plot_run(dir: &Path, result: &RunResult) -> Result<Vec<PathBuf>, FigureEr
     plot_run_named(dir, "controller", result)
 }
 
-/// Writes the figures of one `stewart simulate` run into `dir`: [`plot_scenario`] with the
-/// title `run` and the run named `name` in the legends. A run without rows has no figures.
+/// Writes the figures of one `stewart simulate` run into `dir`: [`plot_runs`] with the
+/// title `run`, the run named `name` in the legends and marked where it stopped if it
+/// stopped early. A run without rows has no figures.
 pub fn plot_run_named(
     dir: &Path,
     name: &str,
@@ -714,12 +806,14 @@ pub fn plot_run_named(
     if result.trajectory.rows.is_empty() {
         return Ok(Vec::new());
     }
-    plot_scenario(dir, "run", &[(name, &result.trajectory)])
+    let runs = [DrawnRun::of_result(name, result)];
+    plot_runs(dir, "run", &runs, &PlotOptions::default())
 }
 
 /// Writes the figures of every scenario of `exp` into `out/<scenario>/`, scenarios in
 /// parallel, from `results` (one per run, in experiment order). Runs without rows are left
-/// out; a scenario with none has no figures. Returns the files written, scenario by scenario.
+/// out; a scenario with none has no figures; a run that stopped early is marked where it
+/// stopped. Returns the files written, scenario by scenario.
 pub fn plot_experiment(
     out: &Path,
     exp: &Experiment,
@@ -739,17 +833,22 @@ pub fn plot_experiment(
         .scenarios
         .par_iter()
         .map(|scenario| {
-            let runs: Vec<(&str, &Trajectory)> = exp
+            let runs: Vec<DrawnRun<'_>> = exp
                 .runs
                 .iter()
                 .zip(results)
                 .filter(|(r, res)| &r.scenario == scenario && !res.trajectory.rows.is_empty())
-                .map(|(r, res)| (r.controller.as_str(), &res.trajectory))
+                .map(|(r, res)| DrawnRun::of_result(&r.controller, res))
                 .collect();
             if runs.is_empty() {
                 return Ok(Vec::new());
             }
-            plot_scenario(&out.join(scenario), scenario, &runs)
+            plot_runs(
+                &out.join(scenario),
+                scenario,
+                &runs,
+                &PlotOptions::default(),
+            )
         })
         .collect();
     let mut files = Vec::new();
@@ -777,6 +876,60 @@ mod tests {
         assert_eq!(Quantity::ActuatorForce.label(0), "f_1 [N]");
     }
 
+    #[test]
+    fn stopped_runs_are_marked_where_their_rows_end_inside_the_window() {
+        let rows = |n: usize| Trajectory {
+            columns: LogColumns::sliding_mode(),
+            rows: (0..n)
+                .map(|k| Row {
+                    t: k as f64 * 1e-3,
+                    ..Row::default()
+                })
+                .collect(),
+        };
+        let (short, whole) = (rows(2289), rows(10_000));
+        let reason = "partial run: 2289 of 10000 steps; stopped by: plant failed at t = 2.289 s: \
+                      the state is not finite";
+        let runs = [
+            DrawnRun {
+                stop: Some(reason),
+                ..DrawnRun::new("SMC", &short)
+            },
+            DrawnRun::new("alphaGamma", &whole),
+        ];
+        let options = PlotOptions::default();
+        let figure = panel_figure(
+            PathBuf::new(),
+            "x",
+            curves(&runs),
+            Quantity::Error,
+            &options,
+        );
+        let marks = figure.stop_marks();
+        assert_eq!(marks.len(), 1, "only the stopped run");
+        assert_eq!(marks[0].t, short.rows[2288].t);
+        assert_eq!(marks[0].text, "SMC stopped: plant failed at t = 2.289 s");
+        assert_eq!(marks[0].style, series_style(0));
+        // A window after the stop has no mark; one run alone is not named.
+        let after = PlotOptions {
+            window: Some((3.0, 9.999)),
+            ..options
+        };
+        let late = panel_figure(PathBuf::new(), "x", curves(&runs), Quantity::Error, &after);
+        assert!(late.stop_marks().is_empty());
+        let alone = panel_figure(
+            PathBuf::new(),
+            "x",
+            curves(&runs[..1]),
+            Quantity::Pose,
+            &options,
+        );
+        assert_eq!(
+            alone.stop_marks()[0].text,
+            "stopped: plant failed at t = 2.289 s"
+        );
+    }
+
     /// A one-row run whose τ and f differ; with `force` its log has the `force_i` columns.
     fn run(force: bool) -> Trajectory {
         let row = Row {
@@ -800,7 +953,8 @@ mod tests {
         let options = PlotOptions::default();
         fn figure<'a>(runs: &[(&'a str, &'a Trajectory)], quantity: Quantity) -> Figure<'a> {
             let options = PlotOptions::default();
-            channel_figure(PathBuf::new(), "x", curves(runs), quantity, 2, &options)
+            let runs = unstopped(runs);
+            channel_figure(PathBuf::new(), "x", curves(&runs), quantity, 2, &options)
         }
         let mixed = figure(
             &[("ideal", &ideal), ("hardware", &hardware)],

@@ -121,38 +121,37 @@ impl AxisTicks {
         }
     }
 
-    /// Ticks for a time axis over exactly [t0, t1]: whole steps inside it, and an end that
-    /// is within 2 % of the span of a whole step moves onto it (a run that ends at
-    /// 9.999 s ends at 10). An end that is not a whole step is a tick of its own (labelled
-    /// with the decimals it needs), unless it is within 0.4 steps of a whole one.
+    /// Ticks for a time axis from t0 to t1 whose labels never crowd each other: the axis
+    /// ends on a whole step, t1 itself when it is within 2 % of the span of one (a run that
+    /// ends at 9.999 s ends at 10), else the next one up (a run stopped at 2.288 s ends at
+    /// 2.5, so the stop is inside the chart and no "2.288" crowds "2.0"). The start is t0,
+    /// moved onto a whole step within 2 % of the span; a start between whole steps is a tick
+    /// of its own (labelled with the decimals it needs) only when it is at least
+    /// [`Self::MIN_LABEL_GAP`] steps from the next one.
     pub fn spanning(t0: f64, t1: f64, max_ticks: usize) -> Self {
         let whole = Self::new(t0, t1, max_ticks);
         let step = whole.step;
         let span = (t1 - t0).max(0.0);
-        let snap = |t: f64| {
+        let near = |t: f64| {
             let near = (t / step).round() * step;
-            if (near - t).abs() <= 0.02 * span {
-                near
-            } else {
-                t
-            }
+            ((near - t).abs() <= 0.02 * span).then_some(near)
         };
         if !(t0.is_finite() && t1.is_finite() && t1 > t0) {
             return whole;
         }
-        let (start, end) = (snap(t0), snap(t1));
+        let start = near(t0).unwrap_or(t0);
+        let end = near(t1).unwrap_or(whole.end);
         let mut values: Vec<f64> = whole
             .values
             .iter()
             .copied()
             .filter(|v| *v >= start - 1e-9 * step && *v <= end + 1e-9 * step)
             .collect();
-        let far = |t: f64, v: &[f64]| v.iter().all(|w| (w - t).abs() >= 0.4 * step);
-        if far(start, &values) {
+        let far = values
+            .iter()
+            .all(|w| (w - start).abs() >= (Self::MIN_LABEL_GAP - 1e-9) * step);
+        if far {
             values.insert(0, start);
-        }
-        if far(end, &values) {
-            values.push(end);
         }
         Self {
             start,
@@ -161,6 +160,9 @@ impl AxisTicks {
             values,
         }
     }
+
+    /// The least distance, in steps, between a time axis's start label and the next tick.
+    pub const MIN_LABEL_GAP: f64 = 0.5;
 
     /// Light grid points: the multiples of a fifth of the step inside the axis that are not
     /// ticks.
@@ -395,26 +397,64 @@ mod tests {
         let t = AxisTicks::spanning(1.0, 9.999, 7);
         assert_eq!((t.start, t.end, t.step), (1.0, 10.0, 2.0));
         assert_eq!(t.values, [1.0, 2.0, 4.0, 6.0, 8.0, 10.0]);
+        // An end between whole steps: the axis goes on to the next one.
         let t = AxisTicks::spanning(0.0, 9.5, 7);
-        assert_eq!(t.values, [0.0, 2.0, 4.0, 6.0, 8.0, 9.5]);
-        assert_eq!(t.label(9.5), "9.5");
+        assert_eq!((t.end, t.step), (10.0, 2.0));
+        assert_eq!(t.values, [0.0, 2.0, 4.0, 6.0, 8.0, 10.0]);
+        assert_eq!(t.label(10.0), "10");
         assert_eq!(t.label(8.0), "8");
         let light = t.light_values();
         assert_eq!(
             light.len(),
-            23 - 4,
-            "fifths of 2 s up to 9.5 s, ticks left out"
+            26 - 6,
+            "fifths of 2 s from 0 to 10 s, ticks left out"
         );
         for (got, want) in light.iter().zip([0.4, 0.8, 1.2, 1.6, 2.4]) {
             assert!((got - want).abs() < 1e-12, "{got} vs {want}");
         }
-        let t = AxisTicks::spanning(0.0, 8.5, 7);
-        assert_eq!(t.end, 8.5);
+        // The run of configs/hardware.toml stops at 2.288 s: its axis ends at 2.5, with no
+        // "2.288" beside "2.0".
+        let t = AxisTicks::spanning(0.0, 2.288, 7);
+        assert_eq!(t.step, 0.5);
+        assert_eq!((t.start, t.end), (0.0, 2.5));
+        let labels: Vec<String> = t.values.iter().map(|v| t.label(*v)).collect();
+        assert_eq!(labels, ["0.0", "0.5", "1.0", "1.5", "2.0", "2.5"]);
+        // A start between whole steps is labelled only half a step or more from the next.
+        let t = AxisTicks::spanning(1.0, 9.999, 7);
+        assert_eq!(t.values, [1.0, 2.0, 4.0, 6.0, 8.0, 10.0]);
+        let t = AxisTicks::spanning(1.3, 9.999, 7);
+        assert_eq!(t.start, 1.3);
         assert_eq!(
-            t.values.last(),
-            Some(&8.0),
-            "8.5 is too close to 8 for a label"
+            t.values,
+            [2.0, 4.0, 6.0, 8.0, 10.0],
+            "1.3 is too close to 2"
         );
+    }
+
+    /// Over many spans: the axis holds the data, ends on a labelled whole step, and no two
+    /// labels are closer than [`AxisTicks::MIN_LABEL_GAP`] steps.
+    #[test]
+    fn time_axis_labels_never_crowd() {
+        for max_ticks in [7, 11, 12] {
+            for i in 0..400 {
+                let t0 = [0.0, 0.25, 1.0, 1.3][i % 4];
+                let t1 = t0 + 0.05 + 0.0317 * i as f64;
+                let t = AxisTicks::spanning(t0, t1, max_ticks);
+                let span = t1 - t0;
+                assert!(t.start <= t0 + 0.02 * span && t.end >= t1 - 0.02 * span);
+                assert!(t.end < t1 + t.step, "{t0}..{t1}: {t:?}");
+                assert_eq!(t.values.last(), Some(&t.end), "{t0}..{t1}: {t:?}");
+                let k = t.end / t.step;
+                assert!((k - k.round()).abs() < 1e-9, "{t0}..{t1}: {t:?}");
+                for w in t.values.windows(2) {
+                    assert!(
+                        w[1] - w[0] >= (AxisTicks::MIN_LABEL_GAP - 1e-9) * t.step,
+                        "{t0}..{t1}: {:?}",
+                        t.values
+                    );
+                }
+            }
+        }
     }
 
     #[test]
