@@ -305,6 +305,15 @@ fn convergence_figure_is_drawn_and_skips_non_finite_costs() {
     let path = dir.join("convergence.png");
     plot_convergence(&history, "test", &path).unwrap();
     assert_png(&path, 1000, 640);
+    // J from 200 down to 1.2 is drawn on a log axis (its tail shows; nothing below zero).
+    let wide: Vec<IterationRecord> = [200.0, 60.0, 14.0, 5.0, 2.2, 1.5, 1.3, 1.25, 1.21, 1.2]
+        .iter()
+        .enumerate()
+        .map(|(k, &j)| record(k, j))
+        .collect();
+    let path = dir.join("convergence_wide.png");
+    plot_convergence(&wide, "J from 200 to 1.2", &path).unwrap();
+    assert_png(&path, 1000, 640);
     // Costs that are all +∞ (every candidate failed) still give a figure, with empty axes.
     let failed = [record(0, f64::INFINITY), record(1, f64::NAN)];
     let path = dir.join("failed.png");

@@ -9,6 +9,7 @@
 pub mod animation;
 pub mod closed_loop;
 pub mod convergence;
+mod cost_scale;
 mod error;
 pub mod latency;
 pub mod montecarlo;

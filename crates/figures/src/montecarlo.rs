@@ -15,6 +15,7 @@ use stewart_sim::trajectory::CHANNELS;
 
 use crate::FigureError;
 use crate::closed_loop::{AxisTicks, TickedAxis, draw_ticked_mesh, log_axis};
+use crate::cost_scale::{format_cost, log_decades};
 use crate::style::{
     BACKGROUND, CONVERGENCE_TEXT, FONT, MESH_BOLD, captioned_chart, draw_mesh, series_colour,
     use_bundled_font,
@@ -240,10 +241,8 @@ fn value_axis(values: impl Iterator<Item = f64>) -> (f64, f64, bool) {
     if !(lo.is_finite() && hi.is_finite()) {
         return (0.0, 1.0, false);
     }
-    if lo > 0.0 && hi / lo > LOG_RATIO {
-        let (a, b) = (lo.log10(), hi.log10());
-        let pad = 0.04 * (b - a);
-        (a - pad, b + pad, true)
+    if let Some((a, b)) = log_decades(lo, hi, LOG_RATIO) {
+        (a, b, true)
     } else {
         let pad = 0.05 * (hi - lo).max(1e-12 + 1e-3 * hi.abs());
         (lo - pad, hi + pad, false)
@@ -496,16 +495,6 @@ fn box_elements(
         ),
     ];
     (boxes, lines)
-}
-
-/// A cost tick label: three significant digits.
-fn format_cost(v: f64) -> String {
-    if (0.01..1e4).contains(&v) {
-        let decimals = (2 - v.log10().floor() as i32).max(0) as usize;
-        format!("{v:.decimals$}")
-    } else {
-        format!("{v:.2e}")
-    }
 }
 
 /// Median (line) and p5–p95 (band) of e(t) of one channel per controller, in mm or mrad.

@@ -216,8 +216,9 @@ impl AxisTicks {
 }
 
 /// A coordinate over [lo, hi] in decades (log10 of the data): ticks at 1, 2 and 5 × 10^k
-/// within it (at the powers of ten alone when it spans more than three decades), light points
-/// at the other whole multiples of 10^k. Returns the ticks and the coordinate.
+/// within it (at the powers of ten alone when it spans more than three decades, at every
+/// whole multiple of 10^k when it spans less than one), light points at the other whole
+/// multiples of 10^k. Returns the ticks and the coordinate.
 pub(crate) fn log_axis(lo: f64, hi: f64) -> (Vec<f64>, TickedAxis) {
     let (lo, hi) = if lo.is_finite() && hi.is_finite() && hi > lo {
         (lo, hi)
@@ -226,8 +227,10 @@ pub(crate) fn log_axis(lo: f64, hi: f64) -> (Vec<f64>, TickedAxis) {
     };
     let marks: &[f64] = if hi - lo > 3.0 {
         &[1.0]
-    } else {
+    } else if hi - lo >= 1.0 {
         &[1.0, 2.0, 5.0]
+    } else {
+        &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]
     };
     let (mut ticks, mut light) = (Vec::new(), Vec::new());
     for k in (lo.floor() as i32)..=(hi.ceil() as i32) {
