@@ -320,3 +320,60 @@ fn legs_take_the_colour_of_the_sign_of_their_force() {
     assert!(red > 3000, "red {red}");
     assert!((100..1000).contains(&blue), "blue {blue}");
 }
+
+/// `configs/hardware.toml` stops at 2.288 s (its `PARTIAL` says why): the animation ends on
+/// that last row, held 2 s, framed in red and labelled with the reason; no frame before it
+/// has the mark.
+#[test]
+fn a_stopped_run_ends_on_a_marked_frame() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tmp("stopped");
+    let out = run(&[
+        "simulate",
+        "--config",
+        root.join("configs/hardware.toml").to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success(), "the hardware run stops early");
+    assert!(dir.join("PARTIAL").exists());
+    let log = dir.join("trajectory.csv");
+    let gif = dir.join("animation.gif");
+    let out = run(&[
+        "animate",
+        "--log",
+        log.to_str().unwrap(),
+        "--out",
+        gif.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    assert!(
+        stdout.contains("stopped: state estimator failed at t = 2.289 s"),
+        "{stdout}"
+    );
+    let decoded = decode(&gif);
+    // 2289 rows, every 40th a frame (25 frames/s at 1 ms), and the last row.
+    assert_eq!(rows(&log), 2289);
+    assert_eq!(decoded.frames.len(), 2288 / 40 + 1 + 1);
+    let red = |image: &[u8]| {
+        image
+            .chunks_exact(4)
+            .filter(|p| p[..3] == [204, 0, 0])
+            .count()
+    };
+    let (w, h) = (decoded.size.0 as usize, decoded.size.1 as usize);
+    let (delay, last) = decoded.frames.last().unwrap();
+    assert_eq!(*delay, 200);
+    // The 4-px frame alone is about 4 × 2 × (w + h) red pixels.
+    assert!(red(last) >= 7 * (w + h), "{} red pixels", red(last));
+    for (delay, image) in &decoded.frames[..decoded.frames.len() - 1] {
+        assert_eq!(*delay, 4);
+        assert_eq!(red(image), 0);
+    }
+    save_png(
+        &decoded,
+        decoded.frames.len() - 1,
+        &dir.join("last_frame.png"),
+    );
+}

@@ -81,5 +81,8 @@ pub fn run(args: AnimateArgs) -> anyhow::Result<ExitCode> {
         10 * info.delay as u32,
         info.force_range
     )?;
+    if let Some(label) = &info.stopped {
+        outln!("the run stopped early: its last frame is held and marked \"{label}\"")?;
+    }
     Ok(ExitCode::SUCCESS)
 }

@@ -3,6 +3,9 @@
 //! its force on a diverging scale, with the time stamped on every frame and, on request,
 //! the reference pose drawn as a dashed ghost.
 //!
+//! A run that stopped early (a `PARTIAL` marker beside its log) ends on its last row, held
+//! for [`STOP_HOLD`] × 10 ms, framed in red and labelled `stopped: <reason>`.
+//!
 //! The log is read by its one reader (`stewart_sim::log_reader`), by header names (`t`,
 //! `q_x … q_psi`, `tau_1 … tau_6`, and `ref_x … ref_psi` for the ghost). Frames are drawn with plotters into an RGB buffer at twice the
 //! output size, averaged down (anti-aliasing) and mapped to one fixed 256-colour palette,
@@ -18,7 +21,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use stewart_kinematics::{Geometry, Vector3, rotation};
 use stewart_sim::data_file::DataError;
 use stewart_sim::log_reader::{TrajectoryReader, group};
-use stewart_sim::run_dir::CONFIG;
+use stewart_sim::run_dir::{CONFIG, PARTIAL};
 
 use super::FigureError;
 use super::style;
@@ -31,6 +34,13 @@ pub const MAX_FPS: f64 = 50.0;
 
 /// Lowest frame rate, frames per second.
 pub const MIN_FPS: f64 = 1.0;
+
+/// How long the last frame of a stopped run is shown, 10 ms units (at least).
+pub const STOP_HOLD: u16 = 200;
+
+/// Colour of the stop mark: a pure red of the palette's colour cube, so that the palette
+/// (and every animation's bytes) is the same with or without it.
+const STOP: RGBColor = RGBColor(204, 0, 0);
 
 /// Default size of the animation, px.
 pub const DEFAULT_SIZE: (u32, u32) = (800, 600);
@@ -123,6 +133,8 @@ pub struct AnimationInfo {
     pub size: (u32, u32),
     /// The colour scale spans ±this force, N.
     pub force_range: f64,
+    /// The label of the stop on the last frame, for a run that stopped early.
+    pub stopped: Option<String>,
 }
 
 /// Writes the animated GIF of the log `log` of a platform with `geometry` to `out`.
@@ -134,7 +146,8 @@ pub fn write_animation(
 ) -> Result<AnimationInfo, FigureError> {
     check_options(options)?;
     crate::style::use_bundled_font(out)?;
-    let samples = read_log(log, options)?;
+    let stopped = stop_beside(log).map(|r| format!("stopped: {}", crate::stop::stop_label(&r)));
+    let samples = read_log(log, options, stopped.is_some())?;
     let force_range = match options.force_range {
         Some(f) => f,
         None if samples.max_force > 0.0 => nice_range(samples.max_force),
@@ -142,14 +155,32 @@ pub fn write_animation(
     };
     let scene = Scene::new(geometry, &samples.frames, options);
     let delay = (100.0 / options.fps).round() as u16;
-    encode(&scene, &samples.frames, options, force_range, delay, out)?;
+    let ending = Ending {
+        stopped: stopped.as_deref(),
+        delay,
+    };
+    encode(&scene, &samples.frames, options, force_range, ending, out)?;
     Ok(AnimationInfo {
         frames: samples.frames.len(),
         every: samples.every,
         delay,
         size: options.size,
         force_range,
+        stopped,
     })
+}
+
+/// The reason in the `PARTIAL` marker beside `log`, if its run stopped early.
+fn stop_beside(log: &Path) -> Option<String> {
+    let dir = log.parent().filter(|d| !d.as_os_str().is_empty());
+    std::fs::read_to_string(dir.unwrap_or(Path::new(".")).join(PARTIAL)).ok()
+}
+
+/// How an animation ends: the frame delay, and the label of the stop if the run stopped.
+#[derive(Clone, Copy, Debug)]
+struct Ending<'a> {
+    stopped: Option<&'a str>,
+    delay: u16,
 }
 
 fn check_options(options: &AnimationOptions) -> Result<(), FigureError> {
@@ -204,7 +235,8 @@ fn bad_input(path: &Path, reason: String) -> FigureError {
 
 /// Reads the rows that become frames, and max |τᵢ| over all rows, through the log's one
 /// reader: the columns an animation needs must be there and finite, and t must increase.
-fn read_log(path: &Path, options: &AnimationOptions) -> Result<Samples, FigureError> {
+/// With `last`, the last row is a frame too (the instant a stopped run ends).
+fn read_log(path: &Path, options: &AnimationOptions, last: bool) -> Result<Samples, FigureError> {
     let data = |e: DataError| bad_input(path, e.message_at());
     let mut reader = TrajectoryReader::open(path).map_err(data)?;
     let mut needed = vec!["t".to_string()];
@@ -224,6 +256,7 @@ fn read_log(path: &Path, options: &AnimationOptions) -> Result<Samples, FigureEr
     let mut max_force = 0.0f64;
     let mut first_t = None;
     let mut row_index = 0usize;
+    let mut final_row = None;
     while let Some(row) = reader.next_row().map_err(data)? {
         max_force = row.tau.iter().fold(max_force, |m, v| m.max(v.abs()));
         // The real-time row step is known once the second row gives dt.
@@ -254,8 +287,21 @@ fn read_log(path: &Path, options: &AnimationOptions) -> Result<Samples, FigureEr
                 reference: options.reference.then_some(row.reference),
                 tau: row.tau,
             });
+        } else if last {
+            final_row = Some(Sample {
+                t: row.t,
+                q: row.q,
+                reference: options.reference.then_some(row.reference),
+                tau: row.tau,
+            });
         }
         row_index += 1;
+    }
+    if let Some(sample) = final_row.filter(|s| frames.last().is_some_and(|f| f.t < s.t)) {
+        if frames.len() == MAX_FRAMES {
+            frames.pop();
+        }
+        frames.push(sample);
     }
     if frames.is_empty() {
         return Err(bad_input(path, "the log has no rows".into()));
@@ -616,13 +662,15 @@ fn draw_dashed<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Draws one frame into the render-size RGB buffer `buffer`.
+/// Draws one frame into the render-size RGB buffer `buffer`; `stopped` is the label of the
+/// last frame of a stopped run.
 fn draw_frame(
     buffer: &mut [u8],
     scene: &Scene,
     sample: &Sample,
     options: &AnimationOptions,
     force_range: f64,
+    stopped: Option<&str>,
     out: &Path,
 ) -> Result<(), FigureError> {
     let err = |e: DrawingAreaErrorKind<_>| FigureError::drawing(out, e);
@@ -636,6 +684,9 @@ fn draw_frame(
         draw_ghost(&root, scene, r).map_err(err)?;
     }
     draw_annotations(&root, scene, sample, options, force_range).map_err(err)?;
+    if let Some(label) = stopped {
+        draw_stop(&root, scene, label).map_err(err)?;
+    }
     root.present().map_err(err)?;
     Ok(())
 }
@@ -847,6 +898,39 @@ fn draw_annotations<DB: DrawingBackend>(
     Ok(())
 }
 
+/// The mark of a stopped run's last frame: a red frame round the image and the label in red
+/// at the bottom right, on a white ground.
+fn draw_stop<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    scene: &Scene,
+    label: &str,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let s = SUPERSAMPLE as i32;
+    let (w, h) = (scene.render.0 as i32, scene.render.1 as i32);
+    let border = 4 * s;
+    for rect in [
+        [(0, 0), (w, border)],
+        [(0, h - border), (w, h)],
+        [(0, 0), (border, h)],
+        [(w - border, 0), (w, h)],
+    ] {
+        root.draw(&Rectangle::new(rect, STOP.filled()))?;
+    }
+    let style = TextStyle::from((style::FONT, (TIME_SIZE * SUPERSAMPLE) as f64).into_font())
+        .color(&STOP)
+        .pos(Pos::new(HPos::Right, VPos::Bottom));
+    let (tw, th) = root.estimate_text_size(label, &style)?;
+    let (x, y) = (w - 14 * s, h - 12 * s);
+    root.draw(&Rectangle::new(
+        [
+            (x - tw as i32 - 6 * s, y - th as i32 - 4 * s),
+            (x + 4 * s, y + 4 * s),
+        ],
+        style::BACKGROUND.filled(),
+    ))?;
+    root.draw(&Text::new(label.to_string(), (x, y), style))
+}
+
 /// Decimals that show the tick step `step` exactly (at most 3).
 fn tick_digits(step: f64) -> usize {
     (0..3)
@@ -957,7 +1041,7 @@ fn encode(
     frames: &[Sample],
     options: &AnimationOptions,
     force_range: f64,
-    delay: u16,
+    ending: Ending<'_>,
     out: &Path,
 ) -> Result<(), FigureError> {
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -979,9 +1063,23 @@ fn encode(
     let mut indices = vec![0u8; w as usize * h as usize];
     let mut previous = vec![TRANSPARENT; indices.len()];
     let mut patch = Vec::with_capacity(indices.len());
-    for sample in frames {
-        draw_frame(&mut render, scene, sample, options, force_range, out)?;
+    for (k, sample) in frames.iter().enumerate() {
+        let last = k + 1 == frames.len();
+        let stopped = ending.stopped.filter(|_| last);
+        draw_frame(
+            &mut render,
+            scene,
+            sample,
+            options,
+            force_range,
+            stopped,
+            out,
+        )?;
         reduce(&render, scene, &mut palette, &mut indices);
+        let delay = match stopped {
+            Some(_) => ending.delay.max(STOP_HOLD),
+            None => ending.delay,
+        };
         let frame = delta_frame(&previous, &indices, w as usize, &mut patch, delay);
         encoder.write_frame(&frame).map_err(gif_error)?;
         std::mem::swap(&mut previous, &mut indices);
