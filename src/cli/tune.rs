@@ -108,6 +108,9 @@ pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
             .with_context(|| format!("config {}", path.display()))?,
         None => TuneSetup::paper_with(&template).context("the bundled paper experiment")?,
     };
+    if let Some(choice) = setup.template_choice() {
+        eprintln!("{choice}");
+    }
     if let Some(d) = args.duration {
         setup.set_duration(d).context("--duration")?;
     }

@@ -132,6 +132,13 @@ pub enum TuneError {
         /// Why it failed.
         reason: String,
     },
+    /// The config has no controller whose systems tuning could tune: tuning tunes the α and
+    /// Γ systems of a `sliding_mode` controller's fuzzy scheduler.
+    #[error("nothing to tune: {reason}")]
+    NothingToTune {
+        /// Which controllers the config has, and why none can be tuned.
+        reason: String,
+    },
     /// The runner of a distributed tuning ([`DrawRunner`]) failed.
     #[error("the runs of the tuning failed: {0}")]
     Runner(String),
@@ -247,6 +254,8 @@ pub struct TuneSetup {
     scheduler: FuzzySchedulerConfig,
     own: (Option<Fis>, Option<Fis>),
     controller_name: String,
+    /// Why the template is this controller, when the config had several to choose from.
+    choice: Option<String>,
     base_dir: PathBuf,
     source: Option<PathBuf>,
     montecarlo: Option<MonteCarloSpec>,
@@ -343,12 +352,14 @@ impl TuneSetup {
                     .unwrap_or(toml::Value::Array(Vec::new())),
             });
         }
-        let (name, table) = template_controller(exp, &first.scenario, template)?;
+        let (name, table, choice) = template_controller(exp, &first.scenario, template)?;
         let mut shared = first.table().clone();
         shared.remove("disturbance");
         shared.remove("controller");
         let montecarlo = exp.montecarlo().cloned();
-        Self::new(shared, scenarios, table, name, base_dir, montecarlo)
+        let mut setup = Self::new(shared, scenarios, table, name, base_dir, montecarlo)?;
+        setup.choice = choice;
+        Ok(setup)
     }
 
     fn new(
@@ -359,6 +370,22 @@ impl TuneSetup {
         base_dir: &Path,
         montecarlo: Option<MonteCarloSpec>,
     ) -> Result<Self, TuneError> {
+        match law_of(&controller) {
+            Some(SLIDING_MODE) => {}
+            law => {
+                let law = law.map_or("untyped".to_string(), |t| format!("a `{t}`"));
+                let whose = match controller_name.as_str() {
+                    "run" => "the config's controller".to_string(),
+                    name => format!("controller `{name}`"),
+                };
+                return Err(TuneError::NothingToTune {
+                    reason: format!(
+                        "{whose} is {law} controller, which has no fuzzy systems; tuning tunes \
+                         the α and Γ systems of a `{SLIDING_MODE}` controller's scheduler"
+                    ),
+                });
+            }
+        }
         let old = take_table(&mut controller, "scheduler").map_err(|e| e.within("controller"))?;
         let mut scheduler = toml::Table::new();
         let mut own = (None, None);
@@ -392,6 +419,7 @@ impl TuneSetup {
             scheduler: parsed,
             own,
             controller_name,
+            choice: None,
             base_dir: base_dir.to_path_buf(),
             source: None,
             montecarlo,
@@ -406,6 +434,14 @@ impl TuneSetup {
     /// The name of the template controller (`run` for a run config).
     pub fn controller_name(&self) -> &str {
         &self.controller_name
+    }
+
+    /// Which controller of an experiment of several is tuned and why, when no name chose it:
+    /// `tuning the systems of `alphaGamma`, the first controller with fuzzy systems of PD,
+    /// SMC, alphaGamma (--controller NAME picks another)`. `None` for a run config, an
+    /// experiment of one controller, or a controller chosen by name.
+    pub fn template_choice(&self) -> Option<&str> {
+        self.choice.as_deref()
     }
 
     /// The systems the template controller has: `both`, `alpha` or `gamma`; `None` for a
@@ -689,12 +725,21 @@ fn systems_named(t: &toml::Table) -> Option<System> {
     }
 }
 
-/// The template controller of an experiment (see [`Template`]).
+/// The controller type whose scheduler tuning tunes.
+const SLIDING_MODE: &str = "sliding_mode";
+
+/// The `type` of a `[controller]` table.
+fn law_of(t: &toml::Table) -> Option<&str> {
+    t.get("type").and_then(toml::Value::as_str)
+}
+
+/// The template controller of an experiment (see [`Template`]): its name, its table and,
+/// when it was chosen among several without a name, why it.
 fn template_controller(
     exp: &Experiment,
     scenario: &str,
     template: &Template,
-) -> Result<(String, toml::Table), TuneError> {
+) -> Result<(String, toml::Table, Option<String>), TuneError> {
     let is_fuzzy = |t: &toml::Table| {
         t.get("scheduler")
             .and_then(|s| s.get("type"))
@@ -712,36 +757,72 @@ fn template_controller(
             ))
         })
         .collect();
-    let default = || {
-        controllers
-            .iter()
-            .find(|(_, t)| is_fuzzy(t))
-            .or(controllers.first())
-            .ok_or_else(|| TuneError::from(ConfigError::new("controllers", "no controller table")))
+    let names: Vec<&str> = controllers.iter().map(|(n, _)| n.as_str()).collect();
+    let several = controllers.len() > 1;
+    let because = |name: &str, what: &str| {
+        several.then(|| {
+            format!(
+                "tuning the systems of `{name}`, the first controller {what} of {} \
+                 (--controller NAME picks another)",
+                names.join(", ")
+            )
+        })
     };
-    let found = match template {
+    let default = || {
+        if let Some((n, t)) = controllers.iter().find(|(_, t)| is_fuzzy(t)) {
+            return Ok((n, t, because(n, "with fuzzy systems")));
+        }
+        if let Some((n, t)) = controllers
+            .iter()
+            .find(|(_, t)| law_of(t) == Some(SLIDING_MODE))
+        {
+            let what = format!("with a `{SLIDING_MODE}` law (none has fuzzy systems)");
+            return Ok((n, t, because(n, &what)));
+        }
+        if controllers.is_empty() {
+            return Err(TuneError::from(ConfigError::new(
+                "controllers",
+                "no controller table",
+            )));
+        }
+        let listed: Vec<String> = controllers
+            .iter()
+            .map(|(n, t)| format!("{n} (`{}`)", law_of(t).unwrap_or("untyped")))
+            .collect();
+        Err(TuneError::NothingToTune {
+            reason: format!(
+                "no controller of the config has fuzzy systems or a `{SLIDING_MODE}` law: {}; \
+                 tuning tunes the α and Γ systems of a `{SLIDING_MODE}` controller's scheduler",
+                listed.join(", ")
+            ),
+        })
+    };
+    let (name, table, choice) = match template {
         Template::Named(name) => {
-            controllers
-                .iter()
-                .find(|(n, _)| n == name)
-                .ok_or_else(|| TuneError::InvalidOption {
+            let (n, t) = controllers.iter().find(|(n, _)| n == name).ok_or_else(|| {
+                TuneError::InvalidOption {
                     option: "controller",
                     reason: format!(
                         "no controller `{name}`; known: {}",
                         exp.controllers.join(", ")
                     ),
-                })?
+                }
+            })?;
+            (n, t, None)
         }
         Template::WithSystems(system) => match controllers
             .iter()
             .find(|(_, t)| systems_named(t) == Some(*system))
         {
-            Some(found) => found,
+            Some((n, t)) => {
+                let what = format!("whose fuzzy systems are {}", system.name());
+                (n, t, because(n, &what))
+            }
             None => default()?,
         },
         Template::Default => default()?,
     };
-    Ok(found.clone())
+    Ok((name.clone(), table.clone(), choice))
 }
 
 /// The typed `[controller]` template of tuning: a `sliding_mode` controller.

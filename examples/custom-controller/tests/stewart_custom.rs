@@ -81,7 +81,7 @@ fn experiment_and_tune_accept_pd_gravity() {
                 .exists()
         );
     }
-    run(stewart_custom()
+    let out = stewart_custom()
         .args([
             "tune",
             "--system",
@@ -92,8 +92,78 @@ fn experiment_and_tune_accept_pd_gravity() {
         ])
         .arg(&config)
         .arg("--out")
-        .arg(dir.path().join("tune")));
+        .arg(dir.path().join("tune"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
     assert!(dir.path().join("tune/tuned_gamma.fis").exists());
+    // The tuned systems are alphaGamma's, and tune says so (PD has none).
+    assert!(
+        stderr.contains(
+            "tuning the systems of `alphaGamma`, the first controller with fuzzy systems of PD, \
+             SMC, alphaGamma (--controller NAME picks another)"
+        ),
+        "{stderr}"
+    );
+}
+
+/// Runs `stewart-custom tune` on `config` and returns its stderr, which must report failure.
+fn tune_refused(config: &Path, extra: &[&str], out: &Path) -> String {
+    let result = stewart_custom()
+        .args(["tune", "--max-evaluations", "2", "--config"])
+        .arg(config)
+        .args(extra)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr).into_owned();
+    assert!(!result.status.success(), "{stderr}");
+    assert!(!out.join("summary.json").exists(), "{stderr}");
+    stderr
+}
+
+#[test]
+fn tune_refuses_a_controller_without_fuzzy_systems() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("tune");
+    let because = "tuning tunes the α and Γ systems of a `sliding_mode` controller's scheduler";
+    // The run config of pd_gravity: its one controller has nothing to tune, with or without
+    // --system.
+    for extra in [&[][..], &["--system", "gamma"][..]] {
+        let stderr = tune_refused(&example("pd_gravity.toml"), extra, &out);
+        assert!(
+            stderr.contains(&format!(
+                "nothing to tune: the config's controller is a `pd_gravity` controller, which \
+                 has no fuzzy systems; {because}"
+            )),
+            "{stderr}"
+        );
+    }
+    // PD chosen by name in the experiment.
+    let stderr = tune_refused(
+        &example("pd_gravity_experiment.toml"),
+        &["--controller", "PD"],
+        &out,
+    );
+    assert!(
+        stderr.contains("controller `PD` is a `pd_gravity` controller"),
+        "{stderr}"
+    );
+    // An experiment of PD controllers only.
+    let text = std::fs::read_to_string(example("pd_gravity_experiment.toml")).unwrap();
+    let cut = text.find("[[controllers]]\nname = \"SMC\"").unwrap();
+    let pd_only = dir.path().join("pd_only.toml");
+    std::fs::write(&pd_only, &text[..cut]).unwrap();
+    let stderr = tune_refused(&pd_only, &["--system", "gamma"], &out);
+    assert!(
+        stderr.contains(&format!(
+            "nothing to tune: no controller of the config has fuzzy systems or a `sliding_mode` \
+             law: PD (`pd_gravity`); {because}"
+        )),
+        "{stderr}"
+    );
 }
 
 #[test]
