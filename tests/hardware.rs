@@ -600,3 +600,40 @@ fn the_bundled_hardware_configs_run() {
     );
     assert!(ok, "{msg}");
 }
+
+/// `configs/hardware.toml` stops when its estimator fails: the reason states each cause once
+/// (the estimator, the legs it was given, why forward kinematics failed) and prints the
+/// quantised leg readings and the residual at six significant digits, without float noise.
+#[test]
+fn the_estimator_failure_states_its_cause_once_with_short_numbers() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = scratch("estimator-message").join("out");
+    let (ok, msg) = stewart(
+        &[
+            "simulate",
+            "--config",
+            root.join("configs/hardware.toml").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        Duration::from_secs(60),
+    );
+    assert!(!ok, "{msg}");
+    let partial = std::fs::read_to_string(out.join("PARTIAL")).unwrap();
+    let expected = "stopped by: state estimator failed at t = 2.289 s: step 2289: the measured \
+                    legs [0.246965, 0.375622, 0.225357, 0.228065, 0.341456, 0.298656] m: forward \
+                    kinematics did not converge: residual 2.60295e-7 m after 50 iterations";
+    assert!(partial.contains(expected), "{partial}");
+    for once in ["failed", "forward kinematics", "estimat"] {
+        assert_eq!(partial.matches(once).count(), 1, "`{once}` in {partial}");
+    }
+    // No number of the message has more than six significant digits.
+    let longest = partial
+        .split(|c: char| !c.is_ascii_digit() && c != '.')
+        .map(|n| n.trim_start_matches(['0', '.']).replace('.', "").len())
+        .max()
+        .unwrap();
+    assert!(longest <= 6, "{partial}");
+    let reason = expected.trim_start_matches("stopped by: ");
+    assert!(msg.contains(reason), "{msg}");
+}

@@ -13,6 +13,8 @@ pub mod body;
 pub mod component;
 pub mod config;
 pub mod controller;
+/// Numbers in messages at six significant digits ([`fmt::num`]).
+pub use stewart_kinematics::fmt;
 mod errors;
 pub mod input;
 pub mod key_path;

@@ -2,6 +2,8 @@
 
 use thiserror::Error;
 
+use crate::fmt::num;
+
 /// Everything that can go wrong building a geometry or solving its kinematics.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum KinematicsError {
@@ -67,7 +69,7 @@ pub enum KinematicsError {
         value: f64,
     },
     /// A leg has (numerically) zero length, so its direction is undefined.
-    #[error("leg {leg} has zero length ({length} m) at this pose")]
+    #[error("leg {leg} has zero length ({} m) at this pose", num(*length))]
     ZeroLengthLeg {
         /// Leg number, 1-based.
         leg: usize,
@@ -83,7 +85,7 @@ pub enum KinematicsError {
         length: f64,
     },
     /// A leg length lies outside the stroke window.
-    #[error("leg {leg} length {length} m is outside the stroke window [{min}, {max}] m")]
+    #[error("leg {leg} length {} m is outside the stroke window [{min}, {max}] m", num(*length))]
     LegOutOfRange {
         /// Leg number, 1-based.
         leg: usize,
@@ -103,7 +105,11 @@ pub enum KinematicsError {
         max: f64,
     },
     /// cos θ = 0: the Euler-rate map E is singular (gimbal lock).
-    #[error("Euler-angle singularity: cos(theta) = {cos_theta:e} at theta = {theta} rad")]
+    #[error(
+        "Euler-angle singularity: cos(theta) = {} at theta = {} rad",
+        num(*cos_theta),
+        num(*theta)
+    )]
     EulerSingular {
         /// The pitch angle θ, rad.
         theta: f64,
@@ -118,7 +124,7 @@ pub enum KinematicsError {
     },
     /// Newton–Raphson did not reach the tolerance.
     #[error(
-        "forward kinematics did not converge: residual {residual:e} m after {iterations} iterations"
+        "forward kinematics did not converge: residual {} m after {iterations} iterations", num(*residual)
     )]
     NotConverged {
         /// Max-norm leg-length residual at the last iterate, m.
@@ -129,7 +135,7 @@ pub enum KinematicsError {
     /// Newton–Raphson did not converge and the least-squares solution leaves a residual above
     /// the one accepted.
     #[error(
-        "forward kinematics stalled: least-squares residual {residual:e} m after {iterations} iterations, above the accepted {accept:e} m"
+        "forward kinematics stalled: least-squares residual {} m after {iterations} iterations, above the accepted {accept:e} m", num(*residual)
     )]
     Stalled {
         /// Max-norm leg-length residual of the least-squares solution, m.

@@ -17,6 +17,7 @@
 //! is taken when its residual is within that bound (see [`sensor_residual_bound`]).
 
 use crate::errors::KinematicsError;
+use crate::fmt::{num, nums};
 use crate::forward::{FkOptions, FkSolution};
 use crate::geometry::{BasePlane, Geometry};
 use nalgebra::Vector6;
@@ -82,9 +83,7 @@ pub enum EstimatorError {
     #[error("estimator forward-kinematics options: {0}")]
     InvalidFkOptions(KinematicsError),
     /// Forward kinematics of a measurement failed (divergence, no convergence, non-finite input).
-    #[error(
-        "state estimate failed at step {step}: forward kinematics of the measured legs {measured:?} m: {source}"
-    )]
+    #[error("step {step}: the measured legs {} m: {source}", nums(measured))]
     ForwardKinematics {
         /// Index of the failing step (0 = the first measurement).
         step: u64,
@@ -95,7 +94,7 @@ pub enum EstimatorError {
     },
     /// Forward kinematics converged to a pose implausibly far from the previous estimate.
     #[error(
-        "state estimate failed at step {step}: the measured legs {measured:?} m put the pose {jump} (m or rad) from the previous estimate, more than the limit {limit}"
+        "step {step}: the measured legs {} m put the pose {} (m or rad) from the previous estimate, more than the limit {limit}", nums(measured), num(*jump)
     )]
     PoseJump {
         /// Index of the failing step (0 = the first measurement).
@@ -110,7 +109,7 @@ pub enum EstimatorError {
     /// Forward kinematics converged to the mirror assembly: the platform on the wrong side of
     /// the base plane.
     #[error(
-        "state estimate failed at step {step}: the measured legs {measured:?} m close with the platform's centre {height} m from the base plane, on its far side (the mirror assembly)"
+        "step {step}: the measured legs {} m close with the platform's centre {} m from the base plane, on its far side (the mirror assembly)", nums(measured), num(*height)
     )]
     MirrorAssembly {
         /// Index of the failing step (0 = the first measurement).

@@ -20,6 +20,7 @@
 mod conditioning;
 mod errors;
 mod estimator;
+pub mod fmt;
 mod forward;
 mod geometry;
 mod jacobian;

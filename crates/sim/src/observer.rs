@@ -36,6 +36,10 @@ impl std::fmt::Display for Stop {
         match self {
             Stop::Signal(sig) => write!(f, "interrupted by {}", signals::name(*sig)),
             Stop::CostAbove { cost, bound } => {
+                let (cost, bound) = (
+                    stewart_config::fmt::num(*cost),
+                    stewart_config::fmt::num(*bound),
+                );
                 write!(f, "the partial cost J = {cost} exceeded its bound {bound}")
             }
             Stop::Halted => f.write_str("halted by its caller"),
