@@ -475,3 +475,70 @@ fn a_closed_pipe_does_not_panic() {
         assert!(!err.contains("failed printing"), "{args:?}: {err}");
     }
 }
+
+/// A `.fis` whose output `Range` was widened from [1 9] to [1 20] without moving its sets is
+/// read with a warning, by `stewart fis show` and by a run config that names it; the paper's
+/// own files give none.
+#[test]
+fn a_widened_output_range_is_a_warning_where_the_file_is_read() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tmp("widened");
+    let paper = root.join("configs/fis/paper_alpha.fis");
+    let text = std::fs::read_to_string(&paper).unwrap();
+    let at = text.find("[Output1]").unwrap();
+    let widened = format!(
+        "{}{}",
+        &text[..at],
+        text[at..].replacen("Range=[1 9]", "Range=[1 20]", 1)
+    );
+    let file = dir.join("wide_alpha.fis");
+    std::fs::write(&file, widened).unwrap();
+    let warning = "output `alpha` has Range [1, 20], but its membership functions cover only \
+                   [1.00, 10.00] of it";
+    let out = stewart().args(["fis", "show"]).arg(&file).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains(&format!("warning: {}: {warning}", file.display())),
+        "{stderr}"
+    );
+    for fis in std::fs::read_dir(root.join("configs/fis")).unwrap() {
+        let fis = fis.unwrap().path();
+        let out = stewart().args(["fis", "show"]).arg(&fis).output().unwrap();
+        assert!(out.status.success());
+        assert!(
+            !String::from_utf8_lossy(&out.stderr).contains("warning"),
+            "{}: {}",
+            fis.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    // A run of the paper config with the widened file as its α system warns once, by key.
+    let config = std::fs::read_to_string(root.join("configs/paper.toml"))
+        .unwrap()
+        .replace("duration = 10.0", "duration = 0.05")
+        .replace(
+            "\"fis/paper_alpha.fis\"",
+            &format!("\"{}\"", file.display()),
+        )
+        .replace(
+            "\"fis/",
+            &format!("\"{}/", root.join("configs/fis").display()),
+        );
+    let run = dir.join("run.toml");
+    std::fs::write(&run, config).unwrap();
+    let out = stewart()
+        .args(["simulate", "--config"])
+        .arg(&run)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let line = format!(
+        "warning: controller.scheduler.alpha_fis: {}: {warning}",
+        file.display()
+    );
+    assert_eq!(stderr.matches(&line).count(), 1, "{stderr}");
+}

@@ -154,8 +154,13 @@ pub fn run(cmd: FisCommand) -> anyhow::Result<ExitCode> {
     }
 }
 
+/// Reads a `.fis` file; an output whose sets cover less than its range is a warning.
 fn read(path: &Path) -> anyhow::Result<Fis> {
-    Ok(Fis::read_file(path)?)
+    let fis = Fis::read_file(path)?;
+    for short in stewart_fuzzy::coverage::short_outputs(&fis) {
+        eprintln!("warning: {}: {short}", path.display());
+    }
+    Ok(fis)
 }
 
 fn eval(a: EvalArgs) -> anyhow::Result<ExitCode> {

@@ -459,6 +459,9 @@ impl FuzzySchedulerConfig {
                 for w in stewart_smc::gain_input_warnings(&fis) {
                     warn_once(&format!("{name}_fis: {}: {w}", full.display()));
                 }
+                for short in stewart_fuzzy::coverage::short_outputs(&fis) {
+                    warn_once(&format!("{name}_fis: {}: {short}", full.display()));
+                }
                 fis
             }
             (None, Some(spec)) => {

@@ -40,6 +40,7 @@
 //! assert!((exact.evaluate(&[0.2, -0.4]).unwrap()[0] - out[0]).abs() < 1.0);
 //! ```
 
+pub mod coverage;
 pub mod errors;
 mod exact_centroid;
 mod fis_file;
