@@ -87,11 +87,21 @@ impl SafetyError {
     }
 }
 
+/// `value`, outside [min, max], at six significant digits where those still show it outside
+/// (`0.75038`, not `0.7503803247442716`), else in full (`0.7500000001` stays itself).
+fn outside(value: f64, min: f64, max: f64) -> String {
+    let short = stewart_kinematics::fmt::num(value);
+    match short.parse::<f64>() {
+        Ok(v) if v < min || v > max => short,
+        _ => format!("{value}"),
+    }
+}
+
 /// Why a supervisor stopped a run: the first channel outside the workspace, and when.
 #[derive(Debug, Clone, Copy, PartialEq, Error)]
 #[error(
-    "safety stop: {} at {value} {}, outside [{min}, {max}] {}, t = {} s",
-    CHANNELS[*channel], unit(*channel), unit(*channel), rounded(*t)
+    "safety stop: {} at {} {}, outside [{min}, {max}] {}, t = {} s",
+    CHANNELS[*channel], outside(*value, *min, *max), unit(*channel), unit(*channel), rounded(*t)
 )]
 pub struct SafetyStop {
     /// Channel index, 0-based (x, y, z, φ, θ, ψ).
@@ -263,7 +273,22 @@ mod tests {
         let stop = w.check(2.3100000000000005, &q).unwrap_err();
         assert_eq!(
             stop.to_string(),
-            "safety stop: z at 0.3500012 m, outside [0.15, 0.35] m, t = 2.31 s"
+            "safety stop: z at 0.350001 m, outside [0.15, 0.35] m, t = 2.31 s"
+        );
+        // Six digits where they show the crossing, every digit where they would hide it.
+        let q = Vector6::new(0.0, 0.0, 0.25, 0.7503803247442716, 0.0, 0.0);
+        assert!(
+            w.check(3.628, &q)
+                .unwrap_err()
+                .to_string()
+                .starts_with("safety stop: phi at 0.75038 rad")
+        );
+        let q = Vector6::new(0.0, 0.0, 0.3500000001, 0.0, 0.0, 0.0);
+        assert!(
+            w.check(1.0, &q)
+                .unwrap_err()
+                .to_string()
+                .starts_with("safety stop: z at 0.3500000001 m")
         );
         let q = Vector6::new(0.0, 0.0, 0.25, 0.0, 0.0, -0.6);
         assert_eq!(
