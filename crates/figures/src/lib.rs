@@ -9,9 +9,11 @@
 pub mod animation;
 pub mod closed_loop;
 pub mod convergence;
+mod cost_scale;
 mod error;
 pub mod latency;
 pub mod montecarlo;
+pub mod stop;
 pub mod style;
 pub mod surface;
 
