@@ -46,6 +46,10 @@ pub struct ExperimentArgs {
     /// Output folder: DIR/<scenario>/<controller>/trajectory.csv, figures, metrics.
     #[arg(long)]
     out: PathBuf,
+    /// Resolve the config's relative paths (`*_fis`, `from`) against DIR instead of the
+    /// config file's folder and its `[paths] base` (e.g. for a copied config).
+    #[arg(long, value_name = "DIR")]
+    base: Option<PathBuf>,
     #[command(flatten)]
     select: Selection,
     /// Monte Carlo: override `[montecarlo] runs` (draws per scenario × controller).
@@ -88,9 +92,24 @@ struct Selection {
     /// Run only these scenarios (repeatable).
     #[arg(long = "scenario")]
     scenarios: Vec<String>,
+    /// Run only these controllers (repeatable; the names of `[[controllers]]`).
+    #[arg(long = "controller")]
+    controllers: Vec<String>,
     /// Override the duration of every run, s (e.g. a quick smoke run).
     #[arg(long)]
     duration: Option<f64>,
+}
+
+impl Selection {
+    /// Shrinks `exp` to the chosen scenarios and controllers, with the duration override.
+    fn apply(&self, exp: &mut Experiment) -> anyhow::Result<()> {
+        exp.retain_scenarios(&self.scenarios)?;
+        exp.retain_controllers(&self.controllers)?;
+        if let Some(d) = self.duration {
+            exp.set_duration(d).context("--duration")?;
+        }
+        Ok(())
+    }
 }
 
 fn progress_bar(total: u64, what: &str) -> ProgressBar {
@@ -233,10 +252,7 @@ fn run_and_report(
     out: &Path,
     animate: &[&str],
 ) -> anyhow::Result<ExitCode> {
-    exp.retain_scenarios(&select.scenarios)?;
-    if let Some(d) = select.duration {
-        exp.set_duration(d).context("--duration")?;
-    }
+    select.apply(&mut exp)?;
     for scenario in &exp.scenarios {
         remove_outputs(&out.join(scenario), SCENARIO_FIGURES)?;
     }
@@ -285,7 +301,7 @@ fn run_and_report(
 pub fn run_experiment_cmd(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
     signals::install();
     let context = || format!("experiment {}", args.config.display());
-    let mut exp = Experiment::load(&args.config).with_context(context)?;
+    let mut exp = Experiment::load_with_base(&args.config, args.base.as_deref()).with_context(context)?;
     crate::cli::tree_holds_no_input(&args.out, &EXPERIMENT_FILES, &[("--config", &args.config)])?;
     let _lock = crate::cli::lock_out(&args.out)?;
     let _clean = signals::clean_stop();
@@ -316,10 +332,7 @@ fn run_montecarlo_cmd(
     shard: Option<Shard>,
 ) -> anyhow::Result<ExitCode> {
     use stewart_experiment::execute::montecarlo::run_montecarlo;
-    exp.retain_scenarios(&select.scenarios)?;
-    if let Some(d) = select.duration {
-        exp.set_duration(d).context("--duration")?;
-    }
+    select.apply(&mut exp)?;
     remove_montecarlo_figures(out, &exp.scenarios)?;
     let draws = exp.montecarlo().map_or(0, |m| m.runs);
     if let Some(shard) = shard {
@@ -348,28 +361,27 @@ fn remove_montecarlo_figures(out: &Path, scenarios: &[String]) -> anyhow::Result
     crate::figures::montecarlo::remove_figures(out, scenarios).context("removing old figures")
 }
 
-/// The end of a whole Monte Carlo, run or merged: its figures, the terminal table, what was
-/// written, the failed draws; an error if every draw failed.
+/// The end of a whole Monte Carlo, run or merged: its figures, the failed draws counted by
+/// reason (stderr), what was written, and the summary table last; an error if every draw
+/// failed.
 fn finish_montecarlo(out: &Path, report: &MonteCarloReport) -> anyhow::Result<ExitCode> {
-    use stewart_experiment::execute::montecarlo::compact_table;
-    let failed: u64 = report.failures.iter().sum();
+    use stewart_experiment::execute::montecarlo::{compact_table, failure_lines};
+    let failed = report.failed.total;
     let ran: u64 = report.done.iter().sum();
+    let runaways: u64 = report.runaways.iter().sum();
     let written = crate::figures::montecarlo::plot_montecarlo(out, report).context("figures")?;
-    outln!("{}", compact_table(report))?;
+    for line in failure_lines(report) {
+        eprintln!("{line}");
+    }
     outln!(
-        "wrote {ran} draws ({failed} failed), {} figures, {} and {}",
+        "wrote {ran} draws ({failed} failed, {runaways} runaway), {} figures, {} and {}",
         written.len(),
         report.csv.display(),
         report.markdown.display()
     )?;
-    for (s, c, d, reason) in &report.first_failures {
-        eprintln!("failed draw {s}/{c}/draw {d}: {reason}");
-    }
+    outln!("{}", compact_table(report).trim_end())?;
     if ran > 0 && failed == ran {
-        let first = report
-            .first_failures
-            .first()
-            .map_or("unknown", |f| f.3.as_str());
+        let first = report.failed.first.first().map_or("unknown", |f| f.3.as_str());
         bail!("every draw failed (first reason: {first})");
     }
     Ok(ExitCode::SUCCESS)
@@ -395,11 +407,15 @@ fn run_shard_cmd(
         );
         return Ok(interrupted_exit());
     }
+    let csv = out.join(stewart_experiment::execute::montecarlo::MONTECARLO_CSV);
+    for line in report.failed.lines(report.rows, &csv.display().to_string()) {
+        eprintln!("{line}");
+    }
     outln!(
         "shard {shard}: {} of the {} draws ({} failed): draws i with i mod {} = {} of each of the {} runs; config hash {:016x}",
         report.rows,
         exp.runs.len() as u64 * draws,
-        report.failed,
+        report.failed.total,
         shard.count(),
         shard.index() - 1,
         exp.runs.len(),
@@ -413,9 +429,6 @@ fn run_shard_cmd(
             .display(),
         shard.count()
     )?;
-    for (s, c, d, reason) in &report.first_failures {
-        eprintln!("failed draw {s}/{c}/draw {d}: {reason}");
-    }
     Ok(ExitCode::SUCCESS)
 }
 

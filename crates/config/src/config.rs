@@ -718,6 +718,69 @@ fn collect_fis_paths(table: &toml::Table, out: &mut Vec<String>) {
     }
 }
 
+/// Removes a `[paths]` table from `table` and returns the folder that the config's relative
+/// paths (`*_fis`, `from`) resolve against: `base_dir` (the config file's folder) without
+/// one, else its `base` resolved against `base_dir` (an absolute `base` stays as it is). A
+/// copied config keeps finding its files through it. Errors name `paths.base`, and a `base`
+/// that is no folder says what it was resolved against.
+pub fn take_paths_base(table: &mut toml::Table, base_dir: &Path) -> Result<PathBuf, ConfigError> {
+    let Some(paths) = table.remove("paths") else {
+        return Ok(base_dir.to_path_buf());
+    };
+    let toml::Value::Table(mut paths) = paths else {
+        return Err(ConfigError::new(
+            "paths",
+            "must be a table: [paths] base = \"FOLDER\"",
+        ));
+    };
+    let base = match paths.remove("base") {
+        Some(toml::Value::String(b)) if !b.trim().is_empty() => b,
+        Some(_) => {
+            return Err(ConfigError::new(
+                "paths.base",
+                "must be a non-empty string: the folder relative paths resolve against",
+            ));
+        }
+        None => {
+            return Err(ConfigError::new(
+                "paths.base",
+                "missing: [paths] holds `base`, the folder relative paths resolve against",
+            ));
+        }
+    };
+    if let Some(key) = paths.keys().next() {
+        return Err(ConfigError::new(
+            format!("paths.{key}"),
+            "unknown key; [paths] holds `base`",
+        ));
+    }
+    let resolved = base_dir.join(&base);
+    if !resolved.is_dir() {
+        let against = if Path::new(&base).is_absolute() {
+            String::new()
+        } else {
+            format!(
+                " (`{base}` resolved against the config file's folder {})",
+                folder_text(base_dir)
+            )
+        };
+        return Err(ConfigError::new(
+            "paths.base",
+            format!("folder not found: {}{against}", resolved.display()),
+        ));
+    }
+    Ok(resolved)
+}
+
+/// A folder as an error names it (`.` for the empty path of a bare file name).
+pub fn folder_text(dir: &Path) -> String {
+    if dir.as_os_str().is_empty() {
+        ".".to_string()
+    } else {
+        dir.display().to_string()
+    }
+}
+
 /// RK4's stability bound on the negative real axis: h·λ ≤ 2.785.
 pub const RK4_STABILITY: f64 = 2.785;
 
@@ -763,9 +826,13 @@ impl RunConfig {
     }
 
     /// Builds from an already parsed TOML table (used by experiments to derive runs).
+    /// A `[paths] base` in it moves the folder relative paths resolve against
+    /// ([`take_paths_base`]); the config's [`RunConfig::table`] no longer holds `[paths]`.
     pub fn from_table(table: toml::Table, base_dir: &Path) -> Result<RunConfig, ConfigError> {
-        let table_copy = table.clone();
         let mut table = table;
+        let base = take_paths_base(&mut table, base_dir)?;
+        let base_dir = base.as_path();
+        let table_copy = table.clone();
         // The supervisor belongs to no controller type: its table is read on its own.
         let safety = SafetyConfig::take(&mut table)?;
         let mut file: RunFile = from_table(table)?;

@@ -441,7 +441,14 @@ impl FuzzySchedulerConfig {
                 if !full.exists() {
                     return Err(ConfigError::new(
                         format!("{name}_fis"),
-                        format!("file not found: {}", full.display()),
+                        format!(
+                            "file not found: {} (relative paths resolve against {}, the \
+                             config file's folder or its `[paths] base`; in a copied config set \
+                             `[paths] base` to the folder they are relative to; `stewart \
+                             experiment` also takes `--base DIR`)",
+                            full.display(),
+                            crate::config::folder_text(base_dir)
+                        ),
                     ));
                 }
                 // The file error names the file and the line itself.

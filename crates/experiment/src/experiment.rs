@@ -75,13 +75,35 @@ pub struct Experiment {
     pub runs: Vec<RunSpec>,
     /// The `[montecarlo]` table, if the file has one.
     montecarlo: Option<MonteCarloSpec>,
+    /// The folder relative paths resolve against (the file's, its `[paths] base`, or
+    /// `--base`).
+    pub base_dir: PathBuf,
 }
 
 impl Experiment {
-    /// Reads an experiment file; relative paths resolve against its folder.
+    /// Reads an experiment file; relative paths resolve against its folder, or against its
+    /// `[paths] base` ([`stewart_config::config::take_paths_base`]).
     pub fn load(path: &Path) -> Result<Experiment, ConfigError> {
+        Self::load_with_base(path, None)
+    }
+
+    /// [`Self::load`], with relative paths resolved against `base` if one is given
+    /// (`stewart experiment --base DIR`: the file's folder and its `[paths] base` are then
+    /// not used).
+    pub fn load_with_base(path: &Path, base: Option<&Path>) -> Result<Experiment, ConfigError> {
         let text = stewart_config::input::read_text(path, "experiment")?;
-        Self::from_toml_str(&text, path.parent().unwrap_or(Path::new(".")))
+        let Some(base) = base else {
+            return Self::from_toml_str(&text, path.parent().unwrap_or(Path::new(".")));
+        };
+        if !base.is_dir() {
+            return Err(ConfigError::new(
+                "--base",
+                format!("folder not found: {}", base.display()),
+            ));
+        }
+        let mut table = parse_toml(&text)?;
+        table.remove("paths");
+        Self::from_table(table, base)
     }
 
     /// The bundled paper experiment.
@@ -93,6 +115,12 @@ impl Experiment {
     /// Parses experiment text.
     pub fn from_toml_str(text: &str, base_dir: &Path) -> Result<Experiment, ConfigError> {
         let mut table = parse_toml(text)?;
+        let base = stewart_config::config::take_paths_base(&mut table, base_dir)?;
+        Self::from_table(table, &base)
+    }
+
+    /// From a parsed experiment without `[paths]`, its relative paths against `base_dir`.
+    fn from_table(mut table: toml::Table, base_dir: &Path) -> Result<Experiment, ConfigError> {
         let montecarlo = MonteCarloSpec::from_table(&table)?;
         table.remove("montecarlo");
         let scenarios = match table.remove("scenario") {
@@ -117,7 +145,7 @@ impl Experiment {
             return Err(ConfigError::new(
                 key.clone(),
                 format!(
-                    "unknown key; an experiment has {}, [[scenario]], [[controllers]] and [montecarlo]",
+                    "unknown key; an experiment has {}, [[scenario]], [[controllers]], [montecarlo] and [paths]",
                     SHARED.join(", ")
                 ),
             ));
@@ -174,6 +202,7 @@ impl Experiment {
             }
         }
         Ok(Experiment {
+            base_dir: base_dir.to_path_buf(),
             scenarios: scenarios.into_iter().map(|s| s.name).collect(),
             controllers: controllers.into_iter().map(|c| c.name).collect(),
             runs,
@@ -263,6 +292,25 @@ impl Experiment {
         }
         self.scenarios.retain(|s| names.contains(s));
         self.runs.retain(|r| names.contains(&r.scenario));
+        Ok(())
+    }
+
+    /// Keeps only the controllers `names` (all if empty), in file order; an unknown name is an
+    /// error that lists the known ones (`--controller`).
+    pub fn retain_controllers(&mut self, names: &[String]) -> Result<(), ConfigError> {
+        if names.is_empty() {
+            return Ok(());
+        }
+        for n in names {
+            if !self.controllers.contains(n) {
+                return Err(ConfigError::new(
+                    "controllers",
+                    format!("no controller `{n}`; known: {}", self.controllers.join(", ")),
+                ));
+            }
+        }
+        self.controllers.retain(|c| names.contains(c));
+        self.runs.retain(|r| names.contains(&r.controller));
         Ok(())
     }
 

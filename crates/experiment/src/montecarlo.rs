@@ -13,4 +13,7 @@ mod spec;
 mod summary;
 
 pub use spec::{Distribution, MAX_CHOICES, MAX_RUNS, MAX_VARY, MonteCarloSpec, Vary};
-pub use summary::{Paired, Statistics, paired, quantile, statistics};
+pub use summary::{
+    FAILURES_NAMED, Failures, Paired, RUNAWAY_J, RUNAWAY_RMS_E_XYZ, Statistics, failure_kind,
+    is_runaway, paired, quantile, statistics,
+};

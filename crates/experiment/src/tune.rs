@@ -295,7 +295,7 @@ impl TuneSetup {
         let table = parse_toml(text)?;
         if table.contains_key("scenario") || table.contains_key("controllers") {
             let exp = Experiment::from_toml_str(text, base_dir)?;
-            return Self::from_experiment(&exp, base_dir, template);
+            return Self::from_experiment(&exp, &exp.base_dir, template);
         }
         if let Template::Named(name) = template {
             return Err(TuneError::InvalidOption {
@@ -303,8 +303,10 @@ impl TuneSetup {
                 reason: format!("`{name}`: a run config has one controller; drop --controller"),
             });
         }
-        RunConfig::from_table(table.clone(), base_dir)?;
+        let base = RunConfig::from_table(table.clone(), base_dir)?.base_dir;
+        let base_dir = base.as_path();
         let mut shared = table;
+        shared.remove("paths");
         let disturbance = shared
             .remove("disturbance")
             .unwrap_or(toml::Value::Array(Vec::new()));

@@ -20,7 +20,7 @@ mod report;
 pub mod shard;
 
 pub use output::{MonteCarloPlan, MonteCarloWriter, PlanRun};
-pub use report::compact_table;
+pub use report::{compact_table, failure_lines};
 
 use crate::experiment::{Experiment, RunSpec, write_config_table};
 use crate::montecarlo::MonteCarloSpec;
@@ -135,8 +135,11 @@ pub struct MonteCarloReport {
     pub failures: Vec<u64>,
     /// Per run, how many draws ran (failed or not).
     pub done: Vec<u64>,
-    /// The first failures, (scenario, controller, draw, reason), at most 20.
-    pub first_failures: Vec<(String, String, u64, String)>,
+    /// The failed draws counted by kind of reason, the first few named.
+    pub failed: crate::montecarlo::Failures,
+    /// Per run, how many completed draws ran away ([`crate::montecarlo::is_runaway`]; they
+    /// are in the statistics).
+    pub runaways: Vec<u64>,
     /// Per scenario, the e(t) envelopes.
     pub envelopes: Vec<ScenarioEnvelopes>,
     /// The weight w_du of the runs' cost (of the first run).
@@ -296,7 +299,7 @@ fn csv_header(spec: &MonteCarloSpec) -> Vec<String> {
     let mut h: Vec<String> = ["scenario", "controller", "draw"].map(String::from).into();
     h.extend(spec.columns());
     h.extend(MetricsTable::csv_header().into_iter().skip(2));
-    h.extend(["du_squared", "cost_du", "status"].map(String::from));
+    h.extend(["du_squared", "cost_du", "status", "runaway"].map(String::from));
     h
 }
 
@@ -324,7 +327,19 @@ fn csv_record(exp: &Experiment, spec: &MonteCarloSpec, r: &DrawRecord) -> Vec<St
         )),
     }
     rec.push(r.status.clone());
+    rec.push(runaway_cell(r.metrics.as_ref()).to_string());
     rec
+}
+
+/// The `runaway` cell of a draw: `true` or `false` for a completed draw
+/// ([`crate::montecarlo::is_runaway`] of its J and its RMS e xyz after the settle time),
+/// empty for one that failed.
+fn runaway_cell(metrics: Option<&RunMetrics>) -> &'static str {
+    match metrics.map(summary_values) {
+        Some(v) if crate::montecarlo::is_runaway(v[0], v[1]) => "true",
+        Some(_) => "false",
+        None => "",
+    }
 }
 
 /// The name of draw `draw`'s folder of kept logs: `draw-<i>`.

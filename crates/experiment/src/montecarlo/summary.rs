@@ -134,9 +134,201 @@ pub fn paired(a: &[f64], b: &[f64]) -> Paired {
     }
 }
 
+/// A completed draw is a *runaway* if its RMS e xyz after the settle time is above this, m
+/// (docs/monte-carlo.md: "completed, but RMS e xyz after 1 s above 100 mm or J above 500").
+pub const RUNAWAY_RMS_E_XYZ: f64 = 0.1;
+/// … or if its cost J is above this.
+pub const RUNAWAY_J: f64 = 500.0;
+
+/// Whether a completed draw with cost `cost` and RMS e xyz (after the settle time, m)
+/// `rms_e_xyz` ran away: it completed, but far from the reference. Runaways stay in the
+/// statistics; they are counted beside them.
+pub fn is_runaway(cost: f64, rms_e_xyz: f64) -> bool {
+    cost > RUNAWAY_J || rms_e_xyz > RUNAWAY_RMS_E_XYZ
+}
+
+/// The failed draws named in a failure summary; the others are counted.
+pub const FAILURES_NAMED: usize = 5;
+
+/// The kind of a failure's reason, what failures are counted by: the text before its first
+/// `:` (`safety stop`, `end stop`, `state estimator failed`, …) without a trailing
+/// ` at t = … s`, or the whole reason if it has no `:`; numbers in it become `…`.
+pub fn failure_kind(reason: &str) -> String {
+    let head = reason.split_once(':').map_or(reason, |(h, _)| h);
+    let head = head.split(" at t = ").next().unwrap_or(head).trim();
+    let chars: Vec<char> = head.chars().collect();
+    let starts_number = |i: usize| {
+        let c = chars[i];
+        let next_digit = chars.get(i + 1).is_some_and(char::is_ascii_digit);
+        // Digits inside a word (`alpha-2`, `x2`) are part of its name.
+        let word_before = i > 0
+            && (chars[i - 1].is_alphanumeric()
+                || chars[i - 1] == '_'
+                || chars[i - 1] == '-' && i > 1 && chars[i - 2].is_alphanumeric());
+        c.is_ascii_digit() && !word_before || (c == '-' || c == '.') && next_digit && !word_before
+    };
+    let mut out = String::new();
+    let mut i = 0;
+    while i < chars.len() {
+        if starts_number(i) {
+            i += 1;
+            while i < chars.len() {
+                let c = chars[i];
+                let exponent = (c == 'e' || c == 'E')
+                    && chars
+                        .get(i + 1)
+                        .is_some_and(|n| n.is_ascii_digit() || *n == '-' || *n == '+');
+                let sign_of_exponent =
+                    (c == '-' || c == '+') && matches!(chars[i - 1], 'e' | 'E');
+                if c.is_ascii_digit() || c == '.' || exponent || sign_of_exponent {
+                    i += 1;
+                } else {
+                    break;
+                }
+            }
+            out.push('…');
+        } else {
+            out.push(chars[i]);
+            i += 1;
+        }
+    }
+    out
+}
+
+/// The failed draws of a Monte Carlo: how many, how many of each [`failure_kind`] (in the
+/// order the kinds first occur) and the first [`FAILURES_NAMED`] of them.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Failures {
+    /// Failed draws.
+    pub total: u64,
+    /// (kind, draws) in the order the kinds first occur.
+    pub by_kind: Vec<(String, u64)>,
+    /// (scenario, controller, draw, reason) of the first failed draws, at most
+    /// [`FAILURES_NAMED`].
+    pub first: Vec<(String, String, u64, String)>,
+}
+
+impl Failures {
+    /// Counts one failed draw.
+    pub fn push(&mut self, scenario: &str, controller: &str, draw: u64, reason: &str) {
+        self.total += 1;
+        let kind = failure_kind(reason);
+        match self.by_kind.iter_mut().find(|(k, _)| *k == kind) {
+            Some((_, n)) => *n += 1,
+            None => self.by_kind.push((kind, 1)),
+        }
+        if self.first.len() < FAILURES_NAMED {
+            self.first.push((
+                scenario.to_string(),
+                controller.to_string(),
+                draw,
+                reason.to_string(),
+            ));
+        }
+    }
+
+    /// The kinds, most draws first (ties in the order they first occur).
+    pub fn ranked(&self) -> Vec<(String, u64)> {
+        let mut kinds = self.by_kind.clone();
+        kinds.sort_by(|a, b| b.1.cmp(&a.1));
+        kinds
+    }
+
+    /// The failed draws not named in [`Failures::first`].
+    pub fn unnamed(&self) -> u64 {
+        self.total - self.first.len() as u64
+    }
+
+    /// The summary as plain lines for the terminal: the count by kind, the first draws by
+    /// name and how many more `csv` holds. No lines without failures.
+    pub fn lines(&self, ran: u64, csv: &str) -> Vec<String> {
+        if self.total == 0 {
+            return Vec::new();
+        }
+        let width = self.total.to_string().len();
+        let mut lines = vec![format!(
+            "{} of {ran} draws failed, by reason:",
+            self.total
+        )];
+        for (kind, n) in self.ranked() {
+            lines.push(format!("  {n:>width$}  {kind}"));
+        }
+        lines.push("first failed draws:".to_string());
+        for (s, c, d, reason) in &self.first {
+            lines.push(format!("  {s}/{c}/draw {d}: {reason}"));
+        }
+        if self.unnamed() > 0 {
+            lines.push(format!("  {} more in {csv}", self.unnamed()));
+        }
+        lines
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn failure_kinds_drop_the_numbers_and_the_detail() {
+        let cases = [
+            (
+                "safety stop: z at 0.3500012 m, outside [0.15, 0.35] m, t = 2.31 s",
+                "safety stop",
+            ),
+            ("end stop: leg 3 at 0.4500123 m, t = 2.31 s", "end stop"),
+            (
+                "state estimator failed at t = 1.234 s: forward kinematics did not converge",
+                "state estimator failed",
+            ),
+            (
+                "non-finite values in 12 of 500 rows",
+                "non-finite values in … of … rows",
+            ),
+            (
+                "the partial cost J = 1.5e3 exceeded its bound 500",
+                "the partial cost J = … exceeded its bound …",
+            ),
+            ("interrupted by SIGINT", "interrupted by SIGINT"),
+            ("draw 3: plant.mass must be positive", "draw …"),
+            ("non-finite alpha-2 value", "non-finite alpha-2 value"),
+        ];
+        for (reason, kind) in cases {
+            assert_eq!(failure_kind(reason), kind, "{reason}");
+        }
+    }
+
+    #[test]
+    fn failures_are_counted_by_kind_and_the_first_named() {
+        let mut f = Failures::default();
+        for d in 0..7 {
+            let reason = if d % 3 == 0 {
+                format!("end stop: leg {d} at 0.45 m, t = {d}.5 s")
+            } else {
+                format!("safety stop: x at 0.{d} m, outside [-0.1, 0.1] m, t = 1 s")
+            };
+            f.push("rot", "SMC", d, &reason);
+        }
+        assert_eq!(f.total, 7);
+        assert_eq!(
+            f.by_kind,
+            vec![("end stop".to_string(), 3), ("safety stop".to_string(), 4)]
+        );
+        assert_eq!(f.ranked()[0], ("safety stop".to_string(), 4));
+        assert_eq!(f.first.len(), FAILURES_NAMED);
+        assert_eq!(f.unnamed(), 2);
+        let lines = f.lines(20, "out/montecarlo.csv");
+        assert_eq!(lines[0], "7 of 20 draws failed, by reason:");
+        assert_eq!(lines[1], "  4  safety stop");
+        assert_eq!(lines[2], "  3  end stop");
+        assert_eq!(lines.last().unwrap(), "  2 more in out/montecarlo.csv");
+    }
+
+    #[test]
+    fn a_runaway_is_far_from_the_reference_or_costly() {
+        assert!(!is_runaway(499.0, 0.099));
+        assert!(is_runaway(501.0, 0.0));
+        assert!(is_runaway(1.0, 0.101));
+    }
 
     #[test]
     fn statistics_of_a_known_sample() {

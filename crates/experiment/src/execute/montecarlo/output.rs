@@ -10,7 +10,7 @@ use super::{
 };
 use crate::RuntimeError;
 use crate::experiment::Experiment;
-use crate::montecarlo::{MonteCarloSpec, quantile};
+use crate::montecarlo::{Failures, MonteCarloSpec, is_runaway, quantile};
 use serde::{Deserialize, Serialize};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -250,7 +250,8 @@ struct Collector {
     values: Vec<Vec<[f64; SUMMARY_METRICS]>>,
     failures: Vec<u64>,
     done: Vec<u64>,
-    first_failures: Vec<(String, String, u64, String)>,
+    failed: Failures,
+    runaways: Vec<u64>,
     envelopes: Vec<EnvelopeBuffer>,
     times: Vec<Vec<f64>>,
 }
@@ -282,7 +283,8 @@ impl Collector {
             values: vec![vec![[f64::NAN; SUMMARY_METRICS]; draws]; n],
             failures: vec![0; n],
             done: vec![0; n],
-            first_failures: Vec::new(),
+            failed: Failures::default(),
+            runaways: vec![0; n],
             envelopes,
             times,
         }
@@ -297,18 +299,15 @@ impl Collector {
             Some(values) => {
                 self.values[r.run][r.draw as usize] = *values;
                 self.envelopes[r.run].push(&r.e);
+                if is_runaway(values[0], values[1]) {
+                    self.runaways[r.run] += 1;
+                }
             }
             None => {
                 self.failures[r.run] += 1;
-                if self.first_failures.len() < 20 {
-                    let run = &plan.run[r.run];
-                    self.first_failures.push((
-                        run.scenario.clone(),
-                        run.controller.clone(),
-                        r.draw,
-                        r.status,
-                    ));
-                }
+                let run = &plan.run[r.run];
+                self.failed
+                    .push(&run.scenario, &run.controller, r.draw, &r.status);
             }
         }
     }
@@ -352,7 +351,8 @@ impl Collector {
             values: self.values,
             failures: self.failures,
             done: self.done,
-            first_failures: self.first_failures,
+            failed: self.failed,
+            runaways: self.runaways,
             envelopes,
             w_du: plan.w_du,
             interrupted,

@@ -1,6 +1,6 @@
 //! `montecarlo.md` and the terminal table of a Monte Carlo.
 
-use super::MonteCarloReport;
+use super::{MONTECARLO_CSV, MonteCarloReport};
 use crate::montecarlo::{paired, statistics};
 
 /// Rows of the summary table: name, index into the per-draw values, display factor.
@@ -43,8 +43,9 @@ pub(super) fn markdown(report: &MonteCarloReport) -> String {
         "Statistics over the completed draws (std: sample standard deviation; p50, p95: linear \
          interpolation). RMS e: RMS of the translational / rotational error norm after the \
          settle time; peak τ: max |τᵢ|; chatter: Σᵢ total variation of τᵢ per second; J: the \
-         cost with w_du = {}. Failed draws are counted and left out.\n",
-        report.w_du
+         cost with w_du = {}. Failed draws are counted and left out. {}\n",
+        report.w_du,
+        RUNAWAY_TEXT
     );
     for scenario in &report.scenarios {
         let runs: Vec<usize> = (0..report.run_names.len())
@@ -53,36 +54,71 @@ pub(super) fn markdown(report: &MonteCarloReport) -> String {
         let _ = writeln!(out, "## Scenario `{scenario}`\n");
         let _ = writeln!(
             out,
-            "| controller | metric | runs | failures | mean | std | p50 | p95 | max |\n|:--|:--|--:|--:|--:|--:|--:|--:|--:|"
+            "| controller | metric | runs | failures | runaways | mean | std | p50 | p95 | max |\n|:--|:--|--:|--:|--:|--:|--:|--:|--:|--:|"
         );
         for &i in &runs {
             summary_rows(report, i, &mut out);
         }
         paired_table(report, &runs, &mut out);
     }
-    if !report.first_failures.is_empty() {
-        let _ = writeln!(out, "## First failures\n");
-        for (s, c, d, reason) in &report.first_failures {
-            let _ = writeln!(out, "- {s} / {c} / draw {d}: {reason}");
-        }
-    }
+    failures_section(report, &mut out);
     out
 }
 
-/// A compact plain-text table for the terminal: per scenario × controller, runs, failures
-/// and the mean, std and p95 of J, and the mean RMS e per channel group and chatter.
+/// What a runaway is, as `montecarlo.md` and the terminal say it.
+const RUNAWAY_TEXT: &str = "Runaway: a completed draw whose RMS e xyz after the settle time \
+     is above 100 mm or whose J is above 500 (it stays in the statistics; `runaway` in \
+     montecarlo.csv).";
+
+/// `## Failures`: the failed draws counted by kind of reason, the first few named, and how
+/// many more `montecarlo.csv` holds.
+fn failures_section(report: &MonteCarloReport, out: &mut String) {
+    use std::fmt::Write as _;
+    let f = &report.failed;
+    if f.total == 0 {
+        return;
+    }
+    let ran: u64 = report.done.iter().sum();
+    let _ = writeln!(
+        out,
+        "## Failures\n\n{} of {ran} draws failed, by reason:\n\n| reason | draws |\n|:--|--:|",
+        f.total
+    );
+    for (kind, n) in f.ranked() {
+        let _ = writeln!(out, "| {kind} | {n} |");
+    }
+    let _ = writeln!(out, "\nThe first failed draws:\n");
+    for (s, c, d, reason) in &f.first {
+        let _ = writeln!(out, "- {s} / {c} / draw {d}: {reason}");
+    }
+    if f.unnamed() > 0 {
+        let _ = writeln!(out, "\n{} more in `{MONTECARLO_CSV}`.", f.unnamed());
+    }
+}
+
+/// The failure summary of a Monte Carlo for the terminal (no lines without failures): the
+/// count by kind of reason, the first failed draws and how many more `csv` holds.
+pub fn failure_lines(report: &MonteCarloReport) -> Vec<String> {
+    let ran: u64 = report.done.iter().sum();
+    report
+        .failed
+        .lines(ran, &report.csv.display().to_string())
+}
+
+/// A compact plain-text table for the terminal: per scenario × controller the draws that
+/// ran, failed and ran away, and the mean, p50 and p95 of J, of RMS e per channel group and
+/// of chatter over the completed draws, after a line that says so.
 pub fn compact_table(report: &MonteCarloReport) -> String {
     let header = [
         "scenario",
         "controller",
         "runs",
         "failed",
-        "J mean",
-        "J std",
-        "J p95",
-        "RMS e xyz [mm]",
-        "RMS e φθψ [mrad]",
-        "chatter [N/s]",
+        "runaway",
+        "J mean/p50/p95",
+        "RMS e xyz [mm] mean/p50/p95",
+        "RMS e φθψ [mrad] mean/p50/p95",
+        "chatter [N/s] mean/p50/p95",
     ];
     let mut rows: Vec<Vec<String>> = vec![header.iter().map(|h| h.to_string()).collect()];
     for (i, (scenario, controller)) in report.run_names.iter().enumerate() {
@@ -92,26 +128,30 @@ pub fn compact_table(report: &MonteCarloReport) -> String {
                 .map(|v| v[j] * f)
                 .filter(|x| x.is_finite())
                 .collect();
-            statistics(&v)
+            let s = statistics(&v);
+            if s.n == 0 {
+                return "n/a".to_string();
+            }
+            format!("{}/{}/{}", cell(s.mean), cell(s.p50), cell(s.p95))
         };
-        let (j, t, r, c) = (stat(0, 1.0), stat(1, 1e3), stat(2, 1e3), stat(4, 1.0));
         rows.push(vec![
             scenario.clone(),
             controller.clone(),
             report.done[i].to_string(),
             report.failures[i].to_string(),
-            cell(j.mean),
-            cell(j.std),
-            cell(j.p95),
-            cell(t.mean),
-            cell(r.mean),
-            cell(c.mean),
+            report.runaways[i].to_string(),
+            stat(0, 1.0),
+            stat(1, 1e3),
+            stat(2, 1e3),
+            stat(4, 1.0),
         ]);
     }
     let widths: Vec<usize> = (0..header.len())
         .map(|k| rows.iter().map(|r| r[k].chars().count()).max().unwrap_or(0))
         .collect();
-    let mut out = String::new();
+    let mut out = format!(
+        "Over the completed draws (failed draws left out, runaways in). {RUNAWAY_TEXT}\n"
+    );
     for row in &rows {
         let cells: Vec<String> = row
             .iter()
@@ -145,10 +185,11 @@ fn summary_rows(report: &MonteCarloReport, i: usize, out: &mut String) {
         let s = statistics(&v);
         let _ = writeln!(
             out,
-            "| {} | {name} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {name} | {} | {} | {} | {} | {} | {} | {} | {} |",
             report.run_names[i].1,
             report.done[i],
             report.failures[i],
+            report.runaways[i],
             cell(s.mean),
             cell(s.std),
             cell(s.p50),

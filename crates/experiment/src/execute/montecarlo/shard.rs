@@ -346,10 +346,8 @@ pub struct ShardReport {
     pub config_hash: u64,
     /// Rows it holds (scenario × controller × its draws that ran or were skipped).
     pub rows: u64,
-    /// Rows of draws that failed.
-    pub failed: u64,
-    /// The first failures, (scenario, controller, draw, reason), at most 20.
-    pub first_failures: Vec<(String, String, u64, String)>,
+    /// Its draws that failed, counted by kind of reason, the first few named.
+    pub failed: crate::montecarlo::Failures,
     /// The signal that interrupted it, if one did.
     pub interrupted: Option<i32>,
     /// Its `shard.toml`.
@@ -384,7 +382,7 @@ pub fn run_shard(
     let file = std::fs::File::create(&data_path).map_err(|e| RuntimeError::io(&data_path, e))?;
     let mut data = BufWriter::new(file);
     let io = |e: std::io::Error| RuntimeError::io(&data_path, e);
-    let (mut rows, mut failed, mut first_failures) = (0u64, 0u64, Vec::new());
+    let (mut rows, mut failures) = (0u64, crate::montecarlo::Failures::default());
     let interrupted = run_draws(exp, out, &items, progress, |chunk| {
         for row in chunk {
             csv.row(&row.cells)?;
@@ -392,16 +390,8 @@ pub fn run_shard(
             data.write_all(b"\n").map_err(io)?;
             rows += 1;
             if row.summary.is_none() && !row.status.starts_with("not started") {
-                failed += 1;
-                if first_failures.len() < 20 {
-                    let run = &plan.run[row.run];
-                    first_failures.push((
-                        run.scenario.clone(),
-                        run.controller.clone(),
-                        row.draw,
-                        row.status,
-                    ));
-                }
+                let run = &plan.run[row.run];
+                failures.push(&run.scenario, &run.controller, row.draw, &row.status);
             }
         }
         csv.flush()?;
@@ -450,8 +440,7 @@ pub fn run_shard(
         shard,
         config_hash,
         rows,
-        failed,
-        first_failures,
+        failed: failures,
         interrupted,
         manifest: manifest_path,
         data: data_path,
