@@ -124,7 +124,9 @@ fn rows(csv: &Path) -> Vec<BTreeMap<String, String>> {
 }
 
 fn num(row: &BTreeMap<String, String>, key: &str) -> f64 {
-    row[key].parse().unwrap_or_else(|_| panic!("{key} = {:?}", row[key]))
+    row[key]
+        .parse()
+        .unwrap_or_else(|_| panic!("{key} = {:?}", row[key]))
 }
 
 /// The kind of a failure as the docs define it: the text before the first `:` without
@@ -151,13 +153,19 @@ fn the_failure_summary_and_the_runaways_agree_with_montecarlo_csv() {
     for x in &failed {
         *by_kind.entry(kind(&x["status"])).or_default() += 1;
     }
-    assert!(by_kind.len() >= 2, "want several kinds of failure: {by_kind:?}");
+    assert!(
+        by_kind.len() >= 2,
+        "want several kinds of failure: {by_kind:?}"
+    );
     assert!(by_kind.contains_key("safety stop"), "{by_kind:?}");
     let head = format!("{} of {} draws failed, by reason:", failed.len(), r.len());
     assert!(text.contains(&head), "{text}");
     let width = failed.len().to_string().len();
     for (k, n) in &by_kind {
-        assert!(text.contains(&format!("\n  {n:>width$}  {k}\n")), "{k}: {n}\n{text}");
+        assert!(
+            text.contains(&format!("\n  {n:>width$}  {k}\n")),
+            "{k}: {n}\n{text}"
+        );
     }
     // The first five named, in the CSV's order, and the rest counted.
     for x in failed.iter().take(5) {
@@ -172,7 +180,11 @@ fn the_failure_summary_and_the_runaways_agree_with_montecarlo_csv() {
         "{}/{}/draw {}: ",
         sixth["scenario"], sixth["controller"], sixth["draw"]
     )));
-    let more = format!("  {} more in {}", failed.len() - 5, out.join("montecarlo.csv").display());
+    let more = format!(
+        "  {} more in {}",
+        failed.len() - 5,
+        out.join("montecarlo.csv").display()
+    );
     assert!(text.contains(&more), "{more}\n{text}");
 
     // Runaways: completed, RMS e xyz after the settle time above 0.1 m or J above 500.
@@ -190,11 +202,19 @@ fn the_failure_summary_and_the_runaways_agree_with_montecarlo_csv() {
         *n += u64::from(away);
     }
     let total: u64 = runaways.values().sum();
-    assert!(total > 0 && total < (r.len() - failed.len()) as u64, "{runaways:?}");
-    assert!(text.contains(&format!("({} failed, {total} runaway)", failed.len())), "{text}");
+    assert!(
+        total > 0 && total < (r.len() - failed.len()) as u64,
+        "{runaways:?}"
+    );
+    assert!(
+        text.contains(&format!("({} failed, {total} runaway)", failed.len())),
+        "{text}"
+    );
 
     // The table is last, one row per scenario × controller with its counts.
-    let table_at = text.find("scenario    controller").expect("the table's header");
+    let table_at = text
+        .find("scenario    controller")
+        .expect("the table's header");
     assert!(table_at > text.find(&head).unwrap());
     assert!(table_at > text.find("wrote ").unwrap());
     let table: Vec<&str> = text[table_at..].lines().collect();
@@ -210,10 +230,17 @@ fn the_failure_summary_and_the_runaways_agree_with_montecarlo_csv() {
             .find(|l| l.split_whitespace().take(2).eq([s.as_str(), c.as_str()]))
             .unwrap_or_else(|| panic!("{s}/{c} in\n{text}"));
         let cells: Vec<&str> = row.split_whitespace().collect();
-        assert_eq!(cells[2..5], ["12", &fails.to_string(), &n.to_string()], "{row}");
+        assert_eq!(
+            cells[2..5],
+            ["12", &fails.to_string(), &n.to_string()],
+            "{row}"
+        );
         // mean/p50/p95 of J beside each other.
         assert_eq!(cells[5].split('/').count(), 3, "{row}");
-        assert!(md.contains(&format!("| {c} | J | 12 | {fails} | {n} |")), "{md}");
+        assert!(
+            md.contains(&format!("| {c} | J | 12 | {fails} | {n} |")),
+            "{md}"
+        );
     }
     // montecarlo.md counts the same failures.
     assert!(md.contains(&format!("{head}\n")), "{md}");
@@ -307,11 +334,25 @@ fn a_copied_config_finds_its_fis_files_from_another_folder() {
     // Without [paths] the copy does not find them, and the error says against what it
     // resolved and how to point elsewhere.
     let copy = copied_config(dir.path(), "");
-    let (o, text) = run_merged(Path::new("../copies/copy.toml"), &cwd.join("o1"), &only, &cwd);
+    let (o, text) = run_merged(
+        Path::new("../copies/copy.toml"),
+        &cwd.join("o1"),
+        &only,
+        &cwd,
+    );
     assert!(!o.status.success());
-    assert!(text.contains("file not found: ../copies/fis/paper_alpha.fis"), "{text}");
-    assert!(text.contains("relative paths resolve against ../copies"), "{text}");
-    assert!(text.contains("[paths] base") && text.contains("--base DIR"), "{text}");
+    assert!(
+        text.contains("file not found: ../copies/fis/paper_alpha.fis"),
+        "{text}"
+    );
+    assert!(
+        text.contains("relative paths resolve against ../copies"),
+        "{text}"
+    );
+    assert!(
+        text.contains("[paths] base") && text.contains("--base DIR"),
+        "{text}"
+    );
 
     // --base DIR (relative to the working folder) finds them.
     let (o, text) = run_merged(
@@ -326,7 +367,12 @@ fn a_copied_config_finds_its_fis_files_from_another_folder() {
     // So does [paths] base, relative to the copy's folder, written before the copy.
     std::fs::remove_file(&copy).unwrap();
     copied_config(dir.path(), "[paths]\nbase = \"../../from\"\n");
-    let (o, text) = run_merged(Path::new("../copies/copy.toml"), &cwd.join("o3"), &only, &cwd);
+    let (o, text) = run_merged(
+        Path::new("../copies/copy.toml"),
+        &cwd.join("o3"),
+        &only,
+        &cwd,
+    );
     assert!(o.status.success(), "{text}");
     assert_eq!(
         std::fs::read_to_string(cwd.join("o3/metrics.csv")).unwrap(),
@@ -343,12 +389,21 @@ fn a_copied_config_finds_its_fis_files_from_another_folder() {
         .arg(dir.path().join("again"))
         .output()
         .unwrap();
-    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
 
     // A base that is no folder names what it resolved against.
     std::fs::remove_file(&copy).unwrap();
     copied_config(dir.path(), "[paths]\nbase = \"../nowhere\"\n");
-    let (o, text) = run_merged(Path::new("../copies/copy.toml"), &cwd.join("o4"), &only, &cwd);
+    let (o, text) = run_merged(
+        Path::new("../copies/copy.toml"),
+        &cwd.join("o4"),
+        &only,
+        &cwd,
+    );
     assert!(!o.status.success());
     assert!(
         text.contains("paths.base: folder not found: ../copies/../nowhere (`../nowhere` resolved against the config file's folder ../copies)"),

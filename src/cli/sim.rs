@@ -112,15 +112,167 @@ impl Selection {
     }
 }
 
-fn progress_bar(total: u64, what: &str) -> ProgressBar {
-    let bar = ProgressBar::new(total);
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {percent:>3}% {elapsed_precise} eta {eta}")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
-    bar.set_message(what.to_string());
-    bar
+/// The environment variable that sets the seconds between the plain progress lines written
+/// when stderr is no terminal (default [`PROGRESS_SECS`]).
+pub(crate) const PROGRESS_ENV: &str = "STEWART_PROGRESS_SECS";
+/// Seconds between plain progress lines by default.
+pub(crate) const PROGRESS_SECS: f64 = 5.0;
+
+/// The progress of a long command. On a terminal an indicatif bar; otherwise (a script, CI,
+/// a pipe) one plain line to stderr every [`PROGRESS_ENV`] seconds, e.g.
+/// `experiment: 12/40 draws, ETA 3 s`.
+pub(crate) struct Progress {
+    bar: ProgressBar,
+    plain: Option<PlainProgress>,
+}
+
+struct PlainProgress {
+    label: String,
+    unit: String,
+    total: u64,
+    done: std::sync::atomic::AtomicU64,
+    start: std::time::Instant,
+    last: std::sync::Mutex<std::time::Instant>,
+    every: std::time::Duration,
+    /// An upper bound on the time the command takes (`tune --max-time`).
+    deadline: Option<std::time::Duration>,
+}
+
+impl Progress {
+    /// Progress over `total` `unit`s: on a terminal the bar `template` (its `{msg}` set to
+    /// `what`), else plain lines `label: done/total unit, ETA …`.
+    pub(crate) fn new(
+        total: u64,
+        template: &str,
+        what: &str,
+        label: &str,
+        unit: &str,
+    ) -> anyhow::Result<Progress> {
+        use std::io::IsTerminal as _;
+        let plain = if std::io::stderr().is_terminal() {
+            None
+        } else {
+            let now = std::time::Instant::now();
+            Some(PlainProgress {
+                label: label.to_string(),
+                unit: unit.to_string(),
+                total,
+                done: std::sync::atomic::AtomicU64::new(0),
+                start: now,
+                last: std::sync::Mutex::new(now),
+                every: progress_interval()?,
+                deadline: None,
+            })
+        };
+        let bar = if plain.is_some() {
+            ProgressBar::hidden()
+        } else {
+            ProgressBar::new(total)
+        };
+        bar.set_style(
+            ProgressStyle::with_template(template)
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+        bar.set_message(what.to_string());
+        Ok(Progress { bar, plain })
+    }
+
+    /// The bar (hidden off a terminal), for its message and prefix.
+    pub(crate) fn bar(&self) -> &ProgressBar {
+        &self.bar
+    }
+
+    /// Bounds the plain lines' ETA by `limit` from the start (a time budget).
+    pub(crate) fn with_deadline(mut self, limit: Option<std::time::Duration>) -> Self {
+        if let Some(p) = self.plain.as_mut() {
+            p.deadline = limit;
+        }
+        self
+    }
+
+    /// `n` more done.
+    pub(crate) fn inc(&self, n: u64) {
+        self.bar.inc(n);
+        if let Some(p) = &self.plain {
+            let done = p.done.fetch_add(n, std::sync::atomic::Ordering::Relaxed) + n;
+            p.report(done);
+        }
+    }
+
+    /// `done` of the total done.
+    pub(crate) fn set_position(&self, done: u64) {
+        self.bar.set_position(done);
+        if let Some(p) = &self.plain {
+            p.done.store(done, std::sync::atomic::Ordering::Relaxed);
+            p.report(done);
+        }
+    }
+
+    pub(crate) fn finish_and_clear(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+impl PlainProgress {
+    /// Writes a line if the interval has passed since the last one (or the start).
+    fn report(&self, done: u64) {
+        let Ok(mut last) = self.last.try_lock() else {
+            return;
+        };
+        let now = std::time::Instant::now();
+        if now.duration_since(*last) < self.every {
+            return;
+        }
+        *last = now;
+        eprintln!("{}", self.line(done, now.duration_since(self.start)));
+    }
+
+    /// `label: done/total unit, ETA n s` (the remaining share at the rate so far).
+    fn line(&self, done: u64, elapsed: std::time::Duration) -> String {
+        let done = done.min(self.total);
+        let eta = if done == 0 {
+            None
+        } else {
+            let rate = elapsed.as_secs_f64() / done as f64;
+            let mut left = rate * (self.total - done) as f64;
+            if let Some(limit) = self.deadline {
+                left = left.min((limit.as_secs_f64() - elapsed.as_secs_f64()).max(0.0));
+            }
+            Some(left)
+        };
+        let eta = match eta {
+            Some(s) => format!("ETA {} s", s.round() as u64),
+            None => "ETA unknown".to_string(),
+        };
+        format!("{}: {done}/{} {}, {eta}", self.label, self.total, self.unit)
+    }
+}
+
+/// The seconds between plain progress lines: [`PROGRESS_ENV`] if set (a number ≥ 0), else
+/// [`PROGRESS_SECS`].
+fn progress_interval() -> anyhow::Result<std::time::Duration> {
+    let secs = match std::env::var(PROGRESS_ENV) {
+        Ok(v) => match v.trim().parse::<f64>() {
+            Ok(s) if s.is_finite() && s >= 0.0 && s < 1e9 => s,
+            _ => bail!(
+                "{PROGRESS_ENV}={v:?}: must be the seconds between progress lines, a number >= 0"
+            ),
+        },
+        Err(_) => PROGRESS_SECS,
+    };
+    Ok(std::time::Duration::from_secs_f64(secs))
+}
+
+/// The progress of `total` `unit`s of the command `label` (`simulate`, `experiment`).
+fn progress_bar(total: u64, what: &str, label: &str, unit: &str) -> anyhow::Result<Progress> {
+    Progress::new(
+        total,
+        "{msg} [{bar:40}] {percent:>3}% {elapsed_precise} eta {eta}",
+        what,
+        label,
+        unit,
+    )
 }
 
 /// Removes the files `names` from `dir` if they are there (a command's own earlier outputs;
@@ -164,7 +316,7 @@ pub fn run_simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     // The figures of an earlier run go first: a new run may not draw all of them (no
     // alpha.png for a fixed SMC), and an interrupted one draws none.
     remove_outputs(&args.out, SCENARIO_FIGURES)?;
-    let bar = progress_bar(cfg.simulation.steps(), "simulate");
+    let bar = progress_bar(cfg.simulation.steps(), "simulate", "simulate", "steps")?;
     let (result, table) =
         simulate_to_dir(&cfg, &args.out, &args.name, &|n| bar.inc(n)).context("simulation")?;
     // The run's config beside its log (as an experiment's runs have), so `simulate --config
@@ -257,7 +409,12 @@ fn run_and_report(
         remove_outputs(&out.join(scenario), SCENARIO_FIGURES)?;
     }
     let total: u64 = exp.runs.iter().map(|r| r.config.simulation.steps()).sum();
-    let bar = progress_bar(total, &format!("{} runs", exp.runs.len()));
+    let bar = progress_bar(
+        total,
+        &format!("{} runs", exp.runs.len()),
+        "experiment",
+        &format!("steps of {} runs", exp.runs.len()),
+    )?;
     let report: ExperimentReport = run_experiment(&exp, out, &|n| bar.inc(n))?;
     bar.finish_and_clear();
     if let Some(sig) = report.interrupted.or(signals::received()) {
@@ -301,7 +458,8 @@ fn run_and_report(
 pub fn run_experiment_cmd(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
     signals::install();
     let context = || format!("experiment {}", args.config.display());
-    let mut exp = Experiment::load_with_base(&args.config, args.base.as_deref()).with_context(context)?;
+    let mut exp =
+        Experiment::load_with_base(&args.config, args.base.as_deref()).with_context(context)?;
     crate::cli::tree_holds_no_input(&args.out, &EXPERIMENT_FILES, &[("--config", &args.config)])?;
     let _lock = crate::cli::lock_out(&args.out)?;
     let _clean = signals::clean_stop();
@@ -339,7 +497,7 @@ fn run_montecarlo_cmd(
         return run_shard_cmd(&exp, out, shard, draws);
     }
     let total = exp.runs.len() as u64 * draws;
-    let bar = progress_bar(total, &format!("{total} draws"));
+    let bar = progress_bar(total, &format!("{total} draws"), "experiment", "draws")?;
     let report = run_montecarlo(&exp, out, &|n| bar.inc(n))?;
     bar.finish_and_clear();
     let ran: u64 = report.done.iter().sum();
@@ -381,7 +539,11 @@ fn finish_montecarlo(out: &Path, report: &MonteCarloReport) -> anyhow::Result<Ex
     )?;
     outln!("{}", compact_table(report).trim_end())?;
     if ran > 0 && failed == ran {
-        let first = report.failed.first.first().map_or("unknown", |f| f.3.as_str());
+        let first = report
+            .failed
+            .first
+            .first()
+            .map_or("unknown", |f| f.3.as_str());
         bail!("every draw failed (first reason: {first})");
     }
     Ok(ExitCode::SUCCESS)
@@ -395,7 +557,12 @@ fn run_shard_cmd(
     draws: u64,
 ) -> anyhow::Result<ExitCode> {
     let total = exp.runs.len() as u64 * shard.draws(draws).count() as u64;
-    let bar = progress_bar(total, &format!("shard {shard}: {total} draws"));
+    let bar = progress_bar(
+        total,
+        &format!("shard {shard}: {total} draws"),
+        &format!("experiment --shard {shard}"),
+        "draws",
+    )?;
     let report = run_shard(exp, out, shard, &|n| bar.inc(n))?;
     bar.finish_and_clear();
     if let Some(sig) = report.interrupted {

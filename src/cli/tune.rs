@@ -14,7 +14,6 @@ use crate::cli::outln;
 use crate::figures::convergence::{TuningFigures, write_tuning_outputs};
 use anyhow::Context;
 use clap::{Args, ValueEnum};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use stewart_experiment::tune::{
@@ -179,17 +178,18 @@ pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
         },
         early_abort: !args.no_early_abort,
     };
-    let bar = ProgressBar::new(options.max_evaluations as u64);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "tune {prefix} [{bar:40}] {pos}/{len} evaluations {elapsed_precise} {msg}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
+    let progress = crate::cli::sim::Progress::new(
+        options.max_evaluations as u64,
+        "tune {prefix} [{bar:40}] {pos}/{len} evaluations {elapsed_precise} {msg}",
+        "",
+        &format!("tune {}", options.system.name()),
+        "evaluations (at most)",
+    )?
+    .with_deadline(options.max_time);
+    let bar = progress.bar();
     bar.set_prefix(options.system.name());
     let outcome = tune(&setup, &options, &mut |r: &IterationRecord| {
-        bar.set_position(r.evaluations as u64);
+        progress.set_position(r.evaluations as u64);
         bar.set_message(format!(
             "iteration {}  best J {:.6}  mesh {}",
             r.iteration, r.best_cost, r.mesh_size
@@ -202,6 +202,12 @@ pub fn run(args: TuneArgs) -> anyhow::Result<ExitCode> {
         write_tuning_outputs(&outcome, &args.out, &inputs).map_err(anyhow::Error::msg)?;
 
     print_report(&outcome, &files, &figures)?;
+    let experiment = match &args.config {
+        Some(path) => is_experiment_file(path)?,
+        None => true,
+    };
+    let lines = config_lines(&files.fis, experiment.then(|| setup.controller_name()))?;
+    outln!("{lines}")?;
     if let Some(sig) = outcome.interrupted().or(signals::received()) {
         eprintln!(
             "interrupted by {}: the best point found so far is written, marked interrupted in {}",
@@ -272,4 +278,55 @@ fn print_report(
         figures.surfaces.len()
     )?;
     Ok(())
+}
+
+/// Whether the config file `path` is an experiment (it has `[[scenario]]` or
+/// `[[controllers]]`), as [`TuneSetup::load`] tells them apart.
+fn is_experiment_file(path: &std::path::Path) -> anyhow::Result<bool> {
+    let text = stewart_config::input::read_text(path, "config")?;
+    let table = stewart_config::component::parse_toml(&text)?;
+    Ok(table.contains_key("scenario") || table.contains_key("controllers"))
+}
+
+/// The config lines that run the tuned systems `fis` (`tuned_alpha.fis`, `tuned_gamma.fis`,
+/// absolute paths): the scheduler table of a run config's `[controller]`, or with
+/// `controller` the one of that `[[controllers]]` entry of an experiment, with a comment
+/// line that says where they go.
+pub(crate) fn config_lines(fis: &[PathBuf], controller: Option<&str>) -> anyhow::Result<String> {
+    let mut keys = Vec::new();
+    for f in fis {
+        let name = f.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+        let key = match name {
+            "tuned_alpha.fis" => "alpha_fis",
+            "tuned_gamma.fis" => "gamma_fis",
+            _ => continue,
+        };
+        let path = std::path::absolute(f)
+            .with_context(|| format!("the absolute path of {}", f.display()))?;
+        let value = toml::Value::String(path.display().to_string());
+        keys.push(format!("{key} = {value}"));
+    }
+    let replaced: Vec<&str> = keys
+        .iter()
+        .map(|k| k.split('_').next().unwrap_or_default())
+        .collect();
+    let instead = replaced
+        .iter()
+        .map(|g| format!("{g}_fis, {g}_table or {g}"))
+        .collect::<Vec<_>>()
+        .join("; ");
+    let (place, header) = match controller {
+        Some(name) => (
+            format!(
+                "in the [[controllers]] entry name = {}",
+                toml::Value::String(name.into())
+            ),
+            "[controllers.controller.scheduler]",
+        ),
+        None => ("in the run config".to_string(), "[controller.scheduler]"),
+    };
+    Ok(format!(
+        "# the tuned systems, {place} (in place of its scheduler's {instead}):\n{header}\ntype = \"fuzzy\"\n{}",
+        keys.join("\n")
+    ))
 }

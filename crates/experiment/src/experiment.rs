@@ -305,7 +305,10 @@ impl Experiment {
             if !self.controllers.contains(n) {
                 return Err(ConfigError::new(
                     "controllers",
-                    format!("no controller `{n}`; known: {}", self.controllers.join(", ")),
+                    format!(
+                        "no controller `{n}`; known: {}",
+                        self.controllers.join(", ")
+                    ),
                 ));
             }
         }

@@ -178,8 +178,7 @@ pub fn failure_kind(reason: &str) -> String {
                     && chars
                         .get(i + 1)
                         .is_some_and(|n| n.is_ascii_digit() || *n == '-' || *n == '+');
-                let sign_of_exponent =
-                    (c == '-' || c == '+') && matches!(chars[i - 1], 'e' | 'E');
+                let sign_of_exponent = (c == '-' || c == '+') && matches!(chars[i - 1], 'e' | 'E');
                 if c.is_ascii_digit() || c == '.' || exponent || sign_of_exponent {
                     i += 1;
                 } else {
@@ -246,10 +245,7 @@ impl Failures {
             return Vec::new();
         }
         let width = self.total.to_string().len();
-        let mut lines = vec![format!(
-            "{} of {ran} draws failed, by reason:",
-            self.total
-        )];
+        let mut lines = vec![format!("{} of {ran} draws failed, by reason:", self.total)];
         for (kind, n) in self.ranked() {
             lines.push(format!("  {n:>width$}  {kind}"));
         }

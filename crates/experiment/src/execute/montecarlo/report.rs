@@ -44,8 +44,7 @@ pub(super) fn markdown(report: &MonteCarloReport) -> String {
          interpolation). RMS e: RMS of the translational / rotational error norm after the \
          settle time; peak τ: max |τᵢ|; chatter: Σᵢ total variation of τᵢ per second; J: the \
          cost with w_du = {}. Failed draws are counted and left out. {}\n",
-        report.w_du,
-        RUNAWAY_TEXT
+        report.w_du, RUNAWAY_TEXT
     );
     for scenario in &report.scenarios {
         let runs: Vec<usize> = (0..report.run_names.len())
@@ -100,9 +99,7 @@ fn failures_section(report: &MonteCarloReport, out: &mut String) {
 /// count by kind of reason, the first failed draws and how many more `csv` holds.
 pub fn failure_lines(report: &MonteCarloReport) -> Vec<String> {
     let ran: u64 = report.done.iter().sum();
-    report
-        .failed
-        .lines(ran, &report.csv.display().to_string())
+    report.failed.lines(ran, &report.csv.display().to_string())
 }
 
 /// A compact plain-text table for the terminal: per scenario × controller the draws that
@@ -149,9 +146,8 @@ pub fn compact_table(report: &MonteCarloReport) -> String {
     let widths: Vec<usize> = (0..header.len())
         .map(|k| rows.iter().map(|r| r[k].chars().count()).max().unwrap_or(0))
         .collect();
-    let mut out = format!(
-        "Over the completed draws (failed draws left out, runaways in). {RUNAWAY_TEXT}\n"
-    );
+    let mut out =
+        format!("Over the completed draws (failed draws left out, runaways in). {RUNAWAY_TEXT}\n");
     for row in &rows {
         let cells: Vec<String> = row
             .iter()
