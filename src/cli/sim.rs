@@ -254,7 +254,7 @@ impl PlainProgress {
 fn progress_interval() -> anyhow::Result<std::time::Duration> {
     let secs = match std::env::var(PROGRESS_ENV) {
         Ok(v) => match v.trim().parse::<f64>() {
-            Ok(s) if s.is_finite() && s >= 0.0 && s < 1e9 => s,
+            Ok(s) if (0.0..1e9).contains(&s) => s,
             _ => bail!(
                 "{PROGRESS_ENV}={v:?}: must be the seconds between progress lines, a number >= 0"
             ),

@@ -229,7 +229,7 @@ impl Failures {
     /// The kinds, most draws first (ties in the order they first occur).
     pub fn ranked(&self) -> Vec<(String, u64)> {
         let mut kinds = self.by_kind.clone();
-        kinds.sort_by(|a, b| b.1.cmp(&a.1));
+        kinds.sort_by_key(|k| std::cmp::Reverse(k.1));
         kinds
     }
 
