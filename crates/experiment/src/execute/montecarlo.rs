@@ -299,7 +299,8 @@ fn csv_header(spec: &MonteCarloSpec) -> Vec<String> {
     let mut h: Vec<String> = ["scenario", "controller", "draw"].map(String::from).into();
     h.extend(spec.columns());
     h.extend(MetricsTable::csv_header().into_iter().skip(2));
-    h.extend(["du_squared", "cost_du", "status", "runaway"].map(String::from));
+    // `runaway` before `status`, which stays the last column.
+    h.extend(["du_squared", "cost_du", "runaway", "status"].map(String::from));
     h
 }
 
@@ -326,8 +327,8 @@ fn csv_record(exp: &Experiment, spec: &MonteCarloSpec, r: &DrawRecord) -> Vec<St
             MetricsTable::csv_header().len() - 2 + 2,
         )),
     }
-    rec.push(r.status.clone());
     rec.push(runaway_cell(r.metrics.as_ref()).to_string());
+    rec.push(r.status.clone());
     rec
 }
 
