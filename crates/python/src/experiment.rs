@@ -82,9 +82,9 @@ pub(crate) fn csv_columns<'py>(py: Python<'py>, path: &Path) -> PyResult<Bound<'
 /// does and returns (columns, summary): the columns of `montecarlo.csv` (or, without
 /// `[montecarlo]`, of the per-run `metrics.csv`) and the text of `montecarlo.md` (or
 /// `metrics.md`). `out`: the folder to write (default: a temporary one, removed);
-/// `duration` and `scenarios` as `--duration` and `--scenario`.
+/// `duration`, `scenarios` and `controllers` as `--duration`, `--scenario` and `--controller`.
 #[pyfunction]
-#[pyo3(signature = (config, runs=None, seed=None, threads=None, out=None, duration=None, scenarios=None))]
+#[pyo3(signature = (config, runs=None, seed=None, threads=None, out=None, duration=None, scenarios=None, controllers=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn _experiment<'py>(
     py: Python<'py>,
@@ -95,10 +95,14 @@ pub fn _experiment<'py>(
     out: Option<PathBuf>,
     duration: Option<f64>,
     scenarios: Option<Vec<String>>,
+    controllers: Option<Vec<String>>,
 ) -> PyResult<(Bound<'py, PyDict>, String)> {
     let mut exp = load(config)?;
     if let Some(names) = scenarios {
         exp.retain_scenarios(&names).map_err(config_error)?;
+    }
+    if let Some(names) = controllers {
+        exp.retain_controllers(&names).map_err(config_error)?;
     }
     if let Some(d) = duration {
         exp.set_duration(d).map_err(config_error)?;

@@ -52,6 +52,18 @@ def test_a_plain_experiment_gives_the_metrics_rows(paper_dir):
     assert len(result["scenario"]) == 14
 
 
+def test_controllers_keep_the_rows_of_the_command_lines_controller_filter(cli, tmp_path):
+    names = ["super-twisting", "SMC"]
+    cli("experiment", "--config", EXPERIMENT, "--out", tmp_path / "cli", "--runs", 2, "--duration", 0.3,
+        "--scenario", "vertical", "--controller", names[0], "--controller", names[1])
+    result = stewart.experiment(EXPERIMENT, runs=2, duration=0.3, scenarios=["vertical"], controllers=names)
+    assert_columns_equal(result, tmp_path / "cli" / "montecarlo.csv")
+    assert result.summary == (tmp_path / "cli" / "montecarlo.md").read_text()
+    assert result["controller"] == ["SMC", "SMC", "super-twisting", "super-twisting"]
+    with pytest.raises(stewart.ConfigError, match="no controller `nope`; known: SMC"):
+        stewart.experiment(EXPERIMENT, runs=1, duration=0.1, controllers=["nope"])
+
+
 def test_to_pandas():
     pytest.importorskip("pandas")
     result = stewart.experiment(EXPERIMENT, runs=2, duration=0.2, scenarios=["vertical"])

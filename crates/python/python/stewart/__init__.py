@@ -65,14 +65,15 @@ class ExperimentResult(dict):
         return pandas.DataFrame(dict(self))
 
 
-def experiment(config, runs=None, seed=None, threads=None, out=None, duration=None, scenarios=None):
+def experiment(config, runs=None, seed=None, threads=None, out=None, duration=None, scenarios=None, controllers=None):
     """Run an experiment file as ``stewart experiment --config F`` does.
 
     ``config``: the path of an experiment file (``[[scenario]]``, ``[[controllers]]``, an
     optional ``[montecarlo]``). ``runs``/``seed`` override ``[montecarlo]`` (``--runs``,
     ``--seed``); ``threads``: worker threads (default: all cores; results do not depend on
     it); ``out``: also keep the folder ``stewart experiment --out`` writes (figures aside);
-    ``duration`` (s) and ``scenarios`` (list of names) as ``--duration`` and ``--scenario``.
+    ``duration`` (s), ``scenarios`` and ``controllers`` (lists of names) as ``--duration``,
+    ``--scenario`` and ``--controller``.
 
     Returns an :class:`ExperimentResult`: the columns of ``montecarlo.csv`` (scenario,
     controller, draw, every varied value, every metric, status), or for an experiment
@@ -86,5 +87,6 @@ def experiment(config, runs=None, seed=None, threads=None, out=None, duration=No
         out=out,
         duration=duration,
         scenarios=scenarios,
+        controllers=controllers,
     )
     return ExperimentResult(columns, summary)

@@ -126,6 +126,7 @@ def experiment(
     out: Optional[PathLike] = None,
     duration: Optional[float] = None,
     scenarios: Optional[Sequence[str]] = None,
+    controllers: Optional[Sequence[str]] = None,
 ) -> ExperimentResult:
     """Run an experiment file as ``stewart experiment`` does (GIL released, rayon-parallel)."""
 
