@@ -130,10 +130,29 @@ fn num(row: &BTreeMap<String, String>, key: &str) -> f64 {
 }
 
 /// The kind of a failure as the docs define it: the text before the first `:` without
-/// ` at t = … s`.
+/// ` at t = … s`, and for "… failed" the cause after it the same way, numbers as `…`.
 fn kind(status: &str) -> String {
-    let head = status.split(':').next().unwrap();
-    head.split(" at t = ").next().unwrap().trim().to_string()
+    let part = |p: &str| {
+        let p = p.split(" at t = ").next().unwrap().trim();
+        let mut out = String::new();
+        let mut in_number = false;
+        for c in p.chars() {
+            let digit = c.is_ascii_digit() || in_number && c == '.';
+            if digit && !in_number {
+                out.push('…');
+            } else if !digit {
+                out.push(c);
+            }
+            in_number = digit;
+        }
+        out
+    };
+    let mut parts = status.split(':');
+    let head = part(parts.next().unwrap());
+    match parts.next() {
+        Some(cause) if head.ends_with("failed") => format!("{head}: {}", part(cause)),
+        _ => head,
+    }
 }
 
 #[test]

@@ -151,11 +151,28 @@ pub fn is_runaway(cost: f64, rms_e_xyz: f64) -> bool {
 pub const FAILURES_NAMED: usize = 5;
 
 /// The kind of a failure's reason, what failures are counted by: the text before its first
-/// `:` (`safety stop`, `end stop`, `state estimator failed`, …) without a trailing
-/// ` at t = … s`, or the whole reason if it has no `:`; numbers in it become `…`.
+/// `:` (`safety stop`, `end stop`, …) without a trailing ` at t = … s`, or the whole reason if
+/// it has no `:`; a part that only says what failed (`controller failed at t = 0.1 s: …`)
+/// keeps the next part, the cause (`controller failed: non-finite command given to the
+/// controller`). Numbers in it become `…`.
 pub fn failure_kind(reason: &str) -> String {
-    let head = reason.split_once(':').map_or(reason, |(h, _)| h);
-    let head = head.split(" at t = ").next().unwrap_or(head).trim();
+    let (head, rest) = match reason.split_once(':') {
+        Some((h, r)) => (h, Some(r)),
+        None => (reason, None),
+    };
+    let head = kind_part(head);
+    match rest {
+        Some(rest) if head.ends_with("failed") && !rest.trim().is_empty() => {
+            let cause = rest.split_once(':').map_or(rest, |(c, _)| c);
+            format!("{head}: {}", kind_part(cause))
+        }
+        _ => head,
+    }
+}
+
+/// One part of a reason as [`failure_kind`] keeps it: without ` at t = …`, numbers as `…`.
+fn kind_part(part: &str) -> String {
+    let head = part.split(" at t = ").next().unwrap_or(part).trim();
     let chars: Vec<char> = head.chars().collect();
     let starts_number = |i: usize| {
         let c = chars[i];
@@ -274,7 +291,15 @@ mod tests {
             ("end stop: leg 3 at 0.4500123 m, t = 2.31 s", "end stop"),
             (
                 "state estimator failed at t = 1.234 s: forward kinematics did not converge",
-                "state estimator failed",
+                "state estimator failed: forward kinematics did not converge",
+            ),
+            (
+                "plant failed at t = 0.107 s: derivative component 6 is not finite (NaN) at t = 0.1075",
+                "plant failed: derivative component … is not finite (NaN)",
+            ),
+            (
+                "controller failed at t = 0.106 s: pd: gain 3 is 1e-3",
+                "controller failed: pd",
             ),
             (
                 "non-finite values in 12 of 500 rows",
