@@ -429,3 +429,43 @@ fn a_copied_config_finds_its_fis_files_from_another_folder() {
         "{text}"
     );
 }
+
+/// The `config.toml` written beside a run is a copy of its config in another folder: its
+/// `from` files (a nominal model here) are written as absolute paths, as its `.fis` files
+/// are, so it repeats the run from anywhere.
+#[test]
+fn a_runs_config_toml_finds_its_from_files_from_another_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let config =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/identify/loop-identified.toml");
+    assert!(
+        std::fs::read_to_string(&config)
+            .unwrap()
+            .contains("from = \"model.toml\"")
+    );
+    let simulate = |config: &Path, out: &Path| {
+        let o = stewart()
+            .current_dir(dir.path())
+            .args(["simulate", "--config"])
+            .arg(config)
+            .args(["--duration", "0.05", "--out"])
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let first = dir.path().join("first");
+    simulate(&config, &first);
+    let written = std::fs::read_to_string(first.join("config.toml")).unwrap();
+    let model = std::path::absolute(config.parent().unwrap().join("model.toml")).unwrap();
+    assert!(
+        written.contains(&format!("from = {:?}", model.display().to_string())),
+        "{written}"
+    );
+    let again = dir.path().join("again");
+    simulate(Path::new("first/config.toml"), &again);
+    assert_eq!(
+        std::fs::read(first.join("trajectory.csv")).unwrap(),
+        std::fs::read(again.join("trajectory.csv")).unwrap()
+    );
+}

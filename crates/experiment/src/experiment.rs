@@ -383,7 +383,10 @@ fn absolute_fis_paths(value: &mut toml::Value, base_dir: &Path) {
         toml::Value::Table(t) => {
             for (k, v) in t.iter_mut() {
                 match v {
-                    toml::Value::String(s) if k.ends_with("_fis") && Path::new(s).is_relative() => {
+                    // `*_fis` and `from` (a nominal-model or geometry file) name files.
+                    toml::Value::String(s)
+                        if (k.ends_with("_fis") || k == "from") && Path::new(s).is_relative() =>
+                    {
                         if let Ok(abs) = std::path::absolute(base_dir.join(&*s)) {
                             *s = abs.display().to_string();
                         }
@@ -405,8 +408,8 @@ pub fn write_run_config(dir: &Path, run: &RunSpec) -> Result<(), RuntimeError> {
     write_config_table(dir, run.table(), &run.config.base_dir)
 }
 
-/// Writes a config table as `dir/config.toml`, with relative `.fis` paths made absolute
-/// (against `base_dir`), so the run repeats from anywhere.
+/// Writes a config table as `dir/config.toml`, with relative file paths (`*_fis`, `from`)
+/// made absolute (against `base_dir`), so the run repeats from anywhere.
 pub fn write_config_table(
     dir: &Path,
     table: &toml::Table,
