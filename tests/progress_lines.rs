@@ -92,9 +92,15 @@ fn experiments_write_plain_progress_lines_off_a_terminal() {
         assert_eq!((*t, unit.as_str()), (total, "draws"));
         assert!(*done >= 1 && *done <= total);
     }
-    // Every increment writes a line at interval 0: the last is all done, nothing left.
-    assert_eq!(lines.last().unwrap().0, total);
-    assert_eq!(lines.last().unwrap().3, Some(0));
+    // At interval 0 an increment writes a line unless another thread is writing one; a line
+    // of all done has nothing left.
+    for (done, _, _, eta) in &lines {
+        if *done == total {
+            assert_eq!(*eta, Some(0));
+        } else {
+            assert!(eta.is_some(), "a draw is done, so there is a rate");
+        }
+    }
     assert!(
         !stderr.contains('\r') && !stderr.contains('\x1b'),
         "{stderr:?}"
@@ -233,4 +239,43 @@ fn tune_writes_progress_and_prints_config_lines_that_a_config_takes() {
         (cost - tuned).abs() <= 1e-6 * tuned.abs(),
         "J {cost} against the tuned {tuned}"
     );
+}
+
+/// For an experiment the lines are the scheduler table of the `[[controllers]]` entry whose
+/// systems were tuned, and they name that entry.
+#[test]
+fn tune_of_an_experiment_prints_the_scheduler_of_its_controllers_entry() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("tuned");
+    let o = stewart()
+        .args([
+            "tune",
+            "--system",
+            "alpha",
+            "--start",
+            "paper",
+            "--duration",
+            "0.3",
+        ])
+        .args(["--max-evaluations", "3", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let at = stdout
+        .find("# the tuned systems, in the [[controllers]] entry name = \"alpha\" (in place of its scheduler's alpha_fis, alpha_table or alpha):\n[controllers.controller.scheduler]\n")
+        .unwrap_or_else(|| panic!("{stdout}"));
+    let lines: toml::Table = toml::from_str(&stdout[at..]).unwrap();
+    let scheduler = &lines["controllers"]["controller"]["scheduler"];
+    let alpha = std::path::absolute(out.join("tuned_alpha.fis")).unwrap();
+    assert_eq!(
+        scheduler["alpha_fis"].as_str(),
+        Some(alpha.to_str().unwrap())
+    );
+    assert!(
+        scheduler.get("gamma_fis").is_none(),
+        "only the tuned system: {scheduler}"
+    );
+    assert!(alpha.is_file());
 }
