@@ -115,7 +115,8 @@ fn equal_short_legs_pull_the_platform_into_the_base_plane() {
 }
 
 /// The fallback counts its iterations into the result and never takes more than
-/// [`LEAST_SQUARES_MAX_ITERATIONS`] after Newton's.
+/// [`LEAST_SQUARES_MAX_ITERATIONS`] after Newton's; where it converges (a minimum it reaches)
+/// it stops by itself, when steps no longer lower the cost, before that cap.
 #[test]
 fn the_fallback_keeps_within_its_iteration_bound() {
     let g = Geometry::paper();
@@ -130,6 +131,12 @@ fn the_fallback_keeps_within_its_iteration_bound() {
             .forward_least_squares(&lengths, &neutral(), &opts, 10.0)
             .unwrap();
         assert!(sol.iterations > newton, "{sol:?}");
+        if unreachable_lengths().contains(&lengths) {
+            assert!(
+                sol.iterations < newton + LEAST_SQUARES_MAX_ITERATIONS,
+                "{lengths:?}: stopped by the cap, {sol:?}"
+            );
+        }
         assert!(
             sol.iterations <= newton + LEAST_SQUARES_MAX_ITERATIONS,
             "{sol:?} after {newton} Newton steps"
@@ -147,6 +154,24 @@ fn moved_base(tilt: f64, offset: Vector3<f64>) -> Geometry {
     let paper = Geometry::paper();
     let base = paper.base_anchors().map(|a| rot_x(tilt) * a + offset);
     Geometry::from_anchors(base, *paper.platform_anchors()).unwrap()
+}
+
+/// The paper's anchors with the platform's anchors `dz` above the origin of its frame: the
+/// home pose puts the anchors' plane at the same height whatever dz, so the platform's centre
+/// (the anchors' mean) is the largest anchor radius, 0.20 m, above the base plane.
+#[test]
+fn the_plane_faces_the_platform_whatever_its_frame_origin() {
+    let paper = Geometry::paper();
+    for dz in [-0.3, -0.1, 0.1, 0.3, 1.0] {
+        let platform = paper
+            .platform_anchors()
+            .map(|b| b + Vector3::new(0.0, 0.0, dz));
+        let g = Geometry::from_anchors(*paper.base_anchors(), platform).unwrap();
+        let plane = g.base_plane();
+        assert_eq!(plane.normal, Vector3::z(), "dz {dz}");
+        let height = g.platform_height(&plane, &g.home_pose());
+        assert!((height - 0.20).abs() < 1e-15, "dz {dz}: {height}");
+    }
 }
 
 /// A base below the origin, level or tilted: the plane goes through the anchors' mean, holds

@@ -85,6 +85,9 @@ fn strategies_span_their_stated_ranges() {
     }
 }
 
+/// Draws of the stroke-filter tests.
+const DRAWS: usize = 100_000;
+
 /// Every reachable pose has its legs in the paper's stroke and a condition number of at most
 /// [`MAX_CONDITION`], computed here from the IK and the Jacobian.
 #[test]
@@ -92,7 +95,7 @@ fn reachable_poses_are_in_stroke_and_well_conditioned() {
     let g = Geometry::paper();
     let mut runner = TestRunner::deterministic();
     let strategy = reachable_pose();
-    for _ in 0..500 {
+    for _ in 0..DRAWS {
         let q = strategy.new_tree(&mut runner).unwrap().current();
         let lengths = g.leg_lengths(&q).unwrap();
         assert!(
@@ -102,4 +105,32 @@ fn reachable_poses_are_in_stroke_and_well_conditioned() {
         let j = g.jacobian(&q).unwrap();
         assert!(condition_number(&j) <= MAX_CONDITION, "{q:?}");
     }
+}
+
+/// The envelope [`reachable_pose`] draws from (its box, drawn uniformly here) does hold poses
+/// whose legs leave the paper's stroke (few: its corners), so the stroke filter has work to do
+/// and the test above, over as many draws, meets them.
+#[test]
+fn the_envelope_holds_poses_out_of_stroke() {
+    use proptest::prelude::*;
+    let g = Geometry::paper();
+    let mut runner = TestRunner::deterministic();
+    let envelope = (
+        -0.06..=0.06f64,
+        -0.06..=0.06f64,
+        0.19..=0.31f64,
+        -0.5..=0.5f64,
+        -0.5..=0.5f64,
+        -0.5..=0.5f64,
+    )
+        .prop_map(|(x, y, z, a, b, c)| Vector6::new(x, y, z, a, b, c));
+    let out = (0..DRAWS)
+        .filter(|_| {
+            let q = envelope.new_tree(&mut runner).unwrap().current();
+            StrokeWindow::PAPER
+                .check(&g.leg_lengths(&q).unwrap())
+                .is_err()
+        })
+        .count();
+    assert!(out >= 3, "{out} of {DRAWS} poses out of stroke");
 }
