@@ -120,10 +120,29 @@ fn body() -> (f64, Payload) {
     )
 }
 
+/// Viscous and smooth-Coulomb friction of the six legs: (b, f_c, v_s).
+type Friction = ([f64; 6], [f64; 6], f64);
+
+/// Leg rates l̇ᵢ = ŝᵢ · (ṗ + ω × bᵢ), from the leg vectors and ω built here.
+fn leg_rates(geometry: &Geometry, q: &Vector6<f64>, qd: &Vector6<f64>) -> Vector6<f64> {
+    let (omega, _, _) = angular(q, qd);
+    let pd = Vector3::new(qd[0], qd[1], qd[2]);
+    let l = legs(geometry, q);
+    Vector6::from_fn(|i, _| l[i].0.dot(&(pd + omega.cross(&l[i].1))))
+}
+
 /// `n` periods of a task-space PD on a six-sine reference about the home pose: the leg forces
 /// held over each period (from the wrench by Σ ŝᵢτᵢ, Σ bᵢ × ŝᵢτᵢ built here), a disturbance
 /// wrench held per period, RK4 with 8 substeps of the independent Newton–Euler.
 fn simulate(n: usize) -> LogData {
+    simulate_with(n, None, false)
+}
+
+/// [`simulate`], with leg friction opposing each leg's rate (net leg force
+/// τᵢ − bᵢ l̇ᵢ − f_cᵢ tanh(l̇ᵢ/v_s)), and with `ramped` the logged forces a state: the force
+/// goes linearly from the logged τ_k to τ_k+1 over period k (τ_k+1 decided at t_k, from the
+/// state at t_k and the reference at t_k+1).
+fn simulate_with(n: usize, friction: Option<Friction>, ramped: bool) -> LogData {
     let geometry = Geometry::paper();
     let (mass, payload) = body();
     let home = Vector6::new(0.0, 0.0, 0.25, 0.0, 0.0, 0.0);
@@ -139,22 +158,29 @@ fn simulate(n: usize) -> LogData {
         q: Vec::with_capacity(n),
         qd: Vec::with_capacity(n),
         force: Vec::with_capacity(n),
-        force_is_state: false,
+        force_is_state: ramped,
         wrench: Vec::with_capacity(n),
         true_legs: None,
     };
-    for k in 0..n {
-        let t = k as f64 * DT;
+    let control = |q: &Vector6<f64>, qd: &Vector6<f64>, t: f64| {
         let qr = home + Vector6::from_fn(|c, _| amp[c] * (w[c] * t).sin());
         let qdr = Vector6::from_fn(|c, _| amp[c] * w[c] * (w[c] * t).cos());
         let mut want = kp.component_mul(&(qr - q)) + kd.component_mul(&(qdr - qd));
         want[2] += mass * G;
         let mut map = Matrix6::zeros();
-        for (i, (s, arm)) in legs(&geometry, &q).iter().enumerate() {
+        for (i, (s, arm)) in legs(&geometry, q).iter().enumerate() {
             let m = arm.cross(s);
             map.set_column(i, &Vector6::new(s.x, s.y, s.z, m.x, m.y, m.z));
         }
-        let tau = map.lu().solve(&want).unwrap();
+        map.lu().solve(&want).unwrap()
+    };
+    let mut next = control(&q, &qd, 0.0);
+    for k in 0..n {
+        let t = k as f64 * DT;
+        let tau = if ramped { next } else { control(&q, &qd, t) };
+        if ramped {
+            next = control(&q, &qd, t + DT);
+        }
         let wrench = Vector6::new(
             1.5 * (1.3 * t).sin(),
             -0.8,
@@ -169,18 +195,35 @@ fn simulate(n: usize) -> LogData {
         log.qd.push(qd);
         log.force.push(tau);
         log.wrench.push(wrench);
-        let f = |q: &Vector6<f64>, qd: &Vector6<f64>| {
+        let end = if ramped { next } else { tau };
+        let f = |q: &Vector6<f64>, qd: &Vector6<f64>, s: f64| {
+            let mut net = tau + (end - tau) * s;
+            if let Some((b, fc, vs)) = &friction {
+                let rates = leg_rates(&geometry, q, qd);
+                for i in 0..6 {
+                    net[i] -= b[i] * rates[i] + fc[i] * (rates[i] / vs).tanh();
+                }
+            }
             (
                 *qd,
-                newton_euler(&geometry, mass, &payload, q, qd, &tau, &wrench),
+                newton_euler(&geometry, mass, &payload, q, qd, &net, &wrench),
             )
         };
         let h = DT / 8.0;
-        for _ in 0..8 {
-            let (a1, b1) = f(&q, &qd);
-            let (a2, b2) = f(&(q + a1 * (h / 2.0)), &(qd + b1 * (h / 2.0)));
-            let (a3, b3) = f(&(q + a2 * (h / 2.0)), &(qd + b2 * (h / 2.0)));
-            let (a4, b4) = f(&(q + a3 * h), &(qd + b3 * h));
+        for j in 0..8 {
+            let s0 = j as f64 / 8.0;
+            let (a1, b1) = f(&q, &qd, s0);
+            let (a2, b2) = f(
+                &(q + a1 * (h / 2.0)),
+                &(qd + b1 * (h / 2.0)),
+                s0 + 1.0 / 16.0,
+            );
+            let (a3, b3) = f(
+                &(q + a2 * (h / 2.0)),
+                &(qd + b2 * (h / 2.0)),
+                s0 + 1.0 / 16.0,
+            );
+            let (a4, b4) = f(&(q + a3 * h), &(qd + b3 * h), s0 + 1.0 / 8.0);
             q += (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0);
             qd += (b1 + b2 * 2.0 + b3 * 2.0 + b4) * (h / 6.0);
         }
@@ -286,4 +329,100 @@ fn standard_errors_match_the_spread_over_seeds() {
             pi[k]
         );
     }
+}
+
+/// With friction in the legs of the simulation, identification with `friction` recovers π and
+/// every leg's b and f_c (v_s = 0.05 m/s, smooth enough for the period's Simpson rule).
+#[test]
+fn identification_recovers_leg_friction() {
+    let b = [3.0, 4.0, 5.0, 3.5, 4.5, 2.5];
+    let fc = [1.0, 0.8, 1.2, 0.9, 1.1, 0.7];
+    let vs = 0.05;
+    let log = simulate_with(4000, Some((b, fc, vs)), false);
+    let options = IdentifyOptions {
+        friction: true,
+        velocity_scale: vs,
+        typical_mass: 1.6,
+        ..IdentifyOptions::default()
+    };
+    let id = identify(&[log.clone()], &Geometry::paper(), &options).unwrap();
+    let pi = truth();
+    let scale = scales(&pi);
+    for k in 0..10 {
+        let err = (id.estimate[k] - pi[k]).abs() / scale[k];
+        assert!(
+            err < 1e-6,
+            "{}: {} vs {} ({err:e})",
+            id.names[k],
+            id.estimate[k],
+            pi[k]
+        );
+    }
+    let (eb, efc) = id.friction().unwrap();
+    for i in 0..6 {
+        assert!(
+            (eb[i] - b[i]).abs() < 1e-5 * b[i],
+            "b{}: {} vs {}",
+            i + 1,
+            eb[i],
+            b[i]
+        );
+        assert!(
+            (efc[i] - fc[i]).abs() < 1e-5 * fc[i],
+            "fc{}: {} vs {}",
+            i + 1,
+            efc[i],
+            fc[i]
+        );
+    }
+    assert_eq!(id.names[10], "b1");
+    assert_eq!(id.names[21], "fc6");
+    assert!(id.relative_residual < 1e-7, "{}", id.relative_residual);
+    // Without the friction columns the same data leave a residual and no friction estimate.
+    let plain = identify(
+        &[log],
+        &Geometry::paper(),
+        &IdentifyOptions {
+            friction: false,
+            ..options
+        },
+    )
+    .unwrap();
+    assert!(plain.friction().is_none());
+    assert!(
+        plain.relative_residual > 1e-3,
+        "{}",
+        plain.relative_residual
+    );
+}
+
+/// Logged forces that are a state (linear over each period from τ_k to τ_k+1): the
+/// equations integrate the ramp, π is recovered; read as held forces the same log does not fit.
+#[test]
+fn forces_logged_as_a_state_are_integrated_as_a_ramp() {
+    let log = simulate_with(3000, None, true);
+    let options = IdentifyOptions {
+        typical_mass: 1.6,
+        ..IdentifyOptions::default()
+    };
+    let id = identify(&[log.clone()], &Geometry::paper(), &options).unwrap();
+    let pi = truth();
+    let scale = scales(&pi);
+    for k in 0..10 {
+        let err = (id.estimate[k] - pi[k]).abs() / scale[k];
+        assert!(
+            err < 1e-8,
+            "{}: {} vs {} ({err:e})",
+            id.names[k],
+            id.estimate[k],
+            pi[k]
+        );
+    }
+    assert!(id.relative_residual < 1e-7, "{}", id.relative_residual);
+    let held = LogData {
+        force_is_state: false,
+        ..log
+    };
+    let id = identify(&[held], &Geometry::paper(), &options).unwrap();
+    assert!(id.relative_residual > 1e-4, "{}", id.relative_residual);
 }
