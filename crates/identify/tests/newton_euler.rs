@@ -13,7 +13,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use stewart_dynamics::Payload;
 use stewart_dynamics::regressor::InertialParameters;
-use stewart_identify::{IdentifyOptions, LogData, identify};
+use stewart_identify::dynamic::validation_residual;
+use stewart_identify::{IdentifyError, IdentifyOptions, LogData, identify};
 use stewart_kinematics::Geometry;
 
 const G: f64 = 9.81;
@@ -378,6 +379,7 @@ fn identification_recovers_leg_friction() {
     assert_eq!(id.names[10], "b1");
     assert_eq!(id.names[21], "fc6");
     assert!(id.relative_residual < 1e-7, "{}", id.relative_residual);
+    assert!(id.warnings.is_empty(), "{:?}", id.warnings);
     // Without the friction columns the same data leave a residual and no friction estimate.
     let plain = identify(
         &[log],
@@ -425,4 +427,157 @@ fn forces_logged_as_a_state_are_integrated_as_a_ramp() {
     };
     let id = identify(&[held], &Geometry::paper(), &options).unwrap();
     assert!(id.relative_residual > 1e-4, "{}", id.relative_residual);
+}
+
+/// A leg whose friction pushes (b₃ < 0 in the simulation) is identified as such and warned of,
+/// naming the parameter; the physical legs are not.
+#[test]
+fn a_pushing_friction_is_warned_of() {
+    let b = [3.0, 4.0, -2.0, 3.5, 4.5, 2.5];
+    let fc = [1.0, 0.8, 1.2, 0.9, 1.1, 0.7];
+    let log = simulate_with(3000, Some((b, fc, 0.05)), false);
+    let options = IdentifyOptions {
+        friction: true,
+        velocity_scale: 0.05,
+        typical_mass: 1.6,
+        ..IdentifyOptions::default()
+    };
+    let id = identify(&[log], &Geometry::paper(), &options).unwrap();
+    assert!((id.friction().unwrap().0[2] + 2.0).abs() < 1e-4);
+    assert_eq!(id.warnings.len(), 1, "{:?}", id.warnings);
+    assert!(id.warnings[0].starts_with("b3 = "), "{:?}", id.warnings);
+}
+
+/// Weighted least squares: with noise of a different standard deviation σ_c on each logged
+/// wrench component, the weights are 1/σ_c (within 10 %: 1500 periods, 10 unknowns).
+#[test]
+fn weights_are_the_inverse_noise_of_each_component() {
+    let sigma = [0.01, 0.02, 0.04, 0.001, 0.002, 0.004];
+    let mut log = simulate(1500);
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let unit = Normal::new(0.0, 1.0).unwrap();
+    for w in log.wrench.iter_mut() {
+        *w += Vector6::from_fn(|c, _| sigma[c] * unit.sample(&mut rng));
+    }
+    let options = IdentifyOptions {
+        weighted: true,
+        typical_mass: 1.6,
+        ..IdentifyOptions::default()
+    };
+    let id = identify(&[log], &Geometry::paper(), &options).unwrap();
+    let weights = id.weights.unwrap();
+    for c in 0..6 {
+        let ratio = weights[c] * sigma[c];
+        assert!(
+            (ratio - 1.0).abs() < 0.1,
+            "component {c}: weight {} for σ {}",
+            weights[c],
+            sigma[c]
+        );
+    }
+    let plain = identify(
+        &[simulate(50)],
+        &Geometry::paper(),
+        &IdentifyOptions::default(),
+    )
+    .unwrap();
+    assert!(plain.weights.is_none());
+}
+
+/// The relative residual of an estimate on a log, ‖Y θ − b‖/‖b‖ summed equation by equation,
+/// is the one the fit reports from its QR for its own estimate, and is zero to the model's
+/// accuracy for the true parameters on clean data.
+#[test]
+fn the_validation_residual_is_the_fit_s_relative_residual() {
+    let mut log = simulate(1500);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let noise = Normal::new(0.0, 0.05).unwrap();
+    let clean = log.clone();
+    for w in log.wrench.iter_mut() {
+        *w += Vector6::from_fn(|_, _| noise.sample(&mut rng));
+    }
+    let options = IdentifyOptions::default();
+    let geometry = Geometry::paper();
+    let id = identify(std::slice::from_ref(&log), &geometry, &options).unwrap();
+    assert!(id.relative_residual > 1e-3);
+    let v = validation_residual(&[log], &geometry, &options, &id.estimate).unwrap();
+    assert!(
+        (v / id.relative_residual - 1.0).abs() < 1e-9,
+        "{v} vs {}",
+        id.relative_residual
+    );
+    let exact = validation_residual(&[clean], &geometry, &options, &truth()).unwrap();
+    assert!(exact < 1e-9, "{exact}");
+}
+
+/// One period is six equations for ten unknowns: refused, asking for 3 samples (two periods'
+/// twelve equations, and one more sample).
+#[test]
+fn too_short_a_log_is_refused_with_the_samples_it_needs() {
+    let mut log = simulate(2);
+    match identify(&[log], &Geometry::paper(), &IdentifyOptions::default()) {
+        Err(IdentifyError::TooFewRows {
+            rows,
+            parameters,
+            needed,
+        }) => assert_eq!((rows, parameters, needed), (6, 10, 3)),
+        other => panic!("{other:?}"),
+    }
+}
+
+/// A platform held still (no rotation, no acceleration) shows its weight only: the inertia
+/// tensor cannot be identified, and the error names its six entries.
+#[test]
+fn a_still_platform_cannot_give_its_inertia() {
+    let log = simulate(200);
+    let still = LogData {
+        q: vec![log.q[0]; 200],
+        qd: vec![Vector6::zeros(); 200],
+        force: vec![log.force[0]; 200],
+        wrench: vec![Vector6::zeros(); 200],
+        ..log
+    };
+    match identify(&[still], &Geometry::paper(), &IdentifyOptions::default()) {
+        Err(IdentifyError::Unidentifiable { names, directions }) => {
+            for n in ["Ixx_P", "Ixy_P", "Ixz_P", "Iyy_P", "Iyz_P", "Izz_P"] {
+                assert!(names.iter().any(|m| m == n), "{n} not in {names:?}");
+            }
+            assert!(!directions.is_empty());
+            assert!(
+                directions.iter().all(|(ratio, _)| *ratio <= 1e-5),
+                "{directions:?}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// Logged true leg lengths are checked against the geometry: those of the paper's geometry
+/// pass, those of another one are refused at the first row's line.
+#[test]
+fn logged_leg_lengths_must_fit_the_geometry() {
+    let mut log = simulate(300);
+    let paper = Geometry::paper();
+    let other = Geometry::from_radii(0.21, 0.10, 20f64.to_radians(), 100f64.to_radians()).unwrap();
+    let lengths = |g: &Geometry| {
+        log.q
+            .iter()
+            .map(|q| g.leg_lengths(q).unwrap())
+            .collect::<Vec<_>>()
+    };
+    let (good, bad) = (lengths(&paper), lengths(&other));
+    log.true_legs = Some((log.q.clone(), good));
+    assert!(
+        identify(
+            std::slice::from_ref(&log),
+            &paper,
+            &IdentifyOptions::default()
+        )
+        .is_ok()
+    );
+    log.true_legs = Some((log.q.clone(), bad));
+    match identify(&[log], &paper, &IdentifyOptions::default()) {
+        Err(IdentifyError::Pose { line, .. }) => assert_eq!(line, 2),
+        other => panic!("{other:?}"),
+    }
 }
