@@ -7,7 +7,10 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use stewart_identify::calibration::{LEG_PARAMETERS, MAX_ITERATIONS, MIN_POSES, OUTLIER_SIGMAS};
-use stewart_identify::{Calibration, CalibrationError, PoseMeasurement, calibrate};
+use stewart_identify::data::MAX_POSE_ROW_BYTES;
+use stewart_identify::model_file::geometry_toml;
+use stewart_identify::synthetic::poses_csv;
+use stewart_identify::{Calibration, CalibrationError, PoseMeasurement, calibrate, parse_poses};
 use stewart_kinematics::Geometry;
 
 /// The paper's anchors moved by a few millimetres, each coordinate its own amount, and the
@@ -225,4 +228,69 @@ fn too_few_or_unvarying_poses_are_refused() {
         }
         other => panic!("{other:?}"),
     }
+}
+
+/// The numbers of a TOML line `key = [...]` (nested brackets flattened).
+fn numbers(text: &str, key: &str) -> Vec<f64> {
+    let line = text
+        .lines()
+        .find(|l| l.starts_with(&format!("{key} = ")))
+        .unwrap_or_else(|| panic!("no {key} in\n{text}"));
+    line[key.len() + 3..]
+        .split(|c: char| c == '[' || c == ']' || c == ',')
+        .map(str::trim)
+        .filter(|t| !t.is_empty())
+        .map(|t| t.parse().unwrap())
+        .collect()
+}
+
+/// geometry.toml carries the calibration: anchors, offsets and, per leg, the standard errors
+/// of a (3), b (3) and δ, each in its own key.
+#[test]
+fn the_geometry_file_carries_each_standard_error() {
+    let (g, offsets) = truth();
+    let data = measure(&g, &offsets, &poses(40), 1e-5, 5);
+    let c = calibrate(&data, &Geometry::paper(), &[0.0; 6]).unwrap();
+    let text = geometry_toml(&c, "poses.csv");
+    let a: Vec<f64> = c
+        .base_anchors
+        .iter()
+        .flat_map(|v| [v.x, v.y, v.z])
+        .collect();
+    assert_eq!(numbers(&text, "base_anchors"), a);
+    let se = |range: std::ops::Range<usize>| -> Vec<f64> {
+        c.std_error
+            .iter()
+            .flat_map(|s| s[range.clone()].to_vec())
+            .collect()
+    };
+    assert_eq!(numbers(&text, "base_anchors_std_error"), se(0..3));
+    assert_eq!(numbers(&text, "platform_anchors_std_error"), se(3..6));
+    assert_eq!(numbers(&text, "leg_offsets"), c.leg_offsets.to_vec());
+}
+
+/// The pose table round-trips through its CSV, and its longest row, twelve numbers of the
+/// longest `{:?}` form (24 characters, e.g. −2.2250738585072014e-308), eleven commas and a
+/// newline, is exactly [`MAX_POSE_ROW_BYTES`] = 300 bytes.
+#[test]
+fn the_pose_table_round_trips_and_its_longest_row_is_the_stated_bound() {
+    let (g, offsets) = truth();
+    let data = measure(&g, &offsets, &poses(12), 1e-5, 9);
+    let csv = poses_csv(&data);
+    let back = parse_poses(&csv, "poses.csv").unwrap();
+    assert_eq!(back.len(), data.len());
+    for (a, b) in back.iter().zip(&data) {
+        assert_eq!((a.pose, a.lengths), (b.pose, b.lengths));
+    }
+    let worst = -2.2250738585072014e-308;
+    assert_eq!(format!("{worst:?}").len(), 24);
+    let row = PoseMeasurement {
+        line: 2,
+        pose: Vector6::repeat(worst),
+        lengths: Vector6::repeat(worst),
+    };
+    let csv = poses_csv(&[row]);
+    let last = csv.lines().nth(1).unwrap();
+    assert_eq!(last.len() as u64 + 1, MAX_POSE_ROW_BYTES);
+    assert_eq!(MAX_POSE_ROW_BYTES, 12 * 24 + 11 + 1);
 }
