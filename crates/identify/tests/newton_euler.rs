@@ -14,6 +14,7 @@ use rand_distr::{Distribution, Normal};
 use stewart_dynamics::Payload;
 use stewart_dynamics::regressor::InertialParameters;
 use stewart_identify::dynamic::validation_residual;
+use stewart_identify::model_file::physical_model_toml;
 use stewart_identify::{IdentifyError, IdentifyOptions, LogData, identify};
 use stewart_kinematics::Geometry;
 
@@ -380,6 +381,27 @@ fn identification_recovers_leg_friction() {
     assert_eq!(id.names[21], "fc6");
     assert!(id.relative_residual < 1e-7, "{}", id.relative_residual);
     assert!(id.warnings.is_empty(), "{:?}", id.warnings);
+    // The physical model file carries the physical estimate's friction, leg by leg.
+    let physical = id.physical.as_ref().unwrap();
+    let text = physical_model_toml(&id, &["log.csv".into()]).unwrap();
+    let line = text.lines().find(|l| l.starts_with("friction = ")).unwrap();
+    let (viscous, coulomb) = line.split_once("coulomb").unwrap();
+    let parse = |part: &str| -> Vec<f64> {
+        let inner = &part[part.find('[').unwrap() + 1..part.find(']').unwrap()];
+        inner
+            .split(',')
+            .map(|t| t.trim().parse().unwrap())
+            .collect()
+    };
+    assert_eq!(parse(viscous), physical.estimate[10..16].to_vec());
+    assert_eq!(parse(coulomb), physical.estimate[16..22].to_vec());
+    for i in 0..6 {
+        assert!(
+            (physical.estimate[16 + i] - fc[i]).abs() < 1e-4,
+            "{:?}",
+            physical.estimate
+        );
+    }
     // Without the friction columns the same data leave a residual and no friction estimate.
     let plain = identify(
         &[log],
