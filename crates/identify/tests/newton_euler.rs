@@ -603,3 +603,44 @@ fn logged_leg_lengths_must_fit_the_geometry() {
         other => panic!("{other:?}"),
     }
 }
+
+/// Averaging n periods into one equation averages their noise: with i.i.d. N(0, σ²) on each
+/// logged wrench component, the residual RMS per equation is σ·√((rows − p)/rows) for n = 1
+/// and σ/√n times that for n = 4 (within 10 %), and π is the same to its standard errors.
+#[test]
+fn averaged_equations_carry_the_averaged_noise() {
+    let sigma = 0.02;
+    let mut log = simulate(2400);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let noise = Normal::new(0.0, sigma).unwrap();
+    for w in log.wrench.iter_mut() {
+        *w += Vector6::from_fn(|_, _| noise.sample(&mut rng));
+    }
+    for n in [1usize, 4] {
+        let options = IdentifyOptions {
+            average: n,
+            typical_mass: 1.6,
+            ..IdentifyOptions::default()
+        };
+        let id = identify(std::slice::from_ref(&log), &Geometry::paper(), &options).unwrap();
+        let rows = id.equations as f64;
+        let expected = sigma / (n as f64).sqrt() * ((rows - 10.0) / rows).sqrt();
+        assert!(
+            (id.residual_rms / expected - 1.0).abs() < 0.1,
+            "average {n}: residual RMS {} vs {expected} ({} equations)",
+            id.residual_rms,
+            id.equations
+        );
+        let pi = truth();
+        for k in 0..10 {
+            assert!(
+                (id.estimate[k] - pi[k]).abs() < 5.0 * id.std_error[k],
+                "average {n}, {}: {} vs {} (se {})",
+                id.names[k],
+                id.estimate[k],
+                pi[k],
+                id.std_error[k]
+            );
+        }
+    }
+}
