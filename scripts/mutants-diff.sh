@@ -5,7 +5,9 @@
 #
 # BASE is a commit (e.g. main, HEAD~3). Only the diff of the crates that hold the models and
 # laws (kinematics, dynamics, fuzzy, smc, identify; their src/, not their tests) is mutated;
-# each mutant runs the tests of the crate that owns it. The whole run is bounded by
+# each mutant runs the tests of the crate that owns it. (`--workspace` is needed: the
+# repository's root is itself a package, and without it cargo mutants looks at that package
+# only and finds nothing in the diff.) The whole run is bounded by
 # BUDGET_MINUTES (default 30) and each mutant by MUTANT_TIMEOUT seconds (default 300); what
 # did not finish inside the budget is listed as not run. Results: $MUTANTS_OUT/mutants.out/
 # (MUTANTS_OUT defaults to target/mutants-diff in the repository; missed.txt, caught.txt,
@@ -37,6 +39,7 @@ exclude='Vector6::(new|from|from_iter)|Matrix6::|Vector3::|Matrix3::|Matrix4::|S
 status=0
 timeout --signal=INT "${budget}m" nice -n 10 cargo mutants \
     --in-diff "$diff" \
+    --workspace \
     --jobs 1 \
     --timeout "${MUTANT_TIMEOUT:-300}" \
     --profile release \
