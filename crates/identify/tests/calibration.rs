@@ -294,3 +294,18 @@ fn the_pose_table_round_trips_and_its_longest_row_is_the_stated_bound() {
     assert_eq!(last.len() as u64 + 1, MAX_POSE_ROW_BYTES);
     assert_eq!(MAX_POSE_ROW_BYTES, 12 * 24 + 11 + 1);
 }
+
+/// A pose at which a leg has zero length (its platform anchor on its base anchor) is refused,
+/// naming the leg and the pose (1-based, in the order given).
+#[test]
+fn a_pose_with_a_zero_length_leg_is_refused_by_number() {
+    let g = Geometry::paper();
+    let mut data = measure(&g, &[0.0; 6], &poses(20), 0.0, 1);
+    // Level platform with p = a₁ − b₁: leg 1 has zero length.
+    let p = g.base_anchors()[0] - g.platform_anchors()[0];
+    data[3].pose = Vector6::new(p.x, p.y, p.z, 0.0, 0.0, 0.0);
+    match calibrate(&data, &g, &[0.0; 6]) {
+        Err(CalibrationError::Degenerate { leg, pose }) => assert_eq!((leg, pose), (1, 4)),
+        other => panic!("{other:?}"),
+    }
+}
