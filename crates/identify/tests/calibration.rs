@@ -237,7 +237,7 @@ fn numbers(text: &str, key: &str) -> Vec<f64> {
         .find(|l| l.starts_with(&format!("{key} = ")))
         .unwrap_or_else(|| panic!("no {key} in\n{text}"));
     line[key.len() + 3..]
-        .split(|c: char| c == '[' || c == ']' || c == ',')
+        .split(['[', ']', ','])
         .map(str::trim)
         .filter(|t| !t.is_empty())
         .map(|t| t.parse().unwrap())

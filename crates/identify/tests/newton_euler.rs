@@ -347,7 +347,7 @@ fn identification_recovers_leg_friction() {
         typical_mass: 1.6,
         ..IdentifyOptions::default()
     };
-    let id = identify(&[log.clone()], &Geometry::paper(), &options).unwrap();
+    let id = identify(std::slice::from_ref(&log), &Geometry::paper(), &options).unwrap();
     let pi = truth();
     let scale = scales(&pi);
     for k in 0..10 {
@@ -395,9 +395,9 @@ fn identification_recovers_leg_friction() {
     };
     assert_eq!(parse(viscous), physical.estimate[10..16].to_vec());
     assert_eq!(parse(coulomb), physical.estimate[16..22].to_vec());
-    for i in 0..6 {
+    for (i, want) in fc.iter().enumerate() {
         assert!(
-            (physical.estimate[16 + i] - fc[i]).abs() < 1e-4,
+            (physical.estimate[16 + i] - want).abs() < 1e-4,
             "{:?}",
             physical.estimate
         );
@@ -429,7 +429,7 @@ fn forces_logged_as_a_state_are_integrated_as_a_ramp() {
         typical_mass: 1.6,
         ..IdentifyOptions::default()
     };
-    let id = identify(&[log.clone()], &Geometry::paper(), &options).unwrap();
+    let id = identify(std::slice::from_ref(&log), &Geometry::paper(), &options).unwrap();
     let pi = truth();
     let scale = scales(&pi);
     for k in 0..10 {
@@ -536,7 +536,7 @@ fn the_validation_residual_is_the_fit_s_relative_residual() {
 /// twelve equations, and one more sample).
 #[test]
 fn too_short_a_log_is_refused_with_the_samples_it_needs() {
-    let mut log = simulate(2);
+    let log = simulate(2);
     match identify(&[log], &Geometry::paper(), &IdentifyOptions::default()) {
         Err(IdentifyError::TooFewRows {
             rows,
@@ -632,13 +632,12 @@ fn averaged_equations_carry_the_averaged_noise() {
             id.equations
         );
         let pi = truth();
-        for k in 0..10 {
+        for (k, want) in pi.iter().enumerate() {
             assert!(
-                (id.estimate[k] - pi[k]).abs() < 5.0 * id.std_error[k],
-                "average {n}, {}: {} vs {} (se {})",
+                (id.estimate[k] - want).abs() < 5.0 * id.std_error[k],
+                "average {n}, {}: {} vs {want} (se {})",
                 id.names[k],
                 id.estimate[k],
-                pi[k],
                 id.std_error[k]
             );
         }
