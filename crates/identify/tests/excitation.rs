@@ -1,6 +1,6 @@
 //! The synthetic excitation log (for benchmarks and tests of the numerics) carries the friction
 //! its documentation states, 2 l̇ + 0.3 tanh(l̇/10⁻³) on every leg, and the body it names:
-//! identified with friction, both come back.
+//! identified with friction, both come back; its rows are numbered as a file's.
 
 use stewart_dynamics::regressor::InertialParameters;
 use stewart_identify::synthetic::{excitation_body, excitation_log};
@@ -11,6 +11,8 @@ use stewart_kinematics::Geometry;
 fn the_excitation_log_has_its_stated_friction_and_body() {
     let geometry = Geometry::paper();
     let log = excitation_log(6000, &geometry).unwrap();
+    // Numbered as the rows of a file under its header: lines 2, 3, ….
+    assert_eq!(log.lines, (2..6002).collect::<Vec<_>>());
     let (mass, payload) = excitation_body();
     let options = IdentifyOptions {
         friction: true,
