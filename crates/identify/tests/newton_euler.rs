@@ -13,7 +13,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use stewart_dynamics::Payload;
 use stewart_dynamics::regressor::InertialParameters;
-use stewart_identify::{IdentifyOptions, LogData, identify};
+use stewart_identify::dynamic::validation_residual;
+use stewart_identify::model_file::physical_model_toml;
+use stewart_identify::{IdentifyError, IdentifyOptions, LogData, identify};
 use stewart_kinematics::Geometry;
 
 const G: f64 = 9.81;
@@ -120,10 +122,29 @@ fn body() -> (f64, Payload) {
     )
 }
 
+/// Viscous and smooth-Coulomb friction of the six legs: (b, f_c, v_s).
+type Friction = ([f64; 6], [f64; 6], f64);
+
+/// Leg rates l̇ᵢ = ŝᵢ · (ṗ + ω × bᵢ), from the leg vectors and ω built here.
+fn leg_rates(geometry: &Geometry, q: &Vector6<f64>, qd: &Vector6<f64>) -> Vector6<f64> {
+    let (omega, _, _) = angular(q, qd);
+    let pd = Vector3::new(qd[0], qd[1], qd[2]);
+    let l = legs(geometry, q);
+    Vector6::from_fn(|i, _| l[i].0.dot(&(pd + omega.cross(&l[i].1))))
+}
+
 /// `n` periods of a task-space PD on a six-sine reference about the home pose: the leg forces
 /// held over each period (from the wrench by Σ ŝᵢτᵢ, Σ bᵢ × ŝᵢτᵢ built here), a disturbance
 /// wrench held per period, RK4 with 8 substeps of the independent Newton–Euler.
 fn simulate(n: usize) -> LogData {
+    simulate_with(n, None, false)
+}
+
+/// [`simulate`], with leg friction opposing each leg's rate (net leg force
+/// τᵢ − bᵢ l̇ᵢ − f_cᵢ tanh(l̇ᵢ/v_s)), and with `ramped` the logged forces a state: the force
+/// goes linearly from the logged τ_k to τ_k+1 over period k (τ_k+1 decided at t_k, from the
+/// state at t_k and the reference at t_k+1).
+fn simulate_with(n: usize, friction: Option<Friction>, ramped: bool) -> LogData {
     let geometry = Geometry::paper();
     let (mass, payload) = body();
     let home = Vector6::new(0.0, 0.0, 0.25, 0.0, 0.0, 0.0);
@@ -139,22 +160,29 @@ fn simulate(n: usize) -> LogData {
         q: Vec::with_capacity(n),
         qd: Vec::with_capacity(n),
         force: Vec::with_capacity(n),
-        force_is_state: false,
+        force_is_state: ramped,
         wrench: Vec::with_capacity(n),
         true_legs: None,
     };
-    for k in 0..n {
-        let t = k as f64 * DT;
+    let control = |q: &Vector6<f64>, qd: &Vector6<f64>, t: f64| {
         let qr = home + Vector6::from_fn(|c, _| amp[c] * (w[c] * t).sin());
         let qdr = Vector6::from_fn(|c, _| amp[c] * w[c] * (w[c] * t).cos());
         let mut want = kp.component_mul(&(qr - q)) + kd.component_mul(&(qdr - qd));
         want[2] += mass * G;
         let mut map = Matrix6::zeros();
-        for (i, (s, arm)) in legs(&geometry, &q).iter().enumerate() {
+        for (i, (s, arm)) in legs(&geometry, q).iter().enumerate() {
             let m = arm.cross(s);
             map.set_column(i, &Vector6::new(s.x, s.y, s.z, m.x, m.y, m.z));
         }
-        let tau = map.lu().solve(&want).unwrap();
+        map.lu().solve(&want).unwrap()
+    };
+    let mut next = control(&q, &qd, 0.0);
+    for k in 0..n {
+        let t = k as f64 * DT;
+        let tau = if ramped { next } else { control(&q, &qd, t) };
+        if ramped {
+            next = control(&q, &qd, t + DT);
+        }
         let wrench = Vector6::new(
             1.5 * (1.3 * t).sin(),
             -0.8,
@@ -169,18 +197,35 @@ fn simulate(n: usize) -> LogData {
         log.qd.push(qd);
         log.force.push(tau);
         log.wrench.push(wrench);
-        let f = |q: &Vector6<f64>, qd: &Vector6<f64>| {
+        let end = if ramped { next } else { tau };
+        let f = |q: &Vector6<f64>, qd: &Vector6<f64>, s: f64| {
+            let mut net = tau + (end - tau) * s;
+            if let Some((b, fc, vs)) = &friction {
+                let rates = leg_rates(&geometry, q, qd);
+                for i in 0..6 {
+                    net[i] -= b[i] * rates[i] + fc[i] * (rates[i] / vs).tanh();
+                }
+            }
             (
                 *qd,
-                newton_euler(&geometry, mass, &payload, q, qd, &tau, &wrench),
+                newton_euler(&geometry, mass, &payload, q, qd, &net, &wrench),
             )
         };
         let h = DT / 8.0;
-        for _ in 0..8 {
-            let (a1, b1) = f(&q, &qd);
-            let (a2, b2) = f(&(q + a1 * (h / 2.0)), &(qd + b1 * (h / 2.0)));
-            let (a3, b3) = f(&(q + a2 * (h / 2.0)), &(qd + b2 * (h / 2.0)));
-            let (a4, b4) = f(&(q + a3 * h), &(qd + b3 * h));
+        for j in 0..8 {
+            let s0 = j as f64 / 8.0;
+            let (a1, b1) = f(&q, &qd, s0);
+            let (a2, b2) = f(
+                &(q + a1 * (h / 2.0)),
+                &(qd + b1 * (h / 2.0)),
+                s0 + 1.0 / 16.0,
+            );
+            let (a3, b3) = f(
+                &(q + a2 * (h / 2.0)),
+                &(qd + b2 * (h / 2.0)),
+                s0 + 1.0 / 16.0,
+            );
+            let (a4, b4) = f(&(q + a3 * h), &(qd + b3 * h), s0 + 1.0 / 8.0);
             q += (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0);
             qd += (b1 + b2 * 2.0 + b3 * 2.0 + b4) * (h / 6.0);
         }
@@ -285,5 +330,316 @@ fn standard_errors_match_the_spread_over_seeds() {
             "parameter {k}: mean {mean} vs true {}",
             pi[k]
         );
+    }
+}
+
+/// With friction in the legs of the simulation, identification with `friction` recovers π and
+/// every leg's b and f_c (v_s = 0.05 m/s, smooth enough for the period's Simpson rule).
+#[test]
+fn identification_recovers_leg_friction() {
+    let b = [3.0, 4.0, 5.0, 3.5, 4.5, 2.5];
+    let fc = [1.0, 0.8, 1.2, 0.9, 1.1, 0.7];
+    let vs = 0.05;
+    let log = simulate_with(4000, Some((b, fc, vs)), false);
+    let options = IdentifyOptions {
+        friction: true,
+        velocity_scale: vs,
+        typical_mass: 1.6,
+        ..IdentifyOptions::default()
+    };
+    let id = identify(std::slice::from_ref(&log), &Geometry::paper(), &options).unwrap();
+    let pi = truth();
+    let scale = scales(&pi);
+    for k in 0..10 {
+        let err = (id.estimate[k] - pi[k]).abs() / scale[k];
+        assert!(
+            err < 1e-6,
+            "{}: {} vs {} ({err:e})",
+            id.names[k],
+            id.estimate[k],
+            pi[k]
+        );
+    }
+    let (eb, efc) = id.friction().unwrap();
+    for i in 0..6 {
+        assert!(
+            (eb[i] - b[i]).abs() < 1e-5 * b[i],
+            "b{}: {} vs {}",
+            i + 1,
+            eb[i],
+            b[i]
+        );
+        assert!(
+            (efc[i] - fc[i]).abs() < 1e-5 * fc[i],
+            "fc{}: {} vs {}",
+            i + 1,
+            efc[i],
+            fc[i]
+        );
+    }
+    assert_eq!(id.names[10], "b1");
+    assert_eq!(id.names[21], "fc6");
+    assert!(id.relative_residual < 1e-7, "{}", id.relative_residual);
+    assert!(id.warnings.is_empty(), "{:?}", id.warnings);
+    // The physical model file carries the physical estimate's friction, leg by leg.
+    let physical = id.physical.as_ref().unwrap();
+    let text = physical_model_toml(&id, &["log.csv".into()]).unwrap();
+    let line = text.lines().find(|l| l.starts_with("friction = ")).unwrap();
+    let (viscous, coulomb) = line.split_once("coulomb").unwrap();
+    let parse = |part: &str| -> Vec<f64> {
+        let inner = &part[part.find('[').unwrap() + 1..part.find(']').unwrap()];
+        inner
+            .split(',')
+            .map(|t| t.trim().parse().unwrap())
+            .collect()
+    };
+    assert_eq!(parse(viscous), physical.estimate[10..16].to_vec());
+    assert_eq!(parse(coulomb), physical.estimate[16..22].to_vec());
+    for (i, want) in fc.iter().enumerate() {
+        assert!(
+            (physical.estimate[16 + i] - want).abs() < 1e-4,
+            "{:?}",
+            physical.estimate
+        );
+    }
+    // Without the friction columns the same data leave a residual and no friction estimate.
+    let plain = identify(
+        &[log],
+        &Geometry::paper(),
+        &IdentifyOptions {
+            friction: false,
+            ..options
+        },
+    )
+    .unwrap();
+    assert!(plain.friction().is_none());
+    assert!(
+        plain.relative_residual > 1e-3,
+        "{}",
+        plain.relative_residual
+    );
+}
+
+/// Logged forces that are a state (linear over each period from τ_k to τ_k+1): the
+/// equations integrate the ramp, π is recovered; read as held forces the same log does not fit.
+#[test]
+fn forces_logged_as_a_state_are_integrated_as_a_ramp() {
+    let log = simulate_with(3000, None, true);
+    let options = IdentifyOptions {
+        typical_mass: 1.6,
+        ..IdentifyOptions::default()
+    };
+    let id = identify(std::slice::from_ref(&log), &Geometry::paper(), &options).unwrap();
+    let pi = truth();
+    let scale = scales(&pi);
+    for k in 0..10 {
+        let err = (id.estimate[k] - pi[k]).abs() / scale[k];
+        assert!(
+            err < 1e-8,
+            "{}: {} vs {} ({err:e})",
+            id.names[k],
+            id.estimate[k],
+            pi[k]
+        );
+    }
+    assert!(id.relative_residual < 1e-7, "{}", id.relative_residual);
+    let held = LogData {
+        force_is_state: false,
+        ..log
+    };
+    let id = identify(&[held], &Geometry::paper(), &options).unwrap();
+    assert!(id.relative_residual > 1e-4, "{}", id.relative_residual);
+}
+
+/// A leg whose friction pushes (b₃ < 0 in the simulation) is identified as such and warned of,
+/// naming the parameter; the physical legs are not.
+#[test]
+fn a_pushing_friction_is_warned_of() {
+    let b = [3.0, 4.0, -2.0, 3.5, 4.5, 2.5];
+    let fc = [1.0, 0.8, 1.2, 0.9, 1.1, 0.7];
+    let log = simulate_with(3000, Some((b, fc, 0.05)), false);
+    let options = IdentifyOptions {
+        friction: true,
+        velocity_scale: 0.05,
+        typical_mass: 1.6,
+        ..IdentifyOptions::default()
+    };
+    let id = identify(&[log], &Geometry::paper(), &options).unwrap();
+    assert!((id.friction().unwrap().0[2] + 2.0).abs() < 1e-4);
+    assert_eq!(id.warnings.len(), 1, "{:?}", id.warnings);
+    assert!(id.warnings[0].starts_with("b3 = "), "{:?}", id.warnings);
+}
+
+/// Weighted least squares: with noise of a different standard deviation σ_c on each logged
+/// wrench component, the weights are 1/σ_c (within 10 %: 1500 periods, 10 unknowns).
+#[test]
+fn weights_are_the_inverse_noise_of_each_component() {
+    let sigma = [0.01, 0.02, 0.04, 0.001, 0.002, 0.004];
+    let mut log = simulate(1500);
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let unit = Normal::new(0.0, 1.0).unwrap();
+    for w in log.wrench.iter_mut() {
+        *w += Vector6::from_fn(|c, _| sigma[c] * unit.sample(&mut rng));
+    }
+    let options = IdentifyOptions {
+        weighted: true,
+        typical_mass: 1.6,
+        ..IdentifyOptions::default()
+    };
+    let id = identify(&[log], &Geometry::paper(), &options).unwrap();
+    let weights = id.weights.unwrap();
+    for c in 0..6 {
+        let ratio = weights[c] * sigma[c];
+        assert!(
+            (ratio - 1.0).abs() < 0.1,
+            "component {c}: weight {} for σ {}",
+            weights[c],
+            sigma[c]
+        );
+    }
+    let plain = identify(
+        &[simulate(50)],
+        &Geometry::paper(),
+        &IdentifyOptions::default(),
+    )
+    .unwrap();
+    assert!(plain.weights.is_none());
+}
+
+/// The relative residual of an estimate on a log, ‖Y θ − b‖/‖b‖ summed equation by equation,
+/// is the one the fit reports from its QR for its own estimate, and is zero to the model's
+/// accuracy for the true parameters on clean data.
+#[test]
+fn the_validation_residual_is_the_fit_s_relative_residual() {
+    let mut log = simulate(1500);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let noise = Normal::new(0.0, 0.05).unwrap();
+    let clean = log.clone();
+    for w in log.wrench.iter_mut() {
+        *w += Vector6::from_fn(|_, _| noise.sample(&mut rng));
+    }
+    let options = IdentifyOptions::default();
+    let geometry = Geometry::paper();
+    let id = identify(std::slice::from_ref(&log), &geometry, &options).unwrap();
+    assert!(id.relative_residual > 1e-3);
+    let v = validation_residual(&[log], &geometry, &options, &id.estimate).unwrap();
+    assert!(
+        (v / id.relative_residual - 1.0).abs() < 1e-9,
+        "{v} vs {}",
+        id.relative_residual
+    );
+    let exact = validation_residual(&[clean], &geometry, &options, &truth()).unwrap();
+    assert!(exact < 1e-9, "{exact}");
+}
+
+/// One period is six equations for ten unknowns: refused, asking for 3 samples (two periods'
+/// twelve equations, and one more sample).
+#[test]
+fn too_short_a_log_is_refused_with_the_samples_it_needs() {
+    let log = simulate(2);
+    match identify(&[log], &Geometry::paper(), &IdentifyOptions::default()) {
+        Err(IdentifyError::TooFewRows {
+            rows,
+            parameters,
+            needed,
+        }) => assert_eq!((rows, parameters, needed), (6, 10, 3)),
+        other => panic!("{other:?}"),
+    }
+}
+
+/// A platform held still (no rotation, no acceleration) shows its weight only: the inertia
+/// tensor cannot be identified, and the error names its six entries.
+#[test]
+fn a_still_platform_cannot_give_its_inertia() {
+    let log = simulate(200);
+    let still = LogData {
+        q: vec![log.q[0]; 200],
+        qd: vec![Vector6::zeros(); 200],
+        force: vec![log.force[0]; 200],
+        wrench: vec![Vector6::zeros(); 200],
+        ..log
+    };
+    match identify(&[still], &Geometry::paper(), &IdentifyOptions::default()) {
+        Err(IdentifyError::Unidentifiable { names, directions }) => {
+            for n in ["Ixx_P", "Ixy_P", "Ixz_P", "Iyy_P", "Iyz_P", "Izz_P"] {
+                assert!(names.iter().any(|m| m == n), "{n} not in {names:?}");
+            }
+            assert!(!directions.is_empty());
+            assert!(
+                directions.iter().all(|(ratio, _)| *ratio <= 1e-5),
+                "{directions:?}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// Logged true leg lengths are checked against the geometry: those of the paper's geometry
+/// pass, those of another one are refused at the first row's line.
+#[test]
+fn logged_leg_lengths_must_fit_the_geometry() {
+    let mut log = simulate(300);
+    let paper = Geometry::paper();
+    let other = Geometry::from_radii(0.21, 0.10, 20f64.to_radians(), 100f64.to_radians()).unwrap();
+    let lengths = |g: &Geometry| {
+        log.q
+            .iter()
+            .map(|q| g.leg_lengths(q).unwrap())
+            .collect::<Vec<_>>()
+    };
+    let (good, bad) = (lengths(&paper), lengths(&other));
+    log.true_legs = Some((log.q.clone(), good));
+    assert!(
+        identify(
+            std::slice::from_ref(&log),
+            &paper,
+            &IdentifyOptions::default()
+        )
+        .is_ok()
+    );
+    log.true_legs = Some((log.q.clone(), bad));
+    match identify(&[log], &paper, &IdentifyOptions::default()) {
+        Err(IdentifyError::Pose { line, .. }) => assert_eq!(line, 2),
+        other => panic!("{other:?}"),
+    }
+}
+
+/// Averaging n periods into one equation averages their noise: with i.i.d. N(0, σ²) on each
+/// logged wrench component, the residual RMS per equation is σ·√((rows − p)/rows) for n = 1
+/// and σ/√n times that for n = 4 (within 10 %), and π is the same to its standard errors.
+#[test]
+fn averaged_equations_carry_the_averaged_noise() {
+    let sigma = 0.02;
+    let mut log = simulate(2400);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let noise = Normal::new(0.0, sigma).unwrap();
+    for w in log.wrench.iter_mut() {
+        *w += Vector6::from_fn(|_, _| noise.sample(&mut rng));
+    }
+    for n in [1usize, 4] {
+        let options = IdentifyOptions {
+            average: n,
+            typical_mass: 1.6,
+            ..IdentifyOptions::default()
+        };
+        let id = identify(std::slice::from_ref(&log), &Geometry::paper(), &options).unwrap();
+        let rows = id.equations as f64;
+        let expected = sigma / (n as f64).sqrt() * ((rows - 10.0) / rows).sqrt();
+        assert!(
+            (id.residual_rms / expected - 1.0).abs() < 0.1,
+            "average {n}: residual RMS {} vs {expected} ({} equations)",
+            id.residual_rms,
+            id.equations
+        );
+        let pi = truth();
+        for (k, want) in pi.iter().enumerate() {
+            assert!(
+                (id.estimate[k] - want).abs() < 5.0 * id.std_error[k],
+                "average {n}, {}: {} vs {want} (se {})",
+                id.names[k],
+                id.estimate[k],
+                id.std_error[k]
+            );
+        }
     }
 }
