@@ -50,6 +50,7 @@ pub struct MonteCarloJob {
     seed: Option<u64>,
     duration: Option<f64>,
     scenarios: Option<Vec<String>>,
+    controllers: Option<Vec<String>>,
     exp: Experiment,
     plan: MonteCarloPlan,
 }
@@ -57,17 +58,21 @@ pub struct MonteCarloJob {
 #[pymethods]
 impl MonteCarloJob {
     #[new]
-    #[pyo3(signature = (config, runs=None, seed=None, duration=None, scenarios=None))]
+    #[pyo3(signature = (config, runs=None, seed=None, duration=None, scenarios=None, controllers=None))]
     fn new(
         config: &Bound<'_, PyAny>,
         runs: Option<u64>,
         seed: Option<u64>,
         duration: Option<f64>,
         scenarios: Option<Vec<String>>,
+        controllers: Option<Vec<String>>,
     ) -> PyResult<MonteCarloJob> {
         let (path, mut exp) = load_experiment(config)?;
         if let Some(names) = &scenarios {
             exp.retain_scenarios(names).map_err(config_error)?;
+        }
+        if let Some(names) = &controllers {
+            exp.retain_controllers(names).map_err(config_error)?;
         }
         if let Some(d) = duration {
             exp.set_duration(d).map_err(config_error)?;
@@ -85,6 +90,7 @@ impl MonteCarloJob {
             seed,
             duration,
             scenarios,
+            controllers,
             exp,
             plan,
         })
@@ -97,6 +103,7 @@ impl MonteCarloJob {
             self.seed,
             self.duration,
             self.scenarios.clone(),
+            self.controllers.clone(),
         )
             .into_pyobject(py)
     }

@@ -62,10 +62,12 @@ pub(crate) fn csv_columns<'py>(py: Python<'py>, path: &Path) -> PyResult<Bound<'
                 }
             })
             .collect();
-        let textual = ["scenario", "controller", "status", "complete"].contains(&name.as_str());
+        // `complete` and `runaway` are true/false (empty: not known, a failed draw's runaway).
+        let flag = name == "complete" || name == "runaway";
+        let textual = flag || ["scenario", "controller", "status"].contains(&name.as_str());
         match numeric.filter(|_| !textual) {
             Some(v) => dict.set_item(name, PyArray1::from_vec(py, v))?,
-            None if name == "complete" => {
+            None if flag => {
                 let values: Vec<Bound<'_, PyAny>> = column
                     .iter()
                     .map(|c| cell_value(py, name, c))

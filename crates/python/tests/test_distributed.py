@@ -133,6 +133,23 @@ def test_runs_seed_and_kept_logs_as_the_command_line(cli, local_ray, tmp_path):
     assert (tmp_path / "ray" / "rotational" / "SMC" / "draw-5" / "trajectory.csv").is_file()
 
 
+def test_scenario_and_controller_filters_as_the_command_line(cli, local_ray, tmp_path):
+    config = experiment_file(tmp_path)
+    cli(
+        "experiment", "--config", config, "--out", tmp_path / "cli", "--runs", 4,
+        "--scenario", "rotational", "--controller", "SMC",
+    )
+    result = distributed.experiment(
+        config, tmp_path / "ray", runs=4, scenarios=["rotational"], controllers=["SMC"],
+        chunk=3, progress=False,
+    )
+    assert_same_files(tmp_path / "cli", tmp_path / "ray")
+    assert set(result["controller"]) == {"SMC"} and set(result["scenario"]) == {"rotational"}
+    assert len(result["draw"]) == 4
+    with pytest.raises(stewart.ConfigError, match="no controller `nope`"):
+        distributed.experiment(config, tmp_path / "bad", controllers=["nope"], progress=False)
+
+
 def test_a_killed_worker_is_retried_and_the_files_are_exact(cli, local_ray, tmp_path):
     # 10-s runs: the chunk of items 9..18 takes far longer than the 5 ms to its kill.
     config = experiment_file(tmp_path, duration=10.0)
@@ -255,6 +272,7 @@ def test_bad_arguments_are_clear_errors(local_ray, tmp_path):
         ({"chunk": 2.5}, TypeError, "chunk must be a whole number, got 2.5"),
         ({"runs": -1}, ValueError, "runs must be at least 1, got -1"),
         ({"scenarios": "vertical"}, TypeError, "scenarios must be a list"),
+        ({"controllers": "SMC"}, TypeError, "controllers must be a list"),
         ({"threads": 0}, ValueError, "threads must be at least 1"),
     ]:
         with pytest.raises(error, match=says):

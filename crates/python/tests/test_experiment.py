@@ -30,7 +30,8 @@ def assert_columns_equal(result, path):
             want = np.array([float(c) if c else math.nan for c in cells])
             assert np.array_equal(got, want, equal_nan=True), name
         else:
-            assert [str(v).lower() if isinstance(v, bool) else v for v in got] == cells, name
+            text = ["" if v is None else str(v).lower() if isinstance(v, bool) else v for v in got]
+            assert text == cells, name
 
 
 def test_montecarlo_equals_the_command_lines_csv(cli, tmp_path):
@@ -39,6 +40,10 @@ def test_montecarlo_equals_the_command_lines_csv(cli, tmp_path):
     assert_columns_equal(result, tmp_path / "cli" / "montecarlo.csv")
     assert result.summary == (tmp_path / "cli" / "montecarlo.md").read_text()
     assert result["draw"].tolist() == [0.0, 1.0, 2.0] * (len(result["draw"]) // 3)
+    # runaway is a flag, like complete: True/False, None for a draw that did not complete.
+    for runaway, status in zip(result["runaway"], result["status"]):
+        assert runaway in (True, False, None)
+        assert (runaway is None) == (status != "ok"), (runaway, status)
     one_thread = stewart.experiment(EXPERIMENT, runs=3, seed=5, duration=0.5, threads=1)
     assert_columns_equal(one_thread, tmp_path / "cli" / "montecarlo.csv")
     again = pickle.loads(pickle.dumps(result))

@@ -132,8 +132,15 @@ _JOBS = {}
 
 def _build(kind, args):
     if kind == "montecarlo":
-        config, runs, seed, duration, scenarios = args
-        return _MonteCarloJob(config, runs, seed, duration, list(scenarios) if scenarios else None)
+        config, runs, seed, duration, scenarios, controllers = args
+        return _MonteCarloJob(
+            config,
+            runs,
+            seed,
+            duration,
+            list(scenarios) if scenarios else None,
+            list(controllers) if controllers else None,
+        )
     config, options = args
     return _TuneJob(config, dict(options))
 
@@ -254,6 +261,7 @@ def experiment(
     seed=None,
     duration=None,
     scenarios=None,
+    controllers=None,
     threads=1,
     max_retries=MAX_RETRIES,
     progress=True,
@@ -261,7 +269,8 @@ def experiment(
     """Run an experiment's Monte Carlo on Ray and write ``out`` as ``stewart experiment`` does.
 
     ``config``: the path of an experiment file with ``[montecarlo]``; ``runs``, ``seed``,
-    ``duration`` and ``scenarios`` as ``--runs``, ``--seed``, ``--duration``, ``--scenario``.
+    ``duration``, ``scenarios`` and ``controllers`` as ``--runs``, ``--seed``, ``--duration``,
+    ``--scenario`` and ``--controller``.
     ``address``: a Ray cluster's address (None: a local Ray, started here if none runs; one
     started here is shut down at the end; if Ray is already initialised in this process, that
     Ray is used and ``address`` is not looked at). ``chunk``: (run, draw) items per task
@@ -280,6 +289,8 @@ def experiment(
     ray = _ray()
     if isinstance(scenarios, (str, bytes)):
         raise TypeError("scenarios must be a list of scenario names, not one string")
+    if isinstance(controllers, (str, bytes)):
+        raise TypeError("controllers must be a list of controller names, not one string")
     runs = _count(runs, "runs")
     chunk = _count(chunk, "chunk")
     threads = _count(threads, "threads")
@@ -288,7 +299,8 @@ def experiment(
     out = os.path.abspath(os.fspath(out))
     config = os.path.abspath(os.fspath(config))
     scenarios = tuple(scenarios) if scenarios is not None else None
-    worker_args = (config, runs, seed, duration, scenarios)
+    controllers = tuple(controllers) if controllers is not None else None
+    worker_args = (config, runs, seed, duration, scenarios, controllers)
     job = _build("montecarlo", worker_args)
     started = _connect(ray, address)
     try:
