@@ -352,8 +352,19 @@ fn the_supervisor_holds_the_last_safe_pose_and_stops_the_run() {
     }
     let value = free_rows[k].q[channel];
     let t = (k as f64 * 0.001 * 1e9).round() / 1e9;
+    // The value at six significant digits, trailing zeros dropped, where those still show it
+    // outside the box (else in full).
+    let decimals = (5 - value.abs().log10().floor() as i32).max(0) as usize;
+    let six = format!("{value:.decimals$}");
+    let six = six.trim_end_matches('0').trim_end_matches('.').to_string();
+    let short: f64 = six.parse().unwrap();
+    let shown = if short > BOX_MAX[channel] || short < BOX_MIN[channel] {
+        six
+    } else {
+        value.to_string()
+    };
     let expected = format!(
-        "safety stop: {} at {value} m, outside [{:?}, {:?}] m, t = {t} s",
+        "safety stop: {} at {shown} m, outside [{:?}, {:?}] m, t = {t} s",
         ["x", "y", "z"][channel],
         BOX_MIN[channel],
         BOX_MAX[channel]
