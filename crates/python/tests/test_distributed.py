@@ -319,7 +319,7 @@ def test_a_stopped_run_marks_the_files_partial_with_its_cause(local_ray, tmp_pat
 
 def test_a_worker_refuses_files_that_are_not_the_drivers(local_ray, tmp_path):
     config = experiment_file(tmp_path, runs=2)
-    args = (str(config), None, None, None, None)
+    args = (str(config), None, None, None, None, None)
     # A worker that dies is retried; the task's own error is not (retry_exceptions=False).
     task = ray.remote(distributed._run_chunk).options(max_retries=2, retry_exceptions=False)
     ref = task.remote(args, "0123456789abcdef", 0, 1, str(tmp_path / "o"), 1)
