@@ -71,6 +71,12 @@ def _import_rerun():
     return rr
 
 
+def _partial_path(out: str) -> str:
+    """Where ``out`` is written before it is renamed: ``.NAME.partial`` beside it, as the Rust
+    writer does."""
+    return os.path.join(os.path.dirname(out) or ".", "." + os.path.basename(out) + ".partial")
+
+
 def _recording_id(data: Dict[str, Any]) -> str:
     digest = hashlib.sha256((data["name"] + "\0" + data["config"]).encode()).hexdigest()
     return f"stewart-{digest[:32]}"
@@ -113,7 +119,7 @@ def _write_rrd(data: Dict[str, Any], out: str) -> None:
 
     rr = _import_rerun()
     rec = rr.RecordingStream("stewart", recording_id=_recording_id(data), send_properties=False)
-    tmp = os.path.join(os.path.dirname(out) or ".", "." + os.path.basename(out) + ".partial")
+    tmp = _partial_path(out)
     rec.save(tmp, default_blueprint=_blueprint(rr, data))
     rec.set_log_time_enabled(False)
     rec.send_recording_name(data["name"])
@@ -227,7 +233,7 @@ def record(run: "os.PathLike[str] | str", out: "os.PathLike[str] | str", every: 
     try:
         _write_rrd(data, out_s)
     except BaseException:
-        tmp = os.path.join(os.path.dirname(out_s) or ".", "." + os.path.basename(out_s) + ".partial")
+        tmp = _partial_path(out_s)
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
