@@ -104,6 +104,23 @@ pub fn leg_residual(
     ))
 }
 
+/// [`leg_residual`] of one leg at pose k (0-based), refused as [`CalibrationError::Degenerate`]
+/// with the leg's and the pose's 1-based numbers.
+fn residual_at(
+    theta: &LegParams,
+    frame: &PoseFrame,
+    measured: &PoseMeasurement,
+    leg: usize,
+    k: usize,
+) -> Result<(f64, LegParams), CalibrationError> {
+    leg_residual(theta, &frame.p, &frame.r, measured.lengths[leg]).ok_or(
+        CalibrationError::Degenerate {
+            leg: leg + 1,
+            pose: k + 1,
+        },
+    )
+}
+
 /// The sum of squared residuals of one leg.
 fn leg_cost(
     theta: &LegParams,
@@ -113,12 +130,7 @@ fn leg_cost(
 ) -> Result<f64, CalibrationError> {
     let mut cost = 0.0;
     for (k, (f, m)) in frames.iter().zip(poses).enumerate() {
-        let (res, _) = leg_residual(theta, &f.p, &f.r, m.lengths[leg]).ok_or(
-            CalibrationError::Degenerate {
-                leg: leg + 1,
-                pose: k + 1,
-            },
-        )?;
+        let (res, _) = residual_at(theta, f, m, leg, k)?;
         cost += res * res;
     }
     Ok(cost)
@@ -135,12 +147,7 @@ fn damped_step(
     let mut acc = LstsqAccumulator::new(LEG_PARAMETERS);
     let mut diag = [0.0; LEG_PARAMETERS];
     for (k, (f, m)) in frames.iter().zip(poses).enumerate() {
-        let (res, row) = leg_residual(theta, &f.p, &f.r, m.lengths[leg]).ok_or(
-            CalibrationError::Degenerate {
-                leg: leg + 1,
-                pose: k + 1,
-            },
-        )?;
+        let (res, row) = residual_at(theta, f, m, leg, k)?;
         for (d, j) in diag.iter_mut().zip(&row) {
             *d += j * j;
         }
@@ -277,6 +284,64 @@ pub fn calibrate(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::{SMatrix, SVector};
+
+    /// Poses varying position and orientation, with lengths 1–3 mm off those of `theta`.
+    fn measurements(theta: &LegParams) -> Vec<PoseMeasurement> {
+        (0..20)
+            .map(|k| {
+                let t = k as f64;
+                let pose = nalgebra::Vector6::new(
+                    0.03 * (1.3 * t).sin(),
+                    0.03 * (0.7 * t).cos(),
+                    0.25 + 0.03 * (0.9 * t + 1.0).sin(),
+                    0.2 * (1.1 * t).sin(),
+                    0.2 * (1.7 * t).cos(),
+                    0.2 * (0.5 * t + 2.0).sin(),
+                );
+                let r = EulerTrig::new(&Vector3::new(pose[3], pose[4], pose[5])).rotation();
+                let p = Vector3::new(pose[0], pose[1], pose[2]);
+                let a = Vector3::new(theta[0], theta[1], theta[2]);
+                let b = Vector3::new(theta[3], theta[4], theta[5]);
+                let l = (p + r * b - a).norm() + 2e-3 + 1e-3 * (2.3 * t).sin();
+                PoseMeasurement {
+                    line: k + 2,
+                    pose,
+                    lengths: nalgebra::Vector6::from_element(l),
+                }
+            })
+            .collect()
+    }
+
+    /// The damped step by QR of [J; √λ D] is the solution of Marquardt's normal equations
+    /// (JᵀJ + λ diag JᵀJ) δ = −Jᵀr, formed and solved here by Cholesky (to 1e-9 of |δ|).
+    #[test]
+    fn the_damped_step_solves_marquardt_s_normal_equations() {
+        let theta = [0.18, 0.07, 0.01, 0.05, -0.08, 0.002, 0.0013];
+        let poses = measurements(&theta);
+        let frames = frames(&poses);
+        let mut jtj = SMatrix::<f64, 7, 7>::zeros();
+        let mut jtr = SVector::<f64, 7>::zeros();
+        for (f, m) in frames.iter().zip(&poses) {
+            let (res, row) = leg_residual(&theta, &f.p, &f.r, m.lengths[0]).unwrap();
+            let j = SVector::<f64, 7>::from_column_slice(&row);
+            jtj += j * j.transpose();
+            jtr += j * res;
+        }
+        for lambda in [0.0, 1e-3, 0.5, 30.0] {
+            let mut n = jtj;
+            for k in 0..7 {
+                n[(k, k)] += lambda * jtj[(k, k)];
+            }
+            let want = n.cholesky().unwrap().solve(&(-jtr));
+            let got = damped_step(&theta, &frames, &poses, 0, lambda).unwrap();
+            let got = SVector::<f64, 7>::from_column_slice(&got.x);
+            assert!(
+                (got - want).norm() < 1e-9 * want.norm(),
+                "λ = {lambda}: {got:?} vs {want:?}"
+            );
+        }
+    }
 
     /// The analytic Jacobian row matches central finite differences.
     #[test]

@@ -558,3 +558,63 @@ pub fn validation_residual(
     })?;
     Ok((rss / norm.max(f64::MIN_POSITIVE)).sqrt())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn log_of(samples: usize) -> LogData {
+        LogData {
+            name: format!("{samples} samples"),
+            lines: (2..samples + 2).collect(),
+            t: (0..samples).map(|k| k as f64 * 1e-3).collect(),
+            q: vec![Vector6::zeros(); samples],
+            qd: vec![Vector6::zeros(); samples],
+            force: vec![Vector6::zeros(); samples],
+            force_is_state: false,
+            wrench: vec![Vector6::zeros(); samples],
+            true_legs: None,
+        }
+    }
+
+    /// The chunks split each log's periods 0..samples − 1 into consecutive ranges, in log and
+    /// time order, that start at multiples of the averaging and hold at most
+    /// ⌈2048/n⌉·n periods each: every period is in exactly one chunk, and an averaged
+    /// equation never straddles two.
+    #[test]
+    fn chunks_partition_every_log_s_periods_in_order() {
+        let logs = [
+            log_of(1),
+            log_of(2),
+            log_of(5000),
+            log_of(2049),
+            log_of(4097),
+        ];
+        for average in [1, 3, 10, 2048, 5000] {
+            let options = IdentifyOptions {
+                average,
+                ..IdentifyOptions::default()
+            };
+            let most = CHUNK_PERIODS.div_ceil(average) * average;
+            let chunks = chunks(&logs, &options);
+            // Log and time order: (log, start) increases strictly.
+            assert!(
+                chunks
+                    .windows(2)
+                    .all(|w| (w[0].0, w[0].1.start) < (w[1].0, w[1].1.start))
+            );
+            for (i, log) in logs.iter().enumerate() {
+                let mut end = 0;
+                for (_, range) in chunks.iter().filter(|(l, _)| *l == i) {
+                    assert_eq!(range.start, end, "log {i}, average {average}: {chunks:?}");
+                    assert!(range.start % average == 0 && !range.is_empty());
+                    assert!(range.len() <= most, "average {average}: {range:?}");
+                    end = range.end;
+                }
+                assert_eq!(end, log.t.len() - 1, "log {i}, average {average}");
+            }
+            let covered: usize = chunks.iter().map(|(_, r)| r.len()).sum();
+            assert_eq!(covered, 1 + 4999 + 2048 + 4096);
+        }
+    }
+}

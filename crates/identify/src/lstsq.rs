@@ -36,21 +36,13 @@ fn column_exponent(x: f64) -> i32 {
     if !(x.is_finite() && x > 0.0) {
         return 0;
     }
-    let (_, exp) = frexp(x);
-    (COLUMN_EXPONENT - exp).clamp(-1000, 1000)
-}
-
-/// x = f·2^e with f in [0.5, 1), for a positive normal or subnormal x.
-fn frexp(x: f64) -> (f64, i32) {
-    let bits = x.to_bits();
-    let raw = ((bits >> 52) & 0x7ff) as i32;
-    if raw == 0 {
-        // Subnormal: scale up into the normal range first.
-        let (f, e) = frexp(x * 2f64.powi(64));
-        return (f, e - 64);
+    if x < f64::MIN_POSITIVE {
+        // Subnormal: below 2^-1022, so 2^e·x reaches 2^127 only for e > 1149.
+        return 1000;
     }
-    let e = raw - 1022;
-    (f64::from_bits((bits & !(0x7ff << 52)) | (1022 << 52)), e)
+    // x = f·2^k with f in [0.5, 1): k from the biased exponent of a normal number.
+    let k = ((x.to_bits() >> 52) & 0x7ff) as i32 - 1022;
+    (COLUMN_EXPONENT - k).clamp(-1000, 1000)
 }
 
 /// Streams blocks of rows of [A | b] into a triangular factor.
@@ -605,13 +597,19 @@ mod tests {
             123.456,
             0.999_999_999_999_9,
             2f64.powi(128),
+            // The smallest without the clamp: 2^1000 · 2^-873 = 2^127.
+            2f64.powi(-873),
+            2f64.powi(-872),
         ] {
             let e = column_exponent(x);
             let y = x * 2f64.powi(e);
             assert!(lo <= y && y < hi, "{x:e}: 2^{e} x = {y:e}");
         }
         // Beyond 2^±1000 the exponent is clamped, so the factor stays a normal number.
-        assert_eq!(column_exponent(3e-310), 1000);
+        assert_eq!(column_exponent(2f64.powi(-874)), 1000);
+        for tiny in [f64::MIN_POSITIVE, 3e-310, 5e-324] {
+            assert_eq!(column_exponent(tiny), 1000, "{tiny:e}");
+        }
         assert_eq!(column_exponent(f64::MAX), -896);
         assert_eq!((column_exponent(0.0), column_exponent(f64::NAN)), (0, 0));
         assert_eq!(column_exponent(f64::INFINITY), 0);

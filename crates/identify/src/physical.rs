@@ -278,6 +278,47 @@ mod tests {
         assert!(is_physical(&pi));
     }
 
+    /// A change of units J → k_m·U J U (U = diag(k_l, k_l, k_l, 1): lengths ×k_l, masses
+    /// ×k_m) commutes with moving into the cone: the start of the barrier does not depend on
+    /// the units the data are in. The result is positive definite, and a pseudo-inertia well
+    /// inside the cone is left as it is.
+    #[test]
+    fn moving_into_the_cone_does_not_depend_on_the_units() {
+        // Not a body: I_z beyond I_x + I_y, off-centre.
+        let bad = pseudo_inertia(&InertialParameters::from_body(
+            1.2,
+            &Payload {
+                com_offset: Vector3::new(0.01, 0.0, -0.02),
+                inertia: Matrix3::from_diagonal(&Vector3::new(0.002, 0.003, 0.006)),
+            },
+        ));
+        assert!(bad.symmetric_eigenvalues().min() < 0.0);
+        let inside = into_cone(&bad);
+        let eig = inside.symmetric_eigenvalues();
+        assert!(eig.min() > 0.0, "{eig:?}");
+        for (length, mass) in [(1e3, 1.0), (1e-2, 1.0), (1.0, 1e3), (1e3, 1e-3), (0.3, 7.0)] {
+            let u = Matrix4::from_diagonal(&nalgebra::Vector4::new(length, length, length, 1.0));
+            let u_inv = u.try_inverse().unwrap();
+            let got = u_inv * into_cone(&(u * bad * u * mass)) * u_inv / mass;
+            assert!(
+                (got - inside).amax() < 1e-12 * inside.amax(),
+                "lengths ×{length}, masses ×{mass}: {got} vs {inside}"
+            );
+        }
+        let body = pseudo_inertia(&plate_with_thickness());
+        assert!((into_cone(&body) - body).amax() < 1e-12 * body.amax());
+    }
+
+    fn plate_with_thickness() -> InertialParameters {
+        InertialParameters::from_body(
+            1.1324,
+            &Payload {
+                com_offset: Vector3::new(0.01, -0.02, 0.03),
+                inertia: Matrix3::from_diagonal(&Vector3::new(0.0026, 0.0025, 0.0049)),
+            },
+        )
+    }
+
     /// With its minimum inside the cone, the barrier converges to x itself.
     #[test]
     fn an_interior_minimum_is_found_to_1e_9() {

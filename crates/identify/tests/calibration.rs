@@ -181,6 +181,33 @@ fn standard_errors_match_the_errors_over_seeds() {
     );
 }
 
+/// Levenberg–Marquardt's budget: from the paper's geometry to the perturbed one (3 mm of
+/// anchor error, 10 µm of noise), over 16 seeds × 6 legs, it takes at most 16.5 iterations a
+/// leg on average and never more than 25 (seen on 2026-12-18: 14.8 and 22). Each leg is a
+/// small-residual least-squares problem, where the Gauss–Newton steps converge fast; the
+/// stop rules (a step below 1e-13 m, or a gain below 1e-15 of the cost) end the iterations
+/// once the steps are at the level of rounding. Without the step rule the same minimum is
+/// reached, in about 18 (a rejected step that does not stop) to 24 (no step ever small
+/// enough) iterations a leg.
+#[test]
+fn levenberg_marquardt_stops_once_its_steps_reach_rounding() {
+    let (g, offsets) = truth();
+    let qs = poses(40);
+    let (mut total, mut most, mut solves) = (0, 0, 0);
+    for seed in 0..16 {
+        let data = measure(&g, &offsets, &qs, 1e-5, seed);
+        let c = calibrate(&data, &Geometry::paper(), &[0.0; 6]).unwrap();
+        total += c.iterations.iter().sum::<usize>();
+        most = most.max(*c.iterations.iter().max().unwrap());
+        solves += 6;
+    }
+    let mean = total as f64 / solves as f64;
+    assert!(
+        mean <= 16.5 && most <= 25,
+        "{mean} iterations a leg on average, at most {most}"
+    );
+}
+
 /// A length off by 2 mm among 10 µm of noise is reported as an outlier with its line, leg,
 /// residual and the leg's σ; no other is.
 #[test]

@@ -532,6 +532,57 @@ fn the_validation_residual_is_the_fit_s_relative_residual() {
     assert!(exact < 1e-9, "{exact}");
 }
 
+/// The reported condition number is that of the regressor with the parameters at their
+/// typical magnitudes D = diag(m_s, m_s r_s ×3, m_s r_s² ×6), r_s the largest platform anchor
+/// distance (0.1 m here): computed here from the normal matrix G = AᵀA/‖b‖², read off the
+/// validation residual Q(θ) = ‖Aθ − b‖²/‖b‖² by polarisation (G_jk = (Q(u_j + u_k) − Q(u_j) −
+/// Q(u_k) + 1)/2 for u_j = s d_j e_j, s = 10³), as √κ(D G D) by a symmetric eigensolver;
+/// nothing of the fit's QR or SVD. The same to 1e-9 relative, for two typical masses.
+#[test]
+fn the_condition_number_is_that_of_the_regressor_at_typical_magnitudes() {
+    let log = simulate(1500);
+    let geometry = Geometry::paper();
+    let radius = geometry
+        .platform_anchors()
+        .iter()
+        .map(|b| b.norm())
+        .fold(0.0, f64::max);
+    assert!((radius - 0.1).abs() < 1e-12, "{radius}");
+    for mass in [1.6, 40.0] {
+        let options = IdentifyOptions {
+            typical_mass: mass,
+            ..IdentifyOptions::default()
+        };
+        let id = identify(std::slice::from_ref(&log), &geometry, &options).unwrap();
+        let d: [f64; 10] = std::array::from_fn(|k| match k {
+            0 => mass,
+            1..=3 => mass * radius,
+            _ => mass * radius * radius,
+        });
+        let s = 1e3;
+        let q = |u: &[(usize, f64)]| {
+            let mut theta = [0.0; 10];
+            for (k, v) in u {
+                theta[*k] += v;
+            }
+            validation_residual(std::slice::from_ref(&log), &geometry, &options, &theta)
+                .unwrap()
+                .powi(2)
+        };
+        let single: Vec<f64> = (0..10).map(|j| q(&[(j, s * d[j])])).collect();
+        let g = nalgebra::DMatrix::from_fn(10, 10, |j, k| {
+            (q(&[(j, s * d[j]), (k, s * d[k])]) - single[j] - single[k] + 1.0) / (2.0 * s * s)
+        });
+        let eig = nalgebra::SymmetricEigen::new(g).eigenvalues;
+        let want = (eig.max() / eig.min()).sqrt();
+        assert!(
+            (id.condition_number / want - 1.0).abs() < 1e-9,
+            "typical mass {mass}: reported {} vs {want}",
+            id.condition_number
+        );
+    }
+}
+
 /// One period is six equations for ten unknowns: refused, asking for 3 samples (two periods'
 /// twelve equations, and one more sample).
 #[test]

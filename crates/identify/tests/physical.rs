@@ -175,3 +175,73 @@ fn the_physical_estimate_is_the_projection_onto_the_bodies() {
         );
     }
 }
+
+/// Estimates that are no body in every way the data can make one (a negative mass, a moment
+/// beyond the sum of the other two, a negative moment, a centre of mass far outside the
+/// body's size) are projected to a body that the data's metric puts nearest: the result is a
+/// body, the residual does not fall, and the barrier stays within its budget. It stops once
+/// 4τ ≤ 1e-12 (ρ² + f₀): about 13 decades of τ at a few Newton steps each, ≤ 250 steps in all
+/// (seen on 2026-12-18: 80–175). Driving τ to the smallest positive number instead takes
+/// thousands of steps, or fails, as the Newton systems become singular.
+#[test]
+fn estimates_far_from_any_body_are_projected_within_the_barrier_s_budget() {
+    let cases = [
+        (
+            "I_z beyond I_x + I_y",
+            1.2,
+            [0.01, 0.0, -0.02],
+            [0.002, 0.003, 0.006],
+        ),
+        (
+            "I_z far beyond",
+            1.2,
+            [0.01, 0.0, -0.02],
+            [0.002, 0.003, 0.05],
+        ),
+        (
+            "negative mass",
+            -0.5,
+            [0.01, 0.0, -0.02],
+            [0.002, 0.003, 0.004],
+        ),
+        (
+            "negative moment",
+            1.2,
+            [0.3, 0.0, -0.02],
+            [-0.002, 0.003, 0.004],
+        ),
+    ];
+    let r = DMatrix::from_fn(10, 10, |i, j| {
+        if i == j {
+            [
+                1.0, 10.0, 10.0, 10.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0,
+            ][i]
+        } else if i < j {
+            0.1 * ((i + 3 * j) as f64).sin()
+        } else {
+            0.0
+        }
+    });
+    for (what, mass, c, d) in cases {
+        let pi = InertialParameters::from_body(
+            mass,
+            &Payload {
+                com_offset: Vector3::from(c),
+                inertia: Matrix3::from_diagonal(&Vector3::from(d)),
+            },
+        );
+        assert!(!is_physical(&pi), "{what}");
+        let x = pi.to_vector();
+        let rho = 1e-3;
+        let physical = stewart_identify::physical_estimate(&x, r.as_slice(), rho)
+            .unwrap_or_else(|e| panic!("{what}: {e}"));
+        let got = InertialParameters::from_vector(&std::array::from_fn(|k| physical.estimate[k]));
+        assert!(physical.projected && is_physical(&got), "{what}");
+        assert!(physical.residual_norm > rho, "{what}");
+        assert!(
+            (1..=250).contains(&physical.iterations),
+            "{what}: {} Newton steps",
+            physical.iterations
+        );
+    }
+}
