@@ -577,6 +577,39 @@ mod tests {
         }
     }
 
+    /// Directions below the tolerance are reported with the parameters they involve (weight
+    /// ≥ 0.1), each name once, in the parameters' order whatever the order of the directions;
+    /// the directions in the order of their singular values, with their ratios to the largest.
+    #[test]
+    fn unidentifiable_directions_name_their_parameters_in_order() {
+        let names = ["a", "b", "c", "d"];
+        let unit = |k: usize| (0..4).map(|j| if j == k { 1.0 } else { 0.0 }).collect();
+        let solution = LstsqSolution {
+            x: vec![0.0; 4],
+            std_error: vec![0.0; 4],
+            singular_values: vec![2.0, 1.0, 2e-7, 1e-8],
+            directions: vec![unit(1), unit(0), vec![0.0, 0.05, 0.6, -0.8], unit(3)],
+            residual_norm: 0.0,
+            rhs_norm: 1.0,
+            rows: 10,
+            factor: vec![0.0; 16],
+        };
+        assert!(unidentifiable(&solution, &names, 1e-9).is_ok());
+        match unidentifiable(&solution, &names, 1e-6) {
+            Err(IdentifyError::Unidentifiable { names, directions }) => {
+                assert_eq!(names, ["c", "d"]);
+                assert_eq!(directions.len(), 2);
+                assert_eq!(directions[0].0, 1e-7);
+                assert_eq!(
+                    directions[0].1,
+                    [("d".to_string(), -0.8), ("c".to_string(), 0.6)]
+                );
+                assert_eq!(directions[1], (5e-9, vec![("d".to_string(), 1.0)]));
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
     /// The chunks split each log's periods 0..samples − 1 into consecutive ranges, in log and
     /// time order, that start at multiples of the averaging and hold at most
     /// ⌈2048/n⌉·n periods each: every period is in exactly one chunk, and an averaged

@@ -208,6 +208,50 @@ fn levenberg_marquardt_stops_once_its_steps_reach_rounding() {
     );
 }
 
+/// A start far off: the base anchors, or the platform anchors, guessed 20 cm wrong (twice
+/// the platform's radius) and the offsets 2 cm wrong still converge to the truth on exact
+/// lengths. Some first steps from there overshoot and are rejected; Levenberg–Marquardt then
+/// raises λ and goes on rather than stopping (seen on 2026-12-18: stopping at the first
+/// rejected step leaves 2–4 mm RMS).
+#[test]
+fn a_start_far_from_the_truth_still_converges() {
+    let (g, offsets) = truth();
+    let data = measure(&g, &offsets, &poses(40), 0.0, 1);
+    let paper = Geometry::paper();
+    for moved in ["base", "platform"] {
+        let (mut base, mut platform) = (*paper.base_anchors(), *paper.platform_anchors());
+        let anchors = if moved == "base" {
+            &mut base
+        } else {
+            &mut platform
+        };
+        for (i, b) in anchors.iter_mut().enumerate() {
+            let k = i as f64;
+            *b += nalgebra::Vector3::new(0.2 * (1.0 + k).cos(), 0.2 * (2.0 + k).sin(), 0.06);
+        }
+        let start = Geometry::from_anchors(base, platform).unwrap();
+        let c = calibrate(&data, &start, &[0.02; 6]).unwrap();
+        assert!(c.rms_before > 2e-2, "{moved}: {}", c.rms_before);
+        assert!(
+            c.rms_after < 1e-10,
+            "{moved}: {} after {:?}",
+            c.rms_after,
+            c.iterations
+        );
+        for leg in 0..6 {
+            let (got, want) = (parameters(&c, leg), true_parameters(&g, &offsets, leg));
+            for j in 0..LEG_PARAMETERS {
+                assert!(
+                    (got[j] - want[j]).abs() < 1e-8,
+                    "{moved}, leg {leg} parameter {j}: {} vs {}",
+                    got[j],
+                    want[j]
+                );
+            }
+        }
+    }
+}
+
 /// A length off by 2 mm among 10 µm of noise is reported as an outlier with its line, leg,
 /// residual and the leg's σ; no other is.
 #[test]

@@ -470,6 +470,35 @@ fn a_pushing_friction_is_warned_of() {
     assert!(id.warnings[0].starts_with("b3 = "), "{:?}", id.warnings);
 }
 
+/// Legs without friction, identified with friction, on noisy data: every b and f_c is zero
+/// within its noise (|estimate| < 4 standard errors), and none is warned of, as friction
+/// that does not push is no remark to make.
+#[test]
+fn friction_that_is_absent_is_found_absent_and_not_warned_of() {
+    let mut log = simulate_with(3000, None, false);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let noise = Normal::new(0.0, 0.02).unwrap();
+    for w in log.wrench.iter_mut() {
+        *w += Vector6::from_fn(|_, _| noise.sample(&mut rng));
+    }
+    let options = IdentifyOptions {
+        friction: true,
+        velocity_scale: 0.05,
+        typical_mass: 1.6,
+        ..IdentifyOptions::default()
+    };
+    let id = identify(&[log], &Geometry::paper(), &options).unwrap();
+    for k in 10..22 {
+        let (v, se) = (id.estimate[k], id.std_error[k]);
+        assert!(
+            se > 0.0 && v.abs() < 4.0 * se,
+            "{}: {v:e} ± {se:e}",
+            id.names[k]
+        );
+    }
+    assert!(id.warnings.is_empty(), "{:?}", id.warnings);
+}
+
 /// Weighted least squares: with noise of a different standard deviation σ_c on each logged
 /// wrench component, the weights are 1/σ_c (within 10 %: 1500 periods, 10 unknowns).
 #[test]
@@ -612,9 +641,13 @@ fn a_still_platform_cannot_give_its_inertia() {
     };
     match identify(&[still], &Geometry::paper(), &IdentifyOptions::default()) {
         Err(IdentifyError::Unidentifiable { names, directions }) => {
-            for n in ["Ixx_P", "Ixy_P", "Ixz_P", "Iyy_P", "Iyz_P", "Izz_P"] {
-                assert!(names.iter().any(|m| m == n), "{n} not in {names:?}");
-            }
+            // In the parameters' order; with the platform level, the weight's moment
+            // m g (c_y, −c_x, 0) does not show c_z either.
+            assert_eq!(
+                names,
+                ["m*cz", "Ixx_P", "Ixy_P", "Ixz_P", "Iyy_P", "Iyz_P", "Izz_P"],
+                "{directions:?}"
+            );
             assert!(!directions.is_empty());
             assert!(
                 directions.iter().all(|(ratio, _)| *ratio <= 1e-5),
