@@ -260,6 +260,8 @@ fn identification_recovers_a_body_simulated_by_newton_euler() {
         ..IdentifyOptions::default()
     };
     let id = identify(&[log], &Geometry::paper(), &options).unwrap();
+    // 3000 samples are 2999 periods, six equations each.
+    assert_eq!((id.periods, id.equations), (2999, 6 * 2999));
     let pi = truth();
     let scale = scales(&pi);
     for k in 0..10 {
@@ -524,6 +526,18 @@ fn weights_are_the_inverse_noise_of_each_component() {
             "component {c}: weight {} for σ {}",
             weights[c],
             sigma[c]
+        );
+    }
+    // The weighted fit is unbiased: each parameter within 4 of its standard errors of the
+    // truth (the weights scale the regressor's rows and the right-hand side alike).
+    let pi = truth();
+    for k in 0..10 {
+        let (v, se) = (id.estimate[k], id.std_error[k]);
+        assert!(
+            (v - pi[k]).abs() < 4.0 * se,
+            "{}: {v} ± {se:e} vs true {}",
+            id.names[k],
+            pi[k]
         );
     }
     let plain = identify(
