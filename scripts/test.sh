@@ -4,6 +4,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}"
+# The property tests draw their cases from this seed, so a run (and CI) is reproducible; set
+# another to explore other cases: PROPTEST_RNG_SEED=$RANDOM scripts/test.sh.
+export PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261218}"
 
 # A Debian python3 refuses system-wide installs (PEP 668) unless told otherwise.
 pip_install() {
