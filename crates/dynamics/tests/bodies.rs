@@ -288,6 +288,25 @@ fn non_physical_draws_are_refused_with_their_values() {
     }
 }
 
+/// A moment beyond the sum of the other two is refused on whichever axis it is, naming that
+/// axis and the other two.
+#[test]
+fn each_axis_s_triangle_is_checked_against_the_other_two() {
+    let cases = [
+        (0, [0.006, 0.002, 0.003], "I_x = 0.006 > I_y + I_z = 0.005"),
+        (1, [0.002, 0.006, 0.003], "I_y = 0.006 > I_x + I_z = 0.005"),
+        (2, [0.002, 0.003, 0.006], "I_z = 0.006 > I_x + I_y = 0.005"),
+    ];
+    for (axis, m, claim) in cases {
+        let e = check_principal_inertia(&Vector3::from(m)).unwrap_err();
+        assert!(
+            matches!(e, InertiaError::NotABody { axis: a, .. } if a == axis),
+            "{e:?}"
+        );
+        assert!(e.to_string().ends_with(claim), "{e}");
+    }
+}
+
 /// The paper's plate with a box payload, through `platform_parts`, gives the plant the
 /// spatial inertia at P of the union of the two clouds: at a level pose (E = R = 1) the
 /// plant's M(q) is [[m 1, −m[c]ₓ], [m[c]ₓ, I_P]].
