@@ -295,6 +295,18 @@ mod tests {
             w.check(1.0, &q).unwrap_err().to_string(),
             "safety stop: psi at -0.6 rad, outside [-0.5, 0.5] rad, t = 1 s"
         );
+        // Below the lower bound alike.
+        for (psi, shown) in [
+            (-0.5003803247442716, "-0.50038"),
+            (-0.5000000001, "-0.5000000001"),
+        ] {
+            let q = Vector6::new(0.0, 0.0, 0.25, 0.0, 0.0, psi);
+            let text = w.check(1.0, &q).unwrap_err().to_string();
+            assert!(
+                text.starts_with(&format!("safety stop: psi at {shown} rad,")),
+                "{text}"
+            );
+        }
         let nan = Vector6::new(f64::NAN, 0.0, 0.25, 0.0, 0.0, 0.0);
         assert_eq!(w.check(0.0, &nan).unwrap_err().channel, 0);
         assert!(

@@ -167,7 +167,7 @@ fn the_compensated_hold_delivers_the_commanded_mean_acceleration_to_second_order
 #[test]
 fn a_nearly_singular_jacobian_is_refused_with_its_pivot_ratio() {
     let q = Vector6::new(1.0, 2.0, 3.0, 4.0, 5.0, 6.0);
-    let near = Matrix6::from_diagonal(&Vector6::new(1.0, 1.0, 1.0, 1.0, 1.0, 1e-12));
+    let near = Matrix6::from_diagonal(&Vector6::new(2.0, 2.0, 2.0, 2.0, 2.0, 2e-12));
     match solve_leg_forces(&near, &q, 1e-9) {
         Err(SmcError::SingularJacobian {
             pivot_ratio,
@@ -184,10 +184,13 @@ fn a_nearly_singular_jacobian_is_refused_with_its_pivot_ratio() {
         (tau[5] - 6e8).abs() < 1e-6 && (tau[0] - 1.0).abs() < 1e-15,
         "{tau}"
     );
-    assert!(matches!(
-        solve_leg_forces(&Matrix6::zeros(), &q, 1e-9),
-        Err(SmcError::SingularJacobian { .. })
-    ));
+    // "Below" the threshold: a ratio equal to it is accepted.
+    let at = Matrix6::from_diagonal(&Vector6::new(1.0, 1.0, 1.0, 1.0, 1.0, 1e-9));
+    assert!(solve_leg_forces(&at, &q, 1e-9).is_ok());
+    match solve_leg_forces(&Matrix6::zeros(), &q, 1e-9) {
+        Err(SmcError::SingularJacobian { pivot_ratio, .. }) => assert_eq!(pivot_ratio, 0.0),
+        other => panic!("{other:?}"),
+    }
 }
 
 /// The hold period must be a positive, finite time; the refusal names the key.
@@ -238,5 +241,68 @@ fn a_perturbed_model_scales_the_payload_s_inertia_too() {
         (got.inertia - payload.inertia * 0.8).amax() < 1e-18,
         "{}",
         got.inertia
+    );
+}
+
+/// A non-finite entry anywhere in the state or the reference is refused, naming which.
+#[test]
+fn a_non_finite_state_or_reference_is_refused_by_name() {
+    let (state, reference) = state_and_reference();
+    let mut smc = controller(None);
+    let mut cmd = ControlCommand::default();
+    for k in 0..2 {
+        let mut bad = state;
+        if k == 0 {
+            bad.q[3] = f64::NAN
+        } else {
+            bad.qd[1] = f64::INFINITY
+        }
+        let e = smc.step(0.0, &bad, &reference, &mut cmd).unwrap_err();
+        assert!(matches!(e, SmcError::NonFinite { what: "state" }), "{e:?}");
+    }
+    for k in 0..3 {
+        let mut bad = reference;
+        match k {
+            0 => bad.q[0] = f64::NAN,
+            1 => bad.qd[5] = f64::NEG_INFINITY,
+            _ => bad.qdd[2] = f64::NAN,
+        }
+        let e = smc.step(0.0, &state, &bad, &mut cmd).unwrap_err();
+        assert!(
+            matches!(e, SmcError::NonFinite { what: "reference" }),
+            "{e:?}"
+        );
+    }
+}
+
+/// A perturbed model's scales must be finite and > 0, each refused by its name.
+#[test]
+fn a_perturbation_scale_that_is_no_scale_is_refused() {
+    let plant = platform();
+    for bad in [0.0, -0.5, f64::NAN, f64::INFINITY] {
+        for (mass, inertia, name) in [(bad, 1.0, "mass_scale"), (1.0, bad, "inertia_scale")] {
+            match NominalModel::perturbed(&plant, mass, inertia) {
+                Err(SmcError::InvalidParameter { name: got, .. }) => assert_eq!(got, name),
+                other => panic!("{bad}: {other:?}"),
+            }
+        }
+    }
+}
+
+/// The controller reports the reaching law it was built with, and shows it when debugged.
+#[test]
+fn the_sliding_mode_reports_its_law() {
+    let law = ReachingLaw::Saturation { boundary: 0.05 };
+    let smc = SlidingMode::new(
+        NominalModel::new(platform()),
+        law,
+        Box::new(FixedGains::paper()),
+        55.0,
+    )
+    .unwrap();
+    assert_eq!(smc.reaching_law(), law);
+    assert_eq!(
+        format!("{smc:?}"),
+        "SlidingMode { law: Saturation { boundary: 0.05 }, force_limit: 55.0, .. }"
     );
 }

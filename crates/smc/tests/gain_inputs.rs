@@ -64,6 +64,24 @@ fn inputs_are_found_by_name_in_either_order() {
     );
 }
 
+/// A third input is refused, even beside `e` and `e_dot`.
+#[test]
+fn a_system_with_a_third_input_is_refused() {
+    let text = "[System]\nName='three'\nType='sugeno'\nVersion=1.0\nNumInputs=3\n\
+        NumOutputs=1\nNumRules=1\nAndMethod='min'\nOrMethod='max'\nImpMethod='prod'\n\
+        AggMethod='sum'\nDefuzzMethod='wtaver'\n\n[Input1]\nName='e'\nRange=[-1 1]\nNumMFs=1\n\
+        MF1='any':'trimf',[-3 0 3]\n\n[Input2]\nName='e_dot'\nRange=[-1 1]\nNumMFs=1\n\
+        MF1='any':'trimf',[-3 0 3]\n\n[Input3]\nName='x'\nRange=[-1 1]\nNumMFs=1\n\
+        MF1='any':'trimf',[-3 0 3]\n\n[Output1]\nName='gain'\nRange=[1 90]\nNumMFs=1\n\
+        MF1='c':'constant',[5]\n\n[Rules]\n1 1 1, 1 (1) : 1\n";
+    let fis = Fis::from_fis_str(text).unwrap();
+    let err = gain_input_order(&fis).unwrap_err();
+    assert!(
+        err.starts_with("its inputs are named `e`, `e_dot`, `x`;"),
+        "{err}"
+    );
+}
+
 /// The gain 10 + 5 ê + 2 ê̇ of the normalised inputs ê = e/e_scale, ê̇ = ė/ė_scale (clamped to
 /// [−1, 1]) is the same whichever order the system lists its inputs in.
 #[test]
@@ -116,5 +134,30 @@ fn a_gain_of_exactly_zero_is_refused() {
             value,
         } => assert_eq!(value, 0.0),
         other => panic!("{other}"),
+    }
+}
+
+/// Fixed gains are strictly positive: a zero, negative or non-finite entry is refused with its
+/// name and index.
+#[test]
+fn a_fixed_gain_that_is_not_positive_is_refused() {
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let mut v = Vector6::repeat(5.0);
+        v[4] = bad;
+        for (alpha, gamma, name) in [
+            (v, Vector6::repeat(50.0), "alpha"),
+            (Vector6::repeat(5.0), v, "gamma"),
+        ] {
+            match FixedGains::new(alpha, gamma) {
+                Err(SmcError::InvalidParameter { name: got, reason }) => {
+                    assert_eq!(got, name);
+                    assert!(
+                        reason.starts_with(&format!("entry 4 is {bad};")),
+                        "{reason}"
+                    );
+                }
+                other => panic!("{bad}: {other:?}"),
+            }
+        }
     }
 }
