@@ -82,3 +82,32 @@ fn generated_systems_vary_every_method() {
         }
     }
 }
+
+/// The membership-function strategies place every point parameter of a trimf, trapmf or pimf
+/// within a quarter of the range beyond either end, and reach past the range on both sides
+/// (2000 draws on [0, 2]: points in [−0.5, 2.5]).
+#[test]
+fn membership_functions_stay_near_their_range() {
+    use stewart_fuzzy::MembershipFunction as M;
+    use stewart_fuzzy::strategies::{membership_function, piecewise_linear_mf};
+    let mut runner = TestRunner::deterministic();
+    for strategy in [
+        membership_function((0.0, 2.0)).boxed(),
+        piecewise_linear_mf((0.0, 2.0)).boxed(),
+    ] {
+        let (mut least, mut most) = (f64::INFINITY, f64::NEG_INFINITY);
+        for _ in 0..2000 {
+            let points: Vec<f64> = match strategy.new_tree(&mut runner).unwrap().current() {
+                M::Trimf(p) => p.to_vec(),
+                M::Trapmf(p) | M::Pimf(p) => p.to_vec(),
+                _ => continue,
+            };
+            for p in points {
+                assert!((-0.5..=2.5).contains(&p), "{p}");
+                least = least.min(p);
+                most = most.max(p);
+            }
+        }
+        assert!(least < -0.4 && most > 2.4, "[{least}, {most}]");
+    }
+}
