@@ -3,8 +3,8 @@
 //! the actuated plant's dimensions are what was built.
 
 use stewart_dynamics::{
-    ActuatedPlatform, Actuator, DisturbanceSpec, LegFriction, Plant, StewartPlatform,
-    WrenchComponent,
+    ActuatedPlatform, Actuator, DisturbanceSpec, EndStop, LegFriction, Plant, StewartPlatform,
+    Stroke, WrenchComponent,
 };
 
 /// A square wave starting at 0.25 s with period 0.2 s: +A on [0.25, 0.35), −A on [0.35, 0.45),
@@ -39,4 +39,21 @@ fn friction_and_actuated_plant_report_what_they_were_built_with() {
     );
     let plant = ActuatedPlatform::new(StewartPlatform::paper(), Actuator::Ideal, friction).unwrap();
     assert_eq!((plant.input_dim(), plant.output_dim()), (6, 6));
+}
+
+/// A stroke reports the window, stop and offsets it was built with.
+#[test]
+fn a_stroke_reports_what_it_was_built_with() {
+    let stop = EndStop::Spring {
+        stiffness: 2e5,
+        damping: 300.0,
+    };
+    let offsets = [1e-3, -2e-3, 0.0, 5e-4, 0.0, -1e-4];
+    let s = Stroke::new(0.17, 0.43, stop)
+        .unwrap()
+        .with_leg_offsets(offsets)
+        .unwrap();
+    assert_eq!((s.window().min, s.window().max), (0.17, 0.43));
+    assert_eq!(s.stop(), stop);
+    assert_eq!(s.leg_offsets(), offsets);
 }

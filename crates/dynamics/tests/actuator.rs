@@ -234,8 +234,11 @@ proptest! {
             "M Δq̈ = {lhs:?}, −Jᵀ F = {rhs:?}");
     }
 
-    /// The holding forces keep the body at rest: q̈ = 0 to 1e-12 and ḟ = 0 at [q₀, 0, f_hold],
-    /// with friction (at rest it exerts nothing) and with either actuator.
+    /// The holding forces keep the body at rest: q̈ = 0 to rounding and ḟ = 0 at
+    /// [q₀, 0, f_hold], with friction (at rest it exerts nothing) and with either actuator.
+    /// Rounding: Jᵀf = G is solved to about ε·κ(J)·|G|, so |q̈| ≲ ε·κ(J)·g, and κ(J) of the
+    /// reachable poses is below 10³: 1e-10 m/s² (1e-12 was met by all but about one pose in
+    /// a few hundred, at 1.006e-12).
     #[test]
     fn holding_forces_keep_the_platform_at_rest(q0 in reachable_pose()) {
         let friction = LegFriction::new(2.0, 0.3, 1e-3).unwrap();
@@ -255,7 +258,7 @@ proptest! {
             plant.derivative(0.0, &state, hold.as_slice(), &mut d).unwrap();
             prop_assert!(d[..6].iter().all(|v| *v == 0.0));
             for (i, a) in d[6..12].iter().enumerate() {
-                prop_assert!(a.abs() < 1e-12, "q̈[{}] = {} at {:?}", i, a, q0);
+                prop_assert!(a.abs() < 1e-10, "q̈[{}] = {} at {:?}", i, a, q0);
             }
             prop_assert!(d[12..].iter().all(|v| *v == 0.0));
         }
