@@ -627,7 +627,7 @@ fn the_condition_number_is_that_of_the_regressor_at_typical_magnitudes() {
 }
 
 /// One period is six equations for ten unknowns: refused, asking for 3 samples (two periods'
-/// twelve equations, and one more sample).
+/// twelve equations, and one more sample); with averaging, for enough averaged blocks.
 #[test]
 fn too_short_a_log_is_refused_with_the_samples_it_needs() {
     let log = simulate(2);
@@ -638,6 +638,25 @@ fn too_short_a_log_is_refused_with_the_samples_it_needs() {
             needed,
         }) => assert_eq!((rows, parameters, needed), (6, 10, 3)),
         other => panic!("{other:?}"),
+    }
+    // Averaging 10 periods into an equation, 11 samples give one block of six equations: two
+    // blocks need 20 periods, 21 samples; with friction's 22 unknowns, four blocks, 41.
+    for (friction, samples, rows, parameters, needed) in
+        [(false, 11, 6, 10, 21), (true, 31, 18, 22, 41)]
+    {
+        let options = IdentifyOptions {
+            average: 10,
+            friction,
+            ..IdentifyOptions::default()
+        };
+        match identify(&[simulate(samples)], &Geometry::paper(), &options) {
+            Err(IdentifyError::TooFewRows {
+                rows: r,
+                parameters: p,
+                needed: n,
+            }) => assert_eq!((r, p, n), (rows, parameters, needed)),
+            other => panic!("{other:?}"),
+        }
     }
 }
 
