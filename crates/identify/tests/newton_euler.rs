@@ -530,14 +530,12 @@ fn weights_are_the_inverse_noise_of_each_component() {
     }
     // The weighted fit is unbiased: each parameter within 4 of its standard errors of the
     // truth (the weights scale the regressor's rows and the right-hand side alike).
-    let pi = truth();
-    for k in 0..10 {
+    for (k, truth) in truth().iter().enumerate() {
         let (v, se) = (id.estimate[k], id.std_error[k]);
         assert!(
-            (v - pi[k]).abs() < 4.0 * se,
-            "{}: {v} ± {se:e} vs true {}",
-            id.names[k],
-            pi[k]
+            (v - truth).abs() < 4.0 * se,
+            "{}: {v} ± {se:e} vs true {truth}",
+            id.names[k]
         );
     }
     let plain = identify(
