@@ -36,11 +36,9 @@ fn column_exponent(x: f64) -> i32 {
     if !(x.is_finite() && x > 0.0) {
         return 0;
     }
-    if x < f64::MIN_POSITIVE {
-        // Subnormal: below 2^-1022, so 2^e·x reaches 2^127 only for e > 1149.
-        return 1000;
-    }
-    // x = f·2^k with f in [0.5, 1): k from the biased exponent of a normal number.
+    // x = f·2^k with f in [0.5, 1): k from the biased exponent of a normal number. A
+    // subnormal's biased exponent is 0, so k = −1022 (its true k is lower): 128 + 1022 is
+    // clamped to 1000 as its own exponent would be.
     let k = ((x.to_bits() >> 52) & 0x7ff) as i32 - 1022;
     (COLUMN_EXPONENT - k).clamp(-1000, 1000)
 }
