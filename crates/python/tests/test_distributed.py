@@ -379,8 +379,10 @@ def test_ctrl_c_stops_a_tuning_with_the_best_point_so_far_written(tmp_path):
     config = experiment_file(tmp_path, runs=5, duration=1.0)
     script = tmp_path / "tune.py"
     script.write_text(
-        "import sys\n"
+        "import signal, sys\n"
         "import stewart.distributed as d\n"
+        "# Ctrl-C's handler, even if the test runs with SIGINT ignored (started in the background).\n"
+        "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
         "try:\n"
         "    d.tune(sys.argv[1], sys.argv[2], montecarlo=5, max_evaluations=2000,\n"
         "           progress=lambda i, n, j: print('iteration', i, flush=True))\n"

@@ -116,6 +116,9 @@ def test_ctrl_c_stops_a_long_run_with_what_ran():
     import threading
 
     config = stewart.Config.load(CONFIGS / "paper.toml")
+    # Python turns SIGINT into KeyboardInterrupt unless its parent ignored SIGINT (as a shell
+    # does for a command it starts in the background): this test wants Ctrl-C's handler.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
     try:
@@ -123,6 +126,7 @@ def test_ctrl_c_stops_a_long_run_with_what_ran():
             stewart.simulate(config, duration=3000.0, log=False)
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     run = info.value.run
     assert not run.complete and 0 < run.steps_taken < run.steps
     assert run.reason.startswith("interrupted at t = ")
